@@ -1,0 +1,263 @@
+//! Dimensioning of the power-talk channel (PTCh): the back-off window of the CSMA contention
+//! phase and the durations of both phases, eqs. (pc) and (cf) of the paper.
+//!
+//! The contention phase must let all `U` DERs send one `b`-bit frame (their id and `P_{u,M}`)
+//! with probability `p_c > p*_c` of no collision, and must be long enough for every back-off
+//! counter to reach zero. The contention-free (token) phase carries the neighbour lists, one
+//! `b`-bit word per edge of the wireless graph.
+
+/// Inputs of the dimensioning, in the paper's symbols.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PtchParams {
+    /// U, number of DERs that contend (taken from the previous period).
+    pub ders: usize,
+    /// e, number of edges of the wireless network graph.
+    pub edges: usize,
+    /// p*_c, target probability that the contention phase has no collision, in (0, 1).
+    pub target_pc: f64,
+    /// σ_s, CSMA virtual slot (carrier-sensing duration) [s].
+    pub slot: f64,
+    /// b, bits per power-talk frame.
+    pub bits: u32,
+    /// T^pt, power-talk symbol period [s].
+    pub symbol: f64,
+    /// τ, guard time for the bus to settle after a reference deviation [s].
+    pub guard: f64,
+}
+
+impl PtchParams {
+    /// The paper's Table II values for a full mesh of nine DERs (U = 9, e = 36).
+    pub const PAPER: PtchParams = PtchParams {
+        ders: 9,
+        edges: 36,
+        target_pc: 0.8,
+        slot: 0.003,
+        bits: 8,
+        symbol: 0.01,
+        guard: 0.0028,
+    };
+}
+
+/// The dimensioned channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ptch {
+    /// B, back-off window: counters are drawn uniformly in [0, B − 1].
+    pub backoff_window: u64,
+    /// p_c = B!/(B−U)!/B^U, probability of a contention phase without collision.
+    pub p_c: f64,
+    /// T^dt = b·T^pt + τ, duration of one DER's transmission [s].
+    pub t_dt: f64,
+    /// T^c = U·T^dt + B·σ_s, contention phase [s]: all B slots fit after the U frames.
+    pub t_contention: f64,
+    /// T^cf = b·T^pt·e + U·τ, contention-free (token) phase [s], eq. (cf).
+    pub t_contention_free: f64,
+    /// T^PTCh = T^c + T^cf [s].
+    pub t_ptch: f64,
+}
+
+/// Why a parameter set cannot be dimensioned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DimensionError {
+    #[error("the number of DERs U must be at least 1")]
+    NoDers,
+    #[error("target_pc (p*_c) must be in (0, 1), got {0}")]
+    TargetPc(f64),
+    #[error("{name} must be a finite number > 0 s, got {value}")]
+    Duration { name: &'static str, value: f64 },
+    #[error("guard (τ) must be a finite number >= 0 s, got {0}")]
+    Guard(f64),
+    #[error("bits (b) must be at least 1")]
+    NoBits,
+    #[error("no back-off window up to 2^62 reaches p_c > {target} for U = {ders}")]
+    WindowTooLarge { ders: usize, target: f64 },
+}
+
+/// p_c = B!/(B−U)!/B^U = Π_{k<U} (1 − k/B), the probability that `ders` counters drawn
+/// uniformly from `window` values are all distinct (eq. pc). Zero when `ders > window`.
+pub fn collision_free_probability(window: u64, ders: usize) -> f64 {
+    if ders as u64 > window {
+        return 0.0;
+    }
+    let b = window as f64;
+    (0..ders).map(|k| 1.0 - k as f64 / b).product()
+}
+
+/// B, the smallest window with `p_c > target` (eq. pc). p_c grows with B, so a doubling
+/// search followed by bisection finds it in O(U log B) even for large U.
+pub fn backoff_window(ders: usize, target: f64) -> Result<u64, DimensionError> {
+    if ders == 0 {
+        return Err(DimensionError::NoDers);
+    }
+    if !(target > 0.0 && target < 1.0) {
+        return Err(DimensionError::TargetPc(target));
+    }
+    let ok = |b: u64| collision_free_probability(b, ders) > target;
+    let mut lo = (ders as u64).max(1) - 1; // p_c(lo) <= target or lo below U
+    let mut hi = (ders as u64).max(1);
+    while !ok(hi) {
+        lo = hi;
+        hi = hi
+            .checked_mul(2)
+            .filter(|&h| h <= 1 << 62)
+            .ok_or(DimensionError::WindowTooLarge { ders, target })?;
+    }
+    // Invariant: !ok(lo) (or lo < U, where p_c = 0), ok(hi).
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if ok(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(hi)
+}
+
+/// Dimensions the PTCh for `p`.
+pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
+    for (name, value) in [("slot (σ_s)", p.slot), ("symbol (T^pt)", p.symbol)] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(DimensionError::Duration { name, value });
+        }
+    }
+    if !(p.guard.is_finite() && p.guard >= 0.0) {
+        return Err(DimensionError::Guard(p.guard));
+    }
+    if p.bits == 0 {
+        return Err(DimensionError::NoBits);
+    }
+    let window = backoff_window(p.ders, p.target_pc)?;
+    let u = p.ders as f64;
+    let frame = f64::from(p.bits) * p.symbol;
+    let t_dt = frame + p.guard;
+    let t_contention = u * t_dt + window as f64 * p.slot;
+    let t_contention_free = frame * p.edges as f64 + u * p.guard;
+    Ok(Ptch {
+        backoff_window: window,
+        p_c: collision_free_probability(window, p.ders),
+        t_dt,
+        t_contention,
+        t_contention_free,
+        t_ptch: t_contention + t_contention_free,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// p_c through log-gamma, a computation independent of the product form.
+    fn p_c_lgamma(window: u64, ders: usize) -> f64 {
+        let (b, u) = (window as f64, ders as f64);
+        (libm::lgamma(b + 1.0) - libm::lgamma(b - u + 1.0) - u * b.ln()).exp()
+    }
+
+    /// The smallest window by linear scan over the definition in exact integer arithmetic:
+    /// p_c > num/den  ⟺  den·B!/(B−U)! > num·B^U.
+    fn window_exact(ders: u32, num: u128, den: u128) -> u64 {
+        (u64::from(ders)..)
+            .find(|&b| {
+                let falling: u128 = (0..u128::from(ders)).map(|k| u128::from(b) - k).product();
+                den * falling > num * u128::from(b).pow(ders)
+            })
+            .unwrap()
+    }
+
+    #[test]
+    fn reproduces_the_paper() {
+        let d = dimension(&PtchParams::PAPER).unwrap();
+        assert_eq!(d.backoff_window, 165);
+        assert!(d.p_c > 0.8);
+        assert!(collision_free_probability(164, 9) <= 0.8);
+        assert!((d.t_dt - 0.0828).abs() < 1e-12);
+        assert!((d.t_contention - 1.2402).abs() < 1e-12);
+        assert!((d.t_contention_free - 2.9052).abs() < 1e-12);
+        assert!((d.t_ptch - 4.1454).abs() < 1e-12);
+    }
+
+    #[test]
+    fn all_backoff_slots_fit_in_the_contention_phase() {
+        // Eq. (pc), second condition: N_b = ceil((T^c − U·T^dt)/σ_s) >= B.
+        let p = PtchParams::PAPER;
+        let d = dimension(&p).unwrap();
+        let n_b = ((d.t_contention - p.ders as f64 * d.t_dt) / p.slot - 1e-9).ceil() as u64;
+        assert!(n_b >= d.backoff_window);
+    }
+
+    #[test]
+    fn product_matches_log_gamma() {
+        for &(b, u) in &[(165u64, 9usize), (10, 10), (1000, 30), (7, 1), (50, 2)] {
+            let a = collision_free_probability(b, u);
+            let g = p_c_lgamma(b, u);
+            // log-gamma's result carries a few ulps of the magnitude of its terms, which
+            // cancel: that, not the product, bounds the agreement.
+            let (bf, uf) = (b as f64, u as f64);
+            let terms = libm::lgamma(bf + 1.0) + libm::lgamma(bf - uf + 1.0) + uf * bf.ln();
+            let tol = 8.0 * f64::EPSILON * terms * g + 1e-15;
+            assert!((a - g).abs() <= tol, "B={b} U={u}: {a} vs {g}");
+        }
+        assert_eq!(collision_free_probability(3, 4), 0.0);
+    }
+
+    #[test]
+    fn window_matches_exact_linear_scan() {
+        // Targets as exact fractions; U ≤ 10 keeps den·B^U inside u128.
+        for ders in 1..=10u32 {
+            for (num, den) in [(1u128, 10u128), (1, 2), (4, 5), (9, 10), (19, 20)] {
+                let target = num as f64 / den as f64;
+                assert_eq!(
+                    backoff_window(ders as usize, target).unwrap(),
+                    window_exact(ders, num, den),
+                    "U={ders} p*={num}/{den}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn one_der_needs_one_slot() {
+        assert_eq!(backoff_window(1, 0.99).unwrap(), 1);
+    }
+
+    #[test]
+    fn large_u_is_fast_and_tight() {
+        let b = backoff_window(500, 0.99).unwrap();
+        assert!(collision_free_probability(b, 500) > 0.99);
+        assert!(collision_free_probability(b - 1, 500) <= 0.99);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let p = PtchParams::PAPER;
+        assert_eq!(
+            dimension(&PtchParams { ders: 0, ..p }),
+            Err(DimensionError::NoDers)
+        );
+        assert_eq!(
+            dimension(&PtchParams {
+                target_pc: 1.0,
+                ..p
+            }),
+            Err(DimensionError::TargetPc(1.0))
+        );
+        assert!(matches!(
+            dimension(&PtchParams { slot: -1.0, ..p }),
+            Err(DimensionError::Duration { .. })
+        ));
+        assert!(matches!(
+            dimension(&PtchParams {
+                symbol: f64::NAN,
+                ..p
+            }),
+            Err(DimensionError::Duration { .. })
+        ));
+        assert_eq!(
+            dimension(&PtchParams { guard: -0.1, ..p }),
+            Err(DimensionError::Guard(-0.1))
+        );
+        assert_eq!(
+            dimension(&PtchParams { bits: 0, ..p }),
+            Err(DimensionError::NoBits)
+        );
+    }
+}

@@ -1,0 +1,32 @@
+//! The main job (`sdmg` without a subcommand): the paper's case study end to end.
+
+use super::{ptch, select};
+use crate::error::{CliError, Result};
+use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
+use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_sim::selection::nominal_problem;
+
+pub fn run() -> Result<()> {
+    let scenario = Scenario::from_toml_str(CASE_STUDY, "<embedded case study>")
+        .map_err(|e| CliError::run(format!("the embedded case study is invalid: {e}")))?;
+    println!("sdmg — software-defined DC microgrid control, on the paper's case study");
+    println!("(`sdmg example` prints the scenario; `sdmg --help` lists the commands)\n");
+
+    let (problem, _) = nominal_problem(&scenario);
+    let chosen = select::solve(&problem, false, "<embedded case study>")?;
+    print!("{}", select::describe(&scenario, &problem, &chosen));
+
+    println!();
+    let own = ptch::params_of(&scenario);
+    let d = dimension(&own).map_err(CliError::run)?;
+    print!("{}", ptch::describe(&own, &d));
+    println!();
+    let mesh = PtchParams {
+        edges: own.ders * own.ders.saturating_sub(1) / 2,
+        ..own
+    };
+    let d = dimension(&mesh).map_err(CliError::run)?;
+    println!("As dimensioned in the paper, for a full mesh:");
+    print!("{}", ptch::describe(&mesh, &d));
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! `sdmg select`: the voltage-source set of a scenario.
+
+use super::{load_scenario, print_json};
+use crate::error::{CliError, Result};
+use crate::table::{Table, id_set};
+use sdmg_agent::selection::{Fixed, Problem, Selection, select, select_exhaustive};
+use sdmg_sim::scenario::Scenario;
+use sdmg_sim::selection::nominal_problem;
+use sdmg_sim::wireless::components;
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML); `sdmg example` prints one to start from
+    scenario: PathBuf,
+    /// Use the paper's exhaustive Alg. 1 instead of the fast exact search (same answer, slower)
+    #[arg(long)]
+    exhaustive: bool,
+    /// Print one JSON object (keys: vsc, j_cq, feasible, links) instead of the table
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let scenario = load_scenario(&args.scenario)?;
+    let (problem, _) = nominal_problem(&scenario);
+    let chosen = solve(
+        &problem,
+        args.exhaustive,
+        &args.scenario.display().to_string(),
+    )?;
+    if args.json {
+        print_json(&to_json(&problem, &chosen))
+    } else {
+        print!("{}", describe(&scenario, &problem, &chosen));
+        Ok(())
+    }
+}
+
+/// Runs the chosen search; a problem without any admissible set is an input error.
+pub fn solve(problem: &Problem, exhaustive: bool, origin: &str) -> Result<Selection> {
+    let result = if exhaustive {
+        select_exhaustive(problem)
+    } else {
+        select(problem)
+    };
+    result.map_err(|e| CliError::input(format!("{origin}: {e}")))
+}
+
+/// Wireless links as sorted `[a, b]` id pairs with a < b.
+pub fn link_ids(problem: &Problem) -> Vec<[u32; 2]> {
+    let mut links: Vec<[u32; 2]> = problem
+        .links
+        .iter()
+        .map(|&(a, b)| {
+            let (x, y) = (problem.ids[a], problem.ids[b]);
+            [x.min(y), x.max(y)]
+        })
+        .collect();
+    links.sort_unstable();
+    links.dedup();
+    links
+}
+
+pub fn to_json(problem: &Problem, s: &Selection) -> serde_json::Value {
+    json!({
+        "vsc": s.vsc,
+        "j_cq": s.j_cq,
+        "feasible": s.feasible,
+        "links": link_ids(problem),
+    })
+}
+
+/// The wireless subgraphs as id sets, in order of their smallest id.
+pub fn subgraphs(problem: &Problem) -> Vec<Vec<u32>> {
+    components(problem.ids.len(), &problem.links)
+        .into_iter()
+        .map(|c| c.into_iter().map(|i| problem.ids[i]).collect())
+        .collect()
+}
+
+pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String {
+    let groups = subgraphs(problem);
+    let mut out = format!(
+        "Scenario '{}': {} DERs, {} wireless links (range ρ = {} m), subgraphs {}\n",
+        scenario.name,
+        problem.ids.len(),
+        link_ids(problem).len(),
+        scenario.wireless.range,
+        groups
+            .iter()
+            .map(|g| id_set(g))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    out.push_str(&format!(
+        "Demand P_d ~ N(μ = {} W, σ = {} W), p_abs = {}\n\n",
+        problem.demand.mean, problem.demand.std, problem.p_abs
+    ));
+    let mut t = Table::new(["DER", "P_M [W]", "requested", "subgraph", "selected"]);
+    for (i, id) in problem.ids.iter().enumerate() {
+        let group = groups
+            .iter()
+            .position(|g| g.contains(id))
+            .map_or(0, |g| g + 1);
+        let requested = match problem.fixed[i] {
+            Fixed::Auto => "auto",
+            Fixed::Vsc => "vsc",
+            Fixed::Csc => "csc",
+        };
+        let mode = if s.vsc.contains(id) { "VSC" } else { "CSC" };
+        t.row([
+            id.to_string(),
+            format!("{:.1}", problem.capacity[i]),
+            requested.to_string(),
+            group.to_string(),
+            mode.to_string(),
+        ]);
+    }
+    out.push_str(&t.render());
+    let verdict = if s.feasible {
+        format!("J^cq < p_abs = {}", problem.p_abs)
+    } else {
+        format!(
+            "no connected set reaches J^cq < p_abs = {}; this is the lowest J^cq",
+            problem.p_abs
+        )
+    };
+    out.push_str(&format!(
+        "\nVSC set V = {}   J^cq = {:.3e}   ({verdict})\n",
+        id_set(&s.vsc),
+        s.j_cq
+    ));
+    out
+}

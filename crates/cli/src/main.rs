@@ -1,0 +1,49 @@
+//! `sdmg`: software-defined control of DC microgrids under cyber attack.
+
+mod cmd;
+mod error;
+mod table;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Software-defined control of DC microgrids under cyber attack.
+///
+/// Without a subcommand, runs the main job on the embedded case study of the paper
+/// (Danzi et al., "Software-Defined Microgrid Control for Resilience Against Cyber Attacks").
+#[derive(Parser, Debug)]
+#[command(name = "sdmg", version, about, long_about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print the embedded case-study scenario (TOML): copy it and edit it.
+    Example,
+    /// Dimension the power-talk channel: back-off window B and phase durations (eqs. pc, cf).
+    Ptch(cmd::ptch::Args),
+    /// Select the voltage-source set of a scenario (Alg. 1 with J^cq).
+    Select(cmd::select::Args),
+    /// Simulate a scenario in time; writes timeseries.csv and summary.json to --out.
+    Simulate(cmd::simulate::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => cmd::main_job::run(),
+        Some(Command::Example) => cmd::example::run(),
+        Some(Command::Ptch(args)) => cmd::ptch::run(&args),
+        Some(Command::Select(args)) => cmd::select::run(&args),
+        Some(Command::Simulate(args)) => cmd::simulate::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sdmg: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! The sdmg co-simulation: scenario format, wireless channel, attackers, events and metrics.
+//!
+//! - [`scenario`]: the TOML format, its defaults (the paper's Table II) and validation;
+//! - [`network`]: the scenario's electrical data as a `sdmg-grid` network;
+//! - [`wireless`], [`channel`], [`attack`]: the data plane's geometry, losses and jammers;
+//! - [`world`]: the co-simulation loop; [`summary`], [`recorder`], [`metrics`]: its outputs;
+//! - [`selection`], [`generation`]: the tertiary level's inputs; [`rng`]: seeded streams.
+
+pub mod attack;
+pub mod channel;
+pub mod generation;
+pub mod metrics;
+pub mod network;
+pub mod recorder;
+pub mod rng;
+pub mod scenario;
+pub mod selection;
+pub mod summary;
+pub mod wireless;
+pub mod world;
+
+pub use world::{Options, Progress, RunError, RunFailure, run, run_partial};

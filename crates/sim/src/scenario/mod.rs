@@ -1,0 +1,476 @@
+//! The scenario file format (TOML) and the validated [`Scenario`] it becomes.
+//!
+//! Two layers keep data and validation apart: `raw` mirrors the file (every key optional,
+//! spanned, unknown keys rejected by serde) and `validate` turns it into a [`Scenario`] with every
+//! default filled in from Table II of the paper, every reference resolved to an index and every
+//! constraint checked. Errors carry the file, line, column and key ([`ScenarioError`]).
+//!
+//! The format is documented for users in `docs/scenario.md`; [`CASE_STUDY`] is the paper's case
+//! study as a commented file.
+
+// Units are written `[s]`, `[V]`, … in doc comments, which rustdoc would take for links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
+mod error;
+mod raw;
+mod validate;
+
+#[cfg(test)]
+mod tests;
+
+use std::path::Path;
+
+pub use error::{ErrorKind, ScenarioError};
+
+/// The paper's case study (Results section, Table II) as a commented scenario file;
+/// `sdmg example` prints it.
+pub const CASE_STUDY: &str = include_str!("case_study.toml");
+
+/// A validated scenario: every default filled, every reference resolved to an index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name of the scenario, shown in outputs (default `"unnamed"`).
+    pub name: String,
+    /// Seed of every random stream of a run (default 0).
+    pub seed: u64,
+    /// The DC network: reference voltage, buses, lines.
+    pub grid: Grid,
+    /// The DERs, set `U`, in ascending `id` order (whatever the file order); never empty.
+    pub ders: Vec<Der>,
+    /// The loads, in file order (possibly none).
+    pub loads: Vec<Load>,
+    /// Statistics of the power demand `P_d ~ N(μ, σ²)` used by `J^cq`.
+    pub demand: Demand,
+    /// Random DER capacities; `None` keeps the capacities of the file for the whole run.
+    pub generation: Option<Generation>,
+    /// Selection of the voltage source set `V`.
+    pub selection: Selection,
+    /// Wireless network parameters.
+    pub wireless: Wireless,
+    /// Primary and secondary control parameters and periods.
+    pub control: Control,
+    /// Power-talk channel parameters.
+    pub powertalk: PowerTalk,
+    /// Length of the run.
+    pub run: Run,
+    /// Events in file order; see [`Scenario::events_by_time`].
+    pub events: Vec<Event>,
+}
+
+/// The DC network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    /// v_ref, reference (nominal) bus voltage [V]
+    pub v_ref: f64,
+    /// Buses; a file without `[[grid.bus]]` gives the single bus `"bus"`. Never empty.
+    pub buses: Vec<Bus>,
+    /// Lines between buses (none on a one-bus grid).
+    pub lines: Vec<Line>,
+}
+
+/// A bus of the DC network.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bus {
+    /// Unique name, referenced by DERs, loads and lines.
+    pub id: String,
+    /// C_DC, capacitance to ground at the bus (the DERs' output filters) [F]
+    pub capacitance: f64,
+}
+
+/// A line (series R–L) between two distinct buses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    /// Index into [`Grid::buses`].
+    pub from: usize,
+    /// Index into [`Grid::buses`], different from `from`.
+    pub to: usize,
+    /// Series resistance [Ω], > 0
+    pub resistance: f64,
+    /// Series inductance [H], >= 0 (0: purely resistive)
+    pub inductance: f64,
+}
+
+/// How a DER's converter is allowed to operate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// VSC or CSC as the selection decides (default).
+    Auto,
+    /// Always voltage source control (always in `V`).
+    Vsc,
+    /// Always current source control (never in `V`).
+    Csc,
+}
+
+/// A distributed energy resource `u ∈ U` and its power-electronic converter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Der {
+    /// u, the DER's id (positive, unique); also its address in the networks
+    pub id: u32,
+    /// Position in the plane [m], for the wireless unit-disk graph and jammers
+    pub position: [f64; 2],
+    /// P_{u,M}, capacity (maximum produced power) [W]; redrawn every tertiary period when
+    /// [`Scenario::generation`] is set
+    pub capacity: f64,
+    /// Index into [`Grid::buses`] of the bus the converter feeds.
+    pub bus: usize,
+    /// r_u, droop (virtual) resistance [Ω]
+    pub droop: f64,
+    /// Allowed operation mode.
+    pub mode: Mode,
+    /// Whether the DER is connected at t = 0; `false` for a DER that joins by a `join` event.
+    pub online: bool,
+}
+
+/// A load, modelled as the constant resistance `v_ref² / power`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Load {
+    /// Unique name (default `load1`, `load2`, … in file order).
+    pub id: String,
+    /// Index into [`Grid::buses`].
+    pub bus: usize,
+    /// P_d, power drawn at v_ref [W], > 0
+    pub power: f64,
+}
+
+impl Load {
+    /// The load's resistance `v_ref² / P` [Ω] for reference voltage `v_ref` [V].
+    pub fn resistance(&self, v_ref: f64) -> f64 {
+        v_ref * v_ref / self.power
+    }
+}
+
+/// Gaussian power demand statistics, `P_d ~ N(μ, σ²)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Demand {
+    /// μ, mean power demand [W]
+    pub mean: f64,
+    /// σ, standard deviation of the power demand [W] (Table II prints σ² = 1.44 kW, i.e.
+    /// σ² = 1.44 (kW)², σ = 1.2 kW)
+    pub std: f64,
+}
+
+impl Demand {
+    /// σ², variance of the power demand [W²]
+    pub fn variance(&self) -> f64 {
+        self.std * self.std
+    }
+}
+
+impl Default for Demand {
+    fn default() -> Self {
+        Demand {
+            mean: 14_440.0,
+            std: 1_200.0,
+        }
+    }
+}
+
+/// Random DER capacities: at each tertiary period every capacity is drawn uniformly in
+/// `[min, max]` from the run's seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Generation {
+    /// p_min, lower bound of the capacity draw [W]
+    pub min: f64,
+    /// p_max, upper bound of the capacity draw [W]
+    pub max: f64,
+}
+
+impl Default for Generation {
+    fn default() -> Self {
+        Generation {
+            min: 1_000.0,
+            max: 4_000.0,
+        }
+    }
+}
+
+/// How the voltage source set `V` is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Policy {
+    /// DVSSS: Alg. 1 run every tertiary period over power talk (default).
+    Dynamic,
+    /// The fixed set [`Selection::static_set`], as in the state of the art.
+    Static,
+}
+
+/// Selection of the voltage source set `V`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Selection {
+    /// p_abs, highest allowed probability that VSC DERs absorb power, in (0, 1)
+    pub p_abs: f64,
+    /// Dynamic (DVSSS) or static.
+    pub policy: Policy,
+    /// The static VSC set (DER ids, ascending, each an existing DER): the set used when
+    /// `policy` is [`Policy::Static`] (then always `Some`), the comparison set otherwise.
+    pub static_set: Option<Vec<u32>>,
+}
+
+impl Selection {
+    /// The fixed VSC set when the policy is static, `None` when it is dynamic.
+    pub fn fixed_set(&self) -> Option<&[u32]> {
+        match self.policy {
+            Policy::Static => self.static_set.as_deref(),
+            Policy::Dynamic => None,
+        }
+    }
+}
+
+impl Default for Selection {
+    fn default() -> Self {
+        Selection {
+            p_abs: 0.01,
+            policy: Policy::Dynamic,
+            static_set: None,
+        }
+    }
+}
+
+/// The wireless data-plane network.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wireless {
+    /// ρ, communication range of the unit-disk graph [m]
+    pub range: f64,
+    /// Packet-loss probability of every wireless packet, in [0, 1)
+    pub loss: f64,
+}
+
+impl Default for Wireless {
+    fn default() -> Self {
+        Wireless {
+            range: 175.0,
+            loss: 0.0,
+        }
+    }
+}
+
+/// Primary (droop + PI) and secondary (gossip + PI) control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Control {
+    /// Whether the distributed secondary control runs (false: droop control only)
+    pub secondary: bool,
+    /// r_d, default droop (virtual) resistance of every DER [Ω]
+    pub droop: f64,
+    /// T^pc, primary control period [s]
+    pub primary_period: f64,
+    /// T^sc, secondary control period [s], a whole multiple of T^pc
+    pub secondary_period: f64,
+    /// T^tc, tertiary control period [s] (DVSSS and power talk period T^e), a whole multiple of
+    /// T^sc
+    pub tertiary_period: f64,
+    /// K^pc_p, proportional gain of the primary PI controller
+    pub kp_primary: f64,
+    /// K^pc_i, integral gain of the primary PI controller [1/s]
+    pub ki_primary: f64,
+    /// K^sc_{v,p}, proportional gain of the secondary voltage PI controller
+    pub kp_v: f64,
+    /// K^sc_{v,i}, integral gain of the secondary voltage PI controller [1/s]
+    pub ki_v: f64,
+    /// K^sc_{i,p}, proportional gain of the secondary current PI controller [Ω]
+    pub kp_i: f64,
+    /// K^sc_{i,i}, integral gain of the secondary current PI controller [Ω/s]
+    pub ki_i: f64,
+    /// τ_f, time constant of the first-order filter on the output current in the droop term
+    /// r_u·i_u [s]; 0 disables it (not in the paper: see docs/model.md)
+    pub current_filter: f64,
+}
+
+impl Control {
+    /// T^sc / T^pc, primary periods per secondary period (>= 1)
+    pub fn primary_per_secondary(&self) -> u64 {
+        whole_ratio(self.secondary_period, self.primary_period)
+    }
+
+    /// T^tc / T^sc, secondary periods per tertiary period (>= 1)
+    pub fn secondary_per_tertiary(&self) -> u64 {
+        whole_ratio(self.tertiary_period, self.secondary_period)
+    }
+
+    /// T^tc / T^pc, primary periods per tertiary period (>= 1)
+    pub fn primary_per_tertiary(&self) -> u64 {
+        self.primary_per_secondary() * self.secondary_per_tertiary()
+    }
+}
+
+/// `a / b` rounded to the nearest integer, saturating (validation guarantees it is whole).
+fn whole_ratio(a: f64, b: f64) -> u64 {
+    (a / b).round() as u64
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Control {
+            secondary: true,
+            droop: 0.385,
+            primary_period: 1e-4,
+            secondary_period: 1e-2,
+            tertiary_period: 20.0,
+            kp_primary: 3.0,
+            ki_primary: 170.0,
+            kp_v: 0.1,
+            ki_v: 20.0,
+            kp_i: 0.1,
+            ki_i: 20.0,
+            current_filter: 1e-3,
+        }
+    }
+}
+
+/// The power-talk channel (PTCh): binary modulation of v_ref over the DC bus with CSMA access.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerTalk {
+    /// σ_s, CSMA virtual slot (carrier-sensing duration) [s]
+    pub slot: f64,
+    /// b, bits of one power-talk packet, >= 1
+    pub bits: u32,
+    /// T^pt, symbol period [s]
+    pub symbol: f64,
+    /// a^pt, symbol amplitude (deviation of v_ref) [V]
+    pub amplitude: f64,
+    /// τ, guard time / observation lag for the bus to settle [s]
+    pub guard: f64,
+    /// p*_c, target probability of a collision-free contention phase, in (0, 1)
+    pub target_pc: f64,
+    /// T^d, neighbour discovery duration before each PTCh [s]
+    pub discovery: f64,
+    /// RMS of the bus-voltage measurement noise seen by the power-talk receivers [V]
+    pub noise: f64,
+}
+
+impl PowerTalk {
+    /// T^dt = b·T^pt + τ, duration of one DER's transmission [s]
+    pub fn transmission_time(&self) -> f64 {
+        f64::from(self.bits) * self.symbol + self.guard
+    }
+}
+
+impl Default for PowerTalk {
+    fn default() -> Self {
+        PowerTalk {
+            slot: 0.003,
+            bits: 8,
+            symbol: 0.01,
+            amplitude: 0.5,
+            guard: 0.0028,
+            target_pc: 0.8,
+            discovery: 10.0,
+            noise: 0.01,
+        }
+    }
+}
+
+/// The run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run {
+    /// Simulated time [s] (default 3 T^tc)
+    pub duration: f64,
+}
+
+/// Something that happens at a given time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Time of the event [s], >= 0
+    pub at: f64,
+    /// What happens.
+    pub kind: EventKind,
+}
+
+/// What an [`Event`] does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventKind {
+    /// A load changes its power (at v_ref).
+    Load {
+        /// Index into [`Scenario::loads`].
+        load: usize,
+        /// New power drawn at v_ref [W], > 0
+        power: f64,
+    },
+    /// A jammer starts blocking every wireless packet sent or received inside a disk.
+    Jam {
+        /// Centre of the jammed disk [m]
+        center: [f64; 2],
+        /// Radius of the jammed disk [m], > 0
+        radius: f64,
+        /// When the jammer stops [s] (> `at`); `None`: until the end of the run
+        until: Option<f64>,
+    },
+    /// A DER disconnects from the grid and the networks.
+    Trip {
+        /// Index into [`Scenario::ders`].
+        der: usize,
+    },
+    /// An offline DER connects (plug and play).
+    Join {
+        /// Index into [`Scenario::ders`].
+        der: usize,
+    },
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file; messages name the file as given.
+    pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
+        let origin = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| ScenarioError::io(&origin, &e))?;
+        match String::from_utf8(bytes) {
+            Ok(text) => Scenario::from_toml_str(&text, &origin),
+            Err(e) => {
+                let valid = e.utf8_error().valid_up_to();
+                let bytes = e.as_bytes();
+                // position the error after the valid prefix
+                let prefix = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
+                Err(ScenarioError::at(
+                    &origin,
+                    prefix,
+                    ErrorKind::Io(std::io::ErrorKind::InvalidData),
+                    valid,
+                    None,
+                    format!("the file is not valid UTF-8 (byte {valid})"),
+                ))
+            }
+        }
+    }
+
+    /// Parses and validates scenario text; `origin` is the file name shown in messages.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let raw: raw::RawScenario =
+            toml::from_str(text).map_err(|e| ScenarioError::from_toml(origin, text, &e))?;
+        validate::validate(raw, text, origin)
+    }
+
+    /// The paper's case study ([`CASE_STUDY`]).
+    pub fn case_study() -> Scenario {
+        Scenario::from_toml_str(CASE_STUDY, "case_study.toml")
+            .expect("the embedded case study is valid (tested)")
+    }
+
+    /// Index into [`Scenario::ders`] of the DER with this id.
+    pub fn der_index(&self, id: u32) -> Option<usize> {
+        self.ders.binary_search_by_key(&id, |d| d.id).ok()
+    }
+
+    /// Index into [`Grid::buses`] of the bus with this id.
+    pub fn bus_index(&self, id: &str) -> Option<usize> {
+        self.grid.buses.iter().position(|b| b.id == id)
+    }
+
+    /// Index into [`Scenario::loads`] of the load with this id.
+    pub fn load_index(&self, id: &str) -> Option<usize> {
+        self.loads.iter().position(|l| l.id == id)
+    }
+
+    /// The DER positions [m], in [`Scenario::ders`] order.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        self.ders.iter().map(|d| d.position).collect()
+    }
+
+    /// The links of the wireless unit-disk graph with range ρ, as pairs of DER indices.
+    pub fn wireless_links(&self) -> Vec<(usize, usize)> {
+        crate::wireless::unit_disk_links(&self.positions(), self.wireless.range)
+    }
+
+    /// The events sorted by time; events at the same time keep their file order.
+    pub fn events_by_time(&self) -> Vec<&Event> {
+        let mut events: Vec<&Event> = self.events.iter().collect();
+        events.sort_by(|a, b| a.at.total_cmp(&b.at));
+        events
+    }
+}
