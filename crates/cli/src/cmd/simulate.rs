@@ -1,0 +1,136 @@
+//! `sdmg simulate`: the co-simulation of a scenario, written to a directory.
+
+use super::{load_scenario, print_json};
+use crate::error::{CliError, Result};
+use crate::table::{Table, id_set};
+use indicatif::{ProgressBar, ProgressStyle};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::{Options, RunError, run_partial};
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML); `sdmg example` prints one to start from
+    scenario: PathBuf,
+    /// Output directory: timeseries.csv and summary.json are written there
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Interval between rows of timeseries.csv [s]
+    #[arg(long, value_name = "S", default_value_t = 1e-3)]
+    record_every: f64,
+    /// Also print summary.json to stdout
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let scenario = load_scenario(&args.scenario)?;
+    let h = scenario.control.primary_period;
+    if !(args.record_every.is_finite() && args.record_every >= h) {
+        return Err(CliError::input(format!(
+            "--record-every must be a duration of at least one primary period ({h} s), got {}",
+            args.record_every
+        )));
+    }
+    fs::create_dir_all(&args.out).map_err(|e| {
+        CliError::input(format!(
+            "cannot create output directory {}: {e}",
+            args.out.display()
+        ))
+    })?;
+    let options = Options {
+        record_every: args.record_every,
+    };
+    // Both files are written under temporary names and renamed when complete, so an earlier
+    // run's outputs are never left half-overwritten.
+    let csv_path = args.out.join("timeseries.csv");
+    let csv_tmp = args.out.join(".timeseries.csv.partial");
+    let file = fs::File::create(&csv_tmp)
+        .map_err(|e| CliError::run(format!("cannot create {}: {e}", csv_tmp.display())))?;
+    let bar = progress_bar();
+    let mut progress = |done: u64, total: u64| {
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let result = run_partial(&scenario, &options, file, &mut progress);
+    bar.finish_and_clear();
+    let (summary, failure) = match result {
+        Ok(s) => (Some(s), None),
+        Err(f) => (f.partial, Some(f.error)),
+    };
+    if matches!(failure, Some(RunError::Setup(_))) {
+        let _ = fs::remove_file(&csv_tmp);
+        let e = failure.expect("matched");
+        return Err(CliError::input(format!("{}: {e}", args.scenario.display())));
+    }
+    rename(&csv_tmp, &csv_path)?;
+    if let Some(summary) = &summary {
+        write_summary(&args.out.join("summary.json"), summary)?;
+        if args.json {
+            print_json(&serde_json::to_value(summary).map_err(CliError::run)?)?;
+        } else {
+            print!("{}", period_table(summary));
+            println!(
+                "wrote {} and {}",
+                csv_path.display(),
+                args.out.join("summary.json").display()
+            );
+        }
+    }
+    match failure {
+        None => Ok(()),
+        Some(e) => Err(CliError::run(format!(
+            "{e} (the time series up to then is in {})",
+            csv_path.display()
+        ))),
+    }
+}
+
+fn progress_bar() -> ProgressBar {
+    // Drawn on stderr, and only when stderr is a terminal.
+    let bar = ProgressBar::new(0);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {percent:>3}% simulated, {eta} left")
+    {
+        bar.set_style(style);
+    }
+    bar
+}
+
+fn rename(from: &Path, to: &Path) -> Result<()> {
+    fs::rename(from, to).map_err(|e| {
+        CliError::run(format!(
+            "cannot move {} to {}: {e}",
+            from.display(),
+            to.display()
+        ))
+    })
+}
+
+fn write_summary(path: &Path, summary: &Summary) -> Result<()> {
+    let tmp = path.with_extension("json.partial");
+    let text = serde_json::to_string_pretty(summary).map_err(CliError::run)?;
+    let mut f = fs::File::create(&tmp)
+        .map_err(|e| CliError::run(format!("cannot create {}: {e}", tmp.display())))?;
+    f.write_all(text.as_bytes())
+        .and_then(|_| f.write_all(b"\n"))
+        .map_err(|e| CliError::run(format!("cannot write {}: {e}", tmp.display())))?;
+    drop(f);
+    rename(&tmp, path)
+}
+
+/// One row per tertiary period: its VSC set, J^cq and J^sc at its end.
+pub fn period_table(summary: &Summary) -> String {
+    let mut t = Table::new(["period", "start [s]", "V", "J^cq", "J^sc [A]"]);
+    for p in &summary.periods {
+        t.row([
+            (p.index + 1).to_string(),
+            format!("{:.1}", p.start),
+            id_set(&p.vsc),
+            format!("{:.2e}", p.j_cq),
+            p.j_sc.map_or("-".into(), |j| format!("{j:.3}")),
+        ]);
+    }
+    t.render()
+}

@@ -1,0 +1,75 @@
+//! What a run reports: the final state and one record per tertiary period (`summary.json`).
+
+use serde::Serialize;
+use serde::ser::SerializeMap;
+
+/// A map serialized in insertion order (DER ids in ascending numeric order, buses in scenario
+/// order), so the JSON reads naturally and is byte-identical across runs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OrderedMap<T>(pub Vec<(String, T)>);
+
+impl<T: Serialize> Serialize for OrderedMap<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl<T> OrderedMap<T> {
+    pub fn get(&self, key: &str) -> Option<&T> {
+        self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+    }
+}
+
+/// The state at the end of the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Final {
+    /// Time [s].
+    pub time: f64,
+    /// Bus id → voltage [V].
+    pub bus_voltage: OrderedMap<f64>,
+    /// DER id → output current [A], positive when injecting.
+    pub der_current: OrderedMap<f64>,
+    /// DER id → "vsc", "csc" or "off".
+    pub der_mode: OrderedMap<String>,
+}
+
+/// One tertiary period.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Period {
+    /// k, counted from 0.
+    pub index: u64,
+    /// Start time [s].
+    pub start: f64,
+    /// The VSC set V of the period, sorted ids.
+    pub vsc: Vec<u32>,
+    /// J^cq of V with the period's capacities.
+    pub j_cq: f64,
+    /// Whether V reaches J^cq < p_abs.
+    pub feasible: bool,
+    /// J^sc [A] at the end of the period (`null` if the run stopped before).
+    pub j_sc: Option<f64>,
+    /// DER id → P_{u,M} [W] of the period.
+    pub capacity: OrderedMap<f64>,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// The scenario's name.
+    pub scenario: String,
+    pub seed: u64,
+    /// Simulated duration [s].
+    pub duration: f64,
+    /// T^pc, the integration step [s].
+    pub primary_period: f64,
+    #[serde(rename = "final")]
+    pub final_state: Final,
+    pub periods: Vec<Period>,
+    /// Why the run stopped early, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
