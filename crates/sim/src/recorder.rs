@@ -3,16 +3,20 @@
 use std::io::{self, Write};
 
 /// Writes `time,v_<bus>…,i_<der>…,mode_<der>…` rows.
+///
+/// Rows are formatted straight into one buffer that goes to the writer in 64 KiB chunks
+/// (one copy per byte, no per-row allocation).
 pub struct Recorder<W: Write> {
-    out: io::BufWriter<W>,
+    out: W,
     buf: ryu::Buffer,
-    line: Vec<u8>,
+    pending: Vec<u8>,
 }
+
+const CHUNK: usize = 1 << 16;
 
 impl<W: Write> Recorder<W> {
     /// Writes the header.
     pub fn new(out: W, buses: &[String], ders: &[u32]) -> io::Result<Self> {
-        let mut out = io::BufWriter::with_capacity(1 << 16, out);
         let mut header = String::from("time");
         for b in buses {
             header.push_str(&format!(",v_{b}"));
@@ -24,33 +28,42 @@ impl<W: Write> Recorder<W> {
             header.push_str(&format!(",mode_{d}"));
         }
         header.push('\n');
-        out.write_all(header.as_bytes())?;
+        let mut pending = Vec::with_capacity(CHUNK + 4096);
+        pending.extend_from_slice(header.as_bytes());
         Ok(Recorder {
             out,
             buf: ryu::Buffer::new(),
-            line: Vec::with_capacity(1024),
+            pending,
         })
     }
 
     /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
     pub fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[&str]) -> io::Result<()> {
-        self.line.clear();
         // Rounded to the nanosecond so that k·h prints as the decimal it stands for.
         let t = (time * 1e9).round() / 1e9;
-        self.line.extend_from_slice(self.buf.format(t).as_bytes());
+        self.pending
+            .extend_from_slice(self.buf.format(t).as_bytes());
         for &x in v.iter().chain(i) {
-            self.line.push(b',');
-            self.line.extend_from_slice(self.buf.format(x).as_bytes());
+            self.pending.push(b',');
+            self.pending
+                .extend_from_slice(self.buf.format(x).as_bytes());
         }
         for m in modes {
-            self.line.push(b',');
-            self.line.extend_from_slice(m.as_bytes());
+            self.pending.push(b',');
+            self.pending.extend_from_slice(m.as_bytes());
         }
-        self.line.push(b'\n');
-        self.out.write_all(&self.line)
+        self.pending.push(b'\n');
+        if self.pending.len() >= CHUNK {
+            self.out.write_all(&self.pending)?;
+            self.pending.clear();
+        }
+        Ok(())
     }
 
+    /// Writes out every row so far.
     pub fn flush(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.pending)?;
+        self.pending.clear();
         self.out.flush()
     }
 }

@@ -26,6 +26,9 @@ use sdmg_agent::{Agent, AgentConfig, Mode, Packet, Role};
 use sdmg_grid::{GridError, TerminalModel, Transient, dc_operating_point};
 use std::io::Write;
 
+/// Bus voltages beyond this multiple of v_ref stop a run as diverged.
+pub const DIVERGED: f64 = 10.0;
+
 /// Options of a run that are not part of the scenario.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
@@ -45,7 +48,8 @@ pub enum RunError {
     /// The scenario cannot be simulated (detected before the first step).
     #[error("{0}")]
     Setup(String),
-    /// The state became non-finite; the data up to then has been written.
+    /// The state became non-finite or physically implausible (beyond ±[`DIVERGED`]·v_ref);
+    /// the data up to then has been written.
     #[error("numerical blow-up at t = {time} s: {detail}")]
     Diverged { time: f64, detail: String },
     /// Writing the time series failed.
@@ -90,6 +94,8 @@ struct World<'s> {
     /// Members of the running period's VSC set (scenario indices).
     vsc: Vec<usize>,
     outbox: Vec<(usize, Packet)>,
+    /// Reused row of mode names for the recorder.
+    mode_names: Vec<&'static str>,
 }
 
 #[derive(Clone, Debug)]
@@ -163,6 +169,10 @@ pub fn run_partial<W: Write>(
             failure = Some(diverged(e, t + h));
             break;
         }
+        if let Some(e) = world.implausible(t + h) {
+            failure = Some(e);
+            break;
+        }
         if n % report_every == 0 {
             progress.update(n, total);
         }
@@ -191,16 +201,21 @@ pub fn run_partial<W: Write>(
     }
 }
 
-fn diverged(e: GridError, time: f64) -> RunError {
-    match e {
-        GridError::NonFinite { time, .. } => RunError::Diverged {
-            time,
-            detail: e.to_string(),
-        },
-        other => RunError::Diverged {
-            time,
-            detail: other.to_string(),
-        },
+fn mode_name(presence: Presence, mode: Mode) -> &'static str {
+    match presence {
+        Presence::Offline => "off",
+        Presence::Online => mode.as_str(),
+    }
+}
+
+fn diverged(e: GridError, step_end: f64) -> RunError {
+    let time = match e {
+        GridError::NonFinite { time, .. } => time,
+        _ => step_end,
+    };
+    RunError::Diverged {
+        time,
+        detail: e.to_string(),
     }
 }
 
@@ -296,6 +311,23 @@ impl<'s> World<'s> {
             periods: Vec::new(),
             vsc: Vec::new(),
             outbox: Vec::with_capacity(n),
+            mode_names: vec!["csc"; n],
+        })
+    }
+
+    /// A bus voltage beyond ±[`DIVERGED`]·v_ref: the controllers have lost the grid (bad
+    /// gains), and what follows would be numbers without physical meaning.
+    #[inline]
+    fn implausible(&self, t: f64) -> Option<RunError> {
+        let limit = DIVERGED * self.scenario.grid.v_ref;
+        let v = self.grid.bus_voltages();
+        let b = v.iter().position(|x| x.abs() > limit)?;
+        Some(RunError::Diverged {
+            time: t,
+            detail: format!(
+                "the voltage of bus \"{}\" reached {} V, beyond ±{DIVERGED} × v_ref",
+                self.scenario.grid.buses[b].id, v[b]
+            ),
         })
     }
 
@@ -514,17 +546,21 @@ impl<'s> World<'s> {
         self.outbox = outbox;
     }
 
-    fn record<W: Write>(&self, recorder: &mut Recorder<W>, t: f64) -> std::io::Result<()> {
-        let modes: Vec<&str> = self.modes();
-        recorder.row(t, self.grid.bus_voltages(), &self.injections, &modes)
+    fn record<W: Write>(&mut self, recorder: &mut Recorder<W>, t: f64) -> std::io::Result<()> {
+        for (u, slot) in self.mode_names.iter_mut().enumerate() {
+            *slot = mode_name(self.presence[u], self.agents[u].mode());
+        }
+        recorder.row(
+            t,
+            self.grid.bus_voltages(),
+            &self.injections,
+            &self.mode_names,
+        )
     }
 
     fn modes(&self) -> Vec<&'static str> {
         (0..self.agents.len())
-            .map(|u| match self.presence[u] {
-                Presence::Offline => "off",
-                Presence::Online => self.agents[u].mode().as_str(),
-            })
+            .map(|u| mode_name(self.presence[u], self.agents[u].mode()))
             .collect()
     }
 

@@ -1,10 +1,12 @@
 //! The main job (`sdmg` without a subcommand): the paper's case study end to end.
 
-use super::{ptch, select};
+use super::{ptch, select, simulate};
 use crate::error::{CliError, Result};
+use crate::table::id_set;
 use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
-use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_sim::scenario::{CASE_STUDY, Policy, Scenario};
 use sdmg_sim::selection::nominal_problem;
+use sdmg_sim::{Options, run as simulate_run};
 
 pub fn run() -> Result<()> {
     let scenario = Scenario::from_toml_str(CASE_STUDY, "<embedded case study>")
@@ -28,5 +30,19 @@ pub fn run() -> Result<()> {
     let d = dimension(&mesh).map_err(CliError::run)?;
     println!("As dimensioned in the paper, for a full mesh:");
     print!("{}", ptch::describe(&mesh, &d));
+
+    // The paper's attack: the static set under the jammer that isolates DER 2 from 5 s on.
+    let mut fixed = scenario.clone();
+    fixed.selection.policy = Policy::Static;
+    let set = fixed.selection.fixed_set().unwrap_or(&[]).to_vec();
+    println!(
+        "\nSimulation: {} s, static V = {}, DER 2 jammed from 5 s, a load step mid-period",
+        fixed.run.duration,
+        id_set(&set)
+    );
+    let summary = simulate_run(&fixed, &Options::default(), std::io::sink(), &mut |_, _| {})
+        .map_err(CliError::run)?;
+    print!("{}", simulate::period_table(&summary));
+    println!("(J^sc > 0: the jammed VSC cannot share; `sdmg simulate` writes the time series)");
     Ok(())
 }

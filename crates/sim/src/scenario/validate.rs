@@ -302,7 +302,15 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         .as_ref()
         .and_then(|c| c.get_ref().tertiary_period.as_ref())
         .map(|v| v.span());
-    let powertalk = powertalk(&cx, raw.powertalk.as_ref(), &control, tertiary_span)?;
+    // Discovery and the power-talk channel run each tertiary period only under DVSSS.
+    let dynamic = selection.policy == Policy::Dynamic;
+    let powertalk = powertalk(
+        &cx,
+        raw.powertalk.as_ref(),
+        &control,
+        tertiary_span,
+        dynamic,
+    )?;
 
     let run = Run {
         duration: match raw.run.as_ref().map(|r| &r.get_ref().duration) {
@@ -924,10 +932,11 @@ fn powertalk(
     raw: Option<&Spanned<RawPowerTalk>>,
     control: &Control,
     tertiary_span: Option<Range<usize>>,
+    dynamic: bool,
 ) -> Result<PowerTalk> {
     let d = PowerTalk::default();
     let Some(t) = raw.map(|t| t.get_ref()) else {
-        if d.discovery >= control.tertiary_period {
+        if dynamic && d.discovery >= control.tertiary_period {
             return Err(discovery_too_long(
                 cx,
                 None,
@@ -982,7 +991,7 @@ fn powertalk(
         )?,
         noise: cx.num(&t.noise, "powertalk.noise", "V", Rule::NonNegative, d.noise)?,
     };
-    if p.discovery >= control.tertiary_period {
+    if dynamic && p.discovery >= control.tertiary_period {
         return Err(discovery_too_long(
             cx,
             t.discovery.as_ref(),

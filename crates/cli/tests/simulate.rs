@@ -1,0 +1,202 @@
+//! `sdmg simulate` through the binary: outputs, determinism, faults and bad input.
+
+mod common;
+use common::*;
+use std::fs;
+
+fn case_study(dir: &std::path::Path) -> std::path::PathBuf {
+    let example = sdmg(&["example"]);
+    assert_eq!(example.code, 0);
+    // Shorter than the paper's 60 s to keep the test quick: one tertiary period and a half.
+    let text = example.stdout.replace("duration = 60.0", "duration = 30.0");
+    write(dir, "case.toml", &text)
+}
+
+#[test]
+fn writes_timeseries_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = case_study(dir.path());
+    let out = dir.path().join("out");
+    let r = sdmg(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--record-every",
+        "0.01",
+        "--json",
+    ]);
+    let printed = json(&r);
+    let file: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(printed, file, "--json prints summary.json");
+
+    let fin = &file["final"];
+    let v = fin["bus_voltage"]["bus"].as_f64().unwrap();
+    assert!((v - 380.0).abs() < 1.0, "bus voltage {v}");
+    for id in 1..=9 {
+        let id = id.to_string();
+        assert!(fin["der_current"][&id].is_f64(), "current of DER {id}");
+        let mode = fin["der_mode"][&id].as_str().unwrap();
+        assert!(mode == "vsc" || mode == "csc", "mode {mode}");
+    }
+    let periods = file["periods"].as_array().unwrap();
+    assert_eq!(periods.len(), 2);
+    for (k, p) in periods.iter().enumerate() {
+        assert_eq!(p["index"], k as u64);
+        assert_eq!(p["start"].as_f64().unwrap(), 20.0 * k as f64);
+        assert!(p["vsc"].as_array().is_some_and(|v| !v.is_empty()));
+        assert!(p["j_cq"].is_f64() && p["j_sc"].is_f64());
+    }
+
+    let csv = fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time");
+    assert_eq!(header[1], "v_bus");
+    assert_eq!(header[2], "i_1");
+    assert_eq!(header[11], "mode_1");
+    assert_eq!(header.len(), 1 + 1 + 9 + 9);
+    let rows: Vec<&str> = lines.collect();
+    // 30 s at one row per 10 ms, both ends included.
+    assert_eq!(rows.len(), 3001);
+    let last: Vec<&str> = rows[3000].split(',').collect();
+    assert_eq!(last[0], "30.0");
+    assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
+    // Nothing left under temporary names.
+    let names: Vec<String> = fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    let mut names = names;
+    names.sort();
+    assert_eq!(names, ["summary.json", "timeseries.csv"]);
+}
+
+#[test]
+fn same_scenario_and_seed_give_identical_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = case_study(dir.path());
+    let mut outputs = Vec::new();
+    for name in ["a", "b"] {
+        let out = dir.path().join(name);
+        let r = sdmg(&[
+            "simulate",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        outputs.push((
+            fs::read(out.join("summary.json")).unwrap(),
+            fs::read(out.join("timeseries.csv")).unwrap(),
+        ));
+    }
+    assert!(outputs[0].0 == outputs[1].0, "summary.json differs");
+    assert!(outputs[0].1 == outputs[1].1, "timeseries.csv differs");
+    // A different seed draws other capacities.
+    let text = fs::read_to_string(&scenario)
+        .unwrap()
+        .replace("seed = 1 ", "seed = 2 ");
+    let other = write(dir.path(), "seed2.toml", &text);
+    let out = dir.path().join("c");
+    assert_eq!(
+        sdmg(&[
+            "simulate",
+            other.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap()
+        ])
+        .code,
+        0
+    );
+    assert!(fs::read(out.join("summary.json")).unwrap() != outputs[0].0);
+}
+
+#[test]
+fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(
+        dir.path(),
+        "blow.toml",
+        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 1e300\n\n\
+         [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n",
+    );
+    let out = dir.path().join("out");
+    let r = sdmg(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(!r.stderr.contains("panicked"));
+    assert!(r.stderr.contains("t = 0.0005 s"), "{}", r.stderr);
+    assert!(r.stderr.contains("voltage of bus \"bus\""), "{}", r.stderr);
+    let csv = fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(!rows.is_empty());
+    for row in rows {
+        for x in row.split(',').take(3) {
+            let x: f64 = x.parse().unwrap();
+            assert!(x.is_finite() && x.abs() < 3800.0, "garbage {x} in {row}");
+        }
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["error"].as_str().unwrap().contains("blow-up"));
+}
+
+#[test]
+fn bad_input_is_exit_2_and_touches_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = case_study(dir.path());
+    let out = dir.path().join("out");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("summary.json"), "earlier run").unwrap();
+    let s = scenario.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    assert_input_error(
+        &sdmg(&["simulate", s, "--out", o, "--record-every", "0"]),
+        &["--record-every"],
+    );
+    assert_input_error(
+        &sdmg(&["simulate", s, "--out", o, "--record-every", "abc"]),
+        &["--record-every"],
+    );
+    assert_input_error(&sdmg(&["simulate", s]), &["--out"]);
+    let floating = write(
+        dir.path(),
+        "floating.toml",
+        "[[grid.bus]]\nid = \"a\"\n[[grid.bus]]\nid = \"b\"\n\n\
+         [[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"a\"\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", floating.to_str().unwrap(), "--out", o]),
+        &["floating.toml", "\"b\""],
+    );
+    let unknown = write(
+        dir.path(),
+        "unknown.toml",
+        "[[grid.bus]]\nid = \"a\"\n\n[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"z\"\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", unknown.to_str().unwrap(), "--out", o]),
+        &["unknown.toml", "\"z\""],
+    );
+    let no_vsc = write(
+        dir.path(),
+        "no_vsc.toml",
+        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nmode = \"csc\"\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", no_vsc.to_str().unwrap(), "--out", o]),
+        &["no_vsc.toml", "voltage source"],
+    );
+    // The earlier output is intact.
+    assert_eq!(
+        fs::read_to_string(out.join("summary.json")).unwrap(),
+        "earlier run"
+    );
+    assert!(!out.join("timeseries.csv").exists());
+}

@@ -1,0 +1,213 @@
+//! Secondary control in the loop: voltage restoration and proportional sharing after a load
+//! step, with and without packet loss, on one bus and on a meshed grid; and the paper's case
+//! study with the static set {1, 2, 4, 5}, with and without the jammer.
+
+use sdmg_sim::scenario::{EventKind, Policy, Scenario};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::{Options, run};
+
+const V_REF: f64 = 380.0;
+
+/// Four VSCs of different capacity (16.3 kW) and two CSCs (4.5 kW) on the case study's bus;
+/// a 20 % load step at 5 s (to 17.3 kW); the only tertiary period ends 2 s later.
+fn one_bus(loss: f64) -> String {
+    format!(
+        r#"
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 4000
+[[der]]
+id = 2
+position = [150, 0]
+capacity = 4800
+[[der]]
+id = 4
+position = [0, 150]
+capacity = 3100
+[[der]]
+id = 5
+position = [150, 150]
+capacity = 4400
+[[der]]
+id = 3
+position = [500, 0]
+capacity = 2500
+[[der]]
+id = 6
+position = [650, 0]
+capacity = 2000
+[[load]]
+power = 14440
+[selection]
+policy = "static"
+static = [1, 2, 4, 5]
+[wireless]
+loss = {loss}
+[control]
+tertiary_period = 7.0
+[run]
+duration = 7.0
+[[event]]
+at = 5.0
+kind = "load"
+load = "load1"
+power = 17328
+"#
+    )
+}
+
+fn simulate(s: &Scenario) -> (Summary, Vec<Vec<f64>>) {
+    let mut csv = Vec::new();
+    let summary = run(s, &Options::default(), &mut csv, &mut |_, _| {}).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let rows = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map_while(|x| x.parse().ok()).collect())
+        .collect();
+    (summary, rows)
+}
+
+fn restores_and_shares(loss: f64) {
+    let s = Scenario::from_toml_str(&one_bus(loss), "one-bus.toml").unwrap();
+    let (summary, rows) = simulate(&s);
+    // The step really disturbs the voltage by more than the tolerance...
+    let dip = rows
+        .iter()
+        .filter(|r| r[0] > 5.0 && r[0] < 5.5)
+        .map(|r| r[1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(dip < V_REF * (1.0 - 1e-3), "dip to {dip} V");
+    // ...and 2 s later the voltage is back and the currents are shared in proportion.
+    let v = *summary.final_state.bus_voltage.get("bus").unwrap();
+    assert!((v - V_REF).abs() < 1e-3 * V_REF, "loss {loss}: v = {v}");
+    let j_sc = summary.periods[0].j_sc.unwrap();
+    assert!(j_sc < 0.05, "loss {loss}: J^sc = {j_sc} A");
+    // Proportional sharing checked directly too: i_u / P_{u,M} equal across the VSCs.
+    let per_watt: Vec<f64> = [("1", 4000.0), ("2", 4800.0), ("4", 3100.0), ("5", 4400.0)]
+        .iter()
+        .map(|(id, p)| summary.final_state.der_current.get(id).unwrap() / p)
+        .collect();
+    let spread = per_watt.iter().cloned().fold(f64::MIN, f64::max)
+        - per_watt.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(
+        spread * 3000.0 < 0.02,
+        "loss {loss}: per-watt currents {per_watt:?}"
+    );
+}
+
+#[test]
+fn restores_voltage_and_shares_after_a_load_step() {
+    restores_and_shares(0.0);
+}
+
+#[test]
+fn still_converges_with_half_the_packets_lost() {
+    restores_and_shares(0.5);
+}
+
+#[test]
+fn restores_the_mean_vsc_voltage_on_a_meshed_grid() {
+    let text = r#"
+[[grid.bus]]
+id = "a"
+[[grid.bus]]
+id = "b"
+[[grid.bus]]
+id = "c"
+[[grid.line]]
+from = "a"
+to = "b"
+resistance = 0.1
+inductance = 2e-5
+[[grid.line]]
+from = "b"
+to = "c"
+resistance = 0.15
+[[grid.line]]
+from = "c"
+to = "a"
+resistance = 0.12
+inductance = 1e-5
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 6000
+bus = "a"
+[[der]]
+id = 2
+position = [100, 0]
+capacity = 4000
+bus = "c"
+[[der]]
+id = 3
+position = [0, 100]
+capacity = 3000
+bus = "b"
+[[load]]
+bus = "b"
+power = 9000
+[selection]
+policy = "static"
+static = [1, 2]
+[control]
+tertiary_period = 7.0
+[run]
+duration = 7.0
+[[event]]
+at = 5.0
+kind = "load"
+load = "load1"
+power = 10800
+"#;
+    let s = Scenario::from_toml_str(text, "meshed.toml").unwrap();
+    let (summary, _) = simulate(&s);
+    let v = &summary.final_state.bus_voltage;
+    let mean = (v.get("a").unwrap() + v.get("c").unwrap()) / 2.0;
+    assert!(
+        (mean - V_REF).abs() < 1e-3 * V_REF,
+        "mean VSC voltage {mean}"
+    );
+    // The lines drop voltage towards the load bus b, so it sits below the VSC buses.
+    assert!(*v.get("b").unwrap() < mean - 0.1);
+    let i = &summary.final_state.der_current;
+    let ratio = i.get("1").unwrap() / i.get("2").unwrap();
+    assert!(
+        (ratio - 1.5).abs() < 1e-3,
+        "sharing 6 kW : 4 kW, got ratio {ratio}"
+    );
+}
+
+/// The embedded case study with the static set {1, 2, 4, 5}, jammer kept or removed.
+fn case_study(jammed: bool) -> Summary {
+    let mut s = Scenario::case_study();
+    s.selection.policy = Policy::Static;
+    assert_eq!(s.selection.fixed_set(), Some(&[1, 2, 4, 5][..]));
+    if !jammed {
+        s.events
+            .retain(|e| !matches!(e.kind, EventKind::Jam { .. }));
+    }
+    simulate(&s).0
+}
+
+#[test]
+fn case_study_without_the_jammer_shares_in_every_period() {
+    let summary = case_study(false);
+    assert_eq!(summary.periods.len(), 3);
+    for p in &summary.periods {
+        assert_eq!(p.vsc, [1, 2, 4, 5]);
+        let j = p.j_sc.unwrap();
+        assert!(j < 0.05, "period {}: J^sc = {j} A", p.index + 1);
+    }
+}
+
+#[test]
+fn case_study_with_the_jammer_breaks_sharing_after_each_load_step() {
+    let summary = case_study(true);
+    // The jammer isolates DER 2 from 5 s on; a load step comes in the middle of every period.
+    for p in &summary.periods {
+        let j = p.j_sc.unwrap();
+        assert!(j > 0.5, "period {}: J^sc = {j} A", p.index + 1);
+    }
+}
