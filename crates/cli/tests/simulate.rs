@@ -193,6 +193,16 @@ fn bad_input_is_exit_2_and_touches_nothing() {
         &sdmg(&["simulate", no_vsc.to_str().unwrap(), "--out", o]),
         &["no_vsc.toml", "voltage source"],
     );
+    let apart = write(
+        dir.path(),
+        "apart.toml",
+        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 9000\nmode = \"vsc\"\n\n\
+         [[der]]\nid = 2\nposition = [900, 0]\ncapacity = 9000\nmode = \"vsc\"\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", apart.to_str().unwrap(), "--out", o]),
+        &["apart.toml", "no voltage-source set is possible"],
+    );
     // The earlier output is intact.
     assert_eq!(
         fs::read_to_string(out.join("summary.json")).unwrap(),

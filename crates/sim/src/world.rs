@@ -286,6 +286,12 @@ impl<'s> World<'s> {
         schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
         channel.refresh(0.0);
         let grid = Transient::new(&net, c.primary_period).map_err(setup)?;
+        if scenario.selection.policy == Policy::Dynamic {
+            // The first period needs a voltage-source set; later failures keep the last one.
+            let (problem, _) = crate::selection::nominal_problem(scenario);
+            select(&problem)
+                .map_err(|e| RunError::Setup(format!("no voltage-source set is possible: {e}")))?;
+        }
         let n = scenario.ders.len();
         Ok(World {
             scenario,
