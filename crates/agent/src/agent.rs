@@ -6,9 +6,15 @@
 //! wireless network and hands received ones to [`Agent::handle_packet`]; at the tertiary
 //! level it assigns the role ([`Agent::set_role`]).
 
-use crate::packet::Packet;
+use crate::dvsss::{Dvsss, Outcome, Step};
+use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
+
+/// A CSC takes over the voltage when the bus leaves ±2 % of v_ref ...
+pub const WATCHDOG_BAND: f64 = 0.02;
+/// ... for this many consecutive primary samples (0.5 ms at T^pc = 1e-4 s).
+pub const WATCHDOG_SAMPLES: u32 = 5;
 
 /// Operating mode of a dual-mode converter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -72,10 +78,19 @@ pub struct Agent {
     last: (f64, f64),
     command: f64,
     fresh: bool,
-    outbox: Option<Packet>,
+    /// At most a gossip and a hello per sample.
+    outbox: [Option<Packet>; 2],
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
     suspended: bool,
+    /// The tertiary timeline, when the agent selects its own mode (dynamic policy).
+    dvsss: Option<Box<Dvsss>>,
+    /// Consecutive CSC samples outside the watchdog band.
+    watch: u32,
+    /// A CSC that took over the voltage on its own (see [`WATCHDOG_BAND`]).
+    emergency: bool,
+    /// A DVSSS decision was taken since the last [`Agent::take_decision`].
+    decided: bool,
 }
 
 impl Agent {
@@ -105,9 +120,13 @@ impl Agent {
             last: (config.v_ref, 0.0),
             command: 0.0,
             fresh: false,
-            outbox: None,
+            outbox: [None, None],
             next_tick: 0,
             suspended: false,
+            dvsss: None,
+            watch: 0,
+            emergency: false,
+            decided: false,
             role,
             config,
         };
@@ -145,11 +164,62 @@ impl Agent {
         &self.config
     }
 
-    /// (δx^v, δx^i) [V]; zero in CSC mode and without secondary control.
+    /// Hands the agent its tertiary timeline: from then on it selects its own mode at the
+    /// end of every power-talk channel (dynamic policy).
+    pub fn enable_dvsss(&mut self, dvsss: Dvsss) {
+        self.dvsss = Some(Box::new(dvsss));
+    }
+
+    /// Starts tertiary period `period` at `now` [s] with this DER's capacity P_{u,M} [W] and,
+    /// for the DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
+    pub fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
+        self.role.capacity = capacity;
+        self.primary.set_limit(rating(&self.config, capacity));
+        if let Some(d) = self.dvsss.as_mut() {
+            if self.role.mode == Mode::Vsc
+                && let Some(alpha) = d.updated_alpha(capacity)
+            {
+                self.role.alpha = alpha;
+                self.secondary.set_share(alpha, self.role.vsc_count);
+            }
+            d.start_period(now, period, capacity, draw);
+        }
+    }
+
+    /// The last DVSSS outcome (view and decision), if any.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.dvsss.as_ref()?.outcome()
+    }
+
+    /// Is the power-talk channel running at this agent?
+    pub fn in_ptch(&self) -> bool {
+        self.dvsss.as_ref().is_some_and(|d| d.in_ptch())
+    }
+
+    /// Did this CSC take over the voltage on its own?
+    pub fn is_emergency(&self) -> bool {
+        self.emergency
+    }
+
+    /// (δx^v, δx^i) [V]; zero in CSC mode, in an emergency takeover and without secondary
+    /// control.
     pub fn corrections(&self) -> (f64, f64) {
         match (self.role.mode, self.config.secondary) {
-            (Mode::Vsc, Some(_)) => self.secondary.corrections(),
+            (Mode::Vsc, Some(_)) if !self.emergency => self.secondary.corrections(),
             _ => (0.0, 0.0),
+        }
+    }
+
+    fn gossiping(&self) -> bool {
+        self.role.mode == Mode::Vsc
+            && self.config.secondary.is_some()
+            && !self.suspended
+            && !self.emergency
+    }
+
+    fn push(&mut self, packet: Packet) {
+        if let Some(slot) = self.outbox.iter_mut().find(|s| s.is_none()) {
+            *slot = Some(packet);
         }
     }
 
@@ -173,7 +243,7 @@ impl Agent {
     /// The time of the next secondary tick [s], when one is due in the present mode.
     pub fn poll_timeout(&self) -> Option<f64> {
         let t = self.secondary_period()?;
-        (self.role.mode == Mode::Vsc && !self.suspended).then_some(self.next_tick as f64 * t)
+        self.gossiping().then_some(self.next_tick as f64 * t)
     }
 
     /// One primary period: the measured output voltage `v` [V] and current `i` [A] (positive
@@ -181,32 +251,109 @@ impl Agent {
     #[inline]
     pub fn handle_sample(&mut self, now: f64, v: f64, i: f64) {
         self.last = (v, i);
+        let mut deviation = 0.0;
+        if self.dvsss.is_some() {
+            deviation = self.tertiary(now, v);
+        }
+        if self.role.mode == Mode::Csc {
+            self.watchdog(now, v, i);
+        }
         self.command = match self.role.mode {
-            Mode::Csc => self.role.capacity / self.config.v_ref,
+            // Power talk from a CSC: the current step equivalent to a reference step a^pt
+            // behind its droop resistance.
+            Mode::Csc => self.role.capacity / self.config.v_ref + deviation / self.config.droop,
             Mode::Vsc => {
                 if let Some(period) = self.secondary_period() {
                     let tick = self.next_tick as f64 * period;
-                    if !self.suspended {
+                    let gossiping = self.gossiping();
+                    if gossiping {
                         self.secondary.accumulate(v, i);
                     }
                     if now + 0.5 * self.config.primary_period >= tick {
                         self.next_tick += 1;
-                        if !self.suspended {
+                        if gossiping {
                             let a = self.secondary.step();
-                            self.outbox = Some(Packet {
+                            self.push(Packet::Gossip(Gossip {
                                 from: self.config.id,
                                 period: self.next_tick - 1,
                                 v_bar: a[0],
                                 i_bar_pu: a[1],
-                            });
+                            }));
                         }
                     }
                 }
                 let correction = self.corrections();
-                self.primary.command(v, i, correction.0 + correction.1)
+                let command = self
+                    .primary
+                    .command(v, i, correction.0 + correction.1 + deviation);
+                // A converter on its current limit cannot follow a reference step: it signals
+                // with the equivalent current step instead, beyond the limit by at most a^pt/r_u.
+                if deviation != 0.0 && self.primary.saturated() {
+                    command + deviation / self.config.droop
+                } else {
+                    command
+                }
             }
         };
         self.fresh = true;
+    }
+
+    /// The DVSSS timeline at one sample; returns the power-talk deviation [V].
+    fn tertiary(&mut self, now: f64, v: f64) -> f64 {
+        let Some(d) = self.dvsss.as_mut() else {
+            return 0.0;
+        };
+        let step = d.handle_sample(now, v);
+        let hello = d.poll_hello(now).then_some(d.period());
+        match step {
+            Step::None => {}
+            Step::Suspend => self.suspend_secondary(now, true),
+            Step::Done => self.apply_outcome(now),
+        }
+        if let Some(period) = hello {
+            let from = self.config.id;
+            self.push(Packet::Hello(Hello { from, period }));
+        }
+        self.dvsss.as_ref().map_or(0.0, |d| d.deviation(now))
+    }
+
+    fn apply_outcome(&mut self, now: f64) {
+        let Some(o) = self.outcome() else {
+            return;
+        };
+        let role = Role {
+            mode: if o.vsc { Mode::Vsc } else { Mode::Csc },
+            capacity: self.role.capacity,
+            alpha: o.alpha,
+            vsc_count: o.vsc_count,
+        };
+        self.suspend_secondary(now, false);
+        self.set_role(now, role);
+        self.decided = true;
+    }
+
+    /// Whether the agent took a DVSSS decision since the last call (then see [`Agent::outcome`]).
+    #[inline]
+    pub fn take_decision(&mut self) -> bool {
+        std::mem::take(&mut self.decided)
+    }
+
+    /// A CSC that sees the bus leave the band (no VSC left, e.g. after a trip) becomes a VSC
+    /// on plain droop until the next selection.
+    fn watchdog(&mut self, now: f64, v: f64, i: f64) {
+        if (v - self.config.v_ref).abs() <= WATCHDOG_BAND * self.config.v_ref {
+            self.watch = 0;
+            return;
+        }
+        self.watch += 1;
+        if self.watch < WATCHDOG_SAMPLES {
+            return;
+        }
+        self.watch = 0;
+        self.emergency = true;
+        self.role.mode = Mode::Vsc;
+        self.primary.reset_to(i, v, i, 0.0);
+        self.next_tick = self.first_tick_after(now);
     }
 
     /// The converter's current command [A] computed from the latest sample, once per sample.
@@ -215,17 +362,24 @@ impl Agent {
         std::mem::take(&mut self.fresh).then_some(self.command)
     }
 
-    /// A packet to broadcast on the wireless network, if one is pending.
+    /// A packet to broadcast on the wireless network, if one is pending; call until `None`.
     pub fn poll_transmit(&mut self) -> Option<Packet> {
-        self.outbox.take()
+        self.outbox.iter_mut().find_map(Option::take)
     }
 
     /// A packet received from the wireless network at time `now` [s].
-    pub fn handle_packet(&mut self, _now: f64, packet: &Packet) {
-        let listening =
-            self.role.mode == Mode::Vsc && self.config.secondary.is_some() && !self.suspended;
-        if listening && packet.from != self.config.id {
-            self.secondary.receive(packet.v_bar, packet.i_bar_pu);
+    pub fn handle_packet(&mut self, now: f64, packet: &Packet) {
+        if packet.from() == self.config.id {
+            return;
+        }
+        match packet {
+            Packet::Gossip(g) if self.gossiping() => self.secondary.receive(g.v_bar, g.i_bar_pu),
+            Packet::Gossip(_) => {}
+            Packet::Hello(h) => {
+                if let Some(d) = self.dvsss.as_mut() {
+                    d.handle_hello(now, h.from);
+                }
+            }
         }
     }
 
@@ -236,7 +390,7 @@ impl Agent {
             return;
         }
         self.suspended = suspend;
-        self.outbox = None;
+        self.outbox = [None, None];
         if !suspend {
             self.secondary.discard_period();
             self.next_tick = self.first_tick_after(now);
@@ -247,12 +401,19 @@ impl Agent {
     /// the voltage loop starts from the present current, and the correction from the value
     /// that puts the droop reference at the present voltage.
     pub fn set_role(&mut self, now: f64, role: Role) {
-        let was = self.role.mode;
+        let was = if self.emergency {
+            // An emergency VSC rejoins the secondary control like a CSC switching over.
+            Mode::Csc
+        } else {
+            self.role.mode
+        };
+        self.emergency = false;
+        self.watch = 0;
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {
             Mode::Csc => {
-                self.outbox = None;
+                self.outbox = [None, None];
             }
             Mode::Vsc => {
                 self.secondary.set_share(role.alpha, role.vsc_count);
@@ -343,8 +504,11 @@ mod tests {
         assert_eq!(sent.len(), 10);
         for (n, (k, p)) in sent.iter().enumerate() {
             assert_eq!(*k, 100 * (n + 1), "tick at k·T^sc");
-            assert_eq!(p.from, 1);
-            assert_eq!(p.period, n as u64 + 1);
+            let Packet::Gossip(g) = p else {
+                panic!("a gossip packet, got {p:?}")
+            };
+            assert_eq!(g.from, 1);
+            assert_eq!(g.period, n as u64 + 1);
         }
     }
 
@@ -391,12 +555,12 @@ mod tests {
     #[test]
     fn ignores_own_and_unwanted_packets() {
         let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), 0.0);
-        let own = Packet {
+        let own = Packet::Gossip(Gossip {
             from: 1,
             period: 0,
             v_bar: 0.0,
             i_bar_pu: 0.0,
-        };
+        });
         a.handle_packet(0.0, &own);
         for k in 0..=100 {
             a.handle_sample(k as f64 * 1e-4, 380.0, 0.0);

@@ -11,9 +11,11 @@
 //! - [`primary`]: droop + PI voltage loop of a voltage-source converter;
 //! - [`secondary`]: robust broadcast gossip and the two secondary PI loops;
 //! - [`selection`]: the voltage-source-set selection (Alg. 1) and the quality metric `J^cq`;
-//! - [`powertalk`]: signalling over the DC bus; for now the power-talk channel dimensioning.
+//! - [`dvsss`]: the tertiary timeline: discovery, the power-talk channel, selection, mode;
+//! - [`powertalk`]: signalling over the DC bus: PHY, frames, CSMA and token phases, views.
 
 pub mod agent;
+pub mod dvsss;
 pub mod packet;
 pub mod pi;
 pub mod powertalk;
@@ -22,4 +24,4 @@ pub mod secondary;
 pub mod selection;
 
 pub use agent::{Agent, AgentConfig, Mode, Role};
-pub use packet::Packet;
+pub use packet::{Gossip, Hello, Packet};

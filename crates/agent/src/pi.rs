@@ -43,6 +43,12 @@ impl Pi {
         (self.kp * e + self.integral).clamp(self.lo, self.hi)
     }
 
+    /// Whether the output for error `e` (after `update(e)`) sits on a limit.
+    pub fn saturated(&self, e: f64) -> bool {
+        let u = self.kp * e + self.integral;
+        u >= self.hi || u <= self.lo
+    }
+
     /// Sets the integrator so that the next `update(e)` returns `u` (bumpless transfer).
     pub fn reset_to(&mut self, u: f64, e: f64) {
         self.integral = u - (self.kp + self.ki * self.period) * e;

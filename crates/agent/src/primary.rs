@@ -22,6 +22,8 @@ pub struct Primary {
     filter_weight: f64,
     /// i_f, the filtered output current [A].
     i_filtered: f64,
+    /// The error of the last command [V].
+    last_error: f64,
 }
 
 impl Primary {
@@ -42,6 +44,7 @@ impl Primary {
             pi: Pi::new(kp, ki, period, -limit, limit),
             filter_weight: period / (filter + period),
             i_filtered: 0.0,
+            last_error: 0.0,
         }
     }
 
@@ -57,7 +60,14 @@ impl Primary {
     pub fn command(&mut self, v: f64, i: f64, correction: f64) -> f64 {
         self.i_filtered += self.filter_weight * (i - self.i_filtered);
         let e = self.reference(self.i_filtered, correction) - v;
+        self.last_error = e;
         self.pi.update(e)
+    }
+
+    /// Whether the last command sat on the current limit: the voltage loop then no longer
+    /// follows its reference.
+    pub fn saturated(&self) -> bool {
+        self.pi.saturated(self.last_error)
     }
 
     /// Starts the loop in steady state at current `i`, so that its next output, for the same

@@ -5,6 +5,16 @@
 //! with probability `p_c > p*_c` of no collision, and must be long enough for every back-off
 //! counter to reach zero. The contention-free (token) phase carries the neighbour lists, one
 //! `b`-bit word per edge of the wireless graph.
+//!
+//! [`dimension`] is the paper's formula with `b` bits per frame and per edge.
+//! [`dimension_layout`] prices this crate's actual frames (preamble, CRC, digest; see
+//! [`crate::powertalk::frame`]): the cost of the integrity checks next to the paper's numbers.
+
+use crate::powertalk::crc::CRC_BITS;
+use crate::powertalk::frame::{
+    CONTENTION_FRAME_BITS, PREAMBLE, TOKEN_OVERHEAD_BITS, token_phase_bits,
+};
+use crate::powertalk::mac::ContentionParams;
 
 /// Inputs of the dimensioning, in the paper's symbols.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -142,6 +152,69 @@ pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
     })
 }
 
+/// The PTCh with this crate's frame layout ([`crate::powertalk::frame`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayoutPtch {
+    /// B, back-off window (eq. pc, as in the paper).
+    pub backoff_window: u64,
+    /// p_c for U and B.
+    pub p_c: f64,
+    /// σ_s, CSMA virtual slot [s].
+    pub slot: f64,
+    /// b_c, symbols of one contention frame (preamble + id + capacity + CRC).
+    pub frame_bits: usize,
+    /// Symbols of all U token messages (links + digest + CRC each).
+    pub token_bits: usize,
+    /// T^dt = b_c·T^pt + τ [s].
+    pub t_dt: f64,
+    /// T^c = U·T^dt + B·σ_s [s].
+    pub t_contention: f64,
+    /// T^cf = token_bits·T^pt + U·τ [s]; independent of e (one link bit per DER pair).
+    pub t_contention_free: f64,
+    /// T^PTCh = T^c + T^cf [s].
+    pub t_ptch: f64,
+    /// Part of T^PTCh spent on the integrity checks [s]: preamble and CRC of the U
+    /// contention frames, digest and CRC of the U token messages.
+    pub t_integrity: f64,
+}
+
+impl LayoutPtch {
+    /// The timing the CSMA state machine needs.
+    pub fn contention(&self) -> ContentionParams {
+        ContentionParams {
+            slot: self.slot,
+            transmission: self.t_dt,
+            duration: self.t_contention,
+        }
+    }
+}
+
+/// Dimensions the PTCh for this crate's frames. `p.bits` (the paper's b) and `p.edges` are
+/// not used: the frame lengths come from the layout, and the token phase sends one link bit
+/// per pair of DERs whatever the number of edges.
+pub fn dimension_layout(p: &PtchParams) -> Result<LayoutPtch, DimensionError> {
+    // Validates the parameters and finds B exactly as the paper does.
+    let paper = dimension(&PtchParams { bits: 1, ..*p })?;
+    let u = p.ders;
+    let frame_bits = CONTENTION_FRAME_BITS;
+    let token_bits = token_phase_bits(u);
+    let t_dt = frame_bits as f64 * p.symbol + p.guard;
+    let t_contention = u as f64 * t_dt + paper.backoff_window as f64 * p.slot;
+    let t_contention_free = token_bits as f64 * p.symbol + u as f64 * p.guard;
+    Ok(LayoutPtch {
+        backoff_window: paper.backoff_window,
+        p_c: paper.p_c,
+        slot: p.slot,
+        frame_bits,
+        token_bits,
+        t_dt,
+        t_contention,
+        t_contention_free,
+        t_ptch: t_contention + t_contention_free,
+        t_integrity: (u * (PREAMBLE.len() + CRC_BITS + TOKEN_OVERHEAD_BITS)) as f64 * p.symbol,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,6 +246,46 @@ mod tests {
         assert!((d.t_contention - 1.2402).abs() < 1e-12);
         assert!((d.t_contention_free - 2.9052).abs() < 1e-12);
         assert!((d.t_ptch - 4.1454).abs() < 1e-12);
+    }
+
+    #[test]
+    fn layout_for_the_paper_and_the_case_study() {
+        let d = dimension_layout(&PtchParams::PAPER).unwrap();
+        assert_eq!(d.backoff_window, 165);
+        assert_eq!(d.frame_bits, 28);
+        assert_eq!(d.token_bits, 180);
+        assert!((d.t_dt - 0.2828).abs() < 1e-12);
+        assert!((d.t_contention - 3.0402).abs() < 1e-12);
+        assert!((d.t_contention_free - 1.8252).abs() < 1e-12);
+        assert!((d.t_ptch - 4.8654).abs() < 1e-12);
+        // 26 check symbols per DER: preamble 2 + CRC 8, digest 8 + CRC 8.
+        assert!((d.t_integrity - 2.34).abs() < 1e-12);
+        // The case-study graph (e = 9) costs the same: the links are a bitmap.
+        let e9 = dimension_layout(&PtchParams {
+            edges: 9,
+            ..PtchParams::PAPER
+        })
+        .unwrap();
+        assert_eq!(e9, d);
+        // The paper's formula for e = 9, for comparison.
+        let paper9 = dimension(&PtchParams {
+            edges: 9,
+            ..PtchParams::PAPER
+        })
+        .unwrap();
+        assert!((paper9.t_ptch - 1.9854).abs() < 1e-12);
+        let c = d.contention();
+        assert_eq!(
+            (c.slot, c.transmission, c.duration),
+            (0.003, d.t_dt, d.t_contention)
+        );
+        assert_eq!(
+            dimension_layout(&PtchParams {
+                ders: 0,
+                ..PtchParams::PAPER
+            }),
+            Err(DimensionError::NoDers)
+        );
     }
 
     #[test]

@@ -1,0 +1,476 @@
+//! Decentralized voltage-source-set selection (DVSSS): one DER's tertiary timeline.
+//!
+//! Every tertiary period `k` (start `t_k`), each DER:
+//! ```text
+//! t_k            t_k+T^d                                                      PTCh end
+//!  | discovery    | settle | baseline | contention (CSMA, T^c) | token phase (T^cf) | τ |
+//!  | hellos over  | secondary control suspended, corrections held ───────────────────|
+//!  | the wireless | bits over the DC bus (power talk) ──────────────────────────────|
+//!                                                                    selection, mode
+//! ```
+//! 1. discovery: hello beacons every `hello_period` for `T^d`; a neighbour is a DER heard
+//!    within `neighbour_timeout` before the end of discovery (a jammed DER drops out);
+//! 2. power-talk channel: after a settling time (at least `τ`), the baseline `v_0` is averaged, then the
+//!    contention phase carries (id, `P_{u,M}`) and the token phase the neighbour lists with a
+//!    digest of the sender's roster;
+//! 3. each DER runs the selection on its own view and sets its mode.
+//!
+//! Safe rule when views can differ: a DER whose view is complete (every token message of its
+//! roster received, each carrying the digest of the same roster) applies the selection; a DER
+//! whose view is incomplete becomes (or stays) a VSC. Complete views are identical (same
+//! roster, same rows), so they select the same non-empty set; hence some DER is a VSC either
+//! way. See docs/model.md.
+
+use crate::powertalk::dimensioning::{PtchParams, dimension_layout};
+use crate::powertalk::frame::ContentionFrame;
+use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
+use crate::powertalk::station::{ContentionStation, Heard, TokenStation};
+use crate::selection::{Demand, Fixed, Problem, select};
+
+/// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
+pub const SENSE_THRESHOLD: f64 = 0.7;
+
+/// Band of the symbol-level collision rule, wider than the PHY's default 0.5: converters on
+/// their current limit make the symbols of one frame unequal by up to a factor of two. Below
+/// 1 it still flags every 2-way collision of distinct frames (a disagreeing symbol is 0 while
+/// the preamble is 2·a_eff); 3-way collisions are left to the CRC (docs/model.md).
+pub const COLLISION_BAND: f64 = 0.9;
+
+/// Parameters shared by all DERs (commissioning).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DvsssConfig {
+    /// T^d, neighbour discovery at the start of every tertiary period [s].
+    pub discovery: f64,
+    /// Interval between hello beacons during discovery [s].
+    pub hello_period: f64,
+    /// A neighbour counts if heard within this time before the end of discovery [s].
+    pub neighbour_timeout: f64,
+    /// Power-talk symbol period, amplitude and guard.
+    pub phy: PhyParams,
+    /// σ_s, CSMA virtual slot [s].
+    pub slot: f64,
+    /// p*_c, target probability of a collision-free contention phase.
+    pub target_pc: f64,
+    /// Settling time after the secondary control is suspended, before the baseline [s]; at
+    /// least τ. It also lets the transient of an event at the PTCh start die out.
+    pub settle: f64,
+    /// Averaging window of the baseline voltage v_0 [s].
+    pub baseline: f64,
+    /// Demand statistics for J^cq.
+    pub demand: Demand,
+    /// p_abs.
+    pub p_abs: f64,
+    /// DERs with a fixed mode, by id.
+    pub fixed: Vec<(u32, Fixed)>,
+}
+
+/// What one DER decided at the end of a PTCh, and what it saw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Tertiary period k.
+    pub period: u64,
+    /// Start of the PTCh (secondary suspended) [s].
+    pub ptch_start: f64,
+    /// End of the PTCh (selection applied) [s].
+    pub ptch_end: f64,
+    /// Baseline v_0 [V].
+    pub baseline: f64,
+    /// When this DER's own contention frame started, if it sent one [s].
+    pub sent_at: Option<f64>,
+    /// Neighbours found by discovery (ids, ascending).
+    pub neighbours: Vec<u32>,
+    /// The decoded view: (id, P_{u,M} [W]) of the roster, ascending id.
+    pub roster: Vec<(u32, f64)>,
+    /// The decoded wireless edges, (a, b) with a < b.
+    pub edges: Vec<(u32, u32)>,
+    /// Every token message of the roster was received.
+    pub complete: bool,
+    /// Digest of the view.
+    pub digest: u32,
+    /// The selection on this view (sorted ids), if it succeeded.
+    pub selected: Option<Vec<u32>>,
+    /// The mode taken, with α_u and V.
+    pub vsc: bool,
+    pub alpha: f64,
+    pub vsc_count: usize,
+}
+
+/// Returned by [`Dvsss::handle_sample`] when the timeline moves on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// Nothing to do.
+    None,
+    /// The PTCh starts: suspend the secondary control.
+    Suspend,
+    /// The PTCh is over: resume the secondary control and take this decision.
+    Done,
+}
+
+#[derive(Clone, Debug)]
+enum Phase {
+    Idle,
+    Discovery {
+        until: f64,
+    },
+    Baseline {
+        ptch_start: f64,
+        mean: WindowMean,
+        contention_start: f64,
+    },
+    Contention {
+        ptch_start: f64,
+        baseline: f64,
+        det: Detector,
+        station: Box<ContentionStation>,
+    },
+    Token {
+        ptch_start: f64,
+        baseline: f64,
+        sent_at: Option<f64>,
+        station: Box<TokenStation>,
+    },
+}
+
+/// One DER's DVSSS state machine.
+#[derive(Clone, Debug)]
+pub struct Dvsss {
+    config: DvsssConfig,
+    id: u32,
+    phase: Phase,
+    period: u64,
+    /// P_{u,M} of the running period [W].
+    capacity: f64,
+    /// Uniform draw in [0, 1) supplied by the caller for the back-off counter.
+    draw: f64,
+    next_hello: f64,
+    /// Last time each DER was heard (id, t).
+    heard: Vec<(u32, f64)>,
+    neighbours: Vec<u32>,
+    /// U of the previous period (B and T^c follow it, as in the paper).
+    ders: usize,
+    /// V in force, for the expected power-talk amplitude a^pt/V.
+    vsc_count: usize,
+    outcome: Option<Outcome>,
+}
+
+impl Dvsss {
+    /// `ders` and `vsc_count` are U and V before the first period (commissioning).
+    pub fn new(config: DvsssConfig, id: u32, ders: usize, vsc_count: usize) -> Dvsss {
+        Dvsss {
+            config,
+            id,
+            phase: Phase::Idle,
+            period: 0,
+            capacity: 0.0,
+            draw: 0.0,
+            next_hello: f64::INFINITY,
+            heard: Vec::new(),
+            neighbours: Vec::new(),
+            ders: ders.max(1),
+            vsc_count: vsc_count.max(1),
+            outcome: None,
+        }
+    }
+
+    /// Starts tertiary period `period` at `now` [s] with this DER's capacity [W] and a
+    /// uniform draw in [0, 1) for its back-off counter.
+    pub fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
+        self.period = period;
+        self.capacity = capacity;
+        self.draw = draw;
+        self.next_hello = now;
+        self.phase = Phase::Discovery {
+            until: now + self.config.discovery,
+        };
+    }
+
+    /// The running tertiary period k.
+    pub fn period(&self) -> u64 {
+        self.period
+    }
+
+    /// Whether a hello beacon is due at `now`; call once per sample.
+    pub fn poll_hello(&mut self, now: f64) -> bool {
+        if !matches!(self.phase, Phase::Discovery { .. }) || now + TIME_EPS < self.next_hello {
+            return false;
+        }
+        self.next_hello += self.config.hello_period;
+        true
+    }
+
+    /// A hello beacon from `from` received at `now`.
+    pub fn handle_hello(&mut self, now: f64, from: u32) {
+        match self.heard.iter_mut().find(|(id, _)| *id == from) {
+            Some(entry) => entry.1 = now,
+            None => self.heard.push((from, now)),
+        }
+    }
+
+    /// The power-talk deviation of this DER's reference at `now` [V] (0 outside its bursts).
+    #[inline]
+    pub fn deviation(&self, now: f64) -> f64 {
+        match &self.phase {
+            Phase::Contention { station, .. } => station.deviation(now),
+            Phase::Token { station, .. } => station.deviation(now),
+            _ => 0.0,
+        }
+    }
+
+    /// Is the power-talk channel running (secondary control suspended)?
+    pub fn in_ptch(&self) -> bool {
+        matches!(
+            self.phase,
+            Phase::Baseline { .. } | Phase::Contention { .. } | Phase::Token { .. }
+        )
+    }
+
+    /// α_u for a new own capacity [W] until the next selection: the last view's capacities of
+    /// the other VSCs with this DER's new one (its share follows its own capacity at once).
+    pub fn updated_alpha(&self, capacity: f64) -> Option<f64> {
+        let o = self.outcome.as_ref()?;
+        let set = o.selected.as_ref()?;
+        if !o.vsc {
+            return None;
+        }
+        let others: f64 = o
+            .roster
+            .iter()
+            .filter(|(id, _)| *id != self.id && set.contains(id))
+            .map(|(_, p)| p)
+            .sum();
+        let total = others + capacity;
+        (total > 0.0).then(|| capacity / total)
+    }
+
+    /// The outcome of the last completed PTCh.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    /// One (noisy) bus-voltage sample `v` [V] at `now` [s].
+    pub fn handle_sample(&mut self, now: f64, v: f64) -> Step {
+        let guard = self.config.phy.guard;
+        match &mut self.phase {
+            Phase::Idle => Step::None,
+            Phase::Discovery { until } => {
+                if now + TIME_EPS < *until {
+                    return Step::None;
+                }
+                let since = now - self.config.neighbour_timeout;
+                let mut neighbours: Vec<u32> = self
+                    .heard
+                    .iter()
+                    .filter(|(id, t)| *t >= since && *id != self.id)
+                    .map(|(id, _)| *id)
+                    .collect();
+                neighbours.sort_unstable();
+                self.neighbours = neighbours;
+                let from = now + self.config.settle.max(guard);
+                let contention_start = from + self.config.baseline;
+                self.phase = Phase::Baseline {
+                    ptch_start: now,
+                    mean: WindowMean::new(from, contention_start),
+                    contention_start,
+                };
+                Step::Suspend
+            }
+            Phase::Baseline {
+                ptch_start,
+                mean,
+                contention_start,
+            } => {
+                if now + TIME_EPS < *contention_start {
+                    mean.push(now, v);
+                    return Step::None;
+                }
+                let (ptch_start, start) = (*ptch_start, *contention_start);
+                let baseline = mean.mean().unwrap_or(v);
+                self.begin_contention(ptch_start, start, baseline);
+                self.handle_sample(now, v)
+            }
+            Phase::Contention {
+                ptch_start,
+                baseline,
+                det,
+                station,
+            } => {
+                if now + TIME_EPS < station.end() {
+                    station.handle_sample(now, v);
+                    return Step::None;
+                }
+                let sent_at = match station.outcome() {
+                    crate::powertalk::mac::Outcome::Sent { start } => Some(start),
+                    _ => None,
+                };
+                let heard: Vec<Heard> = station.heard().collect();
+                let neighbours = &self.neighbours;
+                let token = TokenStation::new(
+                    &self.config.phy,
+                    *det,
+                    station.end(),
+                    &heard,
+                    station.own_id(),
+                    |j| neighbours.contains(&u32::from(j)),
+                );
+                self.phase = Phase::Token {
+                    ptch_start: *ptch_start,
+                    baseline: *baseline,
+                    sent_at,
+                    station: Box::new(token),
+                };
+                self.handle_sample(now, v)
+            }
+            Phase::Token { station, .. } => {
+                if now + TIME_EPS < station.end() + guard {
+                    station.handle_sample(now, v);
+                    return Step::None;
+                }
+                self.decide(now);
+                Step::Done
+            }
+        }
+    }
+
+    fn begin_contention(&mut self, ptch_start: f64, start: f64, baseline: f64) {
+        let c = &self.config;
+        let params = PtchParams {
+            ders: self.ders,
+            edges: 0,
+            target_pc: c.target_pc,
+            slot: c.slot,
+            bits: 1,
+            symbol: c.phy.symbol,
+            guard: c.phy.guard,
+        };
+        // The parameters were validated with the scenario; U >= 1 always.
+        let layout = dimension_layout(&params).expect("valid power-talk parameters");
+        let counter = ((self.draw * layout.backoff_window as f64) as u64)
+            .min(layout.backoff_window.saturating_sub(1));
+        let a_eff = c.phy.amplitude / self.vsc_count as f64;
+        // The threshold sits above half the expected amplitude: the tail of a frame that a
+        // saturated converter slows down must not read as the next slot's carrier.
+        let det = Detector {
+            threshold: SENSE_THRESHOLD * a_eff,
+            band: COLLISION_BAND,
+            ..Detector::for_amplitude(baseline, a_eff)
+        };
+        // Ids and capacities were checked against the frame's ranges before the run.
+        let own = ContentionFrame::new(self.id, self.capacity.clamp(0.0, 10_230.0))
+            .expect("id and capacity within the frame's range");
+        let station = ContentionStation::new(&c.phy, layout.contention(), det, start, counter, own);
+        self.phase = Phase::Contention {
+            ptch_start,
+            baseline,
+            det,
+            station: Box::new(station),
+        };
+    }
+
+    fn decide(&mut self, now: f64) {
+        let Phase::Token {
+            ptch_start,
+            baseline,
+            sent_at,
+            station,
+        } = std::mem::replace(&mut self.phase, Phase::Idle)
+        else {
+            return;
+        };
+        let view = station.view();
+        let roster: Vec<(u32, f64)> = view
+            .roster()
+            .members()
+            .iter()
+            .map(|f| (u32::from(f.id), f.capacity.watts()))
+            .collect();
+        let mut edges: Vec<(u32, u32)> = view
+            .edges()
+            .map(|(a, b)| (u32::from(a.min(b)), u32::from(a.max(b))))
+            .collect();
+        edges.sort_unstable();
+        let complete = view.is_complete() && !roster.is_empty();
+        let selected = self.select_on(&roster, &edges);
+        let own_capacity = roster
+            .iter()
+            .find(|(id, _)| *id == self.id)
+            .map_or(self.capacity, |&(_, p)| p);
+        let in_set = selected.as_ref().is_some_and(|s| s.contains(&self.id));
+        // Complete views are identical: apply the selection. In doubt, hold the voltage.
+        let vsc = if complete && selected.is_some() {
+            in_set
+        } else {
+            true
+        };
+        let (alpha, vsc_count) = if vsc {
+            let mut members: Vec<(u32, f64)> = roster
+                .iter()
+                .copied()
+                .filter(|(id, _)| selected.as_ref().is_some_and(|s| s.contains(id)))
+                .collect();
+            if !in_set {
+                members.push((self.id, own_capacity));
+            }
+            let total: f64 = members.iter().map(|(_, p)| p).sum();
+            let alpha = if total > 0.0 {
+                own_capacity / total
+            } else {
+                1.0 / members.len() as f64
+            };
+            (alpha, members.len())
+        } else {
+            (0.0, selected.as_ref().map_or(1, Vec::len))
+        };
+        // U for the next B and T^c: the roster when it is trustworthy; a failed channel must
+        // not shrink the back-off window. V sets the expected amplitude a^pt/V: unknown after
+        // a failed channel, when as many as U DERs may be holding the voltage.
+        if complete {
+            self.ders = roster.len().max(1);
+            self.vsc_count = selected.as_ref().map_or(vsc_count, Vec::len).max(1);
+        } else {
+            self.ders = self.ders.max(roster.len()).max(1);
+            self.vsc_count = self.ders;
+        }
+        self.outcome = Some(Outcome {
+            period: self.period,
+            ptch_start,
+            ptch_end: now,
+            baseline,
+            sent_at,
+            neighbours: self.neighbours.clone(),
+            roster,
+            edges,
+            complete,
+            digest: view.digest(),
+            selected,
+            vsc,
+            alpha,
+            vsc_count,
+        });
+    }
+
+    /// The selection of the foundation on a decoded view (the roster is in ascending id order).
+    fn select_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Option<Vec<u32>> {
+        let index = |id: u32| roster.iter().position(|(r, _)| *r == id);
+        let problem = Problem {
+            ids: roster.iter().map(|(id, _)| *id).collect(),
+            capacity: roster.iter().map(|(_, p)| *p).collect(),
+            fixed: roster
+                .iter()
+                .map(|(id, _)| {
+                    self.config
+                        .fixed
+                        .iter()
+                        .find(|(f, _)| f == id)
+                        .map_or(Fixed::Auto, |(_, m)| *m)
+                })
+                .collect(),
+            links: edges
+                .iter()
+                .filter_map(|&(a, b)| Some((index(a)?, index(b)?)))
+                .collect(),
+            demand: self.config.demand,
+            p_abs: self.config.p_abs,
+        };
+        select(&problem).ok().map(|s| s.vsc)
+    }
+}
