@@ -12,6 +12,7 @@ fn main_job_prints_the_case_study_end_to_end() {
         "VSC set V = {1, 2, 4, 5}",
         "T^PTCh  = 4.1454 s",
         "static V = {1, 2, 4, 5}",
+        "DVSSS over power talk",
     ] {
         assert!(
             r.stdout.contains(needle),
@@ -19,17 +20,31 @@ fn main_job_prints_the_case_study_end_to_end() {
             r.stdout
         );
     }
-    // One table row per tertiary period, each with a J^sc above the sharing tolerance.
+    // Table III: one row per tertiary period; the static set cannot share under the jammer,
+    // the sets DVSSS chooses leave DER 2 out and share.
     let rows: Vec<&str> = r
         .stdout
         .lines()
-        .skip_while(|l| !l.contains("J^sc [A]"))
+        .skip_while(|l| !l.contains("DVSSS V"))
         .skip(1)
         .take_while(|l| l.trim_start().starts_with(char::is_numeric))
         .collect();
     assert_eq!(rows.len(), 3, "{}", r.stdout);
     for row in rows {
-        let j_sc: f64 = row.split_whitespace().last().unwrap().parse().unwrap();
-        assert!(j_sc > 0.5, "{row}");
+        let (static_part, dynamic_part) = row.split_once("}").unwrap();
+        assert!(static_part.contains("{1, 2, 4, 5"), "{row}");
+        let cells: Vec<&str> = dynamic_part.split_whitespace().collect();
+        let static_j_sc: f64 = cells[1].parse().unwrap();
+        assert!(static_j_sc > 0.5, "{row}");
+        let (set, rest) = dynamic_part
+            .split_once('{')
+            .unwrap()
+            .1
+            .split_once('}')
+            .unwrap();
+        assert!(!set.split(", ").any(|id| id == "2"), "{row}");
+        let dynamic_j_sc: f64 = rest.split_whitespace().nth(1).unwrap().parse().unwrap();
+        assert!(dynamic_j_sc < 0.1, "{row}");
+        assert!(row.trim_end().ends_with("yes"), "{row}");
     }
 }

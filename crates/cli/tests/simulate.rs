@@ -120,7 +120,8 @@ fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
         dir.path(),
         "blow.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 1e300\n\n\
-         [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n",
+         [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n\n\
+         [selection]\npolicy = \"static\"\nstatic = [1]\n",
     );
     let out = dir.path().join("out");
     let r = sdmg(&[
@@ -202,6 +203,15 @@ fn bad_input_is_exit_2_and_touches_nothing() {
     assert_input_error(
         &sdmg(&["simulate", apart.to_str().unwrap(), "--out", o]),
         &["apart.toml", "no voltage-source set is possible"],
+    );
+    let big_id = write(
+        dir.path(),
+        "big_id.toml",
+        "[[der]]\nid = 300\nposition = [0, 0]\ncapacity = 9000\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", big_id.to_str().unwrap(), "--out", o]),
+        &["big_id.toml", "DER id 300", "power-talk frame"],
     );
     // The earlier output is intact.
     assert_eq!(

@@ -54,6 +54,46 @@ pub struct Period {
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.
     pub capacity: OrderedMap<f64>,
+    /// The power-talk channel of the period (dynamic policy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ptch: Option<PtchWindow>,
+    /// DERs whose contention frames collided (dynamic policy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collisions: Option<u32>,
+    /// Every DER decoded the same complete view (dynamic policy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agreed: Option<bool>,
+    /// DER id → its decoded view and decision (dynamic policy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub views: Option<OrderedMap<DerView>>,
+}
+
+/// A power-talk channel: from the suspension of the secondary control to the last decision.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PtchWindow {
+    /// [s]
+    pub start: f64,
+    /// [s]
+    pub duration: f64,
+}
+
+/// What one DER decoded in a power-talk channel, and what it decided.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DerView {
+    /// DER id → P_{u,M} [W], as carried by the contention frames (10 W steps).
+    pub roster: OrderedMap<f64>,
+    /// Wireless edges [a, b], a < b, from the token phase.
+    pub edges: Vec<[u32; 2]>,
+    /// This DER's neighbours from discovery.
+    pub neighbours: Vec<u32>,
+    /// Every token message of the roster was received.
+    pub complete: bool,
+    /// Digest of the view.
+    pub digest: u32,
+    /// The selection on this view.
+    pub selected: Option<Vec<u32>>,
+    /// The mode taken: "vsc" or "csc".
+    pub mode: String,
 }
 
 /// `summary.json`.

@@ -13,13 +13,18 @@
 
 use crate::attack::Jammer;
 use crate::channel::Channel;
+use crate::dvsss;
 use crate::generation::capacities;
 use crate::metrics::{alphas, ideal_currents, j_sc};
 use crate::network;
+use crate::noise::Noise;
 use crate::recorder::Recorder;
-use crate::scenario::{EventKind, Policy, Scenario};
+use crate::rng::{Purpose, stream};
+use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
 use crate::summary::{Final, OrderedMap, Period, Summary};
+use rand::Rng;
+use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
 use sdmg_agent::selection::{j_cq, select};
 use sdmg_agent::{Agent, AgentConfig, Mode, Packet, Role};
@@ -91,11 +96,19 @@ struct World<'s> {
     schedule: Vec<(f64, Action)>,
     next_action: usize,
     periods: Vec<Period>,
-    /// Members of the running period's VSC set (scenario indices).
-    vsc: Vec<usize>,
     outbox: Vec<(usize, Packet)>,
     /// Reused row of mode names for the recorder.
     mode_names: Vec<&'static str>,
+    /// The agents select their own roles (DVSSS over power talk).
+    dynamic: bool,
+    /// The period whose power-talk decisions are still coming in.
+    awaiting: Option<u64>,
+    /// Decisions taken since the last look.
+    decisions: usize,
+    noise: Noise,
+    /// Sum and count of the currents over the averaging window before a period's end.
+    current_sum: Vec<f64>,
+    averaged: u64,
 }
 
 #[derive(Clone, Debug)]
@@ -144,6 +157,7 @@ pub fn run_partial<W: Write>(
     let h = scenario.control.primary_period;
     let total = (scenario.run.duration / h).round() as u64;
     let per_tertiary = scenario.control.primary_per_tertiary().max(1);
+    let per_secondary = scenario.control.primary_per_secondary().max(1);
     let record = ((options.record_every / h).round() as u64).max(1);
     let buses: Vec<String> = scenario.grid.buses.iter().map(|b| b.id.clone()).collect();
     let ids: Vec<u32> = scenario.ders.iter().map(|d| d.id).collect();
@@ -159,6 +173,11 @@ pub fn run_partial<W: Write>(
             world.tertiary(n / per_tertiary, t);
         }
         world.sample(t);
+        // J^sc is taken from the currents of the last secondary period before each period's
+        // end (and before the end of the run).
+        if n % per_tertiary + per_secondary >= per_tertiary || n + per_secondary >= total {
+            world.accumulate_currents();
+        }
         if n % record == 0
             && let Err(e) = world.record(&mut recorder, t)
         {
@@ -239,7 +258,7 @@ impl<'s> World<'s> {
             alpha: 0.0,
             vsc_count: 0,
         };
-        let agents = scenario
+        let agents: Vec<Agent> = scenario
             .ders
             .iter()
             .map(|d| {
@@ -286,13 +305,31 @@ impl<'s> World<'s> {
         schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
         channel.refresh(0.0);
         let grid = Transient::new(&net, c.primary_period).map_err(setup)?;
-        if scenario.selection.policy == Policy::Dynamic {
-            // The first period needs a voltage-source set; later failures keep the last one.
+        let dynamic = scenario.selection.policy == Policy::Dynamic;
+        if dynamic {
+            // The DERs must be able to select some set, and to say so over power talk.
             let (problem, _) = crate::selection::nominal_problem(scenario);
             select(&problem)
                 .map_err(|e| RunError::Setup(format!("no voltage-source set is possible: {e}")))?;
+            dvsss::check(scenario).map_err(RunError::Setup)?;
         }
         let n = scenario.ders.len();
+        let mut agents = agents;
+        if dynamic {
+            let config = dvsss::config(scenario);
+            let online = scenario.ders.iter().filter(|d| d.online).count();
+            let initial_vsc = match &scenario.selection.static_set {
+                Some(ids) => ids.len(),
+                None => scenario
+                    .ders
+                    .iter()
+                    .filter(|d| d.mode != ScenarioMode::Csc)
+                    .count(),
+            };
+            for (agent, d) in agents.iter_mut().zip(&scenario.ders) {
+                agent.enable_dvsss(Dvsss::new(config.clone(), d.id, online, initial_vsc));
+            }
+        }
         Ok(World {
             scenario,
             grid,
@@ -315,9 +352,14 @@ impl<'s> World<'s> {
             schedule,
             next_action: 0,
             periods: Vec::new(),
-            vsc: Vec::new(),
-            outbox: Vec::with_capacity(n),
+            outbox: Vec::with_capacity(2 * n),
             mode_names: vec!["csc"; n],
+            dynamic,
+            awaiting: None,
+            decisions: 0,
+            noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
+            current_sum: vec![0.0; n],
+            averaged: 0,
         })
     }
 
@@ -364,7 +406,6 @@ impl<'s> World<'s> {
                 Action::Event(EventKind::Trip { der }) => {
                     self.presence[der] = Presence::Offline;
                     self.injections[der] = 0.0;
-                    self.vsc.retain(|&u| u != der);
                 }
                 Action::Event(EventKind::Join { der }) => {
                     self.presence[der] = Presence::Online;
@@ -381,57 +422,85 @@ impl<'s> World<'s> {
         }
     }
 
-    /// The tertiary level at the start of period `k`: metrics of the closing period,
-    /// capacities, the VSC set and the roles.
+    /// The tertiary level at the start of period `k`: metrics of the closing period, the
+    /// capacities, and the roles: assigned here under the static policy (and for the first
+    /// period under the dynamic one), chosen by the agents themselves at the end of the
+    /// power-talk channel under the dynamic policy.
     fn tertiary(&mut self, k: u64, t: f64) {
         if k > 0 {
             self.close_period();
         }
         self.capacity = capacities(self.scenario, k);
-        let present: Vec<bool> = (0..self.agents.len()).map(|u| self.online(u)).collect();
-        let (problem, members) = problem(self.scenario, &self.capacity, &present);
-        let chosen: Vec<usize> = match self.scenario.selection.policy {
-            Policy::Static => {
-                let fixed = self.scenario.selection.fixed_set().unwrap_or(&[]);
-                members
-                    .iter()
-                    .copied()
-                    .filter(|&u| fixed.contains(&self.scenario.ders[u].id))
-                    .collect()
-            }
-            // Until power talk carries the views (the next stage), the dynamic policy selects
-            // on the true capacities and on the wireless graph as the jammer leaves it.
-            Policy::Dynamic => {
-                let mut p = problem.clone();
-                p.links.retain(|&(a, b)| {
-                    !self.channel.is_jammed(members[a]) && !self.channel.is_jammed(members[b])
-                });
-                match select(&p) {
-                    Ok(s) => members
-                        .iter()
-                        .copied()
-                        .filter(|&u| s.vsc.contains(&self.scenario.ders[u].id))
-                        .collect(),
-                    Err(_) => self.vsc.clone(),
+        if !self.dynamic || k == 0 {
+            self.assign_roles(t);
+        }
+        if k == 0 {
+            self.start_steady();
+        }
+        if self.dynamic {
+            let mut rng = stream(self.scenario.seed, Purpose::Backoff, k);
+            for (u, agent) in self.agents.iter_mut().enumerate() {
+                // One draw per DER, offline or not, so a trip never shifts the others' draws.
+                let draw: f64 = rng.random();
+                if self.presence[u] == Presence::Online {
+                    agent.start_period(t, k, self.capacity[u], draw);
                 }
             }
-        };
-        // An empty set (every static DER offline) keeps the previous one: the grid is never
-        // left without a voltage source by the tertiary level.
-        if !chosen.is_empty() {
-            self.vsc = chosen;
+            self.awaiting = Some(k);
+        } else {
+            for (u, agent) in self.agents.iter_mut().enumerate() {
+                agent.start_period(t, k, self.capacity[u], 0.0);
+            }
         }
-        let in_set: Vec<bool> = members.iter().map(|u| self.vsc.contains(u)).collect();
-        let jcq = j_cq(&problem, |i| in_set[i]);
-        let vsc_capacity: Vec<f64> = self.vsc.iter().map(|&u| self.capacity[u]).collect();
-        let alpha = alphas(&vsc_capacity);
+        let vsc = self.vsc_ids();
+        self.periods.push(Period {
+            index: k,
+            start: t,
+            j_cq: self.j_cq_of(&vsc),
+            feasible: false,
+            vsc,
+            j_sc: None,
+            capacity: OrderedMap(
+                self.scenario
+                    .ders
+                    .iter()
+                    .zip(&self.capacity)
+                    .map(|(d, &p)| (d.id.to_string(), p))
+                    .collect(),
+            ),
+            ptch: None,
+            collisions: None,
+            agreed: None,
+            views: None,
+        });
+        self.refresh_quality();
+    }
+
+    /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
+    /// from `[selection] static` if given, else every DER not fixed to CSC: commissioning).
+    fn assign_roles(&mut self, t: f64) {
+        let s = self.scenario;
+        let listed = s.selection.static_set.as_deref();
+        let chosen: Vec<usize> = (0..self.agents.len())
+            .filter(|&u| self.online(u))
+            .filter(|&u| match listed {
+                Some(ids) => ids.contains(&s.ders[u].id),
+                None => s.ders[u].mode != ScenarioMode::Csc,
+            })
+            .collect();
+        // An empty set (every static DER offline) keeps the previous roles: the tertiary
+        // level never leaves the grid without a voltage source.
+        if chosen.is_empty() {
+            return;
+        }
+        let alpha = alphas(&chosen.iter().map(|&u| self.capacity[u]).collect::<Vec<_>>());
         for u in 0..self.agents.len() {
-            let role = match self.vsc.iter().position(|&v| v == u) {
+            let role = match chosen.iter().position(|&v| v == u) {
                 Some(pos) => Role {
                     mode: Mode::Vsc,
                     capacity: self.capacity[u],
                     alpha: alpha[pos],
-                    vsc_count: self.vsc.len(),
+                    vsc_count: chosen.len(),
                 },
                 None => Role {
                     mode: Mode::Csc,
@@ -442,27 +511,71 @@ impl<'s> World<'s> {
             };
             self.agents[u].set_role(t, role);
         }
-        if k == 0 {
-            self.start_steady();
+    }
+
+    /// Sorted ids of the online DERs now in VSC mode.
+    fn vsc_ids(&self) -> Vec<u32> {
+        (0..self.agents.len())
+            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
+            .map(|u| self.scenario.ders[u].id)
+            .collect()
+    }
+
+    /// J^cq of a VSC set with the period's true capacities over the online DERs.
+    fn j_cq_of(&self, vsc: &[u32]) -> f64 {
+        let present: Vec<bool> = (0..self.agents.len()).map(|u| self.online(u)).collect();
+        let (problem, _) = problem(self.scenario, &self.capacity, &present);
+        j_cq(&problem, |i| vsc.contains(&problem.ids[i]))
+    }
+
+    /// The running period's VSC set and its J^cq, from the agents' modes.
+    fn refresh_quality(&mut self) {
+        let vsc = self.vsc_ids();
+        let j = self.j_cq_of(&vsc);
+        if let Some(p) = self.periods.last_mut() {
+            p.feasible = j < self.scenario.selection.p_abs;
+            p.j_cq = j;
+            p.vsc = vsc;
         }
-        let mut ids: Vec<u32> = self.vsc.iter().map(|&u| self.scenario.ders[u].id).collect();
-        ids.sort_unstable();
-        self.periods.push(Period {
-            index: k,
-            start: t,
-            vsc: ids,
-            j_cq: jcq,
-            feasible: jcq < self.scenario.selection.p_abs,
-            j_sc: None,
-            capacity: OrderedMap(
-                self.scenario
-                    .ders
-                    .iter()
-                    .zip(&self.capacity)
-                    .map(|(d, &p)| (d.id.to_string(), p))
-                    .collect(),
-            ),
-        });
+    }
+
+    /// Once every online agent has decided in the running period's power-talk channel: the
+    /// period's record of the channel, the views, and the new VSC set.
+    fn collect_decisions(&mut self) {
+        let Some(k) = self.awaiting else {
+            return;
+        };
+        self.decisions = 0;
+        let mut outcomes = Vec::with_capacity(self.agents.len());
+        for (u, agent) in self.agents.iter().enumerate() {
+            if self.presence[u] != Presence::Online {
+                continue;
+            }
+            match agent.outcome() {
+                Some(o) if o.period == k => outcomes.push((u, o)),
+                _ => return,
+            }
+        }
+        self.awaiting = None;
+        let all: Vec<&Outcome> = outcomes.iter().map(|(_, o)| *o).collect();
+        let views = OrderedMap(
+            outcomes
+                .iter()
+                .map(|(u, o)| (self.scenario.ders[*u].id.to_string(), dvsss::der_view(o)))
+                .collect(),
+        );
+        let (window, collisions, agreed) = (
+            dvsss::window(&all),
+            dvsss::collisions(&all),
+            dvsss::agreed(&all),
+        );
+        if let Some(p) = self.periods.last_mut() {
+            p.ptch = window;
+            p.collisions = Some(collisions);
+            p.agreed = Some(agreed);
+            p.views = Some(views);
+        }
+        self.refresh_quality();
     }
 
     /// Starts the grid and the agents at the droop-only DC operating point of the first
@@ -500,16 +613,16 @@ impl<'s> World<'s> {
 
     /// J^sc of the running period, from the currents now flowing.
     fn close_period(&mut self) {
-        let Some(period) = self.periods.last_mut() else {
-            return;
-        };
         let v_ref = self.scenario.grid.v_ref;
-        let online_vsc: Vec<usize> = self
-            .vsc
-            .iter()
-            .copied()
-            .filter(|&u| self.presence[u] == Presence::Online)
+        let online_vsc: Vec<usize> = (0..self.agents.len())
+            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
             .collect();
+        // The currents averaged over the last secondary period: the steady value, without the
+        // sample-to-sample measurement noise.
+        let current = |u: usize| match self.averaged {
+            0 => self.injections[u],
+            n => self.current_sum[u] / n as f64,
+        };
         let caps: Vec<f64> = online_vsc.iter().map(|&u| self.capacity[u]).collect();
         let csc_power: f64 = (0..self.agents.len())
             .filter(|&u| self.presence[u] == Presence::Online && !online_vsc.contains(&u))
@@ -517,8 +630,22 @@ impl<'s> World<'s> {
             .sum();
         let load: f64 = self.load_power.iter().sum();
         let ideal = ideal_currents(&alphas(&caps), load, csc_power, v_ref);
-        let actual: Vec<f64> = online_vsc.iter().map(|&u| self.injections[u]).collect();
-        period.j_sc = Some(j_sc(&actual, &ideal));
+        let actual: Vec<f64> = online_vsc.iter().map(|&u| current(u)).collect();
+        let j = j_sc(&actual, &ideal);
+        if let Some(period) = self.periods.last_mut() {
+            period.j_sc = Some(j);
+        }
+        self.current_sum.fill(0.0);
+        self.averaged = 0;
+    }
+
+    /// Adds the currents of this step to the average that J^sc is taken from.
+    #[inline]
+    fn accumulate_currents(&mut self) {
+        for (sum, i) in self.current_sum.iter_mut().zip(&self.injections) {
+            *sum += i;
+        }
+        self.averaged += 1;
     }
 
     /// Every online agent samples and commands; packets cross the wireless channel.
@@ -529,13 +656,27 @@ impl<'s> World<'s> {
             if self.presence[u] != Presence::Online {
                 continue;
             }
-            agent.handle_sample(t, v[self.scenario.ders[u].bus], self.injections[u]);
+            // Sensor noise matters where bits are decoded; in the control loops 10 mV on 380 V
+            // is immaterial, and drawing it there would cost more than the rest of the step.
+            let noise = if agent.in_ptch() {
+                self.noise.sample(u)
+            } else {
+                0.0
+            };
+            let measured = v[self.scenario.ders[u].bus] + noise;
+            agent.handle_sample(t, measured, self.injections[u]);
             if let Some(i) = agent.poll_command() {
                 self.injections[u] = i;
             }
-            if let Some(p) = agent.poll_transmit() {
+            while let Some(p) = agent.poll_transmit() {
                 self.outbox.push((u, p));
             }
+            if agent.take_decision() {
+                self.decisions += 1;
+            }
+        }
+        if self.decisions > 0 && self.awaiting.is_some() {
+            self.collect_decisions();
         }
         if self.outbox.is_empty() {
             return;

@@ -31,18 +31,24 @@ pub fn run() -> Result<()> {
     println!("As dimensioned in the paper, for a full mesh:");
     print!("{}", ptch::describe(&mesh, &d));
 
-    // The paper's attack: the static set under the jammer that isolates DER 2 from 5 s on.
+    // The paper's Table III: the static set and DVSSS under the jammer that isolates DER 2.
     let mut fixed = scenario.clone();
     fixed.selection.policy = Policy::Static;
     let set = fixed.selection.fixed_set().unwrap_or(&[]).to_vec();
     println!(
-        "\nSimulation: {} s, static V = {}, DER 2 jammed from 5 s, a load step mid-period",
-        fixed.run.duration,
+        "\nSimulation: {} s, DER 2 jammed from 5 s, a load step mid-period; static V = {} \
+         against DVSSS over power talk",
+        scenario.run.duration,
         id_set(&set)
     );
-    let summary = simulate_run(&fixed, &Options::default(), std::io::sink(), &mut |_, _| {})
-        .map_err(CliError::run)?;
-    print!("{}", simulate::period_table(&summary));
-    println!("(J^sc > 0: the jammed VSC cannot share; `sdmg simulate` writes the time series)");
+    let run = |s: &Scenario| {
+        simulate_run(s, &Options::default(), std::io::sink(), &mut |_, _| {}).map_err(CliError::run)
+    };
+    let (stat, dynamic) = (run(&fixed)?, run(&scenario)?);
+    print!("{}", simulate::comparison_table(&stat, &dynamic));
+    println!(
+        "(J^sc [A] at the end of each period: the jammed VSC cannot share under the static set; \
+         DVSSS moves the set away from it)"
+    );
     Ok(())
 }

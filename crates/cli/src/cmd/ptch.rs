@@ -2,7 +2,7 @@
 
 use super::{load_scenario, print_json};
 use crate::error::{CliError, Result};
-use sdmg_agent::powertalk::dimensioning::{Ptch, PtchParams, dimension};
+use sdmg_agent::powertalk::dimensioning::{Ptch, PtchParams, dimension, dimension_layout};
 use sdmg_sim::scenario::Scenario;
 use serde_json::json;
 use std::path::PathBuf;
@@ -80,8 +80,29 @@ pub fn run(args: &Args) -> Result<()> {
         print_json(&to_json(&d))
     } else {
         print!("{}", describe(&p, &d));
+        print!("{}", describe_layout(&p)?);
         Ok(())
     }
+}
+
+/// The same channel with the frames sdmg actually sends: what the integrity checks cost.
+pub fn describe_layout(p: &PtchParams) -> Result<String> {
+    let l = dimension_layout(p).map_err(CliError::input)?;
+    Ok(format!(
+        "With sdmg's frames ({fb}-symbol contention frames: preamble, id, capacity, CRC-8; \
+         token messages: link bitmap, digest, CRC-8):\n\
+         \x20 one transmission       T^dt    = {tdt:.4} s\n\
+         \x20 contention (CSMA)      T^c     = {tc:.4} s\n\
+         \x20 contention-free        T^cf    = {tcf:.4} s   ({tb} symbols, any e)\n\
+         \x20 power-talk channel     T^PTCh  = {t:.4} s   (of which {ti:.4} s integrity checks)\n",
+        fb = l.frame_bits,
+        tdt = l.t_dt,
+        tc = l.t_contention,
+        tcf = l.t_contention_free,
+        tb = l.token_bits,
+        t = l.t_ptch,
+        ti = l.t_integrity,
+    ))
 }
 
 /// The `--json` object: exactly these keys, durations in seconds.

@@ -120,17 +120,57 @@ fn write_summary(path: &Path, summary: &Summary) -> Result<()> {
     rename(&tmp, path)
 }
 
-/// One row per tertiary period: its VSC set, J^cq and J^sc at its end.
-pub fn period_table(summary: &Summary) -> String {
-    let mut t = Table::new(["period", "start [s]", "V", "J^cq", "J^sc [A]"]);
-    for p in &summary.periods {
+/// Table III: per period, the static run's and the dynamic run's set, J^cq and J^sc.
+pub fn comparison_table(stat: &Summary, dynamic: &Summary) -> String {
+    let mut t = Table::new([
+        "period", "static V", "J^cq", "J^sc [A]", "DVSSS V", "J^cq", "J^sc [A]", "agreed",
+    ]);
+    for (a, b) in stat.periods.iter().zip(&dynamic.periods) {
+        let j = |j: Option<f64>| j.map_or("-".into(), |j| format!("{j:.3}"));
         t.row([
+            (a.index + 1).to_string(),
+            id_set(&a.vsc),
+            format!("{:.2e}", a.j_cq),
+            j(a.j_sc),
+            id_set(&b.vsc),
+            format!("{:.2e}", b.j_cq),
+            j(b.j_sc),
+            b.agreed
+                .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
+        ]);
+    }
+    t.render()
+}
+
+/// One row per tertiary period: its VSC set, J^cq and J^sc at its end, and for a dynamic
+/// run its power-talk channel, collisions and whether all views agreed.
+pub fn period_table(summary: &Summary) -> String {
+    let dynamic = summary.periods.iter().any(|p| p.ptch.is_some());
+    let mut header = vec!["period", "start [s]", "V", "J^cq", "J^sc [A]"];
+    if dynamic {
+        header.extend(["PTCh [s]", "collisions", "agreed"]);
+    }
+    let mut t = Table::new(header);
+    for p in &summary.periods {
+        let mut row = vec![
             (p.index + 1).to_string(),
             format!("{:.1}", p.start),
             id_set(&p.vsc),
             format!("{:.2e}", p.j_cq),
             p.j_sc.map_or("-".into(), |j| format!("{j:.3}")),
-        ]);
+        ];
+        if dynamic {
+            row.push(
+                p.ptch
+                    .map_or("-".into(), |w| format!("{:.2}+{:.2}", w.start, w.duration)),
+            );
+            row.push(p.collisions.map_or("-".into(), |c| c.to_string()));
+            row.push(
+                p.agreed
+                    .map_or("-".into(), |a| if a { "yes" } else { "no" }.into()),
+            );
+        }
+        t.row(row);
     }
     t.render()
 }

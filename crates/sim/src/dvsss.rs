@@ -1,0 +1,127 @@
+//! The DVSSS as the simulation sets it up: the agents' shared configuration from the scenario,
+//! the limits of the power-talk frames, and the record of each power-talk channel.
+
+use crate::scenario::{Mode, Scenario};
+use crate::summary::{DerView, OrderedMap, PtchWindow};
+use sdmg_agent::dvsss::{DvsssConfig, Outcome};
+use sdmg_agent::powertalk::phy::PhyParams;
+use sdmg_agent::selection::{Demand, Fixed};
+
+/// Largest DER id a contention frame carries.
+pub const MAX_ID: u32 = 255;
+/// Largest capacity a contention frame carries [W].
+pub const MAX_CAPACITY: f64 = 10_230.0;
+/// A neighbour counts if heard within this time before the end of discovery [s].
+pub const NEIGHBOUR_TIMEOUT: f64 = 1.0;
+/// Baseline averaging window at the start of the PTCh, in symbol periods.
+pub const BASELINE_SYMBOLS: f64 = 2.0;
+/// Settling time after the suspension of the secondary control [s]: long enough for the
+/// droop transient of a load step at that instant (~0.1 s in the case study) to die out.
+pub const SETTLE: f64 = 0.1;
+
+/// The configuration every agent shares (commissioning data).
+pub fn config(s: &Scenario) -> DvsssConfig {
+    let pt = &s.powertalk;
+    DvsssConfig {
+        discovery: pt.discovery,
+        hello_period: s.control.secondary_period,
+        neighbour_timeout: NEIGHBOUR_TIMEOUT.min(pt.discovery),
+        phy: PhyParams {
+            symbol: pt.symbol,
+            amplitude: pt.amplitude,
+            guard: pt.guard,
+        },
+        slot: pt.slot,
+        target_pc: pt.target_pc,
+        settle: SETTLE,
+        baseline: BASELINE_SYMBOLS * pt.symbol,
+        demand: Demand {
+            mean: s.demand.mean,
+            std: s.demand.std,
+        },
+        p_abs: s.selection.p_abs,
+        fixed: s
+            .ders
+            .iter()
+            .filter_map(|d| match d.mode {
+                Mode::Auto => None,
+                Mode::Vsc => Some((d.id, Fixed::Vsc)),
+                Mode::Csc => Some((d.id, Fixed::Csc)),
+            })
+            .collect(),
+    }
+}
+
+/// Why a scenario cannot run the dynamic policy: what the power-talk frames cannot carry.
+pub fn check(s: &Scenario) -> Result<(), String> {
+    if let Some(d) = s.ders.iter().find(|d| d.id > MAX_ID) {
+        return Err(format!(
+            "DER id {} does not fit a power-talk frame (ids 1 to {MAX_ID} with the dynamic policy)",
+            d.id
+        ));
+    }
+    let largest = match s.generation {
+        Some(g) => g.max,
+        None => s.ders.iter().map(|d| d.capacity).fold(0.0, f64::max),
+    };
+    if largest > MAX_CAPACITY {
+        let shown = if largest < 1e6 {
+            format!("{largest}")
+        } else {
+            format!("{largest:e}")
+        };
+        return Err(format!(
+            "a capacity of {shown} W does not fit a power-talk frame (at most {MAX_CAPACITY} W \
+             in steps of 10 W with the dynamic policy)"
+        ));
+    }
+    Ok(())
+}
+
+/// The summary's record of one DER's view.
+pub fn der_view(o: &Outcome) -> DerView {
+    DerView {
+        roster: OrderedMap(
+            o.roster
+                .iter()
+                .map(|(id, p)| (id.to_string(), *p))
+                .collect(),
+        ),
+        edges: o.edges.iter().map(|&(a, b)| [a, b]).collect(),
+        neighbours: o.neighbours.clone(),
+        complete: o.complete,
+        digest: o.digest,
+        selected: o.selected.clone(),
+        mode: if o.vsc { "vsc" } else { "csc" }.to_string(),
+    }
+}
+
+/// The PTCh window over all DERs' outcomes: earliest start to latest end.
+pub fn window(outcomes: &[&Outcome]) -> Option<PtchWindow> {
+    let start = outcomes.iter().map(|o| o.ptch_start).reduce(f64::min)?;
+    let end = outcomes.iter().map(|o| o.ptch_end).reduce(f64::max)?;
+    Some(PtchWindow {
+        start,
+        duration: end - start,
+    })
+}
+
+/// DERs whose contention frame started in the same slot as another's (a collision: none of
+/// them is heard), counted from the transmitters' own record.
+pub fn collisions(outcomes: &[&Outcome]) -> u32 {
+    let starts: Vec<f64> = outcomes.iter().filter_map(|o| o.sent_at).collect();
+    starts
+        .iter()
+        .filter(|&&a| starts.iter().filter(|&&b| (a - b).abs() < 1e-9).count() > 1)
+        .count() as u32
+}
+
+/// All views complete and identical.
+pub fn agreed(outcomes: &[&Outcome]) -> bool {
+    let Some(first) = outcomes.first() else {
+        return false;
+    };
+    outcomes
+        .iter()
+        .all(|o| o.complete && o.roster == first.roster && o.edges == first.edges)
+}

@@ -1,0 +1,263 @@
+//! DVSSS in the loop: neighbour discovery over the wireless channel, the power-talk channel
+//! over the simulated bus, the selection on each DER's decoded view, and the mode switch.
+
+use sdmg_sim::scenario::{Policy, Scenario};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::wireless::unit_disk_links;
+use sdmg_sim::{Options, run};
+
+fn simulate(s: &Scenario) -> (Summary, String) {
+    let mut csv = Vec::new();
+    let summary = run(s, &Options::default(), &mut csv, &mut |_, _| {}).unwrap();
+    (summary, String::from_utf8(csv).unwrap())
+}
+
+/// Is `set` connected in the graph of `links` (id pairs)?
+fn connected(set: &[u32], links: &[(u32, u32)]) -> bool {
+    let Some(&first) = set.first() else {
+        return false;
+    };
+    let mut seen = vec![first];
+    let mut stack = vec![first];
+    while let Some(v) = stack.pop() {
+        for &(a, b) in links {
+            for (x, y) in [(a, b), (b, a)] {
+                if x == v && set.contains(&y) && !seen.contains(&y) {
+                    seen.push(y);
+                    stack.push(y);
+                }
+            }
+        }
+    }
+    seen.len() == set.len()
+}
+
+/// Every row of the time series has at least one online DER in VSC mode.
+fn always_a_vsc(csv: &str) -> bool {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let modes: Vec<usize> = (0..header.len())
+        .filter(|&c| header[c].starts_with("mode_"))
+        .collect();
+    lines.all(|row| {
+        let cells: Vec<&str> = row.split(',').collect();
+        modes.iter().any(|&c| cells[c] == "vsc")
+    })
+}
+
+#[test]
+fn case_study_dynamic_routes_around_the_jammer() {
+    let s = Scenario::case_study();
+    assert_eq!(s.selection.policy, Policy::Dynamic);
+    let (dynamic, csv) = simulate(&s);
+    // The jammed graph: DER 2 (inside the jammer's disk from 5 s on) has no links.
+    let ids: Vec<u32> = s.ders.iter().map(|d| d.id).collect();
+    let jammed: Vec<(u32, u32)> = unit_disk_links(&s.positions(), s.wireless.range)
+        .into_iter()
+        .map(|(a, b)| (ids[a], ids[b]))
+        .filter(|&(a, b)| a != 2 && b != 2)
+        .collect();
+    assert_eq!(dynamic.periods.len(), 3);
+    for p in &dynamic.periods {
+        // Every selection here comes after the jammer started (the first PTCh is at 10 s).
+        let ptch = p.ptch.expect("a power-talk channel in every period");
+        assert!(ptch.start >= 5.0 + 1.0);
+        assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
+        assert!(!p.vsc.contains(&2), "period {}: {:?}", p.index + 1, p.vsc);
+        assert!(
+            connected(&p.vsc, &jammed),
+            "period {}: {:?}",
+            p.index + 1,
+            p.vsc
+        );
+        let j = p.j_sc.unwrap();
+        assert!(j < 0.1, "period {}: J^sc = {j} A", p.index + 1);
+        // Each DER decoded its view from its own samples; they all agree on the set.
+        let views = p.views.as_ref().unwrap();
+        assert_eq!(views.0.len(), 9);
+        for (_, v) in &views.0 {
+            assert!(v.complete);
+            assert_eq!(v.selected.as_deref(), Some(&p.vsc[..]));
+        }
+    }
+    // The first DVSSS replaces the jammed {1, 2, 4, 5} by {1, 4, 5, 7}, as in the paper.
+    assert_eq!(dynamic.periods[0].vsc, [1, 4, 5, 7]);
+    assert!(always_a_vsc(&csv));
+
+    let mut fixed = s.clone();
+    fixed.selection.policy = Policy::Static;
+    let (stat, _) = simulate(&fixed);
+    for p in &stat.periods {
+        assert!(
+            p.j_sc.unwrap() > 0.5,
+            "static period {}: {:?}",
+            p.index + 1,
+            p.j_sc
+        );
+    }
+}
+
+#[test]
+fn the_power_talk_symbols_are_on_the_bus() {
+    let s = Scenario::case_study();
+    let (summary, csv) = simulate(&s);
+    let ptch = summary.periods[0].ptch.unwrap();
+    let v: Vec<(f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|r| {
+            let mut c = r.split(',');
+            (
+                c.next().unwrap().parse().unwrap(),
+                c.next().unwrap().parse().unwrap(),
+            )
+        })
+        .collect();
+    let window = |from: f64, to: f64| -> Vec<f64> {
+        v.iter()
+            .filter(|(t, _)| *t >= from && *t < to)
+            .map(|(_, x)| *x)
+            .collect()
+    };
+    // Steady before the channel's contention phase starts, deviations of a^pt/V during it.
+    let before = window(ptch.start + 0.11, ptch.start + 0.12);
+    let during = window(ptch.start + 0.2, ptch.start + ptch.duration - 0.1);
+    let base = before.iter().sum::<f64>() / before.len() as f64;
+    let swing = during.iter().map(|x| (x - base).abs()).fold(0.0, f64::max);
+    assert!(swing > 0.08 && swing < 1.0, "power-talk swing {swing} V");
+}
+
+/// Noise well above the design point makes carrier sensing err, so the DERs' views differ.
+#[test]
+fn disagreeing_views_never_leave_the_grid_without_a_vsc() {
+    let mut s = Scenario::case_study();
+    s.powertalk.noise = 0.06;
+    let mut disagreements = 0;
+    for seed in 1..=3 {
+        s.seed = seed;
+        let (summary, csv) = simulate(&s);
+        disagreements += summary
+            .periods
+            .iter()
+            .filter(|p| p.agreed == Some(false))
+            .count();
+        assert!(always_a_vsc(&csv), "seed {seed}: a row without any VSC");
+        for p in &summary.periods {
+            assert!(!p.vsc.is_empty(), "seed {seed} period {}", p.index + 1);
+        }
+        let v_min = csv
+            .lines()
+            .skip(1)
+            .map(|r| r.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        assert!(v_min > 0.95 * 380.0, "seed {seed}: bus fell to {v_min} V");
+    }
+    assert!(disagreements > 0, "the test must force disagreeing views");
+}
+
+/// A joiner, and a DER that trips: plug and play through the contention phase.
+#[test]
+fn trips_and_joins() {
+    let mut text = sdmg_sim::scenario::CASE_STUDY.replace(
+        "# mode = \"csc\"                # would force DER 9 to stay a current source\n\
+         # online = false              # would keep it off until a `join` event",
+        "online = false",
+    );
+    text.push_str(
+        "\n[[event]]\nat = 17.0\nkind = \"join\"\nder = 9\n\
+         \n[[event]]\nat = 36.0\nkind = \"trip\"\nder = 4\n",
+    );
+    let s = Scenario::from_toml_str(&text, "plug.toml").unwrap();
+    assert!(!s.ders[8].online);
+    let (summary, csv) = simulate(&s);
+    let roster = |k: usize, der: &str| -> Vec<String> {
+        let views = summary.periods[k].views.as_ref().unwrap();
+        views
+            .get(der)
+            .unwrap()
+            .roster
+            .0
+            .iter()
+            .map(|(id, _)| id.clone())
+            .collect()
+    };
+    // Period 1 (0–20 s): DER 9 is not there yet; it joins at 17 s and is heard from period 2.
+    assert!(!roster(0, "1").contains(&"9".to_string()));
+    assert!(roster(1, "1").contains(&"9".to_string()));
+    // DER 4 trips at 36 s (the load is 12.5 kW then, within what the others can supply):
+    // absent from every view and set chosen from period 3 on.
+    for k in 2..3 {
+        assert!(!summary.periods[k].vsc.contains(&4), "period {}", k + 1);
+        assert!(
+            !roster(k, "1").contains(&"4".to_string()),
+            "period {}",
+            k + 1
+        );
+        assert!(
+            summary.periods[k]
+                .views
+                .as_ref()
+                .unwrap()
+                .get("4")
+                .is_none()
+        );
+    }
+    assert_eq!(
+        summary.final_state.der_mode.get("4").map(String::as_str),
+        Some("off")
+    );
+    // The bus stays within ±5 % of v_ref throughout.
+    for row in csv.lines().skip(1) {
+        let v: f64 = row.split(',').nth(1).unwrap().parse().unwrap();
+        assert!((v - 380.0).abs() < 0.05 * 380.0, "{row}");
+    }
+    assert!(always_a_vsc(&csv));
+}
+
+/// The only VSC trips: the CSCs see the voltage leave the band and take over until the next
+/// selection.
+#[test]
+fn a_tripped_sole_vsc_is_replaced_at_once() {
+    let text = r#"
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 6000
+[[der]]
+id = 2
+position = [100, 0]
+capacity = 6000
+[[der]]
+id = 3
+position = [200, 0]
+capacity = 6000
+[[load]]
+power = 9000
+[selection]
+policy = "static"
+static = [1]
+[control]
+tertiary_period = 4.0
+[run]
+duration = 4.0
+[[event]]
+at = 2.0
+kind = "trip"
+der = 1
+"#;
+    let s = Scenario::from_toml_str(text, "sole.toml").unwrap();
+    let (summary, csv) = simulate(&s);
+    for row in csv.lines().skip(1) {
+        let v: f64 = row.split(',').nth(1).unwrap().parse().unwrap();
+        assert!((v - 380.0).abs() < 0.05 * 380.0, "{row}");
+    }
+    let modes = &summary.final_state.der_mode;
+    assert_eq!(modes.get("1").map(String::as_str), Some("off"));
+    assert_eq!(modes.get("2").map(String::as_str), Some("vsc"));
+    assert_eq!(modes.get("3").map(String::as_str), Some("vsc"));
+    let v = *summary.final_state.bus_voltage.get("bus").unwrap();
+    assert!(
+        (v - 380.0).abs() < 0.02 * 380.0,
+        "droop holds the bus: {v} V"
+    );
+}
