@@ -2,6 +2,7 @@
 
 mod cmd;
 mod error;
+mod plot;
 mod table;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Print the embedded case-study scenario (TOML): copy it and edit it.
     Example,
+    /// The paper's Monte-Carlo experiments (Figs. 9, 10): result.json, CSVs, PNG/SVG plots.
+    Experiment(cmd::experiment::Args),
     /// Dimension the power-talk channel: back-off window B and phase durations (eqs. pc, cf).
     Ptch(cmd::ptch::Args),
     /// Select the voltage-source set of a scenario (Alg. 1 with J^cq).
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         None => cmd::main_job::run(),
         Some(Command::Example) => cmd::example::run(),
+        Some(Command::Experiment(args)) => cmd::experiment::run(&args),
         Some(Command::Ptch(args)) => cmd::ptch::run(&args),
         Some(Command::Select(args)) => cmd::select::run(&args),
         Some(Command::Simulate(args)) => cmd::simulate::run(&args),

@@ -8,9 +8,12 @@
 
 pub mod attack;
 pub mod channel;
+pub mod dvsss;
+pub mod experiment;
 pub mod generation;
 pub mod metrics;
 pub mod network;
+pub mod noise;
 pub mod recorder;
 pub mod rng;
 pub mod scenario;

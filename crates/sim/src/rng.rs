@@ -18,6 +18,9 @@ pub enum Purpose {
     Backoff = 4,
     /// Anything drawn by an experiment (index: the realization).
     Experiment = 5,
+    /// The random wireless layout of one graph of the topologies experiment, and the seed of
+    /// its realizations (index: the graph, counted from 1).
+    Layout = 6,
 }
 
 /// The stream for `purpose` and `index` under `seed`.

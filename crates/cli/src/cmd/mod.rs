@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod example;
+pub mod experiment;
 pub mod main_job;
 pub mod ptch;
 pub mod select;

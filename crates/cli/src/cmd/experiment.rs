@@ -1,0 +1,39 @@
+//! `sdmg experiment`: the paper's Monte-Carlo experiments on the voltage-source-set
+//! selection, written to a directory as `result.json`, CSV tables and PNG/SVG plots.
+//!
+//! The computation lives in `sdmg_sim::experiment`; here are the flags, the thread pool,
+//! the progress bar, shard files and the output files.
+
+mod files;
+mod merge;
+mod realizations;
+mod sweep;
+mod topologies;
+
+use crate::error::Result;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum Command {
+    /// Fig. 9: DVSSS over N draws of the capacities P_M on the scenario's wireless graph,
+    /// against the static set: histogram of the selected sets, P(J^cq < x)
+    Realizations(realizations::Args),
+    /// Fig. 10: G wireless layouts (1: the scenario's, others random in its area), N draws
+    /// of P_M and P_d on each: boxplots of J^cq for the most frequent set and for DVSSS
+    Topologies(topologies::Args),
+    /// Combine the shard files of one `--shard K/N` sweep into the result of a single run
+    Merge(merge::Args),
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    match &args.command {
+        Command::Realizations(a) => realizations::run(a),
+        Command::Topologies(a) => topologies::run(a),
+        Command::Merge(a) => merge::run(a),
+    }
+}

@@ -1,0 +1,133 @@
+//! `sdmg experiment merge DIR... --out DIR`: the shard files of one sweep, checked and
+//! combined, give the output directory a single run would have written, byte for byte.
+
+use super::{files, realizations, topologies};
+use crate::error::{CliError, Result};
+use sdmg_sim::experiment::realizations::Realizations;
+use sdmg_sim::experiment::shard::{self, Loaded, MergeError};
+use sdmg_sim::experiment::topologies::Topologies;
+use sdmg_sim::experiment::{Experiment, Kind};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Directories holding shard-K-of-N.json files (or the shard files themselves); one per
+    /// cluster job, or one for all
+    #[arg(value_name = "DIR", required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output directory: result.json, CSVs and plots, as a single run writes them
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Also print result.json to stdout
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let mut shards = Vec::new();
+    for path in shard_paths(&args.inputs)? {
+        let name = path.display().to_string();
+        let text = fs::read_to_string(&path)
+            .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
+        shards.push(shard::parse(&name, &text).map_err(merge_error)?);
+    }
+    let header = shard::same_experiment(&shards)
+        .map_err(merge_error)?
+        .clone();
+    // The scenario travels inside the shards; messages about it name the first shard.
+    let origin = format!("{} (its scenario)", shards[0].name);
+    files::create_dir(&args.out)?;
+    match header.experiment {
+        Kind::Realizations => {
+            let experiment =
+                Realizations::new(header, &origin).map_err(super::sweep::experiment_error)?;
+            let output = combine(&experiment, shards)?;
+            realizations::write(&output, &args.out, args.json)
+        }
+        Kind::Topologies => {
+            let experiment =
+                Topologies::new(header, &origin).map_err(super::sweep::experiment_error)?;
+            let output = combine(&experiment, shards)?;
+            topologies::write(&output, &args.out, args.json)
+        }
+    }
+}
+
+fn combine<E: Experiment>(experiment: &E, shards: Vec<Loaded>) -> Result<E::Output> {
+    let records = shard::merge(experiment, shards).map_err(merge_error)?;
+    experiment
+        .finish(&records)
+        .map_err(super::sweep::experiment_error)
+}
+
+fn merge_error(e: MergeError) -> CliError {
+    CliError::input(e)
+}
+
+/// The shard files named by `inputs`: files as given, directories' `shard-K-of-N.json`
+/// entries in name order.
+fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut paths = Vec::new();
+    for input in inputs {
+        if input.is_file() {
+            paths.push(input.clone());
+            continue;
+        }
+        let entries = fs::read_dir(input).map_err(|e| {
+            CliError::input(format!(
+                "{}: cannot read shard directory: {e}",
+                input.display()
+            ))
+        })?;
+        let mut found: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| is_shard_name(p))
+            .collect();
+        if found.is_empty() {
+            return Err(CliError::input(format!(
+                "{} holds no shard-K-of-N.json file; write shards with `sdmg experiment \
+                 realizations|topologies --shard K/N --out {}`",
+                input.display(),
+                input.display()
+            )));
+        }
+        found.sort();
+        paths.extend(found);
+    }
+    Ok(paths)
+}
+
+/// `shard-K-of-N.json` with whole numbers K and N.
+fn is_shard_name(path: &Path) -> bool {
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return false;
+    };
+    let Some(rest) = name
+        .strip_prefix("shard-")
+        .and_then(|r| r.strip_suffix(".json"))
+    else {
+        return false;
+    };
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    rest.split_once("-of-")
+        .is_some_and(|(k, n)| digits(k) && digits(n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_file_names() {
+        assert!(is_shard_name(Path::new("d/shard-2-of-10.json")));
+        for bad in [
+            "shard-2-of-.json",
+            "shard-a-of-2.json",
+            "result.json",
+            "shard-1-of-2.json.partial",
+        ] {
+            assert!(!is_shard_name(Path::new(bad)), "{bad}");
+        }
+    }
+}

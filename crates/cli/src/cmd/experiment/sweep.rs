@@ -1,0 +1,142 @@
+//! What every experiment command shares: the flags of a sweep, the scenario, the thread
+//! pool, the progress bar, and the choice between a whole run and one shard.
+
+use super::files;
+use crate::cmd::print_json;
+use crate::error::{CliError, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use sdmg_sim::experiment::shard::{Shard, ShardFile};
+use sdmg_sim::experiment::{Experiment, ExperimentError, MAX_INDEX, compute, run};
+use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use serde_json::json;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Flags of both experiments.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// Scenario file (TOML) with [generation] [default: the embedded case study]
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// N, realizations (per graph)
+    #[arg(long, value_name = "N", default_value_t = 1000,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
+    pub realizations: u64,
+    /// Seed of the experiment's random streams [default: the scenario's seed]
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Output directory (result.json, CSVs, plots; or the shard file with --shard)
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also print result.json (with --shard: where the shard went) to stdout
+    #[arg(long)]
+    pub json: bool,
+    /// Compute only the K-th of N slices of the index range and write DIR/shard-K-of-N.json;
+    /// `sdmg experiment merge` combines the slices
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Worker threads [default: all cores]; the result does not depend on it
+    #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub threads: Option<u64>,
+}
+
+/// A scenario with the text it came from.
+pub struct Source {
+    pub text: String,
+    /// Names it in messages.
+    pub origin: String,
+    pub scenario: Scenario,
+}
+
+/// The scenario file, or the embedded case study.
+pub fn source(path: Option<&Path>) -> Result<Source> {
+    let Some(path) = path else {
+        let origin = "<embedded case study>".to_string();
+        return Ok(Source {
+            scenario: Scenario::from_toml_str(CASE_STUDY, &origin).map_err(CliError::from)?,
+            text: CASE_STUDY.to_string(),
+            origin,
+        });
+    };
+    // Parse first: it reports unreadable and non-UTF-8 files with their position.
+    let scenario = crate::cmd::load_scenario(path)?;
+    let text = fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("{}: cannot read file: {e}", path.display())))?;
+    Ok(Source {
+        text,
+        origin: path.display().to_string(),
+        scenario,
+    })
+}
+
+/// Every experiment error is bad input: the scenario, the sizes, or the shards.
+pub fn experiment_error(e: ExperimentError) -> CliError {
+    match e {
+        ExperimentError::Scenario(e) => CliError::from(e),
+        e => CliError::input(e),
+    }
+}
+
+/// A whole run (`write` gets the result) or, with `--shard`, one slice to a shard file.
+pub fn execute<E: Experiment>(
+    experiment: &E,
+    args: &SweepArgs,
+    write: impl FnOnce(&E::Output) -> Result<()>,
+) -> Result<()> {
+    let pool = pool(args.threads)?;
+    files::create_dir(&args.out)?;
+    let Some(shard) = args.shard else {
+        let bar = progress(experiment.len());
+        let output = pool.install(|| run(experiment, &|k| bar.inc(k)));
+        bar.finish_and_clear();
+        return write(&output.map_err(experiment_error)?);
+    };
+    let range = shard.range(experiment.len());
+    let bar = progress(range.end - range.start);
+    let records = pool.install(|| compute(experiment, range.clone(), &|k| bar.inc(k)));
+    bar.finish_and_clear();
+    let file = ShardFile::new(
+        experiment.header().clone(),
+        shard,
+        experiment.len(),
+        records.map_err(experiment_error)?,
+    );
+    let path = args.out.join(shard.file_name());
+    files::write_text(&path, &files::json_line(&file)?)?;
+    if args.json {
+        print_json(&json!({
+            "shard": shard.to_string(),
+            "start": range.start,
+            "end": range.end,
+            "file": path.display().to_string(),
+        }))
+    } else {
+        println!(
+            "shard {shard}: indices {}..{} of {}, wrote {}",
+            range.start,
+            range.end,
+            experiment.len(),
+            path.display()
+        );
+        println!("combine all N shards with `sdmg experiment merge DIR... --out DIR`");
+        Ok(())
+    }
+}
+
+/// A pool of `threads` workers (all cores by default), local to this run.
+fn pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
+    let n = threads.map_or(0, |t| t as usize); // 0: rayon's default, one per core
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| CliError::run(format!("cannot start {n} worker threads: {e}")))
+}
+
+/// A bar on stderr, drawn only when stderr is a terminal.
+fn progress(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} draws, {eta} left") {
+        bar.set_style(style);
+    }
+    bar
+}

@@ -1,0 +1,230 @@
+//! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
+//! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
+
+use super::files::{self, Csv, num, set_label};
+use super::sweep::{self, SweepArgs};
+use crate::error::{CliError, Result};
+use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
+use crate::plot::{self, style};
+use crate::table::Table;
+use sdmg_sim::experiment::stats::BoxStats;
+use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
+use sdmg_sim::experiment::{Header, Kind, MAX_INDEX};
+use std::path::Path;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// G, wireless layouts: graph 1 is the scenario's, the others random in its area
+    #[arg(long, value_name = "G", default_value_t = 20,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
+    graphs: u64,
+    #[command(flatten)]
+    sweep: SweepArgs,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let a = &args.sweep;
+    let src = sweep::source(a.scenario.as_deref())?;
+    let seed = a.seed.unwrap_or(src.scenario.seed);
+    let header = Header::new(
+        Kind::Topologies,
+        src.text,
+        seed,
+        a.realizations,
+        Some(args.graphs),
+    );
+    let experiment = Topologies::new(header, &src.origin).map_err(sweep::experiment_error)?;
+    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
+}
+
+/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
+pub fn write(out: &TopologiesOutput, dir: &Path, json: bool) -> Result<()> {
+    let r = &out.result;
+    let result_json = files::json_text(r)?;
+    files::write_text(&dir.join("result.json"), &result_json)?;
+
+    let mut boxes = Csv::new(&[
+        "graph",
+        "subgraphs",
+        "policy",
+        "static_set",
+        "p_below_p_abs",
+        "min",
+        "whisker_low",
+        "q1",
+        "median",
+        "q3",
+        "whisker_high",
+        "max",
+        "mean",
+        "outliers",
+    ]);
+    let mut outliers = Csv::new(&["graph", "policy", "j_cq"]);
+    let mut layouts = Csv::new(&["graph", "der", "x", "y"]);
+    for (g, o) in r.per_graph.iter().zip(&out.outliers) {
+        for (policy, p, extreme) in [
+            ("static", &g.static_policy, &o.static_policy),
+            ("dynamic", &g.dynamic, &o.dynamic),
+        ] {
+            let b = p.j_cq.expect("per-graph results carry a boxplot");
+            let mut row = vec![
+                g.graph.to_string(),
+                g.subgraphs.to_string(),
+                policy.to_string(),
+                set_label(&g.static_set),
+                num(p.p_below_p_abs),
+            ];
+            row.extend(
+                [
+                    b.min,
+                    b.whisker_low,
+                    b.q1,
+                    b.median,
+                    b.q3,
+                    b.whisker_high,
+                    b.max,
+                    b.mean,
+                ]
+                .map(num),
+            );
+            row.push(b.outliers.to_string());
+            boxes.row(row);
+            for &v in extreme {
+                outliers.row([g.graph.to_string(), policy.to_string(), num(v)]);
+            }
+        }
+        for (id, xy) in &g.positions.0 {
+            layouts.row([g.graph.to_string(), id.clone(), num(xy[0]), num(xy[1])]);
+        }
+    }
+    boxes.write(&dir.join("boxplots.csv"))?;
+    outliers.write(&dir.join("outliers.csv"))?;
+    layouts.write(&dir.join("layouts.csv"))?;
+    let mut samples = Csv::new(&[
+        "graph",
+        "realization",
+        "p_d",
+        "vsc",
+        "j_cq_dynamic",
+        "j_cq_static",
+    ]);
+    for s in &out.rows {
+        samples.row([
+            s.graph.to_string(),
+            s.realization.to_string(),
+            num(s.p_d),
+            set_label(&s.vsc),
+            num(s.j_dynamic),
+            num(s.j_static),
+        ]);
+    }
+    samples.write(&dir.join("samples.csv"))?;
+    plot::save(&boxplot(out), dir, "boxplots").map_err(CliError::run)?;
+
+    if json {
+        print!("{result_json}");
+    } else {
+        print!("{}", describe(out));
+        println!(
+            "wrote {}: result.json, boxplots.{{csv,png,svg}}, outliers.csv, layouts.csv, samples.csv",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn boxplot(out: &TopologiesOutput) -> BoxPlot {
+    let r = &out.result;
+    let data = |b: &BoxStats, outliers: &[f64]| BoxData {
+        q1: b.q1,
+        median: b.median,
+        q3: b.q3,
+        whisker_low: b.whisker_low,
+        whisker_high: b.whisker_high,
+        outliers: outliers.to_vec(),
+    };
+    let stats = |static_policy: bool| {
+        r.per_graph.iter().zip(&out.outliers).map(move |(g, o)| {
+            if static_policy {
+                (g.static_policy.j_cq.expect("per graph"), &o.static_policy)
+            } else {
+                (g.dynamic.j_cq.expect("per graph"), &o.dynamic)
+            }
+        })
+    };
+    let shown = stats(true)
+        .chain(stats(false))
+        .flat_map(|(b, o)| [b.whisker_low, b.q1].into_iter().chain(o.iter().copied()));
+    let (lo, hi) = plot::log_span(shown, -12, 0);
+    BoxPlot {
+        title: format!(
+            "J^cq on {} wireless layouts × {} realizations of P_M and P_d, '{}'",
+            r.graphs, r.realizations, r.scenario
+        ),
+        x_label: "wireless graph (ω = number of subgraphs above each box)".into(),
+        y_label: "J^cq (probability, log scale)".into(),
+        annotations: r
+            .per_graph
+            .iter()
+            .map(|g| format!("ω={}", g.subgraphs))
+            .collect(),
+        y_range: (lo, hi),
+        reference: Some((r.p_abs, format!("p_abs = {}", r.p_abs))),
+        panels: vec![
+            Panel {
+                title: "(a) static V: each graph's most frequent DVSSS set".into(),
+                color: style::STATIC,
+                boxes: stats(true).map(|(b, o)| data(&b, o)).collect(),
+            },
+            Panel {
+                title: "(b) DVSSS".into(),
+                color: style::DYNAMIC,
+                boxes: stats(false).map(|(b, o)| data(&b, o)).collect(),
+            },
+        ],
+    }
+}
+
+fn describe(out: &TopologiesOutput) -> String {
+    let r = &out.result;
+    let mut s = format!(
+        "Topologies on '{}': {} layouts × {} draws of P_M ~ U[{}, {}] W and P_d ~ N({}, {}²) W, seed {}\n",
+        r.scenario,
+        r.graphs,
+        r.realizations,
+        r.generation.min,
+        r.generation.max,
+        r.demand.mean,
+        r.demand.std,
+        r.seed
+    );
+    let mut t = Table::new([
+        "graph",
+        "ω",
+        "static V",
+        "P(J<p_abs) static",
+        "DVSSS",
+        "median J static",
+        "DVSSS",
+    ]);
+    let median = |p: &sdmg_sim::experiment::topologies::PolicyResult| {
+        p.j_cq.map_or("-".into(), |b| format!("{:.2e}", b.median))
+    };
+    for g in &r.per_graph {
+        t.row([
+            g.graph.to_string(),
+            g.subgraphs.to_string(),
+            set_label(&g.static_set),
+            format!("{:.3}", g.static_policy.p_below_p_abs),
+            format!("{:.3}", g.dynamic.p_below_p_abs),
+            median(&g.static_policy),
+            median(&g.dynamic),
+        ]);
+    }
+    s.push_str(&t.render());
+    s.push_str(&format!(
+        "all graphs: P(J^cq < p_abs = {}) static {:.3}, DVSSS {:.3}; static strictly better in {} draws\n",
+        r.p_abs, r.overall.static_policy.p_below_p_abs, r.overall.dynamic.p_below_p_abs, r.overall.static_better
+    ));
+    s
+}

@@ -1,0 +1,162 @@
+//! Curves `y(x)` over a linear or logarithmic x axis, with a legend and vertical reference
+//! lines: the empirical CDFs of `J^cq` (Fig. 9b), later the attack's time series.
+
+use super::{DrawResult, Figure, decade_label, style};
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use std::ops::Range;
+
+/// One curve.
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    pub color: RGBColor,
+    /// The points, in drawing order.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A dashed vertical line at `x`, named in the legend.
+pub struct Marker {
+    pub x: f64,
+    pub label: String,
+}
+
+/// A plot of curves.
+pub struct LinePlot {
+    pub title: String,
+    /// x axis description, with its unit.
+    pub x_label: String,
+    /// y axis description, with its unit.
+    pub y_label: String,
+    pub x_range: Range<f64>,
+    pub y_range: Range<f64>,
+    /// Logarithmic x axis (`x_range` then must be positive); labelled at decades.
+    pub log_x: bool,
+    pub series: Vec<Series>,
+    pub markers: Vec<Marker>,
+    /// Where the legend goes.
+    pub legend: SeriesLabelPosition,
+}
+
+impl Figure for LinePlot {
+    fn size(&self) -> (u32, u32) {
+        (1200, 800)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let mut builder = ChartBuilder::on(root);
+        builder
+            .caption(&self.title, style::title())
+            .margin(24)
+            .x_label_area_size(64)
+            .y_label_area_size(88);
+        let y = self.y_range.clone();
+        if self.log_x {
+            let chart = builder.build_cartesian_2d(self.x_range.clone().log_scale(), y)?;
+            self.draw_chart(chart, &|v| decade_label(*v))
+        } else {
+            let chart = builder.build_cartesian_2d(self.x_range.clone(), y)?;
+            // Rounded: ticks such as 0.6 come out of the mesh as 0.6000000000000001.
+            self.draw_chart(chart, &|v| format!("{}", (v * 1e9).round() / 1e9))
+        }
+    }
+}
+
+impl LinePlot {
+    fn draw_chart<'a, DB: DrawingBackend + 'a, X>(
+        &self,
+        mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+        x_format: &dyn Fn(&f64) -> String,
+    ) -> DrawResult<DB>
+    where
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .axis_desc_style(style::axis_label())
+            .label_style(style::tick())
+            .x_label_formatter(x_format)
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .light_line_style(style::GRID.mix(0.5))
+            .bold_line_style(style::GRID)
+            .draw()?;
+        for s in &self.series {
+            let color = s.color;
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    color.stroke_width(3),
+                ))?
+                .label(&s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 28, y)], color.stroke_width(3))
+                });
+        }
+        for m in &self.markers {
+            let line = vec![(m.x, self.y_range.start), (m.x, self.y_range.end)];
+            let dashed = style::REFERENCE.stroke_width(2);
+            chart
+                .draw_series(DashedLineSeries::new(line, 10, 6, dashed))?
+                .label(&m.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], dashed));
+        }
+        chart
+            .configure_series_labels()
+            .position(self.legend.clone())
+            .label_font(style::tick())
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .margin(12)
+            .draw()?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_axes_render_to_svg_with_legend_and_marker() {
+        let dir = tempfile::tempdir().unwrap();
+        let plot = LinePlot {
+            title: "bus voltage".into(),
+            x_label: "time t [s]".into(),
+            y_label: "v [V]".into(),
+            x_range: 0.0..2.0,
+            y_range: 370.0..390.0,
+            log_x: false,
+            series: vec![Series {
+                label: "PCC".into(),
+                color: style::DYNAMIC,
+                points: vec![(0.0, 380.0), (1.0, 375.0), (2.0, 380.0)],
+            }],
+            markers: vec![Marker {
+                x: 1.0,
+                label: "set change".into(),
+            }],
+            legend: SeriesLabelPosition::LowerRight,
+        };
+        let [png, svg] = super::super::save(&plot, dir.path(), "v").unwrap();
+        assert!(std::fs::metadata(png).unwrap().len() > 1000);
+        let text = std::fs::read_to_string(svg).unwrap();
+        for needle in [
+            "bus voltage",
+            "time t [s]",
+            "PCC",
+            "set change",
+            "\n0.6\n",
+            "\n380.0\n",
+        ] {
+            assert!(text.contains(needle), "{needle}");
+        }
+        assert!(
+            !text.contains("00000000"),
+            "tick labels without rounding noise"
+        );
+    }
+}

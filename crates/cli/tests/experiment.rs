@@ -1,0 +1,590 @@
+//! `sdmg experiment`: outputs, plots, shards and merge, bad input.
+
+mod common;
+
+use common::{assert_input_error, json, sdmg, write};
+use sdmg_sim::scenario::CASE_STUDY;
+use std::fs;
+use std::path::Path;
+
+fn out(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+fn read(dir: &str, name: &str) -> Vec<u8> {
+    fs::read(Path::new(dir).join(name)).unwrap_or_else(|e| panic!("{dir}/{name}: {e}"))
+}
+
+/// A decoded PNG as RGB rows.
+struct Image {
+    width: usize,
+    height: usize,
+    rgb: Vec<u8>,
+}
+
+impl Image {
+    fn open(path: &Path) -> Image {
+        let file = fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+        decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+        let mut reader = decoder.read_info().expect("a valid PNG header");
+        let mut buf = vec![0; reader.output_buffer_size().expect("a sane size")];
+        let info = reader.next_frame(&mut buf).expect("valid PNG data");
+        let channels = info.color_type.samples();
+        assert!(
+            channels >= 3,
+            "colour PNG expected, got {:?}",
+            info.color_type
+        );
+        let (width, height) = (info.width as usize, info.height as usize);
+        let mut rgb = Vec::with_capacity(width * height * 3);
+        for y in 0..height {
+            let row = &buf[y * info.line_size..][..width * channels];
+            for px in row.chunks(channels) {
+                rgb.extend_from_slice(&px[..3]);
+            }
+        }
+        Image { width, height, rgb }
+    }
+
+    /// Pixels darker than light grey in the rectangle `[x0, x1) × [y0, y1)`.
+    fn dark(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> usize {
+        let mut n = 0;
+        for y in y0..y1.min(self.height) {
+            for x in x0..x1.min(self.width) {
+                let p = &self.rgb[(y * self.width + x) * 3..][..3];
+                if p.iter().map(|&c| u32::from(c)).sum::<u32>() < 3 * 150 {
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+}
+
+/// The PNG decodes, is not blank, and has ink where the title, the y tick labels and the
+/// x axis description are: text is rendered (the font is embedded).
+fn check_png(path: &Path) {
+    let img = Image::open(path);
+    assert!(
+        img.width >= 800 && img.height >= 500,
+        "{}: {}×{}",
+        path.display(),
+        img.width,
+        img.height
+    );
+    let (w, h) = (img.width, img.height);
+    let title = img.dark(w / 4, 3 * w / 4, 0, 60);
+    let left = img.dark(0, 100, 60, h - 100);
+    let bottom = img.dark(100, w, h - 70, h);
+    assert!(
+        title > 200,
+        "{}: title band has {title} dark pixels",
+        path.display()
+    );
+    assert!(
+        left > 200,
+        "{}: y labels have {left} dark pixels",
+        path.display()
+    );
+    assert!(
+        bottom > 200,
+        "{}: x label has {bottom} dark pixels",
+        path.display()
+    );
+    let all = img.dark(0, w, 0, h);
+    assert!(all < w * h / 2, "{}: mostly dark?", path.display());
+}
+
+/// The SVG parses as XML with an `<svg>` root whose `<text>` elements include `needles`.
+fn check_svg(path: &Path, needles: &[&str]) {
+    let text = fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text)
+        .unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let texts: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or("").trim().to_string())
+        .collect();
+    assert!(
+        texts.len() > 10,
+        "{}: only {} texts",
+        path.display(),
+        texts.len()
+    );
+    for n in needles {
+        assert!(
+            texts.iter().any(|t| t.contains(n)),
+            "{}: no <text> with {n:?} in {texts:?}",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn realizations_writes_json_csvs_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = out(tmp.path(), "r");
+    let run = sdmg(&[
+        "experiment",
+        "realizations",
+        "--realizations",
+        "60",
+        "--seed",
+        "4",
+        "--out",
+        &dir,
+        "--json",
+    ]);
+    let v = json(&run);
+    assert_eq!(v["experiment"], "realizations");
+    assert_eq!(
+        (v["realizations"].as_u64(), v["seed"].as_u64()),
+        (Some(60), Some(4))
+    );
+    let sets = v["sets"].as_object().unwrap();
+    assert_eq!(sets.values().map(|c| c.as_u64().unwrap()).sum::<u64>(), 60);
+    assert!(
+        sets.keys()
+            .all(|k| k.split(',').all(|id| id.parse::<u32>().is_ok())),
+        "{sets:?}"
+    );
+    let below = v["dynamic"]["below_p_abs"].as_u64().unwrap();
+    assert_eq!(
+        v["dynamic"]["p_below_p_abs"].as_f64(),
+        Some(below as f64 / 60.0)
+    );
+    let p_static = v["static"]["p_below_p_abs"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p_static));
+    assert_eq!(v["static"]["set"], serde_json::json!([1, 2, 4, 5]));
+    assert!(v["static_better"].as_u64().unwrap() <= 60);
+    // stdout is result.json.
+    assert_eq!(run.stdout.as_bytes(), read(&dir, "result.json"));
+
+    let histogram = String::from_utf8(read(&dir, "histogram.csv")).unwrap();
+    let mut lines = histogram.lines();
+    assert_eq!(lines.next(), Some("set,count,frequency"));
+    assert_eq!(lines.count(), sets.len());
+    let cdf = String::from_utf8(read(&dir, "cdf.csv")).unwrap();
+    assert!(cdf.starts_with("x,dynamic,static\n"));
+    let last = cdf.lines().last().unwrap();
+    assert!(last.starts_with("1.0,"), "{last}");
+    assert_eq!(
+        String::from_utf8(read(&dir, "samples.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        61
+    );
+
+    let d = Path::new(&dir);
+    for stem in ["histogram", "cdf"] {
+        check_png(&d.join(format!("{stem}.png")));
+    }
+    check_svg(
+        &d.join("histogram.svg"),
+        &[
+            "DVSSS sets selected in 60 realizations",
+            "relative frequency",
+            "{1, 2, 4, 5, 7}",
+        ],
+    );
+    check_svg(
+        &d.join("cdf.svg"),
+        &[
+            "P(J^cq < x) over 60 realizations",
+            "DVSSS",
+            "static V = {1, 2, 4, 5}",
+            "p_abs = 0.01",
+            "0.01",
+        ],
+    );
+}
+
+#[test]
+fn topologies_writes_json_csvs_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = out(tmp.path(), "t");
+    let run = sdmg(&[
+        "experiment",
+        "topologies",
+        "--graphs",
+        "3",
+        "--realizations",
+        "40",
+        "--out",
+        &dir,
+        "--json",
+    ]);
+    let v = json(&run);
+    assert_eq!(v["experiment"], "topologies");
+    assert_eq!(v["seed"], 1, "the scenario's seed by default");
+    let graphs = v["per_graph"].as_array().unwrap();
+    assert_eq!(graphs.len(), 3);
+    assert_eq!(
+        graphs[0]["subgraphs"], 3,
+        "graph 1 is the case study's layout"
+    );
+    for g in graphs {
+        assert!(g["subgraphs"].as_u64().unwrap() >= 1);
+        assert!(!g["static_set"].as_array().unwrap().is_empty());
+        for policy in ["static", "dynamic"] {
+            let b = &g[policy]["j_cq"];
+            let q = |k: &str| b[k].as_f64().unwrap();
+            assert!(
+                q("min") <= q("whisker_low") && q("whisker_low") <= q("q1"),
+                "{b}"
+            );
+            assert!(q("q1") <= q("median") && q("median") <= q("q3"), "{b}");
+            assert!(
+                q("q3") <= q("whisker_high") && q("whisker_high") <= q("max"),
+                "{b}"
+            );
+        }
+    }
+    assert_eq!(run.stdout.as_bytes(), read(&dir, "result.json"));
+    let boxes = String::from_utf8(read(&dir, "boxplots.csv")).unwrap();
+    assert!(boxes.starts_with("graph,subgraphs,policy,static_set,p_below_p_abs,min,whisker_low,q1,median,q3,whisker_high,max,mean,outliers\n"));
+    assert_eq!(boxes.lines().count(), 1 + 2 * 3);
+    assert_eq!(
+        String::from_utf8(read(&dir, "samples.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 3 * 40
+    );
+    assert_eq!(
+        String::from_utf8(read(&dir, "layouts.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 3 * 9
+    );
+    assert!(
+        String::from_utf8(read(&dir, "outliers.csv"))
+            .unwrap()
+            .starts_with("graph,policy,j_cq\n")
+    );
+    let d = Path::new(&dir);
+    check_png(&d.join("boxplots.png"));
+    check_svg(
+        &d.join("boxplots.svg"),
+        &[
+            "J^cq on 3 wireless layouts",
+            "(a) static V",
+            "(b) DVSSS",
+            "ω=3",
+            "wireless graph",
+        ],
+    );
+}
+
+/// Every data file of an output directory (plots may differ only by being redrawn).
+const DATA: [&str; 4] = ["result.json", "histogram.csv", "cdf.csv", "samples.csv"];
+const TOPO_DATA: [&str; 5] = [
+    "result.json",
+    "boxplots.csv",
+    "outliers.csv",
+    "layouts.csv",
+    "samples.csv",
+];
+
+#[test]
+fn shards_in_separate_directories_merge_into_a_single_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let whole = out(t, "whole");
+    let args = ["--realizations", "45", "--seed", "9"];
+    let r = sdmg(&[&["experiment", "realizations", "--out", &whole][..], &args].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    // A job array: one directory per job, shards of 3.
+    for k in 1..=3 {
+        let dir = out(t, &format!("job{k}"));
+        let shard = format!("{k}/3");
+        let r = sdmg(
+            &[
+                &[
+                    "experiment",
+                    "realizations",
+                    "--out",
+                    &dir,
+                    "--shard",
+                    &shard,
+                    "--threads",
+                    "1",
+                ][..],
+                &args,
+            ]
+            .concat(),
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(
+            r.stdout.contains(&format!("shard {k}/3: indices")),
+            "{}",
+            r.stdout
+        );
+        assert!(
+            Path::new(&dir)
+                .join(format!("shard-{k}-of-3.json"))
+                .is_file()
+        );
+        assert!(
+            !Path::new(&dir).join("result.json").exists(),
+            "a shard writes only its shard file"
+        );
+    }
+    let merged = out(t, "merged");
+    let m = sdmg(&[
+        "experiment",
+        "merge",
+        &out(t, "job3"),
+        &out(t, "job1"),
+        &out(t, "job2"),
+        "--out",
+        &merged,
+    ]);
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    for f in DATA {
+        assert_eq!(read(&merged, f), read(&whole, f), "{f}");
+    }
+    for f in ["histogram.png", "histogram.svg", "cdf.png", "cdf.svg"] {
+        assert!(Path::new(&merged).join(f).is_file(), "{f}");
+    }
+    // --json on merge prints result.json too.
+    let m = sdmg(&[
+        "experiment",
+        "merge",
+        &out(t, "job1"),
+        &out(t, "job2"),
+        &out(t, "job3"),
+        "--out",
+        &merged,
+        "--json",
+    ]);
+    assert_eq!(m.stdout.as_bytes(), read(&whole, "result.json"));
+}
+
+#[test]
+fn topology_shards_in_one_directory_and_thread_counts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let args = ["--graphs", "2", "--realizations", "25"];
+    let one = out(t, "one");
+    let two = out(t, "two");
+    for (dir, threads) in [(&one, "1"), (&two, "2")] {
+        let r = sdmg(
+            &[
+                &[
+                    "experiment",
+                    "topologies",
+                    "--out",
+                    dir,
+                    "--threads",
+                    threads,
+                ][..],
+                &args,
+            ]
+            .concat(),
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    for f in TOPO_DATA {
+        assert_eq!(read(&one, f), read(&two, f), "{f}: 1 vs 2 threads");
+    }
+    let shards = out(t, "shards");
+    for k in ["1/2", "2/2"] {
+        let r = sdmg(
+            &[
+                &["experiment", "topologies", "--out", &shards, "--shard", k][..],
+                &args,
+            ]
+            .concat(),
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let merged = out(t, "merged");
+    let m = sdmg(&["experiment", "merge", &shards, "--out", &merged]);
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    for f in TOPO_DATA {
+        assert_eq!(read(&merged, f), read(&one, f), "{f}: merged vs single run");
+    }
+    // One shard alone leaves a gap.
+    let lone = out(t, "lone");
+    fs::create_dir_all(&lone).unwrap();
+    fs::copy(
+        Path::new(&shards).join("shard-1-of-2.json"),
+        Path::new(&lone).join("shard-1-of-2.json"),
+    )
+    .unwrap();
+    let m = sdmg(&["experiment", "merge", &lone, "--out", &out(t, "bad")]);
+    assert_input_error(
+        &m,
+        &[
+            "no shard covers indices 25..50 of 0..50",
+            "run the missing --shard K/N slice(s)",
+        ],
+    );
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let o = out(t, "o");
+
+    let no_gen = CASE_STUDY.replace("[generation]\nmin = 1000.0                  # p_min [W]\nmax = 4000.0                  # p_max [W]\n", "");
+    assert_ne!(no_gen, CASE_STUDY);
+    let f = write(t, "nogen.toml", &no_gen);
+    let f = f.to_str().unwrap();
+    for kind in ["realizations", "topologies"] {
+        let r = sdmg(&["experiment", kind, "--scenario", f, "--out", &o]);
+        assert_input_error(
+            &r,
+            &[
+                "nogen.toml: the scenario has no [generation] section",
+                "add `[generation]`",
+            ],
+        );
+    }
+    let no_static = CASE_STUDY.replace("static = [1, 2, 4, 5]", "");
+    let f = write(t, "nostatic.toml", &no_static);
+    let r = sdmg(&[
+        "experiment",
+        "realizations",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--out",
+        &o,
+    ]);
+    assert_input_error(
+        &r,
+        &[
+            "nostatic.toml: the scenario has no static set",
+            "under [selection]",
+        ],
+    );
+    // The topologies experiment makes its own static sets.
+    let r = sdmg(&[
+        "experiment",
+        "topologies",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--graphs",
+        "1",
+        "--realizations",
+        "3",
+        "--out",
+        &o,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+
+    let f = write(
+        t,
+        "broken.toml",
+        "[[der]]\nid = 1\nposition = [0.0, 0.0]\ncapacity = -5.0\n",
+    );
+    let r = sdmg(&[
+        "experiment",
+        "realizations",
+        "--scenario",
+        f.to_str().unwrap(),
+        "--out",
+        &o,
+    ]);
+    assert_input_error(&r, &["broken.toml:4:12: der.capacity"]);
+
+    for bad in ["0/2", "3/2", "1/0", "two/3"] {
+        let r = sdmg(&["experiment", "realizations", "--shard", bad, "--out", &o]);
+        assert_input_error(&r, &["--shard", "K/N"]);
+    }
+    let r = sdmg(&["experiment", "realizations", "--shard", "3/2", "--out", &o]);
+    assert_input_error(&r, &["K = 3 is not one of the 2 slices"]);
+    let r = sdmg(&["experiment", "topologies", "--graphs", "0", "--out", &o]);
+    assert_input_error(&r, &["--graphs"]);
+    let r = sdmg(&[
+        "experiment",
+        "realizations",
+        "--realizations",
+        "0",
+        "--out",
+        &o,
+    ]);
+    assert_input_error(&r, &["--realizations"]);
+    let r = sdmg(&["experiment", "realizations", "--threads", "0", "--out", &o]);
+    assert_input_error(&r, &["--threads"]);
+}
+
+#[test]
+fn merge_refuses_what_does_not_belong_together() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let a = out(t, "a");
+    let b = out(t, "b");
+    for (dir, seed, k) in [(&a, "1", "1/2"), (&b, "2", "2/2")] {
+        let r = sdmg(&[
+            "experiment",
+            "realizations",
+            "--realizations",
+            "10",
+            "--seed",
+            seed,
+            "--shard",
+            k,
+            "--out",
+            dir,
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let r = sdmg(&["experiment", "merge", &a, &b, "--out", &out(t, "m")]);
+    assert_input_error(
+        &r,
+        &[
+            "shard-2-of-2.json does not belong to the same experiment as",
+            "seed 2 rather than 1",
+        ],
+    );
+
+    let c = out(t, "c");
+    let r = sdmg(&[
+        "experiment",
+        "topologies",
+        "--graphs",
+        "1",
+        "--realizations",
+        "10",
+        "--shard",
+        "2/2",
+        "--out",
+        &c,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let r = sdmg(&["experiment", "merge", &a, &c, "--out", &out(t, "m")]);
+    assert_input_error(&r, &["it is a topologies shard, not a realizations shard"]);
+
+    // The same shard twice overlaps.
+    let r = sdmg(&["experiment", "merge", &a, &a, "--out", &out(t, "m")]);
+    assert_input_error(&r, &["overlap"]);
+
+    let empty = out(t, "empty");
+    fs::create_dir_all(&empty).unwrap();
+    let r = sdmg(&["experiment", "merge", &empty, "--out", &out(t, "m")]);
+    assert_input_error(&r, &["holds no shard-K-of-N.json file"]);
+    let r = sdmg(&[
+        "experiment",
+        "merge",
+        &out(t, "missing"),
+        "--out",
+        &out(t, "m"),
+    ]);
+    assert_input_error(&r, &["cannot read shard directory"]);
+    let junk = write(t, "shard-1-of-1.json", "{\"format\": \"something else\"}");
+    let r = sdmg(&[
+        "experiment",
+        "merge",
+        junk.to_str().unwrap(),
+        "--out",
+        &out(t, "m"),
+    ]);
+    assert_input_error(&r, &["not an sdmg experiment shard file"]);
+}

@@ -1,0 +1,64 @@
+//! Why an experiment cannot run: every variant is bad input, with what to do about it.
+
+use crate::scenario::ScenarioError;
+use sdmg_agent::selection::SelectionError;
+
+/// An experiment that cannot be set up or computed from its inputs.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The scenario text does not parse or validate.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The experiment draws `P_M` but the scenario has no `[generation]`.
+    #[error(
+        "{origin}: the scenario has no [generation] section, but the {experiment} experiment draws \
+         every capacity P_M uniformly in [min, max]; add `[generation]` with `min` and `max` [W] \
+         (an empty section takes 1000 and 4000 W)"
+    )]
+    NoGeneration {
+        /// The scenario file.
+        origin: String,
+        /// `realizations` or `topologies`.
+        experiment: &'static str,
+    },
+    /// The realizations experiment compares with `[selection] static`, which is missing.
+    #[error(
+        "{origin}: the scenario has no static set, but the realizations experiment compares DVSSS \
+         with it; add e.g. `static = [1, 2, 4, 5]` (DER ids) under [selection]"
+    )]
+    NoStaticSet {
+        /// The scenario file.
+        origin: String,
+    },
+    /// A size is zero or beyond what the random streams keep apart.
+    #[error("{what} must be between 1 and {max}, got {value}")]
+    BadSize {
+        /// `--realizations` or `--graphs`.
+        what: &'static str,
+        /// The value given.
+        value: u64,
+        /// The largest allowed.
+        max: u64,
+    },
+    /// The selection has no answer for one draw (e.g. DERs fixed to `vsc` that a random
+    /// layout disconnects).
+    #[error("{origin}: {place}: {source}")]
+    Selection {
+        /// The scenario file.
+        origin: String,
+        /// Which draw, e.g. `realization 17` or `graph 3, realization 17`.
+        place: String,
+        /// Why.
+        source: SelectionError,
+    },
+    /// `finish` was given other records than one per index, in order.
+    #[error(
+        "the records do not cover the experiment's {len} indices once each, in order: {detail}"
+    )]
+    Incomplete {
+        /// Number of indices of the experiment.
+        len: u64,
+        /// What is wrong.
+        detail: String,
+    },
+}

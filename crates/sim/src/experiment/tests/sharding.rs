@@ -1,0 +1,185 @@
+//! Sharded and merged sweeps give the bytes of one run; thread counts change nothing.
+
+use super::{realizations_header, topologies_header};
+use crate::experiment::realizations::Realizations;
+use crate::experiment::shard::{self, MergeError, Shard, ShardFile};
+use crate::experiment::topologies::Topologies;
+use crate::experiment::{Experiment, compute, run};
+use serde::Serialize;
+
+/// The shard files of `K/N` for K = 1..=N, as their JSON text.
+fn shard_texts<E: Experiment>(exp: &E, n: u64) -> Vec<(String, String)> {
+    (1..=n)
+        .map(|k| {
+            let s = Shard { k, n };
+            let records = compute(exp, s.range(exp.len()), &|_| {}).unwrap();
+            let file = ShardFile::new(exp.header().clone(), s, exp.len(), records);
+            (s.file_name(), serde_json::to_string_pretty(&file).unwrap())
+        })
+        .collect()
+}
+
+fn merged<E: Experiment>(exp: &E, texts: &[(String, String)]) -> Result<E::Output, MergeError> {
+    let loaded: Vec<_> = texts
+        .iter()
+        .map(|(name, text)| shard::parse(name, text))
+        .collect::<Result<_, _>>()?;
+    assert_eq!(shard::same_experiment(&loaded)?, exp.header());
+    let records = shard::merge(exp, loaded)?;
+    Ok(exp.finish(&records).unwrap())
+}
+
+fn bytes(v: &impl Serialize) -> String {
+    serde_json::to_string_pretty(v).unwrap()
+}
+
+#[test]
+fn shards_merge_into_the_bytes_of_one_run() {
+    let r = Realizations::new(realizations_header(3, 100), "c.toml").unwrap();
+    let t = Topologies::new(topologies_header(3, 3, 40), "c.toml").unwrap();
+    let one_r = run(&r, &|_| {}).unwrap();
+    let one_t = run(&t, &|_| {}).unwrap();
+    for n in 1..=3 {
+        let m = merged(&r, &shard_texts(&r, n)).unwrap();
+        assert_eq!(
+            bytes(&m.result),
+            bytes(&one_r.result),
+            "realizations, N = {n}"
+        );
+        assert_eq!(m, one_r, "realizations, N = {n}");
+        let m = merged(&t, &shard_texts(&t, n)).unwrap();
+        assert_eq!(
+            bytes(&m.result),
+            bytes(&one_t.result),
+            "topologies, N = {n}"
+        );
+        assert_eq!(m, one_t, "topologies, N = {n}");
+    }
+    // Shards of different slicings merge too when they tile the range; order does not matter.
+    let mut mixed = shard_texts(&r, 2)[..1].to_vec(); // 0..50
+    let quarters = shard_texts(&r, 4); // 0..25, 25..50, 50..75, 75..100
+    mixed.push(quarters[3].clone());
+    mixed.push(quarters[2].clone());
+    assert_eq!(merged(&r, &mixed).unwrap(), one_r);
+}
+
+#[test]
+fn more_slices_than_indices_leave_empty_shards() {
+    let r = Realizations::new(realizations_header(3, 2), "c.toml").unwrap();
+    let texts = shard_texts(&r, 5);
+    let sizes: Vec<u64> = (1..=5)
+        .map(|k| Shard { k, n: 5 }.range(2))
+        .map(|x| x.end - x.start)
+        .collect();
+    assert_eq!(sizes, [0, 0, 1, 0, 1]);
+    assert_eq!(merged(&r, &texts).unwrap(), run(&r, &|_| {}).unwrap());
+}
+
+#[test]
+fn one_and_two_threads_agree() {
+    let r = Realizations::new(realizations_header(5, 300), "c.toml").unwrap();
+    let t = Topologies::new(topologies_header(5, 3, 100), "c.toml").unwrap();
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let (r1, t1) = pool(1).install(|| (run(&r, &|_| {}).unwrap(), run(&t, &|_| {}).unwrap()));
+    let (r2, t2) = pool(2).install(|| (run(&r, &|_| {}).unwrap(), run(&t, &|_| {}).unwrap()));
+    assert_eq!(bytes(&r1.result), bytes(&r2.result));
+    assert_eq!(bytes(&t1.result), bytes(&t2.result));
+    assert_eq!((r1, t1), (r2, t2));
+}
+
+#[test]
+fn progress_counts_every_record() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let t = Topologies::new(topologies_header(5, 2, 30), "c.toml").unwrap();
+    let done = AtomicU64::new(0);
+    let s = Shard { k: 2, n: 3 };
+    compute(&t, s.range(t.len()), &|k| {
+        done.fetch_add(k, Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(done.into_inner(), 20);
+}
+
+#[test]
+fn merge_errors_name_the_problem() {
+    let r = Realizations::new(realizations_header(3, 30), "c.toml").unwrap();
+    let texts = shard_texts(&r, 3);
+    let err = |texts: &[(String, String)]| merged(&r, texts).unwrap_err().to_string();
+
+    let e = err(&[texts[0].clone(), texts[2].clone()]);
+    assert!(e.contains("no shard covers indices 10..20 of 0..30"), "{e}");
+    let e = err(&texts[..2]);
+    assert!(e.contains("no shard covers indices 20..30"), "{e}");
+    let e = err(&[
+        texts[0].clone(),
+        texts[0].clone(),
+        texts[1].clone(),
+        texts[2].clone(),
+    ]);
+    assert!(e.contains("overlap"), "{e}");
+    assert!(e.contains("shard-1-of-3.json (indices 0..10)"), "{e}");
+
+    let other = Realizations::new(realizations_header(4, 30), "c.toml").unwrap();
+    let mut mixed = texts.clone();
+    mixed[1] = shard_texts(&other, 3)[1].clone();
+    let loaded: Vec<_> = mixed
+        .iter()
+        .map(|(n, t)| shard::parse(n, t).unwrap())
+        .collect();
+    let e = shard::same_experiment(&loaded).unwrap_err().to_string();
+    assert!(e.contains("seed 4 rather than 3"), "{e}");
+    let topo = Topologies::new(topologies_header(3, 1, 30), "c.toml").unwrap();
+    let loaded = vec![
+        shard::parse("a.json", &texts[0].1).unwrap(),
+        shard::parse("b.json", &shard_texts(&topo, 3)[1].1).unwrap(),
+    ];
+    let e = shard::same_experiment(&loaded).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "b.json does not belong to the same experiment as a.json: it is a topologies shard"
+        ),
+        "{e}"
+    );
+
+    let e = shard::parse("x.json", "{\"format\": \"other\"}")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("x.json: not an sdmg experiment shard file"),
+        "{e}"
+    );
+    let e = shard::parse("y.json", "[1, 2").unwrap_err().to_string();
+    assert!(e.contains("invalid JSON"), "{e}");
+    let tampered = texts[1].1.replacen("\"index\": 10", "\"index\": 11", 1);
+    let e = err(&[
+        texts[0].clone(),
+        ("t.json".into(), tampered),
+        texts[2].clone(),
+    ]);
+    assert!(
+        e.contains("t.json: not an sdmg experiment shard file: record 0 is for index 11"),
+        "{e}"
+    );
+}
+
+#[test]
+fn shard_specs() {
+    assert_eq!("2/3".parse::<Shard>(), Ok(Shard { k: 2, n: 3 }));
+    for bad in ["0/2", "3/2", "1/0", "x/2", "2", "1/2/3", "-1/2"] {
+        let e = bad.parse::<Shard>().unwrap_err();
+        assert!(e.contains("K/N") || e.contains("1 <= K <= N"), "{bad}: {e}");
+    }
+    assert!(
+        "3/2"
+            .parse::<Shard>()
+            .unwrap_err()
+            .contains("K = 3 is not one of the 2 slices")
+    );
+    assert_eq!(Shard { k: 3, n: 3 }.range(10), 6..10);
+    assert_eq!(Shard { k: 1, n: 1 }.file_name(), "shard-1-of-1.json");
+}
