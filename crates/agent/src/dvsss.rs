@@ -474,3 +474,103 @@ impl Dvsss {
         select(&problem).ok().map(|s| s.vsc)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> DvsssConfig {
+        DvsssConfig {
+            discovery: 0.05,
+            hello_period: 0.01,
+            neighbour_timeout: 0.05,
+            phy: PhyParams::PAPER,
+            slot: 0.003,
+            target_pc: 0.8,
+            settle: 0.01,
+            baseline: 0.02,
+            demand: Demand {
+                mean: 5000.0,
+                std: 500.0,
+            },
+            p_abs: 0.01,
+            fixed: Vec::new(),
+        }
+    }
+
+    /// Three DERs on an ideal bus (every deviation seen at once, gain 1: a_eff = a^pt with
+    /// one VSC), all wireless neighbours. `blind` DER index sees a flat bus during the token
+    /// phase. Returns each DER's outcome.
+    fn run(blind: Option<usize>) -> Vec<Outcome> {
+        let caps = [4000.0, 3000.0, 2000.0];
+        let ids = [1u32, 2, 3];
+        let mut ders: Vec<Dvsss> = ids
+            .iter()
+            .map(|&id| Dvsss::new(config(), id, 3, 1))
+            .collect();
+        for (u, d) in ders.iter_mut().enumerate() {
+            // Distinct draws: no collision in the contention phase.
+            d.start_period(0.0, 0, caps[u], [0.1, 0.5, 0.9][u]);
+        }
+        let v0 = 380.0;
+        let mut dev = 0.0;
+        let mut done = [false; 3];
+        let mut k = 0u64;
+        while done.iter().any(|d| !d) {
+            let t = k as f64 * 1e-4;
+            assert!(t < 20.0, "the channel never ended");
+            // A full wireless mesh: every hello reaches the two others.
+            for u in 0..3 {
+                if ders[u].poll_hello(t) {
+                    for (w, d) in ders.iter_mut().enumerate() {
+                        if w != u {
+                            d.handle_hello(t, ids[u]);
+                        }
+                    }
+                }
+            }
+            let in_token = ders.iter().any(|d| matches!(d.phase, Phase::Token { .. }));
+            for (u, d) in ders.iter_mut().enumerate() {
+                let v = if blind == Some(u) && in_token {
+                    v0
+                } else {
+                    v0 + dev
+                };
+                if d.handle_sample(t, v) == Step::Done {
+                    done[u] = true;
+                }
+            }
+            dev = ders.iter().map(|d| d.deviation(t)).sum();
+            k += 1;
+        }
+        ders.iter().map(|d| d.outcome().unwrap().clone()).collect()
+    }
+
+    #[test]
+    fn identical_complete_views_select_the_same_set() {
+        let outcomes = run(None);
+        for o in &outcomes {
+            assert!(o.complete, "{o:?}");
+            assert_eq!(o.roster.len(), 3);
+            assert_eq!(o.edges, [(1, 2), (1, 3), (2, 3)]);
+            // 9 kW of capacity against 5 kW of demand: DER 1 alone leaves 5 kW of CSC
+            // production, J^cq = 0.5; {1, 2} leaves 2 kW, J^cq = Φ(−6).
+            assert_eq!(o.selected.as_deref(), Some(&[1, 2][..]));
+        }
+        assert_eq!(
+            outcomes.iter().map(|o| o.vsc).collect::<Vec<_>>(),
+            [true, true, false]
+        );
+        assert!(outcomes.iter().all(|o| o.digest == outcomes[0].digest));
+    }
+
+    #[test]
+    fn a_der_in_doubt_holds_the_voltage() {
+        // DER 3 (a CSC by the selection) misses the token phase: its view is incomplete, so
+        // it becomes a VSC; the others still apply the selection.
+        let outcomes = run(Some(2));
+        assert!(!outcomes[2].complete);
+        assert!(outcomes[2].vsc);
+        assert!(outcomes[0].vsc);
+    }
+}
