@@ -24,7 +24,7 @@
 use crate::powertalk::dimensioning::{PtchParams, dimension_layout};
 use crate::powertalk::frame::ContentionFrame;
 use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
-use crate::powertalk::station::{ContentionStation, Heard, TokenStation};
+use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::selection::{Demand, Fixed, Problem, select};
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
@@ -127,6 +127,8 @@ enum Phase {
         ptch_start: f64,
         baseline: f64,
         sent_at: Option<f64>,
+        /// Frames of the contention phase dropped as collisions (two or more DERs each).
+        collided: usize,
         station: Box<TokenStation>,
     },
 }
@@ -303,6 +305,11 @@ impl Dvsss {
                     _ => None,
                 };
                 let heard: Vec<Heard> = station.heard().collect();
+                let collided = station
+                    .log()
+                    .iter()
+                    .filter(|r| r.result == Err(Dropped::Collision))
+                    .count();
                 let neighbours = &self.neighbours;
                 let token = TokenStation::new(
                     &self.config.phy,
@@ -316,6 +323,7 @@ impl Dvsss {
                     ptch_start: *ptch_start,
                     baseline: *baseline,
                     sent_at,
+                    collided,
                     station: Box::new(token),
                 };
                 self.handle_sample(now, v)
@@ -371,6 +379,7 @@ impl Dvsss {
             ptch_start,
             baseline,
             sent_at,
+            collided,
             station,
         } = std::mem::replace(&mut self.phase, Phase::Idle)
         else {
@@ -420,14 +429,17 @@ impl Dvsss {
         } else {
             (0.0, selected.as_ref().map_or(1, Vec::len))
         };
-        // U for the next B and T^c: the roster when it is trustworthy; a failed channel must
-        // not shrink the back-off window. V sets the expected amplitude a^pt/V: unknown after
-        // a failed channel, when as many as U DERs may be holding the voltage.
+        // U for the next B and T^c: the roster plus at least two DERs per collision seen on the
+        // bus, falling by at most one a period (a trip); a failed channel must not shrink the
+        // back-off window, or the next one collides all the more. V sets the expected
+        // amplitude a^pt/V: unknown after a failed channel, when as many as U DERs may be
+        // holding the voltage.
+        let seen = roster.len() + 2 * collided;
         if complete {
-            self.ders = roster.len().max(1);
+            self.ders = seen.max(self.ders.saturating_sub(1)).max(1);
             self.vsc_count = selected.as_ref().map_or(vsc_count, Vec::len).max(1);
         } else {
-            self.ders = self.ders.max(roster.len()).max(1);
+            self.ders = self.ders.max(seen).max(1);
             self.vsc_count = self.ders;
         }
         self.outcome = Some(Outcome {
