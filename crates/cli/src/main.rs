@@ -27,6 +27,8 @@ enum Command {
     Experiment(cmd::experiment::Args),
     /// Dimension the power-talk channel: back-off window B and phase durations (eqs. pc, cf).
     Ptch(cmd::ptch::Args),
+    /// Write DIR/report.html: the tables and figures of every experiment in DIR, self-contained.
+    Report(cmd::report::Args),
     /// Select the voltage-source set of a scenario (Alg. 1 with J^cq).
     Select(cmd::select::Args),
     /// Simulate a scenario in time; writes timeseries.csv and summary.json to --out.
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Some(Command::Example) => cmd::example::run(),
         Some(Command::Experiment(args)) => cmd::experiment::run(&args),
         Some(Command::Ptch(args)) => cmd::ptch::run(&args),
+        Some(Command::Report(args)) => cmd::report::run(&args),
         Some(Command::Select(args)) => cmd::select::run(&args),
         Some(Command::Simulate(args)) => cmd::simulate::run(&args),
     };

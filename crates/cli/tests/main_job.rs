@@ -5,8 +5,25 @@ use common::*;
 
 #[test]
 fn main_job_prints_the_case_study_end_to_end() {
-    let r = sdmg(&[]);
+    let tmp = tempfile::tempdir().unwrap();
+    let r: Run = std::process::Command::new(env!("CARGO_BIN_EXE_sdmg"))
+        .current_dir(tmp.path())
+        .output()
+        .expect("sdmg runs")
+        .into();
     assert_eq!(r.code, 0, "{}", r.stderr);
+    // It ends by writing the attack experiment and the report into ./sdmg-out.
+    let out = tmp.path().join("sdmg-out");
+    for file in [
+        "report.html",
+        "attack/result.json",
+        "attack/table.csv",
+        "attack/dynamic-jam/currents.png",
+        "attack/static-jam/voltage.svg",
+    ] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    assert!(r.stdout.contains("sdmg-out/report.html"), "{}", r.stdout);
     for needle in [
         "subgraphs {1, 2, 4, 5, 7} {3, 6, 8} {9}",
         "VSC set V = {1, 2, 4, 5}",

@@ -4,6 +4,7 @@
 //! The computation lives in `sdmg_sim::experiment`; here are the flags, the thread pool,
 //! the progress bar, shard files and the output files.
 
+pub mod attack;
 mod files;
 mod merge;
 mod realizations;
@@ -11,6 +12,8 @@ mod sweep;
 mod topologies;
 
 use crate::error::Result;
+
+pub use files::write_text;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -26,6 +29,9 @@ enum Command {
     /// Fig. 10: G wireless layouts (1: the scenario's, others random in its area), N draws
     /// of P_M and P_d on each: boxplots of J^cq for the most frequent set and for DVSSS
     Topologies(topologies::Args),
+    /// Figs. 7–8, Table III: the static set without and with the jammer, DVSSS with it:
+    /// PCC voltage and DER currents over time, J^cq and J^sc per period
+    Attack(attack::Args),
     /// Combine the shard files of one `--shard K/N` sweep into the result of a single run
     Merge(merge::Args),
 }
@@ -34,6 +40,7 @@ pub fn run(args: &Args) -> Result<()> {
     match &args.command {
         Command::Realizations(a) => realizations::run(a),
         Command::Topologies(a) => topologies::run(a),
+        Command::Attack(a) => attack::run(a),
         Command::Merge(a) => merge::run(a),
     }
 }

@@ -1,12 +1,16 @@
 //! The main job (`sdmg` without a subcommand): the paper's case study end to end.
 
-use super::{ptch, select, simulate};
+use super::{experiment, ptch, report, select, simulate};
 use crate::error::{CliError, Result};
 use crate::table::id_set;
 use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
 use sdmg_sim::scenario::{CASE_STUDY, Policy, Scenario};
 use sdmg_sim::selection::nominal_problem;
 use sdmg_sim::{Options, run as simulate_run};
+use std::path::Path;
+
+/// Where the main job writes the attack experiment and the report, in the current directory.
+pub const OUT: &str = "sdmg-out";
 
 pub fn run() -> Result<()> {
     let scenario = Scenario::from_toml_str(CASE_STUDY, "<embedded case study>")
@@ -49,6 +53,18 @@ pub fn run() -> Result<()> {
     println!(
         "(J^sc [A] at the end of each period: the jammed VSC cannot share under the static set; \
          DVSSS moves the set away from it)"
+    );
+
+    // The attack experiment (Figs. 7–8) and the HTML report, as files.
+    let out = Path::new(OUT);
+    let attack_dir = out.join("attack");
+    experiment::attack::execute(&scenario, "<embedded case study>", &attack_dir, 5e-3)?;
+    let html = report::write(out)?;
+    println!(
+        "\nwrote the attack experiment to {} (table.csv, result.json, plots per run) and the \
+         report to {}",
+        attack_dir.display(),
+        html.display()
     );
     Ok(())
 }

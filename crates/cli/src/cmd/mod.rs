@@ -4,6 +4,7 @@ pub mod example;
 pub mod experiment;
 pub mod main_job;
 pub mod ptch;
+pub mod report;
 pub mod select;
 pub mod simulate;
 

@@ -8,12 +8,14 @@
 //! - [`bars`]: labelled horizontal bars (frequencies of the selected sets);
 //! - [`lines`]: curves over a linear or logarithmic x axis (empirical CDFs);
 //! - [`boxplot`]: boxplots per category in stacked panels;
+//! - [`timeseries`]: signals over time with shaded windows and event lines (attack runs);
 //! - [`style`]: font, sizes and colours shared by all.
 
 pub mod bars;
 pub mod boxplot;
 pub mod lines;
 pub mod style;
+pub mod timeseries;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -1,0 +1,359 @@
+//! `sdmg report DIR`: one self-contained `DIR/report.html` with the tables and figures of
+//! every experiment found in DIR and its immediate subdirectories (by the `experiment`
+//! field of their `result.json`). Figures are inlined as base64 PNG data URIs: the file
+//! opens anywhere, offline, with no external reference.
+
+use crate::error::{CliError, Result};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Directory holding experiment outputs (itself or its immediate subdirectories)
+    dir: PathBuf,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let path = write(&args.dir)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// Writes `dir/report.html`; returns its path.
+pub fn write(dir: &Path) -> Result<PathBuf> {
+    if !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "{}: not a directory",
+            dir.display()
+        )));
+    }
+    let mut candidates = vec![dir.to_path_buf()];
+    let mut subdirs: Vec<PathBuf> = fs::read_dir(dir)
+        .map_err(|e| CliError::input(format!("{}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    subdirs.sort();
+    candidates.extend(subdirs);
+
+    let mut body = String::new();
+    let mut found = 0;
+    for d in &candidates {
+        let Ok(text) = fs::read_to_string(d.join("result.json")) else {
+            continue;
+        };
+        let Ok(result) = serde_json::from_str::<Value>(&text) else {
+            continue;
+        };
+        let name = d
+            .strip_prefix(dir)
+            .ok()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or(".".to_string(), |p| p.display().to_string());
+        let section = match result["experiment"].as_str() {
+            Some("realizations") => realizations(d, &name, &result)?,
+            Some("topologies") => topologies(d, &name, &result)?,
+            Some("attack") => attack(d, &name, &result)?,
+            _ => continue,
+        };
+        body.push_str(&section);
+        found += 1;
+    }
+    if found == 0 {
+        return Err(CliError::input(format!(
+            "{}: no experiment outputs (result.json of realizations, topologies or attack) \
+             in it or its subdirectories",
+            dir.display()
+        )));
+    }
+    let html = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <title>sdmg report</title>\n<style>\n{CSS}</style>\n</head>\n<body>\n\
+         <h1>sdmg report</h1>\n<p>Software-defined control of DC microgrids under cyber attack: \
+         the experiments found in <code>{}</code> ({found}). Every figure's data is in the CSV of \
+         the same name beside it.</p>\n{body}</body>\n</html>\n",
+        escape(&dir.display().to_string())
+    );
+    let path = dir.join("report.html");
+    super::experiment::write_text(&path, &html)?;
+    Ok(path)
+}
+
+const CSS: &str = "body { font-family: sans-serif; max-width: 72em; margin: 2em auto; padding: 0 1em; \
+color: #222; line-height: 1.45; }\nh1 { border-bottom: 2px solid #0072b2; }\n\
+h2 { margin-top: 2.5em; border-bottom: 1px solid #ccc; }\n\
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.92em; }\n\
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }\n\
+th { background: #eef4f8; }\nfigure { margin: 1.5em 0; }\n\
+figure img { max-width: 100%; border: 1px solid #ddd; }\n\
+figcaption { color: #444; font-size: 0.92em; }\ncode { background: #f4f4f4; padding: 0 0.2em; }\n";
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Standard base64 with padding.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A `<figure>` with the PNG inlined, or a note if it is missing.
+fn figure(dir: &Path, file: &str, caption: &str) -> String {
+    match fs::read(dir.join(file)) {
+        Ok(bytes) => format!(
+            "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\">\
+             <figcaption>{2}</figcaption></figure>\n",
+            escape(file),
+            base64(&bytes),
+            caption
+        ),
+        Err(_) => format!("<p><em>{} is missing.</em></p>\n", escape(file)),
+    }
+}
+
+fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = String::from("<table>\n<tr>");
+    for h in header {
+        let _ = write!(s, "<th>{}</th>", escape(h));
+    }
+    s.push_str("</tr>\n");
+    for r in rows {
+        s.push_str("<tr>");
+        for c in r {
+            let _ = write!(s, "<td>{}</td>", escape(c));
+        }
+        s.push_str("</tr>\n");
+    }
+    s.push_str("</table>\n");
+    s
+}
+
+fn set(v: &Value) -> String {
+    let ids: Vec<String> = v
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|x| x.to_string())
+        .collect();
+    format!("{{{}}}", ids.join(", "))
+}
+
+fn f3(v: &Value) -> String {
+    v.as_f64().map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+fn e2(v: &Value) -> String {
+    v.as_f64().map_or("-".into(), |x| format!("{x:.2e}"))
+}
+
+fn heading(title: &str, name: &str, r: &Value) -> String {
+    format!(
+        "<h2>{} <small>(<code>{}</code>)</small></h2>\n<p>Scenario <code>{}</code>, seed {}.</p>\n",
+        title,
+        escape(name),
+        escape(r["scenario"].as_str().unwrap_or("?")),
+        r["seed"]
+    )
+}
+
+fn realizations(dir: &Path, name: &str, r: &Value) -> Result<String> {
+    let mut s = heading("Realizations of P<sub>M</sub> (Fig. 9)", name, r);
+    s.push_str(&table(
+        &[
+            "",
+            "DVSSS",
+            &format!("static V = {}", set(&r["static"]["set"])),
+        ],
+        &[
+            vec![
+                "P(J^cq < p_abs)".into(),
+                f3(&r["dynamic"]["p_below_p_abs"]),
+                f3(&r["static"]["p_below_p_abs"]),
+            ],
+            vec![
+                "median J^cq".into(),
+                e2(&r["dynamic"]["j_cq"]["median"]),
+                e2(&r["static"]["j_cq"]["median"]),
+            ],
+        ],
+    ));
+    let _ = writeln!(
+        s,
+        "<p>{} realizations, p<sub>abs</sub> = {}; the static set had the lower J<sup>cq</sup> in {} \
+         draws; {} distinct DVSSS sets.</p>",
+        r["realizations"], r["p_abs"], r["static_better"], r["distinct_sets"]
+    );
+    s.push_str(&figure(
+        dir,
+        "histogram.png",
+        "Fig. 9a: how often DVSSS selected each voltage-source set over the draws of the \
+         capacities P<sub>M</sub>.",
+    ));
+    s.push_str(&figure(
+        dir,
+        "cdf.png",
+        "Fig. 9b: empirical probability that J<sup>cq</sup> (probability that the CSC capacity \
+         cannot cover the demand) is below x, for DVSSS and for the static set; the dashed line \
+         is p<sub>abs</sub>.",
+    ));
+    Ok(s)
+}
+
+fn topologies(dir: &Path, name: &str, r: &Value) -> Result<String> {
+    let mut s = heading("Random wireless topologies (Fig. 10)", name, r);
+    let rows: Vec<Vec<String>> = r["per_graph"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|g| {
+            vec![
+                g["graph"].to_string(),
+                g["subgraphs"].to_string(),
+                g["links"].to_string(),
+                set(&g["static_set"]),
+                f3(&g["dynamic"]["p_below_p_abs"]),
+                f3(&g["static"]["p_below_p_abs"]),
+                e2(&g["dynamic"]["j_cq"]["median"]),
+                e2(&g["static"]["j_cq"]["median"]),
+            ]
+        })
+        .collect();
+    s.push_str(&table(
+        &[
+            "graph",
+            "subgraphs",
+            "links",
+            "static V",
+            "DVSSS P(J^cq<p_abs)",
+            "static P(J^cq<p_abs)",
+            "DVSSS median J^cq",
+            "static median J^cq",
+        ],
+        &rows,
+    ));
+    let _ = writeln!(
+        s,
+        "<p>{} graphs × {} realizations; overall P(J<sup>cq</sup> &lt; p<sub>abs</sub>): DVSSS {}, \
+         static {}.</p>",
+        r["graphs"],
+        r["realizations"],
+        f3(&r["overall"]["dynamic"]["p_below_p_abs"]),
+        f3(&r["overall"]["static"]["p_below_p_abs"])
+    );
+    s.push_str(&figure(
+        dir,
+        "boxplots.png",
+        "Fig. 10: J<sup>cq</sup> per wireless layout for its most frequent set (static) and for \
+         DVSSS: median, quartiles, whiskers and outliers.",
+    ));
+    Ok(s)
+}
+
+fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
+    let mut s = heading("Jamming attack (Figs. 7–8, Table III)", name, r);
+    let _ = writeln!(
+        s,
+        "<p>{} s simulated three times: the static set V = {} without and with the jammer, and \
+         DVSSS (the set chosen over power talk every tertiary period) with it. J<sup>sc</sup> \
+         [A] is the current-sharing error at the end of each period.</p>",
+        r["duration"],
+        set(&r["static_set"])
+    );
+    let rows: Vec<Vec<String>> = r["periods"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| {
+            vec![
+                p["period"].to_string(),
+                e2(&p["static_no_jam"]["j_cq"]),
+                f3(&p["static_no_jam"]["j_sc"]),
+                e2(&p["static_jam"]["j_cq"]),
+                f3(&p["static_jam"]["j_sc"]),
+                set(&p["dynamic"]["vsc"]),
+                e2(&p["dynamic"]["j_cq"]),
+                f3(&p["dynamic"]["j_sc"]),
+                p["dynamic"]["agreed"]
+                    .as_bool()
+                    .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
+            ]
+        })
+        .collect();
+    s.push_str(&table(
+        &[
+            "period",
+            "static, no jam: J^cq",
+            "J^sc [A]",
+            "static, jam: J^cq",
+            "J^sc [A]",
+            "DVSSS V",
+            "J^cq",
+            "J^sc [A]",
+            "agreed",
+        ],
+        &rows,
+    ));
+    for run in r["runs"].as_array().into_iter().flatten() {
+        let (Some(sub), Some(title)) = (run["name"].as_str(), run["title"].as_str()) else {
+            continue;
+        };
+        let d = dir.join(sub);
+        let _ = writeln!(s, "<h3>{}</h3>", escape(title));
+        s.push_str(&figure(
+            &d,
+            "voltage.png",
+            "Voltage at the PCC (the first bus) over time. Shaded: the power-talk channels \
+             (secondary control suspended while the DERs exchange their capacities by modulating \
+             the bus voltage); dotted lines: period starts; dashed lines: the voltage-source set V \
+             in force from there.",
+        ));
+        s.push_str(&figure(
+            &d,
+            "currents.png",
+            "Output currents of the DERs over time, with the same marks. Under the jammer a \
+             static VSC that cannot talk to the others fails to share the load; DVSSS leaves it \
+             out of V.",
+        ));
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn base64_matches_rfc4648() {
+        for (input, expected) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(super::base64(input.as_bytes()), expected);
+        }
+    }
+}
