@@ -2,6 +2,7 @@
 
 mod common;
 
+use common::plots::{check_png, check_svg};
 use common::{assert_input_error, json, sdmg, write};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
@@ -12,66 +13,6 @@ fn short_case_study(dir: &Path) -> String {
     let text = CASE_STUDY.replace("duration = 60.0", "duration = 40.0");
     assert_ne!(text, CASE_STUDY);
     write(dir, "short.toml", &text).display().to_string()
-}
-
-fn check_png(path: &Path) {
-    let file = fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
-    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-    let mut reader = decoder.read_info().expect("a valid PNG header");
-    let mut buf = vec![0; reader.output_buffer_size().expect("a sane size")];
-    let info = reader.next_frame(&mut buf).expect("valid PNG data");
-    let channels = info.color_type.samples();
-    let (w, h) = (info.width as usize, info.height as usize);
-    assert!(w >= 800 && h >= 500, "{}: {w}×{h}", path.display());
-    let dark = |x0: usize, x1: usize, y0: usize, y1: usize| {
-        let mut n = 0;
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let p = &buf[y * info.line_size + x * channels..][..3];
-                if p.iter().map(|&c| u32::from(c)).sum::<u32>() < 3 * 150 {
-                    n += 1;
-                }
-            }
-        }
-        n
-    };
-    // Title, y tick labels, x axis description: text is rendered with the embedded font.
-    assert!(
-        dark(w / 4, 3 * w / 4, 0, 60) > 200,
-        "{}: title",
-        path.display()
-    );
-    assert!(
-        dark(0, 100, 60, h - 100) > 200,
-        "{}: y labels",
-        path.display()
-    );
-    assert!(dark(100, w, h - 70, h) > 200, "{}: x label", path.display());
-    assert!(
-        dark(0, w, 0, h) < w * h / 2,
-        "{}: mostly dark",
-        path.display()
-    );
-}
-
-fn check_svg(path: &Path, needles: &[&str]) {
-    let text = fs::read_to_string(path).unwrap();
-    let doc = roxmltree::Document::parse(&text)
-        .unwrap_or_else(|e| panic!("{}: not XML: {e}", path.display()));
-    assert_eq!(doc.root_element().tag_name().name(), "svg");
-    let texts: Vec<String> = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("text"))
-        .map(|n| n.text().unwrap_or("").trim().to_string())
-        .collect();
-    for n in needles {
-        assert!(
-            texts.iter().any(|t| t.contains(n)),
-            "{}: no <text> with {n:?}",
-            path.display()
-        );
-    }
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Running the `sdmg` binary from integration tests.
 #![allow(dead_code)]
 
+pub mod plots;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
