@@ -156,7 +156,9 @@ pub struct Dvsss {
 }
 
 impl Dvsss {
-    /// `ders` and `vsc_count` are U and V before the first period (commissioning).
+    /// `ders` and `vsc_count` are U and V before the first period (commissioning). The id
+    /// and the capacities must fit a contention frame (id ≤ 255, capacity ≤ 10 230 W; larger
+    /// capacities are sent as 10 230 W): the caller checks the id, a larger one panics.
     pub fn new(config: DvsssConfig, id: u32, ders: usize, vsc_count: usize) -> Dvsss {
         Dvsss {
             config,
