@@ -22,7 +22,7 @@
 //! way. See docs/model.md.
 
 use crate::powertalk::dimensioning::{PtchParams, dimension_layout};
-use crate::powertalk::frame::ContentionFrame;
+use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::selection::{Demand, Fixed, Problem, select};
@@ -157,10 +157,15 @@ pub struct Dvsss {
 
 impl Dvsss {
     /// `ders` and `vsc_count` are U and V before the first period (commissioning). The id
-    /// and the capacities must fit a contention frame (id ≤ 255, capacity ≤ 10 230 W; larger
-    /// capacities are sent as 10 230 W): the caller checks the id, a larger one panics.
-    pub fn new(config: DvsssConfig, id: u32, ders: usize, vsc_count: usize) -> Dvsss {
-        Dvsss {
+    /// must fit a contention frame (≤ 255); capacities above 10 230 W are sent as 10 230 W.
+    pub fn new(
+        config: DvsssConfig,
+        id: u32,
+        ders: usize,
+        vsc_count: usize,
+    ) -> Result<Dvsss, FrameError> {
+        ContentionFrame::new(id, 0.0)?;
+        Ok(Dvsss {
             config,
             id,
             phase: Phase::Idle,
@@ -173,7 +178,7 @@ impl Dvsss {
             ders: ders.max(1),
             vsc_count: vsc_count.max(1),
             outcome: None,
-        }
+        })
     }
 
     /// Starts tertiary period `period` at `now` [s] with this DER's capacity [W] and a
@@ -364,7 +369,7 @@ impl Dvsss {
             band: COLLISION_BAND,
             ..Detector::for_amplitude(baseline, a_eff)
         };
-        // Ids and capacities were checked against the frame's ranges before the run.
+        // The id was checked by `new`, the capacity is clamped to the frame's range.
         let own = ContentionFrame::new(self.id, self.capacity.clamp(0.0, 10_230.0))
             .expect("id and capacity within the frame's range");
         let station = ContentionStation::new(&c.phy, layout.contention(), det, start, counter, own);
@@ -520,7 +525,7 @@ mod tests {
         let ids = [1u32, 2, 3];
         let mut ders: Vec<Dvsss> = ids
             .iter()
-            .map(|&id| Dvsss::new(config(), id, 3, 1))
+            .map(|&id| Dvsss::new(config(), id, 3, 1).unwrap())
             .collect();
         for (u, d) in ders.iter_mut().enumerate() {
             // Distinct draws: no collision in the contention phase.

@@ -327,7 +327,9 @@ impl<'s> World<'s> {
                     .count(),
             };
             for (agent, d) in agents.iter_mut().zip(&scenario.ders) {
-                agent.enable_dvsss(Dvsss::new(config.clone(), d.id, online, initial_vsc));
+                let dvsss = Dvsss::new(config.clone(), d.id, online, initial_vsc)
+                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))?;
+                agent.enable_dvsss(dvsss);
             }
         }
         Ok(World {
