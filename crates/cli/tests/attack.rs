@@ -174,3 +174,33 @@ fn bad_input_exits_2() {
     let r = sdmg(&["report", &tmp.path().join("missing").display().to_string()]);
     assert_input_error(&r, &["not a directory"]);
 }
+
+/// The three runs go through rayon; the outputs must not depend on how many threads it has.
+#[test]
+fn attack_outputs_do_not_depend_on_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = short_case_study(tmp.path());
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = tmp.path().join(format!("t{threads}"));
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_sdmg"))
+            .args(["experiment", "attack", "--scenario", &scenario, "--out"])
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .expect("sdmg runs");
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        let read = |p: &str| fs::read(out.join(p)).unwrap_or_else(|e| panic!("{p}: {e}"));
+        outputs.push((
+            read("result.json"),
+            read("table.csv"),
+            read("dynamic-jam/summary.json"),
+            read("dynamic-jam/timeseries.csv"),
+        ));
+    }
+    assert!(outputs[0] == outputs[1], "1 and 2 threads differ");
+}
