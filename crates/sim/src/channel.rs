@@ -52,14 +52,6 @@ impl Channel {
         }
     }
 
-    /// Times at which some jammer switches on or off.
-    pub fn switch_times(&self) -> impl Iterator<Item = f64> + '_ {
-        self.jammers
-            .iter()
-            .flat_map(|j| [j.start, j.until])
-            .filter(|t| t.is_finite())
-    }
-
     pub fn is_jammed(&self, u: usize) -> bool {
         self.jammed[u]
     }
