@@ -21,10 +21,14 @@
 //! roster, same rows), so they select the same non-empty set; hence some DER is a VSC either
 //! way. See docs/model.md.
 
-use crate::powertalk::dimensioning::{PtchParams, dimension_layout};
+use crate::powertalk::dimensioning::{DimensionError, PtchParams, dimension_layout};
 use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
+use crate::powertalk::resilient::channel::ResilientChannel;
+use crate::powertalk::resilient::frames::Claim;
+use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
+use crate::powertalk::view::Fnv1a;
 use crate::selection::{Demand, Fixed, Problem, select};
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
@@ -62,6 +66,60 @@ pub struct DvsssConfig {
     pub p_abs: f64,
     /// DERs with a fixed mode, by id.
     pub fixed: Vec<(u32, Fixed)>,
+    /// Which power-talk protocol the channel runs.
+    pub protocol: Protocol,
+}
+
+/// The power-talk protocol of the channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Protocol {
+    /// The paper's: one CSMA contention phase (collided DERs are left out), the token phase
+    /// in roster order, and a DER whose view is incomplete holds the voltage. `B` and `T^c`
+    /// follow the previous period's roster, the carrier-sense threshold the previous `V`.
+    Paper,
+    /// Recovery rounds for the DERs whose claim did not get through, announcements by
+    /// interval that repeat every claim, thresholds for any voltage-source set, and a
+    /// channel dimensioned once for the commissioned DERs (docs/powertalk.md).
+    Resilient(ResilientSettings),
+}
+
+/// The commissioning data of the resilient protocol.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResilientSettings {
+    /// U, the commissioned DERs (online or not): B, T^c and θ follow it.
+    pub ders: usize,
+    /// T^pc, the sampling period of the bus voltage [s].
+    pub sample_period: f64,
+    /// σ, rms noise of one bus-voltage sample [V].
+    pub noise: f64,
+    /// R, recovery rounds.
+    pub rounds: usize,
+    /// B_r, back-off window of a recovery round.
+    pub recovery_window: u64,
+    /// K, claims that fit in one recovery round.
+    pub recovery_frames: usize,
+    /// T^tc, the tertiary period [s]: the channel must be over before the next one.
+    pub tertiary_period: f64,
+}
+
+impl DvsssConfig {
+    /// The resilient channel's dimensioning for this configuration, if it runs it.
+    pub fn resilient_layout(&self) -> Option<Result<ResilientLayout, DimensionError>> {
+        let Protocol::Resilient(r) = self.protocol else {
+            return None;
+        };
+        Some(dimension_resilient(&ResilientParams {
+            ders: r.ders,
+            target_pc: self.target_pc,
+            slot: self.slot,
+            phy: self.phy,
+            sample_period: r.sample_period,
+            noise: r.noise,
+            rounds: r.rounds,
+            recovery_window: r.recovery_window,
+            recovery_frames: r.recovery_frames,
+        }))
+    }
 }
 
 /// What one DER decided at the end of a PTCh, and what it saw.
@@ -85,6 +143,8 @@ pub struct Outcome {
     pub edges: Vec<(u32, u32)>,
     /// Every token message of the roster was received.
     pub complete: bool,
+    /// Why the view is not complete (resilient protocol), for diagnostics.
+    pub doubt: Option<String>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view (sorted ids), if it succeeded.
@@ -131,6 +191,12 @@ enum Phase {
         collided: usize,
         station: Box<TokenStation>,
     },
+    /// The resilient protocol's rounds and announcements.
+    Resilient {
+        ptch_start: f64,
+        baseline: f64,
+        channel: Box<ResilientChannel>,
+    },
 }
 
 /// One DER's DVSSS state machine.
@@ -153,19 +219,36 @@ pub struct Dvsss {
     /// V in force, for the expected power-talk amplitude a^pt/V.
     vsc_count: usize,
     outcome: Option<Outcome>,
+    /// The resilient channel's dimensioning (resilient protocol).
+    layout: Option<ResilientLayout>,
+    /// Start of the running tertiary period [s].
+    period_start: f64,
+}
+
+/// Why a DER's DVSSS cannot be set up.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    #[error(transparent)]
+    Frame(#[from] FrameError),
+    #[error("the resilient power-talk channel: {0}")]
+    Dimension(#[from] DimensionError),
 }
 
 impl Dvsss {
     /// `ders` and `vsc_count` are U and V before the first period (commissioning). The id
-    /// must fit a contention frame (≤ 255); capacities above 10 230 W are sent as 10 230 W.
+    /// must fit a frame (≤ 255); with the paper protocol capacities above 10 230 W are sent
+    /// as 10 230 W, with the resilient one above 1 MW as 1 MW.
     pub fn new(
         config: DvsssConfig,
         id: u32,
         ders: usize,
         vsc_count: usize,
-    ) -> Result<Dvsss, FrameError> {
+    ) -> Result<Dvsss, SetupError> {
         ContentionFrame::new(id, 0.0)?;
+        let layout = config.resilient_layout().transpose()?;
         Ok(Dvsss {
+            layout,
+            period_start: 0.0,
             config,
             id,
             phase: Phase::Idle,
@@ -185,6 +268,7 @@ impl Dvsss {
     /// uniform draw in [0, 1) for its back-off counter.
     pub fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
         self.period = period;
+        self.period_start = now;
         self.capacity = capacity;
         self.draw = draw;
         self.next_hello = now;
@@ -221,6 +305,7 @@ impl Dvsss {
         match &self.phase {
             Phase::Contention { station, .. } => station.deviation(now),
             Phase::Token { station, .. } => station.deviation(now),
+            Phase::Resilient { channel, .. } => channel.deviation(now),
             _ => 0.0,
         }
     }
@@ -229,7 +314,10 @@ impl Dvsss {
     pub fn in_ptch(&self) -> bool {
         matches!(
             self.phase,
-            Phase::Baseline { .. } | Phase::Contention { .. } | Phase::Token { .. }
+            Phase::Baseline { .. }
+                | Phase::Contention { .. }
+                | Phase::Token { .. }
+                | Phase::Resilient { .. }
         )
     }
 
@@ -343,10 +431,20 @@ impl Dvsss {
                 self.decide(now);
                 Step::Done
             }
+            Phase::Resilient { channel, .. } => {
+                if !channel.handle_sample(now, v) {
+                    return Step::None;
+                }
+                self.decide_resilient(now);
+                Step::Done
+            }
         }
     }
 
     fn begin_contention(&mut self, ptch_start: f64, start: f64, baseline: f64) {
+        if let Some(layout) = self.layout {
+            return self.begin_resilient(layout, ptch_start, start, baseline);
+        }
         let c = &self.config;
         let params = PtchParams {
             ders: self.ders,
@@ -405,13 +503,123 @@ impl Dvsss {
             .collect();
         edges.sort_unstable();
         let complete = view.is_complete() && !roster.is_empty();
+        let digest = view.digest();
+        let outcome = self.conclude(ptch_start, now, baseline, sent_at, roster, edges, complete);
+        // U for the next B and T^c: the roster plus at least two DERs per collision seen on the
+        // bus, falling by at most one a period (a trip); a failed channel must not shrink the
+        // back-off window, or the next one collides all the more. V sets the expected
+        // amplitude a^pt/V: unknown after a failed channel, when as many as U DERs may be
+        // holding the voltage.
+        let seen = outcome.roster.len() + 2 * collided;
+        if complete {
+            self.ders = seen.max(self.ders.saturating_sub(1)).max(1);
+            self.vsc_count = outcome
+                .selected
+                .as_ref()
+                .map_or(outcome.vsc_count, Vec::len)
+                .max(1);
+        } else {
+            self.ders = self.ders.max(seen).max(1);
+            self.vsc_count = self.ders;
+        }
+        self.outcome = Some(Outcome { digest, ..outcome });
+    }
+
+    /// The resilient channel at `start` (the main round), dimensioned once for the run.
+    fn begin_resilient(
+        &mut self,
+        layout: ResilientLayout,
+        ptch_start: f64,
+        start: f64,
+        baseline: f64,
+    ) {
+        let c = &self.config;
+        let det = Detector {
+            baseline,
+            threshold: layout.threshold,
+            band: COLLISION_BAND,
+            midpoint: true,
+        };
+        // The id was checked by `new`; capacities beyond the frame's range are sent clamped.
+        let own = Claim::new(self.id, self.capacity.clamp(0.0, 1.0e6))
+            .expect("id and capacity within the frame's range");
+        let neighbours = self
+            .neighbours
+            .iter()
+            .filter_map(|&n| u8::try_from(n).ok())
+            .collect();
+        let Protocol::Resilient(r) = c.protocol else {
+            unreachable!("a layout only for the resilient protocol")
+        };
+        // Over two samples before the next period, which restarts the timeline.
+        let deadline = self.period_start + r.tertiary_period - 2.0 * r.sample_period;
+        let channel = ResilientChannel::new(
+            &c.phy, det, layout, start, own, neighbours, self.draw, deadline,
+        );
+        self.phase = Phase::Resilient {
+            ptch_start,
+            baseline,
+            channel: Box::new(channel),
+        };
+    }
+
+    fn decide_resilient(&mut self, now: f64) {
+        let Phase::Resilient {
+            ptch_start,
+            baseline,
+            channel,
+        } = std::mem::replace(&mut self.phase, Phase::Idle)
+        else {
+            return;
+        };
+        let Some(view) = channel.view() else {
+            return;
+        };
+        let mut h = Fnv1a::new();
+        for &(id, p) in &view.roster {
+            h.write(id.to_be_bytes());
+            h.write(p.to_bits().to_be_bytes());
+        }
+        for &(a, b) in &view.edges {
+            h.write(a.to_be_bytes());
+            h.write(b.to_be_bytes());
+        }
+        h.write([u8::from(view.complete)]);
+        let outcome = self.conclude(
+            ptch_start,
+            now,
+            baseline,
+            channel.sent_at(),
+            view.roster.clone(),
+            view.edges.clone(),
+            view.complete,
+        );
+        self.outcome = Some(Outcome {
+            digest: h.finish(),
+            doubt: view.doubt.map(|d| d.to_string()),
+            ..outcome
+        });
+    }
+
+    /// The decision on a decoded view. Complete views are identical: apply the selection. In
+    /// doubt, hold the voltage.
+    #[allow(clippy::too_many_arguments)]
+    fn conclude(
+        &self,
+        ptch_start: f64,
+        now: f64,
+        baseline: f64,
+        sent_at: Option<f64>,
+        roster: Vec<(u32, f64)>,
+        edges: Vec<(u32, u32)>,
+        complete: bool,
+    ) -> Outcome {
         let selected = self.select_on(&roster, &edges);
         let own_capacity = roster
             .iter()
             .find(|(id, _)| *id == self.id)
             .map_or(self.capacity, |&(_, p)| p);
         let in_set = selected.as_ref().is_some_and(|s| s.contains(&self.id));
-        // Complete views are identical: apply the selection. In doubt, hold the voltage.
         let vsc = if complete && selected.is_some() {
             in_set
         } else {
@@ -436,20 +644,7 @@ impl Dvsss {
         } else {
             (0.0, selected.as_ref().map_or(1, Vec::len))
         };
-        // U for the next B and T^c: the roster plus at least two DERs per collision seen on the
-        // bus, falling by at most one a period (a trip); a failed channel must not shrink the
-        // back-off window, or the next one collides all the more. V sets the expected
-        // amplitude a^pt/V: unknown after a failed channel, when as many as U DERs may be
-        // holding the voltage.
-        let seen = roster.len() + 2 * collided;
-        if complete {
-            self.ders = seen.max(self.ders.saturating_sub(1)).max(1);
-            self.vsc_count = selected.as_ref().map_or(vsc_count, Vec::len).max(1);
-        } else {
-            self.ders = self.ders.max(seen).max(1);
-            self.vsc_count = self.ders;
-        }
-        self.outcome = Some(Outcome {
+        Outcome {
             period: self.period,
             ptch_start,
             ptch_end: now,
@@ -459,12 +654,13 @@ impl Dvsss {
             roster,
             edges,
             complete,
-            digest: view.digest(),
+            doubt: None,
+            digest: 0,
             selected,
             vsc,
             alpha,
             vsc_count,
-        });
+        }
     }
 
     /// The selection of the foundation on a decoded view (the roster is in ascending id order).
@@ -514,6 +710,7 @@ mod tests {
             },
             p_abs: 0.01,
             fixed: Vec::new(),
+            protocol: Protocol::Paper,
         }
     }
 

@@ -1,16 +1,23 @@
 //! The DVSSS as the simulation sets it up: the agents' shared configuration from the scenario,
 //! the limits of the power-talk frames, and the record of each power-talk channel.
 
-use crate::scenario::{Mode, Scenario};
+use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario};
 use crate::summary::{DerView, OrderedMap, PtchWindow};
-use sdmg_agent::dvsss::{DvsssConfig, Outcome};
+use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
+use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
+use sdmg_agent::powertalk::dimensioning::DimensionError;
 use sdmg_agent::powertalk::phy::PhyParams;
+use sdmg_agent::powertalk::resilient::layout::{
+    ResilientLayout, ResilientParams, dimension_resilient,
+};
 use sdmg_agent::selection::{Demand, Fixed};
 
-/// Largest DER id a contention frame carries.
+/// Largest DER id a frame carries.
 pub const MAX_ID: u32 = 255;
-/// Largest capacity a contention frame carries [W].
+/// Largest capacity a contention frame of the paper protocol carries [W].
 pub const MAX_CAPACITY: f64 = 10_230.0;
+/// K, claims that fit in one recovery round of the resilient protocol.
+pub const RECOVERY_FRAMES: usize = 2;
 /// A neighbour counts if heard within this time before the end of discovery [s].
 pub const NEIGHBOUR_TIMEOUT: f64 = 1.0;
 /// Baseline averaging window at the start of the PTCh, in symbol periods.
@@ -19,10 +26,57 @@ pub const BASELINE_SYMBOLS: f64 = 2.0;
 /// droop transient of a load step at that instant (~0.1 s in the case study) to die out.
 pub const SETTLE: f64 = 0.1;
 
+/// The resilient protocol's commissioning data for `ders` (U) commissioned DERs.
+pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSettings {
+    ResilientSettings {
+        ders,
+        sample_period: control.primary_period,
+        noise: pt.noise,
+        rounds: pt.recovery_rounds as usize,
+        recovery_window: u64::from(pt.recovery_window),
+        recovery_frames: RECOVERY_FRAMES,
+        tertiary_period: control.tertiary_period,
+    }
+}
+
+/// The resilient channel's dimensioning.
+pub fn layout(pt: &PowerTalk, r: &ResilientSettings) -> Result<ResilientLayout, DimensionError> {
+    dimension_resilient(&ResilientParams {
+        ders: r.ders,
+        target_pc: pt.target_pc,
+        slot: pt.slot,
+        phy: PhyParams {
+            symbol: pt.symbol,
+            amplitude: pt.amplitude,
+            guard: pt.guard,
+        },
+        sample_period: r.sample_period,
+        noise: r.noise,
+        rounds: r.rounds,
+        recovery_window: r.recovery_window,
+        recovery_frames: r.recovery_frames,
+    })
+}
+
+/// From the end of discovery to the decision with `intervals` (M) busy intervals: settling,
+/// baseline, rounds, announcements, and the two samples of margin before the next period [s].
+pub fn channel_time(layout: &ResilientLayout, intervals: usize, sample_period: f64) -> f64 {
+    SETTLE.max(layout.guard)
+        + BASELINE_SYMBOLS * layout.symbol
+        + layout.t_channel(intervals)
+        + 2.0 * sample_period
+}
+
 /// The configuration every agent shares (commissioning data).
 pub fn config(s: &Scenario) -> DvsssConfig {
     let pt = &s.powertalk;
     DvsssConfig {
+        protocol: match pt.protocol {
+            ScenarioProtocol::Paper => Protocol::Paper,
+            ScenarioProtocol::Resilient => {
+                Protocol::Resilient(settings(pt, &s.control, s.ders.len()))
+            }
+        },
         discovery: pt.discovery,
         hello_period: s.control.secondary_period,
         neighbour_timeout: NEIGHBOUR_TIMEOUT.min(pt.discovery),
@@ -64,15 +118,20 @@ pub fn check(s: &Scenario) -> Result<(), String> {
         Some(g) => g.max,
         None => s.ders.iter().map(|d| d.capacity).fold(0.0, f64::max),
     };
-    if largest > MAX_CAPACITY {
+    let (limit, how) = match s.powertalk.protocol {
+        ScenarioProtocol::Paper => (MAX_CAPACITY, "in steps of 10 W with protocol = \"paper\""),
+        ScenarioProtocol::Resilient => {
+            (WIDE_MAX_WATTS, "within ±0.17 % with the resilient protocol")
+        }
+    };
+    if largest > limit {
         let shown = if largest < 1e6 {
             format!("{largest}")
         } else {
             format!("{largest:e}")
         };
         return Err(format!(
-            "a capacity of {shown} W does not fit a power-talk frame (at most {MAX_CAPACITY} W \
-             in steps of 10 W with the dynamic policy)"
+            "a capacity of {shown} W does not fit a power-talk frame (at most {limit} W {how})"
         ));
     }
     Ok(())
@@ -90,6 +149,7 @@ pub fn der_view(o: &Outcome) -> DerView {
         edges: o.edges.iter().map(|&(a, b)| [a, b]).collect(),
         neighbours: o.neighbours.clone(),
         complete: o.complete,
+        doubt: o.doubt.clone(),
         digest: o.digest,
         selected: o.selected.clone(),
         mode: if o.vsc { "vsc" } else { "csc" }.to_string(),

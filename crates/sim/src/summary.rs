@@ -88,6 +88,9 @@ pub struct DerView {
     pub neighbours: Vec<u32>,
     /// Every token message of the roster was received.
     pub complete: bool,
+    /// Why the view is not complete (resilient protocol).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub doubt: Option<String>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view.

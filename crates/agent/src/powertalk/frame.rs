@@ -73,6 +73,8 @@ pub enum FrameError {
     Id(u32),
     #[error("capacity {0} W is not a finite number in 0..=10230 W")]
     Capacity(f64),
+    #[error("capacity {0} W is not a finite number in 0 ..= 1 000 000 W")]
+    WideCapacity(f64),
     #[error("frame of {got} symbols, expected {expected}")]
     Length { expected: usize, got: usize },
     #[error("preamble is not 1 0")]

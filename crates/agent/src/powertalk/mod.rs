@@ -10,14 +10,18 @@
 //! - [`mac`]: the CSMA contention phase as a state machine per DER;
 //! - [`schedule`]: the token schedule of the contention-free phase;
 //! - [`station`]: per-DER drivers of both phases, fed one bus-voltage sample at a time;
-//! - [`dimensioning`]: B, T^c, T^cf, T^PTCh for the paper's formula and for these frames.
+//! - [`dimensioning`]: B, T^c, T^cf, T^PTCh for the paper's formula and for these frames;
+//! - [`capacity`]: P_{u,M} on a 12-bit logarithmic scale, 1 W to 1 MW;
+//! - [`resilient`]: the resilient channel (recovery rounds, announcements by interval).
 
 pub mod bits;
+pub mod capacity;
 pub mod crc;
 pub mod dimensioning;
 pub mod frame;
 pub mod mac;
 pub mod phy;
+pub mod resilient;
 pub mod rx;
 pub mod schedule;
 pub mod station;

@@ -226,6 +226,11 @@ pub struct Detector {
     /// Relative band of the collision rule: a symbol whose magnitude is off the frame's
     /// amplitude `â` by more than `band·â` marks the frame as collided.
     pub band: f64,
+    /// Decide symbols against the midpoint `o` of the frame's preamble instead of against
+    /// `v_0` (resilient protocol): a drift of the bus between the baseline and the frame, or
+    /// unequal answers of the bus to `+a^pt` and `−a^pt` (converters near their rating), cancel
+    /// out, since `s − o = ±(a⁺ + a⁻)/2` for both polarities.
+    pub midpoint: bool,
 }
 
 impl Detector {
@@ -241,6 +246,7 @@ impl Detector {
             baseline,
             threshold: 0.5 * a_eff,
             band: Self::BAND,
+            midpoint: false,
         }
     }
 }

@@ -49,6 +49,10 @@ pub struct Reception {
     pub amplitude: f64,
     /// o, the preamble's offset from the baseline [V]; 0 for a known amplitude.
     pub offset: f64,
+    /// Half the largest step between consecutive soft values [V]: below θ nothing was sent
+    /// (an empty slot), whatever the checks say. Every frame starts with the step of its
+    /// preamble (`2â`); a slow drift of the bus makes only small steps.
+    pub swing: f64,
     pub check: Check,
 }
 
@@ -62,6 +66,9 @@ pub struct FrameRx {
     first: f64,
     learned: f64,
     offset: f64,
+    /// The previous soft value [V] and the largest step between consecutive ones.
+    last: f64,
+    step: f64,
     bits: Bits,
     check: Check,
     done: bool,
@@ -89,6 +96,8 @@ impl FrameRx {
                 Amplitude::Preamble => f64::NAN,
             },
             offset: 0.0,
+            last: f64::NAN,
+            step: 0.0,
             bits: Bits::new(),
             check: Check::Clean,
             done: false,
@@ -117,29 +126,48 @@ impl FrameRx {
             return None;
         }
         let s = self.demod.push(t, v)?;
-        self.bits.push(s.bit());
         let i = s.index;
+        if i > 0 {
+            self.step = self.step.max((s.soft - self.last).abs());
+        }
+        self.last = s.soft;
         let preamble = matches!(self.amplitude, Amplitude::Preamble);
+        let midpoint = preamble && self.det.midpoint;
         if preamble && i == 0 {
             self.first = s.soft;
+            if !midpoint {
+                self.bits.push(s.bit());
+            }
         } else if preamble && i == 1 {
             self.learned = 0.5 * (self.first - s.soft);
             self.offset = 0.5 * (self.first + s.soft);
-            let decided = [self.first > 0.0, s.soft > 0.0];
+            let decided = if midpoint {
+                // Relative to the midpoint the two symbols are ±â: only their order counts.
+                [self.learned > 0.0, self.learned < 0.0]
+            } else {
+                [self.first > 0.0, s.soft > 0.0]
+            };
+            if midpoint {
+                self.bits.push(decided[0]);
+            }
+            self.bits.push(if midpoint { decided[1] } else { s.bit() });
             if decided != PREAMBLE {
                 self.flag(Check::Preamble);
             } else if self.learned.is_nan() || self.learned < self.det.threshold {
                 self.flag(Check::Weak);
-            } else if self.offset.abs() > self.det.band * self.learned {
+            } else if !midpoint && self.offset.abs() > self.det.band * self.learned {
                 self.flag(Check::Preamble);
             }
-        } else if (s.soft.abs() - self.learned).abs() > self.det.band * self.learned
-            || s.soft.is_nan()
-        {
-            self.flag(Check::Collision {
-                index: i,
-                soft: s.soft,
-            });
+        } else {
+            let soft = if midpoint {
+                s.soft - self.offset
+            } else {
+                s.soft
+            };
+            self.bits.push(soft > 0.0);
+            if (soft.abs() - self.learned).abs() > self.det.band * self.learned || soft.is_nan() {
+                self.flag(Check::Collision { index: i, soft });
+            }
         }
         if self.bits.len() < self.symbols {
             return None;
@@ -149,6 +177,7 @@ impl FrameRx {
             bits: self.bits,
             amplitude: self.learned,
             offset: self.offset,
+            swing: 0.5 * self.step,
             check: self.check,
         })
     }

@@ -85,7 +85,7 @@ pub enum Dropped {
 }
 
 impl Dropped {
-    fn check(r: &Reception) -> Result<(), Dropped> {
+    pub(crate) fn check(r: &Reception) -> Result<(), Dropped> {
         match r.check {
             Check::Clean => Ok(()),
             Check::Collision { .. } => Err(Dropped::Collision),
@@ -94,7 +94,7 @@ impl Dropped {
         }
     }
 
-    fn frame(e: FrameError) -> Dropped {
+    pub(crate) fn frame(e: FrameError) -> Dropped {
         match e {
             FrameError::Preamble => Dropped::Preamble,
             _ => Dropped::Crc,

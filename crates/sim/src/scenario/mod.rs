@@ -334,6 +334,32 @@ pub struct PowerTalk {
     pub discovery: f64,
     /// RMS of the bus-voltage measurement noise seen by the power-talk receivers [V]
     pub noise: f64,
+    /// The channel's protocol (default: the resilient one; "paper" reproduces the paper).
+    pub protocol: Protocol,
+    /// R, recovery rounds of the resilient protocol after the main contention round
+    pub recovery_rounds: u32,
+    /// B_r, back-off window of each recovery round [slots]
+    pub recovery_window: u32,
+}
+
+/// The power-talk protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Protocol {
+    /// Recovery rounds, announcements by interval, thresholds for any voltage-source set
+    /// (docs/powertalk.md, "Resilient protocol"); the default.
+    Resilient,
+    /// The paper's: one contention phase, the token phase in roster order, no
+    /// retransmission. Reproduces Table III and Fig. 8 as printed.
+    Paper,
+}
+
+impl Protocol {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Protocol::Resilient => "resilient",
+            Protocol::Paper => "paper",
+        }
+    }
 }
 
 impl PowerTalk {
@@ -354,6 +380,9 @@ impl Default for PowerTalk {
             target_pc: 0.8,
             discovery: 10.0,
             noise: 0.01,
+            protocol: Protocol::Resilient,
+            recovery_rounds: 3,
+            recovery_window: 20,
         }
     }
 }

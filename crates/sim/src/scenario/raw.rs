@@ -145,6 +145,16 @@ pub(crate) struct RawPowerTalk {
     pub target_pc: Opt<f64>,
     pub discovery: Opt<f64>,
     pub noise: Opt<f64>,
+    pub protocol: Opt<RawProtocol>,
+    pub recovery_rounds: Opt<i64>,
+    pub recovery_window: Opt<i64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum RawProtocol {
+    Resilient,
+    Paper,
 }
 
 #[derive(Debug, Deserialize)]

@@ -1394,7 +1394,7 @@ fn control_periods_must_nest() {
     // rounding noise within 1e-9 relative is accepted
     let s = ok(&format!(
         "{DER1}[control]\nprimary_period = 0.0001\nsecondary_period = 0.0030000000000001\n\
-         tertiary_period = 0.3\n[powertalk]\ndiscovery = 0.1\n"
+         tertiary_period = 0.3\n[powertalk]\ndiscovery = 0.1\nprotocol = \"paper\"\n"
     ));
     assert_eq!(s.control.primary_per_secondary(), 30);
     assert_eq!(s.control.secondary_per_tertiary(), 100);
@@ -1405,6 +1405,35 @@ fn control_periods_must_nest() {
         Some("control.secondary_period"),
         &["at most"],
     );
+}
+
+/// The resilient channel (3.14 s for one DER, 8.75 s for the case study) must end inside
+/// T^tc − T^d; the error names the tertiary period and says what the channel is made of.
+#[test]
+fn the_resilient_channel_must_fit_a_tertiary_period() {
+    fails(
+        &format!("{DER1}[control]\ntertiary_period = 12\n[powertalk]\ndiscovery = 10\n"),
+        6,
+        19,
+        Some("control.tertiary_period"),
+        &[
+            "the resilient power-talk channel of 1 DERs lasts",
+            "more than control.tertiary_period − powertalk.discovery = 2.000 s",
+        ],
+    );
+    let mut text = CASE_STUDY.replace("discovery = 10.0 ", "discovery = 11.0 ");
+    assert_ne!(text, CASE_STUDY);
+    fails(
+        &text,
+        108,
+        19,
+        Some("control.tertiary_period"),
+        &["of 9 DERs lasts 9."],
+    );
+    // The paper protocol is dimensioned each period and is not checked here.
+    text = text.replace("noise = 0.01 ", "noise = 0.01\nprotocol = \"paper\" ");
+    ok(&text);
+    ok(CASE_STUDY);
 }
 
 #[test]

@@ -10,11 +10,11 @@ use toml::Spanned;
 use super::error::{ErrorKind, ScenarioError, line_of};
 use super::raw::{
     Opt, RawControl, RawDer, RawEvent, RawEventKind, RawGrid, RawLoad, RawMode, RawPolicy,
-    RawPowerTalk, RawScenario, RawSelection,
+    RawPowerTalk, RawProtocol, RawScenario, RawSelection,
 };
 use super::{
     Bus, Control, Demand, Der, Event, EventKind, Generation, Grid, Line, Load, Mode, Policy,
-    PowerTalk, Run, Scenario, Selection, Wireless,
+    PowerTalk, Protocol, Run, Scenario, Selection, Wireless,
 };
 
 type Result<T> = std::result::Result<T, ScenarioError>;
@@ -308,9 +308,19 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         &cx,
         raw.powertalk.as_ref(),
         &control,
-        tertiary_span,
+        tertiary_span.clone(),
         dynamic,
     )?;
+    if dynamic && powertalk.protocol == Protocol::Resilient {
+        channel_fits(
+            &cx,
+            raw.powertalk.as_ref(),
+            &powertalk,
+            &control,
+            tertiary_span,
+            ders.len(),
+        )?;
+    }
 
     let run = Run {
         duration: match raw.run.as_ref().map(|r| &r.get_ref().duration) {
@@ -990,6 +1000,27 @@ fn powertalk(
             d.discovery,
         )?,
         noise: cx.num(&t.noise, "powertalk.noise", "V", Rule::NonNegative, d.noise)?,
+        protocol: match t.protocol.as_ref().map(|p| *p.get_ref()) {
+            None => d.protocol,
+            Some(RawProtocol::Resilient) => Protocol::Resilient,
+            Some(RawProtocol::Paper) => Protocol::Paper,
+        },
+        recovery_rounds: small_int(
+            cx,
+            &t.recovery_rounds,
+            "powertalk.recovery_rounds",
+            0,
+            8,
+            d.recovery_rounds,
+        )?,
+        recovery_window: small_int(
+            cx,
+            &t.recovery_window,
+            "powertalk.recovery_window",
+            2,
+            10_000,
+            d.recovery_window,
+        )?,
     };
     if dynamic && p.discovery >= control.tertiary_period {
         return Err(discovery_too_long(
@@ -1001,6 +1032,67 @@ fn powertalk(
         ));
     }
     Ok(p)
+}
+
+/// An integer key in `lo ..= hi`, or its default.
+fn small_int(cx: &Cx<'_>, v: &Opt<i64>, key: &str, lo: u32, hi: u32, default: u32) -> Result<u32> {
+    let Some(v) = v else {
+        return Ok(default);
+    };
+    match u32::try_from(*v.get_ref()) {
+        Ok(n) if (lo..=hi).contains(&n) => Ok(n),
+        _ => Err(cx.err_at(
+            v,
+            key,
+            format!("must be an integer in {lo} ..= {hi}, got {}", v.get_ref()),
+        )),
+    }
+}
+
+/// The resilient channel (with one collided interval more than the DERs) must end inside
+/// the tertiary period, after the discovery: otherwise the next period would cut it short.
+fn channel_fits(
+    cx: &Cx<'_>,
+    raw: Option<&Spanned<RawPowerTalk>>,
+    p: &PowerTalk,
+    control: &Control,
+    tertiary_span: Option<Range<usize>>,
+    ders: usize,
+) -> Result<()> {
+    let config = crate::dvsss::settings(p, control, ders);
+    let layout = match crate::dvsss::layout(p, &config) {
+        Ok(l) => l,
+        Err(e) => {
+            let message = format!("the power-talk channel cannot be dimensioned: {e}");
+            return Err(match raw {
+                Some(t) => cx.err(&t.span(), "powertalk", message),
+                None => ScenarioError::keyed(cx.origin, "powertalk", message),
+            });
+        }
+    };
+    let needed = crate::dvsss::channel_time(&layout, ders + 1, control.primary_period);
+    let budget = control.tertiary_period - p.discovery;
+    if needed <= budget {
+        return Ok(());
+    }
+    let message = format!(
+        "the resilient power-talk channel of {ders} DERs lasts {needed:.3} s (settling, \
+         baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of {:.3} s, \
+         announcements of {} intervals), more than control.tertiary_period − \
+         powertalk.discovery = {budget:.3} s: lengthen the tertiary period, shorten the \
+         discovery, lower powertalk.target_pc or the recovery, or set protocol = \"paper\"",
+        layout.backoff_window,
+        layout.slot,
+        layout.rounds,
+        layout.t_round,
+        ders + 1,
+    );
+    let at = raw.and_then(|t| t.get_ref().discovery.as_ref());
+    Err(match (at, tertiary_span) {
+        (_, Some(span)) => cx.err(&span, "control.tertiary_period", message),
+        (Some(v), None) => cx.err_at(v, "powertalk.discovery", message),
+        (None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
+    })
 }
 
 fn discovery_too_long(

@@ -1,0 +1,204 @@
+//! The announcement phase of the resilient channel: one slot per busy interval of the rounds,
+//! in interval order, each of the same length.
+//!
+//! The schedule depends only on the number `M` of busy intervals and on the phase's start,
+//! which every DER whose carrier sensing was right knows alike, *not* on what it decoded: a
+//! DER that missed a claim still sends and listens in the right slots, so one miss cannot
+//! shift everybody's messages (the paper protocol's token schedule depends on the roster).
+//! The owner of a slot is the DER that claimed the interval and received its own claim
+//! intact; collided intervals have no owner and stay silent. Slots that would end after the
+//! channel's deadline are left out by everyone alike.
+
+use crate::powertalk::bits::Bits;
+use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS};
+use crate::powertalk::resilient::frames::{Announcement, announce_bits};
+use crate::powertalk::rx::{Amplitude, FrameRx};
+use crate::powertalk::station::Dropped;
+
+/// The announcement slots of `M` busy intervals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnnounceSchedule {
+    start: f64,
+    intervals: usize,
+    slot: f64,
+    symbol: f64,
+    usable: usize,
+}
+
+impl AnnounceSchedule {
+    /// `intervals` (M) slots from `start` [s] of `slot` [s] each (symbols and guard), the
+    /// last one ending by `deadline` [s].
+    pub fn new(phy: &PhyParams, start: f64, intervals: usize, deadline: f64) -> AnnounceSchedule {
+        let slot = announce_bits(intervals) as f64 * phy.symbol + phy.guard;
+        let fit = ((deadline - start + TIME_EPS) / slot).floor().max(0.0) as usize;
+        AnnounceSchedule {
+            start,
+            intervals,
+            slot,
+            symbol: phy.symbol,
+            usable: fit.min(intervals),
+        }
+    }
+
+    /// M.
+    pub fn intervals(&self) -> usize {
+        self.intervals
+    }
+
+    /// Slots that fit before the deadline.
+    pub fn usable(&self) -> usize {
+        self.usable
+    }
+
+    /// Link bits of every announcement, M − 1.
+    pub fn link_bits(&self) -> usize {
+        self.intervals.saturating_sub(1)
+    }
+
+    /// Start of slot `j` [s].
+    pub fn slot_start(&self, j: usize) -> f64 {
+        self.start + j as f64 * self.slot
+    }
+
+    /// Symbols of every announcement.
+    pub fn bits(&self) -> usize {
+        announce_bits(self.intervals)
+    }
+
+    /// End of the phase (of the last usable slot, guard included) [s].
+    pub fn end(&self) -> f64 {
+        self.slot_start(self.usable)
+    }
+
+    /// Symbol period [s].
+    pub fn symbol(&self) -> f64 {
+        self.symbol
+    }
+}
+
+/// What one slot carried at this DER.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SlotRx {
+    /// An announcement, intact.
+    Decoded(Announcement),
+    /// Nothing was sent (the bus stayed within θ).
+    Empty,
+    /// Something was sent but not decoded.
+    Garbled(Dropped),
+    /// This DER's own slot.
+    Own(Announcement),
+}
+
+/// One DER in the announcement phase. Its own message is composed when its slot comes, with
+/// everything decoded until then (`compose`).
+#[derive(Clone, Debug)]
+pub struct AnnounceStation {
+    phy: PhyParams,
+    det: Detector,
+    schedule: AnnounceSchedule,
+    own_slot: Option<usize>,
+    burst: Option<Burst>,
+    next: usize,
+    rx: Option<FrameRx>,
+    slots: Vec<SlotRx>,
+}
+
+impl AnnounceStation {
+    /// `own_slot`: the interval this DER owns, if any.
+    pub fn new(
+        phy: &PhyParams,
+        det: Detector,
+        schedule: AnnounceSchedule,
+        own_slot: Option<usize>,
+    ) -> AnnounceStation {
+        AnnounceStation {
+            phy: *phy,
+            det,
+            schedule,
+            own_slot,
+            burst: None,
+            next: 0,
+            rx: None,
+            slots: Vec::with_capacity(schedule.usable()),
+        }
+    }
+
+    /// One bus-voltage sample `v` [V] at `t` [s]. `compose` gives this DER's announcement
+    /// from the slots received so far, when its slot starts.
+    pub fn handle_sample(
+        &mut self,
+        t: f64,
+        v: f64,
+        compose: impl FnOnce(&[SlotRx]) -> Announcement,
+    ) {
+        let mut compose = Some(compose);
+        while self.rx.is_none() && self.next < self.schedule.usable() {
+            let start = self.schedule.slot_start(self.next);
+            if t < start - TIME_EPS {
+                return;
+            }
+            if Some(self.next) == self.own_slot {
+                let f = compose.take().expect("one own slot");
+                let msg = f(&self.slots);
+                self.burst = Some(Burst::new(&self.phy, start, msg.encode(self.next)));
+                self.slots.push(SlotRx::Own(msg));
+                self.next += 1;
+                continue;
+            }
+            self.rx = Some(FrameRx::new(
+                &self.phy,
+                &self.det,
+                start,
+                self.schedule.bits(),
+                Amplitude::Preamble,
+            ));
+        }
+        let Some(rx) = &mut self.rx else { return };
+        let Some(r) = rx.push(t, v) else { return };
+        // NaN (no samples) counts as nothing sent.
+        let slot = if r.swing.is_nan() || r.swing < self.det.threshold {
+            SlotRx::Empty
+        } else {
+            match Dropped::check(&r).and_then(|()| {
+                Announcement::decode(&r.bits, self.next, self.schedule.link_bits())
+                    .map_err(Dropped::frame)
+            }) {
+                Ok(a) => SlotRx::Decoded(a),
+                Err(e) => SlotRx::Garbled(e),
+            }
+        };
+        if std::env::var_os("SDMG_DEBUG").is_some() && !matches!(slot, SlotRx::Decoded(_)) {
+            eprintln!(
+                "t={t:.4} slot {} {:?} amp={:.4} off={:.4} swing={:.4} check={:?}",
+                self.next, slot, r.amplitude, r.offset, r.swing, r.check
+            );
+        }
+        self.slots.push(slot);
+        self.rx = None;
+        self.next += 1;
+    }
+
+    /// Deviation of the droop reference at `t` [V].
+    pub fn deviation(&self, t: f64) -> f64 {
+        self.burst.map_or(0.0, |b| b.deviation(t))
+    }
+
+    /// The slots so far, in order.
+    pub fn slots(&self) -> &[SlotRx] {
+        &self.slots
+    }
+
+    pub fn schedule(&self) -> &AnnounceSchedule {
+        &self.schedule
+    }
+
+    /// End of the phase [s].
+    pub fn end(&self) -> f64 {
+        self.schedule.end()
+    }
+
+    /// The symbols this DER sent, if any.
+    pub fn message(&self) -> Option<&Bits> {
+        self.burst.as_ref().map(Burst::bits)
+    }
+}

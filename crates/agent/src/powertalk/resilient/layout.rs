@@ -1,0 +1,421 @@
+//! Dimensioning of the resilient channel: carrier sensing that works for any number of
+//! voltage sources, the main contention round, the recovery rounds and the announcements.
+//!
+//! Symbols (docs/powertalk.md, "Resilient protocol"):
+//! - `a_min = a^pt/(1.25·U)`: the weakest single transmitter expected, every one of the `U`
+//!   commissioned DERs a voltage source with 25 % of margin for loads and lines; the
+//!   carrier-sense threshold is `θ = a_min/2`, whatever the voltage-source set;
+//! - differential carrier sensing compares the mean of `n` samples after the guard with the
+//!   mean of the `n` samples before the slot, so its noise is `σ_d = σ·√(2/n)`; `n` is the
+//!   smallest count with `θ/σ_d ≥ z` = [`SENSE_Z`] (an error rate of `Q(z)` ≈ 1e-9 per slot),
+//!   and the slot is `σ_s' = max(σ_s, τ + n·T^pc)`;
+//! - `T^dt' = b_claim·T^pt + T^pt + τ + n·T^pc`: a frame, one symbol period and the guard for
+//!   the bus to settle, and the next slot's reference window. The droop-controlled bus
+//!   overshoots after a symbol and settles slowly: with a single voltage source (symbols of
+//!   0.3 V in the case study) it is still 0.02 V (≈ θ) off 4 ms after the last symbol, and
+//!   within a few mV after 10 ms;
+//! - `T^c = U·T^dt' + B·σ_s'` with the paper's `B` for `U` and `p*_c`; each of the `R`
+//!   recovery rounds lasts `T^r = K·T^dt' + B_r·σ_s'`;
+//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((31 + M − 1)·T^pt + τ)`;
+//! - `T^PTCh(M) = T^c + R·T^r + T^a(M)`.
+
+use crate::powertalk::dimensioning::{DimensionError, backoff_window, collision_free_probability};
+use crate::powertalk::mac::ContentionParams;
+use crate::powertalk::phy::{PhyParams, q_function};
+use crate::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
+
+/// Margin on `a^pt/U` for the weakest transmitter: loads and line resistances absorb part of
+/// a transmitter's current step besides the `U` droop resistances.
+pub const WEAKEST_MARGIN: f64 = 1.25;
+/// z of the carrier-sense error target, `Q(6)` ≈ 1e-9 per slot.
+pub const SENSE_Z: f64 = 6.0;
+
+/// Inputs of the resilient dimensioning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResilientParams {
+    /// U, the commissioned DERs (every DER that may take part, online or not).
+    pub ders: usize,
+    /// p*_c, target probability of no collision in the main round.
+    pub target_pc: f64,
+    /// σ_s, the smallest CSMA slot [s]; lengthened for the sensing window if needed.
+    pub slot: f64,
+    /// T^pt, a^pt, τ.
+    pub phy: PhyParams,
+    /// T^pc, the sampling period of the bus voltage [s].
+    pub sample_period: f64,
+    /// σ, rms noise of one bus-voltage sample [V].
+    pub noise: f64,
+    /// R, recovery rounds after the main round.
+    pub rounds: usize,
+    /// B_r, back-off window of a recovery round.
+    pub recovery_window: u64,
+    /// K, frames that fit in one recovery round.
+    pub recovery_frames: usize,
+}
+
+impl ResilientParams {
+    /// Table II with nine DERs and the default recovery (3 rounds of B_r = 20, K = 2).
+    pub const CASE_STUDY: ResilientParams = ResilientParams {
+        ders: 9,
+        target_pc: 0.8,
+        slot: 0.003,
+        phy: PhyParams::PAPER,
+        sample_period: 1e-4,
+        noise: 0.01,
+        rounds: 3,
+        recovery_window: 20,
+        recovery_frames: 2,
+    };
+}
+
+/// The dimensioned resilient channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResilientLayout {
+    /// U.
+    pub ders: usize,
+    /// a_min = a^pt/(1.25·U) [V].
+    pub weakest: f64,
+    /// θ = a_min/2 [V].
+    pub threshold: f64,
+    /// n, samples of each carrier-sense window (and of the reference before the slot).
+    pub sense_samples: usize,
+    /// σ_s', the slot [s].
+    pub slot: f64,
+    /// T^dt', one claim, one symbol period and τ to settle, and the next reference window [s].
+    pub t_dt: f64,
+    /// B, back-off window of the main round.
+    pub backoff_window: u64,
+    /// p_c, probability of no collision in the main round.
+    pub p_c: f64,
+    /// T^c, the main round [s].
+    pub t_contention: f64,
+    /// R.
+    pub rounds: usize,
+    /// B_r.
+    pub recovery_window: u64,
+    /// K.
+    pub recovery_frames: usize,
+    /// T^r, one recovery round [s].
+    pub t_round: f64,
+    /// T^pt [s].
+    pub symbol: f64,
+    /// τ [s].
+    pub guard: f64,
+    /// Carrier-sense error probability per slot (false alarm = miss of `a_min`).
+    pub p_sense: f64,
+    /// P(some DER's claim never gets through) by the MAC alone ([`unresolved_probability`]).
+    pub p_unresolved: f64,
+    /// P(some online DER is missing from the roster): `p_unresolved` plus the carrier-sense
+    /// errors of `U` DERs over every slot of every round.
+    pub p_miss: f64,
+}
+
+impl ResilientLayout {
+    /// The timing of round `r` (0 = main round, 1 ..= R recovery rounds).
+    pub fn round(&self, r: usize) -> ContentionParams {
+        ContentionParams {
+            slot: self.slot,
+            transmission: self.t_dt,
+            duration: if r == 0 {
+                self.t_contention
+            } else {
+                self.t_round
+            },
+        }
+    }
+
+    /// Back-off window of round `r`.
+    pub fn window(&self, r: usize) -> u64 {
+        if r == 0 {
+            self.backoff_window
+        } else {
+            self.recovery_window
+        }
+    }
+
+    /// All rounds, main and recovery [s].
+    pub fn t_rounds(&self) -> f64 {
+        self.t_contention + self.rounds as f64 * self.t_round
+    }
+
+    /// One announcement slot among `m` busy intervals, guard included [s].
+    pub fn announce_slot(&self, m: usize) -> f64 {
+        announce_bits(m) as f64 * self.symbol + self.guard
+    }
+
+    /// T^a(M), the announcements of `m` intervals [s].
+    pub fn t_announce(&self, m: usize) -> f64 {
+        m as f64 * self.announce_slot(m)
+    }
+
+    /// T^PTCh(M), rounds and announcements [s].
+    pub fn t_channel(&self, m: usize) -> f64 {
+        self.t_rounds() + self.t_announce(m)
+    }
+}
+
+/// Dimensions the resilient channel.
+pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, DimensionError> {
+    for (name, value) in [
+        ("slot (σ_s)", p.slot),
+        ("symbol (T^pt)", p.phy.symbol),
+        ("sample period (T^pc)", p.sample_period),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(DimensionError::Duration { name, value });
+        }
+    }
+    if !(p.phy.guard.is_finite() && p.phy.guard >= 0.0) {
+        return Err(DimensionError::Guard(p.phy.guard));
+    }
+    let window = backoff_window(p.ders, p.target_pc)?;
+    let weakest = p.phy.amplitude / (WEAKEST_MARGIN * p.ders as f64);
+    let threshold = 0.5 * weakest;
+    let noise = p.noise.max(0.0);
+    // θ/(σ·√(2/n)) ≥ z  ⟺  n ≥ 2·(z·σ/θ)².
+    let needed = (2.0 * (SENSE_Z * noise / threshold).powi(2)).ceil();
+    let sense_samples = (needed as usize).max(2);
+    let tpc = p.sample_period;
+    let window_time = sense_samples as f64 * tpc;
+    let slot = p.slot.max(p.phy.guard + window_time);
+    let t_dt = (CLAIM_BITS + 1) as f64 * p.phy.symbol + p.phy.guard + window_time;
+    let t_contention = p.ders as f64 * t_dt + window as f64 * slot;
+    let t_round = p.recovery_frames as f64 * t_dt + p.recovery_window as f64 * slot;
+    let p_c = collision_free_probability(window, p.ders);
+    let p_sense = if noise == 0.0 {
+        0.0
+    } else {
+        q_function(threshold / (noise * (2.0 / sense_samples as f64).sqrt()))
+    };
+    let slots = window as f64 + p.rounds as f64 * p.recovery_window as f64;
+    // Only K claims fit in a recovery round when T^dt' > B_r·σ_s', the exact model's premise;
+    // otherwise more fit and the model is an upper bound.
+    let p_unresolved = unresolved_probability(
+        p.ders,
+        window,
+        p.rounds,
+        p.recovery_window,
+        p.recovery_frames,
+    );
+    let p_miss = p_unresolved + p.ders as f64 * slots * p_sense;
+    Ok(ResilientLayout {
+        ders: p.ders,
+        weakest,
+        threshold,
+        sense_samples,
+        slot,
+        t_dt,
+        backoff_window: window,
+        p_c,
+        t_contention,
+        rounds: p.rounds,
+        recovery_window: p.recovery_window,
+        recovery_frames: p.recovery_frames,
+        t_round,
+        symbol: p.phy.symbol,
+        guard: p.phy.guard,
+        p_sense,
+        p_unresolved,
+        p_miss: p_miss.min(1.0),
+    })
+}
+
+/// The probability that some of `ders` (U) DERs has not got its claim through after the main
+/// round (window `window`, B) and `rounds` (R) recovery rounds (window `recovery_window`, B_r,
+/// room for `frames`, K, claims each), counting collisions only (an ideal PHY).
+///
+/// Main round: every counter distinct from the others gets through; the DERs that share a
+/// counter collide. The distribution of the number `n` of colliding DERs is computed exactly
+/// by dynamic programming over the `B` counter values (each value takes `k` of the remaining
+/// DERs in `C(U − u, k)` ways, out of `B^U` equally likely assignments). A recovery round of
+/// `n` contenders: each draws a counter in `[0, B_r)`; the `K` smallest distinct values are
+/// sent (the later ones do not fit), a value drawn once gets through, a value drawn by several
+/// collides again; computed the same way. The rounds chain as a Markov chain on `n`.
+pub fn unresolved_probability(
+    ders: usize,
+    window: u64,
+    rounds: usize,
+    recovery_window: u64,
+    frames: usize,
+) -> f64 {
+    let binom = |n: usize, k: usize| -> f64 {
+        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    };
+    // Main round: dp[u][c] = P-weight of u DERs placed with c of them in shared counters.
+    let u_max = ders;
+    let mut dp = vec![vec![0.0; u_max + 1]; u_max + 1];
+    dp[0][0] = 1.0;
+    let scale = 1.0 / window as f64;
+    for _ in 0..window {
+        let mut next = vec![vec![0.0; u_max + 1]; u_max + 1];
+        for u in 0..=u_max {
+            for c in 0..=u {
+                let w = dp[u][c];
+                if w == 0.0 {
+                    continue;
+                }
+                for k in 0..=u_max - u {
+                    let shared = if k >= 2 { k } else { 0 };
+                    next[u + k][c + shared] += w * binom(u_max - u, k);
+                }
+            }
+        }
+        dp = next;
+        // Each value is drawn with probability 1/B per DER: scale once per DER placed, i.e.
+        // B^-U in all; spread it over the rounds of the loop to stay in range.
+        for row in dp.iter_mut() {
+            for x in row.iter_mut() {
+                *x *= scale.powf(ders as f64 / window as f64);
+            }
+        }
+    }
+    let mut pending: Vec<f64> = dp[u_max].clone();
+    let total: f64 = pending.iter().sum();
+    for x in pending.iter_mut() {
+        *x /= total;
+    }
+    for _ in 0..rounds {
+        let mut after = vec![0.0; u_max + 1];
+        after[0] += pending[0];
+        for (n, &pn) in pending.iter().enumerate().skip(1) {
+            if pn == 0.0 {
+                continue;
+            }
+            // dp over counter values: state (placed, sent, resolved).
+            let mut st = vec![vec![vec![0.0; n + 1]; frames + 1]; n + 1];
+            st[0][0][0] = 1.0;
+            for _ in 0..recovery_window {
+                let mut nx = vec![vec![vec![0.0; n + 1]; frames + 1]; n + 1];
+                for u in 0..=n {
+                    for s in 0..=frames {
+                        for r in 0..=n {
+                            let w = st[u][s][r];
+                            if w == 0.0 {
+                                continue;
+                            }
+                            for k in 0..=n - u {
+                                let ways = w * binom(n - u, k);
+                                if k == 0 || s == frames {
+                                    nx[u + k][s][r] += ways;
+                                } else {
+                                    nx[u + k][s + 1][r + usize::from(k == 1)] += ways;
+                                }
+                            }
+                        }
+                    }
+                }
+                st = nx;
+            }
+            let norm: f64 = st[n].iter().flatten().sum();
+            for by_sent in &st[n] {
+                for (r, &w) in by_sent.iter().enumerate() {
+                    after[n - r] += pn * w / norm;
+                }
+            }
+        }
+        pending = after;
+    }
+    1.0 - pending[0]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn case_study_numbers() {
+        let l = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
+        // a_min = 0.5/11.25 = 0.0444 V, θ = 0.0222 V; n ≥ 2·(6·0.01/0.0222)² = 14.6.
+        assert!((l.weakest - 0.5 / 11.25).abs() < 1e-12);
+        assert_eq!(l.sense_samples, 15);
+        assert!((l.slot - 0.0043).abs() < 1e-12);
+        assert!((l.t_dt - (0.30 + 0.01 + 0.0028 + 0.0015)).abs() < 1e-12);
+        assert_eq!(l.backoff_window, 165);
+        assert!(l.p_sense < 1.5e-9 && l.p_sense > 0.5e-9, "{}", l.p_sense);
+        assert!(l.p_miss < 1e-3, "{}", l.p_miss);
+        assert!(l.p_miss - l.p_unresolved < 1e-5);
+        // Main round 9·0.3143 + 165·0.0043 = 3.5382 s; each recovery round 2·0.3143 + 20·0.0043.
+        assert!((l.t_contention - 3.5382).abs() < 1e-9);
+        assert!((l.t_round - 0.7146).abs() < 1e-9);
+        // Three recovery rounds of 0.7146 s: the channel of nine DERs, one collided interval
+        // (M = 10) fits in T^tc − T^d = 10 s with the settling and baseline.
+        assert!(l.t_channel(10) + 0.12 < 10.0, "{}", l.t_channel(10));
+        // Nine announcements of 39 symbols and τ.
+        assert!((l.t_announce(9) - 9.0 * 0.3928).abs() < 1e-9);
+        assert!(l.t_channel(9) < 10.0 - 0.12);
+    }
+
+    /// The exact model against a direct simulation of the counters (the model's premises:
+    /// distinct counters get through, K claims a recovery round).
+    #[test]
+    fn unresolved_probability_matches_a_counter_simulation() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for (u, b, r, w, k) in [
+            (9, 165, 3, 20, 2),
+            (9, 165, 2, 20, 2),
+            (6, 20, 1, 8, 2),
+            (4, 12, 2, 6, 3),
+        ] {
+            let p = unresolved_probability(u, b, r, w, k);
+            let n = 200_000;
+            let mut bad = 0u64;
+            for _ in 0..n {
+                let c: Vec<u64> = (0..u).map(|_| rng.random_range(0..b)).collect();
+                let mut pending: Vec<usize> = (0..u)
+                    .filter(|&i| c.iter().filter(|&&x| x == c[i]).count() > 1)
+                    .collect();
+                for _ in 0..r {
+                    let d: Vec<u64> = pending.iter().map(|_| rng.random_range(0..w)).collect();
+                    let mut values = d.clone();
+                    values.sort_unstable();
+                    values.dedup();
+                    values.truncate(k);
+                    pending = pending
+                        .iter()
+                        .zip(&d)
+                        .filter(|&(_, x)| {
+                            !(values.contains(x) && d.iter().filter(|&y| y == x).count() == 1)
+                        })
+                        .map(|(&i, _)| i)
+                        .collect();
+                }
+                bad += u64::from(!pending.is_empty());
+            }
+            let measured = bad as f64 / n as f64;
+            let sd = (p * (1.0 - p) / n as f64).sqrt();
+            assert!(
+                (measured - p).abs() <= 5.0 * sd + 1e-9,
+                "{u} {b} {r} {w} {k}: {measured} vs {p}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_threshold_does_not_depend_on_the_voltage_sources_and_noise_lengthens_sensing() {
+        let quiet = dimension_resilient(&ResilientParams {
+            noise: 0.0,
+            ..ResilientParams::CASE_STUDY
+        })
+        .unwrap();
+        assert_eq!(quiet.sense_samples, 2);
+        assert!(
+            (quiet.slot - 0.003).abs() < 1e-15,
+            "σ_s kept when long enough"
+        );
+        let noisy = dimension_resilient(&ResilientParams {
+            noise: 0.03,
+            ..ResilientParams::CASE_STUDY
+        })
+        .unwrap();
+        assert!(noisy.sense_samples > 9 * 14);
+        assert!((noisy.threshold - quiet.threshold).abs() < 1e-15);
+        assert!(
+            dimension_resilient(&ResilientParams {
+                ders: 0,
+                ..ResilientParams::CASE_STUDY
+            })
+            .is_err()
+        );
+    }
+}

@@ -1,0 +1,215 @@
+//! One DER in one CSMA round of the resilient channel (the main round or a recovery round).
+//!
+//! The MAC is the paper's ([`Contention`]); what differs from
+//! [`crate::powertalk::station::ContentionStation`]:
+//! - **differential carrier sensing**: a slot is busy when the mean of its `n` samples after
+//!   the guard exceeds the mean of the `n` samples just before the slot by `θ`. A drift of the
+//!   bus (a load step during the channel) moves both means alike, so the slot grid survives it;
+//! - **midpoint decisions** ([`Detector::midpoint`]): the symbols of a claim are decided
+//!   against the midpoint of its own preamble;
+//! - a DER without a claim to send (already heard, or not contending) only listens.
+//!
+//! Every busy interval, received or dropped, is logged in order: the announcement schedule is
+//! built from their sequence, which every DER whose carrier sensing is right sees alike.
+
+use crate::powertalk::mac::{Contention, ContentionParams, Interval};
+use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
+use crate::powertalk::resilient::frames::{CLAIM_BITS, Claim};
+use crate::powertalk::rx::{Amplitude, FrameRx};
+use crate::powertalk::station::Dropped;
+
+/// The mean of the last `n` samples (the reference of differential carrier sensing).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recent {
+    samples: Vec<f64>,
+    next: usize,
+    filled: bool,
+}
+
+impl Recent {
+    /// A window of the last `n ≥ 1` samples.
+    pub fn new(n: usize) -> Recent {
+        Recent {
+            samples: vec![0.0; n.max(1)],
+            next: 0,
+            filled: false,
+        }
+    }
+
+    pub fn push(&mut self, v: f64) {
+        self.samples[self.next] = v;
+        self.next += 1;
+        if self.next == self.samples.len() {
+            self.next = 0;
+            self.filled = true;
+        }
+    }
+
+    /// The mean of the samples held, `None` before the first.
+    pub fn mean(&self) -> Option<f64> {
+        let held = if self.filled {
+            &self.samples[..]
+        } else {
+            &self.samples[..self.next]
+        };
+        (!held.is_empty()).then(|| held.iter().sum::<f64>() / held.len() as f64)
+    }
+}
+
+/// One busy interval of a round as this DER saw it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Busy {
+    /// Start of the interval (of the claim's first symbol) [s].
+    pub start: f64,
+    /// â, the learned amplitude [V].
+    pub amplitude: f64,
+    pub result: Result<Claim, Dropped>,
+    /// This DER transmitted in this interval.
+    pub own: bool,
+}
+
+/// One DER in one round.
+#[derive(Clone, Debug)]
+pub struct RoundStation {
+    phy: PhyParams,
+    det: Detector,
+    slot: f64,
+    mac: Contention,
+    own: Option<Claim>,
+    recent: Recent,
+    /// Mean of the `n` samples before the slot being sensed [V].
+    reference: Option<f64>,
+    sense: WindowMean,
+    rx: Option<FrameRx>,
+    burst: Option<Burst>,
+    log: Vec<Busy>,
+}
+
+impl RoundStation {
+    /// The round starting at `start` [s]. With `own` the DER contends with back-off `counter`
+    /// (uniform in `[0, B − 1]`, drawn by the caller); without it, it only listens. `recent`
+    /// holds the last samples before `start`.
+    pub fn new(
+        phy: &PhyParams,
+        params: ContentionParams,
+        det: Detector,
+        start: f64,
+        own: Option<(Claim, u64)>,
+        recent: Recent,
+    ) -> RoundStation {
+        let counter = own.map_or(u64::MAX, |(_, c)| c);
+        let mut s = RoundStation {
+            phy: *phy,
+            det,
+            slot: params.slot,
+            mac: Contention::new(params, start, counter),
+            own: own.map(|(c, _)| c),
+            recent,
+            reference: None,
+            sense: WindowMean::new(start, start),
+            rx: None,
+            burst: None,
+            log: Vec::with_capacity(16),
+        };
+        s.begin(s.mac.current());
+        s
+    }
+
+    fn begin(&mut self, interval: Interval) {
+        let rx = |start| FrameRx::new(&self.phy, &self.det, start, CLAIM_BITS, Amplitude::Preamble);
+        match interval {
+            Interval::Sense { start, .. } => {
+                self.reference = self.recent.mean();
+                self.sense = WindowMean::new(start + self.phy.guard, start + self.slot);
+                self.rx = Some(rx(start));
+            }
+            Interval::Transmit { start, .. } => {
+                if let Some(own) = self.own {
+                    self.burst = Some(Burst::new(&self.phy, start, own.encode()));
+                }
+                self.rx = Some(rx(start));
+            }
+            Interval::Receive { .. } => {}
+            Interval::Over { .. } => self.rx = None,
+        }
+    }
+
+    fn busy(&self) -> bool {
+        match (self.sense.mean(), self.reference) {
+            (Some(m), Some(r)) => m - r > self.det.threshold,
+            // Without a reference (a round that starts with no sample before it), the
+            // baseline v_0 stands in.
+            (Some(m), None) => m - self.det.baseline > self.det.threshold,
+            _ => false,
+        }
+    }
+
+    /// One bus-voltage sample `v` [V] at `t` [s].
+    pub fn handle_sample(&mut self, t: f64, v: f64) {
+        loop {
+            let cur = self.mac.current();
+            if matches!(cur, Interval::Over { .. }) || t < cur.end() - TIME_EPS {
+                break;
+            }
+            let sensing = matches!(cur, Interval::Sense { .. });
+            let busy = sensing && self.busy();
+            if sensing && !busy {
+                self.rx = None;
+            }
+            let next = self.mac.advance(busy);
+            self.begin(next);
+        }
+        if matches!(self.mac.current(), Interval::Sense { .. }) {
+            self.sense.push(t, v);
+        }
+        self.recent.push(v);
+        if let Some(rx) = &mut self.rx
+            && let Some(r) = rx.push(t, v)
+        {
+            let start = rx.start();
+            let result =
+                Dropped::check(&r).and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame));
+            let own = self
+                .burst
+                .is_some_and(|b| (b.start() - start).abs() < TIME_EPS);
+            if std::env::var_os("SDMG_DEBUG").is_some() {
+                eprintln!(
+                    "t={t:.4} busy start={start:.4} own={own} amp={:.4} off={:.4} {:?} {:?}",
+                    r.amplitude, r.offset, r.check, result
+                );
+            }
+            self.log.push(Busy {
+                start,
+                amplitude: r.amplitude,
+                result,
+                own,
+            });
+            self.rx = None;
+        }
+    }
+
+    /// Deviation of the droop reference at `t` [V] (divide by r_u for a CSC's current).
+    pub fn deviation(&self, t: f64) -> f64 {
+        self.burst.map_or(0.0, |b| b.deviation(t))
+    }
+
+    /// Whether this DER transmitted, and from when [s].
+    pub fn sent_at(&self) -> Option<f64> {
+        self.burst.map(|b| b.start())
+    }
+
+    /// End of the round [s].
+    pub fn end(&self) -> f64 {
+        self.mac.end()
+    }
+
+    /// The busy intervals so far, in order.
+    pub fn log(&self) -> &[Busy] {
+        &self.log
+    }
+
+    /// Hands over the recent samples to the next round.
+    pub fn into_recent(self) -> Recent {
+        self.recent
+    }
+}
