@@ -11,7 +11,7 @@
 
 use crate::powertalk::bits::Bits;
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS};
-use crate::powertalk::resilient::frames::{Announcement, announce_bits};
+use crate::powertalk::resilient::frames::{Announcement, Claim, announce_bits};
 use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::powertalk::station::Dropped;
 
@@ -26,10 +26,16 @@ pub struct AnnounceSchedule {
 }
 
 impl AnnounceSchedule {
-    /// `intervals` (M) slots from `start` [s] of `slot` [s] each (symbols and guard), the
-    /// last one ending by `deadline` [s].
-    pub fn new(phy: &PhyParams, start: f64, intervals: usize, deadline: f64) -> AnnounceSchedule {
-        let slot = announce_bits(intervals) as f64 * phy.symbol + phy.guard;
+    /// `intervals` (M) slots from `start` [s], each of the message, the settling `settle` [s]
+    /// and the guard, the last one ending by `deadline` [s].
+    pub fn new(
+        phy: &PhyParams,
+        start: f64,
+        intervals: usize,
+        settle: f64,
+        deadline: f64,
+    ) -> AnnounceSchedule {
+        let slot = announce_bits(intervals) as f64 * phy.symbol + settle + phy.guard;
         let fit = ((deadline - start + TIME_EPS) / slot).floor().max(0.0) as usize;
         AnnounceSchedule {
             start,
@@ -79,24 +85,28 @@ impl AnnounceSchedule {
 /// What one slot carried at this DER.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SlotRx {
-    /// An announcement, intact.
+    /// An announcement, intact and consistent with the claim received for its interval.
     Decoded(Announcement),
-    /// Nothing was sent (the bus stayed within θ).
+    /// Nothing was sent (no step of θ on the bus).
     Empty,
     /// Something was sent but not decoded.
     Garbled(Dropped),
+    /// Something was sent in the slot of an interval whose claim this DER did not receive:
+    /// it cannot check the message.
+    Unverifiable,
     /// This DER's own slot.
     Own(Announcement),
 }
 
-/// One DER in the announcement phase. Its own message is composed when its slot comes, with
-/// everything decoded until then (`compose`).
+/// One DER in the announcement phase.
 #[derive(Clone, Debug)]
 pub struct AnnounceStation {
     phy: PhyParams,
     det: Detector,
     schedule: AnnounceSchedule,
-    own_slot: Option<usize>,
+    /// The claim received for each interval, if any.
+    claims: Vec<Option<Claim>>,
+    own: Option<(usize, Announcement)>,
     burst: Option<Burst>,
     next: usize,
     rx: Option<FrameRx>,
@@ -104,44 +114,42 @@ pub struct AnnounceStation {
 }
 
 impl AnnounceStation {
-    /// `own_slot`: the interval this DER owns, if any.
+    /// `claims`: the claim this DER received for each interval; `own`: the interval it owns
+    /// and its announcement, if any.
     pub fn new(
         phy: &PhyParams,
         det: Detector,
         schedule: AnnounceSchedule,
-        own_slot: Option<usize>,
+        claims: Vec<Option<Claim>>,
+        own: Option<(usize, Announcement)>,
     ) -> AnnounceStation {
+        let burst = own
+            .filter(|&(j, _)| j < schedule.usable())
+            .map(|(j, a)| Burst::new(phy, schedule.slot_start(j), a.encode(j)));
         AnnounceStation {
             phy: *phy,
             det,
             schedule,
-            own_slot,
-            burst: None,
+            claims,
+            own,
+            burst,
             next: 0,
             rx: None,
             slots: Vec::with_capacity(schedule.usable()),
         }
     }
 
-    /// One bus-voltage sample `v` [V] at `t` [s]. `compose` gives this DER's announcement
-    /// from the slots received so far, when its slot starts.
-    pub fn handle_sample(
-        &mut self,
-        t: f64,
-        v: f64,
-        compose: impl FnOnce(&[SlotRx]) -> Announcement,
-    ) {
-        let mut compose = Some(compose);
+    /// One bus-voltage sample `v` [V] at `t` [s].
+    pub fn handle_sample(&mut self, t: f64, v: f64) {
         while self.rx.is_none() && self.next < self.schedule.usable() {
             let start = self.schedule.slot_start(self.next);
             if t < start - TIME_EPS {
                 return;
             }
-            if Some(self.next) == self.own_slot {
-                let f = compose.take().expect("one own slot");
-                let msg = f(&self.slots);
-                self.burst = Some(Burst::new(&self.phy, start, msg.encode(self.next)));
-                self.slots.push(SlotRx::Own(msg));
+            if let Some((j, a)) = self.own
+                && j == self.next
+            {
+                self.slots.push(SlotRx::Own(a));
                 self.next += 1;
                 continue;
             }
@@ -158,14 +166,16 @@ impl AnnounceStation {
         // NaN (no samples) counts as nothing sent.
         let slot = if r.swing.is_nan() || r.swing < self.det.threshold {
             SlotRx::Empty
-        } else {
+        } else if let Some(claim) = self.claims.get(self.next).copied().flatten() {
             match Dropped::check(&r).and_then(|()| {
-                Announcement::decode(&r.bits, self.next, self.schedule.link_bits())
+                Announcement::decode(&r.bits, self.next, self.schedule.link_bits(), claim)
                     .map_err(Dropped::frame)
             }) {
                 Ok(a) => SlotRx::Decoded(a),
                 Err(e) => SlotRx::Garbled(e),
             }
+        } else {
+            SlotRx::Unverifiable
         };
         if std::env::var_os("SDMG_DEBUG").is_some() && !matches!(slot, SlotRx::Decoded(_)) {
             eprintln!(

@@ -2,19 +2,21 @@
 //! announcements, and the view it leaves.
 //!
 //! ```text
-//!  t_c0                  t_c0 + T^c        + T^r          + T^r                 + T^a(M)
-//!  | main round (CSMA, B) | recovery 1 (B_r) | recovery 2 (B_r) | announcements (M slots) |
-//!    every DER claims       DERs whose claim   ... again           the owner of busy
-//!    (id, P_{u,M})          was not intact                         interval j sends slot j
-//!                           at themselves claim again
+//!  t_c0                    + T^c    + T^q      + T^r              + T^q         + T^a(M)
+//!  | main round (CSMA, B)  | request | recovery 1 (B_r, K) | request | … | announcements |
+//!    every DER claims        busy?     DERs whose claim       busy?        the owner of
+//!    (id, P_{u,M})           ─ yes ─►  did not get through    ─ no ─►      busy interval j
+//!                                      claim again                         sends in slot j
 //! ```
 //!
 //! A DER knows whether its claim got through from its own reception of it (every DER decodes
 //! every frame from the bus, its own included): a collision, or a load step during the claim,
-//! spoils it for the sender too, and the sender claims again in the next recovery round with
-//! a fresh back-off counter. The announcement of interval `j` repeats its owner's claim and
-//! carries its wireless links, one bit per other interval, so that a DER that missed a claim
-//! learns it there (the retransmission), and every link is reported by both its ends.
+//! spoils it for the sender too. After each round, the DERs whose claim has not got through
+//! raise the bus in a short request slot (`T^q`); every DER senses it, and a recovery round
+//! follows only when it is busy, so a channel without collision costs one request slot. At
+//! most `R` recovery rounds. The announcement of interval `j` carries its owner's wireless
+//! links, one bit per other interval, so every link is reported by both its ends; its CRC
+//! covers the owner's claim, so a receiver checks the message against the claim it decoded.
 //!
 //! The view ([`ChannelView`]) is **complete** when this DER is sure it knows what every other
 //! complete DER knows: its own claim got through; every claimed interval is identified (by its
@@ -23,7 +25,7 @@
 //! its ends. Complete views of DERs with a common slot grid are identical (docs/powertalk.md).
 
 use crate::powertalk::bits::Bits;
-use crate::powertalk::phy::{Detector, PhyParams};
+use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
 use crate::powertalk::resilient::frames::{Announcement, Claim};
 use crate::powertalk::resilient::layout::ResilientLayout;
@@ -54,10 +56,56 @@ enum Stage {
         r: usize,
         station: Box<RoundStation>,
     },
+    /// The request slot after round `r`.
+    Request {
+        r: usize,
+        slot: RequestSlot,
+    },
     Announce {
         station: Box<AnnounceStation>,
     },
     Done,
+}
+
+/// The request slot after a round: DERs still without an intact claim raise the bus by `a^pt`
+/// for `τ + n·T^pc`; everyone senses it like a CSMA slot (differential), then lets the bus
+/// settle for `τ + T^pt`.
+#[derive(Clone, Copy, Debug)]
+struct RequestSlot {
+    reference: Option<f64>,
+    window: WindowMean,
+    burst: Option<Burst>,
+    end: f64,
+}
+
+impl RequestSlot {
+    fn new(
+        phy: &PhyParams,
+        layout: &ResilientLayout,
+        start: f64,
+        request: bool,
+        recent: &Recent,
+    ) -> Self {
+        let raise = phy.guard + layout.sense_samples as f64 * layout.sample_period;
+        let pulse = PhyParams {
+            symbol: raise,
+            ..*phy
+        };
+        RequestSlot {
+            reference: recent.mean(),
+            window: WindowMean::new(start + phy.guard, start + raise),
+            burst: request.then(|| Burst::new(&pulse, start, [true].into_iter().collect())),
+            end: start + layout.t_request,
+        }
+    }
+
+    fn busy(&self, det: &Detector) -> bool {
+        match (self.window.mean(), self.reference) {
+            (Some(m), Some(r)) => m - r > det.threshold,
+            (Some(m), None) => m - det.baseline > det.threshold,
+            _ => false,
+        }
+    }
 }
 
 /// What this DER learned from the channel.
@@ -86,7 +134,7 @@ pub enum Doubt {
     Unheard,
     /// A busy interval that was not a collision was never identified.
     UnknownInterval(usize),
-    /// A slot carried an undecodable message from an unidentified DER.
+    /// A slot carried a message this DER could not check: it missed that interval's claim.
     UnknownSender(usize),
     /// A link bit points at an interval this DER could not identify.
     UnknownLink(usize),
@@ -104,7 +152,7 @@ impl std::fmt::Display for Doubt {
             Doubt::UnknownSender(i) => {
                 write!(
                     f,
-                    "announcement slot {i} was garbled and its sender is unknown"
+                    "announcement slot {i} came from a DER whose claim was missed"
                 )
             }
             Doubt::UnknownLink(i) => write!(f, "a link points at unidentified interval {i}"),
@@ -125,6 +173,10 @@ pub struct ResilientChannel {
     draw: f64,
     deadline: f64,
     stage: Stage,
+    /// The last samples, the reference of the request slots.
+    recent: Recent,
+    /// Recovery rounds that took place.
+    recoveries: usize,
     intervals: Vec<Busy>,
     /// Interval of this DER's intact claim.
     owned: Option<usize>,
@@ -156,6 +208,8 @@ impl ResilientChannel {
             draw,
             deadline,
             stage: Stage::Done,
+            recent: Recent::new(layout.sense_samples),
+            recoveries: 0,
             intervals: Vec::with_capacity(layout.ders + 4),
             owned: None,
             first_sent: None,
@@ -185,11 +239,17 @@ impl ResilientChannel {
 
     /// One bus-voltage sample `v` [V] at `t` [s]; `true` once the channel is over.
     pub fn handle_sample(&mut self, t: f64, v: f64) -> bool {
+        let done = self.step(t, v);
+        self.recent.push(v);
+        done
+    }
+
+    fn step(&mut self, t: f64, v: f64) -> bool {
         loop {
             match &mut self.stage {
                 Stage::Done => return true,
                 Stage::Round { r, station } => {
-                    if t < station.end() - crate::powertalk::phy::TIME_EPS {
+                    if t < station.end() - TIME_EPS {
                         station.handle_sample(t, v);
                         return false;
                     }
@@ -201,51 +261,37 @@ impl ResilientChannel {
                     };
                     self.close_round(&station);
                     self.stage = if r < self.layout.rounds {
-                        self.round(r + 1, end, station.into_recent())
+                        let request = self.owned.is_none();
+                        Stage::Request {
+                            r,
+                            slot: RequestSlot::new(
+                                &self.phy,
+                                &self.layout,
+                                end,
+                                request,
+                                &self.recent,
+                            ),
+                        }
                     } else {
-                        if std::env::var_os("SDMG_DEBUG").is_some() {
-                            let l: Vec<String> = self
-                                .intervals
-                                .iter()
-                                .map(|b| {
-                                    format!(
-                                        "{:.4}{}{}",
-                                        b.start,
-                                        if b.own { "*" } else { "" },
-                                        match b.result {
-                                            Ok(c) => format!("#{}", c.id),
-                                            Err(e) => format!("!{e:?}"),
-                                        }
-                                    )
-                                })
-                                .collect();
-                            eprintln!(
-                                "DER {} owned {:?}: {}",
-                                self.own.id,
-                                self.owned,
-                                l.join(" ")
-                            );
-                        }
-                        let schedule = AnnounceSchedule::new(
-                            &self.phy,
-                            end,
-                            self.intervals.len(),
-                            self.deadline,
-                        );
-                        Stage::Announce {
-                            station: Box::new(AnnounceStation::new(
-                                &self.phy, self.det, schedule, self.owned,
-                            )),
-                        }
+                        self.announcements(end)
+                    };
+                }
+                Stage::Request { r, slot } => {
+                    if t < slot.end - TIME_EPS {
+                        slot.window.push(t, v);
+                        return false;
+                    }
+                    let (r, end, busy) = (*r, slot.end, slot.busy(&self.det));
+                    self.stage = if busy {
+                        self.recoveries += 1;
+                        self.round(r + 1, end, self.recent.clone())
+                    } else {
+                        self.announcements(end)
                     };
                 }
                 Stage::Announce { station } => {
-                    if t < station.end() - crate::powertalk::phy::TIME_EPS {
-                        let (intervals, owned, own, neighbours) =
-                            (&self.intervals, self.owned, self.own, &self.neighbours);
-                        station.handle_sample(t, v, |slots| {
-                            compose(intervals, slots, owned, own, neighbours)
-                        });
+                    if t < station.end() - TIME_EPS {
+                        station.handle_sample(t, v);
                         return false;
                     }
                     let Stage::Announce { station } =
@@ -257,6 +303,48 @@ impl ResilientChannel {
                     return true;
                 }
             }
+        }
+    }
+
+    fn announcements(&self, start: f64) -> Stage {
+        if std::env::var_os("SDMG_DEBUG").is_some() {
+            let l: Vec<String> = self
+                .intervals
+                .iter()
+                .map(|b| {
+                    format!(
+                        "{:.4}{}{}",
+                        b.start,
+                        if b.own { "*" } else { "" },
+                        match b.result {
+                            Ok(c) => format!("#{}", c.id),
+                            Err(e) => format!("!{e:?}"),
+                        }
+                    )
+                })
+                .collect();
+            eprintln!(
+                "DER {} owned {:?}: {}",
+                self.own.id,
+                self.owned,
+                l.join(" ")
+            );
+        }
+        let schedule = AnnounceSchedule::new(
+            &self.phy,
+            start,
+            self.intervals.len(),
+            self.layout.settle,
+            self.deadline,
+        );
+        let claims = self.intervals.iter().map(|b| b.result.ok()).collect();
+        let own = self
+            .owned
+            .map(|j| (j, compose(&self.intervals, j, self.own, &self.neighbours)));
+        Stage::Announce {
+            station: Box::new(AnnounceStation::new(
+                &self.phy, self.det, schedule, claims, own,
+            )),
         }
     }
 
@@ -278,9 +366,15 @@ impl ResilientChannel {
     pub fn deviation(&self, t: f64) -> f64 {
         match &self.stage {
             Stage::Round { station, .. } => station.deviation(t),
+            Stage::Request { slot, .. } => slot.burst.map_or(0.0, |b| b.deviation(t)),
             Stage::Announce { station } => station.deviation(t),
             Stage::Done => 0.0,
         }
+    }
+
+    /// Recovery rounds that took place so far.
+    pub fn recoveries(&self) -> usize {
+        self.recoveries
     }
 
     /// When this DER first sent its claim [s].
@@ -307,17 +401,6 @@ impl ResilientChannel {
     /// The view, once the channel is over.
     pub fn view(&self) -> Option<&ChannelView> {
         self.finished.as_ref()
-    }
-}
-
-/// The identity of interval `i` as known from its claim or from its announcement.
-fn identity(intervals: &[Busy], slots: &[SlotRx], i: usize) -> Option<Claim> {
-    if let Ok(c) = intervals[i].result {
-        return Some(c);
-    }
-    match slots.get(i) {
-        Some(SlotRx::Decoded(a) | SlotRx::Own(a)) => Some(a.claim),
-        _ => None,
     }
 }
 
@@ -351,24 +434,16 @@ fn link_interval(j: usize, l: usize) -> usize {
     if l < j { l } else { l + 1 }
 }
 
-/// This DER's announcement for its slot `owned`, from what it decoded so far.
-fn compose(
-    intervals: &[Busy],
-    slots: &[SlotRx],
-    owned: Option<usize>,
-    own: Claim,
-    neighbours: &[u8],
-) -> Announcement {
-    let j = owned.expect("only the owner of a slot sends");
+/// This DER's announcement for its interval `j`.
+fn compose(intervals: &[Busy], j: usize, own: Claim, neighbours: &[u8]) -> Announcement {
     let mut links = Bits::new();
     let mut partial = false;
     let collided = collisions(intervals);
     for l in 0..intervals.len().saturating_sub(1) {
         let i = link_interval(j, l);
-        let id = identity(intervals, slots, i);
+        let id = intervals[i].result.ok();
         links.push(id.is_some_and(|c| c.id != own.id && neighbours.contains(&c.id)));
-        let empty = matches!(slots.get(i), Some(SlotRx::Empty));
-        if id.is_none() && !collided[i] && !empty {
+        if id.is_none() && !collided[i] {
             partial = true;
         }
     }
@@ -382,17 +457,13 @@ fn compose(
 /// The view left by the rounds' `intervals` and the announcement `slots`.
 fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelView {
     let m = intervals.len();
-    let ids: Vec<Option<Claim>> = (0..m).map(|i| identity(intervals, slots, i)).collect();
+    let ids: Vec<Option<Claim>> = intervals.iter().map(|b| b.result.ok()).collect();
     let collided = collisions(intervals);
     let mut doubt = owned.is_none().then_some(Doubt::Unheard);
     let mut note = |d: Doubt| {
         doubt.get_or_insert(d);
     };
     let mut claims: Vec<Claim> = ids.iter().flatten().copied().collect();
-    claims.extend(slots.iter().filter_map(|s| match s {
-        SlotRx::Decoded(a) | SlotRx::Own(a) => Some(a.claim),
-        _ => None,
-    }));
     claims.sort();
     claims.dedup();
     for w in claims.windows(2) {
@@ -402,14 +473,13 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
     }
     claims.dedup_by_key(|c| c.id);
     for (i, id) in ids.iter().enumerate() {
-        if id.is_some() {
+        if id.is_some() || collided[i] {
             continue;
         }
+        // A claim this DER missed: harmless only if nobody owns the interval.
         match slots.get(i) {
             Some(SlotRx::Empty) => {}
             Some(_) => note(Doubt::UnknownSender(i)),
-            // Beyond the deadline: only a collision is known to have no owner.
-            None if collided[i] => {}
             None => note(Doubt::UnknownInterval(i)),
         }
     }

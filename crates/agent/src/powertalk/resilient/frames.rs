@@ -10,23 +10,22 @@
 //! +-+-+-----------+------------------------+---------------+
 //! ```
 //!
-//! Announcement (one per busy interval of the rounds, in interval order), `31 + L` symbols
+//! Announcement (one per busy interval of the rounds, in interval order), `11 + L` symbols
 //! with `L = M − 1` link bits for `M` intervals:
 //!
 //! ```text
-//! +-+-+--------+----------------+---------+----------------------+-----------+
-//! |1|0| id (8) | capacity (12)  | partial | links (M − 1)        | CRC-8 (8) |
-//! +-+-+--------+----------------+---------+----------------------+-----------+
-//!                       CRC over [slot index (16)] ‖ id ‖ capacity ‖ partial ‖ links
+//! +-+-+---------+----------------------+-----------+
+//! |1|0| partial | links (M − 1)        | CRC-8 (8) |
+//! +-+-+---------+----------------------+-----------+
+//!        CRC over [slot index (16) ‖ claim (20)] ‖ partial ‖ links
 //! ```
 //!
-//! The announcement repeats the claim (a DER that missed the claim learns the sender from
-//! it: the retransmission), and carries one link bit per *other* interval `i` in interval
-//! order: 1 when the DER that claimed interval `i` is a wireless neighbour of the sender.
-//! `partial` = 1 when the sender failed to decode some interval that was not a collision and
-//! that no earlier announcement resolved: its zero bits may then mean "unknown". The slot
-//! index is implicit (known from the schedule) and enters the CRC, so a message heard in the
-//! wrong slot fails the check.
+//! One link bit per *other* interval `i` in interval order: 1 when the DER that claimed
+//! interval `i` is a wireless neighbour of the sender. `partial` = 1 when the sender failed to
+//! decode some interval that was not a collision: its zero bits may then mean "unknown". The
+//! slot index and the sender's claim (id and capacity code, as received in the rounds) are
+//! implicit: known to the receiver, they enter the CRC, so a message heard in the wrong slot,
+//! or checked against a claim that was misread, fails the check.
 
 use crate::powertalk::bits::Bits;
 use crate::powertalk::capacity::{CapacityRange, WIDE_CAPACITY_BITS, WideCapacity};
@@ -35,9 +34,8 @@ use crate::powertalk::frame::{FrameError, ID_BITS, PREAMBLE};
 
 /// Symbols of a claim: preamble + id + capacity + CRC.
 pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CRC_BITS;
-/// Symbols of an announcement besides its link bits: preamble, id, capacity, partial, CRC.
-pub const ANNOUNCE_OVERHEAD_BITS: usize =
-    PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + 1 + CRC_BITS;
+/// Symbols of an announcement besides its link bits: preamble, partial, CRC.
+pub const ANNOUNCE_OVERHEAD_BITS: usize = PREAMBLE.len() + 1 + CRC_BITS;
 
 /// Symbols of the announcement among `intervals` (M) busy intervals.
 pub fn announce_bits(intervals: usize) -> usize {
@@ -105,6 +103,7 @@ impl Claim {
 /// The announcement sent in the slot of the sender's interval.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Announcement {
+    /// The sender's claim: implicit, checked by the CRC.
     pub claim: Claim,
     /// Some zero link bit may stand for an interval the sender could not identify.
     pub partial: bool,
@@ -113,39 +112,48 @@ pub struct Announcement {
 }
 
 impl Announcement {
-    fn crc(slot: usize, body: &Bits) -> u8 {
+    fn crc(slot: usize, claim: &Claim, body: &Bits) -> u8 {
         let mut implicit = Bits::new();
         implicit.push_uint(slot as u64, 16);
+        claim.push_fields(&mut implicit);
         crc8(implicit.iter().chain(body.iter()))
+    }
+
+    fn body(&self) -> Bits {
+        let mut body = Bits::new();
+        body.push(self.partial);
+        body.extend_from(&self.links);
+        body
     }
 
     /// The symbols sent in announcement slot `slot`.
     pub fn encode(&self, slot: usize) -> Bits {
-        let mut body = Bits::new();
-        self.claim.push_fields(&mut body);
-        body.push(self.partial);
-        body.extend_from(&self.links);
+        let body = self.body();
         let mut b: Bits = PREAMBLE.into_iter().collect();
         b.extend_from(&body);
-        b.push_uint(Self::crc(slot, &body).into(), CRC_BITS);
+        b.push_uint(Self::crc(slot, &self.claim, &body).into(), CRC_BITS);
         b
     }
 
-    /// Decodes the announcement of slot `slot` with `link_bits` link bits.
-    pub fn decode(bits: &Bits, slot: usize, link_bits: usize) -> Result<Announcement, FrameError> {
+    /// Decodes the announcement of slot `slot` with `link_bits` link bits, sent by the DER
+    /// whose claim this receiver decoded as `claim`.
+    pub fn decode(
+        bits: &Bits,
+        slot: usize,
+        link_bits: usize,
+        claim: Claim,
+    ) -> Result<Announcement, FrameError> {
         let n = ANNOUNCE_OVERHEAD_BITS + link_bits;
         check_frame(bits, n)?;
-        let at = PREAMBLE.len();
-        let body = bits.slice(at, n - CRC_BITS);
+        let body = bits.slice(PREAMBLE.len(), n - CRC_BITS);
         let crc = bits.uint(n - CRC_BITS, CRC_BITS).expect("length checked");
-        if u64::from(Self::crc(slot, &body)) != crc {
+        if u64::from(Self::crc(slot, &claim, &body)) != crc {
             return Err(FrameError::Crc);
         }
-        let fields = ID_BITS + WIDE_CAPACITY_BITS;
         Ok(Announcement {
-            claim: Claim::read_fields(bits, at),
-            partial: body.get(fields).expect("length checked"),
-            links: body.slice(fields + 1, body.len()),
+            claim,
+            partial: body.get(0).expect("length checked"),
+            links: body.slice(1, body.len()),
         })
     }
 }
@@ -183,24 +191,30 @@ mod tests {
     }
 
     #[test]
-    fn announcements_round_trip_and_are_bound_to_their_slot() {
+    fn announcements_round_trip_and_are_bound_to_their_slot_and_claim() {
         let links: Bits = [true, false, true, true].into_iter().collect();
+        let claim = Claim::new(7, 3000.0).unwrap();
         let a = Announcement {
-            claim: Claim::new(7, 3000.0).unwrap(),
+            claim,
             partial: true,
             links,
         };
         let b = a.encode(3);
         assert_eq!(b.len(), announce_bits(5));
-        assert_eq!(Announcement::decode(&b, 3, 4), Ok(a));
-        // Heard in the wrong slot: the implicit index differs, the CRC fails.
-        assert_eq!(Announcement::decode(&b, 4, 4), Err(FrameError::Crc));
-        assert!(Announcement::decode(&b, 3, 5).is_err());
+        assert_eq!(Announcement::decode(&b, 3, 4, claim), Ok(a));
+        // Heard in the wrong slot, or checked against a misread claim: the CRC fails.
+        assert_eq!(Announcement::decode(&b, 4, 4, claim), Err(FrameError::Crc));
+        let misread = Claim::new(7, 3010.0).unwrap();
+        assert_eq!(
+            Announcement::decode(&b, 3, 4, misread),
+            Err(FrameError::Crc)
+        );
+        assert!(Announcement::decode(&b, 3, 5, claim).is_err());
         for i in PREAMBLE.len()..b.len() {
             let mut e = b;
             e.flip(i);
             assert_eq!(
-                Announcement::decode(&e, 3, 4),
+                Announcement::decode(&e, 3, 4, claim),
                 Err(FrameError::Crc),
                 "bit {i}"
             );

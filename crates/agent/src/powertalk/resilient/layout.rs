@@ -9,15 +9,20 @@
 //!   mean of the `n` samples before the slot, so its noise is `σ_d = σ·√(2/n)`; `n` is the
 //!   smallest count with `θ/σ_d ≥ z` = [`SENSE_Z`] (an error rate of `Q(z)` ≈ 1e-9 per slot),
 //!   and the slot is `σ_s' = max(σ_s, τ + n·T^pc)`;
-//! - `T^dt' = b_claim·T^pt + T^pt + τ + n·T^pc`: a frame, one symbol period and the guard for
-//!   the bus to settle, and the next slot's reference window. The droop-controlled bus
-//!   overshoots after a symbol and settles slowly: with a single voltage source (symbols of
-//!   0.3 V in the case study) it is still 0.02 V (≈ θ) off 4 ms after the last symbol, and
-//!   within a few mV after 10 ms;
+//! - `T^dt' = b_claim·T^pt + T^s + τ + n·T^pc`: a frame, the settling `T^s` = [`SETTLE_SYMBOLS`]
+//!   symbol periods and the guard, and the next slot's reference window. The bus answers a
+//!   reference step in two parts: the fast droop response within τ, and a slow one with the
+//!   time constant of the primary PI (`K_p/K_i` = 18 ms in Table II) that a run of equal
+//!   symbols charges: after a frame with few voltage sources (0.4 V symbols in the case study)
+//!   the bus undershoots by 0.15 V and recovers as `e^(−t/18 ms)`, so 4 ms after the frame the
+//!   two sensing windows still differ by θ (a false busy slot, and a DER whose slot grid
+//!   slips). After `T^s` = 40 ms the slope is ~1 mV per window;
 //! - `T^c = U·T^dt' + B·σ_s'` with the paper's `B` for `U` and `p*_c`; each of the `R`
 //!   recovery rounds lasts `T^r = K·T^dt' + B_r·σ_s'`;
-//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((31 + M − 1)·T^pt + τ)`;
-//! - `T^PTCh(M) = T^c + R·T^r + T^a(M)`.
+//! - a request slot after each round lasts `T^q = τ + n·T^pc + T^s + τ` (raise, sense, settle);
+//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((10 + M)·T^pt + T^s + τ)`;
+//! - `T^PTCh(M) = T^c + T^q + T^a(M)` without a collision, at most
+//!   `T^c + R·(T^q + T^r) + T^a(M)` with every recovery round.
 
 use crate::powertalk::dimensioning::{DimensionError, backoff_window, collision_free_probability};
 use crate::powertalk::mac::ContentionParams;
@@ -29,6 +34,8 @@ use crate::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
 pub const WEAKEST_MARGIN: f64 = 1.25;
 /// z of the carrier-sense error target, `Q(6)` ≈ 1e-9 per slot.
 pub const SENSE_Z: f64 = 6.0;
+/// T^s, settling after every transmission, in symbol periods (module doc).
+pub const SETTLE_SYMBOLS: f64 = 4.0;
 
 /// Inputs of the resilient dimensioning.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,7 +88,7 @@ pub struct ResilientLayout {
     pub sense_samples: usize,
     /// σ_s', the slot [s].
     pub slot: f64,
-    /// T^dt', one claim, one symbol period and τ to settle, and the next reference window [s].
+    /// T^dt', one claim, T^s and τ to settle, and the next reference window [s].
     pub t_dt: f64,
     /// B, back-off window of the main round.
     pub backoff_window: u64,
@@ -97,6 +104,12 @@ pub struct ResilientLayout {
     pub recovery_frames: usize,
     /// T^r, one recovery round [s].
     pub t_round: f64,
+    /// T^q, one request slot [s].
+    pub t_request: f64,
+    /// T^pc [s].
+    pub sample_period: f64,
+    /// T^s, settling after every transmission [s].
+    pub settle: f64,
     /// T^pt [s].
     pub symbol: f64,
     /// τ [s].
@@ -133,14 +146,15 @@ impl ResilientLayout {
         }
     }
 
-    /// All rounds, main and recovery [s].
+    /// The main round and every recovery round with its request slot: the longest the
+    /// rounds can take [s].
     pub fn t_rounds(&self) -> f64 {
-        self.t_contention + self.rounds as f64 * self.t_round
+        self.t_contention + self.rounds as f64 * (self.t_request + self.t_round)
     }
 
-    /// One announcement slot among `m` busy intervals, guard included [s].
+    /// One announcement slot among `m` busy intervals, settling and guard included [s].
     pub fn announce_slot(&self, m: usize) -> f64 {
-        announce_bits(m) as f64 * self.symbol + self.guard
+        announce_bits(m) as f64 * self.symbol + self.settle + self.guard
     }
 
     /// T^a(M), the announcements of `m` intervals [s].
@@ -148,9 +162,15 @@ impl ResilientLayout {
         m as f64 * self.announce_slot(m)
     }
 
-    /// T^PTCh(M), rounds and announcements [s].
+    /// T^PTCh(M) at most: every recovery round, and `m` announcements [s].
     pub fn t_channel(&self, m: usize) -> f64 {
         self.t_rounds() + self.t_announce(m)
+    }
+
+    /// T^PTCh(M) without a collision: the main round, one idle request slot, `m`
+    /// announcements [s].
+    pub fn t_channel_quiet(&self, m: usize) -> f64 {
+        self.t_contention + self.t_request + self.t_announce(m)
     }
 }
 
@@ -178,16 +198,18 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     let tpc = p.sample_period;
     let window_time = sense_samples as f64 * tpc;
     let slot = p.slot.max(p.phy.guard + window_time);
-    let t_dt = (CLAIM_BITS + 1) as f64 * p.phy.symbol + p.phy.guard + window_time;
+    let settle = SETTLE_SYMBOLS * p.phy.symbol;
+    let t_dt = CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard + window_time;
     let t_contention = p.ders as f64 * t_dt + window as f64 * slot;
     let t_round = p.recovery_frames as f64 * t_dt + p.recovery_window as f64 * slot;
+    let t_request = 2.0 * p.phy.guard + window_time + settle;
     let p_c = collision_free_probability(window, p.ders);
     let p_sense = if noise == 0.0 {
         0.0
     } else {
         q_function(threshold / (noise * (2.0 / sense_samples as f64).sqrt()))
     };
-    let slots = window as f64 + p.rounds as f64 * p.recovery_window as f64;
+    let slots = window as f64 + p.rounds as f64 * (p.recovery_window as f64 + 1.0);
     // Only K claims fit in a recovery round when T^dt' > B_r·σ_s', the exact model's premise;
     // otherwise more fit and the model is an upper bound.
     let p_unresolved = unresolved_probability(
@@ -212,6 +234,9 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         recovery_window: p.recovery_window,
         recovery_frames: p.recovery_frames,
         t_round,
+        t_request,
+        sample_period: tpc,
+        settle,
         symbol: p.phy.symbol,
         guard: p.phy.guard,
         p_sense,
@@ -329,20 +354,22 @@ mod tests {
         assert!((l.weakest - 0.5 / 11.25).abs() < 1e-12);
         assert_eq!(l.sense_samples, 15);
         assert!((l.slot - 0.0043).abs() < 1e-12);
-        assert!((l.t_dt - (0.30 + 0.01 + 0.0028 + 0.0015)).abs() < 1e-12);
+        assert!((l.t_dt - (0.30 + 0.04 + 0.0028 + 0.0015)).abs() < 1e-12);
         assert_eq!(l.backoff_window, 165);
         assert!(l.p_sense < 1.5e-9 && l.p_sense > 0.5e-9, "{}", l.p_sense);
         assert!(l.p_miss < 1e-3, "{}", l.p_miss);
         assert!(l.p_miss - l.p_unresolved < 1e-5);
-        // Main round 9·0.3143 + 165·0.0043 = 3.5382 s; each recovery round 2·0.3143 + 20·0.0043.
-        assert!((l.t_contention - 3.5382).abs() < 1e-9);
-        assert!((l.t_round - 0.7146).abs() < 1e-9);
-        // Three recovery rounds of 0.7146 s: the channel of nine DERs, one collided interval
-        // (M = 10) fits in T^tc − T^d = 10 s with the settling and baseline.
-        assert!(l.t_channel(10) + 0.12 < 10.0, "{}", l.t_channel(10));
-        // Nine announcements of 39 symbols and τ.
-        assert!((l.t_announce(9) - 9.0 * 0.3928).abs() < 1e-9);
-        assert!(l.t_channel(9) < 10.0 - 0.12);
+        // Main round 9·0.3443 + 165·0.0043 = 3.8082 s; each recovery round 2·0.3443 + 20·0.0043.
+        assert!((l.t_contention - 3.8082).abs() < 1e-9);
+        assert!((l.t_round - 0.7746).abs() < 1e-9);
+        // Request slots of 2τ + n·T^pc + T^s = 47.1 ms; nine announcements of 19 symbols, T^s
+        // and τ.
+        assert!((l.t_request - 0.0471).abs() < 1e-12);
+        assert!((l.t_announce(9) - 9.0 * 0.2328).abs() < 1e-9);
+        // Without a collision 3.8082 + 0.0471 + 2.0952 s; with every recovery round and one
+        // collided interval (M = 10) the channel still fits in T^tc − T^d = 10 s.
+        assert!((l.t_channel_quiet(9) - 5.9505).abs() < 1e-9);
+        assert!(l.t_channel(10) + 0.12 < 9.5, "{}", l.t_channel(10));
     }
 
     /// The exact model against a direct simulation of the counters (the model's premises:
