@@ -54,6 +54,14 @@ pub struct Period {
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.
     pub capacity: OrderedMap<f64>,
+    /// The bus-voltage band `[min, max]` [V]: the extremes of every bus voltage over the
+    /// period, sampled after every primary step T^pc (and at the period's start).
+    pub v_band: [f64; 2],
+    /// Σ_k P_k [W], the power of every load at v_ref at the period's end (`null` if the run
+    /// stopped before).
+    pub load: Option<f64>,
+    /// The online DERs at the period's end, sorted ids (`null` if the run stopped before).
+    pub online: Option<Vec<u32>>,
     /// The power-talk channel of the period (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ptch: Option<PtchWindow>,
@@ -63,6 +71,10 @@ pub struct Period {
     /// Every DER decoded the same complete view (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub agreed: Option<bool>,
+    /// Online DERs absent from the decoded roster of at least one online DER, sorted ids
+    /// (dynamic policy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub missing: Option<Vec<u32>>,
     /// DER id → its decoded view and decision (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub views: Option<OrderedMap<DerView>>,

@@ -188,6 +188,7 @@ pub fn run_partial<W: Write>(
             failure = Some(diverged(e, t + h));
             break;
         }
+        world.track_band();
         if let Some(e) = world.implausible(t + h) {
             failure = Some(e);
             break;
@@ -455,6 +456,11 @@ impl<'s> World<'s> {
             }
         }
         let vsc = self.vsc_ids();
+        let v = self.grid.bus_voltages();
+        let v_band = [
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ];
         self.periods.push(Period {
             index: k,
             start: t,
@@ -470,9 +476,13 @@ impl<'s> World<'s> {
                     .map(|(d, &p)| (d.id.to_string(), p))
                     .collect(),
             ),
+            v_band,
+            load: None,
+            online: None,
             ptch: None,
             collisions: None,
             agreed: None,
+            missing: None,
             views: None,
         });
         self.refresh_quality();
@@ -571,10 +581,17 @@ impl<'s> World<'s> {
             dvsss::collisions(&all),
             dvsss::agreed(&all),
         );
+        // The online DERs that some online DER did not decode into its roster.
+        let missing = outcomes
+            .iter()
+            .map(|(u, _)| self.scenario.ders[*u].id)
+            .filter(|id| all.iter().any(|o| !o.roster.iter().any(|(r, _)| r == id)))
+            .collect();
         if let Some(p) = self.periods.last_mut() {
             p.ptch = window;
             p.collisions = Some(collisions);
             p.agreed = Some(agreed);
+            p.missing = Some(missing);
             p.views = Some(views);
         }
         self.refresh_quality();
@@ -634,8 +651,14 @@ impl<'s> World<'s> {
         let ideal = ideal_currents(&alphas(&caps), load, csc_power, v_ref);
         let actual: Vec<f64> = online_vsc.iter().map(|&u| current(u)).collect();
         let j = j_sc(&actual, &ideal);
+        let online = (0..self.agents.len())
+            .filter(|&u| self.online(u))
+            .map(|u| self.scenario.ders[u].id)
+            .collect();
         if let Some(period) = self.periods.last_mut() {
             period.j_sc = Some(j);
+            period.load = Some(load);
+            period.online = Some(online);
         }
         self.current_sum.fill(0.0);
         self.averaged = 0;
@@ -648,6 +671,17 @@ impl<'s> World<'s> {
             *sum += i;
         }
         self.averaged += 1;
+    }
+
+    /// Widens the running period's bus-voltage band by the voltages now on the buses.
+    #[inline]
+    fn track_band(&mut self) {
+        let Some(p) = self.periods.last_mut() else {
+            return;
+        };
+        for &v in self.grid.bus_voltages() {
+            p.v_band = [p.v_band[0].min(v), p.v_band[1].max(v)];
+        }
     }
 
     /// Every online agent samples and commands; packets cross the wireless channel.

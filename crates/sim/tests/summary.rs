@@ -1,0 +1,103 @@
+//! The per-period record of `summary.json`: the bus-voltage band, the load and online DERs at
+//! the period's end, and the DERs missing from the decoded rosters.
+
+use sdmg_sim::scenario::{Policy, Scenario};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::{Options, run};
+
+/// The run's summary and its time series, one row per primary step.
+fn simulate(s: &Scenario) -> (Summary, String) {
+    let mut csv = Vec::new();
+    let options = Options {
+        record_every: s.control.primary_period,
+    };
+    let summary = run(s, &options, &mut csv, &mut |_, _| {}).unwrap();
+    (summary, String::from_utf8(csv).unwrap())
+}
+
+/// (time, voltage of the first bus) of every row.
+fn voltages(csv: &str) -> Vec<(f64, f64)> {
+    csv.lines()
+        .skip(1)
+        .map(|r| {
+            let mut c = r.split(',');
+            let t = c.next().unwrap().parse().unwrap();
+            (t, c.next().unwrap().parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn band_load_and_online_at_the_end_of_each_period() {
+    let text = sdmg_sim::scenario::CASE_STUDY
+        .replace("duration = 60.0", "duration = 40.0")
+        .replace(
+            "# Other kinds",
+            "[[event]]\nat = 25.0\nkind = \"trip\"\nder = 9\n# Other",
+        );
+    let mut s = Scenario::from_toml_str(&text, "case.toml").unwrap();
+    s.selection.policy = Policy::Static;
+    let (summary, csv) = simulate(&s);
+    let v = voltages(&csv);
+    assert_eq!(summary.periods.len(), 2);
+    for p in &summary.periods {
+        let end = p.start + s.control.tertiary_period;
+        // Every recorded sample of the period (its end included) lies in the band, and the
+        // band's edges are samples.
+        let inside: Vec<f64> = v
+            .iter()
+            .filter(|(t, _)| *t >= p.start - 1e-9 && *t <= end + 1e-9)
+            .map(|&(_, x)| x)
+            .collect();
+        let lo = inside.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = inside.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(p.v_band, [lo, hi], "period {}", p.index);
+        assert!(lo < hi, "the load steps move the bus: {:?}", p.v_band);
+    }
+    // The load steps at 10 s and 30 s; DER 9 trips at 25 s.
+    assert_eq!(summary.periods[0].load, Some(17300.0));
+    assert_eq!(summary.periods[1].load, Some(12500.0));
+    assert_eq!(
+        summary.periods[0].online.as_deref(),
+        Some(&[1, 2, 3, 4, 5, 6, 7, 8, 9][..])
+    );
+    assert_eq!(
+        summary.periods[1].online.as_deref(),
+        Some(&[1, 2, 3, 4, 5, 6, 7, 8][..])
+    );
+    // The static policy has no power-talk channel, hence no rosters.
+    assert!(summary.periods.iter().all(|p| p.missing.is_none()));
+}
+
+/// Re-derived from the views of the case study (whose third channel has, with today's
+/// protocol, two collided DERs that nobody decodes).
+#[test]
+fn missing_ders_are_those_absent_from_some_decoded_roster() {
+    let (summary, _) = simulate(&Scenario::case_study());
+    for p in &summary.periods {
+        let (Some(views), Some(missing)) = (&p.views, &p.missing) else {
+            panic!("period {}: a dynamic period has views and missing", p.index);
+        };
+        let expected: Vec<u32> = views
+            .0
+            .iter()
+            .map(|(id, _)| id.parse::<u32>().unwrap())
+            .filter(|id| {
+                views
+                    .0
+                    .iter()
+                    .any(|(_, v)| v.roster.get(&id.to_string()).is_none())
+            })
+            .collect();
+        assert_eq!(missing, &expected, "period {}", p.index);
+        if p.agreed == Some(true) {
+            // One roster shared by all: a DER is missing from it or from none.
+            let first = &views.0[0].1.roster;
+            assert!(
+                missing
+                    .iter()
+                    .all(|id| first.get(&id.to_string()).is_none())
+            );
+        }
+    }
+}
