@@ -21,6 +21,9 @@ pub enum Purpose {
     /// The random wireless layout of one graph of the topologies experiment, and the seed of
     /// its realizations (index: the graph, counted from 1).
     Layout = 6,
+    /// The drawn variant of one run of the fault campaign: its run seed, jammer, packet
+    /// loss, load steps and trip (index: the run).
+    Campaign = 7,
 }
 
 /// The stream for `purpose` and `index` under `seed`.
@@ -56,6 +59,7 @@ mod tests {
         let first = |s, p, i| stream(s, p, i).random::<u64>();
         let base = first(7, Purpose::Generation, 3);
         assert_ne!(base, first(7, Purpose::PacketLoss, 3));
+        assert_ne!(base, first(7, Purpose::Campaign, 3));
         assert_ne!(base, first(7, Purpose::Generation, 4));
         assert_ne!(base, first(8, Purpose::Generation, 3));
     }

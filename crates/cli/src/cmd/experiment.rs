@@ -1,10 +1,12 @@
 //! `sdmg experiment`: the paper's Monte-Carlo experiments on the voltage-source-set
-//! selection, written to a directory as `result.json`, CSV tables and PNG/SVG plots.
+//! selection, its attack runs and the fault campaign, written to a directory as
+//! `result.json`, CSV tables and PNG/SVG plots.
 //!
 //! The computation lives in `sdmg_sim::experiment`; here are the flags, the thread pool,
 //! the progress bar, shard files and the output files.
 
 pub mod attack;
+mod campaign;
 mod files;
 mod merge;
 mod realizations;
@@ -32,6 +34,10 @@ enum Command {
     /// Figs. 7–8, Table III: the static set without and with the jammer, DVSSS with it:
     /// PCC voltage and DER currents over time, J^cq and J^sc per period
     Attack(attack::Args),
+    /// The fault campaign: N random variants of the scenario (jammer, packet loss, load
+    /// steps, trips), each simulated with DVSSS and with the static set: agreement, J^sc,
+    /// bus-voltage band per period
+    Campaign(campaign::Args),
     /// Combine the shard files of one `--shard K/N` sweep into the result of a single run
     Merge(merge::Args),
 }
@@ -41,6 +47,7 @@ pub fn run(args: &Args) -> Result<()> {
         Command::Realizations(a) => realizations::run(a),
         Command::Topologies(a) => topologies::run(a),
         Command::Attack(a) => attack::run(a),
+        Command::Campaign(a) => campaign::run(a),
         Command::Merge(a) => merge::run(a),
     }
 }

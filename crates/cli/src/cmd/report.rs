@@ -56,6 +56,7 @@ pub fn write(dir: &Path) -> Result<PathBuf> {
             Some("realizations") => realizations(d, &name, &result)?,
             Some("topologies") => topologies(d, &name, &result)?,
             Some("attack") => attack(d, &name, &result)?,
+            Some("campaign") => campaign(d, &name, &result)?,
             _ => continue,
         };
         body.push_str(&section);
@@ -63,8 +64,8 @@ pub fn write(dir: &Path) -> Result<PathBuf> {
     }
     if found == 0 {
         return Err(CliError::input(format!(
-            "{}: no experiment outputs (result.json of realizations, topologies or attack) \
-             in it or its subdirectories",
+            "{}: no experiment outputs (result.json of realizations, topologies, attack or \
+             campaign) in it or its subdirectories",
             dir.display()
         )));
     }
@@ -337,6 +338,125 @@ fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
              out of V.",
         ));
     }
+    Ok(s)
+}
+
+/// `count/of (x %)` of a `{of, count, fraction}` share.
+fn share(v: &Value) -> String {
+    match v["fraction"].as_f64() {
+        Some(f) => format!("{}/{} ({:.1} %)", v["count"], v["of"], 100.0 * f),
+        None => format!("{}/{}", v["count"], v["of"]),
+    }
+}
+
+fn band(v: &Value) -> String {
+    match (v[0].as_f64(), v[1].as_f64()) {
+        (Some(lo), Some(hi)) => format!("{lo:.2} – {hi:.2}"),
+        _ => "-".into(),
+    }
+}
+
+fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
+    let mut s = heading("Fault campaign", name, r);
+    let _ = writeln!(
+        s,
+        "<p>{} random variants of the scenario ({} s, {} tertiary periods each; trips {}), each \
+         simulated with DVSSS and with the static set V = {}: a jammer of random centre, radius \
+         and start, random packet loss, random load steps{}. J<sup>sc</sup> [A] is the \
+         current-sharing error at the end of each period; a period is carriable when its VSCs \
+         can supply what the CSCs leave of the load without absorbing power.</p>",
+        r["runs"],
+        r["duration"],
+        r["periods_per_run"],
+        if r["trips"] == true { "on" } else { "off" },
+        set(&r["static_set"]),
+        if r["trips"] == true {
+            " and a DER that may trip and rejoin"
+        } else {
+            ""
+        }
+    );
+    let gap = &r["comparison"]["largest_gap"];
+    let largest = match gap["gap"].as_f64() {
+        Some(g) => format!("{g:.3} A (run {}, period {})", gap["run"], gap["period"]),
+        None => "-".into(),
+    };
+    let (d, st) = (&r["dynamic"], &r["static"]);
+    let j_ok = format!(
+        "J^sc < {} A, of the carriable periods",
+        r["thresholds"]["j_sc"]
+    );
+    let rows = vec![
+        vec![
+            "periods agreed".into(),
+            share(&r["agreement"]["periods"]),
+            "".into(),
+        ],
+        vec![
+            "agreed right after a failed period".into(),
+            share(&r["agreement"]["after_failure"]),
+            "".into(),
+        ],
+        vec![
+            j_ok,
+            share(&d["carriable_j_sc_ok"]),
+            share(&st["carriable_j_sc_ok"]),
+        ],
+        vec![
+            "periods with every DER a VSC".into(),
+            d["all_vsc"].to_string(),
+            st["all_vsc"].to_string(),
+        ],
+        vec![
+            "bus-voltage band [V]".into(),
+            band(&d["v_band"]),
+            band(&st["v_band"]),
+        ],
+        vec![
+            format!("DVSSS worse by > {} A", r["thresholds"]["gap"]),
+            share(&r["comparison"]["dynamic_worse"]),
+            "".into(),
+        ],
+        vec![
+            "largest gap J^sc_dyn − J^sc_static".into(),
+            largest,
+            "".into(),
+        ],
+        vec![
+            "collisions (periods with any)".into(),
+            format!(
+                "{} ({})",
+                r["collisions"]["total"], r["collisions"]["periods"]
+            ),
+            "".into(),
+        ],
+        vec![
+            "periods with DERs missing from a roster".into(),
+            r["missing"]["periods"].to_string(),
+            "".into(),
+        ],
+    ];
+    s.push_str(&table(
+        &[
+            "",
+            "DVSSS",
+            &format!("static V = {}", set(&r["static_set"])),
+        ],
+        &rows,
+    ));
+    s.push_str(&figure(
+        dir,
+        "cdf.png",
+        "Empirical probability that the current-sharing error J<sup>sc</sup> at the end of a \
+         period is below x, over every period of every run, for DVSSS and for the static set; \
+         the dashed line is the 0.1 A threshold.",
+    ));
+    s.push_str(&figure(
+        dir,
+        "agreement.png",
+        "Fraction of the runs in which every DER decoded the same complete view in the power-talk \
+         channel of each tertiary period.",
+    ));
     Ok(s)
 }
 

@@ -1,5 +1,5 @@
 //! Curves `y(x)` over a linear or logarithmic x axis, with a legend and vertical reference
-//! lines: the empirical CDFs of `J^cq` (Fig. 9b), later the attack's time series.
+//! lines: the empirical CDFs of `J^cq` (Fig. 9b) and `J^sc`, the campaign's agreement by period.
 
 use super::{DrawResult, Figure, decade_label, style};
 use plotters::coord::Shift;
@@ -36,6 +36,10 @@ pub struct LinePlot {
     pub log_x: bool,
     pub series: Vec<Series>,
     pub markers: Vec<Marker>,
+    /// Also mark every point with a dot (for curves of few points).
+    pub dots: bool,
+    /// Label only the whole-number ticks of a linear x axis (x counts something).
+    pub integer_x: bool,
     /// Where the legend goes.
     pub legend: SeriesLabelPosition,
 }
@@ -58,6 +62,16 @@ impl Figure for LinePlot {
             self.draw_chart(chart, &|v| decade_label(*v))
         } else {
             let chart = builder.build_cartesian_2d(self.x_range.clone(), y)?;
+            if self.integer_x {
+                return self.draw_chart(chart, &|v| {
+                    let whole = (v - v.round()).abs() < 1e-9;
+                    if whole {
+                        format!("{}", v.round())
+                    } else {
+                        String::new()
+                    }
+                });
+            }
             // Rounded: ticks such as 0.6 come out of the mesh as 0.6000000000000001.
             self.draw_chart(chart, &|v| format!("{}", (v * 1e9).round() / 1e9))
         }
@@ -95,6 +109,9 @@ impl LinePlot {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 28, y)], color.stroke_width(3))
                 });
+            if self.dots {
+                chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 6, color.filled())))?;
+            }
         }
         for m in &self.markers {
             let line = vec![(m.x, self.y_range.start), (m.x, self.y_range.end)];
@@ -139,6 +156,8 @@ mod tests {
                 x: 1.0,
                 label: "set change".into(),
             }],
+            dots: true,
+            integer_x: false,
             legend: SeriesLabelPosition::LowerRight,
         };
         let [png, svg] = super::super::save(&plot, dir.path(), "v").unwrap();
@@ -158,5 +177,6 @@ mod tests {
             !text.contains("00000000"),
             "tick labels without rounding noise"
         );
+        assert_eq!(text.matches("<circle").count(), 3, "a dot on every point");
     }
 }

@@ -51,3 +51,64 @@ pub fn assert_input_error(run: &Run, needles: &[&str]) {
         assert!(run.stderr.contains(n), "stderr lacks {n:?}: {}", run.stderr);
     }
 }
+
+/// The short case study of the campaign tests (two 10 s tertiary periods), shared with the
+/// sim crate's tests.
+pub const SHORT_CAMPAIGN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../sim/tests/fixtures/short-campaign.toml"
+);
+
+/// A CSV table as written by sdmg: its header and rows, fields in double quotes unquoted.
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    pub fn parse(text: &str) -> Table {
+        let mut lines = text.lines().map(split_csv_line);
+        let header = lines.next().expect("a header line");
+        let rows: Vec<Vec<String>> = lines.collect();
+        for r in &rows {
+            assert_eq!(r.len(), header.len(), "row {r:?} under {header:?}");
+        }
+        Table { header, rows }
+    }
+
+    /// The cells of column `name`.
+    pub fn column(&self, name: &str) -> Vec<&str> {
+        let k = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        self.rows.iter().map(|r| r[k].as_str()).collect()
+    }
+
+    /// Column `name` as numbers (empty cells as `None`).
+    pub fn numbers(&self, name: &str) -> Vec<Option<f64>> {
+        self.column(name)
+            .iter()
+            .map(|c| (!c.is_empty()).then(|| c.parse().expect("a number")))
+            .collect()
+    }
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut cells = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                cells.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => cells.push(String::new()),
+            (c, _) => cells.last_mut().unwrap().push(c),
+        }
+    }
+    cells
+}

@@ -21,19 +21,55 @@ pub enum ExperimentError {
         /// `realizations` or `topologies`.
         experiment: &'static str,
     },
-    /// The realizations experiment compares with `[selection] static`, which is missing.
+    /// The experiment compares with `[selection] static`, which is missing.
     #[error(
-        "{origin}: the scenario has no static set, but the realizations experiment compares DVSSS \
+        "{origin}: the scenario has no static set, but the {experiment} experiment compares DVSSS \
          with it; add e.g. `static = [1, 2, 4, 5]` (DER ids) under [selection]"
     )]
     NoStaticSet {
         /// The scenario file.
         origin: String,
+        /// `realizations` or `campaign`.
+        experiment: &'static str,
+    },
+    /// The static set cannot run with `policy = "static"` (the campaign's static runs).
+    #[error("{origin}: selection.static: {message}")]
+    StaticSet {
+        /// The scenario file.
+        origin: String,
+        /// Why.
+        message: String,
+    },
+    /// The campaign's duration is not a positive whole number of tertiary periods.
+    #[error("{what} must be a positive whole number of tertiary periods, {message}")]
+    Duration {
+        /// `--duration`, or the scenario's `run.duration`.
+        what: String,
+        /// The value and T^tc.
+        message: String,
+    },
+    /// A shard's header lacks what its experiment needs.
+    #[error("{origin}: {detail}")]
+    Header {
+        /// The shard or scenario.
+        origin: String,
+        /// What is missing.
+        detail: String,
+    },
+    /// The simulator refuses the scenario (before its first step).
+    #[error("{origin}: cannot simulate the {policy} runs: {message}")]
+    Setup {
+        /// The scenario file.
+        origin: String,
+        /// `dynamic` or `static`.
+        policy: &'static str,
+        /// The simulator's reason.
+        message: String,
     },
     /// A size is zero or beyond what the random streams keep apart.
     #[error("{what} must be between 1 and {max}, got {value}")]
     BadSize {
-        /// `--realizations` or `--graphs`.
+        /// `--realizations`, `--graphs` or `--runs`.
         what: &'static str,
         /// The value given.
         value: u64,

@@ -17,6 +17,9 @@ pub enum Kind {
     Realizations,
     /// Fig. 10: random wireless layouts ([`super::topologies`]).
     Topologies,
+    /// The fault campaign: variants of the scenario under DVSSS and the static set
+    /// ([`super::campaign`]).
+    Campaign,
 }
 
 impl Kind {
@@ -25,8 +28,35 @@ impl Kind {
         match self {
             Kind::Realizations => "realizations",
             Kind::Topologies => "topologies",
+            Kind::Campaign => "campaign",
         }
     }
+
+    /// What one index of the experiment is, in the plural: `draws` or `runs`.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Kind::Realizations | Kind::Topologies => "draws",
+            Kind::Campaign => "runs",
+        }
+    }
+
+    /// The flag that sets N: `--realizations` or `--runs`.
+    pub fn size_flag(self) -> &'static str {
+        match self {
+            Kind::Realizations | Kind::Topologies => "--realizations",
+            Kind::Campaign => "--runs",
+        }
+    }
+}
+
+/// What a campaign's runs are, beyond the scenario and the seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignParams {
+    /// Tertiary periods per run; the duration is `periods · T^tc`.
+    pub periods: u64,
+    /// Whether the variants draw DER trips (false with `--no-trips`).
+    pub trips: bool,
 }
 
 /// Everything an experiment's result depends on. Shards of one experiment carry equal
@@ -42,11 +72,14 @@ pub struct Header {
     pub sdmg: String,
     /// Seed of every random stream of the experiment.
     pub seed: u64,
-    /// N, realizations (per graph, for the topologies experiment).
+    /// N, realizations (per graph, for the topologies experiment); the runs of a campaign.
     pub realizations: u64,
     /// G, wireless layouts (topologies experiment only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub graphs: Option<u64>,
+    /// The campaign's duration and trips (campaign only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub campaign: Option<CampaignParams>,
     /// The scenario file's text (TOML).
     pub scenario: String,
 }
@@ -66,7 +99,16 @@ impl Header {
             seed,
             realizations,
             graphs,
+            campaign: None,
             scenario,
+        }
+    }
+
+    /// The header of a campaign of `runs` variants.
+    pub fn campaign(scenario: String, seed: u64, runs: u64, params: CampaignParams) -> Header {
+        Header {
+            campaign: Some(params),
+            ..Header::new(Kind::Campaign, scenario, seed, runs, None)
         }
     }
 
@@ -76,7 +118,7 @@ impl Header {
     }
 }
 
-/// The scenario's `[generation]`, which both experiments draw from.
+/// The scenario's `[generation]`, which the realizations and topologies experiments draw from.
 pub(super) fn generation(
     scenario: &Scenario,
     origin: &str,

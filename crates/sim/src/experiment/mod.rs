@@ -5,6 +5,8 @@
 //! - [`realizations`] (Fig. 9): N draws of the capacities `P_M` on the scenario's wireless
 //!   graph; DVSSS against the scenario's static set;
 //! - [`topologies`] (Fig. 10): G wireless layouts, N draws of `P_M` and `P_d` on each;
+//! - [`campaign`]: N random fault variants of the scenario (jammer, losses, load steps,
+//!   trips), each simulated under DVSSS and under the static set;
 //! - [`shard`]: `--shard K/N` slices, shard files and their merge;
 //! - [`stats`]: quartiles, boxplot statistics, empirical CDFs; [`draw`]: the random draws.
 //!
@@ -18,6 +20,7 @@ mod error;
 mod header;
 mod sweep;
 
+pub mod campaign;
 pub mod draw;
 pub mod realizations;
 pub mod shard;
@@ -28,7 +31,7 @@ pub mod topologies;
 mod tests;
 
 pub use error::ExperimentError;
-pub use header::{Header, Kind, MAX_INDEX};
+pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
 pub use sweep::{compute, run};
 
 use serde::Serialize;
@@ -41,6 +44,10 @@ pub trait Experiment: Sync {
     type Record: Serialize + DeserializeOwned + Send;
     /// The reduced result.
     type Output: Send;
+
+    /// The fewest records a worker takes at once: batches keep the scheduling overhead of
+    /// records that take microseconds small; records that take long want 1.
+    const BATCH: usize = 16;
 
     /// What the experiment is; shards of one experiment have equal headers.
     fn header(&self) -> &Header;

@@ -8,7 +8,7 @@
 //! `[selection] static` is evaluated with the same `J^cq` (its offline DERs are absent).
 
 use super::header::{generation, size};
-use super::stats::{BoxStats, SetCount, box_stats, fraction_below, log_grid, set_histogram};
+use super::stats::{BoxStats, Cdf, SetCount, box_stats, log_grid, set_histogram};
 use super::stats::{set_key, sorted};
 use super::sweep::check_complete;
 use super::{DemandOut, Experiment, ExperimentError, GenerationOut, Header, Kind, draw};
@@ -98,17 +98,6 @@ pub struct RealizationsResult {
     pub sets: OrderedMap<u64>,
 }
 
-/// The empirical `P(J^cq < x)` of both policies on [`log_grid`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cdf {
-    /// The grid `x`.
-    pub x: Vec<f64>,
-    /// DVSSS, one value per `x`.
-    pub dynamic: Vec<f64>,
-    /// The static set, one value per `x`.
-    pub static_policy: Vec<f64>,
-}
-
 /// Everything the realizations experiment reports.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RealizationsOutput {
@@ -116,7 +105,7 @@ pub struct RealizationsOutput {
     pub result: RealizationsResult,
     /// Fig. 9a: the DVSSS sets by frequency (as `result.sets`).
     pub histogram: Vec<SetCount>,
-    /// Fig. 9b.
+    /// Fig. 9b: the empirical `P(J^cq < x)` of both policies on [`log_grid`].
     pub cdf: Cdf,
     /// Every realization, in index order.
     pub samples: Vec<Sample>,
@@ -136,6 +125,7 @@ impl Realizations {
                 .clone()
                 .ok_or_else(|| ExperimentError::NoStaticSet {
                     origin: origin.to_string(),
+                    experiment: Kind::Realizations.name(),
                 })?;
         let capacity: Vec<f64> = scenario.ders.iter().map(|d| d.capacity).collect();
         let online: Vec<bool> = scenario.ders.iter().map(|d| d.online).collect();
@@ -246,11 +236,7 @@ impl Experiment for Realizations {
         };
         let (dynamic, fixed) = (sorted(&dynamic), sorted(&fixed));
         let x = log_grid(&[&dynamic, &fixed]);
-        let cdf = Cdf {
-            dynamic: x.iter().map(|&x| fraction_below(&dynamic, x)).collect(),
-            static_policy: x.iter().map(|&x| fraction_below(&fixed, x)).collect(),
-            x,
-        };
+        let cdf = Cdf::on(x, &dynamic, &fixed);
         Ok(RealizationsOutput {
             result,
             histogram,

@@ -8,7 +8,7 @@
 //! {"k", "n", "start", "end"}, "records": [..]}`, with the experiment's [`Header`] (scenario
 //! text included, so a shard is self-contained) and the records of indices `start..end`.
 
-use super::{Experiment, Header};
+use super::{CampaignParams, Experiment, Header, Kind};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::ops::Range;
@@ -166,7 +166,8 @@ pub enum MergeError {
     /// Shards of different experiments.
     #[error(
         "{other} does not belong to the same experiment as {first}: {what}; merge only the \
-         shards of one run (same scenario, --seed, --realizations, --graphs, sdmg version)"
+         shards of one run (same scenario, --seed, --realizations, --graphs, --runs, --duration, \
+         --no-trips, sdmg version)"
     )]
     Mismatch {
         /// The reference shard.
@@ -261,16 +262,31 @@ pub fn same_experiment(shards: &[Loaded]) -> Result<&Header, MergeError> {
         } else if a.seed != b.seed {
             format!("seed {} rather than {}", b.seed, a.seed)
         } else if a.realizations != b.realizations {
-            format!(
-                "{} realizations rather than {}",
-                b.realizations, a.realizations
-            )
+            let unit = match a.experiment {
+                Kind::Campaign => "runs",
+                _ => "realizations",
+            };
+            format!("{} {unit} rather than {}", b.realizations, a.realizations)
         } else if a.graphs != b.graphs {
             format!(
                 "{} graphs rather than {}",
                 b.graphs.unwrap_or(0),
                 a.graphs.unwrap_or(0)
             )
+        } else if a.campaign != b.campaign {
+            let show = |c: Option<CampaignParams>| match c {
+                Some(c) => format!(
+                    "{} tertiary periods (--duration) {} trips",
+                    c.periods,
+                    if c.trips {
+                        "with"
+                    } else {
+                        "without (--no-trips)"
+                    }
+                ),
+                None => "no campaign parameters".to_string(),
+            };
+            format!("{} rather than {}", show(b.campaign), show(a.campaign))
         } else if a.scenario != b.scenario {
             "its scenario text differs".to_string()
         } else {

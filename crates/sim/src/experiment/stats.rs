@@ -1,4 +1,5 @@
-//! Statistics of samples of `J^cq`: quartiles, Tukey boxplots, empirical CDFs on a log grid.
+//! Statistics of samples of `J^cq` (and of `J^sc`): quartiles, Tukey boxplots, empirical CDFs
+//! on a log grid.
 
 use serde::Serialize;
 
@@ -92,6 +93,11 @@ pub const GRID_HIGHEST_START: i32 = -3;
 /// decade of the smallest positive value of all `samples` (`⌊log10 min⌋`), clamped to
 /// `[−12, −3]` (−12 when no value is positive).
 pub fn log_grid(samples: &[&[f64]]) -> Vec<f64> {
+    log_grid_to(samples, 0)
+}
+
+/// [`log_grid`] up to `10^top` rather than 1 (`top >= 0`).
+pub fn log_grid_to(samples: &[&[f64]], top: i32) -> Vec<f64> {
     let smallest = samples
         .iter()
         .flat_map(|s| s.iter().copied())
@@ -99,9 +105,31 @@ pub fn log_grid(samples: &[&[f64]]) -> Vec<f64> {
         .min_by(f64::total_cmp);
     let decade = smallest.map_or(GRID_LOWEST_DECADE, |v| libm::floor(libm::log10(v)) as i32);
     let decade = decade.clamp(GRID_LOWEST_DECADE, GRID_HIGHEST_START);
-    (decade * GRID_PER_DECADE..=0)
+    (decade * GRID_PER_DECADE..=top * GRID_PER_DECADE)
         .map(|k| libm::pow(10.0, f64::from(k) / f64::from(GRID_PER_DECADE)))
         .collect()
+}
+
+/// The empirical `P(J < x)` of both policies on a grid `x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cdf {
+    /// The grid `x`.
+    pub x: Vec<f64>,
+    /// DVSSS, one value per `x`.
+    pub dynamic: Vec<f64>,
+    /// The static set, one value per `x`.
+    pub static_policy: Vec<f64>,
+}
+
+impl Cdf {
+    /// The CDFs of the ascending samples `dynamic` and `fixed` (each non-empty) on `x`.
+    pub fn on(x: Vec<f64>, dynamic: &[f64], fixed: &[f64]) -> Cdf {
+        Cdf {
+            dynamic: x.iter().map(|&x| fraction_below(dynamic, x)).collect(),
+            static_policy: x.iter().map(|&x| fraction_below(fixed, x)).collect(),
+            x,
+        }
+    }
 }
 
 /// How often one VSC set was selected.
@@ -177,6 +205,14 @@ mod tests {
         assert_eq!((g[0], g[50], g[150]), (0.001, 0.01, 1.0));
         assert_eq!(log_grid(&[&[0.0]]).len(), 12 * 50 + 1);
         assert_eq!(log_grid(&[&[1e-300]])[0], 1e-12);
+        let g = log_grid_to(&[&s], 2);
+        assert_eq!(g.len(), 5 * 50 + 1);
+        assert_eq!((g[150], g[250]), (1.0, 100.0));
+        let c = Cdf::on(vec![0.01, 1.0], &s, &[0.5]);
+        assert_eq!(
+            (c.dynamic, c.static_policy),
+            (vec![0.25, 1.0], vec![0.0, 1.0])
+        );
     }
 
     #[test]

@@ -19,8 +19,7 @@ pub fn compute<E: Experiment>(
     let end = to_usize(range.end);
     let results: Vec<Result<E::Record, ExperimentError>> = (start..end)
         .into_par_iter()
-        // A record takes microseconds; batches keep the scheduling overhead small.
-        .with_min_len(16)
+        .with_min_len(E::BATCH)
         .map(|i| {
             let record = experiment.record(i as u64);
             progress(1);

@@ -1,8 +1,9 @@
 //! `sdmg experiment merge DIR... --out DIR`: the shard files of one sweep, checked and
 //! combined, give the output directory a single run would have written, byte for byte.
 
-use super::{files, realizations, topologies};
+use super::{campaign, files, realizations, topologies};
 use crate::error::{CliError, Result};
+use sdmg_sim::experiment::campaign::Campaign;
 use sdmg_sim::experiment::realizations::Realizations;
 use sdmg_sim::experiment::shard::{self, Loaded, MergeError};
 use sdmg_sim::experiment::topologies::Topologies;
@@ -51,6 +52,12 @@ pub fn run(args: &Args) -> Result<()> {
             let output = combine(&experiment, shards)?;
             topologies::write(&output, &args.out, args.json)
         }
+        Kind::Campaign => {
+            let experiment =
+                Campaign::new(header, &origin).map_err(super::sweep::experiment_error)?;
+            let output = combine(&experiment, shards)?;
+            campaign::write(&output, &args.out, args.json)
+        }
     }
 }
 
@@ -87,7 +94,7 @@ fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             return Err(CliError::input(format!(
                 "{} holds no shard-K-of-N.json file; write shards with `sdmg experiment \
-                 realizations|topologies --shard K/N --out {}`",
+                 realizations|topologies|campaign --shard K/N --out {}`",
                 input.display(),
                 input.display()
             )));

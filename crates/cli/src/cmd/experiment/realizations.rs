@@ -2,7 +2,7 @@
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
 use super::files::{self, Csv, num, set_label};
-use super::sweep::{self, SweepArgs};
+use super::sweep::{self, RealizationsArg, SweepArgs};
 use crate::error::Result;
 use crate::plot::bars::BarChart;
 use crate::plot::lines::{LinePlot, Marker, Series};
@@ -16,6 +16,8 @@ use std::path::Path;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
+    n: RealizationsArg,
+    #[command(flatten)]
     sweep: SweepArgs,
 }
 
@@ -23,7 +25,13 @@ pub fn run(args: &Args) -> Result<()> {
     let a = &args.sweep;
     let src = sweep::source(a.scenario.as_deref())?;
     let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(Kind::Realizations, src.text, seed, a.realizations, None);
+    let header = Header::new(
+        Kind::Realizations,
+        src.text,
+        seed,
+        args.n.realizations,
+        None,
+    );
     let experiment = Realizations::new(header, &src.origin).map_err(sweep::experiment_error)?;
     sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
 }
@@ -141,6 +149,8 @@ fn cdf_plot(out: &RealizationsOutput) -> LinePlot {
             x: r.p_abs,
             label: format!("p_abs = {}", r.p_abs),
         }],
+        dots: false,
+        integer_x: false,
         legend: SeriesLabelPosition::UpperLeft,
     }
 }

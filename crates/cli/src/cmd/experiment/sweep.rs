@@ -12,16 +12,21 @@ use serde_json::json;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// Flags of both experiments.
+/// N, realizations (per graph), of the realizations and topologies experiments.
 #[derive(clap::Args, Debug)]
-pub struct SweepArgs {
-    /// Scenario file (TOML) with [generation] [default: the embedded case study]
-    #[arg(long, value_name = "FILE")]
-    pub scenario: Option<PathBuf>,
+pub struct RealizationsArg {
     /// N, realizations (per graph)
     #[arg(long, value_name = "N", default_value_t = 1000,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     pub realizations: u64,
+}
+
+/// Flags of every sweep.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// Scenario file (TOML) [default: the embedded case study]
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Seed of the experiment's random streams [default: the scenario's seed]
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
@@ -85,14 +90,15 @@ pub fn execute<E: Experiment>(
 ) -> Result<()> {
     let pool = pool(args.threads)?;
     files::create_dir(&args.out)?;
+    let unit = experiment.header().experiment.unit();
     let Some(shard) = args.shard else {
-        let bar = progress(experiment.len());
+        let bar = progress(experiment.len(), unit);
         let output = pool.install(|| run(experiment, &|k| bar.inc(k)));
         bar.finish_and_clear();
         return write(&output.map_err(experiment_error)?);
     };
     let range = shard.range(experiment.len());
-    let bar = progress(range.end - range.start);
+    let bar = progress(range.end - range.start, unit);
     let records = pool.install(|| compute(experiment, range.clone(), &|k| bar.inc(k)));
     bar.finish_and_clear();
     let file = ShardFile::new(
@@ -132,10 +138,11 @@ fn pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
         .map_err(|e| CliError::run(format!("cannot start {n} worker threads: {e}")))
 }
 
-/// A bar on stderr, drawn only when stderr is a terminal.
-fn progress(total: u64) -> ProgressBar {
+/// A bar on stderr, drawn only when stderr is a terminal; `unit` names what is counted.
+fn progress(total: u64, unit: &str) -> ProgressBar {
     let bar = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} draws, {eta} left") {
+    let template = format!("{{bar:40}} {{pos}}/{{len}} {unit}, {{eta}} left");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
         bar.set_style(style);
     }
     bar

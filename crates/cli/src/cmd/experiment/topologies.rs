@@ -2,7 +2,7 @@
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
 use super::files::{self, Csv, num, set_label};
-use super::sweep::{self, SweepArgs};
+use super::sweep::{self, RealizationsArg, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
@@ -19,6 +19,8 @@ pub struct Args {
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     graphs: u64,
     #[command(flatten)]
+    n: RealizationsArg,
+    #[command(flatten)]
     sweep: SweepArgs,
 }
 
@@ -30,7 +32,7 @@ pub fn run(args: &Args) -> Result<()> {
         Kind::Topologies,
         src.text,
         seed,
-        a.realizations,
+        args.n.realizations,
         Some(args.graphs),
     );
     let experiment = Topologies::new(header, &src.origin).map_err(sweep::experiment_error)?;

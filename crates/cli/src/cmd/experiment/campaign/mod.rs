@@ -1,0 +1,142 @@
+//! `sdmg experiment campaign`: N random fault variants of the scenario, each simulated with
+//! DVSSS and with the static set, reduced to `result.json`, `periods.csv` (run × period, both
+//! policies), `runs.csv` and `load_steps.csv` (the drawn variants), and two plots with their
+//! data: `cdf.{csv,png,svg}` (P(J^sc < x)) and `agreement.{csv,png,svg}` (by period).
+
+mod plots;
+mod tables;
+
+use super::files;
+use super::sweep::{self, SweepArgs};
+use crate::error::{CliError, Result};
+use crate::plot;
+use sdmg_sim::experiment::campaign::Campaign;
+use sdmg_sim::experiment::campaign::result::{CampaignOutput, Share};
+use sdmg_sim::experiment::campaign::setup;
+use sdmg_sim::experiment::{CampaignParams, Header, MAX_INDEX};
+use std::path::Path;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// N, runs: variants of the scenario, each simulated with DVSSS and with the static set
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
+    runs: u64,
+    /// Simulated time of every run [s], a whole number of tertiary periods [default: the
+    /// scenario's [run] duration]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Draw no DER trips (the other draws stay the same)
+    #[arg(long)]
+    no_trips: bool,
+    #[command(flatten)]
+    sweep: SweepArgs,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let a = &args.sweep;
+    let src = sweep::source(a.scenario.as_deref())?;
+    let seed = a.seed.unwrap_or(src.scenario.seed);
+    let periods = setup::periods(&src.scenario, &src.origin, args.duration)
+        .map_err(sweep::experiment_error)?;
+    let params = CampaignParams {
+        periods,
+        trips: !args.no_trips,
+    };
+    let header = Header::campaign(src.text, seed, args.runs, params);
+    let experiment = Campaign::new(header, &src.origin).map_err(sweep::experiment_error)?;
+    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
+}
+
+/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
+pub fn write(out: &CampaignOutput, dir: &Path, json: bool) -> Result<()> {
+    let result_json = files::json_text(&out.result)?;
+    files::write_text(&dir.join("result.json"), &result_json)?;
+    tables::periods(out).write(&dir.join("periods.csv"))?;
+    tables::runs(out).write(&dir.join("runs.csv"))?;
+    tables::load_steps(out).write(&dir.join("load_steps.csv"))?;
+    tables::cdf(out).write(&dir.join("cdf.csv"))?;
+    tables::agreement(out).write(&dir.join("agreement.csv"))?;
+    plot::save(&plots::cdf(out), dir, "cdf").map_err(CliError::run)?;
+    plot::save(&plots::agreement(out), dir, "agreement").map_err(CliError::run)?;
+    if json {
+        print!("{result_json}");
+    } else {
+        print!("{}", describe(out));
+        println!(
+            "wrote {}: result.json, periods.csv, runs.csv, load_steps.csv, cdf.{{csv,png,svg}}, \
+             agreement.{{csv,png,svg}}",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// `count/of (x %)`, or `count/0` when nothing was counted.
+fn share(s: &Share) -> String {
+    match s.fraction {
+        Some(f) => format!("{}/{} ({:.1} %)", s.count, s.of, 100.0 * f),
+        None => format!("{}/0", s.count),
+    }
+}
+
+fn describe(out: &CampaignOutput) -> String {
+    let r = &out.result;
+    let mut s = format!(
+        "Campaign on '{}': {} runs of {} s ({} tertiary periods), seed {}, trips {}; static V = {}\n",
+        r.scenario,
+        r.runs,
+        r.duration,
+        r.periods_per_run,
+        r.seed,
+        if r.trips { "on" } else { "off" },
+        files::set_label(&r.static_set)
+    );
+    let a = &r.agreement;
+    s.push_str(&format!(
+        "  DVSSS agreed in {} of the periods; right after a failed one in {}; {} undecided\n",
+        share(&a.periods),
+        share(&a.after_failure),
+        a.undecided
+    ));
+    s.push_str(&format!(
+        "  J^sc < {} A in carriable periods: DVSSS {}, static {}\n",
+        r.thresholds.j_sc,
+        share(&r.dynamic.carriable_j_sc_ok),
+        share(&r.static_policy.carriable_j_sc_ok)
+    ));
+    s.push_str(&format!(
+        "  DVSSS worse than static by > {} A in {}",
+        r.thresholds.gap,
+        share(&r.comparison.dynamic_worse)
+    ));
+    match r.comparison.largest_gap {
+        Some(g) => s.push_str(&format!(
+            "; largest gap {:.3} A (run {}, period {})\n",
+            g.gap, g.run, g.period
+        )),
+        None => s.push('\n'),
+    }
+    s.push_str(&format!(
+        "  every DER a VSC: DVSSS {} periods, static {}; collisions {} in {} periods; \
+         missing DERs in {} periods\n",
+        r.dynamic.all_vsc,
+        r.static_policy.all_vsc,
+        r.collisions.total,
+        r.collisions.periods,
+        r.missing.periods
+    ));
+    let band = |b: Option<[f64; 2]>| b.map_or("-".into(), |[lo, hi]| format!("{lo:.2}..{hi:.2} V"));
+    s.push_str(&format!(
+        "  bus voltage: DVSSS {}, static {}\n",
+        band(r.dynamic.v_band),
+        band(r.static_policy.v_band)
+    ));
+    let failed = r.dynamic.failed_runs.len() + r.static_policy.failed_runs.len();
+    if failed > 0 {
+        s.push_str(&format!(
+            "  {} simulations stopped early (numerical blow-up): dynamic runs {:?}, static runs {:?}\n",
+            failed, r.dynamic.failed_runs, r.static_policy.failed_runs
+        ));
+    }
+    s
+}

@@ -1,0 +1,75 @@
+//! The campaign's plots: the CDF of J^sc of both policies, and the agreement by period.
+
+use crate::cmd::experiment::files::set_label;
+use crate::plot::lines::{LinePlot, Marker, Series};
+use crate::plot::style;
+use plotters::prelude::SeriesLabelPosition;
+use sdmg_sim::experiment::campaign::result::CampaignOutput;
+
+/// P(J^sc < x) of DVSSS and of the static set, on a log x axis.
+pub fn cdf(out: &CampaignOutput) -> LinePlot {
+    let r = &out.result;
+    let x = &out.cdf.x;
+    let curve = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect();
+    LinePlot {
+        title: format!(
+            "P(J^sc < x) over {} runs × {} periods, '{}'",
+            r.runs, r.periods_per_run, r.scenario
+        ),
+        x_label: "x (current-sharing error J^sc [A], log scale)".into(),
+        y_label: "P(J^sc < x)".into(),
+        x_range: x[0]..x[x.len() - 1],
+        y_range: 0.0..1.02,
+        log_x: true,
+        series: vec![
+            Series {
+                label: "DVSSS".into(),
+                color: style::DYNAMIC,
+                points: curve(&out.cdf.dynamic),
+            },
+            Series {
+                label: format!("static V = {}", set_label(&r.static_set)),
+                color: style::STATIC,
+                points: curve(&out.cdf.static_policy),
+            },
+        ],
+        markers: vec![Marker {
+            x: r.thresholds.j_sc,
+            label: format!("J^sc = {} A", r.thresholds.j_sc),
+        }],
+        dots: false,
+        integer_x: false,
+        legend: SeriesLabelPosition::UpperLeft,
+    }
+}
+
+/// The fraction of the runs whose DERs agreed, by tertiary period.
+pub fn agreement(out: &CampaignOutput) -> LinePlot {
+    let r = &out.result;
+    let points = r
+        .agreement
+        .by_period
+        .iter()
+        .filter_map(|p| p.share.fraction.map(|f| (p.period as f64, f)))
+        .collect();
+    LinePlot {
+        title: format!(
+            "DVSSS: runs whose DERs agreed on one view, by period ({} runs, '{}')",
+            r.runs, r.scenario
+        ),
+        x_label: "tertiary period (1: the first)".into(),
+        y_label: "fraction of runs agreed".into(),
+        x_range: 0.5..r.periods_per_run as f64 + 0.5,
+        y_range: 0.0..1.02,
+        log_x: false,
+        series: vec![Series {
+            label: "DVSSS, all DERs agreed".into(),
+            color: style::DYNAMIC,
+            points,
+        }],
+        markers: Vec::new(),
+        dots: true,
+        integer_x: true,
+        legend: SeriesLabelPosition::LowerRight,
+    }
+}

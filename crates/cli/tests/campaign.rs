@@ -1,0 +1,333 @@
+//! `sdmg experiment campaign`: its files and their agreement with each other, shards, threads,
+//! the report, and bad input. On the short case study (two 10 s periods), a few runs.
+
+mod common;
+
+use common::plots::{check_png, check_svg};
+use common::{SHORT_CAMPAIGN, Table, assert_input_error, json, sdmg, write};
+use std::fs;
+use std::path::Path;
+
+fn read(dir: &Path, name: &str) -> Vec<u8> {
+    fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
+}
+
+fn table(dir: &Path, name: &str) -> Table {
+    Table::parse(&String::from_utf8(read(dir, name)).unwrap())
+}
+
+/// `sdmg experiment campaign --scenario SHORT --runs N --out DIR` and `more` flags.
+fn campaign(dir: &Path, runs: &str, more: &[&str]) -> common::Run {
+    let out = dir.display().to_string();
+    let args = [
+        &[
+            "experiment",
+            "campaign",
+            "--scenario",
+            SHORT_CAMPAIGN,
+            "--runs",
+            runs,
+            "--out",
+            &out,
+        ][..],
+        more,
+    ]
+    .concat();
+    sdmg(&args)
+}
+
+/// The data files of a campaign's directory (the plots are drawn from them).
+const DATA: [&str; 6] = [
+    "result.json",
+    "periods.csv",
+    "runs.csv",
+    "load_steps.csv",
+    "cdf.csv",
+    "agreement.csv",
+];
+
+fn count(cells: &[&str], value: &str) -> u64 {
+    cells.iter().filter(|c| **c == value).count() as u64
+}
+
+#[test]
+fn a_campaign_writes_every_file_and_they_agree() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("c");
+    let r = campaign(&dir, "3", &["--seed", "2", "--json"]);
+    let v = json(&r);
+    assert_eq!(r.stdout.as_bytes(), read(&dir, "result.json"));
+    assert_eq!(v["experiment"], "campaign");
+    assert_eq!((v["runs"].as_u64(), v["seed"].as_u64()), (Some(3), Some(2)));
+    assert_eq!(v["periods_per_run"], 2);
+    assert_eq!(v["duration"], 20.0);
+    assert_eq!(v["static_set"], serde_json::json!([1, 2, 4, 5]));
+
+    // periods.csv: one row per run × period; result.json counts what it holds.
+    let p = table(&dir, "periods.csv");
+    assert_eq!(p.rows.len(), 3 * 2);
+    assert_eq!(p.column("run"), ["0", "0", "1", "1", "2", "2"]);
+    assert_eq!(p.column("period"), ["1", "2", "1", "2", "1", "2"]);
+    let agreed = p.column("agreed");
+    let a = &v["agreement"];
+    assert_eq!(a["periods"]["of"], 6);
+    assert_eq!(a["periods"]["count"], count(&agreed, "true"));
+    assert_eq!(a["undecided"], count(&agreed, ""));
+    for (k, period) in a["by_period"].as_array().unwrap().iter().enumerate() {
+        let in_k: Vec<&str> = agreed.iter().skip(k).step_by(2).copied().collect();
+        assert_eq!(period["period"], k + 1);
+        assert_eq!(period["count"], count(&in_k, "true"), "{period}");
+    }
+    for (policy, key) in [("dynamic", "dynamic"), ("static", "static")] {
+        let j = p.numbers(&format!("{policy}_j_sc"));
+        let carriable = p.column(&format!("{policy}_carriable"));
+        let ok = j
+            .iter()
+            .zip(&carriable)
+            .filter(|(j, c)| **c == "true" && j.is_some_and(|j| j < 0.1))
+            .count();
+        let s = &v[key];
+        assert_eq!(s["carriable_j_sc_ok"]["count"], ok, "{policy}");
+        assert_eq!(s["carriable_j_sc_ok"]["of"], count(&carriable, "true"));
+        assert_eq!(
+            s["all_vsc"],
+            count(&p.column(&format!("{policy}_all_vsc")), "true")
+        );
+        let lo = p.numbers(&format!("{policy}_v_min"));
+        let hi = p.numbers(&format!("{policy}_v_max"));
+        let lo = lo.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+        let hi = hi
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(s["v_band"], serde_json::json!([lo, hi]), "{policy}");
+        assert!(lo > 300.0 && hi < 460.0, "{lo} {hi}");
+        let max = j
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(s["j_sc"]["max"], max);
+    }
+    let (jd, js) = (p.numbers("dynamic_j_sc"), p.numbers("static_j_sc"));
+    let gaps: Vec<f64> = jd
+        .iter()
+        .zip(&js)
+        .map(|(d, s)| d.unwrap() - s.unwrap())
+        .collect();
+    let worse = gaps.iter().filter(|&&g| g > 0.1).count();
+    assert_eq!(v["comparison"]["dynamic_worse"]["count"], worse);
+    let largest = gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(v["comparison"]["largest_gap"]["gap"], largest);
+    let collisions: u64 = p.numbers("collisions").iter().flatten().sum::<f64>() as u64;
+    assert_eq!(v["collisions"]["total"], collisions);
+    let missing = p.column("missing");
+    let with_missing = missing
+        .iter()
+        .filter(|m| !m.is_empty() && **m != "{}")
+        .count();
+    assert_eq!(v["missing"]["periods"], with_missing);
+
+    // runs.csv: the variants; load_steps.csv: their steps.
+    let runs = table(&dir, "runs.csv");
+    assert_eq!(runs.column("run"), ["0", "1", "2"]);
+    for loss in runs.numbers("loss") {
+        assert!((0.0..=0.5).contains(&loss.unwrap()));
+    }
+    let agreed_by_run: u64 = runs.numbers("agreed_periods").iter().flatten().sum::<f64>() as u64;
+    assert_eq!(a["periods"]["count"], agreed_by_run);
+    // Two periods: 2 to 6 steps a run.
+    let steps: Vec<f64> = runs.numbers("load_steps").into_iter().flatten().collect();
+    assert!(steps.iter().all(|k| (2.0..=6.0).contains(k)), "{steps:?}");
+    let load_steps = table(&dir, "load_steps.csv");
+    assert_eq!(load_steps.rows.len(), steps.iter().sum::<f64>() as usize);
+    for power in load_steps.numbers("power") {
+        assert!((10_830.0..=18_050.0).contains(&power.unwrap()));
+    }
+
+    // The plots' data and the plots.
+    let cdf = table(&dir, "cdf.csv");
+    assert_eq!(cdf.header, ["x", "dynamic", "static"]);
+    let last = cdf.rows.last().unwrap();
+    assert_eq!((last[1].as_str(), last[2].as_str()), ("1.0", "1.0"));
+    let agreement = table(&dir, "agreement.csv");
+    assert_eq!(agreement.header, ["period", "runs", "agreed", "fraction"]);
+    assert_eq!(agreement.column("runs"), ["3", "3"]);
+    check_png(&dir.join("cdf.png"));
+    check_png(&dir.join("agreement.png"));
+    check_svg(
+        &dir.join("cdf.svg"),
+        &[
+            "P(J^sc < x) over 3 runs × 2 periods",
+            "DVSSS",
+            "static V = {1, 2, 4, 5}",
+            "J^sc = 0.1 A",
+        ],
+    );
+    check_svg(
+        &dir.join("agreement.svg"),
+        &["runs whose DERs agreed", "tertiary period", "1", "2"],
+    );
+
+    // The report shows the campaign with both figures.
+    let r = sdmg(&["report", &tmp.path().display().to_string()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    assert!(html.contains("Fault campaign"));
+    assert!(html.contains("periods agreed"));
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);
+}
+
+#[test]
+fn shards_merge_into_a_single_run_whatever_the_threads() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let (one, two) = (t.join("one"), t.join("two"));
+    for (dir, threads) in [(&one, "1"), (&two, "2")] {
+        let r = campaign(dir, "3", &["--threads", threads]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(
+            r.stdout.contains("Campaign on 'short-case-study': 3 runs"),
+            "{}",
+            r.stdout
+        );
+    }
+    for f in DATA {
+        assert_eq!(read(&one, f), read(&two, f), "{f}: 1 vs 2 threads");
+    }
+    let shards = t.join("shards");
+    for k in ["1/2", "2/2"] {
+        let r = campaign(&shards, "3", &["--shard", k]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    assert!(
+        !shards.join("result.json").exists(),
+        "a shard writes only its shard file"
+    );
+    let merged = t.join("merged");
+    let m = sdmg(&[
+        "experiment",
+        "merge",
+        &shards.display().to_string(),
+        "--out",
+        &merged.display().to_string(),
+    ]);
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    for f in DATA {
+        assert_eq!(read(&merged, f), read(&one, f), "{f}: merged vs single run");
+    }
+    for f in ["cdf.png", "cdf.svg", "agreement.png", "agreement.svg"] {
+        assert!(merged.join(f).is_file(), "{f}");
+    }
+
+    // A shard of a campaign with other parameters does not merge.
+    let other = t.join("other");
+    let r = campaign(&other, "3", &["--shard", "2/2", "--duration", "10"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    fs::copy(
+        shards.join("shard-1-of-2.json"),
+        other.join("shard-1-of-2.json"),
+    )
+    .unwrap();
+    let m = sdmg(&[
+        "experiment",
+        "merge",
+        &other.display().to_string(),
+        "--out",
+        &t.join("bad").display().to_string(),
+    ]);
+    assert_input_error(
+        &m,
+        &[
+            "does not belong to the same experiment",
+            "1 tertiary periods (--duration) with trips rather than 2",
+        ],
+    );
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let o = t.join("o");
+    let short = fs::read_to_string(SHORT_CAMPAIGN).unwrap();
+
+    let r = campaign(&o, "0", &[]);
+    assert_input_error(&r, &["--runs"]);
+    let r = sdmg(&["experiment", "campaign", "--out", &o.display().to_string()]);
+    assert_input_error(&r, &["--runs"]);
+    let r = campaign(&o, "2", &["--duration", "15"]);
+    assert_input_error(
+        &r,
+        &[
+            "--duration must be a positive whole number of tertiary periods",
+            "15 s = 1.5 × T^tc",
+            "T^tc = 10 s",
+        ],
+    );
+    for bad in ["0", "-10", "nan", "inf"] {
+        let r = campaign(&o, "2", &["--duration", bad]);
+        assert_input_error(&r, &["--duration"]);
+    }
+    let r = campaign(&o, "2", &["--duration", "ten"]);
+    assert_input_error(&r, &["--duration", "ten"]);
+    for bad in ["0/2", "3/2", "x"] {
+        let r = campaign(&o, "2", &["--shard", bad]);
+        assert_input_error(&r, &["--shard", "K/N"]);
+    }
+    let r = campaign(&o, "2", &["--threads", "0"]);
+    assert_input_error(&r, &["--threads"]);
+
+    let scenario = |name: &str, text: &str| write(t, name, text).display().to_string();
+    let run = |file: &str| {
+        sdmg(&[
+            "experiment",
+            "campaign",
+            "--scenario",
+            file,
+            "--runs",
+            "2",
+            "--out",
+            &o.display().to_string(),
+        ])
+    };
+    let f = scenario("nostatic.toml", &short.replace("static = [1, 2, 4, 5]", ""));
+    assert_input_error(
+        &run(&f),
+        &[
+            "nostatic.toml: the scenario has no static set, but the campaign experiment",
+            "`static = [1, 2, 4, 5]` (DER ids) under [selection]",
+        ],
+    );
+    let f = scenario(
+        "odd.toml",
+        &short.replace("duration = 20.0", "duration = 25.0"),
+    );
+    assert_input_error(
+        &run(&f),
+        &[
+            "odd.toml: run.duration",
+            "whole number of tertiary periods",
+            "--duration",
+        ],
+    );
+    let f = scenario(
+        "broken.toml",
+        &short.replace("capacity = 3000.0", "capacity = -5.0"),
+    );
+    assert_input_error(&run(&f), &["broken.toml:", "der.capacity"]);
+    // The power-talk frames carry ids up to 255: the dynamic runs cannot start.
+    let f = scenario("big-id.toml", &short.replace("id = 9\n", "id = 300\n"));
+    assert_input_error(
+        &run(&f),
+        &[
+            "big-id.toml: cannot simulate the dynamic runs",
+            "DER id 300",
+        ],
+    );
+    assert!(
+        !o.join("result.json").exists(),
+        "nothing written on bad input"
+    );
+}
