@@ -26,7 +26,6 @@ use crate::experiment::draw::Area;
 use crate::rng::{Purpose, stream};
 use crate::scenario::{Event, EventKind, Mode, Policy, Scenario};
 use rand::{Rng, RngCore};
-use serde::Serialize;
 
 /// Largest packet-loss probability drawn.
 pub const MAX_LOSS: f64 = 0.5;
@@ -61,7 +60,7 @@ pub struct Space {
 }
 
 /// The jammer of a variant: a disk that blocks every packet from `start` to the run's end.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Jam {
     /// Centre [m]
     pub center: [f64; 2],
@@ -72,7 +71,7 @@ pub struct Jam {
 }
 
 /// A step of one load's power.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LoadStep {
     /// Time [s]
     pub at: f64,
@@ -81,12 +80,11 @@ pub struct LoadStep {
     /// New power P_l at v_ref [W]
     pub power: f64,
     /// Index into `scenario.loads`.
-    #[serde(skip)]
     slot: usize,
 }
 
 /// A DER that trips, and perhaps rejoins.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Trip {
     /// The DER's id.
     pub der: u32,
@@ -95,12 +93,11 @@ pub struct Trip {
     /// Rejoin (`join` event) time [s], if it rejoins.
     pub rejoin: Option<f64>,
     /// Index into `scenario.ders`.
-    #[serde(skip)]
     slot: usize,
 }
 
 /// What run `index` changes in the scenario.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Variant {
     /// i, the run.
     pub index: u64,
