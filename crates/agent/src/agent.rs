@@ -11,10 +11,28 @@ use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
 
-/// A CSC takes over the voltage when the bus leaves ±2 % of v_ref ...
-pub const WATCHDOG_BAND: f64 = 0.02;
-/// ... for this many consecutive primary samples (0.5 ms at T^pc = 1e-4 s).
-pub const WATCHDOG_SAMPLES: u32 = 5;
+// The CSC watchdog (docs/model.md, "Watchdog"): with no VSC left the bus is held by nothing
+// but C_DC and the loads and relaxes towards P·R/v with τ = R·C_DC (tens of ms), while a VSC
+// answers a disturbance within ~1 ms and a droop-only grid sits at a steady offset.
+
+/// b^wd: outside ±3 % of v_ref a CSC checks whether the bus runs away (above the +2.2 %
+/// transient after a set switch, below the 5 % a bus should keep).
+pub const WATCHDOG_BAND: f64 = 0.03;
+/// The run-away is judged over the last [`WATCHDOG_STEPS`] steps of 0.4 ms ...
+pub const WATCHDOG_STEP: f64 = 4e-4;
+/// ... in every one of which the deviation from v_ref must grow ...
+pub const WATCHDOG_STEPS: usize = 3;
+/// ... by at least ρ^wd·v_ref·[`WATCHDOG_STEP`], ρ^wd = 2/s (0.3 V a step at 380 V, an
+/// imbalance of 1.7 A on C_DC = 2.2 mF; 3.5 σ of the difference of two samples at 60 mV of
+/// noise) ...
+pub const WATCHDOG_DRIFT: f64 = 2.0;
+/// ... towards a deviation beyond ±10 % of v_ref, extrapolated from the last two steps as an
+/// exponential: an R·C_DC relaxation towards P·R/v is bound tens of % off, a controlled bus
+/// (droop only included) settles within a few %. Beyond ±10 % for [`WATCHDOG_TIME`], a CSC
+/// takes over whatever the trend (a slow drift that ended far off, a dead bus to start).
+pub const WATCHDOG_FAR: f64 = 0.10;
+/// T^wd [s], the watchdog's persistence: 1.2 ms.
+pub const WATCHDOG_TIME: f64 = WATCHDOG_STEPS as f64 * WATCHDOG_STEP;
 
 /// Operating mode of a dual-mode converter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -65,6 +83,9 @@ pub struct AgentConfig {
     pub current_filter: f64,
     /// The secondary control, or `None` for droop only.
     pub secondary: Option<SecondaryGains>,
+    /// The mode fixed by the scenario (`mode = "vsc"` / `"csc"`), `None` when the selection
+    /// decides. The watchdog never turns a fixed CSC into a VSC.
+    pub fixed: Option<Mode>,
 }
 
 /// One DER's controller.
@@ -85,8 +106,14 @@ pub struct Agent {
     suspended: bool,
     /// The tertiary timeline, when the agent selects its own mode (dynamic policy).
     dvsss: Option<Box<Dvsss>>,
-    /// Consecutive CSC samples outside the watchdog band.
-    watch: u32,
+    /// The CSC voltage samples [V] of the last T^wd (3·n^wd + 1 of them, n^wd samples a step),
+    /// a ring whose oldest entry is at `head`, and how many are valid since the last role
+    /// change.
+    history: Vec<f64>,
+    head: usize,
+    filled: usize,
+    /// Consecutive CSC samples beyond [`WATCHDOG_FAR`].
+    far: usize,
     /// A CSC that took over the voltage on its own (see [`WATCHDOG_BAND`]).
     emergency: bool,
     /// A DVSSS decision was taken since the last [`Agent::take_decision`].
@@ -124,7 +151,10 @@ impl Agent {
             next_tick: 0,
             suspended: false,
             dvsss: None,
-            watch: 0,
+            history: vec![0.0; WATCHDOG_STEPS * step_samples(&config) + 1],
+            head: 0,
+            filled: 0,
+            far: 0,
             emergency: false,
             decided: false,
             role,
@@ -338,18 +368,53 @@ impl Agent {
         std::mem::take(&mut self.decided)
     }
 
-    /// A CSC that sees the bus leave the band (no VSC left, e.g. after a trip) becomes a VSC
-    /// on plain droop until the next selection.
+    /// A CSC that sees the bus run away (no VSC left, e.g. after a trip) becomes a VSC on
+    /// plain droop until the next selection: outside [`WATCHDOG_BAND`] with a deviation that
+    /// grew in every step of [`WATCHDOG_TIME`] by [`WATCHDOG_DRIFT`] towards beyond
+    /// [`WATCHDOG_FAR`], or beyond [`WATCHDOG_FAR`] for [`WATCHDOG_TIME`]. Never a DER fixed
+    /// to CSC.
     fn watchdog(&mut self, now: f64, v: f64, i: f64) {
-        if (v - self.config.v_ref).abs() <= WATCHDOG_BAND * self.config.v_ref {
-            self.watch = 0;
+        if self.config.fixed == Some(Mode::Csc) {
             return;
         }
-        self.watch += 1;
-        if self.watch < WATCHDOG_SAMPLES {
+        let v_ref = self.config.v_ref;
+        let len = self.history.len();
+        self.history[self.head] = v;
+        self.head = (self.head + 1) % len;
+        self.filled = (self.filled + 1).min(len);
+        let deviation = v - v_ref;
+        self.far = if deviation.abs() > WATCHDOG_FAR * v_ref {
+            self.far + 1
+        } else {
+            0
+        };
+        let far = self.far >= len;
+        if !far && (deviation.abs() <= WATCHDOG_BAND * v_ref || self.filled < len) {
             return;
         }
-        self.watch = 0;
+        if !far {
+            // Deviations away from v_ref at the step boundaries, oldest first; the newest
+            // entry (this sample) is the last boundary. The first step must grow too, so the
+            // run-away began before the last two, which show its relaxation alone.
+            let away = |x: f64| (x - v_ref) * deviation.signum();
+            let step = (len - 1) / WATCHDOG_STEPS;
+            let least = WATCHDOG_DRIFT * v_ref * WATCHDOG_STEP;
+            let mut before = away(self.history[self.head]);
+            let (mut a, mut b) = (0.0, 0.0);
+            for j in 1..=WATCHDOG_STEPS {
+                let d = away(self.history[(self.head + j * step) % len]);
+                (a, b) = (b, d - before);
+                if b < least {
+                    return;
+                }
+                before = d;
+            }
+            // x(t) = x_∞ + A·e^{-t/τ} grows by b·q/(1 − q) more, q = b/a: the bus is bound
+            // beyond WATCHDOG_FAR when b² ≥ (a − b)·(FAR·v_ref − |deviation|).
+            if b * b < (a - b) * (WATCHDOG_FAR * v_ref - deviation.abs()) {
+                return;
+            }
+        }
         self.emergency = true;
         self.role.mode = Mode::Vsc;
         self.primary.reset_to(i, v, i, 0.0);
@@ -408,7 +473,9 @@ impl Agent {
             self.role.mode
         };
         self.emergency = false;
-        self.watch = 0;
+        // The watchdog judges only the samples of the new role.
+        self.filled = 0;
+        self.far = 0;
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {
@@ -431,6 +498,11 @@ impl Agent {
             }
         }
     }
+}
+
+/// n^wd, the samples in a step of the watchdog (at least one).
+fn step_samples(config: &AgentConfig) -> usize {
+    ((WATCHDOG_STEP / config.primary_period).round() as usize).max(1)
 }
 
 /// The converter's current rating [A]: its capacity at the reference voltage.
@@ -459,6 +531,7 @@ mod tests {
                 period: 1e-2,
                 limit: 20.0,
             }),
+            fixed: None,
         }
     }
 
@@ -567,5 +640,139 @@ mod tests {
         }
         // With its own zero-voltage packet counted, v̄ would have dropped.
         assert!((a.estimate()[0] - 380.0).abs() < 1e-9);
+    }
+
+    // The watchdog, at T^pc = 1e-4 s on a 380 V bus.
+
+    const T: f64 = 1e-4;
+
+    fn csc_role(capacity: f64) -> Role {
+        Role {
+            mode: Mode::Csc,
+            capacity,
+            alpha: 0.0,
+            vsc_count: 0,
+        }
+    }
+
+    /// Feeds samples `k` of `range` at voltage `v(k)` and returns the first sample after which
+    /// the agent is a VSC; until then it must inject its capacity.
+    fn takeover(a: &mut Agent, range: std::ops::Range<u64>, v: impl Fn(u64) -> f64) -> Option<u64> {
+        let i = a.role().capacity / 380.0;
+        for k in range {
+            a.handle_sample(k as f64 * T, v(k), i);
+            let command = a.poll_command();
+            if a.mode() == Mode::Vsc {
+                assert!(a.is_emergency());
+                return Some(k);
+            }
+            assert_eq!(command, Some(i), "sample {k}");
+        }
+        None
+    }
+
+    /// Seconds since sample `start`.
+    fn since(k: u64, start: u64) -> f64 {
+        k.saturating_sub(start) as f64 * T
+    }
+
+    #[test]
+    fn a_switching_transient_inside_the_band_is_not_a_loss() {
+        // +2.2 % as after a new set is applied: up in 1 ms, held 2 ms, gone with τ = 1 ms.
+        let bump = |k: u64| {
+            let t = since(k, 200);
+            let x = match t {
+                _ if k < 200 => 0.0,
+                t if t < 1e-3 => t / 1e-3,
+                t if t < 3e-3 => 1.0,
+                t => (-(t - 3e-3) / 1e-3).exp(),
+            };
+            380.0 * (1.0 + 0.022 * x)
+        };
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        assert_eq!(takeover(&mut a, 0..400, bump), None);
+        // Also right after the role was (re)assigned, as every agent's is when a set applies.
+        a.set_role(0.04, csc_role(3000.0));
+        assert_eq!(takeover(&mut a, 400..600, |k| bump(k - 200)), None);
+    }
+
+    #[test]
+    fn a_steady_droop_offset_is_not_a_loss() {
+        // Droop only, no secondary restoration: the bus sits 5 % low for a second.
+        let mut a = Agent::new(config(4, false), csc_role(3000.0), 0.0);
+        assert_eq!(takeover(&mut a, 0..10_000, |_| 0.95 * 380.0), None);
+    }
+
+    #[test]
+    fn a_vsc_response_outside_the_band_is_not_a_loss() {
+        // A droop-only bus 3.5 % low steps 2.5 % further with the droop filter's τ_f = 1 ms,
+        // and one 4.4 % low steps 1 % further with τ = 5 ms (a high droop, as in the sim
+        // test): outside the band and moving away, but settling a few % off.
+        for (from, by, tau) in [(0.035, 0.025, 1e-3), (0.044, 0.01, 5e-3)] {
+            let step = |k: u64| {
+                let x = if k < 200 {
+                    0.0
+                } else {
+                    1.0 - (-since(k, 200) / tau).exp()
+                };
+                380.0 * (1.0 - from - by * x)
+            };
+            let mut a = Agent::new(config(4, false), csc_role(3000.0), 0.0);
+            assert_eq!(takeover(&mut a, 0..1000, step), None, "τ = {tau} s");
+        }
+    }
+
+    /// The bus after its only VSC tripped at sample 200: CSCs injecting `csc` [W] into a load of
+    /// `load` [W] at v_ref on C_DC = 2.2 mF.
+    fn no_vsc(csc: f64, load: f64) -> impl Fn(u64) -> f64 {
+        let r = 380.0 * 380.0 / load;
+        let (end, tau) = (csc / 380.0 * r, r * 2.2e-3);
+        move |k| end + (380.0 - end) * (-since(k, 200) / tau).exp()
+    }
+
+    #[test]
+    fn a_bus_without_vsc_is_taken_over_as_it_leaves_the_band() {
+        // 12 kW of CSCs into 9 kW (the sim test of the tripped sole VSC), and 10 kW into the
+        // case study's 14.4 kW.
+        for (csc, load) in [(12_000.0, 9000.0), (10_000.0, 14_440.0)] {
+            let v = no_vsc(csc, load);
+            let out = (0..)
+                .find(|&k| (v(k) - 380.0).abs() > WATCHDOG_BAND * 380.0)
+                .unwrap();
+            let mut a = Agent::new(config(4, true), csc_role(6000.0), 0.0);
+            let k = takeover(&mut a, 0..1000, &v).expect("a takeover");
+            assert!(
+                k >= out,
+                "{csc} W into {load} W: at {k}, before leaving the band at {out}"
+            );
+            assert!(
+                since(k, out) <= 1e-9 || since(k, 200) <= WATCHDOG_TIME + 1e-9,
+                "{csc} W into {load} W: at {k}, out of the band at {out}"
+            );
+        }
+    }
+
+    #[test]
+    fn far_off_is_taken_over_whatever_the_trend() {
+        // A drift of 0.1 V/ms, too slow for the trend, reaches −10 % at sample 3800.
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        let k = takeover(&mut a, 0..10_000, |k| 380.0 - 0.01 * k as f64).unwrap();
+        let persistence = (WATCHDOG_TIME / T).round() as u64;
+        assert_eq!(k, 3801 + persistence);
+        // A dead bus, as a joiner finds it after every DER tripped.
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        let k = takeover(&mut a, 0..1000, |_| 0.0).unwrap();
+        assert_eq!(k, persistence);
+    }
+
+    #[test]
+    fn a_fixed_csc_is_never_taken_over() {
+        let fixed = AgentConfig {
+            fixed: Some(Mode::Csc),
+            ..config(4, true)
+        };
+        let mut a = Agent::new(fixed, csc_role(6000.0), 0.0);
+        assert_eq!(takeover(&mut a, 0..2000, no_vsc(12_000.0, 9000.0)), None);
+        assert_eq!(takeover(&mut a, 2000..4000, |_| 0.0), None);
     }
 }

@@ -271,6 +271,11 @@ impl<'s> World<'s> {
                     ki_primary: c.ki_primary,
                     current_filter: c.current_filter,
                     secondary,
+                    fixed: match d.mode {
+                        ScenarioMode::Auto => None,
+                        ScenarioMode::Vsc => Some(Mode::Vsc),
+                        ScenarioMode::Csc => Some(Mode::Csc),
+                    },
                 };
                 Agent::new(config, csc(d.capacity), 0.0)
             })

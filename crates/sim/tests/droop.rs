@@ -5,95 +5,8 @@
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::{Options, run};
 
-const SCENARIO: &str = r#"
-name = "meshed droop"
-[grid]
-v_ref = 380.0
-[[grid.bus]]
-id = "a"
-capacitance = 2e-3
-[[grid.bus]]
-id = "b"
-capacitance = 1e-3
-[[grid.bus]]
-id = "c"
-capacitance = 1.5e-3
-[[grid.bus]]
-id = "d"
-capacitance = 0.5e-3
-[[grid.line]]
-from = "a"
-to = "b"
-resistance = 0.08
-inductance = 2e-5
-[[grid.line]]
-from = "b"
-to = "c"
-resistance = 0.12
-[[grid.line]]
-from = "c"
-to = "d"
-resistance = 0.05
-inductance = 1e-5
-[[grid.line]]
-from = "d"
-to = "a"
-resistance = 0.1
-inductance = 3e-5
-[[grid.line]]
-from = "a"
-to = "c"
-resistance = 0.2
-
-[[der]]
-id = 1
-position = [0, 0]
-capacity = 12000
-bus = "a"
-droop = 0.4
-[[der]]
-id = 2
-position = [100, 0]
-capacity = 9000
-bus = "c"
-droop = 0.3
-[[der]]
-id = 3
-position = [0, 100]
-capacity = 2500
-bus = "b"
-[[der]]
-id = 4
-position = [100, 100]
-capacity = 1800
-bus = "d"
-
-[[load]]
-id = "lb"
-bus = "b"
-power = 6000
-[[load]]
-id = "ld"
-bus = "d"
-power = 7000
-
-[selection]
-policy = "static"
-static = [1, 2]
-
-[control]
-secondary = false
-tertiary_period = 3.0
-
-[run]
-duration = 3.0
-
-[[event]]
-at = 0.5
-kind = "load"
-load = "ld"
-power = 9000
-"#;
+mod common;
+use common::MESHED;
 
 /// Solves `a·x = b` by Gaussian elimination with partial pivoting.
 fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
@@ -123,7 +36,7 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
 
 #[test]
 fn droop_only_settles_at_the_dc_nodal_solution() {
-    let s = Scenario::from_toml_str(SCENARIO, "meshed.toml").unwrap();
+    let s = Scenario::from_toml_str(MESHED, "meshed.toml").unwrap();
     let mut csv = Vec::new();
     let summary = run(&s, &Options::default(), &mut csv, &mut |_, _| {}).unwrap();
 

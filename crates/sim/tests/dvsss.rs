@@ -1,6 +1,7 @@
 //! DVSSS in the loop: neighbour discovery over the wireless channel, the power-talk channel
 //! over the simulated bus, the selection on each DER's decoded view, and the mode switch.
 
+use sdmg_agent::agent::{WATCHDOG_BAND, WATCHDOG_TIME};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::wireless::unit_disk_links;
@@ -214,7 +215,7 @@ fn trips_and_joins() {
     assert!(always_a_vsc(&csv));
 }
 
-/// The only VSC trips: the CSCs see the voltage leave the band and take over until the next
+/// The only VSC trips: the CSCs see the voltage run away and take over until the next
 /// selection.
 #[test]
 fn a_tripped_sole_vsc_is_replaced_at_once() {
@@ -246,11 +247,31 @@ kind = "trip"
 der = 1
 "#;
     let s = Scenario::from_toml_str(text, "sole.toml").unwrap();
-    let (summary, csv) = simulate(&s);
+    let mut csv = Vec::new();
+    let every_sample = Options { record_every: 1e-4 };
+    let summary = run(&s, &every_sample, &mut csv, &mut |_, _| {}).unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    let (mut out, mut takeover) = (None, None);
     for row in csv.lines().skip(1) {
-        let v: f64 = row.split(',').nth(1).unwrap().parse().unwrap();
+        let cells: Vec<&str> = row.split(',').collect();
+        let (t, v): (f64, f64) = (cells[0].parse().unwrap(), cells[1].parse().unwrap());
         assert!((v - 380.0).abs() < 0.05 * 380.0, "{row}");
+        if out.is_none() && (v - 380.0).abs() > WATCHDOG_BAND * 380.0 {
+            out = Some(t);
+        }
+        if takeover.is_none() && cells[6] == "vsc" {
+            takeover = Some(t);
+        }
     }
+    // DER 2 takes over once the bus has left the band, within T^wd of leaving it.
+    let (out, t) = (
+        out.expect("the bus leaves the band"),
+        takeover.expect("a takeover"),
+    );
+    assert!(
+        t >= out && t - out <= WATCHDOG_TIME + 1e-9,
+        "left the band at {out} s, took over at {t} s"
+    );
     let modes = &summary.final_state.der_mode;
     assert_eq!(modes.get("1").map(String::as_str), Some("off"));
     assert_eq!(modes.get("2").map(String::as_str), Some("vsc"));
