@@ -204,6 +204,21 @@ fn bad_input_is_exit_2_and_touches_nothing() {
         &sdmg(&["simulate", apart.to_str().unwrap(), "--out", o]),
         &["apart.toml", "no voltage-source set is possible"],
     );
+    // A commissioning set that makes a fixed CSC a voltage source, under the default policy.
+    let against = write(
+        dir.path(),
+        "against.toml",
+        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 9000\n\n\
+         [[der]]\nid = 2\nposition = [10, 0]\ncapacity = 9000\nmode = \"csc\"\n\n\
+         [selection]\nstatic = [1, 2]\n",
+    );
+    assert_input_error(
+        &sdmg(&["simulate", against.to_str().unwrap(), "--out", o]),
+        &[
+            "against.toml:13:14: selection.static",
+            "der 2 has mode = \"csc\" (line 6)",
+        ],
+    );
     let big_id = write(
         dir.path(),
         "big_id.toml",

@@ -1348,6 +1348,43 @@ fn static_policy_problems() {
 }
 
 #[test]
+fn a_static_set_against_a_fixed_mode_is_refused_under_every_policy() {
+    // Under "dynamic" (explicit or by default) `static` is the commissioning set: a run must
+    // not start with a fixed CSC as a voltage source, or a fixed VSC as a current source.
+    let two = format!("{DER1}[[der]]\nid = 2\nposition = [1, 0]\ncapacity = 1\n");
+    for (policy, line) in [
+        ("policy = \"static\"\n", 12),
+        ("policy = \"dynamic\"\n", 12),
+        ("", 11),
+    ] {
+        fails(
+            &format!("{two}mode = \"csc\"\n[selection]\n{policy}static = [1, 2]\n"),
+            line,
+            14,
+            Some("selection.static"),
+            &[
+                "der 2 has mode = \"csc\" (line 5)",
+                "cannot be in the static",
+            ],
+        );
+        fails(
+            &format!("{two}mode = \"vsc\"\n[selection]\n{policy}static = [1]\n"),
+            line,
+            10,
+            Some("selection.static"),
+            &["der 2 has mode = \"vsc\" (line 5)", "not in the static"],
+        );
+        // Consistent with the fixed modes, the same sets are fine.
+        ok(&format!(
+            "{two}mode = \"csc\"\n[selection]\n{policy}static = [1]\n"
+        ));
+        ok(&format!(
+            "{two}mode = \"vsc\"\n[selection]\n{policy}static = [1, 2]\n"
+        ));
+    }
+}
+
+#[test]
 fn no_voltage_source() {
     fails(
         &format!("{DER1}mode = \"csc\"\n"),

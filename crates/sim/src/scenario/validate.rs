@@ -868,7 +868,9 @@ fn selection(
                         format!("der id {id} is listed twice"),
                     ));
                 }
-                if policy == Policy::Static && ders[index].mode == Mode::Csc {
+                // A fixed mode binds under every policy: with "dynamic" this is the
+                // commissioning set, and the run must not start against the DER's mode.
+                if ders[index].mode == Mode::Csc {
                     return Err(cx.err_at(
                         v,
                         "selection.static",
@@ -881,33 +883,33 @@ fn selection(
                 }
                 ids.push(id);
             }
-            if policy == Policy::Static {
-                if let Some(i) = ders
-                    .iter()
-                    .position(|d| d.mode == Mode::Vsc && !ids.contains(&d.id))
-                {
-                    return Err(cx.err_at(
-                        list,
-                        "selection.static",
-                        format!(
-                            "der {} has mode = \"vsc\" (line {}) but is not in the static \
-                             voltage source set",
-                            ders[i].id, der_lines[i]
-                        ),
-                    ));
-                }
-                if !ids.iter().any(|id| {
+            if let Some(i) = ders
+                .iter()
+                .position(|d| d.mode == Mode::Vsc && !ids.contains(&d.id))
+            {
+                return Err(cx.err_at(
+                    list,
+                    "selection.static",
+                    format!(
+                        "der {} has mode = \"vsc\" (line {}) but is not in the static \
+                         voltage source set",
+                        ders[i].id, der_lines[i]
+                    ),
+                ));
+            }
+            if policy == Policy::Static
+                && !ids.iter().any(|id| {
                     ders.binary_search_by_key(id, |d| d.id)
                         .is_ok_and(|i| ders[i].online)
-                }) {
-                    return Err(cx.err_at(
-                        list,
-                        "selection.static",
-                        "no DER of the static set is online at t = 0, so nothing holds the \
-                         bus voltage"
-                            .to_owned(),
-                    ));
-                }
+                })
+            {
+                return Err(cx.err_at(
+                    list,
+                    "selection.static",
+                    "no DER of the static set is online at t = 0, so nothing holds the bus \
+                     voltage"
+                        .to_owned(),
+                ));
             }
             ids.sort_unstable();
             Some(ids)
