@@ -9,6 +9,9 @@ pub enum CliError {
     Input(String),
     /// The run itself failed (I/O on output files, numerical blow-up): exit code 1.
     Run(String),
+    /// The run completed, but at some point no DER was online (every one had tripped), so
+    /// the grid had no source: exit code 3. The outputs are complete.
+    NoSource(String),
 }
 
 impl CliError {
@@ -24,6 +27,7 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Run(_) => 1,
+            CliError::NoSource(_) => 3,
         }
     }
 }
@@ -31,7 +35,7 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::Input(m) | CliError::Run(m) => f.write_str(m),
+            CliError::Input(m) | CliError::Run(m) | CliError::NoSource(m) => f.write_str(m),
         }
     }
 }

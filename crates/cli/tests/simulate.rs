@@ -149,6 +149,69 @@ fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
 }
 
 #[test]
+fn a_run_in_which_every_der_trips_exits_3_with_complete_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(
+        dir.path(),
+        "dark.toml",
+        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 6000\n\n\
+         [[der]]\nid = 2\nposition = [10, 0]\ncapacity = 6000\n\n\
+         [[load]]\npower = 5000\n\n[selection]\npolicy = \"static\"\nstatic = [1]\n\n\
+         [control]\ntertiary_period = 1.0\n\n[run]\nduration = 2.0\n\n\
+         [[event]]\nat = 0.5\nkind = \"trip\"\nder = 2\n\n\
+         [[event]]\nat = 1.25\nkind = \"trip\"\nder = 1\n",
+    );
+    let out = dir.path().join("out");
+    let r = sdmg(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    assert_eq!(r.stderr.lines().count(), 1, "one line: {}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("every DER was offline from t = 1.25 s to the end of the run"),
+        "{}",
+        r.stderr
+    );
+    // Both outputs are complete: every row to the end, both periods in the summary.
+    let csv = fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2001);
+    assert!(rows[2000].starts_with("2.0,"), "{}", rows[2000]);
+    assert!(rows[1250..].iter().all(|r| r.ends_with(",off,off")));
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary["blackouts"],
+        serde_json::json!([{ "start": 1.25, "end": null }])
+    );
+    assert!(summary.get("error").is_none());
+    assert_eq!(summary["periods"].as_array().unwrap().len(), 2);
+    assert_eq!(summary["final"]["der_mode"]["1"], "off");
+    let mut names: Vec<String> = fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["summary.json", "timeseries.csv"]);
+    // --json still prints the summary.
+    let r = sdmg(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    let printed: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(printed, summary);
+}
+
+#[test]
 fn bad_input_is_exit_2_and_touches_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = case_study(dir.path());

@@ -109,7 +109,20 @@ pub struct Summary {
     #[serde(rename = "final")]
     pub final_state: Final,
     pub periods: Vec<Period>,
+    /// The intervals in which no DER was online (every one had tripped): the grid had no
+    /// source. Left out when there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub blackouts: Vec<Blackout>,
     /// Why the run stopped early, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// An interval in which no DER was online.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Blackout {
+    /// When the last online DER tripped [s].
+    pub start: f64,
+    /// When a DER joined again [s]; `null` if none did before the end of the run.
+    pub end: Option<f64>,
 }

@@ -22,7 +22,7 @@ use crate::recorder::Recorder;
 use crate::rng::{Purpose, stream};
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
-use crate::summary::{Final, OrderedMap, Period, Summary};
+use crate::summary::{Blackout, Final, OrderedMap, Period, Summary};
 use rand::Rng;
 use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
@@ -109,6 +109,8 @@ struct World<'s> {
     /// Sum and count of the currents over the averaging window before a period's end.
     current_sum: Vec<f64>,
     averaged: u64,
+    /// Intervals with no DER online, the last one open while it lasts.
+    blackouts: Vec<Blackout>,
 }
 
 #[derive(Clone, Debug)]
@@ -367,6 +369,7 @@ impl<'s> World<'s> {
             noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
             current_sum: vec![0.0; n],
             averaged: 0,
+            blackouts: Vec::new(),
         })
     }
 
@@ -413,9 +416,18 @@ impl<'s> World<'s> {
                 Action::Event(EventKind::Trip { der }) => {
                     self.presence[der] = Presence::Offline;
                     self.injections[der] = 0.0;
+                    if !self.presence.contains(&Presence::Online) {
+                        self.blackouts.push(Blackout {
+                            start: t,
+                            end: None,
+                        });
+                    }
                 }
                 Action::Event(EventKind::Join { der }) => {
                     self.presence[der] = Presence::Online;
+                    if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
+                        b.end = Some(t);
+                    }
                     // A joiner is a current source until the next selection.
                     let role = Role {
                         mode: Mode::Csc,
@@ -752,6 +764,7 @@ impl<'s> World<'s> {
                 ),
             },
             periods: self.periods.clone(),
+            blackouts: self.blackouts.clone(),
             error: None,
         }
     }

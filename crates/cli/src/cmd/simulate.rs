@@ -4,7 +4,7 @@ use super::{load_scenario, print_json};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use indicatif::{ProgressBar, ProgressStyle};
-use sdmg_sim::summary::Summary;
+use sdmg_sim::summary::{Blackout, Summary};
 use sdmg_sim::{Options, RunError, run_partial};
 use std::fs;
 use std::io::Write;
@@ -80,12 +80,37 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     match failure {
-        None => Ok(()),
+        // A run that left the grid without any DER is complete, but not a success.
+        None => match summary.as_ref().map_or(&[][..], |s| &s.blackouts[..]) {
+            [] => Ok(()),
+            [first, rest @ ..] => Err(CliError::NoSource(blackout_message(
+                first,
+                rest.len(),
+                &args.out.join("summary.json"),
+            ))),
+        },
         Some(e) => Err(CliError::run(format!(
             "{e} (the time series up to then is in {})",
             csv_path.display()
         ))),
     }
+}
+
+/// One line on the `first` blackout and how many came after it.
+fn blackout_message(first: &Blackout, more: usize, summary: &Path) -> String {
+    let until = first
+        .end
+        .map_or("the end of the run".to_owned(), |t| format!("t = {t} s"));
+    let more = match more {
+        0 => String::new(),
+        n => format!(" (and {n} more time(s))"),
+    };
+    format!(
+        "every DER was offline from t = {} s to {until}{more}, the grid had no source; the \
+         outputs are complete, {} lists the blackouts",
+        first.start,
+        summary.display()
+    )
 }
 
 fn progress_bar() -> ProgressBar {
