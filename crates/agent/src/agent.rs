@@ -11,14 +11,14 @@ use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
 
-// The CSC watchdog (docs/model.md, "Watchdog"): with no VSC left the bus is held by nothing
-// but C_DC and the loads and relaxes towards P·R/v with τ = R·C_DC (tens of ms), while a VSC
-// answers a disturbance within ~1 ms and a droop-only grid sits at a steady offset.
+// The CSC watchdog (docs/model.md, "The CSC watchdog"): with no VSC left the bus is held by
+// nothing but C_DC and the loads and relaxes towards P·R/v with τ = R·C_DC (tens of ms), while
+// a VSC answers a disturbance within ~1 ms and a droop-only grid sits at a steady offset.
 
 /// b^wd: outside ±3 % of v_ref a CSC checks whether the bus runs away (above the +2.2 %
 /// transient after a set switch, below the 5 % a bus should keep).
 pub const WATCHDOG_BAND: f64 = 0.03;
-/// The run-away is judged over the last [`WATCHDOG_STEPS`] steps of 0.4 ms ...
+/// [s]: the run-away is judged over the last [`WATCHDOG_STEPS`] steps of 0.4 ms ...
 pub const WATCHDOG_STEP: f64 = 4e-4;
 /// ... in every one of which the deviation from v_ref must grow ...
 pub const WATCHDOG_STEPS: usize = 3;
