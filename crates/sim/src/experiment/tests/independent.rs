@@ -370,7 +370,9 @@ fn scenarios_the_experiments_cannot_use() {
     // A DER fixed to vsc that a random layout cuts off from another one.
     let fixed = CASE_STUDY
         .replace("id = 1\nposition", "id = 1\nmode = \"vsc\"\nposition")
-        .replace("id = 9\nposition", "id = 9\nmode = \"vsc\"\nposition");
+        .replace("id = 9\nposition", "id = 9\nmode = \"vsc\"\nposition")
+        // Validation refuses a static set that leaves out a DER fixed to vsc.
+        .replace("static = [1, 2, 4, 5]", "static = [1, 2, 4, 5, 9]");
     let e = Topologies::new(topologies_header(1, 1, 1), "f.toml").map(|_| ());
     assert!(e.is_ok());
     let exp = Topologies::new(
