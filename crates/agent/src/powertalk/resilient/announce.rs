@@ -85,11 +85,12 @@ impl AnnounceSchedule {
 /// What one slot carried at this DER.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SlotRx {
-    /// An announcement, intact and consistent with the claim received for its interval.
+    /// An announcement, intact, from a DER that identified every interval as this one did.
     Decoded(Announcement),
     /// Nothing was sent (no step of θ on the bus).
     Empty,
-    /// Something was sent but not decoded.
+    /// Something was sent but not accepted: garbled, or from a DER that identified the
+    /// intervals otherwise.
     Garbled(Dropped),
     /// Something was sent in the slot of an interval whose claim this DER did not receive:
     /// it cannot check the message.
@@ -125,7 +126,7 @@ impl AnnounceStation {
     ) -> AnnounceStation {
         let burst = own
             .filter(|&(j, _)| j < schedule.usable())
-            .map(|(j, a)| Burst::new(phy, schedule.slot_start(j), a.encode(j)));
+            .map(|(j, a)| Burst::new(phy, schedule.slot_start(j), a.encode(j, &claims)));
         AnnounceStation {
             phy: *phy,
             det,
@@ -168,8 +169,14 @@ impl AnnounceStation {
             SlotRx::Empty
         } else if let Some(claim) = self.claims.get(self.next).copied().flatten() {
             match Dropped::check(&r).and_then(|()| {
-                Announcement::decode(&r.bits, self.next, self.schedule.link_bits(), claim)
-                    .map_err(Dropped::frame)
+                Announcement::decode(
+                    &r.bits,
+                    self.next,
+                    self.schedule.link_bits(),
+                    claim,
+                    &self.claims,
+                )
+                .map_err(Dropped::frame)
             }) {
                 Ok(a) => SlotRx::Decoded(a),
                 Err(e) => SlotRx::Garbled(e),

@@ -21,10 +21,9 @@
 //! The view ([`ChannelView`]) is **complete** when this DER is sure it knows what every other
 //! complete DER knows: its own claim got through; every claimed interval is identified (by its
 //! claim or its announcement); no slot carried a message it could not decode from a DER it
-//! does not know; and every pair of members is covered by a full (non-partial) row of one of
-//! its ends. Complete views of DERs with a common slot grid are identical (docs/powertalk.md).
+//! does not know. A pair of members neither of whose announcements was accepted counts as
+//! not linked. Complete views of DERs with a common slot grid are identical (docs/powertalk.md).
 
-use crate::powertalk::bits::Bits;
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
 use crate::powertalk::resilient::frames::{Announcement, Claim};
@@ -125,6 +124,8 @@ pub struct ChannelView {
     pub collided: usize,
     /// Why the view is not complete, if it is not.
     pub doubt: Option<Doubt>,
+    /// Pairs of members neither of whose announcements was accepted, counted as not linked.
+    pub uncovered: usize,
 }
 
 /// The first reason found for a view not to be complete.
@@ -140,8 +141,6 @@ pub enum Doubt {
     UnknownLink(usize),
     /// One id was claimed with two capacities.
     Conflict(u8),
-    /// No full row reports whether these two DERs are neighbours.
-    Uncovered(u8, u8),
 }
 
 impl std::fmt::Display for Doubt {
@@ -157,7 +156,6 @@ impl std::fmt::Display for Doubt {
             }
             Doubt::UnknownLink(i) => write!(f, "a link points at unidentified interval {i}"),
             Doubt::Conflict(id) => write!(f, "DER {id} was claimed with two capacities"),
-            Doubt::Uncovered(a, b) => write!(f, "no full row tells whether {a} and {b} are linked"),
         }
     }
 }
@@ -436,22 +434,13 @@ fn link_interval(j: usize, l: usize) -> usize {
 
 /// This DER's announcement for its interval `j`.
 fn compose(intervals: &[Busy], j: usize, own: Claim, neighbours: &[u8]) -> Announcement {
-    let mut links = Bits::new();
-    let mut partial = false;
-    let collided = collisions(intervals);
-    for l in 0..intervals.len().saturating_sub(1) {
-        let i = link_interval(j, l);
-        let id = intervals[i].result.ok();
-        links.push(id.is_some_and(|c| c.id != own.id && neighbours.contains(&c.id)));
-        if id.is_none() && !collided[i] {
-            partial = true;
-        }
-    }
-    Announcement {
-        claim: own,
-        partial,
-        links,
-    }
+    let links = (0..intervals.len().saturating_sub(1))
+        .map(|l| {
+            let id = intervals[link_interval(j, l)].result.ok();
+            id.is_some_and(|c| c.id != own.id && neighbours.contains(&c.id))
+        })
+        .collect();
+    Announcement { claim: own, links }
 }
 
 /// The view left by the rounds' `intervals` and the announcement `slots`.
@@ -472,6 +461,13 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
         }
     }
     claims.dedup_by_key(|c| c.id);
+    // A DER silent in the slot of every interval it claimed has left during the channel (a
+    // trip): no energy in those slots is seen alike by every DER, so all drop it. (A DER that
+    // lost the slot grid is silent too: it holds the voltage by its own doubt.)
+    claims.retain(|c| {
+        let mut theirs = (0..m).filter(|&i| ids[i].is_some_and(|x| x.id == c.id));
+        !theirs.all(|i| matches!(slots.get(i), Some(SlotRx::Empty)))
+    });
     for (i, id) in ids.iter().enumerate() {
         if id.is_some() || collided[i] {
             continue;
@@ -484,15 +480,13 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
         }
     }
     let mut edges = Vec::new();
-    let mut full_rows: Vec<u8> = Vec::new();
+    let mut rows: Vec<u8> = Vec::new();
     for (j, slot) in slots.iter().enumerate() {
         let (SlotRx::Decoded(a) | SlotRx::Own(a)) = slot else {
             continue;
         };
         let from = a.claim.id;
-        if !a.partial {
-            full_rows.push(from);
-        }
+        rows.push(from);
         for (l, bit) in a.links.iter().enumerate() {
             if !bit {
                 continue;
@@ -507,16 +501,23 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
             }
         }
     }
+    let member = |id: u32| claims.iter().any(|c| u32::from(c.id) == id);
+    edges.retain(|&(a, b)| member(a) && member(b));
     edges.sort_unstable();
     edges.dedup();
-    for (k, a) in claims.iter().enumerate() {
-        for b in &claims[k + 1..] {
-            if !full_rows.contains(&a.id) && !full_rows.contains(&b.id) {
-                note(Doubt::Uncovered(a.id, b.id));
-            }
-        }
-    }
+    // A pair neither of whose rows was accepted counts as not linked. Rows are lost by
+    // disturbances of the bus (a load step, a trip or a join during the announcements), which
+    // every DER sees alike, not by noise (a symbol error at Table II's noise is Q(37)): all
+    // DERs then miss the same rows and keep the same, smaller, graph, and a set connected in
+    // it is connected in the true one.
+    let uncovered = claims
+        .iter()
+        .enumerate()
+        .flat_map(|(k, a)| claims[k + 1..].iter().map(move |b| (a.id, b.id)))
+        .filter(|(a, b)| !rows.contains(a) && !rows.contains(b))
+        .count();
     ChannelView {
+        uncovered,
         roster: claims
             .iter()
             .map(|c| (u32::from(c.id), c.capacity.watts()))

@@ -10,22 +10,25 @@
 //! +-+-+-----------+------------------------+---------------+
 //! ```
 //!
-//! Announcement (one per busy interval of the rounds, in interval order), `11 + L` symbols
+//! Announcement (one per busy interval of the rounds, in interval order), `10 + L` symbols
 //! with `L = M − 1` link bits for `M` intervals:
 //!
 //! ```text
-//! +-+-+---------+----------------------+-----------+
-//! |1|0| partial | links (M − 1)        | CRC-8 (8) |
-//! +-+-+---------+----------------------+-----------+
-//!        CRC over [slot index (16) ‖ claim (20)] ‖ partial ‖ links
+//! +-+-+----------------------+-----------+
+//! |1|0| links (M − 1)        | CRC-8 (8) |
+//! +-+-+----------------------+-----------+
+//!     CRC over [slot index (16) ‖ claim (20) ‖ identification (M × (1 + 20))] ‖ links
 //! ```
 //!
 //! One link bit per *other* interval `i` in interval order: 1 when the DER that claimed
-//! interval `i` is a wireless neighbour of the sender. `partial` = 1 when the sender failed to
-//! decode some interval that was not a collision: its zero bits may then mean "unknown". The
-//! slot index and the sender's claim (id and capacity code, as received in the rounds) are
-//! implicit: known to the receiver, they enter the CRC, so a message heard in the wrong slot,
-//! or checked against a claim that was misread, fails the check.
+//! interval `i` is a wireless neighbour of the sender. The implicit fields are known to a
+//! receiver that decoded the rounds as the sender did: the slot index, the sender's claim, and
+//! the sender's **identification** of every interval (a 1 and the claim's id and capacity code
+//! where it received the claim intact, a 0 where it did not). They enter the CRC, so a
+//! message is accepted only by a receiver that identified every interval as the sender did: a
+//! zero bit then always means "not a neighbour", never "unknown"; a message heard in the wrong
+//! slot, checked against a misread claim, or sent by a DER that missed a claim the receiver
+//! has (or has one the receiver missed) fails the check and is not used.
 
 use crate::powertalk::bits::Bits;
 use crate::powertalk::capacity::{CapacityRange, WIDE_CAPACITY_BITS, WideCapacity};
@@ -34,8 +37,8 @@ use crate::powertalk::frame::{FrameError, ID_BITS, PREAMBLE};
 
 /// Symbols of a claim: preamble + id + capacity + CRC.
 pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CRC_BITS;
-/// Symbols of an announcement besides its link bits: preamble, partial, CRC.
-pub const ANNOUNCE_OVERHEAD_BITS: usize = PREAMBLE.len() + 1 + CRC_BITS;
+/// Symbols of an announcement besides its link bits: preamble and CRC.
+pub const ANNOUNCE_OVERHEAD_BITS: usize = PREAMBLE.len() + CRC_BITS;
 
 /// Symbols of the announcement among `intervals` (M) busy intervals.
 pub fn announce_bits(intervals: usize) -> usize {
@@ -105,56 +108,58 @@ impl Claim {
 pub struct Announcement {
     /// The sender's claim: implicit, checked by the CRC.
     pub claim: Claim,
-    /// Some zero link bit may stand for an interval the sender could not identify.
-    pub partial: bool,
     /// Bit per other interval, in interval order (the sender's own skipped).
     pub links: Bits,
 }
 
 impl Announcement {
-    fn crc(slot: usize, claim: &Claim, body: &Bits) -> u8 {
-        let mut implicit = Bits::new();
-        implicit.push_uint(slot as u64, 16);
-        claim.push_fields(&mut implicit);
-        crc8(implicit.iter().chain(body.iter()))
+    /// The CRC over the implicit fields (slot, claim, identification of every interval) and
+    /// the links.
+    fn crc(slot: usize, claim: &Claim, identified: &[Option<Claim>], links: &Bits) -> u8 {
+        let mut implicit: Vec<bool> = Vec::with_capacity(36 + 21 * identified.len());
+        let mut field = Bits::new();
+        field.push_uint(slot as u64, 16);
+        claim.push_fields(&mut field);
+        implicit.extend(field.iter());
+        for id in identified {
+            implicit.push(id.is_some());
+            if let Some(c) = id {
+                let mut f = Bits::new();
+                c.push_fields(&mut f);
+                implicit.extend(f.iter());
+            }
+        }
+        crc8(implicit.into_iter().chain(links.iter()))
     }
 
-    fn body(&self) -> Bits {
-        let mut body = Bits::new();
-        body.push(self.partial);
-        body.extend_from(&self.links);
-        body
-    }
-
-    /// The symbols sent in announcement slot `slot`.
-    pub fn encode(&self, slot: usize) -> Bits {
-        let body = self.body();
+    /// The symbols sent in announcement slot `slot` by a DER that identified the intervals
+    /// as `identified`.
+    pub fn encode(&self, slot: usize, identified: &[Option<Claim>]) -> Bits {
         let mut b: Bits = PREAMBLE.into_iter().collect();
-        b.extend_from(&body);
-        b.push_uint(Self::crc(slot, &self.claim, &body).into(), CRC_BITS);
+        b.extend_from(&self.links);
+        let crc = Self::crc(slot, &self.claim, identified, &self.links);
+        b.push_uint(crc.into(), CRC_BITS);
         b
     }
 
     /// Decodes the announcement of slot `slot` with `link_bits` link bits, sent by the DER
-    /// whose claim this receiver decoded as `claim`.
+    /// whose claim this receiver decoded as `claim`, by a receiver that identified the
+    /// intervals as `identified`.
     pub fn decode(
         bits: &Bits,
         slot: usize,
         link_bits: usize,
         claim: Claim,
+        identified: &[Option<Claim>],
     ) -> Result<Announcement, FrameError> {
         let n = ANNOUNCE_OVERHEAD_BITS + link_bits;
         check_frame(bits, n)?;
-        let body = bits.slice(PREAMBLE.len(), n - CRC_BITS);
+        let links = bits.slice(PREAMBLE.len(), n - CRC_BITS);
         let crc = bits.uint(n - CRC_BITS, CRC_BITS).expect("length checked");
-        if u64::from(Self::crc(slot, &claim, &body)) != crc {
+        if u64::from(Self::crc(slot, &claim, identified, &links)) != crc {
             return Err(FrameError::Crc);
         }
-        Ok(Announcement {
-            claim,
-            partial: body.get(0).expect("length checked"),
-            links: body.slice(1, body.len()),
-        })
+        Ok(Announcement { claim, links })
     }
 }
 
@@ -191,30 +196,43 @@ mod tests {
     }
 
     #[test]
-    fn announcements_round_trip_and_are_bound_to_their_slot_and_claim() {
+    fn announcements_are_bound_to_their_slot_claim_and_identification() {
         let links: Bits = [true, false, true, true].into_iter().collect();
         let claim = Claim::new(7, 3000.0).unwrap();
-        let a = Announcement {
-            claim,
-            partial: true,
-            links,
-        };
-        let b = a.encode(3);
+        let other = Claim::new(2, 1500.0).unwrap();
+        let ids = [Some(other), None, Some(claim), Some(other), None];
+        let a = Announcement { claim, links };
+        let b = a.encode(2, &ids);
         assert_eq!(b.len(), announce_bits(5));
-        assert_eq!(Announcement::decode(&b, 3, 4, claim), Ok(a));
-        // Heard in the wrong slot, or checked against a misread claim: the CRC fails.
-        assert_eq!(Announcement::decode(&b, 4, 4, claim), Err(FrameError::Crc));
-        let misread = Claim::new(7, 3010.0).unwrap();
+        assert_eq!(Announcement::decode(&b, 2, 4, claim, &ids), Ok(a));
+        // Heard in the wrong slot, checked against a misread claim, or by a receiver that
+        // identified one interval otherwise (missed it, or has it where the sender has not):
+        // the CRC fails.
         assert_eq!(
-            Announcement::decode(&b, 3, 4, misread),
+            Announcement::decode(&b, 3, 4, claim, &ids),
             Err(FrameError::Crc)
         );
-        assert!(Announcement::decode(&b, 3, 5, claim).is_err());
+        let misread = Claim::new(7, 3010.0).unwrap();
+        assert_eq!(
+            Announcement::decode(&b, 2, 4, misread, &ids),
+            Err(FrameError::Crc)
+        );
+        let missed = [None, None, Some(claim), Some(other), None];
+        assert_eq!(
+            Announcement::decode(&b, 2, 4, claim, &missed),
+            Err(FrameError::Crc)
+        );
+        let more = [Some(other), Some(other), Some(claim), Some(other), None];
+        assert_eq!(
+            Announcement::decode(&b, 2, 4, claim, &more),
+            Err(FrameError::Crc)
+        );
+        assert!(Announcement::decode(&b, 2, 5, claim, &ids).is_err());
         for i in PREAMBLE.len()..b.len() {
             let mut e = b;
             e.flip(i);
             assert_eq!(
-                Announcement::decode(&e, 3, 4, claim),
+                Announcement::decode(&e, 2, 4, claim, &ids),
                 Err(FrameError::Crc),
                 "bit {i}"
             );
