@@ -216,6 +216,17 @@ impl Agent {
         }
     }
 
+    /// The DER is back on the bus at `now` [s] after a trip, in `role` (a current source until
+    /// the next selection): a power-talk channel it was part of is abandoned, it joins the
+    /// next period's.
+    pub fn join(&mut self, now: f64, role: Role) {
+        if let Some(d) = self.dvsss.as_mut() {
+            d.abort();
+        }
+        self.suspend_secondary(now, false);
+        self.set_role(now, role);
+    }
+
     /// The last DVSSS outcome (view and decision), if any.
     pub fn outcome(&self) -> Option<&Outcome> {
         self.dvsss.as_ref()?.outcome()

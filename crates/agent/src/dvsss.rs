@@ -277,6 +277,14 @@ impl Dvsss {
         };
     }
 
+    /// Leaves the running period's timeline: a DER that was cut off from the bus (a trip) and
+    /// comes back has missed part of the channel, so it takes no decision in this period and
+    /// waits for the next one.
+    pub fn abort(&mut self) {
+        self.phase = Phase::Idle;
+        self.next_hello = f64::INFINITY;
+    }
+
     /// The running tertiary period k.
     pub fn period(&self) -> u64 {
         self.period

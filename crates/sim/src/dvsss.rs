@@ -5,7 +5,9 @@ use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Sc
 use crate::summary::{DerView, OrderedMap, PtchWindow};
 use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
-use sdmg_agent::powertalk::dimensioning::DimensionError;
+use sdmg_agent::powertalk::dimensioning::{
+    DimensionError, LayoutPtch, PtchParams, dimension_layout,
+};
 use sdmg_agent::powertalk::phy::PhyParams;
 use sdmg_agent::powertalk::resilient::layout::{
     ResilientLayout, ResilientParams, dimension_resilient,
@@ -65,6 +67,25 @@ pub fn channel_time(layout: &ResilientLayout, intervals: usize, sample_period: f
         + BASELINE_SYMBOLS * layout.symbol
         + layout.t_channel(intervals)
         + 2.0 * sample_period
+}
+
+/// The paper protocol's channel for `ders` (U) DERs with this crate's frames.
+pub fn paper_layout(pt: &PowerTalk, ders: usize) -> Result<LayoutPtch, DimensionError> {
+    dimension_layout(&PtchParams {
+        ders,
+        edges: 0,
+        target_pc: pt.target_pc,
+        slot: pt.slot,
+        bits: 1,
+        symbol: pt.symbol,
+        guard: pt.guard,
+    })
+}
+
+/// From the end of discovery to the paper protocol's decision: settling, baseline, both
+/// phases and the trailing guard [s].
+pub fn paper_channel_time(pt: &PowerTalk, layout: &LayoutPtch) -> f64 {
+    SETTLE.max(pt.guard) + BASELINE_SYMBOLS * pt.symbol + layout.t_ptch + pt.guard
 }
 
 /// The configuration every agent shares (commissioning data).

@@ -436,7 +436,7 @@ impl<'s> World<'s> {
                         alpha: 0.0,
                         vsc_count: 0,
                     };
-                    self.agents[der].set_role(t, role);
+                    self.agents[der].join(t, role);
                 }
             }
         }

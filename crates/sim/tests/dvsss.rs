@@ -128,10 +128,13 @@ fn the_power_talk_symbols_are_on_the_bus() {
     assert!(swing > 0.08 && swing < 1.0, "power-talk swing {swing} V");
 }
 
-/// Noise well above the design point makes carrier sensing err, so the DERs' views differ.
+/// Noise well above the design point makes the paper protocol's carrier sensing err (its two
+/// samples per slot are not dimensioned for the noise; the resilient protocol lengthens its
+/// sensing window with the noise and agrees), so the DERs' views differ.
 #[test]
 fn disagreeing_views_never_leave_the_grid_without_a_vsc() {
     let mut s = Scenario::case_study();
+    s.powertalk.protocol = sdmg_sim::scenario::Protocol::Paper;
     s.powertalk.noise = 0.06;
     let mut disagreements = 0;
     for seed in 1..=3 {

@@ -1444,7 +1444,7 @@ fn control_periods_must_nest() {
     );
 }
 
-/// The resilient channel (3.14 s for one DER, 8.75 s for the case study) must end inside
+/// The resilient channel (3.1 s for one DER, 8.7 s for the case study) must end inside
 /// T^tc − T^d; the error names the tertiary period and says what the channel is made of.
 #[test]
 fn the_resilient_channel_must_fit_a_tertiary_period() {
@@ -1458,14 +1458,14 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
             "more than control.tertiary_period − powertalk.discovery = 2.000 s",
         ],
     );
-    let mut text = CASE_STUDY.replace("discovery = 10.0 ", "discovery = 11.0 ");
+    let mut text = CASE_STUDY.replace("discovery = 10.0 ", "discovery = 12.0 ");
     assert_ne!(text, CASE_STUDY);
     fails(
         &text,
         108,
         19,
         Some("control.tertiary_period"),
-        &["of 9 DERs lasts 9."],
+        &["of 9 DERs lasts 8.", "than control.tertiary_period − powertalk.discovery = 8.000 s"],
     );
     // The paper protocol is dimensioned each period and is not checked here.
     text = text.replace("noise = 0.01 ", "noise = 0.01\nprotocol = \"paper\" ");

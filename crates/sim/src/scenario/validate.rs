@@ -318,7 +318,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
             &powertalk,
             &control,
             tertiary_span,
-            ders.len(),
+            &ders,
         )?;
     }
 
@@ -1059,35 +1059,63 @@ fn channel_fits(
     p: &PowerTalk,
     control: &Control,
     tertiary_span: Option<Range<usize>>,
-    ders: usize,
+    ders: &[Der],
 ) -> Result<()> {
-    let config = crate::dvsss::settings(p, control, ders);
-    let layout = match crate::dvsss::layout(p, &config) {
-        Ok(l) => l,
-        Err(e) => {
-            let message = format!("the power-talk channel cannot be dimensioned: {e}");
-            return Err(match raw {
-                Some(t) => cx.err(&t.span(), "powertalk", message),
-                None => ScenarioError::keyed(cx.origin, "powertalk", message),
-            });
+    let dimension_error = |e: String| {
+        let message = format!("the power-talk channel cannot be dimensioned: {e}");
+        match raw {
+            Some(t) => cx.err(&t.span(), "powertalk", message),
+            None => ScenarioError::keyed(cx.origin, "powertalk", message),
         }
     };
-    let needed = crate::dvsss::channel_time(&layout, ders + 1, control.primary_period);
     let budget = control.tertiary_period - p.discovery;
+    let (needed, what) = match p.protocol {
+        Protocol::Resilient => {
+            // Dimensioned once for every commissioned DER, with one collided interval more.
+            let u = ders.len();
+            let config = crate::dvsss::settings(p, control, u);
+            let layout =
+                crate::dvsss::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
+            (
+                crate::dvsss::channel_time(&layout, u + 1, control.primary_period),
+                format!(
+                    "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
+                     baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
+                     {:.3} s, announcements of {} intervals)",
+                    layout.backoff_window,
+                    layout.slot,
+                    layout.rounds,
+                    layout.t_round,
+                    u + 1,
+                ),
+            )
+        }
+        Protocol::Paper => {
+            // Dimensioned each period for the DERs heard: at least the online ones at t = 0.
+            let u = ders.iter().filter(|d| d.online).count().max(1);
+            let layout =
+                crate::dvsss::paper_layout(p, u).map_err(|e| dimension_error(e.to_string()))?;
+            (
+                crate::dvsss::paper_channel_time(p, &layout),
+                format!(
+                    "the paper's power-talk channel of {u} DERs lasts {{needed}} s (settling, \
+                     baseline, contention {:.3} s over B = {} slots, token phase {:.3} s)",
+                    layout.t_contention, layout.backoff_window, layout.t_contention_free,
+                ),
+            )
+        }
+    };
     if needed <= budget {
         return Ok(());
     }
     let message = format!(
-        "the resilient power-talk channel of {ders} DERs lasts {needed:.3} s (settling, \
-         baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of {:.3} s, \
-         announcements of {} intervals), more than control.tertiary_period − \
-         powertalk.discovery = {budget:.3} s: lengthen the tertiary period, shorten the \
-         discovery, lower powertalk.target_pc or the recovery, or set protocol = \"paper\"",
-        layout.backoff_window,
-        layout.slot,
-        layout.rounds,
-        layout.t_round,
-        ders + 1,
+        "{}, more than control.tertiary_period − powertalk.discovery = {budget:.3} s: \
+         lengthen the tertiary period, shorten the discovery, lower powertalk.target_pc{}",
+        what.replace("{needed}", &format!("{needed:.3}")),
+        match p.protocol {
+            Protocol::Resilient => " or the recovery, or set protocol = \"paper\"",
+            Protocol::Paper => "",
+        },
     );
     let at = raw.and_then(|t| t.get_ref().discovery.as_ref());
     Err(match (at, tertiary_span) {

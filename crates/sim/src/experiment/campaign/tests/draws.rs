@@ -269,9 +269,10 @@ fn the_static_set_is_required_and_must_be_able_to_run() {
         "id = 4\nposition = [0.0, 150.0]\ncapacity = 2900.0\nmode = \"csc\"\n",
     );
     assert_ne!(csc, SHORT);
+    // Validation refuses it first, with the line.
     let e = new(csc).unwrap_err().to_string();
     assert!(
-        e.contains("x.toml: selection.static: der 4 has mode = \"csc\""),
+        e.contains("x.toml:62:17: selection.static: der 4 has mode = \"csc\" (line 24)"),
         "{e}"
     );
     let e = Campaign::new(Header::campaign(SHORT.into(), 1, 0, params), "x").unwrap_err();
