@@ -3,23 +3,26 @@
 mod common;
 use common::*;
 
+/// The keys of a JSON object, sorted.
+fn keys(v: &serde_json::Value) -> Vec<&str> {
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    keys
+}
+
+const PAPER_KEYS: [&str; 6] = [
+    "backoff_window",
+    "p_c",
+    "t_contention",
+    "t_contention_free",
+    "t_dt",
+    "t_ptch",
+];
+
 #[test]
 fn defaults_reproduce_the_paper() {
-    let v = json(&sdmg(&["ptch", "--json"]));
-    let obj = v.as_object().unwrap();
-    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
-    keys.sort_unstable();
-    assert_eq!(
-        keys,
-        [
-            "backoff_window",
-            "p_c",
-            "t_contention",
-            "t_contention_free",
-            "t_dt",
-            "t_ptch"
-        ]
-    );
+    let v = json(&sdmg(&["ptch", "--json", "--protocol=paper"]));
+    assert_eq!(keys(&v), PAPER_KEYS);
     assert_eq!(v["backoff_window"], 165);
     let close = |k: &str, x: f64| {
         let got = v[k].as_f64().unwrap();
@@ -30,6 +33,15 @@ fn defaults_reproduce_the_paper() {
     close("t_contention_free", 2.9052);
     close("t_ptch", 4.1454);
     assert!(v["p_c"].as_f64().unwrap() > 0.8);
+    // The default protocol is the resilient one: the paper's keys and values stay, and its
+    // channel comes in `resilient`.
+    let r = json(&sdmg(&["ptch", "--json"]));
+    let mut with_resilient = PAPER_KEYS.to_vec();
+    with_resilient.insert(2, "resilient");
+    assert_eq!(keys(&r), with_resilient);
+    for k in PAPER_KEYS {
+        assert_eq!(r[k], v[k], "{k}");
+    }
 }
 
 /// The definition of eq. (pc) computed the slow way: scan B upwards, p_c as B!/(B−U)!/B^U
@@ -131,20 +143,36 @@ fn scenario_gives_u_and_e() {
 
 #[test]
 fn readable_output_names_the_quantities() {
-    let r = sdmg(&["ptch"]);
-    assert_eq!(r.code, 0);
-    for needle in [
-        "B       = 165",
-        "T^c     = 1.2402 s",
-        "T^cf    = 2.9052 s",
-        "T^PTCh  = 4.1454 s",
-    ] {
-        assert!(
-            r.stdout.contains(needle),
-            "{needle:?} missing from\n{}",
-            r.stdout
-        );
+    let paper = sdmg(&["ptch", "--protocol", "paper"]);
+    let default = sdmg(&["ptch"]);
+    for r in [&paper, &default] {
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        for needle in [
+            "B       = 165",
+            "T^c     = 1.2402 s",
+            "T^cf    = 2.9052 s",
+            "T^PTCh  = 4.1454 s",
+        ] {
+            assert!(
+                r.stdout.contains(needle),
+                "{needle:?} missing from\n{}",
+                r.stdout
+            );
+        }
     }
+    // The paper protocol shows sdmg's frames for it; the default, the resilient channel.
+    assert!(
+        paper.stdout.contains("With sdmg's frames"),
+        "{}",
+        paper.stdout
+    );
+    assert!(!paper.stdout.contains("Resilient"), "{}", paper.stdout);
+    assert!(
+        default.stdout.contains("Resilient power-talk channel"),
+        "{}",
+        default.stdout
+    );
+    assert!(!default.stdout.contains("With sdmg's frames"));
 }
 
 #[test]
@@ -157,4 +185,533 @@ fn bad_parameters_are_input_errors() {
         &sdmg(&["ptch", "--scenario", "/nonexistent/dir/missing.toml"]),
         &["missing.toml"],
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// The resilient protocol, against the formulas of the layout module doc
+// (sdmg_agent::powertalk::resilient::layout), computed here independently.
+
+/// Q(x) = ∫_x^∞ φ(t) dt by Simpson's rule over [x, x + 12] (the rest is below 1e-30).
+fn q(x: f64) -> f64 {
+    let n = 20_000;
+    let h = 12.0 / n as f64;
+    let phi = |t: f64| (-0.5 * t * t).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let mut sum = phi(x) + phi(x + 12.0);
+    for i in 1..n {
+        sum += phi(x + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    sum * h / 3.0
+}
+
+fn factorial(n: usize) -> f64 {
+    (1..=n).map(|k| k as f64).product()
+}
+
+/// Every integer partition of `n` (non-increasing parts, each at most `max`).
+fn partitions(n: usize, max: usize) -> Vec<Vec<usize>> {
+    if n == 0 {
+        return vec![vec![]];
+    }
+    let mut out = Vec::new();
+    for first in (1..=n.min(max)).rev() {
+        for mut rest in partitions(n - first, first) {
+            rest.insert(0, first);
+            out.push(rest);
+        }
+    }
+    out
+}
+
+/// Every composition of `n` (ordered parts ≥ 1).
+fn compositions(n: usize) -> Vec<Vec<usize>> {
+    if n == 0 {
+        return vec![vec![]];
+    }
+    let mut out = Vec::new();
+    for first in 1..=n {
+        for mut rest in compositions(n - first) {
+            rest.insert(0, first);
+            out.push(rest);
+        }
+    }
+    out
+}
+
+/// P(some claim never gets through), by counting counter patterns: after the main round the
+/// DERs that shared a counter with another (the occupancy pattern of the `b` counters is an
+/// integer partition of `u`, of weight u!/(Πλ_i!·Πm_j!)·b!/(b−ℓ)!/b^u); in a recovery round
+/// of `n` contenders the occupied counters in increasing order form a composition of `n`
+/// (weight C(w, ℓ)·n!/Πc_i!/w^n), the first `k` occupied values are sent and the ones drawn
+/// once get through.
+fn unresolved(u: usize, b: u64, rounds: usize, w: u64, k: usize) -> f64 {
+    let mut pending = vec![0.0; u + 1];
+    for parts in partitions(u, u) {
+        let l = parts.len();
+        let mut weight = factorial(u);
+        for &p in &parts {
+            weight /= factorial(p);
+        }
+        let mut m = 1;
+        for i in 1..=l {
+            if i == l || parts[i] != parts[i - 1] {
+                weight /= factorial(m);
+                m = 1;
+            } else {
+                m += 1;
+            }
+        }
+        for i in 0..l {
+            weight *= (b as f64 - i as f64) / b as f64;
+        }
+        weight /= (b as f64).powi((u - l) as i32);
+        let colliding: usize = parts.iter().filter(|&&p| p >= 2).sum();
+        pending[colliding] += weight;
+    }
+    for _ in 0..rounds {
+        let mut after = vec![0.0; u + 1];
+        after[0] = pending[0];
+        for n in 1..=u {
+            for c in compositions(n) {
+                let l = c.len() as u64;
+                if l > w {
+                    continue;
+                }
+                let mut weight = factorial(n) / (w as f64).powi(n as i32);
+                for &x in &c {
+                    weight /= factorial(x);
+                }
+                for i in 0..l {
+                    weight *= (w - i) as f64 / (i + 1) as f64;
+                }
+                let through = c.iter().take(k).filter(|&&x| x == 1).count();
+                after[n - through] += pending[n] * weight;
+            }
+        }
+        pending = after;
+    }
+    1.0 - pending[0]
+}
+
+/// The resilient channel's inputs.
+#[derive(Clone, Copy)]
+struct Res {
+    u: usize,
+    target: f64,
+    slot: f64,
+    symbol: f64,
+    amplitude: f64,
+    guard: f64,
+    tpc: f64,
+    sigma: f64,
+    rounds: usize,
+    window: u64,
+    tertiary: f64,
+    discovery: f64,
+}
+
+const CASE: Res = Res {
+    u: 9,
+    target: 0.8,
+    slot: 0.003,
+    symbol: 0.01,
+    amplitude: 0.5,
+    guard: 0.0028,
+    tpc: 1e-4,
+    sigma: 0.01,
+    rounds: 3,
+    window: 20,
+    tertiary: 20.0,
+    discovery: 10.0,
+};
+
+/// K, claims a recovery round has room for (sdmg_sim::dvsss::RECOVERY_FRAMES).
+const K: usize = 2;
+
+/// Checks `sdmg ptch --json`'s `resilient` object against the module doc's formulas.
+fn check_resilient(v: &serde_json::Value, p: Res) {
+    let r = &v["resilient"];
+    let close = |got: &serde_json::Value, want: f64, what: &str| {
+        let got = got
+            .as_f64()
+            .unwrap_or_else(|| panic!("{what}: {got:?} in {r}"));
+        // 1e-14 absolute: p_unresolved is 1 − P(every claim through), both ways.
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs() + 1e-14,
+            "U={} {what}: {got} vs {want}",
+            p.u
+        );
+    };
+    let u = p.u as f64;
+    let weakest = p.amplitude / (1.25 * u);
+    let theta = weakest / 2.0;
+    // n: the smallest count ≥ 2 whose differential noise σ·√(2/n) is at most θ/6.
+    let n = (2..)
+        .find(|&n| p.sigma * (2.0 / n as f64).sqrt() * 6.0 <= theta)
+        .unwrap();
+    let window_time = n as f64 * p.tpc;
+    let slot = p.slot.max(p.guard + window_time);
+    let settle = 4.0 * p.symbol;
+    let t_dt = 30.0 * p.symbol + settle + p.guard + window_time;
+    let [b, p_c, ..] = reference(p.u as u64, 0, p.target, p.slot, 8, p.symbol, p.guard);
+    let t_c = u * t_dt + b * slot;
+    let t_r = K as f64 * t_dt + p.window as f64 * slot;
+    let t_q = 2.0 * p.guard + window_time + settle;
+    let t_a = |m: f64| m * ((10.0 + m) * p.symbol + settle + p.guard);
+    let quiet = t_c + t_q + t_a(u);
+    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u + 1.0);
+    let needed = 0.1f64.max(p.guard) + 2.0 * p.symbol + worst + 2.0 * p.tpc;
+    let budget = p.tertiary - p.discovery;
+    let p_sense = if p.sigma == 0.0 {
+        0.0
+    } else {
+        q(theta / (p.sigma * (2.0 / n as f64).sqrt()))
+    };
+    let slots = b + p.rounds as f64 * (p.window as f64 + 1.0);
+    let sense = u * slots * p_sense;
+    let p_unresolved = unresolved(p.u, b as u64, p.rounds, p.window, K);
+
+    assert_eq!(r["ders"], p.u);
+    assert_eq!(r["sense_samples"], n);
+    assert_eq!(r["backoff_window"].as_f64().unwrap(), b);
+    assert_eq!(r["rounds"], p.rounds);
+    assert_eq!(r["recovery_window"], p.window);
+    assert_eq!(r["recovery_frames"], K);
+    for (key, want) in [
+        ("weakest", weakest),
+        ("threshold", theta),
+        ("slot", slot),
+        ("t_dt", t_dt),
+        ("p_c", p_c),
+        ("t_contention", t_c),
+        ("t_round", t_r),
+        ("t_request", t_q),
+        ("t_channel_quiet", quiet),
+        ("t_channel", worst),
+        ("sense_slots", slots),
+        ("p_miss_sense", sense),
+        ("p_unresolved", p_unresolved),
+        ("p_miss", (p_unresolved + sense).min(1.0)),
+    ] {
+        close(&r[key], want, key);
+    }
+    if p_sense > 0.0 {
+        // Simpson's Q against the library's: 1e-7 relative is plenty for a 1e-9 rate.
+        let got = r["p_sense"].as_f64().unwrap();
+        assert!(
+            (got - p_sense).abs() <= 1e-7 * p_sense,
+            "{got} vs {p_sense}"
+        );
+    } else {
+        assert_eq!(r["p_sense"], 0.0);
+    }
+    let rounds = r["recovery"].as_array().unwrap();
+    assert_eq!(rounds.len(), p.rounds);
+    for (i, round) in rounds.iter().enumerate() {
+        assert_eq!(round["round"], i + 1);
+        assert_eq!(round["window"], p.window);
+        assert_eq!(round["claims"], K);
+        close(
+            &round["end"],
+            t_c + (i + 1) as f64 * (t_q + t_r),
+            "round end",
+        );
+        close(
+            &round["start"],
+            t_c + i as f64 * (t_q + t_r) + t_q,
+            "round start",
+        );
+    }
+    let ann = r["announcements"].as_array().unwrap();
+    assert_eq!(ann.len(), 2);
+    for (a, m) in ann.iter().zip([p.u, p.u + 1]) {
+        assert_eq!(a["intervals"], m);
+        assert_eq!(a["symbols"], 10 + m);
+        close(&a["t_announce"], t_a(m as f64), "T^a(M)");
+    }
+    let f = &r["fit"];
+    close(&f["budget"], budget, "budget");
+    close(&f["needed"], needed, "needed");
+    close(&f["spare"], budget - needed, "spare");
+    assert_eq!(f["fits"], needed <= budget, "{f}");
+    let cap = &r["capacity"];
+    assert_eq!(cap["bits"], 12);
+    assert_eq!(cap["paper_bits"], 10);
+    assert_eq!(cap["extra_symbols"], 2);
+    close(&cap["min_watts"], 1.0, "min");
+    close(&cap["max_watts"], 1e6, "max");
+    close(&cap["paper_max_watts"], 10_230.0, "paper max");
+    close(&cap["t_extra"], u * 2.0 * p.symbol, "extra symbols");
+}
+
+#[test]
+fn case_study_resilient_channel_agrees_with_the_layout_formulas() {
+    let v = json(&sdmg(&["ptch", "--json"]));
+    check_resilient(&v, CASE);
+    let r = &v["resilient"];
+    // The numbers of the layout's own test, as a check of the reference above.
+    assert_eq!(r["sense_samples"], 15);
+    assert!((r["t_contention"].as_f64().unwrap() - 3.8082).abs() < 1e-9);
+    assert!((r["t_channel_quiet"].as_f64().unwrap() - 5.9505).abs() < 1e-9);
+    // The case study's channel misses a DER less than once in a thousand channels, and
+    // fits in T^tc − T^d = 10 s with 1.1785 s to spare.
+    let p_miss = r["p_miss"].as_f64().unwrap();
+    assert!(p_miss < 1e-3 && p_miss > 1e-5, "{p_miss}");
+    assert_eq!(r["fit"]["fits"], true);
+    assert!((r["fit"]["spare"].as_f64().unwrap() - 1.1785).abs() < 1e-9);
+}
+
+#[test]
+fn case_study_readable_output_shows_the_resilient_numbers() {
+    let r = sdmg(&["ptch"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for needle in [
+        "U = 9 commissioned DERs",
+        "θ       = 0.0222 V",
+        "n       = 15 samples",
+        "σ_s'    = 0.0043 s",
+        "T^dt'   = 0.3443 s",
+        "B       = 165   (p_c = 0.8009 > p*_c = 0.8)",
+        "T^c     = 3.8082 s",
+        "recovery round 1      T^q + T^r = 0.0471 + 0.7746 s   (B_r = 20, K = 2 claims), \
+         ends by 4.6299 s",
+        "recovery round 3",
+        "T^a(9)  = 2.0952 s",
+        "T^a(10) = 2.4280 s",
+        "T^PTCh  = 5.9505 s",
+        "T^PTCh  = 8.7013 s",
+        "8.8215 s of 10.0000 s (20 s − 10 s): fits, 1.1785 s to spare",
+        "p_miss  = 2.281e-4",
+        "12 bits, log scale 1 W – 1 MW within ±0.169 %",
+        "U·2·T^pt = 0.1800 s",
+    ] {
+        assert!(
+            r.stdout.contains(needle),
+            "{needle:?} missing from\n{}",
+            r.stdout
+        );
+    }
+    assert!(!r.stdout.contains("recovery round 4"));
+}
+
+#[test]
+fn other_resilient_parameter_sets_agree_with_the_layout_formulas() {
+    let cases = [
+        Res {
+            u: 6,
+            target: 0.9,
+            slot: 0.002,
+            symbol: 0.005,
+            guard: 0.001,
+            tpc: 2e-4,
+            sigma: 0.03,
+            rounds: 2,
+            window: 12,
+            tertiary: 30.0,
+            discovery: 5.0,
+            ..CASE
+        },
+        Res {
+            u: 4,
+            sigma: 0.0,
+            rounds: 0,
+            window: 5,
+            ..CASE
+        },
+        Res {
+            u: 12,
+            target: 0.5,
+            tpc: 5e-5,
+            rounds: 8,
+            window: 40,
+            tertiary: 12.0,
+            discovery: 2.0,
+            ..CASE
+        },
+    ];
+    for p in cases {
+        let args = [
+            "ptch".to_string(),
+            "--json".into(),
+            format!("--ders={}", p.u),
+            format!("--target-pc={}", p.target),
+            format!("--slot={}", p.slot),
+            format!("--symbol={}", p.symbol),
+            format!("--guard={}", p.guard),
+            format!("--sample-period={}", p.tpc),
+            format!("--noise={}", p.sigma),
+            format!("--recovery-rounds={}", p.rounds),
+            format!("--recovery-window={}", p.window),
+            format!("--tertiary-period={}", p.tertiary),
+            format!("--discovery={}", p.discovery),
+        ];
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        check_resilient(&json(&sdmg(&args)), p);
+    }
+}
+
+#[test]
+fn sixteen_ders_do_not_fit_in_a_20_s_period() {
+    let p = Res { u: 16, ..CASE };
+    let v = json(&sdmg(&[
+        "ptch",
+        "--json",
+        "--ders=16",
+        "--tertiary-period=20",
+    ]));
+    check_resilient(&v, p);
+    let fit = &v["resilient"]["fit"];
+    assert_eq!(fit["fits"], false);
+    let spare = fit["spare"].as_f64().unwrap();
+    assert!(spare < -5.0, "{spare}");
+    let r = sdmg(&["ptch", "--ders=16", "--tertiary-period=20"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let verdict = format!("does NOT fit, {:.4} s too long", -spare);
+    assert!(r.stdout.contains(&verdict), "{verdict:?} in\n{}", r.stdout);
+    assert!(r.stdout.contains("a longer --tertiary-period"));
+    // A longer period fits the same channel.
+    let v = json(&sdmg(&[
+        "ptch",
+        "--json",
+        "--ders=16",
+        "--tertiary-period=40",
+    ]));
+    check_resilient(
+        &v,
+        Res {
+            tertiary: 40.0,
+            ..p
+        },
+    );
+    assert_eq!(v["resilient"]["fit"]["fits"], true);
+}
+
+/// The case study with seven more DERs (one of them offline), the paper protocol so that the
+/// scenario loads although its resilient channel would not fit, and other sampling, noise and
+/// discovery.
+fn sixteen_der_scenario() -> String {
+    let mut text = sdmg(&["example"]).stdout;
+    assert!(text.contains("noise = 0.01 "));
+    text = text.replace(
+        "noise = 0.01 ",
+        "noise = 0.02\nprotocol = \"paper\"\n# noise = 0.01 ",
+    );
+    text = text.replace("discovery = 10.0 ", "discovery = 8.0 ");
+    text = text.replace("primary_period = 1e-4 ", "primary_period = 2e-4 ");
+    for id in 10..=16 {
+        let online = if id == 16 { "online = false\n" } else { "" };
+        text += &format!(
+            "\n[[der]]\nid = {id}\nposition = [{x}.0, 900.0]\ncapacity = 2000.0\n{online}",
+            x = 100 * id
+        );
+    }
+    text
+}
+
+#[test]
+fn the_resilient_channel_counts_every_commissioned_der_of_a_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "sixteen.toml", &sixteen_der_scenario());
+    let path = path.to_str().unwrap();
+    // The scenario's protocol is the paper's: its six keys only.
+    let v = json(&sdmg(&["ptch", "--json", "--scenario", path]));
+    assert_eq!(keys(&v), PAPER_KEYS);
+    // The paper protocol counts the 15 online DERs, the resilient one all 16.
+    let [b15, ..] = reference(15, 0, 0.8, 0.003, 8, 0.01, 0.0028);
+    assert_eq!(v["backoff_window"].as_f64().unwrap(), b15);
+    let v = json(&sdmg(&[
+        "ptch",
+        "--json",
+        "--protocol=resilient",
+        "--scenario",
+        path,
+    ]));
+    assert_eq!(v["backoff_window"].as_f64().unwrap(), b15);
+    let p = Res {
+        u: 16,
+        tpc: 2e-4,
+        sigma: 0.02,
+        discovery: 8.0,
+        ..CASE
+    };
+    check_resilient(&v, p);
+    assert_eq!(v["resilient"]["fit"]["fits"], false);
+    // Flags override the scenario.
+    let v = json(&sdmg(&[
+        "ptch",
+        "--json",
+        "--protocol=resilient",
+        "--noise=0.005",
+        "--tertiary-period=60",
+        "--scenario",
+        path,
+    ]));
+    check_resilient(
+        &v,
+        Res {
+            sigma: 0.005,
+            tertiary: 60.0,
+            ..p
+        },
+    );
+    assert_eq!(v["resilient"]["fit"]["fits"], true);
+    // The resilient flags do not apply to the scenario's paper protocol.
+    assert_input_error(
+        &sdmg(&["ptch", "--noise=0.02", "--scenario", path]),
+        &["--noise", "protocol = \"paper\"", "--protocol resilient"],
+    );
+}
+
+#[test]
+fn bad_resilient_flags_are_input_errors() {
+    for (args, needles) in [
+        (
+            &["--protocol=foo"][..],
+            &["--protocol", "resilient", "paper"][..],
+        ),
+        (&["--recovery-rounds=9"], &["--recovery-rounds", "0..=8"]),
+        (&["--recovery-rounds=-1"], &["--recovery-rounds"]),
+        (
+            &["--recovery-window=1"],
+            &["--recovery-window", "2..=10000"],
+        ),
+        (&["--noise=-0.01"], &["--noise", ">= 0"]),
+        (&["--noise=nan"], &["--noise"]),
+        (&["--noise=abc"], &["--noise"]),
+        (&["--sample-period=0"], &["--sample-period", "> 0"]),
+        (&["--sample-period=inf"], &["--sample-period"]),
+        (&["--tertiary-period=-20"], &["--tertiary-period", "> 0"]),
+        (&["--discovery=0"], &["--discovery", "> 0"]),
+        (
+            &["--discovery=20"],
+            &["--discovery", "--tertiary-period", "T^tc = 20 s"],
+        ),
+        (
+            &["--tertiary-period=5"],
+            &["--discovery", "T^d = 10 s", "T^tc = 5 s"],
+        ),
+        (&["--ders=256"], &["--ders", "255"]),
+        (&["--ders=0"], &["U"]),
+        (
+            &["--protocol=paper", "--recovery-rounds=2", "--discovery=3"],
+            &["--recovery-rounds, --discovery", "--protocol paper"],
+        ),
+    ] {
+        let mut all = vec!["ptch"];
+        all.extend_from_slice(args);
+        assert_input_error(&sdmg(&all), needles);
+    }
+    // The same values are fine where they apply.
+    for args in [
+        &["--recovery-rounds=0"][..],
+        &["--recovery-rounds=8", "--tertiary-period=40"],
+        &["--recovery-window=2"],
+        &["--noise=0"],
+        &["--ders=1"],
+        &["--protocol=paper", "--ders=20"],
+    ] {
+        let mut all = vec!["ptch", "--json"];
+        all.extend_from_slice(args);
+        let r = sdmg(&all);
+        assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
+    }
 }

@@ -18,7 +18,7 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
 }
 
 /// Serializes `value` as pretty JSON on stdout.
-pub fn print_json(value: &serde_json::Value) -> Result<()> {
+pub fn print_json<T: serde::Serialize + ?Sized>(value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(CliError::run)?;
     println!("{text}");
     Ok(())

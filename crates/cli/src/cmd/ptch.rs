@@ -1,20 +1,42 @@
-//! `sdmg ptch`: dimensioning of the power-talk channel.
+//! `sdmg ptch`: dimensioning of the power-talk channel, for the resilient protocol
+//! ([`sdmg_agent::powertalk::resilient::layout`]) and for the paper's (eqs. pc, cf).
 
 use super::{load_scenario, print_json};
 use crate::error::{CliError, Result};
+use sdmg_agent::powertalk::capacity::{
+    WIDE_CAPACITY_BITS, WIDE_MAX_WATTS, WIDE_MIN_WATTS, WIDE_RESOLUTION,
+};
 use sdmg_agent::powertalk::dimensioning::{Ptch, PtchParams, dimension, dimension_layout};
-use sdmg_sim::scenario::Scenario;
-use serde_json::json;
+use sdmg_agent::powertalk::frame::{CAPACITY_BITS, CAPACITY_STEP};
+use sdmg_agent::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
+use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, SENSE_Z, WEAKEST_MARGIN};
+use sdmg_sim::dvsss::{self, BASELINE_SYMBOLS, MAX_CAPACITY, MAX_ID, SETTLE};
+use sdmg_sim::scenario::{Control, PowerTalk, Protocol, Scenario};
+use serde::Serialize;
 use std::path::PathBuf;
 
+/// The protocol whose channel is dimensioned.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProtocolArg {
+    /// Recovery rounds, announcements by interval, a threshold for any voltage-source set
+    Resilient,
+    /// The paper's: one contention phase and the token phase
+    Paper,
+}
+
 /// Flags override the values taken from `--scenario`; without a scenario the defaults are
-/// the paper's (U = 9 DERs in a full mesh, Table II).
+/// the paper's (U = 9 DERs in a full mesh, Table II) and the resilient protocol's.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// U, number of DERs [default: 9, or the scenario's online DERs]
+    /// The channel's protocol [default: the scenario's, else resilient]
+    #[arg(long, value_enum, value_name = "PROTOCOL")]
+    protocol: Option<ProtocolArg>,
+    /// U, number of DERs [default: 9, or the scenario's: its online DERs for the paper
+    /// protocol, all its DERs (commissioned, online or not) for the resilient one]
     #[arg(long, value_name = "U")]
     ders: Option<usize>,
-    /// e, number of wireless-graph edges [default: 36, a full mesh of 9, or the scenario's graph]
+    /// e, number of wireless-graph edges (paper protocol) [default: 36, a full mesh of 9, or
+    /// the scenario's graph]
     #[arg(long, value_name = "E")]
     edges: Option<usize>,
     /// p*_c, target probability of a collision-free contention phase [default: 0.8]
@@ -23,7 +45,7 @@ pub struct Args {
     /// σ_s, CSMA virtual slot [s] [default: 0.003]
     #[arg(long, value_name = "S")]
     slot: Option<f64>,
-    /// b, bits per frame [default: 8]
+    /// b, bits per frame (paper protocol) [default: 8]
     #[arg(long, value_name = "B")]
     bits: Option<u32>,
     /// T^pt, symbol period [s] [default: 0.01]
@@ -32,12 +54,51 @@ pub struct Args {
     /// τ, guard time [s] [default: 0.0028]
     #[arg(long, value_name = "S")]
     guard: Option<f64>,
+    /// R, recovery rounds after the main round (resilient protocol) [default: 3, or the
+    /// scenario's]
+    #[arg(long, value_name = "R", value_parser = clap::value_parser!(u32).range(0..=8))]
+    recovery_rounds: Option<u32>,
+    /// B_r, back-off window of each recovery round [slots] (resilient protocol) [default: 20,
+    /// or the scenario's]
+    #[arg(long, value_name = "B_R", value_parser = clap::value_parser!(u32).range(2..=10_000))]
+    recovery_window: Option<u32>,
+    /// σ, rms noise of one bus-voltage sample [V] (resilient protocol) [default: 0.01, or the
+    /// scenario's powertalk.noise]
+    #[arg(long, value_name = "SIGMA")]
+    noise: Option<f64>,
+    /// T^pc, sampling period of the bus voltage [s] (resilient protocol) [default: 1e-4, or
+    /// the scenario's control.primary_period]
+    #[arg(long, value_name = "T")]
+    sample_period: Option<f64>,
+    /// T^tc, tertiary period, for the fit check [s] (resilient protocol) [default: 20, or the
+    /// scenario's]
+    #[arg(long, value_name = "T")]
+    tertiary_period: Option<f64>,
+    /// T^d, neighbour discovery before the channel, for the fit check [s] (resilient
+    /// protocol) [default: 10, or the scenario's]
+    #[arg(long, value_name = "T")]
+    discovery: Option<f64>,
     /// Take U and e from the scenario's DERs and wireless graph, the rest from its [powertalk]
+    /// and [control]
     #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// Print one JSON object instead of the readable summary
     #[arg(long)]
     json: bool,
+}
+
+impl Args {
+    /// The flags that only the resilient protocol uses, with whether each was given.
+    fn resilient_only(&self) -> [(&'static str, bool); 6] {
+        [
+            ("--recovery-rounds", self.recovery_rounds.is_some()),
+            ("--recovery-window", self.recovery_window.is_some()),
+            ("--noise", self.noise.is_some()),
+            ("--sample-period", self.sample_period.is_some()),
+            ("--tertiary-period", self.tertiary_period.is_some()),
+            ("--discovery", self.discovery.is_some()),
+        ]
+    }
 }
 
 /// The channel parameters of a scenario: its online DERs, their unit-disk wireless graph and
@@ -61,28 +122,579 @@ pub fn params_of(scenario: &Scenario) -> PtchParams {
     }
 }
 
+/// What the flags start from: a scenario's values, or the defaults.
+struct Base {
+    paper: PtchParams,
+    powertalk: PowerTalk,
+    control: Control,
+    /// Every `[[der]]`, online or not.
+    commissioned: usize,
+    /// Where U of the paper protocol came from, for the error when it is 0.
+    scenario: Option<PathBuf>,
+}
+
+impl Base {
+    fn of(args: &Args) -> Result<Base> {
+        Ok(match &args.scenario {
+            Some(path) => {
+                let s = load_scenario(path)?;
+                Base {
+                    paper: params_of(&s),
+                    powertalk: s.powertalk,
+                    control: s.control,
+                    commissioned: s.ders.len(),
+                    scenario: Some(path.clone()),
+                }
+            }
+            None => Base {
+                paper: PtchParams::PAPER,
+                powertalk: PowerTalk::default(),
+                control: Control::default(),
+                commissioned: PtchParams::PAPER.ders,
+                scenario: None,
+            },
+        })
+    }
+}
+
+/// A duration flag (or the value it defaults to): finite and > 0.
+fn positive(flag: &str, what: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(CliError::input(format!(
+            "{flag}: {what} must be a finite number > 0 s, got {value}"
+        )))
+    }
+}
+
 pub fn run(args: &Args) -> Result<()> {
-    let base = match &args.scenario {
-        Some(path) => params_of(&load_scenario(path)?),
-        None => PtchParams::PAPER,
-    };
+    let base = Base::of(args)?;
     let p = PtchParams {
-        ders: args.ders.unwrap_or(base.ders),
-        edges: args.edges.unwrap_or(base.edges),
-        target_pc: args.target_pc.unwrap_or(base.target_pc),
-        slot: args.slot.unwrap_or(base.slot),
-        bits: args.bits.unwrap_or(base.bits),
-        symbol: args.symbol.unwrap_or(base.symbol),
-        guard: args.guard.unwrap_or(base.guard),
+        ders: args.ders.unwrap_or(base.paper.ders),
+        edges: args.edges.unwrap_or(base.paper.edges),
+        target_pc: args.target_pc.unwrap_or(base.paper.target_pc),
+        slot: args.slot.unwrap_or(base.paper.slot),
+        bits: args.bits.unwrap_or(base.paper.bits),
+        symbol: args.symbol.unwrap_or(base.paper.symbol),
+        guard: args.guard.unwrap_or(base.paper.guard),
+    };
+    if let (0, None, Some(path)) = (p.ders, args.ders, &base.scenario) {
+        return Err(CliError::input(format!(
+            "{}: no DER is online, and the paper's dimensioning (shown for either protocol) \
+             counts the online DERs: pass --ders U",
+            path.display()
+        )));
+    }
+    let protocol = match args.protocol {
+        Some(ProtocolArg::Resilient) => Protocol::Resilient,
+        Some(ProtocolArg::Paper) => Protocol::Paper,
+        None => base.powertalk.protocol,
     };
     let d = dimension(&p).map_err(CliError::input)?;
+    let resilient = match protocol {
+        Protocol::Paper => {
+            let given: Vec<&str> = args
+                .resilient_only()
+                .into_iter()
+                .filter_map(|(flag, set)| set.then_some(flag))
+                .collect();
+            if !given.is_empty() {
+                let from = if args.protocol.is_some() {
+                    "--protocol paper"
+                } else {
+                    "the scenario's protocol = \"paper\""
+                };
+                let verb = if given.len() == 1 { "applies" } else { "apply" };
+                return Err(CliError::input(format!(
+                    "{} only {verb} to the resilient protocol, and {from} was chosen: \
+                     pass --protocol resilient, or leave them out",
+                    given.join(", ")
+                )));
+            }
+            None
+        }
+        Protocol::Resilient => Some(resilient(args, &base, &p)?),
+    };
+    let out = Output {
+        paper: PaperJson::from(&d),
+        resilient,
+    };
     if args.json {
-        print_json(&to_json(&d))
-    } else {
-        print!("{}", describe(&p, &d));
-        print!("{}", describe_layout(&p)?);
-        Ok(())
+        return print_json(&out);
     }
+    match &out.resilient {
+        Some(r) => {
+            print!("{}", describe_resilient(r));
+            println!("\nThe paper's dimensioning (--protocol paper), for comparison:");
+            print!("{}", describe(&p, &d));
+        }
+        None => {
+            print!("{}", describe(&p, &d));
+            print!("{}", describe_layout(&p)?);
+        }
+    }
+    Ok(())
+}
+
+/// The resilient channel for the flags over `base`; `p` carries the flags shared with the
+/// paper protocol (σ_s, T^pt, τ, p*_c).
+fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
+    let mut pt = base.powertalk;
+    pt.slot = p.slot;
+    pt.symbol = p.symbol;
+    pt.guard = p.guard;
+    pt.target_pc = p.target_pc;
+    if let Some(r) = args.recovery_rounds {
+        pt.recovery_rounds = r;
+    }
+    if let Some(w) = args.recovery_window {
+        pt.recovery_window = w;
+    }
+    if let Some(noise) = args.noise {
+        if !(noise.is_finite() && noise >= 0.0) {
+            return Err(CliError::input(format!(
+                "--noise: the rms noise σ must be a finite number >= 0 V, got {noise}"
+            )));
+        }
+        pt.noise = noise;
+    }
+    let mut control = base.control;
+    if let Some(t) = args.sample_period {
+        control.primary_period = positive("--sample-period", "the sampling period T^pc", t)?;
+    }
+    if let Some(t) = args.tertiary_period {
+        control.tertiary_period = positive("--tertiary-period", "the tertiary period T^tc", t)?;
+    }
+    if let Some(t) = args.discovery {
+        pt.discovery = positive("--discovery", "the neighbour discovery T^d", t)?;
+    }
+    if pt.discovery >= control.tertiary_period {
+        return Err(CliError::input(format!(
+            "--discovery: the neighbour discovery T^d = {} s must be shorter than the tertiary \
+             period T^tc = {} s (--tertiary-period): the channel runs after it in each period",
+            pt.discovery, control.tertiary_period
+        )));
+    }
+    let ders = args.ders.unwrap_or(base.commissioned);
+    if ders > MAX_ID as usize {
+        return Err(CliError::input(format!(
+            "--ders: the resilient protocol's claims carry 8-bit DER ids (1 to {MAX_ID}), so at \
+             most {MAX_ID} DERs, got U = {ders}"
+        )));
+    }
+    let settings = dvsss::settings(&pt, &control, ders);
+    let layout = dvsss::layout(&pt, &settings).map_err(CliError::input)?;
+    Ok(Resilient::new(&layout, &pt, &control))
+}
+
+/// The `--json` object. The paper's six keys always (the paper protocol prints exactly
+/// these); `resilient` as well when the protocol is the resilient one. Durations in seconds.
+#[derive(Serialize, Debug)]
+pub struct Output {
+    #[serde(flatten)]
+    pub paper: PaperJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resilient: Option<Resilient>,
+}
+
+/// The paper's dimensioning, eqs. (pc) and (cf).
+#[derive(Serialize, Debug)]
+pub struct PaperJson {
+    pub backoff_window: u64,
+    pub p_c: f64,
+    pub t_dt: f64,
+    pub t_contention: f64,
+    pub t_contention_free: f64,
+    pub t_ptch: f64,
+}
+
+impl From<&Ptch> for PaperJson {
+    fn from(d: &Ptch) -> Self {
+        PaperJson {
+            backoff_window: d.backoff_window,
+            p_c: d.p_c,
+            t_dt: d.t_dt,
+            t_contention: d.t_contention,
+            t_contention_free: d.t_contention_free,
+            t_ptch: d.t_ptch,
+        }
+    }
+}
+
+/// The resilient channel as dimensioned (layout module doc), with its fit in the tertiary
+/// period and its miss probability. Durations in seconds, voltages in volts.
+#[derive(Serialize, Debug)]
+pub struct Resilient {
+    /// U, the commissioned DERs.
+    pub ders: usize,
+    /// a^pt.
+    pub amplitude: f64,
+    /// σ, rms noise of one sample.
+    pub noise: f64,
+    /// T^pc.
+    pub sample_period: f64,
+    /// a_min = a^pt/(1.25·U).
+    pub weakest: f64,
+    /// θ = a_min/2.
+    pub threshold: f64,
+    /// z: n is the smallest count with θ/(σ·√(2/n)) ≥ z.
+    pub sense_z: f64,
+    /// n, samples of each carrier-sense window.
+    pub sense_samples: usize,
+    /// σ_s' = max(σ_s, τ + n·T^pc).
+    pub slot: f64,
+    /// T^s, settling after every transmission.
+    pub settle: f64,
+    /// Symbols of a claim.
+    pub claim_symbols: usize,
+    /// T^dt' = claim + T^s + τ + n·T^pc.
+    pub t_dt: f64,
+    /// B of the main round.
+    pub backoff_window: u64,
+    /// p*_c, the target B is dimensioned for.
+    pub target_pc: f64,
+    /// p_c of the main round.
+    pub p_c: f64,
+    /// T^c = U·T^dt' + B·σ_s'.
+    pub t_contention: f64,
+    /// R.
+    pub rounds: usize,
+    /// B_r.
+    pub recovery_window: u64,
+    /// K, claims that fit in a recovery round.
+    pub recovery_frames: usize,
+    /// T^q, one request slot.
+    pub t_request: f64,
+    /// T^r = K·T^dt' + B_r·σ_s', one recovery round.
+    pub t_round: f64,
+    /// Each recovery round, in order.
+    pub recovery: Vec<RecoveryRound>,
+    /// The announcements for M = U (no collision) and M = U + 1 (one collided interval).
+    pub announcements: Vec<Announcements>,
+    /// T^c + T^q + T^a(U).
+    pub t_channel_quiet: f64,
+    /// T^c + R·(T^q + T^r) + T^a(U + 1).
+    pub t_channel: f64,
+    /// The worst case within the tertiary period, after the discovery.
+    pub fit: Fit,
+    /// Carrier-sense error probability per slot, Q(θ/(σ·√(2/n))).
+    pub p_sense: f64,
+    /// Slots a DER senses over every round, B + R·(B_r + 1).
+    pub sense_slots: f64,
+    /// The carrier-sense part of p_miss, U·slots·p_sense.
+    pub p_miss_sense: f64,
+    /// The MAC part: some claim never gets through the rounds.
+    pub p_unresolved: f64,
+    /// P(some online DER is missing from the roster), per channel.
+    pub p_miss: f64,
+    /// The capacity field of a claim, against the paper protocol's.
+    pub capacity: CapacityField,
+}
+
+/// One recovery round, times from the start of the main round.
+#[derive(Serialize, Debug)]
+pub struct RecoveryRound {
+    /// 1 ..= R.
+    pub round: usize,
+    /// B_r.
+    pub window: u64,
+    /// K.
+    pub claims: usize,
+    /// T^q of the request slot before it.
+    pub t_request: f64,
+    /// T^r.
+    pub t_round: f64,
+    /// When it starts, after its request slot, if every earlier round ran.
+    pub start: f64,
+    /// When it ends at the latest.
+    pub end: f64,
+}
+
+/// The announcements of M busy intervals.
+#[derive(Serialize, Debug)]
+pub struct Announcements {
+    /// M.
+    pub intervals: usize,
+    /// Symbols of one announcement (11 + M − 1).
+    pub symbols: usize,
+    /// One announcement slot, settling and guard included.
+    pub t_slot: f64,
+    /// T^a(M) = M·t_slot.
+    pub t_announce: f64,
+}
+
+/// Whether the worst-case channel fits in T^tc − T^d (as `sdmg simulate` requires).
+#[derive(Serialize, Debug)]
+pub struct Fit {
+    /// T^tc.
+    pub tertiary_period: f64,
+    /// T^d.
+    pub discovery: f64,
+    /// T^tc − T^d.
+    pub budget: f64,
+    /// Settling after the discovery, max(0.1 s, τ).
+    pub settle: f64,
+    /// Baseline averaging at the start of the channel.
+    pub baseline: f64,
+    /// Two samples of margin before the next period, 2·T^pc.
+    pub margin: f64,
+    /// settle + baseline + t_channel + margin.
+    pub needed: f64,
+    /// The same without a collision (t_channel_quiet).
+    pub needed_quiet: f64,
+    /// needed ≤ budget.
+    pub fits: bool,
+    /// budget − needed (negative: by how much it does not fit).
+    pub spare: f64,
+}
+
+/// A claim's capacity field and what it costs over the paper protocol's.
+#[derive(Serialize, Debug)]
+pub struct CapacityField {
+    /// Bits of the field (logarithmic scale).
+    pub bits: usize,
+    /// Smallest non-zero capacity [W].
+    pub min_watts: f64,
+    /// Largest capacity [W].
+    pub max_watts: f64,
+    /// Worst relative quantization error in [min_watts, max_watts].
+    pub resolution: f64,
+    /// The paper protocol's field: bits, step [W], largest capacity [W].
+    pub paper_bits: usize,
+    pub paper_step_watts: f64,
+    pub paper_max_watts: f64,
+    /// Symbols more per claim than the paper protocol's field.
+    pub extra_symbols: usize,
+    /// What they cost in the main round, U·extra·T^pt.
+    pub t_extra: f64,
+}
+
+impl Resilient {
+    fn new(l: &ResilientLayout, pt: &PowerTalk, control: &Control) -> Resilient {
+        let u = l.ders;
+        let tpc = control.primary_period;
+        let recovery = (1..=l.rounds)
+            .map(|r| {
+                let start =
+                    l.t_contention + (r - 1) as f64 * (l.t_request + l.t_round) + l.t_request;
+                RecoveryRound {
+                    round: r,
+                    window: l.recovery_window,
+                    claims: l.recovery_frames,
+                    t_request: l.t_request,
+                    t_round: l.t_round,
+                    start,
+                    end: start + l.t_round,
+                }
+            })
+            .collect();
+        let announcements = [u, u + 1]
+            .into_iter()
+            .map(|m| Announcements {
+                intervals: m,
+                symbols: announce_bits(m),
+                t_slot: l.announce_slot(m),
+                t_announce: l.t_announce(m),
+            })
+            .collect();
+        let budget = control.tertiary_period - pt.discovery;
+        let needed = dvsss::channel_time(l, u + 1, tpc);
+        let settle = SETTLE.max(l.guard);
+        let baseline = BASELINE_SYMBOLS * l.symbol;
+        let margin = 2.0 * tpc;
+        let sense_slots =
+            l.backoff_window as f64 + l.rounds as f64 * (l.recovery_window as f64 + 1.0);
+        let extra_symbols = WIDE_CAPACITY_BITS - CAPACITY_BITS;
+        Resilient {
+            ders: u,
+            amplitude: pt.amplitude,
+            noise: pt.noise,
+            sample_period: tpc,
+            weakest: l.weakest,
+            threshold: l.threshold,
+            sense_z: SENSE_Z,
+            sense_samples: l.sense_samples,
+            slot: l.slot,
+            settle: l.settle,
+            claim_symbols: CLAIM_BITS,
+            t_dt: l.t_dt,
+            backoff_window: l.backoff_window,
+            target_pc: pt.target_pc,
+            p_c: l.p_c,
+            t_contention: l.t_contention,
+            rounds: l.rounds,
+            recovery_window: l.recovery_window,
+            recovery_frames: l.recovery_frames,
+            t_request: l.t_request,
+            t_round: l.t_round,
+            recovery,
+            announcements,
+            t_channel_quiet: l.t_channel_quiet(u),
+            t_channel: l.t_channel(u + 1),
+            fit: Fit {
+                tertiary_period: control.tertiary_period,
+                discovery: pt.discovery,
+                budget,
+                settle,
+                baseline,
+                margin,
+                needed,
+                needed_quiet: settle + baseline + l.t_channel_quiet(u) + margin,
+                fits: needed <= budget,
+                spare: budget - needed,
+            },
+            p_sense: l.p_sense,
+            sense_slots,
+            p_miss_sense: u as f64 * sense_slots * l.p_sense,
+            p_unresolved: l.p_unresolved,
+            p_miss: l.p_miss,
+            capacity: CapacityField {
+                bits: WIDE_CAPACITY_BITS,
+                min_watts: WIDE_MIN_WATTS,
+                max_watts: WIDE_MAX_WATTS,
+                resolution: WIDE_RESOLUTION,
+                paper_bits: CAPACITY_BITS,
+                paper_step_watts: CAPACITY_STEP,
+                paper_max_watts: MAX_CAPACITY,
+                extra_symbols,
+                t_extra: u as f64 * extra_symbols as f64 * l.symbol,
+            },
+        }
+    }
+}
+
+/// `w` [W] in W, kW or MW.
+fn watts(w: f64) -> String {
+    match w {
+        w if w >= 1e6 => format!("{} MW", w / 1e6),
+        w if w >= 1e3 => format!("{} kW", w / 1e3),
+        w => format!("{w} W"),
+    }
+}
+
+/// A readable account of the resilient channel.
+pub fn describe_resilient(r: &Resilient) -> String {
+    let mut s = format!(
+        "Resilient power-talk channel (--protocol resilient) for U = {u} commissioned DERs\n\
+         \x20 weakest transmitter   a_min   = {amin:.4} V   (a^pt/({margin}·U), a^pt = {a} V)\n\
+         \x20 carrier-sense level   θ       = {theta:.4} V   (a_min/2, whatever the voltage-source set)\n\
+         \x20 sensing window        n       = {n} samples of T^pc = {tpc} s   \
+         (θ/(σ·√(2/n)) = {zn:.2} ≥ {z}, σ = {sigma} V)\n\
+         \x20 slot                  σ_s'    = {slot:.4} s   (max(σ_s, τ + n·T^pc))\n\
+         \x20 one claim             T^dt'   = {tdt:.4} s   ({cb} symbols, settling T^s = {ts:.4} s, \
+         τ, n·T^pc)\n\
+         \x20 main round            B       = {b}   (p_c = {pc:.4} > p*_c = {tgt})\n\
+         \x20                       T^c     = {tc:.4} s   (U·T^dt' + B·σ_s')\n",
+        u = r.ders,
+        amin = r.weakest,
+        margin = WEAKEST_MARGIN,
+        a = r.amplitude,
+        theta = r.threshold,
+        n = r.sense_samples,
+        tpc = r.sample_period,
+        zn = if r.noise > 0.0 {
+            r.threshold / (r.noise * (2.0 / r.sense_samples as f64).sqrt())
+        } else {
+            f64::INFINITY
+        },
+        z = r.sense_z,
+        sigma = r.noise,
+        slot = r.slot,
+        tdt = r.t_dt,
+        cb = r.claim_symbols,
+        ts = r.settle,
+        b = r.backoff_window,
+        pc = r.p_c,
+        tgt = r.target_pc,
+        tc = r.t_contention,
+    );
+    if r.recovery.is_empty() {
+        s += "  recovery rounds       none (R = 0): one request slot ends the rounds\n";
+    }
+    for k in &r.recovery {
+        s += &format!(
+            "  recovery round {i:<6} T^q + T^r = {tq:.4} + {tr:.4} s   (B_r = {w}, \
+             K = {c} claims), ends by {end:.4} s\n",
+            i = k.round,
+            tq = k.t_request,
+            tr = k.t_round,
+            w = k.window,
+            c = k.claims,
+            end = k.end,
+        );
+    }
+    for (i, a) in r.announcements.iter().enumerate() {
+        let label = if i == 0 { "announcements" } else { "" };
+        let why = if a.intervals == r.ders {
+            "T^s, τ: no collision"
+        } else {
+            "one collided interval more"
+        };
+        s += &format!(
+            "  {label:<21} {name:<7} = {t:.4} s   ({m} × {sym} symbols, {why})\n",
+            name = format!("T^a({})", a.intervals),
+            t = a.t_announce,
+            m = a.intervals,
+            sym = a.symbols,
+        );
+    }
+    let f = &r.fit;
+    let verdict = if f.fits {
+        format!("fits, {:.4} s to spare", f.spare)
+    } else {
+        format!("does NOT fit, {:.4} s too long", -f.spare)
+    };
+    let hint = if f.fits {
+        ""
+    } else {
+        "  what helps            a longer --tertiary-period, a shorter --discovery, a lower \
+         --target-pc, --recovery-rounds or --recovery-window, or --protocol paper\n"
+    };
+    s += &format!(
+        "  channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}))\n\
+         \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u1}))\n\
+         \x20 fit in T^tc − T^d     {need:.4} s of {budget:.4} s ({ttc} s − {td} s): {verdict}\n\
+         \x20                       ({st:.4} s settling + {bl:.4} s baseline + worst case + \
+         2·T^pc; {nq:.4} s without a collision)\n\
+         {hint}\
+         \x20 miss probability      p_miss  = {pm:.3e} per channel (some online DER missing \
+         from the roster)\n\
+         \x20                       = MAC {pu:.3e} (p_unresolved: a claim never got through)\n\
+         \x20                       + carrier sense {ps:.2e} ({u} DERs × {slots} slots × \
+         {p1:.2e})\n\
+         \x20 capacity field        {cb} bits, log scale {lo} – {hi} within ±{res:.3} % \
+         (paper: {pb} bits of {step} W, ≤ {pmax} W)\n\
+         \x20                       {x} more symbols per claim: U·{x}·T^pt = {tx:.4} s of the \
+         main round\n",
+        tq = r.t_channel_quiet,
+        tw = r.t_channel,
+        u = r.ders,
+        u1 = r.ders + 1,
+        rr = r.rounds,
+        need = f.needed,
+        budget = f.budget,
+        ttc = f.tertiary_period,
+        td = f.discovery,
+        st = f.settle,
+        bl = f.baseline,
+        nq = f.needed_quiet,
+        pm = r.p_miss,
+        pu = r.p_unresolved,
+        ps = r.p_miss_sense,
+        slots = r.sense_slots,
+        p1 = r.p_sense,
+        cb = r.capacity.bits,
+        lo = watts(r.capacity.min_watts),
+        hi = watts(r.capacity.max_watts),
+        res = 100.0 * r.capacity.resolution,
+        pb = r.capacity.paper_bits,
+        step = r.capacity.paper_step_watts,
+        pmax = r.capacity.paper_max_watts,
+        x = r.capacity.extra_symbols,
+        tx = r.capacity.t_extra,
+    );
+    s
 }
 
 /// The same channel with the frames sdmg actually sends: what the integrity checks cost.
@@ -103,18 +715,6 @@ pub fn describe_layout(p: &PtchParams) -> Result<String> {
         t = l.t_ptch,
         ti = l.t_integrity,
     ))
-}
-
-/// The `--json` object: exactly these keys, durations in seconds.
-pub fn to_json(d: &Ptch) -> serde_json::Value {
-    json!({
-        "backoff_window": d.backoff_window,
-        "p_c": d.p_c,
-        "t_dt": d.t_dt,
-        "t_contention": d.t_contention,
-        "t_contention_free": d.t_contention_free,
-        "t_ptch": d.t_ptch,
-    })
 }
 
 /// A readable account of the dimensioning.
