@@ -25,7 +25,7 @@ enum Command {
     Example,
     /// The paper's Monte-Carlo experiments (Figs. 9, 10): result.json, CSVs, PNG/SVG plots.
     Experiment(cmd::experiment::Args),
-    /// Dimension the power-talk channel: back-off window B and phase durations (eqs. pc, cf).
+    /// Dimension the power-talk channel (resilient or paper protocol): timing, fit, miss probability.
     Ptch(cmd::ptch::Args),
     /// Write DIR/report.html: the tables and figures of every experiment in DIR, self-contained.
     Report(cmd::report::Args),
