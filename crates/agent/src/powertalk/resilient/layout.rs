@@ -263,9 +263,22 @@ pub fn unresolved_probability(
     recovery_window: u64,
     frames: usize,
 ) -> f64 {
-    let binom = |n: usize, k: usize| -> f64 {
-        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
-    };
+    // Pascal's triangle up to U, once.
+    let mut pascal = vec![vec![1.0f64; 1]; ders + 1];
+    for n in 1..=ders {
+        let prev = &pascal[n - 1];
+        let row: Vec<f64> = (0..=n)
+            .map(|k| {
+                if k == 0 || k == n {
+                    1.0
+                } else {
+                    prev[k - 1] + prev[k]
+                }
+            })
+            .collect();
+        pascal[n] = row;
+    }
+    let binom = |n: usize, k: usize| pascal[n][k];
     // Main round: dp[u][c] = P-weight of u DERs placed with c of them in shared counters.
     let u_max = ders;
     let mut dp = vec![vec![0.0; u_max + 1]; u_max + 1];
