@@ -1,6 +1,8 @@
 //! DVSSS in the loop: neighbour discovery over the wireless channel, the power-talk channel
 //! over the simulated bus, the selection on each DER's decoded view, and the mode switch.
 
+mod common;
+use common::SOLE_VSC;
 use sdmg_agent::agent::{WATCHDOG_BAND, WATCHDOG_TIME};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
@@ -219,34 +221,7 @@ fn trips_and_joins() {
 /// selection.
 #[test]
 fn a_tripped_sole_vsc_is_replaced_at_once() {
-    let text = r#"
-[[der]]
-id = 1
-position = [0, 0]
-capacity = 6000
-[[der]]
-id = 2
-position = [100, 0]
-capacity = 6000
-[[der]]
-id = 3
-position = [200, 0]
-capacity = 6000
-[[load]]
-power = 9000
-[selection]
-policy = "static"
-static = [1]
-[control]
-tertiary_period = 4.0
-[run]
-duration = 4.0
-[[event]]
-at = 2.0
-kind = "trip"
-der = 1
-"#;
-    let s = Scenario::from_toml_str(text, "sole.toml").unwrap();
+    let s = Scenario::from_toml_str(SOLE_VSC, "sole.toml").unwrap();
     let mut csv = Vec::new();
     let every_sample = Options { record_every: 1e-4 };
     let summary = run(&s, &every_sample, &mut csv, &mut |_, _| {}).unwrap();

@@ -94,6 +94,37 @@ load = "ld"
 power = 9000
 "#;
 
+/// Three DERs of 6 kW on the default single bus with a 9 kW load, droop and secondary control,
+/// the static set {1}: DER 1 trips at 2 s and leaves the bus without a voltage source. One
+/// tertiary period of 4 s.
+pub const SOLE_VSC: &str = r#"
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 6000
+[[der]]
+id = 2
+position = [100, 0]
+capacity = 6000
+[[der]]
+id = 3
+position = [200, 0]
+capacity = 6000
+[[load]]
+power = 9000
+[selection]
+policy = "static"
+static = [1]
+[control]
+tertiary_period = 4.0
+[run]
+duration = 4.0
+[[event]]
+at = 2.0
+kind = "trip"
+der = 1
+"#;
+
 /// `text` with its one occurrence of `from` replaced by `to`.
 #[track_caller]
 pub fn edit(text: &str, from: &str, to: &str) -> String {
