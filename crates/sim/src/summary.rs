@@ -44,12 +44,23 @@ pub struct Period {
     pub index: u64,
     /// Start time [s].
     pub start: f64,
-    /// The VSC set V of the period, sorted ids.
+    /// V at the period's end: the online DERs in voltage-source mode then, sorted ids. It is
+    /// [`Period::decision`]'s set without the DERs that tripped since, with the CSCs that took
+    /// the bus over by the watchdog ([`Period::takeovers`]). For a period the run did not
+    /// finish: the DERs in VSC mode when it stopped.
     pub vsc: Vec<u32>,
-    /// J^cq of V with the period's capacities.
+    /// J^cq of V with the period's true capacities P_{u,M} over the DERs online at the
+    /// period's end (when the run stopped, for a period it did not finish).
     pub j_cq: f64,
     /// Whether V reaches J^cq < p_abs.
     pub feasible: bool,
+    /// The set the tertiary level decided for the period (`null` when no decision came in
+    /// within it: under the dynamic policy, a power-talk channel that did not end).
+    pub decision: Option<Decision>,
+    /// DERs that took the bus over by the watchdog during the period (a CSC that saw the bus
+    /// run away became a VSC on plain droop), sorted ids. Left out when there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub takeovers: Vec<u32>,
     /// J^sc [A] at the end of the period (`null` if the run stopped before).
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.
@@ -78,6 +89,20 @@ pub struct Period {
     /// DER id → its decoded view and decision (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub views: Option<OrderedMap<DerView>>,
+}
+
+/// The VSC set decided for a tertiary period.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Decision {
+    /// Sorted ids. Dynamic policy: the DERs that chose VSC at the end of the power-talk
+    /// channel (the union of their own decisions; with differing views it need not be any
+    /// DER's selection). Static policy: the set assigned at the period's start, the static
+    /// set's online DERs (when none of them is online the previous roles stand, and this is
+    /// the set they leave in VSC mode).
+    pub vsc: Vec<u32>,
+    /// J^cq of that set with the period's true capacities P_{u,M} over the DERs online when
+    /// it was decided (the last decision in, or the period's start).
+    pub j_cq: f64,
 }
 
 /// A power-talk channel: from the suspension of the secondary control to the last decision.

@@ -22,7 +22,7 @@ use crate::recorder::Recorder;
 use crate::rng::{Purpose, stream};
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
-use crate::summary::{Blackout, Final, OrderedMap, Period, Summary};
+use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, Summary};
 use rand::Rng;
 use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
@@ -200,7 +200,10 @@ pub fn run_partial<W: Write>(
         }
     }
     let end = world.grid.time();
-    if failure.is_none() {
+    if failure.is_some() {
+        // The unfinished period's V is the one the run stopped with.
+        world.record_end_state();
+    } else {
         if let Err(e) = world.record(&mut recorder, end) {
             failure = Some(e.into());
         }
@@ -454,6 +457,14 @@ impl<'s> World<'s> {
         if !self.dynamic || k == 0 {
             self.assign_roles(t);
         }
+        // Under the static policy the assigned roles are the period's decision.
+        let decision = (!self.dynamic).then(|| {
+            let vsc = self.vsc_ids();
+            Decision {
+                j_cq: self.j_cq_of(&vsc),
+                vsc,
+            }
+        });
         if k == 0 {
             self.start_steady();
         }
@@ -472,7 +483,9 @@ impl<'s> World<'s> {
                 agent.start_period(t, k, self.capacity[u], 0.0);
             }
         }
+        // V, J^cq and feasibility as the period starts, until its end says otherwise.
         let vsc = self.vsc_ids();
+        let j = self.j_cq_of(&vsc);
         let v = self.grid.bus_voltages();
         let v_band = [
             v.iter().copied().fold(f64::INFINITY, f64::min),
@@ -481,9 +494,11 @@ impl<'s> World<'s> {
         self.periods.push(Period {
             index: k,
             start: t,
-            j_cq: self.j_cq_of(&vsc),
-            feasible: false,
+            j_cq: j,
+            feasible: j < self.scenario.selection.p_abs,
             vsc,
+            decision,
+            takeovers: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
                 self.scenario
@@ -502,7 +517,6 @@ impl<'s> World<'s> {
             missing: None,
             views: None,
         });
-        self.refresh_quality();
     }
 
     /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
@@ -557,8 +571,9 @@ impl<'s> World<'s> {
         j_cq(&problem, |i| vsc.contains(&problem.ids[i]))
     }
 
-    /// The running period's VSC set and its J^cq, from the agents' modes.
-    fn refresh_quality(&mut self) {
+    /// V, its J^cq and feasibility from the agents' modes now: the running period's end
+    /// state (also when the run stops within it).
+    fn record_end_state(&mut self) {
         let vsc = self.vsc_ids();
         let j = self.j_cq_of(&vsc);
         if let Some(p) = self.periods.last_mut() {
@@ -569,7 +584,7 @@ impl<'s> World<'s> {
     }
 
     /// Once every online agent has decided in the running period's power-talk channel: the
-    /// period's record of the channel, the views, and the new VSC set.
+    /// period's record of the channel, the views, and the decision.
     fn collect_decisions(&mut self) {
         let Some(k) = self.awaiting else {
             return;
@@ -604,14 +619,24 @@ impl<'s> World<'s> {
             .map(|(u, _)| self.scenario.ders[*u].id)
             .filter(|id| all.iter().any(|o| !o.roster.iter().any(|(r, _)| r == id)))
             .collect();
+        let mut vsc: Vec<u32> = outcomes
+            .iter()
+            .filter(|(_, o)| o.vsc)
+            .map(|(u, _)| self.scenario.ders[*u].id)
+            .collect();
+        vsc.sort_unstable();
+        let decision = Decision {
+            j_cq: self.j_cq_of(&vsc),
+            vsc,
+        };
         if let Some(p) = self.periods.last_mut() {
             p.ptch = window;
             p.collisions = Some(collisions);
             p.agreed = Some(agreed);
             p.missing = Some(missing);
             p.views = Some(views);
+            p.decision = Some(decision);
         }
-        self.refresh_quality();
     }
 
     /// Starts the grid and the agents at the droop-only DC operating point of the first
@@ -647,8 +672,10 @@ impl<'s> World<'s> {
         let _ = self.grid.set_held_injections(&self.injections);
     }
 
-    /// J^sc of the running period, from the currents now flowing.
+    /// The running period's end: V, J^cq and feasibility from the agents' modes, J^sc from
+    /// the currents now flowing, the load and the online DERs.
     fn close_period(&mut self) {
+        self.record_end_state();
         let v_ref = self.scenario.grid.v_ref;
         let online_vsc: Vec<usize> = (0..self.agents.len())
             .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
@@ -717,7 +744,17 @@ impl<'s> World<'s> {
                 0.0
             };
             let measured = v[self.scenario.ders[u].bus] + noise;
+            let was_emergency = agent.is_emergency();
             agent.handle_sample(t, measured, self.injections[u]);
+            if !was_emergency
+                && agent.is_emergency()
+                && let Some(p) = self.periods.last_mut()
+            {
+                let id = self.scenario.ders[u].id;
+                if let Err(at) = p.takeovers.binary_search(&id) {
+                    p.takeovers.insert(at, id);
+                }
+            }
             if let Some(i) = agent.poll_command() {
                 self.injections[u] = i;
             }

@@ -1,6 +1,9 @@
 //! The per-period record of `summary.json`: the bus-voltage band, the load and online DERs at
-//! the period's end, and the DERs missing from the decoded rosters.
+//! the period's end, the VSC set at the period's end beside the one decided, watchdog takeovers,
+//! and the DERs missing from the decoded rosters.
 
+mod common;
+use common::{SOLE_VSC, edit};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
@@ -100,4 +103,38 @@ fn missing_ders_are_those_absent_from_some_decoded_roster() {
             );
         }
     }
+}
+
+/// `vsc` is the set in VSC mode at the period's end: the static set's sole VSC trips at 2 s,
+/// DERs 2 and 3 take the bus over by the watchdog, and the period ends with them as VSCs.
+#[test]
+fn vsc_is_the_set_at_the_end_of_the_period_takeovers_included() {
+    let text = edit(SOLE_VSC, "duration = 4.0", "duration = 8.0");
+    let (summary, _) = simulate(&Scenario::from_toml_str(&text, "sole.toml").unwrap());
+    assert_eq!(summary.periods.len(), 2);
+    let first = &summary.periods[0];
+    assert_eq!(first.online.as_deref(), Some(&[2, 3][..]));
+    assert_eq!(first.vsc, [2, 3]);
+    assert_eq!(first.takeovers, [2, 3]);
+    // The decision is still the assigned set, with its J^cq over the three DERs at 0 s.
+    let decision = first.decision.as_ref().expect("a static period's decision");
+    assert_eq!(decision.vsc, [1]);
+    assert!(decision.j_cq > 1e-6, "J^cq = {}", decision.j_cq);
+    // With no CSC left the two VSCs absorb power only if P_d < 0: J^cq ≈ 0 at the end.
+    assert!(first.j_cq < 1e-12, "J^cq = {}", first.j_cq);
+    assert!(first.feasible);
+    // Period 2: the static set is offline, the previous roles stand; nobody takes over again.
+    let second = &summary.periods[1];
+    assert_eq!(second.vsc, [2, 3]);
+    assert_eq!(
+        second.decision.as_ref().map(|d| &d.vsc[..]),
+        Some(&[2, 3][..])
+    );
+    assert!(second.takeovers.is_empty());
+    let json = serde_json::to_value(second).unwrap();
+    assert!(
+        json.get("takeovers").is_none(),
+        "skipped when empty: {json}"
+    );
+    assert!(serde_json::to_value(first).unwrap()["takeovers"] == serde_json::json!([2, 3]));
 }

@@ -264,14 +264,17 @@ fn annotations(summary: &Summary) -> (Vec<(f64, f64)>, Vec<Event>) {
             }
             None => p.start,
         };
-        if previous != Some(&p.vsc[..]) {
+        // The set that takes over there is the one decided (V at the period's end may differ
+        // after a trip or a watchdog takeover).
+        let decided = p.decision.as_ref().map_or(&p.vsc, |d| &d.vsc);
+        if previous != Some(&decided[..]) {
             events.push(Event {
                 x: at,
-                label: format!("V = {}", set_label(&p.vsc)),
+                label: format!("V = {}", set_label(decided)),
                 strong: true,
             });
         }
-        previous = Some(&p.vsc);
+        previous = Some(decided);
     }
     (windows, events)
 }

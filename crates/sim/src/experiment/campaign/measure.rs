@@ -1,7 +1,9 @@
 //! What the campaign keeps of each simulated tertiary period, from the run's summary.
 //!
-//! With `O` the DERs online at the period's end, `V` the period's VSC set, `P_{u,M}` the
-//! period's capacities and `L = Σ_k P_k` the loads' power at v_ref at the period's end:
+//! With `O` the DERs online at the period's end, `V` the DERs in VSC mode at the period's end
+//! (the summary's `vsc`: the set decided, without the VSCs that tripped since and with the
+//! CSCs that took over by the watchdog), `P_{u,M}` the period's capacities and `L = Σ_k P_k`
+//! the loads' power at v_ref at the period's end:
 //! - **carriable**: `V ∩ O ≠ ∅`, `Σ_{u∈O} P_{u,M} ≥ L` and `Σ_{u∈O∖V} P_{u,M} ≤ L`; the CSCs
 //!   inject their capacity, so the VSCs are left `L − Σ_{O∖V} P_{u,M}`, which they can supply
 //!   within their capacity and without absorbing power;
@@ -19,9 +21,9 @@ use serde::{Deserialize, Serialize};
 pub struct PeriodMeasure {
     /// k, from 0 (the summary's `index`).
     pub index: u64,
-    /// V, the period's VSC set (sorted ids).
+    /// V, the DERs in VSC mode at the period's end (sorted ids; the summary's `vsc`).
     pub vsc: Vec<u32>,
-    /// J^cq of V with the period's true capacities.
+    /// J^cq of V with the period's true capacities over the DERs online at its end.
     pub j_cq: f64,
     /// J^sc [A] at the period's end (`null` if the run stopped before).
     pub j_sc: Option<f64>,

@@ -15,6 +15,8 @@ fn period(vsc: &[u32], online: Option<&[u32]>, load: f64) -> Period {
         vsc: vsc.to_vec(),
         j_cq: 0.0,
         feasible: true,
+        decision: None,
+        takeovers: Vec::new(),
         j_sc: Some(0.0),
         capacity: OrderedMap(vec![
             ("1".into(), 3000.0),
