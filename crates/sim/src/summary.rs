@@ -79,14 +79,17 @@ pub struct Period {
     /// DERs whose contention frames collided (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collisions: Option<u32>,
-    /// Every DER decoded the same complete view (dynamic policy).
+    /// Every DER of `views` decoded the same complete view (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub agreed: Option<bool>,
-    /// Online DERs absent from the decoded roster of at least one online DER, sorted ids
+    /// DERs of `views` absent from the decoded roster of at least one of them, sorted ids
     /// (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub missing: Option<Vec<u32>>,
-    /// DER id → its decoded view and decision (dynamic policy).
+    /// DER id → its decoded view and decision (dynamic policy), for every DER that started
+    /// the period's power-talk channel (was online at the period's start) and decided. A DER
+    /// that joins during the channel takes part from the next period; one that trips before
+    /// deciding is left out.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub views: Option<OrderedMap<DerView>>,
 }

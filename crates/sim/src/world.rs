@@ -103,6 +103,9 @@ struct World<'s> {
     dynamic: bool,
     /// The period whose power-talk decisions are still coming in.
     awaiting: Option<u64>,
+    /// By DER: it started the awaited period's power-talk channel (it was online at the
+    /// period's start) and has not tripped before deciding. The decisions awaited are theirs.
+    members: Vec<bool>,
     /// Decisions taken since the last look.
     decisions: usize,
     noise: Noise,
@@ -369,6 +372,7 @@ impl<'s> World<'s> {
             mode_names: vec!["csc"; n],
             dynamic,
             awaiting: None,
+            members: vec![false; n],
             decisions: 0,
             noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
             current_sum: vec![0.0; n],
@@ -426,6 +430,15 @@ impl<'s> World<'s> {
                             end: None,
                         });
                     }
+                    // A DER that trips before deciding is no longer awaited; the others may
+                    // all have decided already.
+                    if let Some(k) = self.awaiting
+                        && self.members[der]
+                        && self.agents[der].outcome().is_none_or(|o| o.period != k)
+                    {
+                        self.members[der] = false;
+                        self.collect_decisions();
+                    }
                 }
                 Action::Event(EventKind::Join { der }) => {
                     self.presence[der] = Presence::Online;
@@ -473,7 +486,8 @@ impl<'s> World<'s> {
             for (u, agent) in self.agents.iter_mut().enumerate() {
                 // One draw per DER, offline or not, so a trip never shifts the others' draws.
                 let draw: f64 = rng.random();
-                if self.presence[u] == Presence::Online {
+                self.members[u] = self.presence[u] == Presence::Online;
+                if self.members[u] {
                     agent.start_period(t, k, self.capacity[u], draw);
                 }
             }
@@ -583,8 +597,10 @@ impl<'s> World<'s> {
         }
     }
 
-    /// Once every online agent has decided in the running period's power-talk channel: the
-    /// period's record of the channel, the views, and the decision.
+    /// Once every agent that started the running period's power-talk channel (and has not
+    /// tripped before deciding) has decided: the period's record of the channel, the views and
+    /// the decision. A DER that joined during the channel is not waited for: it never heard
+    /// the channel's start and takes part from the next period.
     fn collect_decisions(&mut self) {
         let Some(k) = self.awaiting else {
             return;
@@ -592,7 +608,7 @@ impl<'s> World<'s> {
         self.decisions = 0;
         let mut outcomes = Vec::with_capacity(self.agents.len());
         for (u, agent) in self.agents.iter().enumerate() {
-            if self.presence[u] != Presence::Online {
+            if !self.members[u] {
                 continue;
             }
             match agent.outcome() {
@@ -601,6 +617,10 @@ impl<'s> World<'s> {
             }
         }
         self.awaiting = None;
+        if outcomes.is_empty() {
+            // Every DER of the channel tripped before deciding: no decision in this period.
+            return;
+        }
         let all: Vec<&Outcome> = outcomes.iter().map(|(_, o)| *o).collect();
         let views = OrderedMap(
             outcomes
@@ -613,7 +633,7 @@ impl<'s> World<'s> {
             dvsss::collisions(&all),
             dvsss::agreed(&all),
         );
-        // The online DERs that some online DER did not decode into its roster.
+        // The DERs that decided and that some of them did not decode into its roster.
         let missing = outcomes
             .iter()
             .map(|(u, _)| self.scenario.ders[*u].id)

@@ -2,7 +2,7 @@
 //! over the simulated bus, the selection on each DER's decoded view, and the mode switch.
 
 mod common;
-use common::SOLE_VSC;
+use common::{SOLE_VSC, edit};
 use sdmg_agent::agent::{WATCHDOG_BAND, WATCHDOG_TIME};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
@@ -215,6 +215,79 @@ fn trips_and_joins() {
         assert!((v - 380.0).abs() < 0.05 * 380.0, "{row}");
     }
     assert!(always_a_vsc(&csv));
+}
+
+/// A DER that joins while the power-talk channel runs takes no part in it: the DERs that
+/// started the channel still end it and decide, and the joiner is heard from the next period.
+#[test]
+fn a_joiner_during_the_channel_takes_part_from_the_next_period() {
+    let text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "# online = false              # would keep it off until a `join` event",
+        "online = false",
+    ) + "\n[[event]]\nat = 13.0\nkind = \"join\"\nder = 9\n";
+    let s = Scenario::from_toml_str(&text, "join.toml").unwrap();
+    let (summary, csv) = simulate(&s);
+    let first = &summary.periods[0];
+    let ptch = first.ptch.expect("period 1's channel ends");
+    assert!(
+        ptch.start < 13.0 && 13.0 < ptch.start + ptch.duration,
+        "DER 9 joins inside the channel: {ptch:?}"
+    );
+    assert_eq!(first.agreed, Some(true));
+    assert_eq!(first.missing.as_deref(), Some(&[][..]));
+    let views = first.views.as_ref().expect("period 1's views");
+    let deciders: Vec<&str> = views.0.iter().map(|(id, _)| id.as_str()).collect();
+    assert_eq!(deciders, ["1", "2", "3", "4", "5", "6", "7", "8"]);
+    for (id, v) in &views.0 {
+        assert!(v.roster.get("9").is_none(), "DER {id} decoded DER 9");
+    }
+    assert_eq!(
+        first.online.as_deref(),
+        Some(&[1, 2, 3, 4, 5, 6, 7, 8, 9][..])
+    );
+    // The decision is the DERs that chose VSC; nothing changed it before the period's end.
+    let chose: Vec<u32> = views
+        .0
+        .iter()
+        .filter(|(_, v)| v.mode == "vsc")
+        .map(|(id, _)| id.parse().unwrap())
+        .collect();
+    let decision = first.decision.as_ref().expect("period 1's decision");
+    assert_eq!(decision.vsc, chose);
+    assert_eq!(first.vsc, chose);
+    assert!(first.takeovers.is_empty());
+    // Period 2: DER 9 takes part, and every DER decodes it.
+    let views = summary.periods[1].views.as_ref().expect("period 2's views");
+    assert_eq!(views.0.len(), 9);
+    for (id, v) in &views.0 {
+        assert!(v.roster.get("9").is_some(), "DER {id} did not decode DER 9");
+    }
+    assert!(always_a_vsc(&csv));
+}
+
+/// A DER that trips while the power-talk channel runs, before deciding, is not waited for: the
+/// others end the channel and decide without it.
+#[test]
+fn a_der_that_trips_during_the_channel_is_not_waited_for() {
+    let text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "# Other kinds",
+        "[[event]]\nat = 13.0\nkind = \"trip\"\nder = 9\n# Other kinds",
+    );
+    let s = Scenario::from_toml_str(&text, "trip.toml").unwrap();
+    let (summary, _) = simulate(&s);
+    let first = &summary.periods[0];
+    let ptch = first.ptch.expect("period 1's channel ends");
+    assert!(
+        ptch.start < 13.0 && 13.0 < ptch.start + ptch.duration,
+        "{ptch:?}"
+    );
+    assert!(first.agreed.is_some() && first.decision.is_some());
+    let views = first.views.as_ref().expect("period 1's views");
+    let deciders: Vec<&str> = views.0.iter().map(|(id, _)| id.as_str()).collect();
+    assert_eq!(deciders, ["1", "2", "3", "4", "5", "6", "7", "8"]);
+    assert_eq!(first.online.as_deref(), Some(&[1, 2, 3, 4, 5, 6, 7, 8][..]));
 }
 
 /// The only VSC trips: the CSCs see the voltage run away and take over until the next

@@ -40,7 +40,8 @@ pub struct PeriodMeasure {
     pub agreed: Option<bool>,
     /// DERs whose contention frames collided (dynamic policy).
     pub collisions: Option<u32>,
-    /// Online DERs absent from some online DER's decoded roster (dynamic policy).
+    /// DERs that took part in the channel and are absent from some of their decoded rosters
+    /// (dynamic policy).
     pub missing: Option<Vec<u32>>,
 }
 
