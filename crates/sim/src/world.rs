@@ -22,7 +22,7 @@ use crate::recorder::Recorder;
 use crate::rng::{Purpose, stream};
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
-use crate::summary::{Blackout, Final, OrderedMap, Period, Summary};
+use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, Summary};
 use rand::Rng;
 use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
@@ -103,6 +103,9 @@ struct World<'s> {
     dynamic: bool,
     /// The period whose power-talk decisions are still coming in.
     awaiting: Option<u64>,
+    /// By DER: it started the awaited period's power-talk channel (it was online at the
+    /// period's start) and has not tripped before deciding. The decisions awaited are theirs.
+    members: Vec<bool>,
     /// Decisions taken since the last look.
     decisions: usize,
     noise: Noise,
@@ -200,7 +203,10 @@ pub fn run_partial<W: Write>(
         }
     }
     let end = world.grid.time();
-    if failure.is_none() {
+    if failure.is_some() {
+        // The unfinished period's V is the one the run stopped with.
+        world.record_end_state();
+    } else {
         if let Err(e) = world.record(&mut recorder, end) {
             failure = Some(e.into());
         }
@@ -366,6 +372,7 @@ impl<'s> World<'s> {
             mode_names: vec!["csc"; n],
             dynamic,
             awaiting: None,
+            members: vec![false; n],
             decisions: 0,
             noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
             current_sum: vec![0.0; n],
@@ -423,6 +430,15 @@ impl<'s> World<'s> {
                             end: None,
                         });
                     }
+                    // A DER that trips before deciding is no longer awaited; the others may
+                    // all have decided already.
+                    if let Some(k) = self.awaiting
+                        && self.members[der]
+                        && self.agents[der].outcome().is_none_or(|o| o.period != k)
+                    {
+                        self.members[der] = false;
+                        self.collect_decisions();
+                    }
                 }
                 Action::Event(EventKind::Join { der }) => {
                     self.presence[der] = Presence::Online;
@@ -454,6 +470,14 @@ impl<'s> World<'s> {
         if !self.dynamic || k == 0 {
             self.assign_roles(t);
         }
+        // Under the static policy the assigned roles are the period's decision.
+        let decision = (!self.dynamic).then(|| {
+            let vsc = self.vsc_ids();
+            Decision {
+                j_cq: self.j_cq_of(&vsc),
+                vsc,
+            }
+        });
         if k == 0 {
             self.start_steady();
         }
@@ -462,7 +486,8 @@ impl<'s> World<'s> {
             for (u, agent) in self.agents.iter_mut().enumerate() {
                 // One draw per DER, offline or not, so a trip never shifts the others' draws.
                 let draw: f64 = rng.random();
-                if self.presence[u] == Presence::Online {
+                self.members[u] = self.presence[u] == Presence::Online;
+                if self.members[u] {
                     agent.start_period(t, k, self.capacity[u], draw);
                 }
             }
@@ -472,7 +497,9 @@ impl<'s> World<'s> {
                 agent.start_period(t, k, self.capacity[u], 0.0);
             }
         }
+        // V, J^cq and feasibility as the period starts, until its end says otherwise.
         let vsc = self.vsc_ids();
+        let j = self.j_cq_of(&vsc);
         let v = self.grid.bus_voltages();
         let v_band = [
             v.iter().copied().fold(f64::INFINITY, f64::min),
@@ -481,9 +508,11 @@ impl<'s> World<'s> {
         self.periods.push(Period {
             index: k,
             start: t,
-            j_cq: self.j_cq_of(&vsc),
-            feasible: false,
+            j_cq: j,
+            feasible: j < self.scenario.selection.p_abs,
             vsc,
+            decision,
+            takeovers: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
                 self.scenario
@@ -502,7 +531,6 @@ impl<'s> World<'s> {
             missing: None,
             views: None,
         });
-        self.refresh_quality();
     }
 
     /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
@@ -557,8 +585,9 @@ impl<'s> World<'s> {
         j_cq(&problem, |i| vsc.contains(&problem.ids[i]))
     }
 
-    /// The running period's VSC set and its J^cq, from the agents' modes.
-    fn refresh_quality(&mut self) {
+    /// V, its J^cq and feasibility from the agents' modes now: the running period's end
+    /// state (also when the run stops within it).
+    fn record_end_state(&mut self) {
         let vsc = self.vsc_ids();
         let j = self.j_cq_of(&vsc);
         if let Some(p) = self.periods.last_mut() {
@@ -568,8 +597,10 @@ impl<'s> World<'s> {
         }
     }
 
-    /// Once every online agent has decided in the running period's power-talk channel: the
-    /// period's record of the channel, the views, and the new VSC set.
+    /// Once every agent that started the running period's power-talk channel (and has not
+    /// tripped before deciding) has decided: the period's record of the channel, the views and
+    /// the decision. A DER that joined during the channel is not waited for: it never heard
+    /// the channel's start and takes part from the next period.
     fn collect_decisions(&mut self) {
         let Some(k) = self.awaiting else {
             return;
@@ -577,7 +608,7 @@ impl<'s> World<'s> {
         self.decisions = 0;
         let mut outcomes = Vec::with_capacity(self.agents.len());
         for (u, agent) in self.agents.iter().enumerate() {
-            if self.presence[u] != Presence::Online {
+            if !self.members[u] {
                 continue;
             }
             match agent.outcome() {
@@ -586,6 +617,10 @@ impl<'s> World<'s> {
             }
         }
         self.awaiting = None;
+        if outcomes.is_empty() {
+            // Every DER of the channel tripped before deciding: no decision in this period.
+            return;
+        }
         let all: Vec<&Outcome> = outcomes.iter().map(|(_, o)| *o).collect();
         let views = OrderedMap(
             outcomes
@@ -598,20 +633,30 @@ impl<'s> World<'s> {
             dvsss::collisions(&all),
             dvsss::agreed(&all),
         );
-        // The online DERs that some online DER did not decode into its roster.
+        // The DERs that decided and that some of them did not decode into its roster.
         let missing = outcomes
             .iter()
             .map(|(u, _)| self.scenario.ders[*u].id)
             .filter(|id| all.iter().any(|o| !o.roster.iter().any(|(r, _)| r == id)))
             .collect();
+        let mut vsc: Vec<u32> = outcomes
+            .iter()
+            .filter(|(_, o)| o.vsc)
+            .map(|(u, _)| self.scenario.ders[*u].id)
+            .collect();
+        vsc.sort_unstable();
+        let decision = Decision {
+            j_cq: self.j_cq_of(&vsc),
+            vsc,
+        };
         if let Some(p) = self.periods.last_mut() {
             p.ptch = window;
             p.collisions = Some(collisions);
             p.agreed = Some(agreed);
             p.missing = Some(missing);
             p.views = Some(views);
+            p.decision = Some(decision);
         }
-        self.refresh_quality();
     }
 
     /// Starts the grid and the agents at the droop-only DC operating point of the first
@@ -647,8 +692,10 @@ impl<'s> World<'s> {
         let _ = self.grid.set_held_injections(&self.injections);
     }
 
-    /// J^sc of the running period, from the currents now flowing.
+    /// The running period's end: V, J^cq and feasibility from the agents' modes, J^sc from
+    /// the currents now flowing, the load and the online DERs.
     fn close_period(&mut self) {
+        self.record_end_state();
         let v_ref = self.scenario.grid.v_ref;
         let online_vsc: Vec<usize> = (0..self.agents.len())
             .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
@@ -717,7 +764,17 @@ impl<'s> World<'s> {
                 0.0
             };
             let measured = v[self.scenario.ders[u].bus] + noise;
+            let was_emergency = agent.is_emergency();
             agent.handle_sample(t, measured, self.injections[u]);
+            if !was_emergency
+                && agent.is_emergency()
+                && let Some(p) = self.periods.last_mut()
+            {
+                let id = self.scenario.ders[u].id;
+                if let Err(at) = p.takeovers.binary_search(&id) {
+                    p.takeovers.insert(at, id);
+                }
+            }
             if let Some(i) = agent.poll_command() {
                 self.injections[u] = i;
             }
