@@ -1465,7 +1465,10 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
         108,
         19,
         Some("control.tertiary_period"),
-        &["of 9 DERs lasts 8.", "than control.tertiary_period − powertalk.discovery = 8.000 s"],
+        &[
+            "of 9 DERs lasts 8.",
+            "than control.tertiary_period − powertalk.discovery = 8.000 s",
+        ],
     );
     // The paper protocol is dimensioned each period and is not checked here.
     text = text.replace("noise = 0.01 ", "noise = 0.01\nprotocol = \"paper\" ");

@@ -184,12 +184,6 @@ impl AnnounceStation {
         } else {
             SlotRx::Unverifiable
         };
-        if std::env::var_os("SDMG_DEBUG").is_some() && !matches!(slot, SlotRx::Decoded(_)) {
-            eprintln!(
-                "t={t:.4} slot {} {:?} amp={:.4} off={:.4} swing={:.4} check={:?}",
-                self.next, slot, r.amplitude, r.offset, r.swing, r.check
-            );
-        }
         self.slots.push(slot);
         self.rx = None;
         self.next += 1;

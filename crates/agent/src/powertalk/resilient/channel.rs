@@ -305,29 +305,6 @@ impl ResilientChannel {
     }
 
     fn announcements(&self, start: f64) -> Stage {
-        if std::env::var_os("SDMG_DEBUG").is_some() {
-            let l: Vec<String> = self
-                .intervals
-                .iter()
-                .map(|b| {
-                    format!(
-                        "{:.4}{}{}",
-                        b.start,
-                        if b.own { "*" } else { "" },
-                        match b.result {
-                            Ok(c) => format!("#{}", c.id),
-                            Err(e) => format!("!{e:?}"),
-                        }
-                    )
-                })
-                .collect();
-            eprintln!(
-                "DER {} owned {:?}: {}",
-                self.own.id,
-                self.owned,
-                l.join(" ")
-            );
-        }
         let schedule = AnnounceSchedule::new(
             &self.phy,
             start,

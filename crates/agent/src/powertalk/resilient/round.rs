@@ -172,12 +172,6 @@ impl RoundStation {
             let own = self
                 .burst
                 .is_some_and(|b| (b.start() - start).abs() < TIME_EPS);
-            if std::env::var_os("SDMG_DEBUG").is_some() {
-                eprintln!(
-                    "t={t:.4} busy start={start:.4} own={own} amp={:.4} off={:.4} {:?} {:?}",
-                    r.amplitude, r.offset, r.check, result
-                );
-            }
             self.log.push(Busy {
                 start,
                 amplitude: r.amplitude,
