@@ -20,7 +20,7 @@
 //! - `T^c = U·T^dt' + B·σ_s'` with the paper's `B` for `U` and `p*_c`; each of the `R`
 //!   recovery rounds lasts `T^r = K·T^dt' + B_r·σ_s'`;
 //! - a request slot after each round lasts `T^q = τ + n·T^pc + T^s + τ` (raise, sense, settle);
-//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((10 + M)·T^pt + T^s + τ)`;
+//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((9 + M)·T^pt + T^s + τ)`;
 //! - `T^PTCh(M) = T^c + T^q + T^a(M)` without a collision, at most
 //!   `T^c + R·(T^q + T^r) + T^a(M)` with every recovery round.
 
@@ -375,13 +375,13 @@ mod tests {
         // Main round 9·0.3443 + 165·0.0043 = 3.8082 s; each recovery round 2·0.3443 + 20·0.0043.
         assert!((l.t_contention - 3.8082).abs() < 1e-9);
         assert!((l.t_round - 0.7746).abs() < 1e-9);
-        // Request slots of 2τ + n·T^pc + T^s = 47.1 ms; nine announcements of 19 symbols, T^s
+        // Request slots of 2τ + n·T^pc + T^s = 47.1 ms; nine announcements of 18 symbols, T^s
         // and τ.
         assert!((l.t_request - 0.0471).abs() < 1e-12);
-        assert!((l.t_announce(9) - 9.0 * 0.2328).abs() < 1e-9);
-        // Without a collision 3.8082 + 0.0471 + 2.0952 s; with every recovery round and one
+        assert!((l.t_announce(9) - 9.0 * 0.2228).abs() < 1e-9);
+        // Without a collision 3.8082 + 0.0471 + 2.0052 s; with every recovery round and one
         // collided interval (M = 10) the channel still fits in T^tc − T^d = 10 s.
-        assert!((l.t_channel_quiet(9) - 5.9505).abs() < 1e-9);
+        assert!((l.t_channel_quiet(9) - 5.8605).abs() < 1e-9);
         assert!(l.t_channel(10) + 0.12 < 9.5, "{}", l.t_channel(10));
     }
 
