@@ -22,6 +22,8 @@ pub mod powertalk;
 pub mod primary;
 pub mod secondary;
 pub mod selection;
+#[cfg(test)]
+mod testing;
 
 pub use agent::{Agent, AgentConfig, Mode, Role};
 pub use packet::{Gossip, Hello, Packet};

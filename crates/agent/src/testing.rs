@@ -1,0 +1,281 @@
+//! Shared test fixtures: seeded random streams, Gaussian noise, binomial checks, the ideal
+//! bus, and a microgrid of [`Dvsss`] instances on it.
+//!
+//! Tolerances are binomial: a measured count `k` of `n` trials is accepted when
+//! `|k − n·p| ≤ 5·√(n·p·(1 − p))`, so a correct implementation fails with probability
+//! below 1e-6 per check; every random stream comes from a fixed seed.
+
+use crate::dvsss::{Dvsss, DvsssConfig, Outcome, Step};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// T^pc, primary sampling period [s].
+pub(crate) const TPC: f64 = 1e-4;
+
+pub(crate) fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A standard normal draw by Box–Muller (cosine branch; the sine branch is cached).
+pub(crate) struct Normal {
+    spare: Option<f64>,
+}
+
+impl Normal {
+    pub(crate) fn new() -> Normal {
+        Normal { spare: None }
+    }
+
+    pub(crate) fn sample(&mut self, rng: &mut ChaCha8Rng) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // u1 in (0, 1] so that ln(u1) is finite.
+        let u1 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
+}
+
+/// Asserts that `k` successes in `n` trials are within 5 binomial standard deviations of
+/// `n·p`; returns the measured rate.
+pub(crate) fn assert_binomial(what: &str, k: u64, n: u64, p: f64) -> f64 {
+    let (nf, kf) = (n as f64, k as f64);
+    let sd = (nf * p * (1.0 - p)).sqrt();
+    assert!(
+        (kf - nf * p).abs() <= 5.0 * sd,
+        "{what}: {k}/{n} = {:.4e}, expected {:.4e} ± {:.1e} (5 sd)",
+        kf / nf,
+        p,
+        5.0 * sd / nf
+    );
+    kf / nf
+}
+
+/// A single DC bus seen by every DER: each transmitter `j` moves the voltage by
+/// `gain_j · deviation_j` through a first-order lag of time constant τ/6 (settled to 0.25 %
+/// after τ), and each DER measures it with its own Gaussian noise of `sigma` [V].
+pub(crate) struct Bus {
+    v0: f64,
+    gains: Vec<f64>,
+    y: Vec<f64>,
+    alpha: f64,
+    sigma: f64,
+    normal: Normal,
+}
+
+impl Bus {
+    /// `gains[j]` = a_eff,j / a^pt.
+    pub(crate) fn new(v0: f64, gains: Vec<f64>, guard: f64, sigma: f64) -> Bus {
+        Bus {
+            v0,
+            y: vec![0.0; gains.len()],
+            gains,
+            alpha: 1.0 - (-TPC / (guard / 6.0)).exp(),
+            sigma,
+            normal: Normal::new(),
+        }
+    }
+
+    /// New gains for the same transmitters (the voltage sources changed).
+    pub(crate) fn set_gains(&mut self, gains: Vec<f64>) {
+        assert_eq!(gains.len(), self.gains.len());
+        self.gains = gains;
+    }
+
+    /// The bus voltage without noise [V].
+    pub(crate) fn clean(&self) -> f64 {
+        self.v0
+            + self
+                .gains
+                .iter()
+                .zip(&self.y)
+                .map(|(g, y)| g * y)
+                .sum::<f64>()
+    }
+
+    /// One DER's noisy measurement [V].
+    pub(crate) fn measure(&mut self, rng: &mut ChaCha8Rng) -> f64 {
+        self.clean() + self.noise(rng)
+    }
+
+    /// One draw of the measurement noise [V].
+    pub(crate) fn noise(&mut self, rng: &mut ChaCha8Rng) -> f64 {
+        self.sigma * self.normal.sample(rng)
+    }
+
+    /// The transmitters' reference deviations [V] commanded for the next period.
+    pub(crate) fn step(&mut self, deviations: impl IntoIterator<Item = f64>) {
+        for (y, d) in self.y.iter_mut().zip(deviations) {
+            *y += (d - *y) * self.alpha;
+        }
+    }
+}
+
+/// The bus voltage before the power-talk channel [V].
+pub(crate) const V0: f64 = 380.0;
+
+/// DER `der` (index) sees a flat bus (no deviation of anyone, noise and offset kept) in
+/// `[from, to)` [s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Blind {
+    pub der: usize,
+    pub from: f64,
+    pub to: f64,
+}
+
+/// DERs running [`Dvsss`] on the ideal [`Bus`], with wireless hellos between neighbours.
+/// Period `k` starts at `k·period`; every field is public so a test states only what it
+/// changes ([`Microgrid::new`] sets the rest).
+#[derive(Clone, Debug)]
+pub(crate) struct Microgrid {
+    pub config: DvsssConfig,
+    /// (id, P_{u,M} [W]), one per DER, the same every period.
+    pub ders: Vec<(u32, f64)>,
+    /// Wireless links (id pairs): every hello reaches the other end.
+    pub links: Vec<(u32, u32)>,
+    /// V at commissioning, given to [`Dvsss::new`] with U = the DERs.
+    pub vscs: usize,
+    /// `a_eff/a^pt` of each DER's deviation, fixed (e.g. one on its current limit sends weaker
+    /// symbols); `None`: `1/V` for every DER, `V` the DERs in VSC mode when the period starts
+    /// (the commissioning [`Microgrid::vscs`], then the modes the DERs took).
+    pub gains: Option<Vec<f64>>,
+    /// σ, rms noise of every DER's own measurement [V].
+    pub sigma: f64,
+    pub blind: Vec<Blind>,
+    /// (at [s], level [V]): from `at` on the bus sits `level` off [`V0`] (a load step),
+    /// through the bus lag; the last step reached wins.
+    pub steps: Vec<(f64, f64)>,
+    /// T^tc [s].
+    pub period: f64,
+    pub seed: u64,
+}
+
+impl Microgrid {
+    /// No links, V = 1, gains `1/V`, no noise, blindness or step, seed 1.
+    pub(crate) fn new(config: DvsssConfig, ders: Vec<(u32, f64)>, period: f64) -> Microgrid {
+        Microgrid {
+            config,
+            ders,
+            links: Vec::new(),
+            vscs: 1,
+            gains: None,
+            sigma: 0.0,
+            blind: Vec::new(),
+            steps: Vec::new(),
+            period,
+            seed: 1,
+        }
+    }
+
+    /// One period with the DERs' back-off `draws`: each DER's outcome, in DER order.
+    pub(crate) fn run(&self, draws: &[f64]) -> Vec<Outcome> {
+        self.run_periods(&[draws.to_vec()]).remove(0)
+    }
+
+    /// Period `k` with the draws `draws[k]`: each period's outcomes, in DER order.
+    pub(crate) fn run_periods(&self, draws: &[Vec<f64>]) -> Vec<Vec<Outcome>> {
+        let n = self.ders.len();
+        let mut dvsss: Vec<Dvsss> = self
+            .ders
+            .iter()
+            .map(|&(id, _)| Dvsss::new(self.config.clone(), id, n, self.vscs).unwrap())
+            .collect();
+        let guard = self.config.phy.guard;
+        // One input more than the DERs: the bus offset of the load steps, gain 1.
+        let mut bus = Bus::new(V0, vec![1.0; n + 1], guard, self.sigma);
+        let mut r = rng(self.seed);
+        let mut vscs = self.vscs;
+        let mut periods = Vec::with_capacity(draws.len());
+        for (k, draws) in draws.iter().enumerate() {
+            assert_eq!(draws.len(), n, "one draw per DER");
+            let mut gains = match &self.gains {
+                Some(g) => g.clone(),
+                None => vec![1.0 / vscs.max(1) as f64; n],
+            };
+            gains.push(1.0);
+            bus.set_gains(gains);
+            let start = k as f64 * self.period;
+            for (d, (&(_, capacity), &draw)) in dvsss.iter_mut().zip(self.ders.iter().zip(draws)) {
+                d.start_period(start, k as u64, capacity, draw);
+            }
+            let mut done = vec![false; n];
+            let mut i = 0u64;
+            while done.iter().any(|d| !d) {
+                let t = start + i as f64 * TPC;
+                assert!(
+                    t < start + self.period,
+                    "period {k}: the channel did not end within the period"
+                );
+                self.hellos(&mut dvsss, t);
+                let clean = bus.clean();
+                let flat = V0 + bus.y[n];
+                for (u, d) in dvsss.iter_mut().enumerate() {
+                    let blind = self
+                        .blind
+                        .iter()
+                        .any(|b| b.der == u && b.from <= t && t < b.to);
+                    let v = if blind { flat } else { clean } + bus.noise(&mut r);
+                    if d.handle_sample(t, v) == Step::Done {
+                        done[u] = true;
+                    }
+                }
+                let offset = self
+                    .steps
+                    .iter()
+                    .filter(|(at, _)| *at <= t)
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+                    .map_or(0.0, |s| s.1);
+                let deviations: Vec<f64> = dvsss.iter().map(|d| d.deviation(t)).collect();
+                bus.step(deviations.into_iter().chain([offset]));
+                i += 1;
+            }
+            let outcomes: Vec<Outcome> = dvsss
+                .iter()
+                .map(|d| d.outcome().expect("every DER decided").clone())
+                .collect();
+            vscs = outcomes.iter().filter(|o| o.vsc).count();
+            periods.push(outcomes);
+        }
+        periods
+    }
+
+    /// Every hello due at `t` reaches the sender's wireless neighbours.
+    fn hellos(&self, dvsss: &mut [Dvsss], t: f64) {
+        for u in 0..dvsss.len() {
+            if !dvsss[u].poll_hello(t) {
+                continue;
+            }
+            let from = self.ders[u].0;
+            for (w, d) in dvsss.iter_mut().enumerate() {
+                let to = self.ders[w].0;
+                if self.links.contains(&(from.min(to), from.max(to))) && w != u {
+                    d.handle_hello(t, from);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn normal_sampler_moments() {
+    let mut r = rng(99);
+    let mut n = Normal::new();
+    let m = 200_000;
+    let xs: Vec<f64> = (0..m).map(|_| n.sample(&mut r)).collect();
+    let mean = xs.iter().sum::<f64>() / m as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m as f64;
+    // sd of the mean 1/√m; of the variance √(2/m).
+    assert!(mean.abs() < 5.0 / (m as f64).sqrt(), "{mean}");
+    assert!((var - 1.0).abs() < 5.0 * (2.0 / m as f64).sqrt(), "{var}");
+    let tail = xs.iter().filter(|&&x| x > 2.0).count() as u64;
+    assert_binomial(
+        "P(Z > 2)",
+        tail,
+        m as u64,
+        crate::powertalk::phy::q_function(2.0),
+    );
+}
