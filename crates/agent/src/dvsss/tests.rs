@@ -1,5 +1,7 @@
 //! The DVSSS timeline on the ideal bus of [`crate::testing::Microgrid`]: views, selection and
-//! the safe rule.
+//! the safe rule, and (in [`classes`]) failure classes of issue 8 under both protocols.
+
+mod classes;
 
 use super::*;
 use crate::testing::{Blind, Microgrid};

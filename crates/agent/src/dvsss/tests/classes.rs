@@ -1,0 +1,199 @@
+//! Failure classes 1 and 3 of issue 8, each in one situation run under both protocols: the
+//! resilient protocol gets it right, the paper protocol (the original main's) shows the
+//! failure. Classes 2, 4 and 5 need the simulated grid: `crates/sim/tests/failure_classes.rs`.
+
+use super::*;
+use crate::powertalk::frame::CONTENTION_FRAME_BITS;
+use crate::powertalk::resilient::frames::CLAIM_BITS;
+use crate::testing::TPC;
+
+/// The case study: DER ids 1..=9, capacities [W], links within ρ = 175 m.
+const CAPACITIES: [f64; 9] = [
+    3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
+];
+const LINKS: [(u32, u32); 9] = [
+    (1, 2),
+    (1, 4),
+    (1, 7),
+    (2, 5),
+    (3, 6),
+    (3, 8),
+    (4, 5),
+    (4, 7),
+    (6, 8),
+];
+/// Table II: σ [V].
+const SIGMA: f64 = 0.01;
+/// T^tc [s]: discovery and the longest resilient channel fit.
+const PERIOD: f64 = 10.0;
+/// Distinct back-off counters in B = 165 (U = 9, both protocols): 8, 99, 24, 132, 49, 156,
+/// 74, 115, 33.
+const DRAWS: [f64; 9] = [0.05, 0.6, 0.15, 0.8, 0.3, 0.95, 0.45, 0.7, 0.2];
+
+fn resilient() -> Protocol {
+    Protocol::Resilient(ResilientSettings {
+        ders: 9,
+        sample_period: TPC,
+        noise: SIGMA,
+        rounds: 3,
+        recovery_window: 20,
+        recovery_frames: 2,
+        tertiary_period: PERIOD,
+    })
+}
+
+/// The case study on the ideal bus with Table II's noise and the paper's initial V = 4
+/// (a_eff = a^pt/4 for every transmitter).
+fn case_study(protocol: Protocol) -> Microgrid {
+    let config = DvsssConfig {
+        demand: Demand {
+            mean: 14_440.0,
+            std: 1200.0,
+        },
+        protocol,
+        ..config()
+    };
+    let ders = (1..=9).zip(CAPACITIES).collect();
+    Microgrid {
+        links: LINKS.to_vec(),
+        vscs: 4,
+        sigma: SIGMA,
+        ..Microgrid::new(config, ders, PERIOD)
+    }
+}
+
+/// DER `der` (index) sees a flat bus during the first frame of DER `sender` (index) as sent
+/// in `clean`, from `from` [s] after the frame's start to its end and guard.
+fn blind(protocol: Protocol, clean: &[Outcome], der: usize, sender: usize, from: f64) -> Blind {
+    let bits = match protocol {
+        Protocol::Paper => CONTENTION_FRAME_BITS,
+        Protocol::Resilient(_) => CLAIM_BITS,
+    };
+    let start = clean[sender].sent_at.expect("the sender sent a frame");
+    let phy = PhyParams::PAPER;
+    Blind {
+        der,
+        from: start + from,
+        to: start + bits as f64 * phy.symbol + phy.guard,
+    }
+}
+
+/// The outcome without blindness and the one with DER `der` blind during the frame of
+/// `sender` from `from` after its start.
+fn with_a_miss(protocol: Protocol, der: usize, sender: usize, from: f64) -> [Vec<Outcome>; 2] {
+    let mut grid = case_study(protocol);
+    let clean = grid.run(&DRAWS);
+    grid.blind = vec![blind(protocol, &clean, der, sender, from)];
+    let missed = grid.run(&DRAWS);
+    [clean, missed]
+}
+
+/// Every DER but `except` (index) took the decision of `clean`, a complete view of all nine:
+/// same view (digest), selection and mode; `except` is in doubt and holds the voltage.
+fn assert_only_in_doubt(clean: &[Outcome], outcomes: &[Outcome], except: usize) {
+    let all: Vec<u32> = (1..=9).collect();
+    let ids: Vec<u32> = clean[0].roster.iter().map(|r| r.0).collect();
+    assert_eq!(ids, all, "the clean run's view");
+    for (u, o) in outcomes.iter().enumerate() {
+        if u == except {
+            assert!(!o.complete && o.vsc, "DER {} in doubt, a VSC: {o:?}", u + 1);
+            continue;
+        }
+        let c = &clean[u];
+        assert!(o.complete, "DER {}: {o:?}", u + 1);
+        assert_eq!(
+            (&o.roster, &o.edges, o.digest),
+            (&c.roster, &c.edges, c.digest),
+            "DER {}",
+            u + 1
+        );
+        assert_eq!((&o.selected, o.vsc), (&c.selected, c.vsc), "DER {}", u + 1);
+    }
+}
+
+/// Class 1, one miss poisons everyone. A DER senses the carrier of another's frame but sees
+/// a flat bus from its second symbol on (it cannot decode it), once with its own frame
+/// already through (DER 5 misses DER 7's), once before sending (DER 3 misses DER 1's).
+/// Resilient: the eight others agree as without the miss; the one that missed the frame is
+/// in doubt (an announcement came in the slot of an interval it could not identify) and
+/// holds the voltage. Paper: its roster lacks the sender, so its token schedule and digest
+/// differ from everyone else's, and every view is incomplete.
+#[test]
+fn one_missed_frame_leaves_only_the_der_that_missed_it_in_doubt() {
+    let symbol = PhyParams::PAPER.symbol;
+    for (der, sender) in [(4, 6), (2, 0)] {
+        let [clean, missed] = with_a_miss(resilient(), der, sender, symbol);
+        assert_only_in_doubt(&clean, &missed, der);
+        // The sender's claim is the interval after those of the DERs that sent before it.
+        let interval = clean
+            .iter()
+            .filter(|o| o.sent_at < clean[sender].sent_at)
+            .count();
+        assert_eq!(
+            missed[der].doubt.as_deref(),
+            Some(
+                format!("announcement slot {interval} came from a DER whose claim was missed")
+                    .as_str()
+            )
+        );
+
+        let [clean, missed] = with_a_miss(Protocol::Paper, der, sender, symbol);
+        assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
+        for (u, o) in missed.iter().enumerate() {
+            assert!(!o.complete && o.vsc, "DER {}: {o:?}", u + 1);
+        }
+        let ids = |o: &Outcome| o.roster.iter().map(|r| r.0).collect::<Vec<_>>();
+        assert!(!ids(&missed[der]).contains(&(sender as u32 + 1)));
+    }
+}
+
+/// Class 1 when the miss includes the carrier sense of the frame's first slot: the DER that
+/// missed it counts the slot idle and its slot grid slips. Fails with the resilient protocol
+/// (HEAD f100a93): DER 1 blind during DER 3's claim ends complete with a view without DER 3
+/// (its selection {1, 2, 4} against the others' {1, 2, 4, 5}); DER 3 blind during DER 1's
+/// claim sends into it, ends complete with a view without DER 9, and the eight others
+/// complete without DER 3. The paper protocol leaves every view incomplete in the first case.
+#[test]
+#[ignore = "fails with the resilient protocol: a DER whose slot grid slipped ends complete with a wrong view"]
+fn a_der_that_missed_a_busy_slot_is_in_doubt() {
+    for (der, sender) in [(0, 2), (2, 0)] {
+        let [clean, missed] = with_a_miss(resilient(), der, sender, 0.0);
+        assert_only_in_doubt(&clean, &missed, der);
+    }
+}
+
+/// Class 3, collided DERs dropped: DERs 2 and 6 draw the same back-off counter (99) and
+/// collide in the main round. Resilient: both claim again in a recovery round and every DER
+/// decides as without the collision. Paper: both are missing from every view, which is
+/// complete everywhere (no DER in doubt), so both become current sources while absent from
+/// the roster the others selected on.
+#[test]
+fn collided_ders_are_recovered_not_dropped() {
+    let mut draws = DRAWS;
+    draws[5] = 0.601;
+    let collided = [1, 5];
+    for protocol in [resilient(), Protocol::Paper] {
+        let grid = case_study(protocol);
+        let clean = grid.run(&DRAWS);
+        let outcomes = grid.run(&draws);
+        assert_eq!(outcomes[1].sent_at, outcomes[5].sent_at, "a collision");
+        assert!(outcomes[1].sent_at.is_some());
+        if protocol == Protocol::Paper {
+            for (u, o) in outcomes.iter().enumerate() {
+                assert!(o.complete, "DER {}: {o:?}", u + 1);
+                assert!(o.roster.iter().all(|r| r.0 != 2 && r.0 != 6), "{o:?}");
+            }
+            for u in collided {
+                assert!(!outcomes[u].vsc, "DER {} a CSC", u + 1);
+            }
+            continue;
+        }
+        for (o, c) in outcomes.iter().zip(&clean) {
+            assert!(o.complete && o.roster.len() == 9, "{o:?}");
+            assert_eq!(
+                (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
+                (&c.roster, &c.edges, c.digest, &c.selected, c.vsc)
+            );
+        }
+    }
+}
