@@ -5,6 +5,7 @@ mod collisions;
 mod end_to_end;
 mod mac_stats;
 mod phy_ber;
+mod resilient_mc;
 
 use crate::testing::{Bus, Normal, TPC, assert_binomial, rng};
 use rand::Rng;
