@@ -118,6 +118,23 @@ impl Bus {
 /// The bus voltage before the power-talk channel [V].
 pub(crate) const V0: f64 = 380.0;
 
+/// The case study: the capacities [W] of DERs 1..=9.
+pub(crate) const CASE_CAPACITIES: [f64; 9] = [
+    3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
+];
+/// The case study's wireless links within ρ = 175 m (e = 9), (a, b) with a < b.
+pub(crate) const CASE_LINKS: [(u8, u8); 9] = [
+    (1, 2),
+    (1, 4),
+    (1, 7),
+    (2, 5),
+    (3, 6),
+    (3, 8),
+    (4, 5),
+    (4, 7),
+    (6, 8),
+];
+
 /// DER `der` (index) sees a flat bus (no deviation of anyone, noise and offset kept) in
 /// `[from, to)` [s].
 #[derive(Clone, Copy, Debug, PartialEq)]

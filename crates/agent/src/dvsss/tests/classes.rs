@@ -5,23 +5,8 @@
 use super::*;
 use crate::powertalk::frame::CONTENTION_FRAME_BITS;
 use crate::powertalk::resilient::frames::CLAIM_BITS;
-use crate::testing::TPC;
+use crate::testing::{CASE_CAPACITIES, CASE_LINKS, TPC};
 
-/// The case study: DER ids 1..=9, capacities [W], links within ρ = 175 m.
-const CAPACITIES: [f64; 9] = [
-    3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
-];
-const LINKS: [(u32, u32); 9] = [
-    (1, 2),
-    (1, 4),
-    (1, 7),
-    (2, 5),
-    (3, 6),
-    (3, 8),
-    (4, 5),
-    (4, 7),
-    (6, 8),
-];
 /// Table II: σ [V].
 const SIGMA: f64 = 0.01;
 /// T^tc [s]: discovery and the longest resilient channel fit.
@@ -53,9 +38,12 @@ fn case_study(protocol: Protocol) -> Microgrid {
         protocol,
         ..config()
     };
-    let ders = (1..=9).zip(CAPACITIES).collect();
+    let ders = (1..=9).zip(CASE_CAPACITIES).collect();
     Microgrid {
-        links: LINKS.to_vec(),
+        links: CASE_LINKS
+            .iter()
+            .map(|&(a, b)| (a.into(), b.into()))
+            .collect(),
         vscs: 4,
         sigma: SIGMA,
         ..Microgrid::new(config, ders, PERIOD)

@@ -7,35 +7,19 @@ use crate::powertalk::frame::ContentionFrame;
 use crate::powertalk::phy::{Detector, PhyParams};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::powertalk::view::{Roster, View};
-
-/// The case study: DER ids 1..=9, capacities [W], links within ρ = 175 m (e = 9).
-const CAPACITIES: [f64; 9] = [
-    3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
-];
-const EDGES: [(u8, u8); 9] = [
-    (1, 2),
-    (1, 4),
-    (1, 7),
-    (2, 5),
-    (3, 6),
-    (3, 8),
-    (4, 5),
-    (4, 7),
-    (6, 8),
-];
+use crate::testing::{CASE_CAPACITIES, CASE_LINKS, V0};
 
 fn linked(a: u8, b: u8) -> bool {
-    EDGES.contains(&(a.min(b), a.max(b)))
+    CASE_LINKS.contains(&(a.min(b), a.max(b)))
 }
 
-const V0: f64 = 380.0;
 /// a_eff = a^pt/V with V = 4 voltage sources.
 const A_EFF: f64 = 0.125;
 const SIGMA: f64 = 0.01;
 
 fn frames() -> Vec<ContentionFrame> {
     (1..=9u32)
-        .zip(CAPACITIES)
+        .zip(CASE_CAPACITIES)
         .map(|(id, w)| ContentionFrame::new(id, w).unwrap())
         .collect()
 }
@@ -173,7 +157,7 @@ fn case_study_ptch_agrees_everywhere() {
             assert_eq!(t.own_position().is_some(), unique.contains(&(i as u8 + 1)));
         }
         let edges: Vec<(u8, u8)> = out.tokens[0].view().edges().collect();
-        let truth: Vec<(u8, u8)> = EDGES
+        let truth: Vec<(u8, u8)> = CASE_LINKS
             .iter()
             .copied()
             .filter(|(a, b)| unique.contains(a) && unique.contains(b))
