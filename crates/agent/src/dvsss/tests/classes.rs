@@ -1,6 +1,7 @@
-//! Failure classes 1 and 3 of issue 8, each in one situation run under both protocols: the
-//! resilient protocol gets it right, the paper protocol (the original main's) shows the
-//! failure. Classes 2, 4 and 5 need the simulated grid: `crates/sim/tests/failure_classes.rs`.
+//! Failure classes 1, 3 and 4 of issue 8 on the ideal bus, each in one situation run under
+//! both protocols: the resilient protocol gets it right, the paper protocol (the original
+//! main's) shows the failure. Classes 2, 4 and 5 on the simulated grid:
+//! `crates/sim/tests/failure_classes.rs`.
 
 use super::*;
 use crate::powertalk::frame::CONTENTION_FRAME_BITS;
@@ -182,6 +183,37 @@ fn collided_ders_are_recovered_not_dropped() {
                 (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
                 (&c.roster, &c.edges, c.digest, &c.selected, c.vsc)
             );
+        }
+    }
+}
+
+/// Class 4 on the ideal bus (the simulated grid: `crates/sim/tests/failure_classes.rs`): the
+/// bus steps by ±0.3 V, as after a load step, in the middle of DER 9's frame. Resilient: the
+/// step spoils the claim for everyone, DER 9 included, which sends it again in a recovery
+/// round; differential sensing and midpoint decisions ride the new level, and every DER
+/// decides as without the step. Paper: carrier sensing and symbols are taken against the
+/// baseline, now off by more than θ, and every view is incomplete.
+#[test]
+fn a_load_step_during_a_claim_costs_a_recovery_round() {
+    for level in [-0.3, 0.3] {
+        for protocol in [resilient(), Protocol::Paper] {
+            let mut grid = case_study(protocol);
+            let clean = grid.run(&DRAWS);
+            grid.steps = vec![(clean[8].sent_at.unwrap() + 0.15, level)];
+            let stepped = grid.run(&DRAWS);
+            if protocol == Protocol::Paper {
+                assert!(stepped.iter().all(|o| !o.complete && o.vsc), "{level} V");
+                continue;
+            }
+            let layout = grid.config.resilient_layout().unwrap().unwrap();
+            for (o, c) in stepped.iter().zip(&clean) {
+                assert!(o.complete, "{level} V: {o:?}");
+                assert_eq!(
+                    (&o.roster, &o.edges, &o.selected, o.vsc),
+                    (&c.roster, &c.edges, &c.selected, c.vsc)
+                );
+                assert!(o.ptch_end - c.ptch_end > layout.t_round, "a recovery round");
+            }
         }
     }
 }
