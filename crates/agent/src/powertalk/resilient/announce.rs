@@ -95,8 +95,11 @@ pub enum SlotRx {
     /// Something was sent in the slot of an interval whose claim this DER did not receive:
     /// it cannot check the message.
     Unverifiable,
-    /// This DER's own slot.
+    /// This DER's own slot, its announcement intact on the bus.
     Own(Announcement),
+    /// This DER's own slot, its announcement spoiled on the bus (a disturbance, or a slipped
+    /// slot grid): its row is lost for the others too.
+    OwnLost,
 }
 
 /// One DER in the announcement phase.
@@ -147,13 +150,8 @@ impl AnnounceStation {
             if t < start - TIME_EPS {
                 return;
             }
-            if let Some((j, a)) = self.own
-                && j == self.next
-            {
-                self.slots.push(SlotRx::Own(a));
-                self.next += 1;
-                continue;
-            }
+            // Its own slot too: a DER receives its own announcement from the bus, and counts
+            // its own row only if it survived there, as the others do.
             self.rx = Some(FrameRx::new(
                 &self.phy,
                 &self.det,
@@ -183,6 +181,11 @@ impl AnnounceStation {
             }
         } else {
             SlotRx::Unverifiable
+        };
+        let slot = match (self.own, slot) {
+            (Some((j, a)), SlotRx::Decoded(_)) if j == self.next => SlotRx::Own(a),
+            (Some((j, _)), _) if j == self.next => SlotRx::OwnLost,
+            (_, slot) => slot,
         };
         self.slots.push(slot);
         self.rx = None;

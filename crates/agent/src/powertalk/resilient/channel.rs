@@ -141,6 +141,9 @@ pub enum Doubt {
     UnknownLink(usize),
     /// One id was claimed with two capacities.
     Conflict(u8),
+    /// Fewer than half of the announcements sent were accepted: this DER's slot grid is not
+    /// the others' (it counted the busy intervals otherwise).
+    LostGrid,
 }
 
 impl std::fmt::Display for Doubt {
@@ -156,6 +159,7 @@ impl std::fmt::Display for Doubt {
             }
             Doubt::UnknownLink(i) => write!(f, "a link points at unidentified interval {i}"),
             Doubt::Conflict(id) => write!(f, "DER {id} was claimed with two capacities"),
+            Doubt::LostGrid => write!(f, "most announcements were not accepted: slot grid lost"),
         }
     }
 }
@@ -455,6 +459,17 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
             Some(_) => note(Doubt::UnknownSender(i)),
             None => note(Doubt::UnknownInterval(i)),
         }
+    }
+    let sent = slots
+        .iter()
+        .filter(|s| !matches!(s, SlotRx::Empty | SlotRx::Own(_) | SlotRx::OwnLost))
+        .count();
+    let accepted = slots
+        .iter()
+        .filter(|s| matches!(s, SlotRx::Decoded(_)))
+        .count();
+    if sent >= 2 && 2 * accepted < sent {
+        note(Doubt::LostGrid);
     }
     let mut edges = Vec::new();
     let mut rows: Vec<u8> = Vec::new();
