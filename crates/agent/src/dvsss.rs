@@ -21,6 +21,7 @@
 //! roster, same rows), so they select the same non-empty set; hence some DER is a VSC either
 //! way. See docs/model.md.
 
+use crate::powertalk::capacity::WIDE_MAX_WATTS;
 use crate::powertalk::dimensioning::{DimensionError, PtchParams, dimension_layout};
 use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
@@ -78,7 +79,7 @@ pub enum Protocol {
     /// follow the previous period's roster, the carrier-sense threshold the previous `V`.
     Paper,
     /// Recovery rounds for the DERs whose claim did not get through, announcements by
-    /// interval that repeat every claim, thresholds for any voltage-source set, and a
+    /// interval whose CRC binds every claim, thresholds for any voltage-source set, and a
     /// channel dimensioned once for the commissioned DERs (docs/powertalk.md).
     Resilient(ResilientSettings),
 }
@@ -102,23 +103,34 @@ pub struct ResilientSettings {
     pub tertiary_period: f64,
 }
 
+impl ResilientSettings {
+    /// The dimensioning inputs with the channel's PHY, smallest slot σ_s [s] and p*_c.
+    pub fn params(&self, phy: PhyParams, slot: f64, target_pc: f64) -> ResilientParams {
+        ResilientParams {
+            ders: self.ders,
+            target_pc,
+            slot,
+            phy,
+            sample_period: self.sample_period,
+            noise: self.noise,
+            rounds: self.rounds,
+            recovery_window: self.recovery_window,
+            recovery_frames: self.recovery_frames,
+        }
+    }
+}
+
 impl DvsssConfig {
     /// The resilient channel's dimensioning for this configuration, if it runs it.
     pub fn resilient_layout(&self) -> Option<Result<ResilientLayout, DimensionError>> {
         let Protocol::Resilient(r) = self.protocol else {
             return None;
         };
-        Some(dimension_resilient(&ResilientParams {
-            ders: r.ders,
-            target_pc: self.target_pc,
-            slot: self.slot,
-            phy: self.phy,
-            sample_period: r.sample_period,
-            noise: r.noise,
-            rounds: r.rounds,
-            recovery_window: r.recovery_window,
-            recovery_frames: r.recovery_frames,
-        }))
+        Some(dimension_resilient(&r.params(
+            self.phy,
+            self.slot,
+            self.target_pc,
+        )))
     }
 }
 
@@ -219,8 +231,8 @@ pub struct Dvsss {
     /// V in force, for the expected power-talk amplitude a^pt/V.
     vsc_count: usize,
     outcome: Option<Outcome>,
-    /// The resilient channel's dimensioning (resilient protocol).
-    layout: Option<ResilientLayout>,
+    /// The resilient protocol's settings and dimensioning, fixed for the run.
+    resilient: Option<(ResilientSettings, ResilientLayout)>,
     /// Start of the running tertiary period [s].
     period_start: f64,
 }
@@ -245,9 +257,12 @@ impl Dvsss {
         vsc_count: usize,
     ) -> Result<Dvsss, SetupError> {
         ContentionFrame::new(id, 0.0)?;
-        let layout = config.resilient_layout().transpose()?;
+        let resilient = match (config.protocol, config.resilient_layout()) {
+            (Protocol::Resilient(r), Some(layout)) => Some((r, layout?)),
+            _ => None,
+        };
         Ok(Dvsss {
-            layout,
+            resilient,
             period_start: 0.0,
             config,
             id,
@@ -450,8 +465,8 @@ impl Dvsss {
     }
 
     fn begin_contention(&mut self, ptch_start: f64, start: f64, baseline: f64) {
-        if let Some(layout) = self.layout {
-            return self.begin_resilient(layout, ptch_start, start, baseline);
+        if let Some((settings, layout)) = self.resilient {
+            return self.begin_resilient(settings, layout, ptch_start, start, baseline);
         }
         let c = &self.config;
         let params = PtchParams {
@@ -536,6 +551,7 @@ impl Dvsss {
     /// The resilient channel at `start` (the main round), dimensioned once for the run.
     fn begin_resilient(
         &mut self,
+        r: ResilientSettings,
         layout: ResilientLayout,
         ptch_start: f64,
         start: f64,
@@ -549,16 +565,13 @@ impl Dvsss {
             midpoint: true,
         };
         // The id was checked by `new`; capacities beyond the frame's range are sent clamped.
-        let own = Claim::new(self.id, self.capacity.clamp(0.0, 1.0e6))
+        let own = Claim::new(self.id, self.capacity.clamp(0.0, WIDE_MAX_WATTS))
             .expect("id and capacity within the frame's range");
         let neighbours = self
             .neighbours
             .iter()
             .filter_map(|&n| u8::try_from(n).ok())
             .collect();
-        let Protocol::Resilient(r) = c.protocol else {
-            unreachable!("a layout only for the resilient protocol")
-        };
         // Over two samples before the next period, which restarts the timeline.
         let deadline = self.period_start + r.tertiary_period - 2.0 * r.sample_period;
         let channel = ResilientChannel::new(

@@ -9,9 +9,7 @@ use sdmg_agent::powertalk::dimensioning::{
     DimensionError, LayoutPtch, PtchParams, dimension_layout,
 };
 use sdmg_agent::powertalk::phy::PhyParams;
-use sdmg_agent::powertalk::resilient::layout::{
-    ResilientLayout, ResilientParams, dimension_resilient,
-};
+use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, dimension_resilient};
 use sdmg_agent::selection::{Demand, Fixed};
 
 /// Largest DER id a frame carries.
@@ -43,21 +41,16 @@ pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSett
 
 /// The resilient channel's dimensioning.
 pub fn layout(pt: &PowerTalk, r: &ResilientSettings) -> Result<ResilientLayout, DimensionError> {
-    dimension_resilient(&ResilientParams {
-        ders: r.ders,
-        target_pc: pt.target_pc,
-        slot: pt.slot,
-        phy: PhyParams {
-            symbol: pt.symbol,
-            amplitude: pt.amplitude,
-            guard: pt.guard,
-        },
-        sample_period: r.sample_period,
-        noise: r.noise,
-        rounds: r.rounds,
-        recovery_window: r.recovery_window,
-        recovery_frames: r.recovery_frames,
-    })
+    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc))
+}
+
+/// The signalling parameters of `[powertalk]`.
+fn phy(pt: &PowerTalk) -> PhyParams {
+    PhyParams {
+        symbol: pt.symbol,
+        amplitude: pt.amplitude,
+        guard: pt.guard,
+    }
 }
 
 /// From the end of discovery to the decision with `intervals` (M) busy intervals: settling,
@@ -101,11 +94,7 @@ pub fn config(s: &Scenario) -> DvsssConfig {
         discovery: pt.discovery,
         hello_period: s.control.secondary_period,
         neighbour_timeout: NEIGHBOUR_TIMEOUT.min(pt.discovery),
-        phy: PhyParams {
-            symbol: pt.symbol,
-            amplitude: pt.amplitude,
-            guard: pt.guard,
-        },
+        phy: phy(pt),
         slot: pt.slot,
         target_pc: pt.target_pc,
         settle: SETTLE,

@@ -234,6 +234,14 @@ pub struct Detector {
 }
 
 impl Detector {
+    /// Differential carrier sensing (resilient protocol): busy when the mean `sensed` [V] of
+    /// a slot's window exceeds the mean `reference` [V] of the samples just before it by θ;
+    /// without a reference (nothing sampled before) the baseline v_0 stands in. A window
+    /// without samples is idle.
+    pub fn step_busy(&self, sensed: Option<f64>, reference: Option<f64>) -> bool {
+        sensed.is_some_and(|m| m - reference.unwrap_or(self.baseline) > self.threshold)
+    }
+
     /// Default band of the collision rule: midway between a clean symbol (`|s| = â`) and a
     /// symbol on which two colliding transmitters disagree (`s = 0`, while the preamble,
     /// sent by both, gave `â = 2·a_eff`).

@@ -503,8 +503,7 @@ impl Resilient {
         let settle = SETTLE.max(l.guard);
         let baseline = BASELINE_SYMBOLS * l.symbol;
         let margin = 2.0 * tpc;
-        let sense_slots =
-            l.backoff_window as f64 + l.rounds as f64 * (l.recovery_window as f64 + 1.0);
+        let miss = l.miss();
         let extra_symbols = WIDE_CAPACITY_BITS - CAPACITY_BITS;
         Resilient {
             ders: u,
@@ -545,10 +544,10 @@ impl Resilient {
                 spare: budget - needed,
             },
             p_sense: l.p_sense,
-            sense_slots,
-            p_miss_sense: u as f64 * sense_slots * l.p_sense,
-            p_unresolved: l.p_unresolved,
-            p_miss: l.p_miss,
+            sense_slots: miss.sensed_slots,
+            p_miss_sense: miss.p_sense_total,
+            p_unresolved: miss.p_unresolved,
+            p_miss: miss.p_miss,
             capacity: CapacityField {
                 bits: WIDE_CAPACITY_BITS,
                 min_watts: WIDE_MIN_WATTS,

@@ -97,14 +97,6 @@ impl RequestSlot {
             end: start + layout.t_request,
         }
     }
-
-    fn busy(&self, det: &Detector) -> bool {
-        match (self.window.mean(), self.reference) {
-            (Some(m), Some(r)) => m - r > det.threshold,
-            (Some(m), None) => m - det.baseline > det.threshold,
-            _ => false,
-        }
-    }
 }
 
 /// What this DER learned from the channel.
@@ -283,7 +275,8 @@ impl ResilientChannel {
                         slot.window.push(t, v);
                         return false;
                     }
-                    let (r, end, busy) = (*r, slot.end, slot.busy(&self.det));
+                    let (r, end) = (*r, slot.end);
+                    let busy = self.det.step_busy(slot.window.mean(), slot.reference);
                     self.stage = if busy {
                         self.recoveries += 1;
                         self.round(r + 1, end, self.recent.clone())

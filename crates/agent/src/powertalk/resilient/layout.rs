@@ -116,10 +116,21 @@ pub struct ResilientLayout {
     pub guard: f64,
     /// Carrier-sense error probability per slot (false alarm = miss of `a_min`).
     pub p_sense: f64,
+}
+
+/// The channel's miss probability ([`ResilientLayout::miss`]): computed on demand, since the
+/// exact MAC model costs O(B·U³) and the DERs do not need it to run the channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Miss {
     /// P(some DER's claim never gets through) by the MAC alone ([`unresolved_probability`]).
     pub p_unresolved: f64,
+    /// Slots sensed by each DER in the worst case: the main round's `B`, and per recovery
+    /// round its `B_r` and its request slot.
+    pub sensed_slots: f64,
+    /// The carrier-sense part, `U · sensed_slots · p_sense`.
+    pub p_sense_total: f64,
     /// P(some online DER is missing from the roster): `p_unresolved` plus the carrier-sense
-    /// errors of `U` DERs over every slot of every round.
+    /// part (at most 1).
     pub p_miss: f64,
 }
 
@@ -160,6 +171,28 @@ impl ResilientLayout {
     /// T^a(M), the announcements of `m` intervals [s].
     pub fn t_announce(&self, m: usize) -> f64 {
         m as f64 * self.announce_slot(m)
+    }
+
+    /// The miss probability of this channel.
+    pub fn miss(&self) -> Miss {
+        let sensed_slots =
+            self.backoff_window as f64 + self.rounds as f64 * (self.recovery_window as f64 + 1.0);
+        // Only K claims fit in a recovery round when T^dt' > B_r·σ_s', the exact model's
+        // premise; otherwise more fit and the model is an upper bound.
+        let p_unresolved = unresolved_probability(
+            self.ders,
+            self.backoff_window,
+            self.rounds,
+            self.recovery_window,
+            self.recovery_frames,
+        );
+        let p_sense_total = self.ders as f64 * sensed_slots * self.p_sense;
+        Miss {
+            p_unresolved,
+            sensed_slots,
+            p_sense_total,
+            p_miss: (p_unresolved + p_sense_total).min(1.0),
+        }
     }
 
     /// T^PTCh(M) at most: every recovery round, and `m` announcements [s].
@@ -209,17 +242,6 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     } else {
         q_function(threshold / (noise * (2.0 / sense_samples as f64).sqrt()))
     };
-    let slots = window as f64 + p.rounds as f64 * (p.recovery_window as f64 + 1.0);
-    // Only K claims fit in a recovery round when T^dt' > B_r·σ_s', the exact model's premise;
-    // otherwise more fit and the model is an upper bound.
-    let p_unresolved = unresolved_probability(
-        p.ders,
-        window,
-        p.rounds,
-        p.recovery_window,
-        p.recovery_frames,
-    );
-    let p_miss = p_unresolved + p.ders as f64 * slots * p_sense;
     Ok(ResilientLayout {
         ders: p.ders,
         weakest,
@@ -240,8 +262,6 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         symbol: p.phy.symbol,
         guard: p.phy.guard,
         p_sense,
-        p_unresolved,
-        p_miss: p_miss.min(1.0),
     })
 }
 
@@ -370,8 +390,9 @@ mod tests {
         assert!((l.t_dt - (0.30 + 0.04 + 0.0028 + 0.0015)).abs() < 1e-12);
         assert_eq!(l.backoff_window, 165);
         assert!(l.p_sense < 1.5e-9 && l.p_sense > 0.5e-9, "{}", l.p_sense);
-        assert!(l.p_miss < 1e-3, "{}", l.p_miss);
-        assert!(l.p_miss - l.p_unresolved < 1e-5);
+        let m = l.miss();
+        assert!(m.p_miss < 1e-3, "{}", m.p_miss);
+        assert!(m.p_miss - m.p_unresolved < 1e-5);
         // Main round 9·0.3443 + 165·0.0043 = 3.8082 s; each recovery round 2·0.3443 + 20·0.0043.
         assert!((l.t_contention - 3.8082).abs() < 1e-9);
         assert!((l.t_round - 0.7746).abs() < 1e-9);

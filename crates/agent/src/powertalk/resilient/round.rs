@@ -134,16 +134,6 @@ impl RoundStation {
         }
     }
 
-    fn busy(&self) -> bool {
-        match (self.sense.mean(), self.reference) {
-            (Some(m), Some(r)) => m - r > self.det.threshold,
-            // Without a reference (a round that starts with no sample before it), the
-            // baseline v_0 stands in.
-            (Some(m), None) => m - self.det.baseline > self.det.threshold,
-            _ => false,
-        }
-    }
-
     /// One bus-voltage sample `v` [V] at `t` [s].
     pub fn handle_sample(&mut self, t: f64, v: f64) {
         loop {
@@ -152,7 +142,7 @@ impl RoundStation {
                 break;
             }
             let sensing = matches!(cur, Interval::Sense { .. });
-            let busy = sensing && self.busy();
+            let busy = sensing && self.det.step_busy(self.sense.mean(), self.reference);
             if sensing && !busy {
                 self.rx = None;
             }

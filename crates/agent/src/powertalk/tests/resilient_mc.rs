@@ -183,7 +183,8 @@ fn unresolved_claims_match_the_exact_mac_model() {
     })
     .unwrap();
     assert_eq!(layout.backoff_window, 12);
-    assert_eq!(layout.p_unresolved, unresolved_probability(6, 12, 1, 20, 2));
+    let miss = layout.miss();
+    assert_eq!(miss.p_unresolved, unresolved_probability(6, 12, 1, 20, 2));
     let n = 160;
     let runs = channels(n, 61, |r| Run::new(&layout, r).rounds(&layout, r));
     let count = |f: fn(&Rounds) -> bool| runs.iter().filter(|x| f(x)).count() as u64;
@@ -197,12 +198,12 @@ fn unresolved_claims_match_the_exact_mac_model() {
         "channels with a claim that never got through",
         count(|x| x.unresolved),
         n,
-        layout.p_unresolved,
+        miss.p_unresolved,
     );
     eprintln!(
         "{n} channels: collision-free main round {clean:.4} (p_c {:.4}), unresolved \
          {unresolved:.4} (model {:.4})",
-        layout.p_c, layout.p_unresolved
+        layout.p_c, miss.p_unresolved
     );
 }
 
@@ -212,7 +213,8 @@ fn unresolved_claims_match_the_exact_mac_model() {
 #[test]
 fn the_case_study_channel_misses_nobody() {
     let layout = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
-    assert!(layout.p_miss < 1e-3, "{}", layout.p_miss);
+    let p_miss = layout.miss().p_miss;
+    assert!(p_miss < 1e-3, "{p_miss}");
     let roster: Vec<(u32, f64)> = (1..=9u8)
         .map(|id| (id.into(), claim(id).capacity.watts()))
         .collect();
@@ -229,8 +231,5 @@ fn the_case_study_channel_misses_nobody() {
     // Some channels collided in the main round and went through a recovery round.
     let collided = runs.iter().filter(|v| v[0].collided > 0).count();
     assert!(collided > 0);
-    eprintln!(
-        "{n} channels, {collided} with a collision: no miss (p_miss {:.2e})",
-        layout.p_miss
-    );
+    eprintln!("{n} channels, {collided} with a collision: no miss (p_miss {p_miss:.2e})");
 }
