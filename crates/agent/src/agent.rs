@@ -98,6 +98,8 @@ pub struct Agent {
     /// The last measured (v [V], i [A]).
     last: (f64, f64),
     command: f64,
+    /// The power-talk current step [A] in the last command (resilient protocol).
+    symbol_current: f64,
     fresh: bool,
     /// At most a gossip and a hello per sample.
     outbox: [Option<Packet>; 2],
@@ -146,6 +148,7 @@ impl Agent {
             secondary: Secondary::new(config.v_ref, &gains),
             last: (config.v_ref, 0.0),
             command: 0.0,
+            symbol_current: 0.0,
             fresh: false,
             outbox: [None, None],
             next_tick: 0,
@@ -324,19 +327,39 @@ impl Agent {
                     }
                 }
                 let correction = self.corrections();
-                let command = self
-                    .primary
-                    .command(v, i, correction.0 + correction.1 + deviation);
-                // A converter on its current limit cannot follow a reference step: it signals
-                // with the equivalent current step instead, beyond the limit by at most a^pt/r_u.
-                if deviation != 0.0 && self.primary.saturated() {
-                    command + deviation / self.config.droop
+                let correction = correction.0 + correction.1;
+                if self.signals_current() {
+                    // Like a CSC: the same current step from every transmitter, whatever its
+                    // droop and headroom, so the bus answers every DER alike. The loop sees
+                    // the current without the step it added itself, or it would undo it.
+                    let step = deviation / self.config.droop;
+                    let own = std::mem::replace(&mut self.symbol_current, step);
+                    self.primary.command(v, i - own, correction) + step
                 } else {
-                    command
+                    self.reference_symbol(v, i, correction, deviation)
                 }
             }
         };
         self.fresh = true;
+    }
+
+    /// The paper protocol's VSC symbol: the droop reference deviated by the symbol.
+    #[inline]
+    fn reference_symbol(&mut self, v: f64, i: f64, correction: f64, deviation: f64) -> f64 {
+        let command = self.primary.command(v, i, correction + deviation);
+        // A converter on its current limit cannot follow a reference step: it signals with
+        // the equivalent current step instead, beyond the limit by at most a^pt/r_u.
+        if deviation != 0.0 && self.primary.saturated() {
+            command + deviation / self.config.droop
+        } else {
+            command
+        }
+    }
+
+    /// The resilient protocol's physical layer (see [`Dvsss::signals_current`]).
+    #[inline]
+    fn signals_current(&self) -> bool {
+        self.dvsss.as_ref().is_some_and(|d| d.signals_current())
     }
 
     /// The DVSSS timeline at one sample; returns the power-talk deviation [V].
@@ -484,6 +507,7 @@ impl Agent {
             self.role.mode
         };
         self.emergency = false;
+        self.symbol_current = 0.0;
         // The watchdog judges only the samples of the new role.
         self.filled = 0;
         self.far = 0;

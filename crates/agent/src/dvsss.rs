@@ -292,6 +292,13 @@ impl Dvsss {
         };
     }
 
+    /// Whether every transmitter of the channel, VSC or CSC, signals by a current step
+    /// `±a^pt/r_u` (the resilient protocol, docs/powertalk.md, "Physical layer"); the paper
+    /// protocol modulates a VSC's droop reference instead.
+    pub fn signals_current(&self) -> bool {
+        self.resilient.is_some()
+    }
+
     /// Leaves the running period's timeline: a DER that was cut off from the bus (a trip) and
     /// comes back has missed part of the channel, so it takes no decision in this period and
     /// waits for the next one.

@@ -148,3 +148,33 @@ fn a_period_with_every_der_a_vsc_is_followed_by_agreement() {
         assert!(vscs(p).len() < 9, "period {}: {:?}", p.index + 1, vscs(p));
     }
 }
+
+/// Class 4, converters on their current limit: the static set {1, 2, 4, 5} with the period's
+/// capacities of campaign run 55 (1.1, 1.4, 1.7 and 3.1 kW; the CSCs 11.1 kW), and the load
+/// stepping from 12.5 to 17.3 kW as the channel starts (10 s). The set can carry it (7.4 kW
+/// for 6.2 kW) but droop alone shares the step equally while the secondary control is held:
+/// DERs 1, 2 and 4 sit on their limits for the whole channel and DER 5 alone holds the bus.
+/// A VSC that signals by stepping its droop reference then moves the bus by however much its
+/// own loop follows — nothing at the limit, or after it leaves it — so its claim fails in
+/// every round. Under the resilient protocol every transmitter, VSC or CSC, adds the same
+/// current step after its loop (which sees the current without it), and the bus answers all
+/// alike: every DER's claim gets through and the views agree, seeds 1 to 3.
+#[test]
+fn converters_on_their_limit_get_their_claims_through() {
+    let caps = [
+        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
+    ];
+    let steps = "[[event]]\nat = 4.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
+    for seed in 1..=3 {
+        let mut s = case_study(Protocol::Resilient, seed, 1, false, steps);
+        s.generation = None;
+        for (d, c) in s.ders.iter_mut().zip(caps) {
+            d.capacity = c;
+        }
+        let summary = simulate(&s);
+        let p = &summary.periods[0];
+        assert_eq!(p.agreed, Some(true), "seed {seed}");
+        assert_eq!(p.missing.as_deref(), Some(&[][..]), "seed {seed}");
+        assert!(p.v_band[0] > 377.0, "seed {seed}: {:?}", p.v_band);
+    }
+}
