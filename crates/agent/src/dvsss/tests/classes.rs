@@ -217,3 +217,38 @@ fn a_load_step_during_a_claim_costs_a_recovery_round() {
         }
     }
 }
+
+/// A load step of +0.5 V at the start of the second preamble symbol of DER 9's claim spoils
+/// it for everyone (a bad preamble, no collision: DER 9 claims again in a recovery round) and
+/// leaves a busy interval that nobody owns; the bus steps back inside the first symbol of
+/// that interval's announcement slot, which reads as `1 0 0 … 0`. That is energy without a
+/// frame's shape, not the announcement of a DER whose claim was missed: every DER decides as
+/// without the steps. (Taken for one, it left every DER in doubt: "announcement slot 2 came
+/// from a DER whose claim was missed".)
+#[test]
+fn a_load_step_in_an_unowned_slot_is_not_an_announcement() {
+    let mut grid = case_study(resilient());
+    let clean = grid.run(&DRAWS);
+    let phy = PhyParams::PAPER;
+    let first = (clean[8].sent_at.unwrap() + phy.symbol, 0.5);
+    grid.steps = vec![first];
+    let once = grid.run(&DRAWS);
+    // The dead interval comes where DER 9's claim was; M = 10 slots end the channel.
+    let dead = clean
+        .iter()
+        .filter(|o| o.sent_at < clean[8].sent_at)
+        .count();
+    let layout = grid.config.resilient_layout().unwrap().unwrap();
+    let m = 10;
+    let slot = (9 + m) as f64 * phy.symbol + layout.settle + phy.guard;
+    let slot_start = once[0].ptch_end - (m - dead) as f64 * slot;
+    grid.steps = vec![first, (slot_start + 0.5 * phy.symbol, 0.0)];
+    let twice = grid.run(&DRAWS);
+    for (o, c) in twice.iter().zip(&clean) {
+        assert!(o.complete, "{o:?}");
+        assert_eq!(
+            (&o.roster, &o.edges, &o.selected, o.vsc),
+            (&c.roster, &c.edges, &c.selected, c.vsc)
+        );
+    }
+}

@@ -10,9 +10,10 @@
 //! channel's deadline are left out by everyone alike.
 
 use crate::powertalk::bits::Bits;
+use crate::powertalk::frame::PREAMBLE;
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS};
-use crate::powertalk::resilient::frames::{Announcement, Claim, announce_bits};
-use crate::powertalk::rx::{Amplitude, FrameRx};
+use crate::powertalk::resilient::frames::{Announcement, Claim, announce_bits, check_frame};
+use crate::powertalk::rx::{Amplitude, FrameRx, Reception};
 use crate::powertalk::station::Dropped;
 
 /// The announcement slots of `M` busy intervals.
@@ -92,14 +93,31 @@ pub enum SlotRx {
     /// Something was sent but not accepted: garbled, or from a DER that identified the
     /// intervals otherwise.
     Garbled(Dropped),
-    /// Something was sent in the slot of an interval whose claim this DER did not receive:
-    /// it cannot check the message.
+    /// A well-formed frame (preamble, every symbol clear) in the slot of an interval whose
+    /// claim this DER did not receive: it cannot check the message.
     Unverifiable,
+    /// Energy without the shape of a frame in the slot of an interval whose claim this DER
+    /// did not receive: a disturbance of the bus (a load step), not an announcement.
+    Disturbed,
     /// This DER's own slot, its announcement intact on the bus.
     Own(Announcement),
     /// This DER's own slot, its announcement spoiled on the bus (a disturbance, or a slipped
     /// slot grid): its row is lost for the others too.
     OwnLost,
+}
+
+/// Whether a reception has the shape of a frame: clean symbols, the preamble, and a payload
+/// that is not one symbol throughout. A step of the bus (a load step) or its decaying tail
+/// fails one of these: a step inside the preamble's first symbol reads as `1 0 0 … 0`, one
+/// later as a bad preamble or symbols outside the collision band. A genuine announcement
+/// whose links and CRC are all zeros (probability 2⁻⁸ for a DER without links) would be taken
+/// for a disturbance by a DER that missed its claim (docs/powertalk.md).
+fn frame_shaped(r: &Reception) -> bool {
+    let payload = r.bits.slice(PREAMBLE.len(), r.bits.len());
+    Dropped::check(r).is_ok()
+        && check_frame(&r.bits, r.bits.len()).is_ok()
+        && payload.iter().any(|b| b)
+        && payload.iter().any(|b| !b)
 }
 
 /// One DER in the announcement phase.
@@ -179,8 +197,10 @@ impl AnnounceStation {
                 Ok(a) => SlotRx::Decoded(a),
                 Err(e) => SlotRx::Garbled(e),
             }
-        } else {
+        } else if frame_shaped(&r) {
             SlotRx::Unverifiable
+        } else {
+            SlotRx::Disturbed
         };
         let slot = match (self.own, slot) {
             (Some((j, a)), SlotRx::Decoded(_)) if j == self.next => SlotRx::Own(a),

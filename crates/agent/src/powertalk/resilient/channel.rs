@@ -448,14 +448,19 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
         }
         // A claim this DER missed: harmless only if nobody owns the interval.
         match slots.get(i) {
-            Some(SlotRx::Empty) => {}
+            Some(SlotRx::Empty | SlotRx::Disturbed) => {}
             Some(_) => note(Doubt::UnknownSender(i)),
             None => note(Doubt::UnknownInterval(i)),
         }
     }
     let sent = slots
         .iter()
-        .filter(|s| !matches!(s, SlotRx::Empty | SlotRx::Own(_) | SlotRx::OwnLost))
+        .filter(|s| {
+            !matches!(
+                s,
+                SlotRx::Empty | SlotRx::Disturbed | SlotRx::Own(_) | SlotRx::OwnLost
+            )
+        })
         .count();
     let accepted = slots
         .iter()

@@ -163,7 +163,7 @@ impl Announcement {
     }
 }
 
-fn check_frame(bits: &Bits, expected: usize) -> Result<(), FrameError> {
+pub(crate) fn check_frame(bits: &Bits, expected: usize) -> Result<(), FrameError> {
     if bits.len() != expected {
         return Err(FrameError::Length {
             expected,
