@@ -76,6 +76,12 @@ pub struct Period {
     /// The power-talk channel of the period (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ptch: Option<PtchWindow>,
+    /// The least spare capacity during the period's power-talk channel [W]: Σ P_{u,M} of the
+    /// online DERs minus Σ_k P_k at v_ref (dynamic policy). Below one symbol's power,
+    /// v_ref·a^pt/r_u, the converters together cannot answer a symbol: every one is on its
+    /// current limit at some point of the frame, and the channel is physically cut off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub headroom: Option<f64>,
     /// DERs whose contention frames collided (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collisions: Option<u32>,
@@ -120,7 +126,8 @@ pub struct PtchWindow {
 /// What one DER decoded in a power-talk channel, and what it decided.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DerView {
-    /// DER id → P_{u,M} [W], as carried by the contention frames (10 W steps).
+    /// DER id → P_{u,M} [W], as carried by the contention frames (the paper protocol's 10 W
+    /// steps, or the resilient protocol's 12-bit log scale, ±0.169 %).
     pub roster: OrderedMap<f64>,
     /// Wireless edges [a, b], a < b, from the token phase.
     pub edges: Vec<[u32; 2]>,

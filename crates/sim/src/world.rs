@@ -114,6 +114,9 @@ struct World<'s> {
     averaged: u64,
     /// Intervals with no DER online, the last one open while it lasts.
     blackouts: Vec<Blackout>,
+    /// The running period's spare capacity Σ_{online} P_{u,M} − Σ_k P_k [W] from each time
+    /// [s] on: one entry at the period's start and one after every event.
+    spare: Vec<(f64, f64)>,
 }
 
 #[derive(Clone, Debug)]
@@ -378,6 +381,7 @@ impl<'s> World<'s> {
             current_sum: vec![0.0; n],
             averaged: 0,
             blackouts: Vec::new(),
+            spare: Vec::new(),
         })
     }
 
@@ -410,50 +414,88 @@ impl<'s> World<'s> {
             }
             let action = action.clone();
             self.next_action += 1;
-            match action {
-                Action::JamOff | Action::Event(EventKind::Jam { .. }) => self.channel.refresh(t),
-                Action::Event(EventKind::Load { load, power }) => {
-                    self.load_power[load] = power;
-                    let r = network::load_resistance(self.scenario, power);
-                    // The resistance was validated with the scenario; a failure here would be
-                    // a bug in the conversion, not bad input.
-                    self.grid
-                        .set_load_resistance(load, r)
-                        .expect("validated load resistance");
+            let changes_spare = matches!(
+                action,
+                Action::Event(
+                    EventKind::Load { .. } | EventKind::Trip { .. } | EventKind::Join { .. }
+                )
+            );
+            self.apply(t, action);
+            if changes_spare {
+                self.spare.push((t, self.spare_now()));
+            }
+        }
+    }
+
+    /// Σ_{online} P_{u,M} − Σ_k P_k [W], the capacity left beyond the loads at v_ref.
+    fn spare_now(&self) -> f64 {
+        let online: f64 = (0..self.agents.len())
+            .filter(|&u| self.online(u))
+            .map(|u| self.capacity[u])
+            .sum();
+        online - self.load_power.iter().sum::<f64>()
+    }
+
+    /// The least spare capacity [W] over `[start, end]`, from the running period's log.
+    fn least_spare(&self, start: f64, end: f64) -> Option<f64> {
+        let ends = self
+            .spare
+            .iter()
+            .skip(1)
+            .map(|e| e.0)
+            .chain([f64::INFINITY]);
+        self.spare
+            .iter()
+            .zip(ends)
+            .filter(|&(&(from, _), until)| from <= end && until > start)
+            .map(|(&(_, spare), _)| spare)
+            .reduce(f64::min)
+    }
+
+    fn apply(&mut self, t: f64, action: Action) {
+        match action {
+            Action::JamOff | Action::Event(EventKind::Jam { .. }) => self.channel.refresh(t),
+            Action::Event(EventKind::Load { load, power }) => {
+                self.load_power[load] = power;
+                let r = network::load_resistance(self.scenario, power);
+                // The resistance was validated with the scenario; a failure here would be
+                // a bug in the conversion, not bad input.
+                self.grid
+                    .set_load_resistance(load, r)
+                    .expect("validated load resistance");
+            }
+            Action::Event(EventKind::Trip { der }) => {
+                self.presence[der] = Presence::Offline;
+                self.injections[der] = 0.0;
+                if !self.presence.contains(&Presence::Online) {
+                    self.blackouts.push(Blackout {
+                        start: t,
+                        end: None,
+                    });
                 }
-                Action::Event(EventKind::Trip { der }) => {
-                    self.presence[der] = Presence::Offline;
-                    self.injections[der] = 0.0;
-                    if !self.presence.contains(&Presence::Online) {
-                        self.blackouts.push(Blackout {
-                            start: t,
-                            end: None,
-                        });
-                    }
-                    // A DER that trips before deciding is no longer awaited; the others may
-                    // all have decided already.
-                    if let Some(k) = self.awaiting
-                        && self.members[der]
-                        && self.agents[der].outcome().is_none_or(|o| o.period != k)
-                    {
-                        self.members[der] = false;
-                        self.collect_decisions();
-                    }
+                // A DER that trips before deciding is no longer awaited; the others may
+                // all have decided already.
+                if let Some(k) = self.awaiting
+                    && self.members[der]
+                    && self.agents[der].outcome().is_none_or(|o| o.period != k)
+                {
+                    self.members[der] = false;
+                    self.collect_decisions();
                 }
-                Action::Event(EventKind::Join { der }) => {
-                    self.presence[der] = Presence::Online;
-                    if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
-                        b.end = Some(t);
-                    }
-                    // A joiner is a current source until the next selection.
-                    let role = Role {
-                        mode: Mode::Csc,
-                        capacity: self.capacity[der],
-                        alpha: 0.0,
-                        vsc_count: 0,
-                    };
-                    self.agents[der].join(t, role);
+            }
+            Action::Event(EventKind::Join { der }) => {
+                self.presence[der] = Presence::Online;
+                if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
+                    b.end = Some(t);
                 }
+                // A joiner is a current source until the next selection.
+                let role = Role {
+                    mode: Mode::Csc,
+                    capacity: self.capacity[der],
+                    alpha: 0.0,
+                    vsc_count: 0,
+                };
+                self.agents[der].join(t, role);
             }
         }
     }
@@ -467,6 +509,8 @@ impl<'s> World<'s> {
             self.close_period();
         }
         self.capacity = capacities(self.scenario, k);
+        self.spare.clear();
+        self.spare.push((t, self.spare_now()));
         if !self.dynamic || k == 0 {
             self.assign_roles(t);
         }
@@ -526,6 +570,7 @@ impl<'s> World<'s> {
             load: None,
             online: None,
             ptch: None,
+            headroom: None,
             collisions: None,
             agreed: None,
             missing: None,
@@ -649,8 +694,10 @@ impl<'s> World<'s> {
             j_cq: self.j_cq_of(&vsc),
             vsc,
         };
+        let headroom = window.and_then(|w| self.least_spare(w.start, w.start + w.duration));
         if let Some(p) = self.periods.last_mut() {
             p.ptch = window;
+            p.headroom = headroom;
             p.collisions = Some(collisions);
             p.agreed = Some(agreed);
             p.missing = Some(missing);

@@ -7,7 +7,11 @@
 //! - **carriable**: `V ∩ O ≠ ∅`, `Σ_{u∈O} P_{u,M} ≥ L` and `Σ_{u∈O∖V} P_{u,M} ≤ L`; the CSCs
 //!   inject their capacity, so the VSCs are left `L − Σ_{O∖V} P_{u,M}`, which they can supply
 //!   within their capacity and without absorbing power;
-//! - **all VSC**: `O ≠ ∅` and `O ⊆ V` (every online DER a voltage source).
+//! - **all VSC**: `O ≠ ∅` and `O ⊆ V` (every online DER a voltage source);
+//! - **no headroom** (dynamic policy): the least spare capacity during the power-talk
+//!   channel, `Σ_{u∈O} P_{u,M} − L` at its worst, is below one symbol's power
+//!   `v_ref·a^pt/r_u`: the converters together cannot answer a symbol, the channel is
+//!   physically cut off for every DER.
 //!
 //! A period the run did not finish (it stopped early) has no `J^sc`, `L` or `O`: it is neither
 //! carriable nor all VSC.
@@ -43,6 +47,9 @@ pub struct PeriodMeasure {
     /// DERs that took part in the channel and are absent from some of their decoded rosters
     /// (dynamic policy).
     pub missing: Option<Vec<u32>>,
+    /// The least spare capacity during the power-talk channel [W] (the summary's
+    /// `headroom`; dynamic policy).
+    pub headroom: Option<f64>,
 }
 
 /// One policy's run of a variant.
@@ -79,6 +86,7 @@ pub fn measure(p: &Period) -> PeriodMeasure {
         agreed: p.agreed,
         collisions: p.collisions,
         missing: p.missing.clone(),
+        headroom: p.headroom,
     }
 }
 

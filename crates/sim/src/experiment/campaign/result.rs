@@ -31,6 +31,9 @@ pub struct Thresholds {
     pub j_sc: f64,
     /// [`GAP`] [A]
     pub gap: f64,
+    /// One symbol's power `v_ref·a^pt/r_u` [W] (the smallest `r_u` of the scenario's DERs):
+    /// a channel with less spare capacity has no headroom (docs/experiments.md).
+    pub symbol_power: f64,
 }
 
 /// A count and its fraction of a total.
@@ -67,6 +70,13 @@ pub struct Agreement {
     pub runs: Share,
     /// Per period index: the share of the runs that agreed in it.
     pub by_period: Vec<PeriodAgreement>,
+    /// Periods agreed, of those whose channel had headroom (spare capacity of at least
+    /// [`Thresholds::symbol_power`]; a period without a channel counts in).
+    pub with_headroom: Share,
+    /// Periods with every online DER a VSC among those whose channel had headroom.
+    pub all_vsc_with_headroom: u64,
+    /// Periods whose channel had no headroom.
+    pub no_headroom: u64,
 }
 
 /// The agreement in period `period` over the runs.
@@ -207,6 +217,8 @@ pub(super) fn reduce(c: &Campaign, records: &[RunRecord]) -> CampaignOutput {
     let fixed: Vec<&PolicyRun> = records.iter().map(|r| &r.static_policy).collect();
     let j_dynamic = j_sc_sample(&dynamic);
     let j_static = j_sc_sample(&fixed);
+    let symbol_power = s.grid.v_ref * s.powertalk.amplitude
+        / s.ders.iter().map(|d| d.droop).fold(f64::INFINITY, f64::min);
     let result = CampaignResult {
         experiment: Kind::Campaign,
         scenario: s.name.clone(),
@@ -222,8 +234,9 @@ pub(super) fn reduce(c: &Campaign, records: &[RunRecord]) -> CampaignOutput {
         thresholds: Thresholds {
             j_sc: J_SC_OK,
             gap: GAP,
+            symbol_power,
         },
-        agreement: agreement(&dynamic, periods_per_run),
+        agreement: agreement(&dynamic, periods_per_run, symbol_power),
         dynamic: policy_stats(records, &dynamic, &j_dynamic),
         static_policy: policy_stats(records, &fixed, &j_static),
         comparison: comparison(records),
@@ -268,8 +281,20 @@ fn agreed(p: &PeriodMeasure) -> bool {
     p.agreed == Some(true)
 }
 
-fn agreement(runs: &[&PolicyRun], periods_per_run: u64) -> Agreement {
+fn agreement(runs: &[&PolicyRun], periods_per_run: u64, symbol_power: f64) -> Agreement {
     let total = all_periods(runs).count() as u64;
+    let roomy = |p: &&PeriodMeasure| p.headroom.is_none_or(|h| h >= symbol_power);
+    let with_headroom = Share::new(
+        all_periods(runs)
+            .filter(roomy)
+            .filter(|p| agreed(p))
+            .count() as u64,
+        all_periods(runs).filter(roomy).count() as u64,
+    );
+    let all_vsc_with_headroom = all_periods(runs)
+        .filter(roomy)
+        .filter(|p| p.all_vsc)
+        .count() as u64;
     let yes = all_periods(runs).filter(|p| agreed(p)).count() as u64;
     let undecided = all_periods(runs).filter(|p| p.agreed.is_none()).count() as u64;
     let (mut after, mut after_yes) = (0, 0);
@@ -308,6 +333,9 @@ fn agreement(runs: &[&PolicyRun], periods_per_run: u64) -> Agreement {
             runs.len() as u64,
         ),
         by_period,
+        no_headroom: total - with_headroom.of,
+        with_headroom,
+        all_vsc_with_headroom,
     }
 }
 

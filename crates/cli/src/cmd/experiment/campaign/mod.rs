@@ -99,6 +99,14 @@ fn describe(out: &CampaignOutput) -> String {
         a.undecided
     ));
     s.push_str(&format!(
+        "  with headroom (>= {:.0} W spare during the channel): agreed in {}, every DER a VSC in {}; \
+         no headroom in {} periods\n",
+        r.thresholds.symbol_power,
+        share(&a.with_headroom),
+        a.all_vsc_with_headroom,
+        a.no_headroom
+    ));
+    s.push_str(&format!(
         "  J^sc < {} A in carriable periods: DVSSS {}, static {}\n",
         r.thresholds.j_sc,
         share(&r.dynamic.carriable_j_sc_ok),

@@ -45,7 +45,7 @@ fn period(run: &PolicyRun, k: u64) -> Option<&PeriodMeasure> {
     run.periods.iter().find(|p| p.index == k)
 }
 
-/// `periods.csv`: `run,period,agreed,collisions,missing`, then the policy columns of DVSSS
+/// `periods.csv`: `run,period,agreed,collisions,missing,headroom`, then the policy columns of DVSSS
 /// and of the static set; cells of a period a run did not reach are empty.
 pub fn periods(out: &CampaignOutput) -> Csv {
     let mut header = vec![
@@ -54,6 +54,7 @@ pub fn periods(out: &CampaignOutput) -> Csv {
         "agreed".into(),
         "collisions".into(),
         "missing".into(),
+        "headroom".into(),
     ];
     for policy in ["dynamic", "static"] {
         header.extend(POLICY_COLUMNS.iter().map(|c| format!("{policy}_{c}")));
@@ -71,6 +72,7 @@ pub fn periods(out: &CampaignOutput) -> Csv {
                     .map_or(String::new(), |c| c.to_string()),
                 d.and_then(|p| p.missing.as_deref())
                     .map_or(String::new(), set_label),
+                opt_num(d.and_then(|p| p.headroom)),
             ];
             row.extend(policy_cells(d));
             row.extend(policy_cells(period(&r.static_policy, k)));

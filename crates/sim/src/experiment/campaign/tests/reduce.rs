@@ -27,6 +27,7 @@ fn period(vsc: &[u32], online: Option<&[u32]>, load: f64) -> Period {
         load: Some(load),
         online: online.map(<[u32]>::to_vec),
         ptch: None,
+        headroom: None,
         collisions: None,
         agreed: None,
         missing: None,
@@ -80,6 +81,7 @@ fn pm(index: u64, j_sc: Option<f64>, agreed: Option<bool>, carriable: bool) -> P
         agreed,
         collisions: agreed.map(|_| 0),
         missing: agreed.map(|_| Vec::new()),
+        headroom: None,
     }
 }
 
@@ -95,9 +97,12 @@ fn records() -> Vec<RunRecord> {
     r0.collisions = Some(2);
     r0.missing = Some(vec![3]);
     r0.v_band = [370.0, 385.0];
+    // Less spare capacity than one symbol's 494 W: no headroom.
+    r0.headroom = Some(100.0);
     let mut r1 = pm(0, Some(0.01), Some(true), true);
     r1.collisions = Some(1);
     r1.missing = Some(vec![3, 5]);
+    r1.headroom = Some(2000.0);
     let mut r1_undecided = pm(1, Some(0.3), None, false);
     r1_undecided.all_vsc = true;
     let mut stopped = pm(0, None, Some(false), false);
@@ -160,6 +165,11 @@ fn the_reduction_counts_what_the_records_say() {
     assert_eq!(a.runs, share(0, 3));
     let by: Vec<(u64, Share)> = a.by_period.iter().map(|p| (p.period, p.share)).collect();
     assert_eq!(by, [(1, share(1, 3)), (2, share(1, 2))]);
+    // v_ref·a^pt/r_u = 380 V · 0.5 V / 0.385 Ω; run 0's first period had no headroom, the
+    // undecided period (no channel, no headroom known) counts in.
+    assert!((r.thresholds.symbol_power - 380.0 * 0.5 / 0.385).abs() < 1e-9);
+    assert_eq!(a.with_headroom, share(2, 4));
+    assert_eq!((a.no_headroom, a.all_vsc_with_headroom), (1, 1));
 
     let d = &r.dynamic;
     assert_eq!(d.failed_runs, [2]);
