@@ -316,7 +316,7 @@ impl Agent {
                     if now + 0.5 * self.config.primary_period >= tick {
                         self.next_tick += 1;
                         if gossiping {
-                            let a = self.secondary.step();
+                            let a = self.secondary.step(self.primary.saturation());
                             self.push(Packet::Gossip(Gossip {
                                 from: self.config.id,
                                 period: self.next_tick - 1,

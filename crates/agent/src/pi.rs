@@ -43,10 +43,37 @@ impl Pi {
         (self.kp * e + self.integral).clamp(self.lo, self.hi)
     }
 
+    /// One sample whose integrator may not move towards `held` (+1: up, −1: down, 0: free):
+    /// the loop drives an actuator that is itself on a limit in that direction, so
+    /// integrating further would only wind up (cascaded anti-windup).
+    #[inline]
+    pub fn update_held(&mut self, e: f64, held: i8) -> f64 {
+        let before = self.integral;
+        let u = self.update(e);
+        let moved = self.integral - before;
+        if (held > 0 && moved > 0.0) || (held < 0 && moved < 0.0) {
+            self.integral = before;
+            return (self.kp * e + before).clamp(self.lo, self.hi);
+        }
+        u
+    }
+
     /// Whether the output for error `e` (after `update(e)`) sits on a limit.
     pub fn saturated(&self, e: f64) -> bool {
         let u = self.kp * e + self.integral;
         u >= self.hi || u <= self.lo
+    }
+
+    /// +1 if the output for error `e` sits on the upper limit, −1 on the lower, else 0.
+    pub fn saturation(&self, e: f64) -> i8 {
+        let u = self.kp * e + self.integral;
+        if u >= self.hi {
+            1
+        } else if u <= self.lo {
+            -1
+        } else {
+            0
+        }
     }
 
     /// Sets the integrator so that the next `update(e)` returns `u` (bumpless transfer).

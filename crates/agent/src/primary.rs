@@ -70,6 +70,11 @@ impl Primary {
         self.pi.saturated(self.last_error)
     }
 
+    /// +1 if the last command sat on the upper current limit, −1 on the lower, else 0.
+    pub fn saturation(&self) -> i8 {
+        self.pi.saturation(self.last_error)
+    }
+
     /// Starts the loop in steady state at current `i`, so that its next output, for the same
     /// measurements, is `i_cmd`.
     pub fn reset_to(&mut self, i_cmd: f64, v: f64, i: f64, correction: f64) {

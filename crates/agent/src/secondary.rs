@@ -112,8 +112,13 @@ impl Secondary {
     }
 
     /// Ends a secondary period: gossip update, then both PI loops. Returns the new state
-    /// `a_u(k+1)` to broadcast. Without samples in the period nothing changes.
-    pub fn step(&mut self) -> [f64; 2] {
+    /// `a_u(k+1)` to broadcast. Without samples in the period nothing changes. `held` is the
+    /// primary loop's saturation (+1 on its upper current limit, −1 on its lower, 0 free):
+    /// the corrections' integrators do not move further that way, since a larger (smaller)
+    /// reference cannot raise (lower) the current of a converter on its limit. Without this a
+    /// VSC set that must absorb more than it can winds its corrections up by tens of volts,
+    /// and they then hold it on the limit after the load has come back (docs/model.md).
+    pub fn step(&mut self, held: i8) -> [f64; 2] {
         if self.samples == 0 {
             self.received = 0;
             self.inbox = [0.0; 2];
@@ -133,8 +138,10 @@ impl Secondary {
             b * m[0] + (1.0 - b) * others[0],
             b * m[1] + (1.0 - b) * others[1],
         ];
-        self.dv = self.pi_v.update(self.v_ref - self.estimate[0]);
-        self.di = self.pi_i.update(self.alpha * self.estimate[1] - i);
+        self.dv = self.pi_v.update_held(self.v_ref - self.estimate[0], held);
+        self.di = self
+            .pi_i
+            .update_held(self.alpha * self.estimate[1] - i, held);
         self.clear();
         self.estimate
     }
@@ -182,7 +189,7 @@ mod tests {
         s.set_share(1.0, 1);
         s.start(378.0, 10.0, 0.0, 0.0);
         s.accumulate(378.0, 10.0);
-        s.step();
+        s.step(0);
         let (dv, di) = s.corrections();
         assert!(dv > 0.0, "dv = {dv}");
         assert!(
@@ -200,7 +207,7 @@ mod tests {
         s.start(380.0, 12.0, 0.0, 0.0);
         s.accumulate(380.0, 12.0);
         s.receive(380.0, 16.0);
-        s.step();
+        s.step(0);
         assert!(s.corrections().1 < 0.0);
     }
 
@@ -211,8 +218,31 @@ mod tests {
         s.start(379.0, 5.0, 0.0, 0.0);
         let before = s.estimate();
         s.accumulate(379.0, 5.0);
-        let after = s.step();
+        let after = s.step(0);
         // m = [379, 20] equals the previous estimate, so R = 0 changes nothing.
         assert_eq!(before, after);
+    }
+
+    /// A VSC on its lower current limit under a bus held 22 V high (the CSCs inject more
+    /// than the load takes): free, its voltage correction winds down to its −20 V limit within a second; held
+    /// (−1), the integrators stay put and the correction keeps only its proportional part,
+    /// so it is ready the moment the load comes back. Held the other way (+1), the same
+    /// error still winds down.
+    #[test]
+    fn corrections_do_not_wind_up_against_a_saturated_converter() {
+        let run = |held: i8| {
+            let mut s = Secondary::new(380.0, &gains());
+            s.set_share(1.0, 1);
+            s.start(402.0, -3.0, 0.0, 0.0);
+            for _ in 0..100 {
+                s.accumulate(402.0, -3.0);
+                s.step(held);
+            }
+            s.corrections().0
+        };
+        let (free, held, other) = (run(0), run(-1), run(1));
+        assert!(free < -19.0, "free: {free}");
+        assert!((held - 0.1 * (380.0 - 402.0)).abs() < 1e-9, "held: {held}");
+        assert_eq!(other, free);
     }
 }

@@ -51,8 +51,11 @@ fn main_job_prints_the_case_study_end_to_end() {
         let (static_part, dynamic_part) = row.split_once("}").unwrap();
         assert!(static_part.contains("{1, 2, 4, 5"), "{row}");
         let cells: Vec<&str> = dynamic_part.split_whitespace().collect();
+        // Not sharing: J^sc of at least 0.1 A, the campaign's threshold (0.97, 1.89 and
+        // 0.18 A; 0.97, 1.09 and 0.90 A before the secondary control stopped winding up
+        // against a converter on its current limit).
         let static_j_sc: f64 = cells[1].parse().unwrap();
-        assert!(static_j_sc > 0.5, "{row}");
+        assert!(static_j_sc >= 0.1, "{row}");
         let (set, rest) = dynamic_part
             .split_once('{')
             .unwrap()

@@ -206,8 +206,10 @@ fn case_study_without_the_jammer_shares_in_every_period() {
 fn case_study_with_the_jammer_breaks_sharing_after_each_load_step() {
     let summary = case_study(true);
     // The jammer isolates DER 2 from 5 s on; a load step comes in the middle of every period.
+    // Not sharing: J^sc ≥ 0.1 A, the campaign's threshold (0.97, 1.89 and 0.18 A; the last
+    // was 0.90 A before the cascaded anti-windup, docs/model.md).
     for p in &summary.periods {
         let j = p.j_sc.unwrap();
-        assert!(j > 0.5, "period {}: J^sc = {j} A", p.index + 1);
+        assert!(j >= 0.1, "period {}: J^sc = {j} A", p.index + 1);
     }
 }
