@@ -372,9 +372,12 @@ pub struct Resilient {
     pub recovery: Vec<RecoveryRound>,
     /// The announcements for M = U (no collision) and M = U + 1 (one collided interval).
     pub announcements: Vec<Announcements>,
-    /// T^c + T^q + T^a(U).
+    /// T^rep(U + 1) = (U + 2)·T^q + T^dt': the repair of a missed claim after the
+    /// announcements (its request slot, one slot per interval, the claim sent again).
+    pub t_repair: f64,
+    /// T^c + T^q + T^a(U) + T^q (the repair's request slot, idle).
     pub t_channel_quiet: f64,
-    /// T^c + R·(T^q + T^r) + T^a(U + 1).
+    /// T^c + R·(T^q + T^r) + T^a(U + 1) + T^rep(U + 1).
     pub t_channel: f64,
     /// The worst case within the tertiary period, after the discovery.
     pub fit: Fit,
@@ -529,6 +532,7 @@ impl Resilient {
             t_round: l.t_round,
             recovery,
             announcements,
+            t_repair: l.t_repair(u + 1),
             t_channel_quiet: l.t_channel_quiet(u),
             t_channel: l.t_channel(u + 1),
             fit: Fit {
@@ -651,8 +655,11 @@ pub fn describe_resilient(r: &Resilient) -> String {
          --target-pc, --recovery-rounds or --recovery-window, or --protocol paper\n"
     };
     s += &format!(
-        "  channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}))\n\
-         \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u1}))\n\
+        "  repair                T^rep({u1}) = {trep:.4} s   ({u2}·T^q + T^dt': request, one slot \
+         per interval, the missed claim again)\n\
+         \x20 channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q)\n\
+         \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u1}) + \
+         T^rep({u1}))\n\
          \x20 fit in T^tc − T^d     {need:.4} s of {budget:.4} s ({ttc} s − {td} s): {verdict}\n\
          \x20                       ({st:.4} s settling + {bl:.4} s baseline + worst case + \
          2·T^pc; {nq:.4} s without a collision)\n\
@@ -668,8 +675,10 @@ pub fn describe_resilient(r: &Resilient) -> String {
          main round\n",
         tq = r.t_channel_quiet,
         tw = r.t_channel,
+        trep = r.t_repair,
         u = r.ders,
         u1 = r.ders + 1,
+        u2 = r.ders + 2,
         rr = r.rounds,
         need = f.needed,
         budget = f.budget,

@@ -1081,12 +1081,13 @@ fn channel_fits(
                 format!(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
-                     {:.3} s, announcements of {} intervals)",
+                     {:.3} s, announcements of {} intervals, a repair of {:.3} s)",
                     layout.backoff_window,
                     layout.slot,
                     layout.rounds,
                     layout.t_round,
                     u + 1,
+                    layout.t_repair(u + 1),
                 ),
             )
         }

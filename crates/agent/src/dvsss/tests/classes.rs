@@ -103,28 +103,34 @@ fn assert_only_in_doubt(clean: &[Outcome], outcomes: &[Outcome], except: usize) 
 /// Class 1, one miss poisons everyone. A DER senses the carrier of another's frame but sees
 /// a flat bus from its second symbol on (it cannot decode it), once with its own frame
 /// already through (DER 5 misses DER 7's), once before sending (DER 3 misses DER 1's).
-/// Resilient: the eight others agree as without the miss; the one that missed the frame is
-/// in doubt (an announcement came in the slot of an interval it could not identify) and
-/// holds the voltage. Paper: its roster lacks the sender, so its token schedule and digest
-/// differ from everyone else's, and every view is incomplete.
+/// Resilient: the DER that missed the claim receives a well-formed announcement in that
+/// interval's slot, asks for a repair, and the sender claims again after the announcements:
+/// every DER, the one that missed included, decides as without the miss. Paper: its roster
+/// lacks the sender, so its token schedule and digest differ from everyone else's, and every
+/// view is incomplete.
 #[test]
-fn one_missed_frame_leaves_only_the_der_that_missed_it_in_doubt() {
+fn one_missed_frame_is_repaired() {
     let symbol = PhyParams::PAPER.symbol;
     for (der, sender) in [(4, 6), (2, 0)] {
         let [clean, missed] = with_a_miss(resilient(), der, sender, symbol);
-        assert_only_in_doubt(&clean, &missed, der);
-        // The sender's claim is the interval after those of the DERs that sent before it.
-        let interval = clean
-            .iter()
-            .filter(|o| o.sent_at < clean[sender].sent_at)
-            .count();
-        assert_eq!(
-            missed[der].doubt.as_deref(),
-            Some(
-                format!("announcement slot {interval} came from a DER whose claim was missed")
-                    .as_str()
-            )
-        );
+        assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
+        for (u, (o, c)) in missed.iter().zip(&clean).enumerate() {
+            assert!(o.complete, "DER {}: {o:?}", u + 1);
+            assert_eq!(
+                (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
+                (&c.roster, &c.edges, c.digest, &c.selected, c.vsc),
+                "DER {}",
+                u + 1
+            );
+        }
+        // The repair took its request slot, one slot per interval and one claim.
+        let layout = case_study(resilient())
+            .config
+            .resilient_layout()
+            .unwrap()
+            .unwrap();
+        let repair = 9.0 * layout.t_request + layout.t_dt;
+        assert!((missed[der].ptch_end - clean[der].ptch_end - repair).abs() < 2e-4);
 
         let [clean, missed] = with_a_miss(Protocol::Paper, der, sender, symbol);
         assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));

@@ -10,10 +10,9 @@
 //! channel's deadline are left out by everyone alike.
 
 use crate::powertalk::bits::Bits;
-use crate::powertalk::frame::PREAMBLE;
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS};
-use crate::powertalk::resilient::frames::{Announcement, Claim, announce_bits, check_frame};
-use crate::powertalk::rx::{Amplitude, FrameRx, Reception};
+use crate::powertalk::resilient::frames::{Announcement, Claim, announce_bits, frame_shaped};
+use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::powertalk::station::Dropped;
 
 /// The announcement slots of `M` busy intervals.
@@ -106,20 +105,6 @@ pub enum SlotRx {
     OwnLost,
 }
 
-/// Whether a reception has the shape of a frame: clean symbols, the preamble, and a payload
-/// that is not one symbol throughout. A step of the bus (a load step) or its decaying tail
-/// fails one of these: a step inside the preamble's first symbol reads as `1 0 0 … 0`, one
-/// later as a bad preamble or symbols outside the collision band. A genuine announcement
-/// whose links and CRC are all zeros (probability 2⁻⁸ for a DER without links) would be taken
-/// for a disturbance by a DER that missed its claim (docs/powertalk.md).
-fn frame_shaped(r: &Reception) -> bool {
-    let payload = r.bits.slice(PREAMBLE.len(), r.bits.len());
-    Dropped::check(r).is_ok()
-        && check_frame(&r.bits, r.bits.len()).is_ok()
-        && payload.iter().any(|b| b)
-        && payload.iter().any(|b| !b)
-}
-
 /// One DER in the announcement phase.
 #[derive(Clone, Debug)]
 pub struct AnnounceStation {
@@ -133,6 +118,9 @@ pub struct AnnounceStation {
     next: usize,
     rx: Option<FrameRx>,
     slots: Vec<SlotRx>,
+    /// The symbols of every slot that passed the symbol checks, to check them again once a
+    /// missed claim is repaired.
+    received: Vec<Option<Bits>>,
 }
 
 impl AnnounceStation {
@@ -158,6 +146,7 @@ impl AnnounceStation {
             next: 0,
             rx: None,
             slots: Vec::with_capacity(schedule.usable()),
+            received: Vec::with_capacity(schedule.usable()),
         }
     }
 
@@ -208,8 +197,34 @@ impl AnnounceStation {
             (_, slot) => slot,
         };
         self.slots.push(slot);
+        self.received
+            .push((!r.swing.is_nan() && Dropped::check(&r).is_ok()).then_some(r.bits));
         self.rx = None;
         self.next += 1;
+    }
+
+    /// Checks every received slot again against `claims`, this DER's identification of the
+    /// intervals after a repair: a slot whose sender's claim was missed can now be checked,
+    /// and so can every other, whose CRC covers the identification of the repaired interval.
+    pub fn recheck(&mut self, claims: Vec<Option<Claim>>) {
+        self.claims = claims;
+        for (j, slot) in self.slots.iter_mut().enumerate() {
+            let own = self.own.is_some_and(|(i, _)| i == j);
+            let (Some(bits), Some(claim), false) = (self.received[j], self.claims[j], own) else {
+                continue;
+            };
+            if !matches!(
+                slot,
+                SlotRx::Decoded(_) | SlotRx::Garbled(_) | SlotRx::Unverifiable
+            ) {
+                continue;
+            }
+            let link_bits = self.schedule.link_bits();
+            *slot = match Announcement::decode(&bits, j, link_bits, claim, &self.claims) {
+                Ok(a) => SlotRx::Decoded(a),
+                Err(e) => SlotRx::Garbled(Dropped::frame(e)),
+            };
+        }
     }
 
     /// Deviation of the droop reference at `t` [V].

@@ -26,9 +26,10 @@
 
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
-use crate::powertalk::resilient::frames::{Announcement, Claim};
+use crate::powertalk::resilient::frames::{Announcement, CLAIM_BITS, Claim};
 use crate::powertalk::resilient::layout::ResilientLayout;
 use crate::powertalk::resilient::round::{Busy, Recent, RoundStation};
+use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::powertalk::station::Dropped;
 
 /// SplitMix64: turns the caller's draw into independent back-off draws for the recovery
@@ -63,7 +64,39 @@ enum Stage {
     Announce {
         station: Box<AnnounceStation>,
     },
+    /// The repair after the announcements, with the announcements received.
+    Repair {
+        station: Box<AnnounceStation>,
+        repair: Box<Repair>,
+    },
     Done,
+}
+
+/// The repair of missed claims (docs/powertalk.md, "Repair"): a DER that received a
+/// well-formed announcement in the slot of an interval whose claim it missed raises the
+/// repair request; if anyone did, one slot per interval follows, raised by the DERs that
+/// need that interval's claim, and the owner of the first interval asked for sends its claim
+/// again. Everyone senses the same slots, so the schedule is common.
+#[derive(Clone, Debug)]
+enum Repair {
+    Ask {
+        slot: RequestSlot,
+        need: Vec<bool>,
+    },
+    Nack {
+        j: usize,
+        slot: RequestSlot,
+        need: Vec<bool>,
+        asked: Vec<bool>,
+    },
+    Resend {
+        j: usize,
+        need: bool,
+        rx: Option<FrameRx>,
+        burst: Option<Burst>,
+        claim: Option<Claim>,
+        end: f64,
+    },
 }
 
 /// The request slot after a round: DERs still without an intact claim raise the bus by `a^pt`
@@ -294,8 +327,120 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    self.finished = Some(view(&self.intervals, station.slots(), self.owned));
-                    return true;
+                    let need = missed_claims(&self.intervals, station.slots());
+                    let start = station.end();
+                    let m = self.intervals.len();
+                    if start + self.layout.t_repair(m) > self.deadline + TIME_EPS {
+                        return self.finish(&station);
+                    }
+                    let ask = need.iter().any(|&n| n);
+                    let slot = RequestSlot::new(&self.phy, &self.layout, start, ask, &self.recent);
+                    self.stage = Stage::Repair {
+                        station,
+                        repair: Box::new(Repair::Ask { slot, need }),
+                    };
+                }
+                Stage::Repair { .. } => {
+                    if !self.repair_step(t, v) {
+                        return false;
+                    }
+                    let Stage::Repair {
+                        mut station,
+                        repair,
+                    } = std::mem::replace(&mut self.stage, Stage::Done)
+                    else {
+                        unreachable!()
+                    };
+                    if let Repair::Resend {
+                        j,
+                        need: true,
+                        claim: Some(c),
+                        ..
+                    } = *repair
+                    {
+                        self.intervals[j].result = Ok(c);
+                        station.recheck(self.intervals.iter().map(|b| b.result.ok()).collect());
+                    }
+                    return self.finish(&station);
+                }
+            }
+        }
+    }
+
+    fn finish(&mut self, station: &AnnounceStation) -> bool {
+        self.finished = Some(view(&self.intervals, station.slots(), self.owned));
+        self.stage = Stage::Done;
+        true
+    }
+
+    /// One sample of the repair; `true` once it is over (the stage then holds its last
+    /// state).
+    fn repair_step(&mut self, t: f64, v: f64) -> bool {
+        let Stage::Repair { repair, .. } = &mut self.stage else {
+            return true;
+        };
+        loop {
+            match &mut **repair {
+                Repair::Ask { slot, need } => {
+                    if t < slot.end - TIME_EPS {
+                        slot.window.push(t, v);
+                        return false;
+                    }
+                    if !self.det.step_busy(slot.window.mean(), slot.reference) {
+                        return true;
+                    }
+                    let (end, need) = (slot.end, std::mem::take(need));
+                    let slot =
+                        RequestSlot::new(&self.phy, &self.layout, end, need[0], &self.recent);
+                    **repair = Repair::Nack {
+                        j: 0,
+                        slot,
+                        need,
+                        asked: Vec::new(),
+                    };
+                }
+                Repair::Nack {
+                    j,
+                    slot,
+                    need,
+                    asked,
+                } => {
+                    if t < slot.end - TIME_EPS {
+                        slot.window.push(t, v);
+                        return false;
+                    }
+                    asked.push(self.det.step_busy(slot.window.mean(), slot.reference));
+                    let end = slot.end;
+                    if *j + 1 < need.len() {
+                        *j += 1;
+                        *slot =
+                            RequestSlot::new(&self.phy, &self.layout, end, need[*j], &self.recent);
+                        continue;
+                    }
+                    let Some(k) = asked.iter().position(|&a| a) else {
+                        return true;
+                    };
+                    let burst = (self.owned == Some(k))
+                        .then(|| Burst::new(&self.phy, end, self.own.encode()));
+                    let rx =
+                        FrameRx::new(&self.phy, &self.det, end, CLAIM_BITS, Amplitude::Preamble);
+                    **repair = Repair::Resend {
+                        j: k,
+                        need: need[k],
+                        rx: Some(rx),
+                        burst,
+                        claim: None,
+                        end: end + self.layout.t_dt,
+                    };
+                }
+                Repair::Resend { rx, claim, end, .. } => {
+                    if let Some(r) = rx.as_mut().and_then(|rx| rx.push(t, v)) {
+                        *claim = Dropped::check(&r)
+                            .and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame))
+                            .ok();
+                        *rx = None;
+                    }
+                    return t >= *end - TIME_EPS;
                 }
             }
         }
@@ -340,6 +485,12 @@ impl ResilientChannel {
             Stage::Round { station, .. } => station.deviation(t),
             Stage::Request { slot, .. } => slot.burst.map_or(0.0, |b| b.deviation(t)),
             Stage::Announce { station } => station.deviation(t),
+            Stage::Repair { repair, .. } => match &**repair {
+                Repair::Ask { slot, .. } | Repair::Nack { slot, .. } => {
+                    slot.burst.map_or(0.0, |b| b.deviation(t))
+                }
+                Repair::Resend { burst, .. } => burst.map_or(0.0, |b| b.deviation(t)),
+            },
             Stage::Done => 0.0,
         }
     }
@@ -374,6 +525,19 @@ impl ResilientChannel {
     pub fn view(&self) -> Option<&ChannelView> {
         self.finished.as_ref()
     }
+}
+
+/// The intervals whose claim this DER needs: unidentified, not a collision, and a
+/// well-formed announcement came in their slot (some DER owns them).
+fn missed_claims(intervals: &[Busy], slots: &[SlotRx]) -> Vec<bool> {
+    let collided = collisions(intervals);
+    intervals
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            b.result.is_err() && !collided[i] && matches!(slots.get(i), Some(SlotRx::Unverifiable))
+        })
+        .collect()
 }
 
 /// Intervals that were collisions at this DER: dropped by the symbol-level rule, or dropped

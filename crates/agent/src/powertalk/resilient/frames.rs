@@ -34,6 +34,8 @@ use crate::powertalk::bits::Bits;
 use crate::powertalk::capacity::{CapacityRange, WIDE_CAPACITY_BITS, WideCapacity};
 use crate::powertalk::crc::{CRC_BITS, crc8};
 use crate::powertalk::frame::{FrameError, ID_BITS, PREAMBLE};
+use crate::powertalk::rx::Reception;
+use crate::powertalk::station::Dropped;
 
 /// Symbols of a claim: preamble + id + capacity + CRC.
 pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CRC_BITS;
@@ -163,7 +165,7 @@ impl Announcement {
     }
 }
 
-pub(crate) fn check_frame(bits: &Bits, expected: usize) -> Result<(), FrameError> {
+fn check_frame(bits: &Bits, expected: usize) -> Result<(), FrameError> {
     if bits.len() != expected {
         return Err(FrameError::Length {
             expected,
@@ -174,6 +176,20 @@ pub(crate) fn check_frame(bits: &Bits, expected: usize) -> Result<(), FrameError
         return Err(FrameError::Preamble);
     }
     Ok(())
+}
+
+/// Whether a reception has the shape of a frame: clean symbols, the preamble, and a payload
+/// that is not one symbol throughout. A step of the bus (a load step) or its decaying tail
+/// fails one of these: a step inside the preamble's first symbol reads as `1 0 0 … 0`, one
+/// later as a bad preamble or symbols outside the collision band. A genuine announcement
+/// whose links and CRC are all zeros (probability 2⁻⁸ for a DER without links) would be taken
+/// for a disturbance by a DER that missed its claim (docs/powertalk.md).
+pub(crate) fn frame_shaped(r: &Reception) -> bool {
+    let payload = r.bits.slice(PREAMBLE.len(), r.bits.len());
+    Dropped::check(r).is_ok()
+        && check_frame(&r.bits, r.bits.len()).is_ok()
+        && payload.iter().any(|b| b)
+        && payload.iter().any(|b| !b)
 }
 
 #[cfg(test)]

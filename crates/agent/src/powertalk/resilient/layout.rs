@@ -195,15 +195,21 @@ impl ResilientLayout {
         }
     }
 
-    /// T^PTCh(M) at most: every recovery round, and `m` announcements [s].
+    /// T^rep(M), the repair after `m` announcements at most: its request slot, one slot per
+    /// interval and one claim sent again [s].
+    pub fn t_repair(&self, m: usize) -> f64 {
+        (m + 1) as f64 * self.t_request + self.t_dt
+    }
+
+    /// T^PTCh(M) at most: every recovery round, `m` announcements and the repair [s].
     pub fn t_channel(&self, m: usize) -> f64 {
-        self.t_rounds() + self.t_announce(m)
+        self.t_rounds() + self.t_announce(m) + self.t_repair(m)
     }
 
     /// T^PTCh(M) without a collision: the main round, one idle request slot, `m`
-    /// announcements [s].
+    /// announcements and the idle repair request slot [s].
     pub fn t_channel_quiet(&self, m: usize) -> f64 {
-        self.t_contention + self.t_request + self.t_announce(m)
+        self.t_contention + 2.0 * self.t_request + self.t_announce(m)
     }
 }
 
@@ -400,10 +406,18 @@ mod tests {
         // and τ.
         assert!((l.t_request - 0.0471).abs() < 1e-12);
         assert!((l.t_announce(9) - 9.0 * 0.2228).abs() < 1e-9);
-        // Without a collision 3.8082 + 0.0471 + 2.0052 s; with every recovery round and one
-        // collided interval (M = 10) the channel still fits in T^tc − T^d = 10 s.
-        assert!((l.t_channel_quiet(9) - 5.8605).abs() < 1e-9);
-        assert!(l.t_channel(10) + 0.12 < 9.5, "{}", l.t_channel(10));
+        // Without a collision 3.8082 + 0.0471 + 2.0052 + 0.0471 s (the idle repair request);
+        // with every recovery round, one collided interval (M = 10) and a repair (11 slots
+        // of 47.1 ms and one claim) 6.2733 + 2.328 + 0.8624 s, which with the 0.12 s of
+        // settling and baseline still fits in T^tc − T^d = 10 s.
+        assert!((l.t_channel_quiet(9) - 5.9076).abs() < 1e-9);
+        assert!((l.t_repair(10) - 0.8624).abs() < 1e-9);
+        assert!(
+            (l.t_channel(10) - 9.4637).abs() < 1e-9,
+            "{}",
+            l.t_channel(10)
+        );
+        assert!(l.t_channel(10) + 0.12 < 10.0);
     }
 
     /// The exact model against a direct simulation of the counters (the model's premises:

@@ -272,7 +272,7 @@ fn the_static_set_is_required_and_must_be_able_to_run() {
     // Validation refuses it first, with the line.
     let e = new(csc).unwrap_err().to_string();
     assert!(
-        e.contains("x.toml:62:17: selection.static: der 4 has mode = \"csc\" (line 24)"),
+        e.contains("x.toml:63:17: selection.static: der 4 has mode = \"csc\" (line 25)"),
         "{e}"
     );
     let e = Campaign::new(Header::campaign(SHORT.into(), 1, 0, params), "x").unwrap_err();
