@@ -27,6 +27,7 @@ use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::channel::ResilientChannel;
 use crate::powertalk::resilient::frames::Claim;
+use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::powertalk::view::Fnv1a;
@@ -101,6 +102,8 @@ pub struct ResilientSettings {
     pub recovery_frames: usize,
     /// T^tc, the tertiary period [s]: the channel must be over before the next one.
     pub tertiary_period: f64,
+    /// The commissioned DERs' ids (U of them): announcement slot `k` belongs to the `k`-th.
+    pub commissioned: IdSet,
 }
 
 impl ResilientSettings {
@@ -581,8 +584,21 @@ impl Dvsss {
             .collect();
         // Over two samples before the next period, which restarts the timeline.
         let deadline = self.period_start + r.tertiary_period - 2.0 * r.sample_period;
+        let commissioned = if r.commissioned.is_empty() {
+            IdSet::first(r.ders)
+        } else {
+            r.commissioned
+        };
         let channel = ResilientChannel::new(
-            &c.phy, det, layout, start, own, neighbours, self.draw, deadline,
+            &c.phy,
+            det,
+            layout,
+            start,
+            own,
+            neighbours,
+            commissioned,
+            self.draw,
+            deadline,
         );
         self.phase = Phase::Resilient {
             ptch_start,

@@ -357,9 +357,9 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     let t_r = K as f64 * t_dt + p.window as f64 * slot;
     let t_q = 2.0 * p.guard + window_time + settle;
     let t_a = |m: f64| m * ((9.0 + m) * p.symbol + settle + p.guard);
-    let t_rep = (u + 2.0) * t_q + t_dt;
+    let t_rep = (u + 1.0) * t_q + t_dt;
     let quiet = t_c + t_q + t_a(u) + t_q;
-    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u + 1.0) + t_rep;
+    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u) + t_rep;
     let needed = 0.1f64.max(p.guard) + 2.0 * p.symbol + worst + 2.0 * p.tpc;
     let budget = p.tertiary - p.discovery;
     let p_sense = if p.sigma == 0.0 {
@@ -424,8 +424,9 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         );
     }
     let ann = r["announcements"].as_array().unwrap();
-    assert_eq!(ann.len(), 2);
-    for (a, m) in ann.iter().zip([p.u, p.u + 1]) {
+    // One slot per commissioned DER.
+    assert_eq!(ann.len(), 1);
+    for (a, m) in ann.iter().zip([p.u]) {
         assert_eq!(a["intervals"], m);
         assert_eq!(a["symbols"], 9 + m);
         close(&a["t_announce"], t_a(m as f64), "T^a(M)");
@@ -455,11 +456,11 @@ fn case_study_resilient_channel_agrees_with_the_layout_formulas() {
     assert!((r["t_contention"].as_f64().unwrap() - 3.8082).abs() < 1e-9);
     assert!((r["t_channel_quiet"].as_f64().unwrap() - 5.9076).abs() < 1e-9);
     // The case study's channel misses a DER less than once in a thousand channels, and
-    // fits in T^tc − T^d = 10 s with 0.4161 s to spare.
+    // fits in T^tc − T^d = 10 s with 0.7860 s to spare.
     let p_miss = r["p_miss"].as_f64().unwrap();
     assert!(p_miss < 1e-3 && p_miss > 1e-5, "{p_miss}");
     assert_eq!(r["fit"]["fits"], true);
-    assert!((r["fit"]["spare"].as_f64().unwrap() - 0.4161).abs() < 1e-9);
+    assert!((r["fit"]["spare"].as_f64().unwrap() - 0.7860).abs() < 1e-9);
 }
 
 #[test]
@@ -478,11 +479,10 @@ fn case_study_readable_output_shows_the_resilient_numbers() {
          ends by 4.6299 s",
         "recovery round 3",
         "T^a(9)  = 2.0052 s",
-        "T^a(10) = 2.3280 s",
-        "T^rep(10) = 0.8624 s",
+        "T^rep(9) = 0.8153 s",
         "T^PTCh  = 5.9076 s",
-        "T^PTCh  = 9.4637 s",
-        "9.5839 s of 10.0000 s (20 s − 10 s): fits, 0.4161 s to spare",
+        "T^PTCh  = 9.0938 s",
+        "9.2140 s of 10.0000 s (20 s − 10 s): fits, 0.7860 s to spare",
         "p_miss  = 2.281e-4",
         "12 bits, log scale 1 W – 1 MW within ±0.169 %",
         "U·2·T^pt = 0.1800 s",

@@ -9,6 +9,7 @@ use sdmg_agent::powertalk::dimensioning::{
     DimensionError, LayoutPtch, PtchParams, dimension_layout,
 };
 use sdmg_agent::powertalk::phy::PhyParams;
+use sdmg_agent::powertalk::resilient::ids::IdSet;
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, dimension_resilient};
 use sdmg_agent::selection::{Demand, Fixed};
 
@@ -36,6 +37,7 @@ pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSett
         recovery_window: u64::from(pt.recovery_window),
         recovery_frames: RECOVERY_FRAMES,
         tertiary_period: control.tertiary_period,
+        commissioned: IdSet::first(ders),
     }
 }
 
@@ -87,9 +89,14 @@ pub fn config(s: &Scenario) -> DvsssConfig {
     DvsssConfig {
         protocol: match pt.protocol {
             ScenarioProtocol::Paper => Protocol::Paper,
-            ScenarioProtocol::Resilient => {
-                Protocol::Resilient(settings(pt, &s.control, s.ders.len()))
-            }
+            ScenarioProtocol::Resilient => Protocol::Resilient(ResilientSettings {
+                commissioned: s
+                    .ders
+                    .iter()
+                    .filter_map(|d| u8::try_from(d.id).ok())
+                    .collect(),
+                ..settings(pt, &s.control, s.ders.len())
+            }),
         },
         discovery: pt.discovery,
         hello_period: s.control.secondary_period,

@@ -370,14 +370,14 @@ pub struct Resilient {
     pub t_round: f64,
     /// Each recovery round, in order.
     pub recovery: Vec<RecoveryRound>,
-    /// The announcements for M = U (no collision) and M = U + 1 (one collided interval).
+    /// The announcements: one slot per commissioned DER, M = U.
     pub announcements: Vec<Announcements>,
-    /// T^rep(U + 1) = (U + 2)·T^q + T^dt': the repair of a missed claim after the
-    /// announcements (its request slot, one slot per interval, the claim sent again).
+    /// T^rep(U) = (U + 1)·T^q + T^dt': the repair of a missed claim after the
+    /// announcements (its request slot, one slot per commissioned DER, the claim sent again).
     pub t_repair: f64,
     /// T^c + T^q + T^a(U) + T^q (the repair's request slot, idle).
     pub t_channel_quiet: f64,
-    /// T^c + R·(T^q + T^r) + T^a(U + 1) + T^rep(U + 1).
+    /// T^c + R·(T^q + T^r) + T^a(U) + T^rep(U).
     pub t_channel: f64,
     /// The worst case within the tertiary period, after the discovery.
     pub fit: Fit,
@@ -414,7 +414,7 @@ pub struct RecoveryRound {
     pub end: f64,
 }
 
-/// The announcements of M busy intervals.
+/// The announcements of M slots (one per commissioned DER).
 #[derive(Serialize, Debug)]
 pub struct Announcements {
     /// M.
@@ -492,7 +492,7 @@ impl Resilient {
                 }
             })
             .collect();
-        let announcements = [u, u + 1]
+        let announcements = [u]
             .into_iter()
             .map(|m| Announcements {
                 intervals: m,
@@ -502,7 +502,7 @@ impl Resilient {
             })
             .collect();
         let budget = control.tertiary_period - pt.discovery;
-        let needed = dvsss::channel_time(l, u + 1, tpc);
+        let needed = dvsss::channel_time(l, u, tpc);
         let settle = SETTLE.max(l.guard);
         let baseline = BASELINE_SYMBOLS * l.symbol;
         let margin = 2.0 * tpc;
@@ -532,9 +532,9 @@ impl Resilient {
             t_round: l.t_round,
             recovery,
             announcements,
-            t_repair: l.t_repair(u + 1),
+            t_repair: l.t_repair(u),
             t_channel_quiet: l.t_channel_quiet(u),
-            t_channel: l.t_channel(u + 1),
+            t_channel: l.t_channel(u),
             fit: Fit {
                 tertiary_period: control.tertiary_period,
                 discovery: pt.discovery,
@@ -629,11 +629,7 @@ pub fn describe_resilient(r: &Resilient) -> String {
     }
     for (i, a) in r.announcements.iter().enumerate() {
         let label = if i == 0 { "announcements" } else { "" };
-        let why = if a.intervals == r.ders {
-            "T^s, τ: no collision"
-        } else {
-            "one collided interval more"
-        };
+        let why = "one slot per commissioned DER, T^s, τ";
         s += &format!(
             "  {label:<21} {name:<7} = {t:.4} s   ({m} × {sym} symbols, {why})\n",
             name = format!("T^a({})", a.intervals),
@@ -655,11 +651,11 @@ pub fn describe_resilient(r: &Resilient) -> String {
          --target-pc, --recovery-rounds or --recovery-window, or --protocol paper\n"
     };
     s += &format!(
-        "  repair                T^rep({u1}) = {trep:.4} s   ({u2}·T^q + T^dt': request, one slot \
-         per interval, the missed claim again)\n\
+        "  repair                T^rep({u}) = {trep:.4} s   ({u1}·T^q + T^dt': request, one slot \
+         per DER, the missed claim again)\n\
          \x20 channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q)\n\
-         \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u1}) + \
-         T^rep({u1}))\n\
+         \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u}) + \
+         T^rep({u}))\n\
          \x20 fit in T^tc − T^d     {need:.4} s of {budget:.4} s ({ttc} s − {td} s): {verdict}\n\
          \x20                       ({st:.4} s settling + {bl:.4} s baseline + worst case + \
          2·T^pc; {nq:.4} s without a collision)\n\
@@ -678,7 +674,6 @@ pub fn describe_resilient(r: &Resilient) -> String {
         trep = r.t_repair,
         u = r.ders,
         u1 = r.ders + 1,
-        u2 = r.ders + 2,
         rr = r.rounds,
         need = f.needed,
         budget = f.budget,

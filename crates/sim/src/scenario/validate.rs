@@ -1071,23 +1071,23 @@ fn channel_fits(
     let budget = control.tertiary_period - p.discovery;
     let (needed, what) = match p.protocol {
         Protocol::Resilient => {
-            // Dimensioned once for every commissioned DER, with one collided interval more.
+            // Dimensioned once for every commissioned DER: one announcement slot each.
             let u = ders.len();
             let config = crate::dvsss::settings(p, control, u);
             let layout =
                 crate::dvsss::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
             (
-                crate::dvsss::channel_time(&layout, u + 1, control.primary_period),
+                crate::dvsss::channel_time(&layout, u, control.primary_period),
                 format!(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
-                     {:.3} s, announcements of {} intervals, a repair of {:.3} s)",
+                     {:.3} s, announcements in {} slots, a repair of {:.3} s)",
                     layout.backoff_window,
                     layout.slot,
                     layout.rounds,
                     layout.t_round,
-                    u + 1,
-                    layout.t_repair(u + 1),
+                    u,
+                    layout.t_repair(u),
                 ),
             )
         }

@@ -6,6 +6,7 @@
 use super::*;
 use crate::powertalk::frame::CONTENTION_FRAME_BITS;
 use crate::powertalk::resilient::frames::CLAIM_BITS;
+use crate::powertalk::resilient::ids::IdSet;
 use crate::testing::{CASE_CAPACITIES, CASE_LINKS, TPC};
 
 /// Table II: σ [V].
@@ -25,6 +26,7 @@ fn resilient() -> Protocol {
         recovery_window: 20,
         recovery_frames: 2,
         tertiary_period: PERIOD,
+        commissioned: IdSet::first(9),
     })
 }
 
@@ -77,26 +79,16 @@ fn with_a_miss(protocol: Protocol, der: usize, sender: usize, from: f64) -> [Vec
     [clean, missed]
 }
 
-/// Every DER but `except` (index) took the decision of `clean`, a complete view of all nine:
-/// same view (digest), selection and mode; `except` is in doubt and holds the voltage.
-fn assert_only_in_doubt(clean: &[Outcome], outcomes: &[Outcome], except: usize) {
-    let all: Vec<u32> = (1..=9).collect();
-    let ids: Vec<u32> = clean[0].roster.iter().map(|r| r.0).collect();
-    assert_eq!(ids, all, "the clean run's view");
-    for (u, o) in outcomes.iter().enumerate() {
-        if u == except {
-            assert!(!o.complete && o.vsc, "DER {} in doubt, a VSC: {o:?}", u + 1);
-            continue;
-        }
-        let c = &clean[u];
+/// Every DER complete, with the view (roster, links, digest), selection and mode of `clean`.
+fn assert_decided_as_clean(clean: &[Outcome], outcomes: &[Outcome]) {
+    for (u, (o, c)) in outcomes.iter().zip(clean).enumerate() {
         assert!(o.complete, "DER {}: {o:?}", u + 1);
         assert_eq!(
-            (&o.roster, &o.edges, o.digest),
-            (&c.roster, &c.edges, c.digest),
+            (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
+            (&c.roster, &c.edges, c.digest, &c.selected, c.vsc),
             "DER {}",
             u + 1
         );
-        assert_eq!((&o.selected, o.vsc), (&c.selected, c.vsc), "DER {}", u + 1);
     }
 }
 
@@ -114,15 +106,7 @@ fn one_missed_frame_is_repaired() {
     for (der, sender) in [(4, 6), (2, 0)] {
         let [clean, missed] = with_a_miss(resilient(), der, sender, symbol);
         assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
-        for (u, (o, c)) in missed.iter().zip(&clean).enumerate() {
-            assert!(o.complete, "DER {}: {o:?}", u + 1);
-            assert_eq!(
-                (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
-                (&c.roster, &c.edges, c.digest, &c.selected, c.vsc),
-                "DER {}",
-                u + 1
-            );
-        }
+        assert_decided_as_clean(&clean, &missed);
         // The repair took its request slot, one slot per interval and one claim.
         let layout = case_study(resilient())
             .config
@@ -143,17 +127,18 @@ fn one_missed_frame_is_repaired() {
 }
 
 /// Class 1 when the miss includes the carrier sense of the frame's first slot: the DER that
-/// missed it counts the slot idle and its slot grid slips. Fails with the resilient protocol
-/// (HEAD f100a93): DER 1 blind during DER 3's claim ends complete with a view without DER 3
-/// (its selection {1, 2, 4} against the others' {1, 2, 4, 5}); DER 3 blind during DER 1's
-/// claim sends into it, ends complete with a view without DER 9, and the eight others
-/// complete without DER 3. The paper protocol leaves every view incomplete in the first case.
+/// missed it counts the slot idle, its slot grid in the round slips and it misses the claim
+/// (DER 1 blind during DER 3's claim; DER 3 blind during DER 1's, which it then sends into).
+/// The announcement slots follow the commissioned ids, not the busy intervals each DER
+/// counted, so the slip costs nothing there, and the repair brings the missed claim back:
+/// every DER decides as without the miss. (Before, with one announcement slot per busy
+/// interval, the DER ended complete with a wrong view; the paper protocol leaves every view
+/// incomplete in the first case.)
 #[test]
-#[ignore = "fails with the resilient protocol: a DER whose slot grid slipped ends complete with a wrong view"]
-fn a_der_that_missed_a_busy_slot_is_in_doubt() {
+fn a_der_that_missed_a_busy_slot_is_repaired() {
     for (der, sender) in [(0, 2), (2, 0)] {
         let [clean, missed] = with_a_miss(resilient(), der, sender, 0.0);
-        assert_only_in_doubt(&clean, &missed, der);
+        assert_decided_as_clean(&clean, &missed);
     }
 }
 
@@ -224,33 +209,27 @@ fn a_load_step_during_a_claim_costs_a_recovery_round() {
     }
 }
 
-/// A load step of +0.5 V at the start of the second preamble symbol of DER 9's claim spoils
-/// it for everyone (a bad preamble, no collision: DER 9 claims again in a recovery round) and
-/// leaves a busy interval that nobody owns; the bus steps back inside the first symbol of
-/// that interval's announcement slot, which reads as `1 0 0 … 0`. That is energy without a
-/// frame's shape, not the announcement of a DER whose claim was missed: every DER decides as
-/// without the steps. (Taken for one, it left every DER in doubt: "announcement slot 2 came
-/// from a DER whose claim was missed".)
+/// DER 9 is commissioned but off the bus, so its announcement slot (the last) stays empty;
+/// a load step of −0.3 V inside that slot's first symbol reads as `1 0 0 … 0`. That is
+/// energy without a frame's shape, not the announcement of a DER whose claim was missed:
+/// every DER decides as without the step. (Taken for one, it left every DER in doubt: "DER 9
+/// announced itself but its claim was missed".)
 #[test]
-fn a_load_step_in_an_unowned_slot_is_not_an_announcement() {
+fn a_load_step_in_an_absent_ders_slot_is_not_an_announcement() {
     let mut grid = case_study(resilient());
-    let clean = grid.run(&DRAWS);
+    grid.ders.truncate(8);
+    grid.links.retain(|&(a, b)| a != 9 && b != 9);
+    let draws = &DRAWS[..8];
+    let clean = grid.run(draws);
     let phy = PhyParams::PAPER;
-    let first = (clean[8].sent_at.unwrap() + phy.symbol, 0.5);
-    grid.steps = vec![first];
-    let once = grid.run(&DRAWS);
-    // The dead interval comes where DER 9's claim was; M = 10 slots end the channel.
-    let dead = clean
-        .iter()
-        .filter(|o| o.sent_at < clean[8].sent_at)
-        .count();
     let layout = grid.config.resilient_layout().unwrap().unwrap();
-    let m = 10;
-    let slot = (9 + m) as f64 * phy.symbol + layout.settle + phy.guard;
-    let slot_start = once[0].ptch_end - (m - dead) as f64 * slot;
-    grid.steps = vec![first, (slot_start + 0.5 * phy.symbol, 0.0)];
-    let twice = grid.run(&DRAWS);
-    for (o, c) in twice.iter().zip(&clean) {
+    // The channel ends with the idle repair request after the nine slots; DER 9's is the last.
+    let slot = layout.announce_slot(9);
+    let last_slot = clean[0].ptch_end - layout.t_request - slot;
+    grid.steps = vec![(last_slot + 0.5 * phy.symbol, -0.3)];
+    let stepped = grid.run(draws);
+    for (o, c) in stepped.iter().zip(&clean) {
+        assert!(c.complete && c.roster.len() == 8, "{c:?}");
         assert!(o.complete, "{o:?}");
         assert_eq!(
             (&o.roster, &o.edges, &o.selected, o.vsc),

@@ -27,6 +27,7 @@
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
 use crate::powertalk::resilient::frames::{Announcement, CLAIM_BITS, Claim};
+use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::ResilientLayout;
 use crate::powertalk::resilient::round::{Busy, Recent, RoundStation};
 use crate::powertalk::rx::{Amplitude, FrameRx};
@@ -160,9 +161,9 @@ pub enum Doubt {
     Unheard,
     /// A busy interval that was not a collision was never identified.
     UnknownInterval(usize),
-    /// A slot carried a message this DER could not check: it missed that interval's claim.
-    UnknownSender(usize),
-    /// A link bit points at an interval this DER could not identify.
+    /// The slot of this DER id carried a well-formed message, but this DER missed its claim.
+    UnknownSender(u8),
+    /// A link bit points at a slot whose DER this DER has no claim of.
     UnknownLink(usize),
     /// One id was claimed with two capacities.
     Conflict(u8),
@@ -176,13 +177,10 @@ impl std::fmt::Display for Doubt {
         match self {
             Doubt::Unheard => write!(f, "its own claim never got through"),
             Doubt::UnknownInterval(i) => write!(f, "busy interval {i} was never identified"),
-            Doubt::UnknownSender(i) => {
-                write!(
-                    f,
-                    "announcement slot {i} came from a DER whose claim was missed"
-                )
+            Doubt::UnknownSender(id) => {
+                write!(f, "DER {id} announced itself but its claim was missed")
             }
-            Doubt::UnknownLink(i) => write!(f, "a link points at unidentified interval {i}"),
+            Doubt::UnknownLink(i) => write!(f, "a link points at slot {i}, of a DER not heard"),
             Doubt::Conflict(id) => write!(f, "DER {id} was claimed with two capacities"),
             Doubt::LostGrid => write!(f, "most announcements were not accepted: slot grid lost"),
         }
@@ -197,9 +195,13 @@ pub struct ResilientChannel {
     layout: ResilientLayout,
     own: Claim,
     neighbours: Vec<u8>,
+    /// The commissioned ids: announcement slot `k` is the `k`-th one's.
+    commissioned: IdSet,
     draw: f64,
     deadline: f64,
     stage: Stage,
+    /// A claim received in the repair.
+    repaired: Option<Claim>,
     /// The last samples, the reference of the request slots.
     recent: Recent,
     /// Recovery rounds that took place.
@@ -213,8 +215,9 @@ pub struct ResilientChannel {
 
 impl ResilientChannel {
     /// The channel from `start` [s] (the main round) for the DER claiming `own`, with
-    /// wireless `neighbours` (ids, from discovery), the caller's uniform draw in [0, 1), and
-    /// the time by which the channel must be over [s].
+    /// wireless `neighbours` (ids, from discovery), the `commissioned` DERs' ids (which key
+    /// the announcement slots), the caller's uniform draw in [0, 1), and the time by which the
+    /// channel must be over [s].
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         phy: &PhyParams,
@@ -223,6 +226,7 @@ impl ResilientChannel {
         start: f64,
         own: Claim,
         neighbours: Vec<u8>,
+        commissioned: IdSet,
         draw: f64,
         deadline: f64,
     ) -> ResilientChannel {
@@ -232,9 +236,11 @@ impl ResilientChannel {
             layout,
             own,
             neighbours,
+            commissioned,
             draw,
             deadline,
             stage: Stage::Done,
+            repaired: None,
             recent: Recent::new(layout.sense_samples),
             recoveries: 0,
             intervals: Vec::with_capacity(layout.ders + 4),
@@ -327,9 +333,9 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    let need = missed_claims(&self.intervals, station.slots());
+                    let need = missed_claims(&self.by_slot(), station.slots());
                     let start = station.end();
-                    let m = self.intervals.len();
+                    let m = self.commissioned.len();
                     if start + self.layout.t_repair(m) > self.deadline + TIME_EPS {
                         return self.finish(&station);
                     }
@@ -357,9 +363,10 @@ impl ResilientChannel {
                         claim: Some(c),
                         ..
                     } = *repair
+                        && self.commissioned.rank(c.id) == Some(j)
                     {
-                        self.intervals[j].result = Ok(c);
-                        station.recheck(self.intervals.iter().map(|b| b.result.ok()).collect());
+                        self.repaired = Some(c);
+                        station.recheck(self.by_slot());
                     }
                     return self.finish(&station);
                 }
@@ -368,9 +375,29 @@ impl ResilientChannel {
     }
 
     fn finish(&mut self, station: &AnnounceStation) -> bool {
-        self.finished = Some(view(&self.intervals, station.slots(), self.owned));
+        self.finished = Some(view(
+            &self.intervals,
+            &self.by_slot(),
+            &self.commissioned,
+            station.slots(),
+            self.owned,
+        ));
         self.stage = Stage::Done;
         true
+    }
+
+    /// This DER's roster by announcement slot: the claim it holds for each commissioned id
+    /// (the first intact one of the rounds, or the repaired one). Claims of ids outside the
+    /// commissioned set have no slot and are left out by every DER alike.
+    fn by_slot(&self) -> Vec<Option<Claim>> {
+        let mut slots = vec![None; self.commissioned.len()];
+        let claims = self.intervals.iter().filter_map(|b| b.result.ok());
+        for c in claims.chain(self.repaired) {
+            if let Some(k) = self.commissioned.rank(c.id) {
+                slots[k].get_or_insert(c);
+            }
+        }
+        slots
     }
 
     /// One sample of the repair; `true` once it is over (the stage then holds its last
@@ -420,8 +447,9 @@ impl ResilientChannel {
                     let Some(k) = asked.iter().position(|&a| a) else {
                         return true;
                     };
-                    let burst = (self.owned == Some(k))
-                        .then(|| Burst::new(&self.phy, end, self.own.encode()));
+                    let mine =
+                        self.owned.is_some() && self.commissioned.rank(self.own.id) == Some(k);
+                    let burst = mine.then(|| Burst::new(&self.phy, end, self.own.encode()));
                     let rx =
                         FrameRx::new(&self.phy, &self.det, end, CLAIM_BITS, Amplitude::Preamble);
                     **repair = Repair::Resend {
@@ -450,14 +478,15 @@ impl ResilientChannel {
         let schedule = AnnounceSchedule::new(
             &self.phy,
             start,
-            self.intervals.len(),
+            self.commissioned.len(),
             self.layout.settle,
             self.deadline,
         );
-        let claims = self.intervals.iter().map(|b| b.result.ok()).collect();
+        let claims = self.by_slot();
         let own = self
             .owned
-            .map(|j| (j, compose(&self.intervals, j, self.own, &self.neighbours)));
+            .and(self.commissioned.rank(self.own.id))
+            .map(|j| (j, compose(&claims, j, self.own, &self.neighbours)));
         Stage::Announce {
             station: Box::new(AnnounceStation::new(
                 &self.phy, self.det, schedule, claims, own,
@@ -527,16 +556,13 @@ impl ResilientChannel {
     }
 }
 
-/// The intervals whose claim this DER needs: unidentified, not a collision, and a
-/// well-formed announcement came in their slot (some DER owns them).
-fn missed_claims(intervals: &[Busy], slots: &[SlotRx]) -> Vec<bool> {
-    let collided = collisions(intervals);
-    intervals
+/// The slots whose claim this DER needs: a commissioned DER it has no claim of sent a
+/// well-formed announcement (its claim got through at itself).
+fn missed_claims(by_slot: &[Option<Claim>], slots: &[SlotRx]) -> Vec<bool> {
+    by_slot
         .iter()
         .enumerate()
-        .map(|(i, b)| {
-            b.result.is_err() && !collided[i] && matches!(slots.get(i), Some(SlotRx::Unverifiable))
-        })
+        .map(|(k, c)| c.is_none() && matches!(slots.get(k), Some(SlotRx::Unverifiable)))
         .collect()
 }
 
@@ -570,51 +596,68 @@ fn link_interval(j: usize, l: usize) -> usize {
     if l < j { l } else { l + 1 }
 }
 
-/// This DER's announcement for its interval `j`.
-fn compose(intervals: &[Busy], j: usize, own: Claim, neighbours: &[u8]) -> Announcement {
-    let links = (0..intervals.len().saturating_sub(1))
+/// This DER's announcement for its slot `j`, from its roster by slot.
+fn compose(by_slot: &[Option<Claim>], j: usize, own: Claim, neighbours: &[u8]) -> Announcement {
+    let links = (0..by_slot.len().saturating_sub(1))
         .map(|l| {
-            let id = intervals[link_interval(j, l)].result.ok();
-            id.is_some_and(|c| c.id != own.id && neighbours.contains(&c.id))
+            by_slot[link_interval(j, l)]
+                .is_some_and(|c| c.id != own.id && neighbours.contains(&c.id))
         })
         .collect();
     Announcement { claim: own, links }
 }
 
-/// The view left by the rounds' `intervals` and the announcement `slots`.
-fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelView {
+/// The view left by the rounds' `intervals`, the roster `by_slot` (a claim per commissioned
+/// id, repairs included) and the announcement `slots` (one per commissioned id).
+fn view(
+    intervals: &[Busy],
+    by_slot: &[Option<Claim>],
+    commissioned: &IdSet,
+    slots: &[SlotRx],
+    owned: Option<usize>,
+) -> ChannelView {
     let m = intervals.len();
-    let ids: Vec<Option<Claim>> = intervals.iter().map(|b| b.result.ok()).collect();
     let collided = collisions(intervals);
     let mut doubt = owned.is_none().then_some(Doubt::Unheard);
     let mut note = |d: Doubt| {
         doubt.get_or_insert(d);
     };
-    let mut claims: Vec<Claim> = ids.iter().flatten().copied().collect();
-    claims.sort();
-    claims.dedup();
-    for w in claims.windows(2) {
+    let mut decoded: Vec<Claim> = intervals.iter().filter_map(|b| b.result.ok()).collect();
+    decoded.sort();
+    decoded.dedup();
+    for w in decoded.windows(2) {
         if w[0].id == w[1].id {
             note(Doubt::Conflict(w[0].id));
         }
     }
-    claims.dedup_by_key(|c| c.id);
-    // A DER silent in the slot of every interval it claimed has left during the channel (a
-    // trip): no energy in those slots is seen alike by every DER, so all drop it. (A DER that
-    // lost the slot grid is silent too: it holds the voltage by its own doubt.)
-    claims.retain(|c| {
-        let mut theirs = (0..m).filter(|&i| ids[i].is_some_and(|x| x.id == c.id));
-        !theirs.all(|i| matches!(slots.get(i), Some(SlotRx::Empty)))
-    });
-    for (i, id) in ids.iter().enumerate() {
-        if id.is_some() || collided[i] {
+    // A DER silent in its slot has left during the channel (a trip): no energy in a slot is
+    // seen alike by every DER, so all drop it. (A DER that lost the slot grid is silent too:
+    // it holds the voltage by its own doubt.)
+    let mut claims: Vec<Claim> = by_slot
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !matches!(slots.get(*k), Some(SlotRx::Empty)))
+        .filter_map(|(_, c)| *c)
+        .collect();
+    claims.sort();
+    for (k, c) in by_slot.iter().enumerate() {
+        if c.is_some() {
             continue;
         }
-        // A claim this DER missed: harmless only if nobody owns the interval.
-        match slots.get(i) {
+        // A claim this DER missed: harmless only if that DER did not get through either.
+        match slots.get(k) {
             Some(SlotRx::Empty | SlotRx::Disturbed) => {}
-            Some(_) => note(Doubt::UnknownSender(i)),
-            None => note(Doubt::UnknownInterval(i)),
+            Some(_) => note(Doubt::UnknownSender(
+                commissioned.iter().nth(k).unwrap_or_default(),
+            )),
+            None => {}
+        }
+    }
+    // Slots cut by the deadline hide a missed claim: an interval this DER could not identify
+    // that was not a collision then leaves it in doubt.
+    if slots.len() < by_slot.len() {
+        if let Some(i) = (0..m).find(|&i| intervals[i].result.is_err() && !collided[i]) {
+            note(Doubt::UnknownInterval(i));
         }
     }
     let sent = slots
@@ -646,7 +689,7 @@ fn view(intervals: &[Busy], slots: &[SlotRx], owned: Option<usize>) -> ChannelVi
                 continue;
             }
             let i = link_interval(j, l);
-            match ids.get(i).copied().flatten() {
+            match by_slot.get(i).copied().flatten() {
                 Some(c) if c.id != from => {
                     edges.push((u32::from(from.min(c.id)), u32::from(from.max(c.id))));
                 }

@@ -163,12 +163,13 @@ impl ResilientLayout {
         self.t_contention + self.rounds as f64 * (self.t_request + self.t_round)
     }
 
-    /// One announcement slot among `m` busy intervals, settling and guard included [s].
+    /// One announcement slot among `m` (one per commissioned DER), settling and guard
+    /// included [s].
     pub fn announce_slot(&self, m: usize) -> f64 {
         announce_bits(m) as f64 * self.symbol + self.settle + self.guard
     }
 
-    /// T^a(M), the announcements of `m` intervals [s].
+    /// T^a(M), the announcements in `m` slots [s].
     pub fn t_announce(&self, m: usize) -> f64 {
         m as f64 * self.announce_slot(m)
     }
@@ -407,17 +408,13 @@ mod tests {
         assert!((l.t_request - 0.0471).abs() < 1e-12);
         assert!((l.t_announce(9) - 9.0 * 0.2228).abs() < 1e-9);
         // Without a collision 3.8082 + 0.0471 + 2.0052 + 0.0471 s (the idle repair request);
-        // with every recovery round, one collided interval (M = 10) and a repair (11 slots
-        // of 47.1 ms and one claim) 6.2733 + 2.328 + 0.8624 s, which with the 0.12 s of
-        // settling and baseline still fits in T^tc − T^d = 10 s.
+        // with every recovery round and a repair (10 slots of 47.1 ms and one claim)
+        // 6.2733 + 2.0052 + 0.8153 s, which with the 0.12 s of settling and baseline fits in
+        // T^tc − T^d = 10 s. The announcements have one slot per commissioned DER (M = U).
         assert!((l.t_channel_quiet(9) - 5.9076).abs() < 1e-9);
-        assert!((l.t_repair(10) - 0.8624).abs() < 1e-9);
-        assert!(
-            (l.t_channel(10) - 9.4637).abs() < 1e-9,
-            "{}",
-            l.t_channel(10)
-        );
-        assert!(l.t_channel(10) + 0.12 < 10.0);
+        assert!((l.t_repair(9) - 0.8153).abs() < 1e-9);
+        assert!((l.t_channel(9) - 9.0938).abs() < 1e-9, "{}", l.t_channel(9));
+        assert!(l.t_channel(9) + 0.12 < 10.0);
     }
 
     /// The exact model against a direct simulation of the counters (the model's premises:

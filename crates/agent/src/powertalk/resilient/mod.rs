@@ -5,11 +5,13 @@
 //! - [`layout`]: θ, the sensing window, the rounds and the announcement phase, the miss
 //!   probability;
 //! - [`round`]: one DER in one CSMA round, with differential carrier sensing;
-//! - [`announce`]: the announcement schedule (one slot per busy interval) and station;
+//! - [`announce`]: the announcement schedule (one slot per commissioned DER) and station;
+//! - [`ids`]: the commissioned ids, which key the announcement slots;
 //! - [`channel`]: the whole channel of one DER and the view it leaves.
 
 pub mod announce;
 pub mod channel;
 pub mod frames;
+pub mod ids;
 pub mod layout;
 pub mod round;

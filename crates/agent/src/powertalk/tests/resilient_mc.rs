@@ -7,6 +7,7 @@ use crate::dvsss::COLLISION_BAND;
 use crate::powertalk::phy::{Detector, PhyParams, WindowMean};
 use crate::powertalk::resilient::channel::{ChannelView, ResilientChannel};
 use crate::powertalk::resilient::frames::Claim;
+use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{
     ResilientLayout, ResilientParams, dimension_resilient, unresolved_probability,
 };
@@ -66,7 +67,10 @@ impl Run {
                 let draw = r.random();
                 let deadline = start + DEADLINE;
                 let own = claims[usize::from(id) - 1];
-                ResilientChannel::new(&phy, det, *layout, start, own, neighbours, draw, deadline)
+                let ids = IdSet::first(u);
+                ResilientChannel::new(
+                    &phy, det, *layout, start, own, neighbours, ids, draw, deadline,
+                )
             })
             .collect();
         Run {
