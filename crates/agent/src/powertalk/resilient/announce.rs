@@ -1,13 +1,13 @@
-//! The announcement phase of the resilient channel: one slot per busy interval of the rounds,
-//! in interval order, each of the same length.
+//! The announcement phase of the resilient channel: one slot per commissioned DER, in id
+//! order, each of the same length.
 //!
-//! The schedule depends only on the number `M` of busy intervals and on the phase's start,
-//! which every DER whose carrier sensing was right knows alike, *not* on what it decoded: a
-//! DER that missed a claim still sends and listens in the right slots, so one miss cannot
-//! shift everybody's messages (the paper protocol's token schedule depends on the roster).
-//! The owner of a slot is the DER that claimed the interval and received its own claim
-//! intact; collided intervals have no owner and stay silent. Slots that would end after the
-//! channel's deadline are left out by everyone alike.
+//! The schedule depends only on the commissioned ids and on the phase's start, *not* on what
+//! any DER decoded or sensed in the rounds: a DER that missed a claim, or sensed a busy
+//! interval the others did not (the tail of a load step crossing the threshold), still sends
+//! and listens in the right slots, so a miss cannot shift anybody's messages (the paper
+//! protocol's token schedule depends on the roster). A DER sends in its slot when its own
+//! claim got through; the slots of DERs that did not, or are off the bus, stay silent. Slots
+//! that would end after the channel's deadline are left out by everyone alike.
 
 use crate::powertalk::bits::Bits;
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS};

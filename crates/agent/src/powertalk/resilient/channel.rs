@@ -1,12 +1,12 @@
 //! One DER's resilient power-talk channel, from the start of the main round to the end of the
-//! announcements, and the view it leaves.
+//! repair, and the view it leaves.
 //!
 //! ```text
-//!  t_c0                    + T^c    + T^q      + T^r              + T^q         + T^a(M)
-//!  | main round (CSMA, B)  | request | recovery 1 (B_r, K) | request | … | announcements |
-//!    every DER claims        busy?     DERs whose claim       busy?        the owner of
-//!    (id, P_{u,M})           ─ yes ─►  did not get through    ─ no ─►      busy interval j
-//!                                      claim again                         sends in slot j
+//!  t_c0                    + T^c    + T^q      + T^r              + T^q         + T^a(U)        + T^q
+//!  | main round (CSMA, B)  | request | recovery 1 (B_r, K) | request | … | announcements | repair? |
+//!    every DER claims        busy?     DERs whose claim       busy?        DER of slot k   (busy: one
+//!    (id, P_{u,M})           ─ yes ─►  did not get through    ─ no ─►      sends its links  slot per DER,
+//!                                      claim again                         in slot k        a claim again)
 //! ```
 //!
 //! A DER knows whether its claim got through from its own reception of it (every DER decodes
@@ -14,15 +14,17 @@
 //! spoils it for the sender too. After each round, the DERs whose claim has not got through
 //! raise the bus in a short request slot (`T^q`); every DER senses it, and a recovery round
 //! follows only when it is busy, so a channel without collision costs one request slot. At
-//! most `R` recovery rounds. The announcement of interval `j` carries its owner's wireless
-//! links, one bit per other interval, so every link is reported by both its ends; its CRC
-//! covers the owner's claim, so a receiver checks the message against the claim it decoded.
+//! most `R` recovery rounds. The announcements have one slot per commissioned DER: a DER whose
+//! claim got through sends its wireless links there, one bit per other slot, so every link is
+//! reported by both its ends; its CRC covers the sender's claim and roster, so a receiver
+//! accepts it only with the same roster. A DER that received a well-formed announcement from a
+//! DER whose claim it missed asks for a repair, and that claim is sent once more.
 //!
 //! The view ([`ChannelView`]) is **complete** when this DER is sure it knows what every other
-//! complete DER knows: its own claim got through; every claimed interval is identified (by its
-//! claim or its announcement); no slot carried a message it could not decode from a DER it
-//! does not know. A pair of members neither of whose announcements was accepted counts as
-//! not linked. Complete views of DERs with a common slot grid are identical (docs/powertalk.md).
+//! complete DER knows: its own claim got through; no slot carried a well-formed message from a
+//! DER whose claim it does not hold; most announcements sent were accepted. A pair of members
+//! neither of whose announcements was accepted counts as not linked. Complete views are
+//! identical (docs/powertalk.md).
 
 use crate::powertalk::phy::{Burst, Detector, PhyParams, TIME_EPS, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};

@@ -10,25 +10,24 @@
 //! +-+-+-----------+------------------------+---------------+
 //! ```
 //!
-//! Announcement (one per busy interval of the rounds, in interval order), `10 + L` symbols
-//! with `L = M − 1` link bits for `M` intervals:
+//! Announcement (one slot per commissioned DER, in id order), `10 + L` symbols with
+//! `L = M − 1` link bits for `M` commissioned DERs:
 //!
 //! ```text
 //! +-+-+----------------------+-----------+
 //! |1|0| links (M − 1)        | CRC-8 (8) |
 //! +-+-+----------------------+-----------+
-//!     CRC over [slot index (16) ‖ claim (20) ‖ identification (M × (1 + 20))] ‖ links
+//!     CRC over [slot index (16) ‖ claim (20) ‖ roster (M × (1 + 20))] ‖ links
 //! ```
 //!
-//! One link bit per *other* interval `i` in interval order: 1 when the DER that claimed
-//! interval `i` is a wireless neighbour of the sender. The implicit fields are known to a
-//! receiver that decoded the rounds as the sender did: the slot index, the sender's claim, and
-//! the sender's **identification** of every interval (a 1 and the claim's id and capacity code
-//! where it received the claim intact, a 0 where it did not). They enter the CRC, so a
-//! message is accepted only by a receiver that identified every interval as the sender did: a
-//! zero bit then always means "not a neighbour", never "unknown"; a message heard in the wrong
-//! slot, checked against a misread claim, or sent by a DER that missed a claim the receiver
-//! has (or has one the receiver missed) fails the check and is not used.
+//! One link bit per *other* slot `i` in slot order: 1 when the DER of slot `i` claimed and is
+//! a wireless neighbour of the sender. The implicit fields are known to a receiver that
+//! decoded the rounds as the sender did: the slot index, the sender's claim, and the sender's
+//! **roster** by slot (a 1 and the claim's id and capacity code where it holds that DER's
+//! claim, a 0 where it does not). They enter the CRC, so a message is accepted only by a
+//! receiver with the sender's roster: a zero bit then always means "not a neighbour", never
+//! "unknown"; a message checked against a misread claim, or sent by a DER that missed a claim
+//! the receiver has (or has one the receiver missed) fails the check and is not used.
 
 use crate::powertalk::bits::Bits;
 use crate::powertalk::capacity::{CapacityRange, WIDE_CAPACITY_BITS, WideCapacity};
@@ -42,7 +41,7 @@ pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CR
 /// Symbols of an announcement besides its link bits: preamble and CRC.
 pub const ANNOUNCE_OVERHEAD_BITS: usize = PREAMBLE.len() + CRC_BITS;
 
-/// Symbols of the announcement among `intervals` (M) busy intervals.
+/// Symbols of the announcement among `intervals` (M) slots, one per commissioned DER.
 pub fn announce_bits(intervals: usize) -> usize {
     ANNOUNCE_OVERHEAD_BITS + intervals.saturating_sub(1)
 }
@@ -105,18 +104,17 @@ impl Claim {
     }
 }
 
-/// The announcement sent in the slot of the sender's interval.
+/// The announcement sent in the sender's slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Announcement {
     /// The sender's claim: implicit, checked by the CRC.
     pub claim: Claim,
-    /// Bit per other interval, in interval order (the sender's own skipped).
+    /// Bit per other slot, in slot order (the sender's own skipped).
     pub links: Bits,
 }
 
 impl Announcement {
-    /// The CRC over the implicit fields (slot, claim, identification of every interval) and
-    /// the links.
+    /// The CRC over the implicit fields (slot, claim, the roster by slot) and the links.
     fn crc(slot: usize, claim: &Claim, identified: &[Option<Claim>], links: &Bits) -> u8 {
         let mut implicit: Vec<bool> = Vec::with_capacity(36 + 21 * identified.len());
         let mut field = Bits::new();
