@@ -76,10 +76,12 @@ pub struct Period {
     /// The power-talk channel of the period (dynamic policy).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ptch: Option<PtchWindow>,
-    /// The least spare capacity during the period's power-talk channel [W]: Σ P_{u,M} of the
-    /// online DERs minus Σ_k P_k at v_ref (dynamic policy). Below one symbol's power,
-    /// v_ref·a^pt/r_u, the converters together cannot answer a symbol: every one is on its
-    /// current limit at some point of the frame, and the channel is physically cut off.
+    /// The least spare capacity during the period's power-talk channel [W] (dynamic policy),
+    /// in the tighter direction with the roles in force: upwards Σ P_{u,M} of the online DERs
+    /// minus Σ_k P_k at v_ref; downwards Σ_k P_k minus the CSCs' capacities plus the VSCs'
+    /// (the VSCs absorb what the CSCs inject beyond the load, down to their ratings). Below
+    /// one symbol's power, v_ref·a^pt/r_u, the converters cannot answer a symbol: the voltage
+    /// sources are on their current limits, and the channel is physically cut off.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub headroom: Option<f64>,
     /// DERs whose contention frames collided (dynamic policy).

@@ -427,13 +427,20 @@ impl<'s> World<'s> {
         }
     }
 
-    /// Σ_{online} P_{u,M} − Σ_k P_k [W], the capacity left beyond the loads at v_ref.
+    /// The spare capacity [W] in the direction that has less: the VSCs must supply
+    /// `L − Σ_{CSC} P_{u,M}` (online DERs, loads at v_ref) within `±Σ_{VSC} P_{u,M}`, so
+    /// upwards `Σ_{online} P_{u,M} − L` is left, downwards `L − Σ_{CSC} P_{u,M} + Σ_{VSC}
+    /// P_{u,M}` (the CSCs alone exceeding the load leave the VSCs absorbing on their limits).
     fn spare_now(&self) -> f64 {
-        let online: f64 = (0..self.agents.len())
-            .filter(|&u| self.online(u))
-            .map(|u| self.capacity[u])
-            .sum();
-        online - self.load_power.iter().sum::<f64>()
+        let (mut vsc, mut csc) = (0.0, 0.0);
+        for u in (0..self.agents.len()).filter(|&u| self.online(u)) {
+            match self.agents[u].mode() {
+                Mode::Vsc => vsc += self.capacity[u],
+                Mode::Csc => csc += self.capacity[u],
+            }
+        }
+        let load: f64 = self.load_power.iter().sum();
+        (vsc + csc - load).min(load - csc + vsc)
     }
 
     /// The least spare capacity [W] over `[start, end]`, from the running period's log.
@@ -509,8 +516,6 @@ impl<'s> World<'s> {
             self.close_period();
         }
         self.capacity = capacities(self.scenario, k);
-        self.spare.clear();
-        self.spare.push((t, self.spare_now()));
         if !self.dynamic || k == 0 {
             self.assign_roles(t);
         }
@@ -541,6 +546,10 @@ impl<'s> World<'s> {
                 agent.start_period(t, k, self.capacity[u], 0.0);
             }
         }
+        // The spare capacity with the roles in force as the period starts (the power-talk
+        // channel runs with them).
+        self.spare.clear();
+        self.spare.push((t, self.spare_now()));
         // V, J^cq and feasibility as the period starts, until its end says otherwise.
         let vsc = self.vsc_ids();
         let j = self.j_cq_of(&vsc);
