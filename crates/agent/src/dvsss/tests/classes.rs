@@ -126,6 +126,25 @@ fn one_missed_frame_is_repaired() {
     }
 }
 
+/// Five of the nine DERs (1 to 5) miss DER 7's claim: they send their rows bound to a
+/// roster without DER 7, ask for the repair and get the claim. Every DER then accepts a row
+/// bound to its roster with or without the repaired claim, so the four that never missed it
+/// accept the five rows too, and every DER decides as without the miss. (Checked against
+/// each DER's present roster only, each group rejected the other's rows, and the views
+/// differed in their links.)
+#[test]
+fn a_claim_missed_by_most_ders_is_repaired_for_all() {
+    let symbol = PhyParams::PAPER.symbol;
+    let mut grid = case_study(resilient());
+    let clean = grid.run(&DRAWS);
+    grid.blind = (0..5)
+        .map(|der| blind(resilient(), &clean, der, 6, symbol))
+        .collect();
+    let missed = grid.run(&DRAWS);
+    assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
+    assert_decided_as_clean(&clean, &missed);
+}
+
 /// Class 1 when the miss includes the carrier sense of the frame's first slot: the DER that
 /// missed it counts the slot idle, its slot grid in the round slips and it misses the claim
 /// (DER 1 blind during DER 3's claim; DER 3 blind during DER 1's, which it then sends into).

@@ -203,10 +203,16 @@ impl AnnounceStation {
         self.next += 1;
     }
 
-    /// Checks every received slot again against `claims`, this DER's identification of the
-    /// intervals after a repair: a slot whose sender's claim was missed can now be checked,
-    /// and so can every other, whose CRC covers the identification of the repaired interval.
-    pub fn recheck(&mut self, claims: Vec<Option<Claim>>) {
+    /// Checks every received slot again against `claims`, this DER's roster after the
+    /// repair of slot `repaired`'s claim: a slot whose sender's claim was missed can now be
+    /// checked, and a row is also accepted when bound to the roster without the repaired
+    /// claim (its sender needed the repair too: it reported no link to that DER, whose own
+    /// row reports them).
+    pub fn recheck(&mut self, claims: Vec<Option<Claim>>, repaired: Option<usize>) {
+        let mut without = claims.clone();
+        if let Some(r) = repaired.filter(|&r| r < without.len()) {
+            without[r] = None;
+        }
         self.claims = claims;
         for (j, slot) in self.slots.iter_mut().enumerate() {
             let own = self.own.is_some_and(|(i, _)| i == j);
@@ -220,10 +226,17 @@ impl AnnounceStation {
                 continue;
             }
             let link_bits = self.schedule.link_bits();
-            *slot = match Announcement::decode(&bits, j, link_bits, claim, &self.claims) {
-                Ok(a) => SlotRx::Decoded(a),
-                Err(e) => SlotRx::Garbled(Dropped::frame(e)),
-            };
+            *slot =
+                match Announcement::decode(&bits, j, link_bits, claim, &self.claims).or_else(|e| {
+                    if repaired.is_some() && repaired != Some(j) {
+                        Announcement::decode(&bits, j, link_bits, claim, &without)
+                    } else {
+                        Err(e)
+                    }
+                }) {
+                    Ok(a) => SlotRx::Decoded(a),
+                    Err(e) => SlotRx::Garbled(Dropped::frame(e)),
+                };
         }
     }
 

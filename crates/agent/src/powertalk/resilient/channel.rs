@@ -361,14 +361,18 @@ impl ResilientChannel {
                     };
                     if let Repair::Resend {
                         j,
-                        need: true,
+                        need,
                         claim: Some(c),
                         ..
                     } = *repair
                         && self.commissioned.rank(c.id) == Some(j)
                     {
-                        self.repaired = Some(c);
-                        station.recheck(self.by_slot());
+                        // The DERs that needed the claim sent their rows without it: every
+                        // DER accepts a row bound to its roster with or without that claim.
+                        if need {
+                            self.repaired = Some(c);
+                        }
+                        station.recheck(self.by_slot(), Some(j));
                     }
                     return self.finish(&station);
                 }
