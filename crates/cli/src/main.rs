@@ -36,6 +36,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         None => cmd::main_job::run(),
@@ -54,3 +55,18 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// A reader that closes the pipe early (`sdmg … | head`) ends the process quietly, as it
+/// does any Unix filter, instead of a panic on the next print: Rust ignores SIGPIPE by
+/// default. Files written before are complete; one being written then is cut where it was.
+#[cfg(unix)]
+fn restore_sigpipe() {
+    // SAFETY: called first thing in `main`, before any thread exists; SIG_DFL is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn restore_sigpipe() {}

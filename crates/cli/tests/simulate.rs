@@ -298,3 +298,43 @@ fn bad_input_is_exit_2_and_touches_nothing() {
     );
     assert!(!out.join("timeseries.csv").exists());
 }
+
+/// A reader that stops early (`sdmg simulate … --json | head -c 100`) ends sdmg by SIGPIPE,
+/// quietly, as any Unix filter, not with a panic; the files written are complete. A 600 s run
+/// prints about 330 KB of summary, more than a pipe holds.
+#[cfg(unix)]
+#[test]
+fn a_reader_that_stops_early_ends_it_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::{Command, Stdio};
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = tmp.path().join("long.toml");
+    let text = sdmg_sim::scenario::CASE_STUDY.replace("duration = 60.0 ", "duration = 600.0 ");
+    assert_ne!(text, sdmg_sim::scenario::CASE_STUDY);
+    std::fs::write(&scenario, text).unwrap();
+    let out = tmp.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sdmg"))
+        .args(["simulate", scenario.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .args(["--json", "--record-every", "1.0"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut head = [0u8; 100];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(status.signal(), Some(libc::SIGPIPE), "{status:?}: {stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["periods"].as_array().unwrap().len(), 30);
+}
