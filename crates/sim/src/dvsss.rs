@@ -55,13 +55,38 @@ fn phy(pt: &PowerTalk) -> PhyParams {
     }
 }
 
-/// From the end of discovery to the decision with `intervals` (M) busy intervals: settling,
-/// baseline, rounds, announcements, and the two samples of margin before the next period [s].
-pub fn channel_time(layout: &ResilientLayout, intervals: usize, sample_period: f64) -> f64 {
-    SETTLE.max(layout.guard)
-        + BASELINE_SYMBOLS * layout.symbol
-        + layout.t_channel(intervals)
-        + 2.0 * sample_period
+/// What a resilient channel needs around its phases, from the end of discovery to the
+/// decision [s].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChannelOverhead {
+    /// Settling after the suspension of the secondary control (at least τ).
+    pub settle: f64,
+    /// The baseline v_0's window.
+    pub baseline: f64,
+    /// Two samples of margin before the next period.
+    pub margin: f64,
+}
+
+impl ChannelOverhead {
+    pub fn of(layout: &ResilientLayout, sample_period: f64) -> ChannelOverhead {
+        ChannelOverhead {
+            settle: SETTLE.max(layout.guard),
+            baseline: BASELINE_SYMBOLS * layout.symbol,
+            margin: 2.0 * sample_period,
+        }
+    }
+
+    /// The whole channel around `phases` [s] of rounds, announcements and repair.
+    pub fn around(&self, phases: f64) -> f64 {
+        self.settle + self.baseline + phases + self.margin
+    }
+}
+
+/// From the end of discovery to the decision at worst, with `slots` (U) announcement slots:
+/// settling, baseline, rounds, announcements, repair, and the margin before the next
+/// period [s].
+pub fn channel_time(layout: &ResilientLayout, slots: usize, sample_period: f64) -> f64 {
+    ChannelOverhead::of(layout, sample_period).around(layout.t_channel(slots))
 }
 
 /// The paper protocol's channel for `ders` (U) DERs with this crate's frames.

@@ -10,7 +10,7 @@ use sdmg_agent::powertalk::dimensioning::{Ptch, PtchParams, dimension, dimension
 use sdmg_agent::powertalk::frame::{CAPACITY_BITS, CAPACITY_STEP};
 use sdmg_agent::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, SENSE_Z, WEAKEST_MARGIN};
-use sdmg_sim::dvsss::{self, BASELINE_SYMBOLS, MAX_CAPACITY, MAX_ID, SETTLE};
+use sdmg_sim::dvsss::{self, MAX_CAPACITY, MAX_ID};
 use sdmg_sim::scenario::{Control, PowerTalk, Protocol, Scenario};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -503,9 +503,7 @@ impl Resilient {
             .collect();
         let budget = control.tertiary_period - pt.discovery;
         let needed = dvsss::channel_time(l, u, tpc);
-        let settle = SETTLE.max(l.guard);
-        let baseline = BASELINE_SYMBOLS * l.symbol;
-        let margin = 2.0 * tpc;
+        let around = dvsss::ChannelOverhead::of(l, tpc);
         let miss = l.miss();
         let extra_symbols = WIDE_CAPACITY_BITS - CAPACITY_BITS;
         Resilient {
@@ -539,11 +537,11 @@ impl Resilient {
                 tertiary_period: control.tertiary_period,
                 discovery: pt.discovery,
                 budget,
-                settle,
-                baseline,
-                margin,
+                settle: around.settle,
+                baseline: around.baseline,
+                margin: around.margin,
                 needed,
-                needed_quiet: settle + baseline + l.t_channel_quiet(u) + margin,
+                needed_quiet: around.around(l.t_channel_quiet(u)),
                 fits: needed <= budget,
                 spare: budget - needed,
             },
