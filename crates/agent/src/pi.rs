@@ -60,8 +60,7 @@ impl Pi {
 
     /// Whether the output for error `e` (after `update(e)`) sits on a limit.
     pub fn saturated(&self, e: f64) -> bool {
-        let u = self.kp * e + self.integral;
-        u >= self.hi || u <= self.lo
+        self.saturation(e) != 0
     }
 
     /// +1 if the output for error `e` sits on the upper limit, −1 on the lower, else 0.

@@ -309,10 +309,9 @@ fn a_reader_that_stops_early_ends_it_quietly() {
     use std::os::unix::process::ExitStatusExt;
     use std::process::{Command, Stdio};
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = tmp.path().join("long.toml");
     let text = sdmg_sim::scenario::CASE_STUDY.replace("duration = 60.0 ", "duration = 600.0 ");
     assert_ne!(text, sdmg_sim::scenario::CASE_STUDY);
-    std::fs::write(&scenario, text).unwrap();
+    let scenario = write(tmp.path(), "long.toml", &text);
     let out = tmp.path().join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_sdmg"))
         .args(["simulate", scenario.to_str().unwrap(), "--out"])

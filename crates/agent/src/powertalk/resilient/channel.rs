@@ -133,6 +133,15 @@ impl RequestSlot {
             end: start + layout.t_request,
         }
     }
+
+    /// One sample at `t` [s]: `None` while the slot runs, then whether it was busy.
+    fn sense(&mut self, det: &Detector, t: f64, v: f64) -> Option<bool> {
+        if t < self.end - TIME_EPS {
+            self.window.push(t, v);
+            return None;
+        }
+        Some(det.step_busy(self.window.mean(), self.reference))
+    }
 }
 
 /// What this DER learned from the channel.
@@ -312,12 +321,10 @@ impl ResilientChannel {
                     };
                 }
                 Stage::Request { r, slot } => {
-                    if t < slot.end - TIME_EPS {
-                        slot.window.push(t, v);
+                    let Some(busy) = slot.sense(&self.det, t, v) else {
                         return false;
-                    }
+                    };
                     let (r, end) = (*r, slot.end);
-                    let busy = self.det.step_busy(slot.window.mean(), slot.reference);
                     self.stage = if busy {
                         self.recoveries += 1;
                         self.round(r + 1, end, self.recent.clone())
@@ -415,12 +422,10 @@ impl ResilientChannel {
         loop {
             match &mut **repair {
                 Repair::Ask { slot, need } => {
-                    if t < slot.end - TIME_EPS {
-                        slot.window.push(t, v);
-                        return false;
-                    }
-                    if !self.det.step_busy(slot.window.mean(), slot.reference) {
-                        return true;
+                    match slot.sense(&self.det, t, v) {
+                        None => return false,
+                        Some(false) => return true,
+                        Some(true) => {}
                     }
                     let (end, need) = (slot.end, std::mem::take(need));
                     let slot =
@@ -438,11 +443,10 @@ impl ResilientChannel {
                     need,
                     asked,
                 } => {
-                    if t < slot.end - TIME_EPS {
-                        slot.window.push(t, v);
+                    let Some(busy) = slot.sense(&self.det, t, v) else {
                         return false;
-                    }
-                    asked.push(self.det.step_busy(slot.window.mean(), slot.reference));
+                    };
+                    asked.push(busy);
                     let end = slot.end;
                     if *j + 1 < need.len() {
                         *j += 1;
@@ -469,9 +473,7 @@ impl ResilientChannel {
                 }
                 Repair::Resend { rx, claim, end, .. } => {
                     if let Some(r) = rx.as_mut().and_then(|rx| rx.push(t, v)) {
-                        *claim = Dropped::check(&r)
-                            .and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame))
-                            .ok();
+                        *claim = Claim::receive(&r).ok();
                         *rx = None;
                     }
                     return t >= *end - TIME_EPS;

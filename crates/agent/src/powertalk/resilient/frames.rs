@@ -90,6 +90,11 @@ impl Claim {
     }
 
     /// Decodes a claim, preamble included.
+    /// The claim of a reception: clean symbols, then the frame and its CRC.
+    pub(crate) fn receive(r: &Reception) -> Result<Claim, Dropped> {
+        Dropped::check(r).and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame))
+    }
+
     pub fn decode(bits: &Bits) -> Result<Claim, FrameError> {
         check_frame(bits, CLAIM_BITS)?;
         let at = PREAMBLE.len();

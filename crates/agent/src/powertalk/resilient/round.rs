@@ -157,8 +157,7 @@ impl RoundStation {
             && let Some(r) = rx.push(t, v)
         {
             let start = rx.start();
-            let result =
-                Dropped::check(&r).and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame));
+            let result = Claim::receive(&r);
             let own = self
                 .burst
                 .is_some_and(|b| (b.start() - start).abs() < TIME_EPS);
