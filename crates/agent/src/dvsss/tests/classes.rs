@@ -107,13 +107,16 @@ fn one_missed_frame_is_repaired() {
         let [clean, missed] = with_a_miss(resilient(), der, sender, symbol);
         assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
         assert_decided_as_clean(&clean, &missed);
-        // The repair took its request slot, one slot per interval and one claim.
+        // The repair took one slot per interval and one claim, then the next round's idle
+        // request slot (the first round's request slot is in the clean channel too): one
+        // whole round, T^rep.
         let layout = case_study(resilient())
             .config
             .resilient_layout()
             .unwrap()
             .unwrap();
-        let repair = 9.0 * layout.t_request + layout.t_dt;
+        let repair = 10.0 * layout.t_request + layout.t_dt;
+        assert!((repair - layout.t_repair(9)).abs() < 1e-12);
         assert!((missed[der].ptch_end - clean[der].ptch_end - repair).abs() < 2e-4);
 
         let [clean, missed] = with_a_miss(Protocol::Paper, der, sender, symbol);
@@ -123,6 +126,37 @@ fn one_missed_frame_is_repaired() {
         }
         let ids = |o: &Outcome| o.roster.iter().map(|r| r.0).collect::<Vec<_>>();
         assert!(!ids(&missed[der]).contains(&(sender as u32 + 1)));
+    }
+}
+
+/// One DER misses two claims (DER 5 those of DERs 1 and 7; DER 3 those of DERs 1 and 9), and
+/// then two DERs miss one claim each (DER 2 DER 4's, DER 8 DER 6's): a repair round sends one
+/// claim again, so a second round follows, then an idle request. Every DER decides as
+/// without the misses, after two whole rounds T^rep. (With one round a channel, DER 5 and
+/// DER 3 held the voltage alone, and the others' views lacked their rows.)
+#[test]
+fn two_missed_claims_take_two_repair_rounds() {
+    let symbol = PhyParams::PAPER.symbol;
+    let layout = case_study(resilient())
+        .config
+        .resilient_layout()
+        .unwrap()
+        .unwrap();
+    for misses in [[(4, 0), (4, 6)], [(2, 0), (2, 8)], [(1, 3), (7, 5)]] {
+        let mut grid = case_study(resilient());
+        let clean = grid.run(&DRAWS);
+        grid.blind = misses
+            .iter()
+            .map(|&(der, sender)| blind(resilient(), &clean, der, sender, symbol))
+            .collect();
+        let missed = grid.run(&DRAWS);
+        assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
+        assert_decided_as_clean(&clean, &missed);
+        let longer = missed[0].ptch_end - clean[0].ptch_end;
+        assert!(
+            (longer - 2.0 * layout.t_repair(9)).abs() < 2e-4,
+            "{misses:?}: {longer} s longer"
+        );
     }
 }
 

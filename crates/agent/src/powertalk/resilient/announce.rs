@@ -204,15 +204,16 @@ impl AnnounceStation {
     }
 
     /// Checks every received slot again against `claims`, this DER's roster after the
-    /// repair of slot `repaired`'s claim: a slot whose sender's claim was missed can now be
-    /// checked, and a row is also accepted when bound to the roster without the repaired
-    /// claim (its sender needed the repair too: it reported no link to that DER, whose own
-    /// row reports them).
-    pub fn recheck(&mut self, claims: Vec<Option<Claim>>, repaired: Option<usize>) {
-        let mut without = claims.clone();
-        if let Some(r) = repaired.filter(|&r| r < without.len()) {
-            without[r] = None;
-        }
+    /// repair rounds sent the claims of slots `resent` again: a slot whose sender's claim was
+    /// missed can now be checked, and a row is also accepted when bound to the roster without
+    /// some of the claims sent again (its sender needed them too: it reported no link to
+    /// those DERs, whose own rows report them).
+    pub fn recheck(&mut self, claims: Vec<Option<Claim>>, resent: &[usize]) {
+        let resent: Vec<usize> = resent
+            .iter()
+            .copied()
+            .filter(|&r| r < claims.len())
+            .collect();
         self.claims = claims;
         for (j, slot) in self.slots.iter_mut().enumerate() {
             let own = self.own.is_some_and(|(i, _)| i == j);
@@ -226,17 +227,22 @@ impl AnnounceStation {
                 continue;
             }
             let link_bits = self.schedule.link_bits();
-            *slot =
-                match Announcement::decode(&bits, j, link_bits, claim, &self.claims).or_else(|e| {
-                    if repaired.is_some() && repaired != Some(j) {
-                        Announcement::decode(&bits, j, link_bits, claim, &without)
-                    } else {
-                        Err(e)
-                    }
-                }) {
-                    Ok(a) => SlotRx::Decoded(a),
-                    Err(e) => SlotRx::Garbled(Dropped::frame(e)),
-                };
+            // The sender's own claim is in its row whatever it missed.
+            let others: Vec<usize> = resent.iter().copied().filter(|&r| r != j).collect();
+            let mut result = Announcement::decode(&bits, j, link_bits, claim, &self.claims)
+                .map_err(Dropped::frame);
+            for without in rosters_without(&self.claims, &others) {
+                if result.is_ok() {
+                    break;
+                }
+                if let Ok(a) = Announcement::decode(&bits, j, link_bits, claim, &without) {
+                    result = Ok(a);
+                }
+            }
+            *slot = match result {
+                Ok(a) => SlotRx::Decoded(a),
+                Err(e) => SlotRx::Garbled(e),
+            };
         }
     }
 
@@ -264,3 +270,29 @@ impl AnnounceStation {
         self.burst.as_ref().map(Burst::bits)
     }
 }
+
+/// The rosters `claims` without each non-empty subset of the slots `resent` (every subset of
+/// up to [`RESENT_SUBSETS`] slots; beyond, each slot alone and all of them).
+fn rosters_without(claims: &[Option<Claim>], resent: &[usize]) -> Vec<Vec<Option<Claim>>> {
+    let n = resent.len();
+    let masks: Vec<u32> = if n <= RESENT_SUBSETS {
+        (1..1u32 << n).collect()
+    } else {
+        (0..n).map(|i| 1 << i).chain([u32::MAX]).collect()
+    };
+    masks
+        .into_iter()
+        .map(|mask| {
+            let mut without = claims.to_vec();
+            for (i, &r) in resent.iter().enumerate() {
+                if i >= 32 || mask & (1 << i) != 0 {
+                    without[r] = None;
+                }
+            }
+            without
+        })
+        .collect()
+}
+
+/// Repair rounds whose every combination [`AnnounceStation::recheck`] tries: 4 (15 rosters).
+const RESENT_SUBSETS: usize = 4;

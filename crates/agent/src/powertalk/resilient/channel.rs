@@ -211,8 +211,11 @@ pub struct ResilientChannel {
     draw: f64,
     deadline: f64,
     stage: Stage,
-    /// A claim received in the repair.
-    repaired: Option<Claim>,
+    /// The claims received in the repair rounds that this DER had missed.
+    repaired: Vec<Claim>,
+    /// The announcement slots whose claim a repair round sent again, in order (the same at
+    /// every DER that sensed the same slots).
+    resent: Vec<usize>,
     /// The last samples, the reference of the request slots.
     recent: Recent,
     /// Recovery rounds that took place.
@@ -251,7 +254,8 @@ impl ResilientChannel {
             draw,
             deadline,
             stage: Stage::Done,
-            repaired: None,
+            repaired: Vec::new(),
+            resent: Vec::new(),
             recent: Recent::new(layout.sense_samples),
             recoveries: 0,
             intervals: Vec::with_capacity(layout.ders + 4),
@@ -342,18 +346,10 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    let need = missed_claims(&self.by_slot(), station.slots());
                     let start = station.end();
-                    let m = self.commissioned.len();
-                    if start + self.layout.t_repair(m) > self.deadline + TIME_EPS {
-                        return self.finish(&station);
+                    if !self.repair_round(station, start) {
+                        return true;
                     }
-                    let ask = need.iter().any(|&n| n);
-                    let slot = RequestSlot::new(&self.phy, &self.layout, start, ask, &self.recent);
-                    self.stage = Stage::Repair {
-                        station,
-                        repair: Box::new(Repair::Ask { slot, need }),
-                    };
                 }
                 Stage::Repair { .. } => {
                     if !self.repair_step(t, v) {
@@ -366,25 +362,57 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    if let Repair::Resend {
+                    let Repair::Resend {
                         j,
                         need,
-                        claim: Some(c),
+                        claim,
+                        end,
                         ..
                     } = *repair
-                        && self.commissioned.rank(c.id) == Some(j)
-                    {
+                    else {
+                        // Nobody asked, or nobody said for which claim: the repair is over.
+                        return self.finish(&station);
+                    };
+                    if let Some(c) = claim.filter(|c| self.commissioned.rank(c.id) == Some(j)) {
                         // The DERs that needed the claim sent their rows without it: every
-                        // DER accepts a row bound to its roster with or without that claim.
-                        if need {
-                            self.repaired = Some(c);
+                        // DER accepts a row bound to its roster with or without each claim
+                        // sent again.
+                        if need && !self.repaired.contains(&c) {
+                            self.repaired.push(c);
                         }
-                        station.recheck(self.by_slot(), Some(j));
+                        if !self.resent.contains(&j) {
+                            self.resent.push(j);
+                        }
+                        station.recheck(self.by_slot(), &self.resent);
                     }
-                    return self.finish(&station);
+                    // A DER may have missed more than one claim, or the claim sent again:
+                    // another round while one fits (every DER asks the same question at the
+                    // same time, so the schedule stays common).
+                    if !self.repair_round(station, end) {
+                        return true;
+                    }
                 }
             }
         }
+    }
+
+    /// Starts a repair round at `start` [s] (docs/powertalk.md, "Repair") if a whole one fits
+    /// before the deadline, with this DER asking when it still misses a claim whose sender's
+    /// announcement it received; returns `false` when none fits and the channel is over.
+    fn repair_round(&mut self, station: Box<AnnounceStation>, start: f64) -> bool {
+        let m = self.commissioned.len();
+        if start + self.layout.t_repair(m) > self.deadline + TIME_EPS {
+            self.finish(&station);
+            return false;
+        }
+        let need = missed_claims(&self.by_slot(), station.slots());
+        let ask = need.iter().any(|&n| n);
+        let slot = RequestSlot::new(&self.phy, &self.layout, start, ask, &self.recent);
+        self.stage = Stage::Repair {
+            station,
+            repair: Box::new(Repair::Ask { slot, need }),
+        };
+        true
     }
 
     fn finish(&mut self, station: &AnnounceStation) -> bool {
@@ -405,7 +433,7 @@ impl ResilientChannel {
     fn by_slot(&self) -> Vec<Option<Claim>> {
         let mut slots = vec![None; self.commissioned.len()];
         let claims = self.intervals.iter().filter_map(|b| b.result.ok());
-        for c in claims.chain(self.repaired) {
+        for c in claims.chain(self.repaired.iter().copied()) {
             if let Some(k) = self.commissioned.rank(c.id) {
                 slots[k].get_or_insert(c);
             }

@@ -196,13 +196,15 @@ impl ResilientLayout {
         }
     }
 
-    /// T^rep(M), the repair after `m` announcements at most: its request slot, one slot per
-    /// interval and one claim sent again [s].
+    /// T^rep(M), one repair round after `m` announcements: its request slot, one slot per
+    /// commissioned DER and one claim sent again [s]. Rounds repeat while a whole one fits
+    /// before the channel's deadline.
     pub fn t_repair(&self, m: usize) -> f64 {
         (m + 1) as f64 * self.t_request + self.t_dt
     }
 
-    /// T^PTCh(M) at most: every recovery round, `m` announcements and the repair [s].
+    /// T^PTCh(M) at most: every recovery round, `m` announcements and one repair round [s]
+    /// (further repair rounds run only in what is left before the deadline).
     pub fn t_channel(&self, m: usize) -> f64 {
         self.t_rounds() + self.t_announce(m) + self.t_repair(m)
     }
