@@ -34,6 +34,12 @@ pub const WATCHDOG_FAR: f64 = 0.10;
 /// T^wd [s], the watchdog's persistence: 1.2 ms.
 pub const WATCHDOG_TIME: f64 = WATCHDOG_STEPS as f64 * WATCHDOG_STEP;
 
+/// T^cut [s]: a VSC of an agreed set that hears no other VSC for this long is cut off from the
+/// wireless network (docs/model.md, "A VSC cut off from the network"). With a packet loss p
+/// on its one link to the set, a connected VSC misses every packet of T^cut with probability
+/// p^(T^cut/T^sc): 1e-15 at p = 0.5 and T^sc = 10 ms.
+pub const CUT_OFF_TIME: f64 = 0.5;
+
 /// Operating mode of a dual-mode converter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Mode {
@@ -120,6 +126,13 @@ pub struct Agent {
     emergency: bool,
     /// A DVSSS decision was taken since the last [`Agent::take_decision`].
     decided: bool,
+    /// Consecutive secondary periods in which no other VSC was heard.
+    unheard: u32,
+    /// This VSC left the set on its own since its last role: cut off, and not needed.
+    stepped_down: bool,
+    /// s̄_u [A] after the last secondary period in which another VSC was heard: the set's
+    /// per-unit current, which under proportional sharing is the whole set's current.
+    heard_share: Option<f64>,
 }
 
 impl Agent {
@@ -160,6 +173,9 @@ impl Agent {
             far: 0,
             emergency: false,
             decided: false,
+            unheard: 0,
+            stepped_down: false,
+            heard_share: None,
             role,
             config,
         };
@@ -245,6 +261,12 @@ impl Agent {
         self.emergency
     }
 
+    /// Did this DER leave the voltage-source set on its own, cut off from the wireless
+    /// network, since its role was last assigned?
+    pub fn is_stepped_down(&self) -> bool {
+        self.stepped_down
+    }
+
     /// (δx^v, δx^i) [V]; zero in CSC mode, in an emergency takeover and without secondary
     /// control.
     pub fn corrections(&self) -> (f64, f64) {
@@ -315,8 +337,7 @@ impl Agent {
                     }
                     if now + 0.5 * self.config.primary_period >= tick {
                         self.next_tick += 1;
-                        if gossiping {
-                            let a = self.secondary.step(self.primary.saturation());
+                        if gossiping && let Some(a) = self.secondary_tick(now) {
                             self.push(Packet::Gossip(Gossip {
                                 from: self.config.id,
                                 period: self.next_tick - 1,
@@ -341,6 +362,43 @@ impl Agent {
             }
         };
         self.fresh = true;
+    }
+
+    /// One secondary period of a gossiping VSC; returns the state to broadcast, or `None`
+    /// when the VSC left the set. A VSC of an agreed set that has heard no other VSC for
+    /// [`CUT_OFF_TIME`] leaves the set when the rest can do without it (see
+    /// [`Dvsss::may_step_down`]): it becomes a CSC for the rest of the period, and the rest
+    /// of the set shares the load among itself instead of regulating against it.
+    fn secondary_tick(&mut self, now: f64) -> Option<[f64; 2]> {
+        let heard = self.secondary.heard();
+        self.unheard = if heard {
+            0
+        } else {
+            self.unheard.saturating_add(1)
+        };
+        let power = self.heard_share.map(|s| s * self.config.v_ref);
+        if self.unheard == self.cut_off_periods()
+            && self.dvsss.as_ref().and_then(|d| d.may_step_down(power)) == Some(true)
+        {
+            let role = Role {
+                mode: Mode::Csc,
+                ..self.role
+            };
+            self.set_role(now, role);
+            self.stepped_down = true;
+            return None;
+        }
+        let a = self.secondary.step(self.primary.saturation());
+        if heard {
+            self.heard_share = Some(a[1]);
+        }
+        Some(a)
+    }
+
+    /// T^cut in secondary periods (at least one).
+    fn cut_off_periods(&self) -> u32 {
+        let t = self.secondary_period().unwrap_or(1.0);
+        ((CUT_OFF_TIME / t).ceil() as u32).max(1)
     }
 
     /// The paper protocol's VSC symbol: the droop reference deviated by the symbol.
@@ -371,7 +429,18 @@ impl Agent {
         let hello = d.poll_hello(now).then_some(d.period());
         match step {
             Step::None => {}
-            Step::Suspend => self.suspend_secondary(now, true),
+            Step::Suspend => {
+                if self.stepped_down {
+                    // The channel runs on the decided roles: a VSC that left the set for the
+                    // rest of the period is back in it, and the next decision sees it afresh.
+                    let role = Role {
+                        mode: Mode::Vsc,
+                        ..self.role
+                    };
+                    self.set_role(now, role);
+                }
+                self.suspend_secondary(now, true)
+            }
             Step::Done => self.apply_outcome(now),
         }
         if let Some(period) = hello {
@@ -493,6 +562,8 @@ impl Agent {
         if !suspend {
             self.secondary.discard_period();
             self.next_tick = self.first_tick_after(now);
+            // The channel's silence on the wireless network is not a cut-off.
+            self.unheard = 0;
         }
     }
 
@@ -508,6 +579,9 @@ impl Agent {
         };
         self.emergency = false;
         self.symbol_current = 0.0;
+        self.unheard = 0;
+        self.stepped_down = false;
+        self.heard_share = None;
         // The watchdog judges only the samples of the new role.
         self.filled = 0;
         self.far = 0;

@@ -31,7 +31,7 @@ use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::powertalk::view::Fnv1a;
-use crate::selection::{Demand, Fixed, Problem, select};
+use crate::selection::{Demand, Fixed, Problem, phi, select};
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
 pub const SENSE_THRESHOLD: f64 = 0.7;
@@ -169,6 +169,10 @@ pub struct Outcome {
     pub alpha: f64,
     pub vsc_count: usize,
 }
+
+/// The most a cut-off VSC leaves the rest of its set to supply or absorb, as a share of the
+/// rest's capacity (see [`Dvsss::may_step_down`]): a fifth kept for load steps and symbols.
+pub const STEP_DOWN_LOAD: f64 = 0.8;
 
 /// Returned by [`Dvsss::handle_sample`] when the timeline moves on.
 #[derive(Clone, Debug, PartialEq)]
@@ -709,8 +713,76 @@ impl Dvsss {
 
     /// The selection of the foundation on a decoded view (the roster is in ascending id order).
     fn select_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Option<Vec<u32>> {
+        select(&self.problem_on(roster, edges)).ok().map(|s| s.vsc)
+    }
+
+    /// Whether this VSC may leave the voltage-source set once it is cut off from the wireless
+    /// network (resilient protocol; docs/model.md, "A VSC cut off from the network"). `None`
+    /// when the rule does not apply: the paper protocol, no complete view, a DER outside the
+    /// decided set, or one with no link to another member of it in the decoded graph (it was
+    /// never meant to hear one). A jammer silences a disk, so the members linked to this one
+    /// may be cut off and leave too: `Some(true)` when the rest `R` of the set, its members
+    /// beyond this one's links, holds the bus within its ratings with every other DER
+    /// injecting its capacity. With `vsc_power` [W], what the whole set supplied when this VSC
+    /// last heard the others: `|vsc_power − Σ_{V∖R} P_{u,M}| ≤ 0.8·Σ_R P_{u,M}`; without it,
+    /// under the demand model: `Φ((Σ_{U∖R} P_{u,M} − Σ_R P_{u,M} − μ)/σ) < p_abs` (the chance
+    /// that `R` would have to absorb beyond its ratings). `Some(false)` otherwise (also with
+    /// `R` empty), and always for a DER fixed to VSC and for the anchor, the member of
+    /// largest capacity, so that the set never loses every voltage source.
+    pub fn may_step_down(&self, vsc_power: Option<f64>) -> Option<bool> {
+        self.resilient.as_ref()?;
+        let o = self.outcome.as_ref()?;
+        let set = o.selected.as_ref()?;
+        if !o.complete || !o.vsc || !set.contains(&self.id) {
+            return None;
+        }
+        let linked = |j: u32| {
+            o.edges
+                .iter()
+                .any(|&(a, b)| (a == self.id && b == j) || (b == self.id && a == j))
+        };
+        if !set.iter().any(|&j| linked(j)) {
+            return None;
+        }
+        // The anchor, the member of largest capacity (the lowest id among equals), never
+        // leaves: whatever the jammer covers, the set keeps a voltage source.
+        let capacity_of = |j: u32| o.roster.iter().find(|(id, _)| *id == j).map(|r| r.1);
+        let anchor = set.iter().copied().max_by(|&a, &b| {
+            let (pa, pb) = (capacity_of(a).unwrap_or(0.0), capacity_of(b).unwrap_or(0.0));
+            pa.total_cmp(&pb).then(b.cmp(&a))
+        });
+        if self.config.fixed.contains(&(self.id, Fixed::Vsc)) || anchor == Some(self.id) {
+            return Some(false);
+        }
+        let rest = |j: u32| j != self.id && set.contains(&j) && !linked(j);
+        let capacity = |keep: &dyn Fn(u32) -> bool| -> f64 {
+            o.roster
+                .iter()
+                .filter(|(id, _)| keep(*id))
+                .map(|(_, p)| p)
+                .sum()
+        };
+        let held = capacity(&rest);
+        if held <= 0.0 {
+            return Some(false);
+        }
+        Some(match vsc_power {
+            Some(power) => {
+                let leaving = capacity(&|id| set.contains(&id) && !rest(id));
+                (power - leaving).abs() <= STEP_DOWN_LOAD * held
+            }
+            None => {
+                let injected = capacity(&|id| !rest(id));
+                let d = self.config.demand;
+                phi((injected - held - d.mean) / d.std) < self.config.p_abs
+            }
+        })
+    }
+
+    /// Alg. 1's input on a decoded view (the roster is in ascending id order).
+    fn problem_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Problem {
         let index = |id: u32| roster.iter().position(|(r, _)| *r == id);
-        let problem = Problem {
+        Problem {
             ids: roster.iter().map(|(id, _)| *id).collect(),
             capacity: roster.iter().map(|(_, p)| *p).collect(),
             fixed: roster
@@ -729,8 +801,7 @@ impl Dvsss {
                 .collect(),
             demand: self.config.demand,
             p_abs: self.config.p_abs,
-        };
-        select(&problem).ok().map(|s| s.vsc)
+        }
     }
 }
 

@@ -146,6 +146,11 @@ impl Secondary {
         self.estimate
     }
 
+    /// Whether a neighbour's state came in during the running period.
+    pub fn heard(&self) -> bool {
+        self.received > 0
+    }
+
     /// δx^v + δx^i [V], the correction added to the droop reference.
     #[inline]
     pub fn correction(&self) -> f64 {

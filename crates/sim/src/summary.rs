@@ -46,7 +46,8 @@ pub struct Period {
     pub start: f64,
     /// V at the period's end: the online DERs in voltage-source mode then, sorted ids. It is
     /// [`Period::decision`]'s set without the DERs that tripped since, with the CSCs that took
-    /// the bus over by the watchdog ([`Period::takeovers`]). For a period the run did not
+    /// the bus over by the watchdog ([`Period::takeovers`]) and without the VSCs that left it
+    /// ([`Period::stepped_down`]). For a period the run did not
     /// finish: the DERs in VSC mode when it stopped.
     pub vsc: Vec<u32>,
     /// J^cq of V with the period's true capacities P_{u,M} over the DERs online at the
@@ -61,6 +62,12 @@ pub struct Period {
     /// run away became a VSC on plain droop), sorted ids. Left out when there were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub takeovers: Vec<u32>,
+    /// VSCs of the decided set that left it during the period, cut off from the wireless
+    /// network (no other VSC heard for T^cut, and the rest of the set could do without them:
+    /// docs/model.md), sorted ids; they are CSCs at the period's end. Left out when there
+    /// were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stepped_down: Vec<u32>,
     /// J^sc [A] at the end of the period (`null` if the run stopped before).
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.

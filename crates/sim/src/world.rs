@@ -566,6 +566,7 @@ impl<'s> World<'s> {
             vsc,
             decision,
             takeovers: Vec::new(),
+            stepped_down: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
                 self.scenario
@@ -820,15 +821,15 @@ impl<'s> World<'s> {
                 0.0
             };
             let measured = v[self.scenario.ders[u].bus] + noise;
-            let was_emergency = agent.is_emergency();
+            let was = (agent.is_emergency(), agent.is_stepped_down());
             agent.handle_sample(t, measured, self.injections[u]);
-            if !was_emergency
-                && agent.is_emergency()
-                && let Some(p) = self.periods.last_mut()
-            {
+            if let Some(p) = self.periods.last_mut() {
                 let id = self.scenario.ders[u].id;
-                if let Err(at) = p.takeovers.binary_search(&id) {
-                    p.takeovers.insert(at, id);
+                if !was.0 && agent.is_emergency() {
+                    insert_sorted(&mut p.takeovers, id);
+                }
+                if !was.1 && agent.is_stepped_down() {
+                    insert_sorted(&mut p.stepped_down, id);
                 }
             }
             if let Some(i) = agent.poll_command() {
@@ -914,5 +915,12 @@ impl<'s> World<'s> {
             blackouts: self.blackouts.clone(),
             error: None,
         }
+    }
+}
+
+/// Adds `id` to the sorted set `ids`.
+fn insert_sorted(ids: &mut Vec<u32>, id: u32) {
+    if let Err(at) = ids.binary_search(&id) {
+        ids.insert(at, id);
     }
 }

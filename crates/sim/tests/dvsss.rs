@@ -102,6 +102,70 @@ fn case_study_dynamic_routes_around_the_jammer() {
     }
 }
 
+/// A jammer that starts after the channel (17 s, the first channel ends at 16 s) cuts DER 2
+/// off from the set {1, 2, 4, 5, 7} it was just put in, and the load steps from 17.3 to
+/// 20 kW at 18 s. Resilient: after T^cut without a packet from another VSC, DER 2 leaves the
+/// set (the rest, {4, 5}, beyond DER 2's links to 1 and 7, can hold the bus) and the other
+/// four share the load step: J^sc < 0.1 A at 20 s (0.016 A; 0.91 A before the rule). Paper
+/// protocol: DER 2 stays a VSC and takes its part of the step without the others' states
+/// (J^sc ≥ 0.1 A).
+#[test]
+fn a_vsc_cut_off_after_the_decision_leaves_the_set() {
+    let text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "at = 5.0\nkind = \"jam\"",
+        "at = 17.0\nkind = \"jam\"",
+    );
+    let text =
+        format!("{text}\n[[event]]\nat = 18.0\nkind = \"load\"\nload = \"pcc\"\npower = 20000.0\n");
+    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+    s.run.duration = 20.0;
+    let (resilient, _) = simulate(&s);
+    let p = &resilient.periods[0];
+    assert_eq!(p.agreed, Some(true));
+    assert_eq!(p.decision.as_ref().unwrap().vsc, [1, 2, 4, 5, 7]);
+    assert_eq!(p.stepped_down, [2]);
+    assert_eq!(p.vsc, [1, 4, 5, 7]);
+    assert!(p.j_sc.unwrap() < 0.1, "J^sc = {:?}", p.j_sc);
+
+    s.powertalk.protocol = sdmg_sim::scenario::Protocol::Paper;
+    let (paper, _) = simulate(&s);
+    let p = &paper.periods[0];
+    assert!(p.decision.as_ref().unwrap().vsc.contains(&2));
+    assert!(p.stepped_down.is_empty());
+    assert!(p.vsc.contains(&2));
+    assert!(p.j_sc.unwrap() >= 0.1, "J^sc = {:?}", p.j_sc);
+}
+
+/// The same with a jammer over the whole grid: every member of {1, 2, 4, 5, 7} is cut off.
+/// Each leaves only if the members beyond its own links can hold the bus, and the anchor,
+/// DER 5 (the largest capacity of the set, 3.9 kW), never does: the set keeps voltage
+/// sources and no CSC has to take the bus over.
+#[test]
+fn a_jammer_over_the_whole_set_leaves_its_anchor() {
+    let text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "at = 5.0\nkind = \"jam\"\ncenter = [170.0, -40.0]       # [m]\nradius = 60.0",
+        "at = 17.0\nkind = \"jam\"\ncenter = [170.0, -40.0]\nradius = 2000.0",
+    );
+    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+    s.run.duration = 20.0;
+    let (summary, csv) = simulate(&s);
+    let p = &summary.periods[0];
+    assert_eq!(p.decision.as_ref().unwrap().vsc, [1, 2, 4, 5, 7]);
+    let set = &p.decision.as_ref().unwrap().vsc;
+    let capacity = |id: &u32| *p.capacity.get(&id.to_string()).unwrap();
+    let anchor = set
+        .iter()
+        .max_by(|a, b| capacity(a).total_cmp(&capacity(b)))
+        .unwrap();
+    assert_eq!(*anchor, 5);
+    assert!(!p.stepped_down.is_empty() && !p.stepped_down.contains(&5));
+    assert!(p.vsc.contains(&5));
+    assert!(p.takeovers.is_empty());
+    assert!(always_a_vsc(&csv));
+}
+
 #[test]
 fn the_power_talk_symbols_are_on_the_bus() {
     let s = Scenario::case_study();
