@@ -1,0 +1,82 @@
+//! Scenario events (load steps, jammers, trips, joins) applied at their time.
+
+use super::*;
+
+/// What the schedule holds: a scenario event, or a jammer switching off.
+#[derive(Clone, Debug)]
+pub(super) enum Action {
+    Event(EventKind),
+    JamOff,
+}
+
+impl World<'_> {
+    /// Applies every scheduled action due at `t` (within half a step).
+    pub(super) fn apply_due(&mut self, t: f64) {
+        let half = 0.5 * self.scenario.control.primary_period;
+        while let Some((at, action)) = self.schedule.get(self.next_action) {
+            if *at > t + half {
+                break;
+            }
+            let action = action.clone();
+            self.next_action += 1;
+            let changes_spare = matches!(
+                action,
+                Action::Event(
+                    EventKind::Load { .. } | EventKind::Trip { .. } | EventKind::Join { .. }
+                )
+            );
+            self.apply(t, action);
+            if changes_spare {
+                self.spare.push((t, self.spare_now()));
+            }
+        }
+    }
+
+    pub(super) fn apply(&mut self, t: f64, action: Action) {
+        match action {
+            Action::JamOff | Action::Event(EventKind::Jam { .. }) => self.channel.refresh(t),
+            Action::Event(EventKind::Load { load, power }) => {
+                self.load_power[load] = power;
+                let r = network::load_resistance(self.scenario, power);
+                // The resistance was validated with the scenario; a failure here would be
+                // a bug in the conversion, not bad input.
+                self.grid
+                    .set_load_resistance(load, r)
+                    .expect("validated load resistance");
+            }
+            Action::Event(EventKind::Trip { der }) => {
+                self.presence[der] = Presence::Offline;
+                self.injections[der] = 0.0;
+                if !self.presence.contains(&Presence::Online) {
+                    self.blackouts.push(Blackout {
+                        start: t,
+                        end: None,
+                    });
+                }
+                // A DER that trips before deciding is no longer awaited; the others may
+                // all have decided already.
+                if let Some(k) = self.awaiting
+                    && self.members[der]
+                    && self.agents[der].outcome().is_none_or(|o| o.period != k)
+                {
+                    self.members[der] = false;
+                    self.collect_decisions();
+                }
+            }
+            Action::Event(EventKind::Join { der }) => {
+                self.presence[der] = Presence::Online;
+                if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
+                    b.end = Some(t);
+                }
+                // A joiner is a current source until the next selection.
+                let role = Role {
+                    mode: Mode::Csc,
+                    capacity: self.capacity[der],
+                    alpha: 0.0,
+                    vsc_count: 0,
+                };
+                self.agents[der].join(t, role);
+            }
+        }
+    }
+}

@@ -1,0 +1,257 @@
+//! The co-simulation loop: the grid in time, one sans-IO agent per DER, the wireless data
+//! plane, events, and the tertiary level (capacities, selection, roles) at every `T^tc`.
+//!
+//! One primary period `T^pc` is one integration step `h`. At step `n` (time `t = n·h`):
+//! 1. scenario events due at `t` (load steps, jammers, trips, joins);
+//! 2. at a tertiary boundary: close the previous period's metrics, draw the capacities, choose
+//!    the VSC set and assign every agent its role;
+//! 3. every online agent samples its bus voltage and its own current and returns its command;
+//!    packets it emits go through the wireless channel to its neighbours' inboxes (they are
+//!    used in the next secondary period);
+//! 4. a row of the time series every `record_every`;
+//! 5. the grid advances by `h` with the commands held (zero-order hold).
+//!
+//! The pieces: [`run_partial`] is the loop; `setup` builds the world from the scenario,
+//! `events` applies the scheduled events, `tertiary` keeps each period's roles, decisions
+//! and record, `step` drives the agents and the wireless channel for one step, and `observe`
+//! holds what the run reports (time series, period metrics, the summary).
+
+use crate::attack::Jammer;
+use crate::channel::Channel;
+use crate::dvsss;
+use crate::generation::capacities;
+use crate::metrics::{alphas, ideal_currents, j_sc};
+use crate::network;
+use crate::noise::Noise;
+use crate::recorder::Recorder;
+use crate::rng::{Purpose, stream};
+use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
+use crate::selection::problem;
+use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, Summary};
+use rand::Rng;
+use sdmg_agent::dvsss::{Dvsss, Outcome};
+use sdmg_agent::secondary::SecondaryGains;
+use sdmg_agent::selection::{j_cq, select};
+use sdmg_agent::{Agent, AgentConfig, Mode, Packet, Role};
+use sdmg_grid::{GridError, TerminalModel, Transient, dc_operating_point};
+use std::io::Write;
+
+mod events;
+mod observe;
+mod setup;
+mod step;
+mod tertiary;
+
+use events::Action;
+
+/// Bus voltages beyond this multiple of v_ref stop a run as diverged.
+pub const DIVERGED: f64 = 10.0;
+
+/// Options of a run that are not part of the scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Interval between rows of the time series [s]; rounded to a whole number of steps.
+    pub record_every: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { record_every: 1e-3 }
+    }
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario cannot be simulated (detected before the first step).
+    #[error("{0}")]
+    Setup(String),
+    /// The state became non-finite or physically implausible (beyond ±[`DIVERGED`]·v_ref);
+    /// the data up to then has been written.
+    #[error("numerical blow-up at t = {time} s: {detail}")]
+    Diverged { time: f64, detail: String },
+    /// Writing the time series failed.
+    #[error("cannot write the time series: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// Progress of a run, reported about a hundred times.
+pub trait Progress {
+    fn update(&mut self, done_steps: u64, total_steps: u64);
+}
+
+impl<F: FnMut(u64, u64)> Progress for F {
+    fn update(&mut self, done: u64, total: u64) {
+        self(done, total)
+    }
+}
+
+/// Where a DER stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Presence {
+    Online,
+    Offline,
+}
+
+struct World<'s> {
+    scenario: &'s Scenario,
+    grid: Transient,
+    agents: Vec<Agent>,
+    presence: Vec<Presence>,
+    /// u_j, converter currents into the grid [A], by DER.
+    injections: Vec<f64>,
+    channel: Channel,
+    /// Present power of each load at v_ref [W].
+    load_power: Vec<f64>,
+    /// Capacities P_{u,M} of the running period [W].
+    capacity: Vec<f64>,
+    /// Scenario events and jammer switch-offs, by time (stable).
+    schedule: Vec<(f64, Action)>,
+    next_action: usize,
+    periods: Vec<Period>,
+    outbox: Vec<(usize, Packet)>,
+    /// Reused row of mode names for the recorder.
+    mode_names: Vec<&'static str>,
+    /// The agents select their own roles (DVSSS over power talk).
+    dynamic: bool,
+    /// The period whose power-talk decisions are still coming in.
+    awaiting: Option<u64>,
+    /// By DER: it started the awaited period's power-talk channel (it was online at the
+    /// period's start) and has not tripped before deciding. The decisions awaited are theirs.
+    members: Vec<bool>,
+    /// Decisions taken since the last look.
+    decisions: usize,
+    noise: Noise,
+    /// Sum and count of the currents over the averaging window before a period's end.
+    current_sum: Vec<f64>,
+    averaged: u64,
+    /// Intervals with no DER online, the last one open while it lasts.
+    blackouts: Vec<Blackout>,
+    /// The running period's spare capacity Σ_{online} P_{u,M} − Σ_k P_k [W] from each time
+    /// [s] on: one entry at the period's start and one after every event.
+    spare: Vec<(f64, f64)>,
+}
+
+impl World<'_> {
+    fn online(&self, u: usize) -> bool {
+        self.presence[u] == Presence::Online
+    }
+}
+
+/// A run that stopped: why, and the summary of what was completed (none when it failed
+/// before the first step).
+#[derive(Debug)]
+pub struct RunFailure {
+    pub error: RunError,
+    pub partial: Option<Summary>,
+}
+
+impl RunFailure {
+    fn before_start(error: RunError) -> Box<Self> {
+        Box::new(RunFailure {
+            error,
+            partial: None,
+        })
+    }
+}
+
+/// Runs `scenario`, streaming the time series to `csv`, and returns the summary. On a
+/// numerical blow-up the rows up to then are flushed and the error says when and what; the
+/// summary of what was completed is then available through [`run_partial`].
+pub fn run<W: Write>(
+    scenario: &Scenario,
+    options: &Options,
+    csv: W,
+    progress: &mut dyn Progress,
+) -> Result<Summary, RunError> {
+    run_partial(scenario, options, csv, progress).map_err(|f| f.error)
+}
+
+/// Like [`run`], but a failure during the run comes with the summary up to that point.
+pub fn run_partial<W: Write>(
+    scenario: &Scenario,
+    options: &Options,
+    csv: W,
+    progress: &mut dyn Progress,
+) -> Result<Summary, Box<RunFailure>> {
+    let mut world = World::new(scenario).map_err(RunFailure::before_start)?;
+    let h = scenario.control.primary_period;
+    let total = (scenario.run.duration / h).round() as u64;
+    let per_tertiary = scenario.control.primary_per_tertiary().max(1);
+    let per_secondary = scenario.control.primary_per_secondary().max(1);
+    let record = ((options.record_every / h).round() as u64).max(1);
+    let buses: Vec<String> = scenario.grid.buses.iter().map(|b| b.id.clone()).collect();
+    let ids: Vec<u32> = scenario.ders.iter().map(|d| d.id).collect();
+    let mut recorder =
+        Recorder::new(csv, &buses, &ids).map_err(|e| RunFailure::before_start(e.into()))?;
+    let report_every = (total / 100).max(1);
+
+    let mut failure = None;
+    for n in 0..total {
+        let t = n as f64 * h;
+        world.apply_due(t);
+        if n % per_tertiary == 0 {
+            world.tertiary(n / per_tertiary, t);
+        }
+        world.sample(t);
+        // J^sc is taken from the currents of the last secondary period before each period's
+        // end (and before the end of the run).
+        if n % per_tertiary + per_secondary >= per_tertiary || n + per_secondary >= total {
+            world.accumulate_currents();
+        }
+        if n % record == 0
+            && let Err(e) = world.record(&mut recorder, t)
+        {
+            failure = Some(e.into());
+            break;
+        }
+        if let Err(e) = world.grid.step(&world.injections) {
+            failure = Some(diverged(e, t + h));
+            break;
+        }
+        world.track_band();
+        if let Some(e) = world.implausible(t + h) {
+            failure = Some(e);
+            break;
+        }
+        if n % report_every == 0 {
+            progress.update(n, total);
+        }
+    }
+    let end = world.grid.time();
+    if failure.is_some() {
+        // The unfinished period's V is the one the run stopped with.
+        world.record_end_state();
+    } else {
+        if let Err(e) = world.record(&mut recorder, end) {
+            failure = Some(e.into());
+        }
+        world.close_period();
+        progress.update(total, total);
+    }
+    if let Err(e) = recorder.flush() {
+        failure.get_or_insert(e.into());
+    }
+    let mut summary = world.summary(end);
+    match failure {
+        None => Ok(summary),
+        Some(error) => {
+            summary.error = Some(error.to_string());
+            Err(Box::new(RunFailure {
+                error,
+                partial: Some(summary),
+            }))
+        }
+    }
+}
+
+fn diverged(e: GridError, step_end: f64) -> RunError {
+    let time = match e {
+        GridError::NonFinite { time, .. } => time,
+        _ => step_end,
+    };
+    RunError::Diverged {
+        time,
+        detail: e.to_string(),
+    }
+}

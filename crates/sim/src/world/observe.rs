@@ -1,0 +1,110 @@
+//! What a run reports: the time series, the band and J^sc averages of each period, the
+//! divergence check and the summary.
+
+use super::*;
+
+impl World<'_> {
+    /// A bus voltage beyond ±[`DIVERGED`]·v_ref: the controllers have lost the grid (bad
+    /// gains), and what follows would be numbers without physical meaning.
+    #[inline]
+    pub(super) fn implausible(&self, t: f64) -> Option<RunError> {
+        let limit = DIVERGED * self.scenario.grid.v_ref;
+        let v = self.grid.bus_voltages();
+        let b = v.iter().position(|x| x.abs() > limit)?;
+        Some(RunError::Diverged {
+            time: t,
+            detail: format!(
+                "the voltage of bus \"{}\" reached {} V, beyond ±{DIVERGED} × v_ref",
+                self.scenario.grid.buses[b].id, v[b]
+            ),
+        })
+    }
+
+    /// Adds the currents of this step to the average that J^sc is taken from.
+    #[inline]
+    pub(super) fn accumulate_currents(&mut self) {
+        for (sum, i) in self.current_sum.iter_mut().zip(&self.injections) {
+            *sum += i;
+        }
+        self.averaged += 1;
+    }
+
+    /// Widens the running period's bus-voltage band by the voltages now on the buses.
+    #[inline]
+    pub(super) fn track_band(&mut self) {
+        let Some(p) = self.periods.last_mut() else {
+            return;
+        };
+        for &v in self.grid.bus_voltages() {
+            p.v_band = [p.v_band[0].min(v), p.v_band[1].max(v)];
+        }
+    }
+
+    pub(super) fn record<W: Write>(
+        &mut self,
+        recorder: &mut Recorder<W>,
+        t: f64,
+    ) -> std::io::Result<()> {
+        for (u, slot) in self.mode_names.iter_mut().enumerate() {
+            *slot = mode_name(self.presence[u], self.agents[u].mode());
+        }
+        recorder.row(
+            t,
+            self.grid.bus_voltages(),
+            &self.injections,
+            &self.mode_names,
+        )
+    }
+
+    pub(super) fn modes(&self) -> Vec<&'static str> {
+        (0..self.agents.len())
+            .map(|u| mode_name(self.presence[u], self.agents[u].mode()))
+            .collect()
+    }
+
+    pub(super) fn summary(&self, end: f64) -> Summary {
+        let s = self.scenario;
+        let modes = self.modes();
+        Summary {
+            scenario: s.name.clone(),
+            seed: s.seed,
+            duration: end,
+            primary_period: s.control.primary_period,
+            final_state: Final {
+                time: end,
+                bus_voltage: OrderedMap(
+                    s.grid
+                        .buses
+                        .iter()
+                        .zip(self.grid.bus_voltages())
+                        .map(|(b, &v)| (b.id.clone(), v))
+                        .collect(),
+                ),
+                der_current: OrderedMap(
+                    s.ders
+                        .iter()
+                        .zip(&self.injections)
+                        .map(|(d, &i)| (d.id.to_string(), i))
+                        .collect(),
+                ),
+                der_mode: OrderedMap(
+                    s.ders
+                        .iter()
+                        .zip(&modes)
+                        .map(|(d, m)| (d.id.to_string(), m.to_string()))
+                        .collect(),
+                ),
+            },
+            periods: self.periods.clone(),
+            blackouts: self.blackouts.clone(),
+            error: None,
+        }
+    }
+}
+
+fn mode_name(presence: Presence, mode: Mode) -> &'static str {
+    match presence {
+        Presence::Offline => "off",
+        Presence::Online => mode.as_str(),
+    }
+}

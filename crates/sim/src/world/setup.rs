@@ -1,0 +1,173 @@
+//! Building a run: the agents from the scenario, the wireless channel with its jammers,
+//! the event schedule, DVSSS when the policy is dynamic, and the steady start.
+
+use super::*;
+
+impl<'s> World<'s> {
+    pub(super) fn new(scenario: &'s Scenario) -> Result<Self, RunError> {
+        let setup = |e: GridError| RunError::Setup(format!("the electrical network: {e}"));
+        let net = network::build(scenario).map_err(setup)?;
+        let c = &scenario.control;
+        let v_ref = scenario.grid.v_ref;
+        let secondary = c.secondary.then_some(SecondaryGains {
+            kp_v: c.kp_v,
+            ki_v: c.ki_v,
+            kp_i: c.kp_i,
+            ki_i: c.ki_i,
+            period: c.secondary_period,
+            limit: 0.05 * v_ref,
+        });
+        let csc = |capacity| Role {
+            mode: Mode::Csc,
+            capacity,
+            alpha: 0.0,
+            vsc_count: 0,
+        };
+        let agents: Vec<Agent> = scenario
+            .ders
+            .iter()
+            .map(|d| {
+                let config = AgentConfig {
+                    id: d.id,
+                    v_ref,
+                    droop: d.droop,
+                    primary_period: c.primary_period,
+                    kp_primary: c.kp_primary,
+                    ki_primary: c.ki_primary,
+                    current_filter: c.current_filter,
+                    secondary,
+                    fixed: match d.mode {
+                        ScenarioMode::Auto => None,
+                        ScenarioMode::Vsc => Some(Mode::Vsc),
+                        ScenarioMode::Csc => Some(Mode::Csc),
+                    },
+                };
+                Agent::new(config, csc(d.capacity), 0.0)
+            })
+            .collect();
+        let mut channel = Channel::new(
+            scenario.positions(),
+            scenario.wireless.range,
+            scenario.wireless.loss,
+            scenario.seed,
+        );
+        let mut schedule = Vec::new();
+        for e in scenario.events_by_time() {
+            if let EventKind::Jam {
+                center,
+                radius,
+                until,
+            } = e.kind
+            {
+                let until = until.unwrap_or(f64::INFINITY);
+                channel.add_jammer(Jammer {
+                    center,
+                    radius,
+                    start: e.at,
+                    until,
+                });
+                if until.is_finite() {
+                    schedule.push((until, Action::JamOff));
+                }
+            }
+            schedule.push((e.at, Action::Event(e.kind.clone())));
+        }
+        schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
+        channel.refresh(0.0);
+        let grid = Transient::new(&net, c.primary_period).map_err(setup)?;
+        let dynamic = scenario.selection.policy == Policy::Dynamic;
+        if dynamic {
+            // The DERs must be able to select some set, and to say so over power talk.
+            let (problem, _) = crate::selection::nominal_problem(scenario);
+            select(&problem)
+                .map_err(|e| RunError::Setup(format!("no voltage-source set is possible: {e}")))?;
+            dvsss::check(scenario).map_err(RunError::Setup)?;
+        }
+        let n = scenario.ders.len();
+        let mut agents = agents;
+        if dynamic {
+            let config = dvsss::config(scenario);
+            let online = scenario.ders.iter().filter(|d| d.online).count();
+            let initial_vsc = match &scenario.selection.static_set {
+                Some(ids) => ids.len(),
+                None => scenario
+                    .ders
+                    .iter()
+                    .filter(|d| d.mode != ScenarioMode::Csc)
+                    .count(),
+            };
+            for (agent, d) in agents.iter_mut().zip(&scenario.ders) {
+                let dvsss = Dvsss::new(config.clone(), d.id, online, initial_vsc)
+                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))?;
+                agent.enable_dvsss(dvsss);
+            }
+        }
+        Ok(World {
+            scenario,
+            grid,
+            agents,
+            presence: scenario
+                .ders
+                .iter()
+                .map(|d| {
+                    if d.online {
+                        Presence::Online
+                    } else {
+                        Presence::Offline
+                    }
+                })
+                .collect(),
+            injections: vec![0.0; n],
+            channel,
+            load_power: scenario.loads.iter().map(|l| l.power).collect(),
+            capacity: vec![0.0; n],
+            schedule,
+            next_action: 0,
+            periods: Vec::new(),
+            outbox: Vec::with_capacity(2 * n),
+            mode_names: vec!["csc"; n],
+            dynamic,
+            awaiting: None,
+            members: vec![false; n],
+            decisions: 0,
+            noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
+            current_sum: vec![0.0; n],
+            averaged: 0,
+            blackouts: Vec::new(),
+            spare: Vec::new(),
+        })
+    }
+
+    /// Starts the grid and the agents at the droop-only DC operating point of the first
+    /// period, so a run does not begin with an artificial start-up transient.
+    pub(super) fn start_steady(&mut self) {
+        let v_ref = self.scenario.grid.v_ref;
+        let models: Vec<TerminalModel> = (0..self.agents.len())
+            .map(|u| match (self.online(u), self.agents[u].mode()) {
+                (false, _) => TerminalModel::Current(0.0),
+                (true, Mode::Csc) => TerminalModel::Current(self.capacity[u] / v_ref),
+                (true, Mode::Vsc) => TerminalModel::Thevenin {
+                    emf: v_ref,
+                    resistance: self.scenario.ders[u].droop,
+                },
+            })
+            .collect();
+        let loads = self.grid.load_resistances().to_vec();
+        let Ok(dc) = dc_operating_point(self.grid.network(), &models, &loads) else {
+            // No DC point (e.g. a part of the grid without load or VSC): start flat.
+            let _ = self.grid.set_uniform_voltage(v_ref);
+            return;
+        };
+        if self.grid.set_state_from_dc(&dc).is_err() {
+            let _ = self.grid.set_uniform_voltage(v_ref);
+            return;
+        }
+        for (u, agent) in self.agents.iter_mut().enumerate() {
+            let v = dc.bus_voltages[self.scenario.ders[u].bus];
+            let i = dc.terminal_currents[u];
+            agent.prime(v, i);
+            self.injections[u] = i;
+        }
+        let _ = self.grid.set_held_injections(&self.injections);
+    }
+}

@@ -1,0 +1,68 @@
+//! One primary step of the agents: each online agent samples its bus and its current and
+//! commands its converter; the packets it sends cross the wireless channel.
+
+use super::*;
+
+impl World<'_> {
+    /// Every online agent samples and commands; packets cross the wireless channel.
+    #[inline]
+    pub(super) fn sample(&mut self, t: f64) {
+        let v = self.grid.bus_voltages();
+        for (u, agent) in self.agents.iter_mut().enumerate() {
+            if self.presence[u] != Presence::Online {
+                continue;
+            }
+            // Sensor noise matters where bits are decoded; in the control loops 10 mV on 380 V
+            // is immaterial, and drawing it there would cost more than the rest of the step.
+            let noise = if agent.in_ptch() {
+                self.noise.sample(u)
+            } else {
+                0.0
+            };
+            let measured = v[self.scenario.ders[u].bus] + noise;
+            let was = (agent.is_emergency(), agent.is_stepped_down());
+            agent.handle_sample(t, measured, self.injections[u]);
+            if let Some(p) = self.periods.last_mut() {
+                let id = self.scenario.ders[u].id;
+                if !was.0 && agent.is_emergency() {
+                    insert_sorted(&mut p.takeovers, id);
+                }
+                if !was.1 && agent.is_stepped_down() {
+                    insert_sorted(&mut p.stepped_down, id);
+                }
+            }
+            if let Some(i) = agent.poll_command() {
+                self.injections[u] = i;
+            }
+            while let Some(p) = agent.poll_transmit() {
+                self.outbox.push((u, p));
+            }
+            if agent.take_decision() {
+                self.decisions += 1;
+            }
+        }
+        if self.decisions > 0 && self.awaiting.is_some() {
+            self.collect_decisions();
+        }
+        if self.outbox.is_empty() {
+            return;
+        }
+        let mut outbox = std::mem::take(&mut self.outbox);
+        for (from, packet) in outbox.drain(..) {
+            let (agents, presence) = (&mut self.agents, &self.presence);
+            self.channel.broadcast(from, |to| {
+                if presence[to] == Presence::Online {
+                    agents[to].handle_packet(t, &packet);
+                }
+            });
+        }
+        self.outbox = outbox;
+    }
+}
+
+/// Adds `id` to the sorted set `ids`.
+fn insert_sorted(ids: &mut Vec<u32>, id: u32) {
+    if let Err(at) = ids.binary_search(&id) {
+        ids.insert(at, id);
+    }
+}

@@ -1,0 +1,283 @@
+//! The tertiary level's bookkeeping: each period's capacities and roles, the decisions of
+//! the power-talk channel as they come in, and the period's record at its end.
+
+use super::*;
+
+impl World<'_> {
+    /// The tertiary level at the start of period `k`: metrics of the closing period, the
+    /// capacities, and the roles: assigned here under the static policy (and for the first
+    /// period under the dynamic one), chosen by the agents themselves at the end of the
+    /// power-talk channel under the dynamic policy.
+    pub(super) fn tertiary(&mut self, k: u64, t: f64) {
+        if k > 0 {
+            self.close_period();
+        }
+        self.capacity = capacities(self.scenario, k);
+        if !self.dynamic || k == 0 {
+            self.assign_roles(t);
+        }
+        // Under the static policy the assigned roles are the period's decision.
+        let decision = (!self.dynamic).then(|| {
+            let vsc = self.vsc_ids();
+            Decision {
+                j_cq: self.j_cq_of(&vsc),
+                vsc,
+            }
+        });
+        if k == 0 {
+            self.start_steady();
+        }
+        if self.dynamic {
+            let mut rng = stream(self.scenario.seed, Purpose::Backoff, k);
+            for (u, agent) in self.agents.iter_mut().enumerate() {
+                // One draw per DER, offline or not, so a trip never shifts the others' draws.
+                let draw: f64 = rng.random();
+                self.members[u] = self.presence[u] == Presence::Online;
+                if self.members[u] {
+                    agent.start_period(t, k, self.capacity[u], draw);
+                }
+            }
+            self.awaiting = Some(k);
+        } else {
+            for (u, agent) in self.agents.iter_mut().enumerate() {
+                agent.start_period(t, k, self.capacity[u], 0.0);
+            }
+        }
+        // The spare capacity with the roles in force as the period starts (the power-talk
+        // channel runs with them).
+        self.spare.clear();
+        self.spare.push((t, self.spare_now()));
+        // V, J^cq and feasibility as the period starts, until its end says otherwise.
+        let vsc = self.vsc_ids();
+        let j = self.j_cq_of(&vsc);
+        let v = self.grid.bus_voltages();
+        let v_band = [
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ];
+        self.periods.push(Period {
+            index: k,
+            start: t,
+            j_cq: j,
+            feasible: j < self.scenario.selection.p_abs,
+            vsc,
+            decision,
+            takeovers: Vec::new(),
+            stepped_down: Vec::new(),
+            j_sc: None,
+            capacity: OrderedMap(
+                self.scenario
+                    .ders
+                    .iter()
+                    .zip(&self.capacity)
+                    .map(|(d, &p)| (d.id.to_string(), p))
+                    .collect(),
+            ),
+            v_band,
+            load: None,
+            online: None,
+            ptch: None,
+            headroom: None,
+            collisions: None,
+            agreed: None,
+            missing: None,
+            views: None,
+        });
+    }
+
+    /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
+    /// from `[selection] static` if given, else every DER not fixed to CSC: commissioning).
+    pub(super) fn assign_roles(&mut self, t: f64) {
+        let s = self.scenario;
+        let listed = s.selection.static_set.as_deref();
+        let chosen: Vec<usize> = (0..self.agents.len())
+            .filter(|&u| self.online(u))
+            .filter(|&u| match listed {
+                Some(ids) => ids.contains(&s.ders[u].id),
+                None => s.ders[u].mode != ScenarioMode::Csc,
+            })
+            .collect();
+        // An empty set (every static DER offline) keeps the previous roles: the tertiary
+        // level never leaves the grid without a voltage source.
+        if chosen.is_empty() {
+            return;
+        }
+        let alpha = alphas(&chosen.iter().map(|&u| self.capacity[u]).collect::<Vec<_>>());
+        for u in 0..self.agents.len() {
+            let role = match chosen.iter().position(|&v| v == u) {
+                Some(pos) => Role {
+                    mode: Mode::Vsc,
+                    capacity: self.capacity[u],
+                    alpha: alpha[pos],
+                    vsc_count: chosen.len(),
+                },
+                None => Role {
+                    mode: Mode::Csc,
+                    capacity: self.capacity[u],
+                    alpha: 0.0,
+                    vsc_count: 0,
+                },
+            };
+            self.agents[u].set_role(t, role);
+        }
+    }
+
+    /// Once every agent that started the running period's power-talk channel (and has not
+    /// tripped before deciding) has decided: the period's record of the channel, the views and
+    /// the decision. A DER that joined during the channel is not waited for: it never heard
+    /// the channel's start and takes part from the next period.
+    pub(super) fn collect_decisions(&mut self) {
+        let Some(k) = self.awaiting else {
+            return;
+        };
+        self.decisions = 0;
+        let mut outcomes = Vec::with_capacity(self.agents.len());
+        for (u, agent) in self.agents.iter().enumerate() {
+            if !self.members[u] {
+                continue;
+            }
+            match agent.outcome() {
+                Some(o) if o.period == k => outcomes.push((u, o)),
+                _ => return,
+            }
+        }
+        self.awaiting = None;
+        if outcomes.is_empty() {
+            // Every DER of the channel tripped before deciding: no decision in this period.
+            return;
+        }
+        let all: Vec<&Outcome> = outcomes.iter().map(|(_, o)| *o).collect();
+        let views = OrderedMap(
+            outcomes
+                .iter()
+                .map(|(u, o)| (self.scenario.ders[*u].id.to_string(), dvsss::der_view(o)))
+                .collect(),
+        );
+        let (window, collisions, agreed) = (
+            dvsss::window(&all),
+            dvsss::collisions(&all),
+            dvsss::agreed(&all),
+        );
+        // The DERs that decided and that some of them did not decode into its roster.
+        let missing = outcomes
+            .iter()
+            .map(|(u, _)| self.scenario.ders[*u].id)
+            .filter(|id| all.iter().any(|o| !o.roster.iter().any(|(r, _)| r == id)))
+            .collect();
+        let mut vsc: Vec<u32> = outcomes
+            .iter()
+            .filter(|(_, o)| o.vsc)
+            .map(|(u, _)| self.scenario.ders[*u].id)
+            .collect();
+        vsc.sort_unstable();
+        let decision = Decision {
+            j_cq: self.j_cq_of(&vsc),
+            vsc,
+        };
+        let headroom = window.and_then(|w| self.least_spare(w.start, w.start + w.duration));
+        if let Some(p) = self.periods.last_mut() {
+            p.ptch = window;
+            p.headroom = headroom;
+            p.collisions = Some(collisions);
+            p.agreed = Some(agreed);
+            p.missing = Some(missing);
+            p.views = Some(views);
+            p.decision = Some(decision);
+        }
+    }
+
+    /// The running period's end: V, J^cq and feasibility from the agents' modes, J^sc from
+    /// the currents now flowing, the load and the online DERs.
+    pub(super) fn close_period(&mut self) {
+        self.record_end_state();
+        let v_ref = self.scenario.grid.v_ref;
+        let online_vsc: Vec<usize> = (0..self.agents.len())
+            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
+            .collect();
+        // The currents averaged over the last secondary period: the steady value, without the
+        // sample-to-sample measurement noise.
+        let current = |u: usize| match self.averaged {
+            0 => self.injections[u],
+            n => self.current_sum[u] / n as f64,
+        };
+        let caps: Vec<f64> = online_vsc.iter().map(|&u| self.capacity[u]).collect();
+        let csc_power: f64 = (0..self.agents.len())
+            .filter(|&u| self.presence[u] == Presence::Online && !online_vsc.contains(&u))
+            .map(|u| self.capacity[u])
+            .sum();
+        let load: f64 = self.load_power.iter().sum();
+        let ideal = ideal_currents(&alphas(&caps), load, csc_power, v_ref);
+        let actual: Vec<f64> = online_vsc.iter().map(|&u| current(u)).collect();
+        let j = j_sc(&actual, &ideal);
+        let online = (0..self.agents.len())
+            .filter(|&u| self.online(u))
+            .map(|u| self.scenario.ders[u].id)
+            .collect();
+        if let Some(period) = self.periods.last_mut() {
+            period.j_sc = Some(j);
+            period.load = Some(load);
+            period.online = Some(online);
+        }
+        self.current_sum.fill(0.0);
+        self.averaged = 0;
+    }
+
+    /// V, its J^cq and feasibility from the agents' modes now: the running period's end
+    /// state (also when the run stops within it).
+    pub(super) fn record_end_state(&mut self) {
+        let vsc = self.vsc_ids();
+        let j = self.j_cq_of(&vsc);
+        if let Some(p) = self.periods.last_mut() {
+            p.feasible = j < self.scenario.selection.p_abs;
+            p.j_cq = j;
+            p.vsc = vsc;
+        }
+    }
+
+    /// Sorted ids of the online DERs now in VSC mode.
+    pub(super) fn vsc_ids(&self) -> Vec<u32> {
+        (0..self.agents.len())
+            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
+            .map(|u| self.scenario.ders[u].id)
+            .collect()
+    }
+
+    /// J^cq of a VSC set with the period's true capacities over the online DERs.
+    pub(super) fn j_cq_of(&self, vsc: &[u32]) -> f64 {
+        let present: Vec<bool> = (0..self.agents.len()).map(|u| self.online(u)).collect();
+        let (problem, _) = problem(self.scenario, &self.capacity, &present);
+        j_cq(&problem, |i| vsc.contains(&problem.ids[i]))
+    }
+
+    /// The spare capacity [W] in the direction that has less: the VSCs must supply
+    /// `L − Σ_{CSC} P_{u,M}` (online DERs, loads at v_ref) within `±Σ_{VSC} P_{u,M}`, so
+    /// upwards `Σ_{online} P_{u,M} − L` is left, downwards `L − Σ_{CSC} P_{u,M} + Σ_{VSC}
+    /// P_{u,M}` (the CSCs alone exceeding the load leave the VSCs absorbing on their limits).
+    pub(super) fn spare_now(&self) -> f64 {
+        let (mut vsc, mut csc) = (0.0, 0.0);
+        for u in (0..self.agents.len()).filter(|&u| self.online(u)) {
+            match self.agents[u].mode() {
+                Mode::Vsc => vsc += self.capacity[u],
+                Mode::Csc => csc += self.capacity[u],
+            }
+        }
+        let load: f64 = self.load_power.iter().sum();
+        (vsc + csc - load).min(load - csc + vsc)
+    }
+
+    /// The least spare capacity [W] over `[start, end]`, from the running period's log.
+    pub(super) fn least_spare(&self, start: f64, end: f64) -> Option<f64> {
+        let ends = self
+            .spare
+            .iter()
+            .skip(1)
+            .map(|e| e.0)
+            .chain([f64::INFINITY]);
+        self.spare
+            .iter()
+            .zip(ends)
+            .filter(|&(&(from, _), until)| from <= end && until > start)
+            .map(|(&(_, spare), _)| spare)
+            .reduce(f64::min)
+    }
+}
