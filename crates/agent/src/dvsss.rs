@@ -160,6 +160,9 @@ pub struct Outcome {
     pub complete: bool,
     /// Why the view is not complete (resilient protocol), for diagnostics.
     pub doubt: Option<String>,
+    /// The DERs that reported themselves cut off from the wireless network at the channel's
+    /// end (resilient protocol); their links are not in `edges`.
+    pub cut_off: Vec<u32>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view (sorted ids), if it succeeded.
@@ -321,7 +324,14 @@ impl Dvsss {
 
     /// Whether a hello beacon is due at `now`; call once per sample.
     pub fn poll_hello(&mut self, now: f64) -> bool {
-        if !matches!(self.phase, Phase::Discovery { .. }) || now + TIME_EPS < self.next_hello {
+        // Under the resilient protocol the hellos go on until the channel's end, for its
+        // cut-off report.
+        let beacon = match self.phase {
+            Phase::Discovery { .. } => true,
+            Phase::Baseline { .. } | Phase::Resilient { .. } => self.resilient.is_some(),
+            _ => false,
+        };
+        if !beacon || now + TIME_EPS < self.next_hello {
             return false;
         }
         self.next_hello += self.config.hello_period;
@@ -384,6 +394,8 @@ impl Dvsss {
     /// One (noisy) bus-voltage sample `v` [V] at `now` [s].
     pub fn handle_sample(&mut self, now: f64, v: f64) -> Step {
         let guard = self.config.phy.guard;
+        // A DER that hears no hello for the neighbour timeout is cut off, as in discovery.
+        let cut_off_since = now - self.config.neighbour_timeout;
         match &mut self.phase {
             Phase::Idle => Step::None,
             Phase::Discovery { until } => {
@@ -469,6 +481,13 @@ impl Dvsss {
                 Step::Done
             }
             Phase::Resilient { channel, .. } => {
+                // Hellos go on during the channel: a DER that hears none at its end reports
+                // itself cut off from the wireless network.
+                let heard = self
+                    .heard
+                    .iter()
+                    .any(|&(id, t)| id != self.id && t >= cut_off_since);
+                channel.set_cut_off(!self.neighbours.is_empty() && !heard);
                 if !channel.handle_sample(now, v) {
                     return Step::None;
                 }
@@ -645,6 +664,7 @@ impl Dvsss {
         self.outcome = Some(Outcome {
             digest: h.finish(),
             doubt: view.doubt.map(|d| d.to_string()),
+            cut_off: view.cut_off.clone(),
             ..outcome
         });
     }
@@ -703,6 +723,7 @@ impl Dvsss {
             edges,
             complete,
             doubt: None,
+            cut_off: Vec::new(),
             digest: 0,
             selected,
             vsc,

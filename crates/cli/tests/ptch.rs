@@ -358,8 +358,9 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     let t_q = 2.0 * p.guard + window_time + settle;
     let t_a = |m: f64| m * ((9.0 + m) * p.symbol + settle + p.guard);
     let t_rep = (u + 1.0) * t_q + t_dt;
-    let quiet = t_c + t_q + t_a(u) + t_q;
-    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u) + t_rep;
+    let t_cut = (u + 1.0) * t_q;
+    let quiet = t_c + t_q + t_a(u) + t_q + t_q;
+    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u) + t_rep + t_cut;
     let needed = 0.1f64.max(p.guard) + 2.0 * p.symbol + worst + 2.0 * p.tpc;
     let budget = p.tertiary - p.discovery;
     let p_sense = if p.sigma == 0.0 {
@@ -387,6 +388,7 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         ("t_round", t_r),
         ("t_request", t_q),
         ("t_repair", t_rep),
+        ("t_report", t_cut),
         ("t_channel_quiet", quiet),
         ("t_channel", worst),
         ("sense_slots", slots),
@@ -454,13 +456,13 @@ fn case_study_resilient_channel_agrees_with_the_layout_formulas() {
     // The numbers of the layout's own test, as a check of the reference above.
     assert_eq!(r["sense_samples"], 15);
     assert!((r["t_contention"].as_f64().unwrap() - 3.8082).abs() < 1e-9);
-    assert!((r["t_channel_quiet"].as_f64().unwrap() - 5.9076).abs() < 1e-9);
+    assert!((r["t_channel_quiet"].as_f64().unwrap() - 5.9547).abs() < 1e-9);
     // The case study's channel misses a DER less than once in a thousand channels, and
-    // fits in T^tc − T^d = 10 s with 0.7860 s to spare.
+    // fits in T^tc − T^d = 10 s with 0.3150 s to spare.
     let p_miss = r["p_miss"].as_f64().unwrap();
     assert!(p_miss < 1e-3 && p_miss > 1e-5, "{p_miss}");
     assert_eq!(r["fit"]["fits"], true);
-    assert!((r["fit"]["spare"].as_f64().unwrap() - 0.7860).abs() < 1e-9);
+    assert!((r["fit"]["spare"].as_f64().unwrap() - 0.3150).abs() < 1e-9);
 }
 
 #[test]
@@ -480,9 +482,10 @@ fn case_study_readable_output_shows_the_resilient_numbers() {
         "recovery round 3",
         "T^a(9)  = 2.0052 s",
         "T^rep(9) = 0.8153 s",
-        "T^PTCh  = 5.9076 s",
-        "T^PTCh  = 9.0938 s",
-        "9.2140 s of 10.0000 s (20 s − 10 s): fits, 0.7860 s to spare",
+        "T^rp(9) = 0.4710 s",
+        "T^PTCh  = 5.9547 s",
+        "T^PTCh  = 9.5648 s",
+        "9.6850 s of 10.0000 s (20 s − 10 s): fits, 0.3150 s to spare",
         "p_miss  = 2.281e-4",
         "12 bits, log scale 1 W – 1 MW within ±0.169 %",
         "U·2·T^pt = 0.1800 s",

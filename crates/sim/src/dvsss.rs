@@ -192,6 +192,7 @@ pub fn der_view(o: &Outcome) -> DerView {
         neighbours: o.neighbours.clone(),
         complete: o.complete,
         doubt: o.doubt.clone(),
+        cut_off: o.cut_off.clone(),
         digest: o.digest,
         selected: o.selected.clone(),
         mode: if o.vsc { "vsc" } else { "csc" }.to_string(),

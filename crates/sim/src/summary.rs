@@ -147,6 +147,11 @@ pub struct DerView {
     /// Why the view is not complete (resilient protocol).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub doubt: Option<String>,
+    /// The DERs that reported themselves cut off from the wireless network at the channel's
+    /// end (resilient protocol), ascending; their links are not in `edges`. Left out when
+    /// there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cut_off: Vec<u32>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view.

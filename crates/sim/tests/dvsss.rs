@@ -102,6 +102,38 @@ fn case_study_dynamic_routes_around_the_jammer() {
     }
 }
 
+/// The case study's jammer moved to 12 s, after discovery (10 s), during the first channel:
+/// discovery saw DER 2 linked to DERs 1 and 5. Resilient: DER 2 hears no hello for the
+/// neighbour timeout by the channel's end and says so in the cut-off report; every DER drops
+/// its links and selects {1, 4, 5, 7}, as when the jammer starts before discovery (J^sc <
+/// 0.1 A). Paper protocol (no report): the set keeps DER 2, cut off (J^sc 0.34 A with the
+/// resilient protocol before the report).
+#[test]
+fn a_der_jammed_during_the_channel_reports_itself_cut_off() {
+    let text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "at = 5.0\nkind = \"jam\"",
+        "at = 12.0\nkind = \"jam\"",
+    );
+    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+    s.run.duration = 20.0;
+    let (resilient, _) = simulate(&s);
+    let p = &resilient.periods[0];
+    assert_eq!(p.agreed, Some(true));
+    let views = p.views.as_ref().unwrap();
+    assert_eq!(views.get("2").unwrap().neighbours, [1, 5]);
+    for (id, v) in &views.0 {
+        assert_eq!(v.cut_off, [2], "DER {id}");
+        assert!(v.edges.iter().all(|e| !e.contains(&2)), "DER {id}");
+    }
+    assert_eq!(p.vsc, [1, 4, 5, 7]);
+    assert!(p.j_sc.unwrap() < 0.1, "J^sc = {:?}", p.j_sc);
+
+    s.powertalk.protocol = sdmg_sim::scenario::Protocol::Paper;
+    let (paper, _) = simulate(&s);
+    assert!(paper.periods[0].vsc.contains(&2));
+}
+
 /// A jammer that starts after the channel (17 s, the first channel ends at 16 s) cuts DER 2
 /// off from the set {1, 2, 4, 5, 7} it was just put in, and the load steps from 17.3 to
 /// 20 kW at 18 s. Resilient: after T^cut without a packet from another VSC, DER 2 leaves the

@@ -375,9 +375,12 @@ pub struct Resilient {
     /// T^rep(U) = (U + 1)·T^q + T^dt': the repair of a missed claim after the
     /// announcements (its request slot, one slot per commissioned DER, the claim sent again).
     pub t_repair: f64,
-    /// T^c + T^q + T^a(U) + T^q (the repair's request slot, idle).
+    /// T^rp(U) = (U + 1)·T^q: the report of the DERs cut off from the wireless network at
+    /// the channel's end (its request slot, one slot per commissioned DER).
+    pub t_report: f64,
+    /// T^c + T^q + T^a(U) + T^q + T^q (the repair's and the report's request slots, idle).
     pub t_channel_quiet: f64,
-    /// T^c + R·(T^q + T^r) + T^a(U) + T^rep(U).
+    /// T^c + R·(T^q + T^r) + T^a(U) + T^rep(U) + T^rp(U).
     pub t_channel: f64,
     /// The worst case within the tertiary period, after the discovery.
     pub fit: Fit,
@@ -531,6 +534,7 @@ impl Resilient {
             recovery,
             announcements,
             t_repair: l.t_repair(u),
+            t_report: l.t_report(u),
             t_channel_quiet: l.t_channel_quiet(u),
             t_channel: l.t_channel(u),
             fit: Fit {
@@ -651,9 +655,11 @@ pub fn describe_resilient(r: &Resilient) -> String {
     s += &format!(
         "  repair                T^rep({u}) = {trep:.4} s   ({u1}·T^q + T^dt': request, one slot \
          per DER, the missed claim again)\n\
-         \x20 channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q)\n\
+         \x20 cut-off report        T^rp({u}) = {tcut:.4} s   ({u1}·T^q: request, one slot \
+         per DER, raised by a DER that hears no other on the wireless network)\n\
+         \x20 channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q + T^q)\n\
          \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u}) + \
-         T^rep({u}))\n\
+         T^rep({u}) + T^rp({u}))\n\
          \x20 fit in T^tc − T^d     {need:.4} s of {budget:.4} s ({ttc} s − {td} s): {verdict}\n\
          \x20                       ({st:.4} s settling + {bl:.4} s baseline + worst case + \
          2·T^pc; {nq:.4} s without a collision)\n\
@@ -670,6 +676,7 @@ pub fn describe_resilient(r: &Resilient) -> String {
         tq = r.t_channel_quiet,
         tw = r.t_channel,
         trep = r.t_repair,
+        tcut = r.t_report,
         u = r.ders,
         u1 = r.ders + 1,
         rr = r.rounds,

@@ -1444,7 +1444,7 @@ fn control_periods_must_nest() {
     );
 }
 
-/// The resilient channel (for one DER a few s, 9.21 s for the case study) must end inside
+/// The resilient channel (for one DER a few s, 9.69 s for the case study) must end inside
 /// T^tc − T^d; the error names the tertiary period and says what the channel is made of.
 #[test]
 fn the_resilient_channel_must_fit_a_tertiary_period() {
@@ -1466,8 +1466,8 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
         19,
         Some("control.tertiary_period"),
         &[
-            "of 9 DERs lasts 9.214 s",
-            "announcements in 9 slots, a repair of 0.815 s",
+            "of 9 DERs lasts 9.685 s",
+            "announcements in 9 slots, a repair of 0.815 s, a cut-off report of 0.471 s",
             "than control.tertiary_period − powertalk.discovery = 8.000 s",
         ],
     );

@@ -1081,13 +1081,15 @@ fn channel_fits(
                 format!(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
-                     {:.3} s, announcements in {} slots, a repair of {:.3} s)",
+                     {:.3} s, announcements in {} slots, a repair of {:.3} s, a cut-off report \
+                     of {:.3} s)",
                     layout.backoff_window,
                     layout.slot,
                     layout.rounds,
                     layout.t_round,
                     u,
                     layout.t_repair(u),
+                    layout.t_report(u),
                 ),
             )
         }

@@ -1,5 +1,5 @@
 //! One DER's resilient power-talk channel, from the start of the main round to the end of the
-//! repair, and the view it leaves.
+//! cut-off report, and the view it leaves.
 //!
 //! ```text
 //!  t_c0                    + T^c    + T^q      + T^r              + T^q         + T^a(U)        + T^q
@@ -18,7 +18,9 @@
 //! claim got through sends its wireless links there, one bit per other slot, so every link is
 //! reported by both its ends; its CRC covers the sender's claim and roster, so a receiver
 //! accepts it only with the same roster. A DER that received a well-formed announcement from a
-//! DER whose claim it missed asks for a repair, and that claim is sent once more.
+//! DER whose claim it missed asks for a repair, and that claim is sent once more (a round
+//! each, while one fits). Last, a DER that hears no other DER on the wireless network says
+//! so in the cut-off report, and every DER drops its links from the graph.
 //!
 //! The view ([`ChannelView`]) is **complete** when this DER is sure it knows what every other
 //! complete DER knows: its own claim got through; no slot carried a well-formed message from a
@@ -72,7 +74,29 @@ enum Stage {
         station: Box<AnnounceStation>,
         repair: Box<Repair>,
     },
+    /// The report of the DERs cut off from the wireless network, the channel's last phase.
+    Report {
+        station: Box<AnnounceStation>,
+        report: Box<Report>,
+    },
     Done,
+}
+
+/// The report at the channel's end (docs/powertalk.md, "Cut-off report"): a DER that has heard
+/// no other DER on the wireless network for the neighbour timeout raises a request slot; if
+/// anyone did, one slot per commissioned DER follows, raised by that DER if it is cut off.
+/// Every DER senses the same slots, drops the links of the DERs that reported and selects on
+/// the graph that is left.
+#[derive(Clone, Debug)]
+enum Report {
+    Ask {
+        slot: RequestSlot,
+    },
+    Slots {
+        j: usize,
+        slot: RequestSlot,
+        busy: Vec<bool>,
+    },
 }
 
 /// The repair of missed claims (docs/powertalk.md, "Repair"): a DER that received a
@@ -100,6 +124,16 @@ enum Repair {
         claim: Option<Claim>,
         end: f64,
     },
+}
+
+impl Repair {
+    /// End of the repair's present slot or claim [s].
+    fn end(&self) -> f64 {
+        match self {
+            Repair::Ask { slot, .. } | Repair::Nack { slot, .. } => slot.end,
+            Repair::Resend { end, .. } => *end,
+        }
+    }
 }
 
 /// The request slot after a round: DERs still without an intact claim raise the bus by `a^pt`
@@ -163,6 +197,9 @@ pub struct ChannelView {
     pub doubt: Option<Doubt>,
     /// Pairs of members neither of whose announcements was accepted, counted as not linked.
     pub uncovered: usize,
+    /// The DERs that reported themselves cut off from the wireless network at the channel's
+    /// end, ascending; their links are not in `edges`.
+    pub cut_off: Vec<u32>,
 }
 
 /// The first reason found for a view not to be complete.
@@ -213,6 +250,11 @@ pub struct ResilientChannel {
     stage: Stage,
     /// The claims received in the repair rounds that this DER had missed.
     repaired: Vec<Claim>,
+    /// This DER hears no other DER on the wireless network (the caller's, see
+    /// [`ResilientChannel::set_cut_off`]).
+    cut_off: bool,
+    /// The DERs that reported themselves cut off, by announcement slot.
+    reported: Vec<bool>,
     /// The announcement slots whose claim a repair round sent again, in order (the same at
     /// every DER that sensed the same slots).
     resent: Vec<usize>,
@@ -256,6 +298,8 @@ impl ResilientChannel {
             stage: Stage::Done,
             repaired: Vec::new(),
             resent: Vec::new(),
+            cut_off: false,
+            reported: Vec::new(),
             recent: Recent::new(layout.sense_samples),
             recoveries: 0,
             intervals: Vec::with_capacity(layout.ders + 4),
@@ -371,7 +415,10 @@ impl ResilientChannel {
                     } = *repair
                     else {
                         // Nobody asked, or nobody said for which claim: the repair is over.
-                        return self.finish(&station);
+                        if !self.report(station, repair.end()) {
+                            return true;
+                        }
+                        continue;
                     };
                     if let Some(c) = claim.filter(|c| self.commissioned.rank(c.id) == Some(j)) {
                         // The DERs that needed the claim sent their rows without it: every
@@ -392,18 +439,92 @@ impl ResilientChannel {
                         return true;
                     }
                 }
+                Stage::Report { .. } => {
+                    if !self.report_step(t, v) {
+                        return false;
+                    }
+                    let Stage::Report { station, report } =
+                        std::mem::replace(&mut self.stage, Stage::Done)
+                    else {
+                        unreachable!()
+                    };
+                    if let Report::Slots { busy, .. } = *report {
+                        self.reported = busy;
+                    }
+                    return self.finish(&station);
+                }
             }
         }
     }
 
-    /// Starts a repair round at `start` [s] (docs/powertalk.md, "Repair") if a whole one fits
-    /// before the deadline, with this DER asking when it still misses a claim whose sender's
-    /// announcement it received; returns `false` when none fits and the channel is over.
-    fn repair_round(&mut self, station: Box<AnnounceStation>, start: f64) -> bool {
-        let m = self.commissioned.len();
-        if start + self.layout.t_repair(m) > self.deadline + TIME_EPS {
+    /// Whether this DER hears no other DER on the wireless network now; the caller sets it
+    /// before every sample (it is read when the report starts).
+    pub fn set_cut_off(&mut self, cut_off: bool) {
+        self.cut_off = cut_off;
+    }
+
+    /// Starts the report at `start` [s] if it fits before the deadline; returns `false` when
+    /// it does not and the channel is over.
+    fn report(&mut self, station: Box<AnnounceStation>, start: f64) -> bool {
+        if start + self.layout.t_report(self.commissioned.len()) > self.deadline + TIME_EPS {
             self.finish(&station);
             return false;
+        }
+        let slot = RequestSlot::new(&self.phy, &self.layout, start, self.cut_off, &self.recent);
+        self.stage = Stage::Report {
+            station,
+            report: Box::new(Report::Ask { slot }),
+        };
+        true
+    }
+
+    /// One sample of the report; `true` once it is over.
+    fn report_step(&mut self, t: f64, v: f64) -> bool {
+        let Stage::Report { report, .. } = &mut self.stage else {
+            return true;
+        };
+        let own = self.commissioned.rank(self.own.id);
+        let cut_off = self.cut_off;
+        let mine = |j: usize| cut_off && own == Some(j);
+        match &mut **report {
+            Report::Ask { slot } => {
+                match slot.sense(&self.det, t, v) {
+                    None => return false,
+                    Some(false) => return true,
+                    Some(true) => {}
+                }
+                let slot =
+                    RequestSlot::new(&self.phy, &self.layout, slot.end, mine(0), &self.recent);
+                **report = Report::Slots {
+                    j: 0,
+                    slot,
+                    busy: Vec::with_capacity(self.commissioned.len()),
+                };
+                false
+            }
+            Report::Slots { j, slot, busy } => {
+                let Some(b) = slot.sense(&self.det, t, v) else {
+                    return false;
+                };
+                busy.push(b);
+                if *j + 1 >= self.commissioned.len() {
+                    return true;
+                }
+                *j += 1;
+                *slot = RequestSlot::new(&self.phy, &self.layout, slot.end, mine(*j), &self.recent);
+                false
+            }
+        }
+    }
+
+    /// Starts a repair round at `start` [s] (docs/powertalk.md, "Repair") if a whole one and
+    /// the report fit before the deadline, with this DER asking when it still misses a claim
+    /// whose sender's announcement it received; else the report. Returns `false` when the
+    /// channel is over.
+    fn repair_round(&mut self, station: Box<AnnounceStation>, start: f64) -> bool {
+        let m = self.commissioned.len();
+        if start + self.layout.t_repair(m) + self.layout.t_report(m) > self.deadline + TIME_EPS {
+            return self.report(station, start);
         }
         let need = missed_claims(&self.by_slot(), station.slots());
         let ask = need.iter().any(|&n| n);
@@ -416,13 +537,25 @@ impl ResilientChannel {
     }
 
     fn finish(&mut self, station: &AnnounceStation) -> bool {
-        self.finished = Some(view(
+        let mut view = view(
             &self.intervals,
             &self.by_slot(),
             &self.commissioned,
             station.slots(),
             self.owned,
-        ));
+        );
+        let cut_off: Vec<u32> = self
+            .reported
+            .iter()
+            .enumerate()
+            .filter(|&(_, &b)| b)
+            .filter_map(|(k, _)| self.commissioned.id(k))
+            .map(u32::from)
+            .collect();
+        view.edges
+            .retain(|(a, b)| !cut_off.contains(a) && !cut_off.contains(b));
+        view.cut_off = cut_off;
+        self.finished = Some(view);
         self.stage = Stage::Done;
         true
     }
@@ -555,6 +688,11 @@ impl ResilientChannel {
                     slot.burst.map_or(0.0, |b| b.deviation(t))
                 }
                 Repair::Resend { burst, .. } => burst.map_or(0.0, |b| b.deviation(t)),
+            },
+            Stage::Report { report, .. } => match &**report {
+                Report::Ask { slot } | Report::Slots { slot, .. } => {
+                    slot.burst.map_or(0.0, |b| b.deviation(t))
+                }
             },
             Stage::Done => 0.0,
         }
@@ -751,6 +889,7 @@ fn view(
         .count();
     ChannelView {
         uncovered,
+        cut_off: Vec::new(),
         roster: claims
             .iter()
             .map(|c| (u32::from(c.id), c.capacity.watts()))

@@ -35,6 +35,11 @@ impl IdSet {
             .then(|| self.iter().take_while(|&i| i < id).count())
     }
 
+    /// The id of rank `k` (the `k`-th smallest), the inverse of [`IdSet::rank`].
+    pub fn id(&self, k: usize) -> Option<u8> {
+        self.iter().nth(k)
+    }
+
     /// The ids, ascending.
     pub fn iter(&self) -> impl Iterator<Item = u8> + '_ {
         (0..=255u8).filter(|&i| self.contains(i))

@@ -203,16 +203,23 @@ impl ResilientLayout {
         (m + 1) as f64 * self.t_request + self.t_dt
     }
 
-    /// T^PTCh(M) at most: every recovery round, `m` announcements and one repair round [s]
-    /// (further repair rounds run only in what is left before the deadline).
-    pub fn t_channel(&self, m: usize) -> f64 {
-        self.t_rounds() + self.t_announce(m) + self.t_repair(m)
+    /// T^rp(M), the report of the DERs cut off from the wireless network at the channel's
+    /// end: its request slot and one slot per commissioned DER [s].
+    pub fn t_report(&self, m: usize) -> f64 {
+        (m + 1) as f64 * self.t_request
     }
 
-    /// T^PTCh(M) without a collision: the main round, one idle request slot, `m`
-    /// announcements and the idle repair request slot [s].
+    /// T^PTCh(M) at most: every recovery round, `m` announcements, one repair round and the
+    /// report [s] (further repair rounds run only in what is left before the deadline).
+    pub fn t_channel(&self, m: usize) -> f64 {
+        self.t_rounds() + self.t_announce(m) + self.t_repair(m) + self.t_report(m)
+    }
+
+    /// T^PTCh(M) without a collision and with every DER on the wireless network: the main
+    /// round, one idle request slot, `m` announcements, the idle repair request slot and the
+    /// idle report request slot [s].
     pub fn t_channel_quiet(&self, m: usize) -> f64 {
-        self.t_contention + 2.0 * self.t_request + self.t_announce(m)
+        self.t_contention + 3.0 * self.t_request + self.t_announce(m)
     }
 }
 
@@ -409,13 +416,15 @@ mod tests {
         // and τ.
         assert!((l.t_request - 0.0471).abs() < 1e-12);
         assert!((l.t_announce(9) - 9.0 * 0.2228).abs() < 1e-9);
-        // Without a collision 3.8082 + 0.0471 + 2.0052 + 0.0471 s (the idle repair request);
-        // with every recovery round and a repair (10 slots of 47.1 ms and one claim)
-        // 6.2733 + 2.0052 + 0.8153 s, which with the 0.12 s of settling and baseline fits in
-        // T^tc − T^d = 10 s. The announcements have one slot per commissioned DER (M = U).
-        assert!((l.t_channel_quiet(9) - 5.9076).abs() < 1e-9);
+        // Without a collision 3.8082 + 0.0471 + 2.0052 + 0.0471 + 0.0471 s (the idle repair
+        // and report requests); with every recovery round, a repair (10 slots of 47.1 ms and
+        // one claim) and a report (10 slots) 6.2733 + 2.0052 + 0.8153 + 0.4710 s, which with
+        // the 0.12 s of settling and baseline fits in T^tc − T^d = 10 s. The announcements
+        // have one slot per commissioned DER (M = U).
+        assert!((l.t_channel_quiet(9) - 5.9547).abs() < 1e-9);
         assert!((l.t_repair(9) - 0.8153).abs() < 1e-9);
-        assert!((l.t_channel(9) - 9.0938).abs() < 1e-9, "{}", l.t_channel(9));
+        assert!((l.t_report(9) - 0.4710).abs() < 1e-9);
+        assert!((l.t_channel(9) - 9.5648).abs() < 1e-9, "{}", l.t_channel(9));
         assert!(l.t_channel(9) + 0.12 < 10.0);
     }
 
