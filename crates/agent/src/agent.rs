@@ -1,10 +1,28 @@
 //! The per-DER controller as one sans-IO state machine.
 //!
-//! The caller owns the clock and the IO: every primary period it feeds the measured output
-//! voltage and current ([`Agent::handle_sample`]) and applies the current command
-//! ([`Agent::poll_command`]); it carries the packets of [`Agent::poll_transmit`] over its
-//! wireless network and hands received ones to [`Agent::handle_packet`]; at the tertiary
-//! level it assigns the role ([`Agent::set_role`]).
+//! # The run-loop contract
+//!
+//! The caller owns the clock and the IO. Every input goes in through [`Agent::handle`] as
+//! an [`Input`] with the time it happens; every output comes out through [`Agent::poll`] as
+//! an [`Output`]:
+//!
+//! 1. once per primary period `T^pc`, at `t = n·T^pc`: [`Input::Sample`] with the measured
+//!    output voltage and current, then [`Agent::poll`] until `None`. The outputs of a sample
+//!    are one [`Output::Command`] (the current command to hold for the next `T^pc`), the
+//!    packets to broadcast ([`Output::Transmit`]), a DVSSS decision when the power-talk
+//!    channel ends ([`Output::Decision`]) and the events [`Output::TookOver`] and
+//!    [`Output::SteppedDown`];
+//! 2. every packet the wireless network delivers: [`Input::Packet`] (it takes effect in the
+//!    running secondary period);
+//! 3. at each tertiary period's start [`Input::PeriodStart`]; under the static policy (or to
+//!    commission a dynamic one) the tertiary level's [`Input::Role`]; after a trip the DER's
+//!    return [`Input::Join`].
+//!
+//! The agent never reads a clock, never sends, never blocks: the same code runs in the
+//! simulator (`crates/sim`) and outside it. [`Agent::mode`], [`Agent::outcome`] and
+//! [`Agent::in_ptch`] are queries of its state and change nothing.
+
+use std::collections::VecDeque;
 
 use crate::dvsss::{Dvsss, Outcome, Step};
 use crate::packet::{Gossip, Hello, Packet};
@@ -39,6 +57,43 @@ pub const WATCHDOG_TIME: f64 = WATCHDOG_STEPS as f64 * WATCHDOG_STEP;
 /// on its one link to the set, a connected VSC misses every packet of T^cut with probability
 /// p^(T^cut/T^sc): 1e-15 at p = 0.5 and T^sc = 10 ms.
 pub const CUT_OFF_TIME: f64 = 0.5;
+
+/// What the caller hands an agent (see the module doc for when).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Input<'a> {
+    /// One primary period's measurement: output voltage `v` [V] and current `i` [A]
+    /// (positive when injecting).
+    Sample { v: f64, i: f64 },
+    /// A packet received from the wireless network.
+    Packet(&'a Packet),
+    /// Tertiary period `period` starts, with this DER's capacity P_{u,M} [W] and, for the
+    /// DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
+    PeriodStart {
+        period: u64,
+        capacity: f64,
+        draw: f64,
+    },
+    /// The tertiary level assigns the role of the coming period.
+    Role(Role),
+    /// The DER is back on the bus after a trip, in `role` (a current source until the next
+    /// selection): a power-talk channel it was part of is abandoned, it joins the next one.
+    Join(Role),
+}
+
+/// What an agent asks of the caller, one at a time from [`Agent::poll`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Output {
+    /// The converter's current command [A], to hold for the next primary period.
+    Command(f64),
+    /// A packet to broadcast on the wireless network.
+    Transmit(Packet),
+    /// The DVSSS decision at the end of a power-talk channel: the view and the mode taken.
+    Decision(Box<Outcome>),
+    /// This CSC took the bus over by its watchdog (no voltage source left).
+    TookOver,
+    /// This VSC left the voltage-source set, cut off from the wireless network.
+    SteppedDown,
+}
 
 /// Operating mode of a dual-mode converter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -103,12 +158,10 @@ pub struct Agent {
     secondary: Secondary,
     /// The last measured (v [V], i [A]).
     last: (f64, f64),
-    command: f64,
     /// The power-talk current step [A] in the last command (resilient protocol).
     symbol_current: f64,
-    fresh: bool,
-    /// At most a gossip and a hello per sample.
-    outbox: [Option<Packet>; 2],
+    /// What [`Agent::poll`] hands out next.
+    outputs: VecDeque<Output>,
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
     suspended: bool,
@@ -124,8 +177,6 @@ pub struct Agent {
     far: usize,
     /// A CSC that took over the voltage on its own (see [`WATCHDOG_BAND`]).
     emergency: bool,
-    /// A DVSSS decision was taken since the last [`Agent::take_decision`].
-    decided: bool,
     /// Consecutive secondary periods in which no other VSC was heard.
     unheard: u32,
     /// This VSC left the set on its own since its last role: cut off, and not needed.
@@ -160,10 +211,8 @@ impl Agent {
             ),
             secondary: Secondary::new(config.v_ref, &gains),
             last: (config.v_ref, 0.0),
-            command: 0.0,
             symbol_current: 0.0,
-            fresh: false,
-            outbox: [None, None],
+            outputs: VecDeque::with_capacity(4),
             next_tick: 0,
             suspended: false,
             dvsss: None,
@@ -172,7 +221,6 @@ impl Agent {
             filled: 0,
             far: 0,
             emergency: false,
-            decided: false,
             unheard: 0,
             stepped_down: false,
             heard_share: None,
@@ -221,7 +269,7 @@ impl Agent {
 
     /// Starts tertiary period `period` at `now` [s] with this DER's capacity P_{u,M} [W] and,
     /// for the DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
-    pub fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
+    fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
         self.role.capacity = capacity;
         self.primary.set_limit(rating(&self.config, capacity));
         if let Some(d) = self.dvsss.as_mut() {
@@ -238,7 +286,7 @@ impl Agent {
     /// The DER is back on the bus at `now` [s] after a trip, in `role` (a current source until
     /// the next selection): a power-talk channel it was part of is abandoned, it joins the
     /// next period's.
-    pub fn join(&mut self, now: f64, role: Role) {
+    fn join(&mut self, now: f64, role: Role) {
         if let Some(d) = self.dvsss.as_mut() {
             d.abort();
         }
@@ -261,12 +309,6 @@ impl Agent {
         self.emergency
     }
 
-    /// Did this DER leave the voltage-source set on its own, cut off from the wireless
-    /// network, since its role was last assigned?
-    pub fn is_stepped_down(&self) -> bool {
-        self.stepped_down
-    }
-
     /// (δx^v, δx^i) [V]; zero in CSC mode, in an emergency takeover and without secondary
     /// control.
     pub fn corrections(&self) -> (f64, f64) {
@@ -284,9 +326,33 @@ impl Agent {
     }
 
     fn push(&mut self, packet: Packet) {
-        if let Some(slot) = self.outbox.iter_mut().find(|s| s.is_none()) {
-            *slot = Some(packet);
+        self.outputs.push_back(Output::Transmit(packet));
+    }
+
+    /// Drops the packets not yet polled (a suspension or a switch to CSC silences the DER).
+    fn drop_transmits(&mut self) {
+        self.outputs.retain(|o| !matches!(o, Output::Transmit(_)));
+    }
+
+    /// Hands the agent one input at time `now` [s] (see the module doc for the contract).
+    pub fn handle(&mut self, now: f64, input: Input<'_>) {
+        match input {
+            Input::Sample { v, i } => self.handle_sample(now, v, i),
+            Input::Packet(p) => self.handle_packet(now, p),
+            Input::PeriodStart {
+                period,
+                capacity,
+                draw,
+            } => self.start_period(now, period, capacity, draw),
+            Input::Role(role) => self.set_role(now, role),
+            Input::Join(role) => self.join(now, role),
         }
+    }
+
+    /// The next output, until `None`; call after every [`Agent::handle`] of a sample.
+    #[inline]
+    pub fn poll(&mut self) -> Option<Output> {
+        self.outputs.pop_front()
     }
 
     /// The consensus state a_u = [v̄_u, ī_u/α_u].
@@ -315,7 +381,7 @@ impl Agent {
     /// One primary period: the measured output voltage `v` [V] and current `i` [A] (positive
     /// when injecting) at time `now` [s]. Runs the secondary step when its tick is due.
     #[inline]
-    pub fn handle_sample(&mut self, now: f64, v: f64, i: f64) {
+    fn handle_sample(&mut self, now: f64, v: f64, i: f64) {
         self.last = (v, i);
         let mut deviation = 0.0;
         if self.dvsss.is_some() {
@@ -324,7 +390,7 @@ impl Agent {
         if self.role.mode == Mode::Csc {
             self.watchdog(now, v, i);
         }
-        self.command = match self.role.mode {
+        let command = match self.role.mode {
             // Power talk from a CSC: the current step equivalent to a reference step a^pt
             // behind its droop resistance.
             Mode::Csc => self.role.capacity / self.config.v_ref + deviation / self.config.droop,
@@ -361,7 +427,7 @@ impl Agent {
                 }
             }
         };
-        self.fresh = true;
+        self.outputs.push_back(Output::Command(command));
     }
 
     /// One secondary period of a gossiping VSC; returns the state to broadcast, or `None`
@@ -386,6 +452,7 @@ impl Agent {
             };
             self.set_role(now, role);
             self.stepped_down = true;
+            self.outputs.push_back(Output::SteppedDown);
             return None;
         }
         let a = self.secondary.step(self.primary.saturation());
@@ -451,7 +518,7 @@ impl Agent {
     }
 
     fn apply_outcome(&mut self, now: f64) {
-        let Some(o) = self.outcome() else {
+        let Some(o) = self.outcome().cloned() else {
             return;
         };
         let role = Role {
@@ -462,13 +529,7 @@ impl Agent {
         };
         self.suspend_secondary(now, false);
         self.set_role(now, role);
-        self.decided = true;
-    }
-
-    /// Whether the agent took a DVSSS decision since the last call (then see [`Agent::outcome`]).
-    #[inline]
-    pub fn take_decision(&mut self) -> bool {
-        std::mem::take(&mut self.decided)
+        self.outputs.push_back(Output::Decision(Box::new(o)));
     }
 
     /// A CSC that sees the bus run away (no VSC left, e.g. after a trip) becomes a VSC on
@@ -519,24 +580,14 @@ impl Agent {
             }
         }
         self.emergency = true;
+        self.outputs.push_back(Output::TookOver);
         self.role.mode = Mode::Vsc;
         self.primary.reset_to(i, v, i, 0.0);
         self.next_tick = self.first_tick_after(now);
     }
 
-    /// The converter's current command [A] computed from the latest sample, once per sample.
-    #[inline]
-    pub fn poll_command(&mut self) -> Option<f64> {
-        std::mem::take(&mut self.fresh).then_some(self.command)
-    }
-
-    /// A packet to broadcast on the wireless network, if one is pending; call until `None`.
-    pub fn poll_transmit(&mut self) -> Option<Packet> {
-        self.outbox.iter_mut().find_map(Option::take)
-    }
-
     /// A packet received from the wireless network at time `now` [s].
-    pub fn handle_packet(&mut self, now: f64, packet: &Packet) {
+    fn handle_packet(&mut self, now: f64, packet: &Packet) {
         if packet.from() == self.config.id {
             return;
         }
@@ -553,12 +604,12 @@ impl Agent {
 
     /// Holds the secondary corrections and stops gossiping (`true`), or resumes (`false`);
     /// used while the power-talk channel deviates the bus voltage.
-    pub fn suspend_secondary(&mut self, now: f64, suspend: bool) {
+    fn suspend_secondary(&mut self, now: f64, suspend: bool) {
         if suspend == self.suspended {
             return;
         }
         self.suspended = suspend;
-        self.outbox = [None, None];
+        self.drop_transmits();
         if !suspend {
             self.secondary.discard_period();
             self.next_tick = self.first_tick_after(now);
@@ -570,7 +621,7 @@ impl Agent {
     /// Assigns the role of the coming period at time `now` [s]. A switch to VSC is bumpless:
     /// the voltage loop starts from the present current, and the correction from the value
     /// that puts the droop reference at the present voltage.
-    pub fn set_role(&mut self, now: f64, role: Role) {
+    fn set_role(&mut self, now: f64, role: Role) {
         let was = if self.emergency {
             // An emergency VSC rejoins the secondary control like a CSC switching over.
             Mode::Csc
@@ -588,9 +639,7 @@ impl Agent {
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {
-            Mode::Csc => {
-                self.outbox = [None, None];
-            }
+            Mode::Csc => self.drop_transmits(),
             Mode::Vsc => {
                 self.secondary.set_share(role.alpha, role.vsc_count);
                 if was == Mode::Csc {
@@ -653,6 +702,35 @@ mod tests {
         }
     }
 
+    /// One sample through the contract: every output it produced, in order.
+    fn sample(a: &mut Agent, t: f64, v: f64, i: f64) -> Vec<Output> {
+        a.handle(t, Input::Sample { v, i });
+        std::iter::from_fn(|| a.poll()).collect()
+    }
+
+    /// The one command among a sample's outputs.
+    fn command(outputs: &[Output]) -> f64 {
+        let commands: Vec<f64> = outputs
+            .iter()
+            .filter_map(|o| match o {
+                Output::Command(i) => Some(*i),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(commands.len(), 1, "one command per sample: {outputs:?}");
+        commands[0]
+    }
+
+    fn transmits(outputs: &[Output]) -> Vec<&Packet> {
+        outputs
+            .iter()
+            .filter_map(|o| match o {
+                Output::Transmit(p) => Some(p),
+                _ => None,
+            })
+            .collect()
+    }
+
     #[test]
     fn csc_injects_its_capacity_and_stays_silent() {
         let role = Role {
@@ -663,9 +741,8 @@ mod tests {
         };
         let mut a = Agent::new(config(3, true), role, 0.0);
         for k in 0..300 {
-            a.handle_sample(k as f64 * 1e-4, 379.0, 5.0);
-            assert_eq!(a.poll_command(), Some(5.0));
-            assert_eq!(a.poll_transmit(), None);
+            let out = sample(&mut a, k as f64 * 1e-4, 379.0, 5.0);
+            assert_eq!(out, [Output::Command(5.0)]);
         }
         assert_eq!(a.poll_timeout(), None);
     }
@@ -676,12 +753,9 @@ mod tests {
         let mut sent = Vec::new();
         for k in 0..=1000 {
             // 0.1 s of samples at T^pc = 1e-4 s, both ends included.
-            a.handle_sample(k as f64 * 1e-4, 380.0, 4.0);
-            assert!(a.poll_command().is_some());
-            assert_eq!(a.poll_command(), None, "one command per sample");
-            if let Some(p) = a.poll_transmit() {
-                sent.push((k, p));
-            }
+            let out = sample(&mut a, k as f64 * 1e-4, 380.0, 4.0);
+            command(&out);
+            sent.extend(transmits(&out).into_iter().map(|p| (k, *p)));
         }
         assert_eq!(sent.len(), 10);
         for (n, (k, p)) in sent.iter().enumerate() {
@@ -698,19 +772,19 @@ mod tests {
     fn suspension_holds_the_corrections() {
         let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), 0.0);
         for k in 0..500 {
-            a.handle_sample(k as f64 * 1e-4, 378.0, 4.0);
+            sample(&mut a, k as f64 * 1e-4, 378.0, 4.0);
         }
         let held = a.corrections();
         assert!(held.0 > 0.0);
         a.suspend_secondary(0.05, true);
         for k in 500..1500 {
-            a.handle_sample(k as f64 * 1e-4, 370.0, 4.0);
-            assert_eq!(a.poll_transmit(), None);
+            let out = sample(&mut a, k as f64 * 1e-4, 370.0, 4.0);
+            assert!(transmits(&out).is_empty());
         }
         assert_eq!(a.corrections(), held);
         a.suspend_secondary(0.15, false);
         for k in 1500..1700 {
-            a.handle_sample(k as f64 * 1e-4, 370.0, 4.0);
+            sample(&mut a, k as f64 * 1e-4, 370.0, 4.0);
         }
         assert!(a.corrections().0 > held.0);
     }
@@ -725,11 +799,9 @@ mod tests {
         };
         for secondary in [false, true] {
             let mut a = Agent::new(config(2, secondary), csc, 0.0);
-            a.handle_sample(0.0, 379.2, 10.0);
-            assert_eq!(a.poll_command(), Some(10.0));
-            a.set_role(1e-4, vsc(3800.0, 0.3, 3));
-            a.handle_sample(1e-4, 379.2, 10.0);
-            let i = a.poll_command().unwrap();
+            assert_eq!(command(&sample(&mut a, 0.0, 379.2, 10.0)), 10.0);
+            a.handle(1e-4, Input::Role(vsc(3800.0, 0.3, 3)));
+            let i = command(&sample(&mut a, 1e-4, 379.2, 10.0));
             assert!((i - 10.0).abs() < 1e-9, "secondary={secondary}: {i}");
         }
     }
@@ -743,9 +815,9 @@ mod tests {
             v_bar: 0.0,
             i_bar_pu: 0.0,
         });
-        a.handle_packet(0.0, &own);
+        a.handle(0.0, Input::Packet(&own));
         for k in 0..=100 {
-            a.handle_sample(k as f64 * 1e-4, 380.0, 0.0);
+            sample(&mut a, k as f64 * 1e-4, 380.0, 0.0);
         }
         // With its own zero-voltage packet counted, v̄ would have dropped.
         assert!((a.estimate()[0] - 380.0).abs() < 1e-9);
@@ -765,17 +837,19 @@ mod tests {
     }
 
     /// Feeds samples `k` of `range` at voltage `v(k)` and returns the first sample after which
-    /// the agent is a VSC; until then it must inject its capacity.
+    /// the agent is a VSC, which must say so ([`Output::TookOver`]); until then it must inject
+    /// its capacity.
     fn takeover(a: &mut Agent, range: std::ops::Range<u64>, v: impl Fn(u64) -> f64) -> Option<u64> {
         let i = a.role().capacity / 380.0;
         for k in range {
-            a.handle_sample(k as f64 * T, v(k), i);
-            let command = a.poll_command();
+            let out = sample(a, k as f64 * T, v(k), i);
+            let took = out.contains(&Output::TookOver);
             if a.mode() == Mode::Vsc {
-                assert!(a.is_emergency());
+                assert!(a.is_emergency() && took, "sample {k}: {out:?}");
                 return Some(k);
             }
-            assert_eq!(command, Some(i), "sample {k}");
+            assert!(!took, "sample {k}");
+            assert_eq!(command(&out), i, "sample {k}");
         }
         None
     }
@@ -801,7 +875,7 @@ mod tests {
         let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
         assert_eq!(takeover(&mut a, 0..400, bump), None);
         // Also right after the role was (re)assigned, as every agent's is when a set applies.
-        a.set_role(0.04, csc_role(3000.0));
+        a.handle(0.04, Input::Role(csc_role(3000.0)));
         assert_eq!(takeover(&mut a, 400..600, |k| bump(k - 200)), None);
     }
 

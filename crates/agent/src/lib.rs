@@ -25,5 +25,5 @@ pub mod selection;
 #[cfg(test)]
 mod testing;
 
-pub use agent::{Agent, AgentConfig, Mode, Role};
+pub use agent::{Agent, AgentConfig, Input, Mode, Output, Role};
 pub use packet::{Gossip, Hello, Packet};

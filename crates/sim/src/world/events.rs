@@ -75,7 +75,7 @@ impl World<'_> {
                     alpha: 0.0,
                     vsc_count: 0,
                 };
-                self.agents[der].join(t, role);
+                self.agents[der].handle(t, Input::Join(role));
             }
         }
     }

@@ -20,25 +20,30 @@ impl World<'_> {
                 0.0
             };
             let measured = v[self.scenario.ders[u].bus] + noise;
-            let was = (agent.is_emergency(), agent.is_stepped_down());
-            agent.handle_sample(t, measured, self.injections[u]);
-            if let Some(p) = self.periods.last_mut() {
-                let id = self.scenario.ders[u].id;
-                if !was.0 && agent.is_emergency() {
-                    insert_sorted(&mut p.takeovers, id);
+            agent.handle(
+                t,
+                Input::Sample {
+                    v: measured,
+                    i: self.injections[u],
+                },
+            );
+            let id = self.scenario.ders[u].id;
+            while let Some(out) = agent.poll() {
+                match out {
+                    Output::Command(i) => self.injections[u] = i,
+                    Output::Transmit(p) => self.outbox.push((u, p)),
+                    Output::Decision(_) => self.decisions += 1,
+                    Output::TookOver => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.takeovers, id);
+                        }
+                    }
+                    Output::SteppedDown => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.stepped_down, id);
+                        }
+                    }
                 }
-                if !was.1 && agent.is_stepped_down() {
-                    insert_sorted(&mut p.stepped_down, id);
-                }
-            }
-            if let Some(i) = agent.poll_command() {
-                self.injections[u] = i;
-            }
-            while let Some(p) = agent.poll_transmit() {
-                self.outbox.push((u, p));
-            }
-            if agent.take_decision() {
-                self.decisions += 1;
             }
         }
         if self.decisions > 0 && self.awaiting.is_some() {
@@ -52,7 +57,7 @@ impl World<'_> {
             let (agents, presence) = (&mut self.agents, &self.presence);
             self.channel.broadcast(from, |to| {
                 if presence[to] == Presence::Online {
-                    agents[to].handle_packet(t, &packet);
+                    agents[to].handle(t, Input::Packet(&packet));
                 }
             });
         }

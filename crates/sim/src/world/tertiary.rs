@@ -34,13 +34,27 @@ impl World<'_> {
                 let draw: f64 = rng.random();
                 self.members[u] = self.presence[u] == Presence::Online;
                 if self.members[u] {
-                    agent.start_period(t, k, self.capacity[u], draw);
+                    agent.handle(
+                        t,
+                        Input::PeriodStart {
+                            period: k,
+                            capacity: self.capacity[u],
+                            draw,
+                        },
+                    );
                 }
             }
             self.awaiting = Some(k);
         } else {
             for (u, agent) in self.agents.iter_mut().enumerate() {
-                agent.start_period(t, k, self.capacity[u], 0.0);
+                agent.handle(
+                    t,
+                    Input::PeriodStart {
+                        period: k,
+                        capacity: self.capacity[u],
+                        draw: 0.0,
+                    },
+                );
             }
         }
         // The spare capacity with the roles in force as the period starts (the power-talk
@@ -118,7 +132,7 @@ impl World<'_> {
                     vsc_count: 0,
                 },
             };
-            self.agents[u].set_role(t, role);
+            self.agents[u].handle(t, Input::Role(role));
         }
     }
 
