@@ -29,28 +29,10 @@ use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
 
-// The CSC watchdog (docs/model.md, "The CSC watchdog"): with no VSC left the bus is held by
-// nothing but C_DC and the loads and relaxes towards P·R/v with τ = R·C_DC (tens of ms), while
-// a VSC answers a disturbance within ~1 ms and a droop-only grid sits at a steady offset.
-
-/// b^wd: outside ±3 % of v_ref a CSC checks whether the bus runs away (above the +2.2 %
-/// transient after a set switch, below the 5 % a bus should keep).
-pub const WATCHDOG_BAND: f64 = 0.03;
-/// [s]: the run-away is judged over the last [`WATCHDOG_STEPS`] steps of 0.4 ms ...
-pub const WATCHDOG_STEP: f64 = 4e-4;
-/// ... in every one of which the deviation from v_ref must grow ...
-pub const WATCHDOG_STEPS: usize = 3;
-/// ... by at least ρ^wd·v_ref·[`WATCHDOG_STEP`], ρ^wd = 2/s (0.3 V a step at 380 V, an
-/// imbalance of 1.7 A on C_DC = 2.2 mF; 3.5 σ of the difference of two samples at 60 mV of
-/// noise) ...
-pub const WATCHDOG_DRIFT: f64 = 2.0;
-/// ... towards a deviation beyond ±10 % of v_ref, extrapolated from the last two steps as an
-/// exponential: an R·C_DC relaxation towards P·R/v is bound tens of % off, a controlled bus
-/// (droop only included) settles within a few %. Beyond ±10 % for [`WATCHDOG_TIME`], a CSC
-/// takes over whatever the trend (a slow drift that ended far off, a dead bus to start).
-pub const WATCHDOG_FAR: f64 = 0.10;
-/// T^wd [s], the watchdog's persistence: 1.2 ms.
-pub const WATCHDOG_TIME: f64 = WATCHDOG_STEPS as f64 * WATCHDOG_STEP;
+use crate::watchdog::Watchdog;
+pub use crate::watchdog::{
+    WATCHDOG_BAND, WATCHDOG_DRIFT, WATCHDOG_FAR, WATCHDOG_STEP, WATCHDOG_STEPS, WATCHDOG_TIME,
+};
 
 /// T^cut [s]: a VSC of an agreed set that hears no other VSC for this long is cut off from the
 /// wireless network (docs/model.md, "A VSC cut off from the network"). With a packet loss p
@@ -164,23 +146,34 @@ pub struct Agent {
     outputs: VecDeque<Output>,
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
+    /// The secondary control is held while the power-talk channel deviates the bus.
     suspended: bool,
     /// The tertiary timeline, when the agent selects its own mode (dynamic policy).
     dvsss: Option<Box<Dvsss>>,
-    /// The CSC voltage samples [V] of the last T^wd (3·n^wd + 1 of them, n^wd samples a step),
-    /// a ring whose oldest entry is at `head`, and how many are valid since the last role
-    /// change.
-    history: Vec<f64>,
-    head: usize,
-    filled: usize,
-    /// Consecutive CSC samples beyond [`WATCHDOG_FAR`].
-    far: usize,
-    /// A CSC that took over the voltage on its own (see [`WATCHDOG_BAND`]).
-    emergency: bool,
+    /// What the converter does now (`role` is what the tertiary level assigned).
+    control: Control,
+}
+
+/// What the converter does, with the state that only that holds.
+#[derive(Clone, Debug)]
+enum Control {
+    /// A current source injecting its capacity; its watchdog judges the bus.
+    Csc(Watchdog),
+    /// A voltage source of the assigned set: droop and PI, and the secondary control.
+    Vsc(Links),
+    /// A CSC that took the bus over by its watchdog: a VSC on plain droop, no secondary
+    /// control, until the next role.
+    Emergency,
+    /// A VSC of the set that left it, cut off from the wireless network: a current source
+    /// until the next channel or role.
+    SteppedDown(Watchdog),
+}
+
+/// A VSC's hold on the rest of its set over the wireless network.
+#[derive(Clone, Copy, Debug, Default)]
+struct Links {
     /// Consecutive secondary periods in which no other VSC was heard.
     unheard: u32,
-    /// This VSC left the set on its own since its last role: cut off, and not needed.
-    stepped_down: bool,
     /// s̄_u [A] after the last secondary period in which another VSC was heard: the set's
     /// per-unit current, which under proportional sharing is the whole set's current.
     heard_share: Option<f64>,
@@ -216,14 +209,10 @@ impl Agent {
             next_tick: 0,
             suspended: false,
             dvsss: None,
-            history: vec![0.0; WATCHDOG_STEPS * step_samples(&config) + 1],
-            head: 0,
-            filled: 0,
-            far: 0,
-            emergency: false,
-            unheard: 0,
-            stepped_down: false,
-            heard_share: None,
+            control: match role.mode {
+                Mode::Vsc => Control::Vsc(Links::default()),
+                Mode::Csc => Control::Csc(Watchdog::new(config.primary_period)),
+            },
             role,
             config,
         };
@@ -239,7 +228,7 @@ impl Agent {
     /// secondary corrections, so that the first commands continue the present current.
     pub fn prime(&mut self, v: f64, i: f64) {
         self.last = (v, i);
-        if self.role.mode == Mode::Vsc {
+        if self.mode() == Mode::Vsc {
             self.primary.reset_to(i, v, i, 0.0);
             self.secondary.start(v, i, 0.0, 0.0);
         }
@@ -249,12 +238,21 @@ impl Agent {
         self.config.id
     }
 
+    /// The mode the converter is in now (a takeover or a step-down changes it within the
+    /// assigned role).
     pub fn mode(&self) -> Mode {
-        self.role.mode
+        match self.control {
+            Control::Vsc(_) | Control::Emergency => Mode::Vsc,
+            Control::Csc(_) | Control::SteppedDown(_) => Mode::Csc,
+        }
     }
 
+    /// The role in force, with the mode the converter is in now.
     pub fn role(&self) -> Role {
-        self.role
+        Role {
+            mode: self.mode(),
+            ..self.role
+        }
     }
 
     pub fn config(&self) -> &AgentConfig {
@@ -272,10 +270,9 @@ impl Agent {
     fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
         self.role.capacity = capacity;
         self.primary.set_limit(rating(&self.config, capacity));
+        let vsc = self.mode() == Mode::Vsc;
         if let Some(d) = self.dvsss.as_mut() {
-            if self.role.mode == Mode::Vsc
-                && let Some(alpha) = d.updated_alpha(capacity)
-            {
+            if vsc && let Some(alpha) = d.updated_alpha(capacity) {
                 self.role.alpha = alpha;
                 self.secondary.set_share(alpha, self.role.vsc_count);
             }
@@ -306,23 +303,22 @@ impl Agent {
 
     /// Did this CSC take over the voltage on its own?
     pub fn is_emergency(&self) -> bool {
-        self.emergency
+        matches!(self.control, Control::Emergency)
     }
 
     /// (δx^v, δx^i) [V]; zero in CSC mode, in an emergency takeover and without secondary
     /// control.
     pub fn corrections(&self) -> (f64, f64) {
-        match (self.role.mode, self.config.secondary) {
-            (Mode::Vsc, Some(_)) if !self.emergency => self.secondary.corrections(),
+        match (&self.control, self.config.secondary) {
+            (Control::Vsc(_), Some(_)) => self.secondary.corrections(),
             _ => (0.0, 0.0),
         }
     }
 
     fn gossiping(&self) -> bool {
-        self.role.mode == Mode::Vsc
+        matches!(self.control, Control::Vsc(_))
             && self.config.secondary.is_some()
             && !self.suspended
-            && !self.emergency
     }
 
     fn push(&mut self, packet: Packet) {
@@ -387,10 +383,8 @@ impl Agent {
         if self.dvsss.is_some() {
             deviation = self.tertiary(now, v);
         }
-        if self.role.mode == Mode::Csc {
-            self.watchdog(now, v, i);
-        }
-        let command = match self.role.mode {
+        self.watchdog(now, v, i);
+        let command = match self.mode() {
             // Power talk from a CSC: the current step equivalent to a reference step a^pt
             // behind its droop resistance.
             Mode::Csc => self.role.capacity / self.config.v_ref + deviation / self.config.droop,
@@ -403,7 +397,7 @@ impl Agent {
                     }
                     if now + 0.5 * self.config.primary_period >= tick {
                         self.next_tick += 1;
-                        if gossiping && let Some(a) = self.secondary_tick(now) {
+                        if gossiping && let Some(a) = self.secondary_tick() {
                             self.push(Packet::Gossip(Gossip {
                                 from: self.config.id,
                                 period: self.next_tick - 1,
@@ -435,29 +429,29 @@ impl Agent {
     /// [`CUT_OFF_TIME`] leaves the set when the rest can do without it (see
     /// [`Dvsss::may_step_down`]): it becomes a CSC for the rest of the period, and the rest
     /// of the set shares the load among itself instead of regulating against it.
-    fn secondary_tick(&mut self, now: f64) -> Option<[f64; 2]> {
+    fn secondary_tick(&mut self) -> Option<[f64; 2]> {
         let heard = self.secondary.heard();
-        self.unheard = if heard {
-            0
-        } else {
-            self.unheard.saturating_add(1)
-        };
-        let power = self.heard_share.map(|s| s * self.config.v_ref);
-        if self.unheard == self.cut_off_periods()
-            && self.dvsss.as_ref().and_then(|d| d.may_step_down(power)) == Some(true)
-        {
-            let role = Role {
-                mode: Mode::Csc,
-                ..self.role
+        let cut_off_periods = self.cut_off_periods();
+        if let Control::Vsc(links) = &mut self.control {
+            links.unheard = if heard {
+                0
+            } else {
+                links.unheard.saturating_add(1)
             };
-            self.set_role(now, role);
-            self.stepped_down = true;
-            self.outputs.push_back(Output::SteppedDown);
-            return None;
+            let power = links.heard_share.map(|s| s * self.config.v_ref);
+            if links.unheard == cut_off_periods
+                && self.dvsss.as_ref().and_then(|d| d.may_step_down(power)) == Some(true)
+            {
+                self.symbol_current = 0.0;
+                self.drop_transmits();
+                self.control = Control::SteppedDown(Watchdog::new(self.config.primary_period));
+                self.outputs.push_back(Output::SteppedDown);
+                return None;
+            }
         }
         let a = self.secondary.step(self.primary.saturation());
-        if heard {
-            self.heard_share = Some(a[1]);
+        if heard && let Control::Vsc(links) = &mut self.control {
+            links.heard_share = Some(a[1]);
         }
         Some(a)
     }
@@ -497,7 +491,7 @@ impl Agent {
         match step {
             Step::None => {}
             Step::Suspend => {
-                if self.stepped_down {
+                if matches!(self.control, Control::SteppedDown(_)) {
                     // The channel runs on the decided roles: a VSC that left the set for the
                     // rest of the period is back in it, and the next decision sees it afresh.
                     let role = Role {
@@ -533,55 +527,19 @@ impl Agent {
     }
 
     /// A CSC that sees the bus run away (no VSC left, e.g. after a trip) becomes a VSC on
-    /// plain droop until the next selection: outside [`WATCHDOG_BAND`] with a deviation that
-    /// grew in every step of [`WATCHDOG_TIME`] by [`WATCHDOG_DRIFT`] towards beyond
-    /// [`WATCHDOG_FAR`], or beyond [`WATCHDOG_FAR`] for [`WATCHDOG_TIME`]. Never a DER fixed
-    /// to CSC.
+    /// plain droop until the next selection (see [`Watchdog`]). Never a DER fixed to CSC.
     fn watchdog(&mut self, now: f64, v: f64, i: f64) {
         if self.config.fixed == Some(Mode::Csc) {
             return;
         }
-        let v_ref = self.config.v_ref;
-        let len = self.history.len();
-        self.history[self.head] = v;
-        self.head = (self.head + 1) % len;
-        self.filled = (self.filled + 1).min(len);
-        let deviation = v - v_ref;
-        self.far = if deviation.abs() > WATCHDOG_FAR * v_ref {
-            self.far + 1
-        } else {
-            0
+        let (Control::Csc(w) | Control::SteppedDown(w)) = &mut self.control else {
+            return;
         };
-        let far = self.far >= len;
-        if !far && (deviation.abs() <= WATCHDOG_BAND * v_ref || self.filled < len) {
+        if !w.runs_away(v, self.config.v_ref) {
             return;
         }
-        if !far {
-            // Deviations away from v_ref at the step boundaries, oldest first; the newest
-            // entry (this sample) is the last boundary. The first step must grow too, so the
-            // run-away began before the last two, which show its relaxation alone.
-            let away = |x: f64| (x - v_ref) * deviation.signum();
-            let step = (len - 1) / WATCHDOG_STEPS;
-            let least = WATCHDOG_DRIFT * v_ref * WATCHDOG_STEP;
-            let mut before = away(self.history[self.head]);
-            let (mut a, mut b) = (0.0, 0.0);
-            for j in 1..=WATCHDOG_STEPS {
-                let d = away(self.history[(self.head + j * step) % len]);
-                (a, b) = (b, d - before);
-                if b < least {
-                    return;
-                }
-                before = d;
-            }
-            // x(t) = x_∞ + A·e^{-t/τ} grows by b·q/(1 − q) more, q = b/a: the bus is bound
-            // beyond WATCHDOG_FAR when b² ≥ (a − b)·(FAR·v_ref − |deviation|).
-            if b * b < (a - b) * (WATCHDOG_FAR * v_ref - deviation.abs()) {
-                return;
-            }
-        }
-        self.emergency = true;
+        self.control = Control::Emergency;
         self.outputs.push_back(Output::TookOver);
-        self.role.mode = Mode::Vsc;
         self.primary.reset_to(i, v, i, 0.0);
         self.next_tick = self.first_tick_after(now);
     }
@@ -614,7 +572,9 @@ impl Agent {
             self.secondary.discard_period();
             self.next_tick = self.first_tick_after(now);
             // The channel's silence on the wireless network is not a cut-off.
-            self.unheard = 0;
+            if let Control::Vsc(links) = &mut self.control {
+                links.unheard = 0;
+            }
         }
     }
 
@@ -622,25 +582,22 @@ impl Agent {
     /// the voltage loop starts from the present current, and the correction from the value
     /// that puts the droop reference at the present voltage.
     fn set_role(&mut self, now: f64, role: Role) {
-        let was = if self.emergency {
-            // An emergency VSC rejoins the secondary control like a CSC switching over.
-            Mode::Csc
-        } else {
-            self.role.mode
+        // An emergency VSC rejoins the secondary control like a CSC switching over.
+        let was = match self.control {
+            Control::Vsc(_) => Mode::Vsc,
+            _ => Mode::Csc,
         };
-        self.emergency = false;
         self.symbol_current = 0.0;
-        self.unheard = 0;
-        self.stepped_down = false;
-        self.heard_share = None;
-        // The watchdog judges only the samples of the new role.
-        self.filled = 0;
-        self.far = 0;
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {
-            Mode::Csc => self.drop_transmits(),
+            Mode::Csc => {
+                // The watchdog judges only the samples of the new role.
+                self.control = Control::Csc(Watchdog::new(self.config.primary_period));
+                self.drop_transmits();
+            }
             Mode::Vsc => {
+                self.control = Control::Vsc(Links::default());
                 self.secondary.set_share(role.alpha, role.vsc_count);
                 if was == Mode::Csc {
                     let (v, i) = self.last;
@@ -656,11 +613,6 @@ impl Agent {
             }
         }
     }
-}
-
-/// n^wd, the samples in a step of the watchdog (at least one).
-fn step_samples(config: &AgentConfig) -> usize {
-    ((WATCHDOG_STEP / config.primary_period).round() as usize).max(1)
 }
 
 /// The converter's current rating [A]: its capacity at the reference voltage.

@@ -24,6 +24,7 @@ pub mod secondary;
 pub mod selection;
 #[cfg(test)]
 mod testing;
+pub mod watchdog;
 
 pub use agent::{Agent, AgentConfig, Input, Mode, Output, Role};
 pub use packet::{Gossip, Hello, Packet};
