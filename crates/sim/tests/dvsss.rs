@@ -198,6 +198,40 @@ fn a_jammer_over_the_whole_set_leaves_its_anchor() {
     assert!(always_a_vsc(&csv));
 }
 
+/// Whatever a jammer that starts after the first channel covers, the set keeps a voltage
+/// source and no CSC has to take the bus over: 40 jammers on a 5 × 8 grid of centres over the
+/// case study's area, radius 0.2–2 × the range, from 16.5 s (after the channel), with a load
+/// step to 20 kW at 18 s; 20 s runs. Under 15 of them a cut-off VSC leaves its set (at least
+/// 10 are asked for, so that the rule is exercised).
+#[test]
+fn no_jammer_after_the_channel_leaves_the_grid_without_a_voltage_source() {
+    let mut left = 0;
+    for k in 0..40 {
+        let (x, y) = (
+            -150.0 + 150.0 * f64::from(k % 5),
+            -100.0 + 80.0 * f64::from(k / 5),
+        );
+        let radius = 35.0 + 45.0 * f64::from(k % 8);
+        let text = edit(
+            sdmg_sim::scenario::CASE_STUDY,
+            "at = 5.0\nkind = \"jam\"\ncenter = [170.0, -40.0]       # [m]\nradius = 60.0",
+            &format!("at = 16.5\nkind = \"jam\"\ncenter = [{x}, {y}]\nradius = {radius}"),
+        );
+        let text = format!(
+            "{text}\n[[event]]\nat = 18.0\nkind = \"load\"\nload = \"pcc\"\npower = 20000.0\n"
+        );
+        let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+        s.run.duration = 20.0;
+        let (summary, csv) = simulate(&s);
+        let p = &summary.periods[0];
+        assert!(always_a_vsc(&csv), "jammer {k} at ({x}, {y}), {radius} m");
+        assert!(p.takeovers.is_empty(), "jammer {k}: {:?}", p.takeovers);
+        assert!(!p.vsc.is_empty());
+        left += usize::from(!p.stepped_down.is_empty());
+    }
+    assert!(left >= 10, "{left} of 40 jammers had a VSC leave its set");
+}
+
 #[test]
 fn the_power_talk_symbols_are_on_the_bus() {
     let s = Scenario::case_study();
