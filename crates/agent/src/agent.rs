@@ -18,11 +18,17 @@
 //!    commission a dynamic one) the tertiary level's [`Input::Role`]; after a trip the DER's
 //!    return [`Input::Join`].
 //!
+//! Time is an [`Instant`], integer nanoseconds on the caller's clock: the secondary ticks at
+//! k·T^sc compare exactly with samples at n·T^pc. (The tertiary timeline and power talk
+//! below still keep seconds as `f64` with an epsilon; moving them is the next step.)
+//!
 //! The agent never reads a clock, never sends, never blocks: the same code runs in the
 //! simulator (`crates/sim`) and outside it. [`Agent::mode`], [`Agent::outcome`] and
 //! [`Agent::in_ptch`] are queries of its state and change nothing.
 
 use std::collections::VecDeque;
+
+use crate::time::{Instant, period};
 
 use crate::dvsss::{Dvsss, Outcome, Step};
 use crate::packet::{Gossip, Hello, Packet};
@@ -180,9 +186,9 @@ struct Links {
 }
 
 impl Agent {
-    /// A controller that starts at time `now` [s] in `role`, assuming output voltage v_ref and
+    /// A controller that starts at time `now` in `role`, assuming output voltage v_ref and
     /// zero current until the first sample.
-    pub fn new(config: AgentConfig, role: Role, now: f64) -> Agent {
+    pub fn new(config: AgentConfig, role: Role, now: Instant) -> Agent {
         let limit = rating(&config, role.capacity);
         let gains = config.secondary.unwrap_or(SecondaryGains {
             kp_v: 0.0,
@@ -267,7 +273,7 @@ impl Agent {
 
     /// Starts tertiary period `period` at `now` [s] with this DER's capacity P_{u,M} [W] and,
     /// for the DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
-    fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
+    fn start_period(&mut self, now: Instant, period: u64, capacity: f64, draw: f64) {
         self.role.capacity = capacity;
         self.primary.set_limit(rating(&self.config, capacity));
         let vsc = self.mode() == Mode::Vsc;
@@ -276,14 +282,14 @@ impl Agent {
                 self.role.alpha = alpha;
                 self.secondary.set_share(alpha, self.role.vsc_count);
             }
-            d.start_period(now, period, capacity, draw);
+            d.start_period(now.secs(), period, capacity, draw);
         }
     }
 
     /// The DER is back on the bus at `now` [s] after a trip, in `role` (a current source until
     /// the next selection): a power-talk channel it was part of is abandoned, it joins the
     /// next period's.
-    fn join(&mut self, now: f64, role: Role) {
+    fn join(&mut self, now: Instant, role: Role) {
         if let Some(d) = self.dvsss.as_mut() {
             d.abort();
         }
@@ -330,8 +336,8 @@ impl Agent {
         self.outputs.retain(|o| !matches!(o, Output::Transmit(_)));
     }
 
-    /// Hands the agent one input at time `now` [s] (see the module doc for the contract).
-    pub fn handle(&mut self, now: f64, input: Input<'_>) {
+    /// Hands the agent one input at time `now` (see the module doc for the contract).
+    pub fn handle(&mut self, now: Instant, input: Input<'_>) {
         match input {
             Input::Sample { v, i } => self.handle_sample(now, v, i),
             Input::Packet(p) => self.handle_packet(now, p),
@@ -360,24 +366,32 @@ impl Agent {
         self.config.secondary.map(|g| g.period)
     }
 
-    fn first_tick_after(&self, now: f64) -> u64 {
-        match self.secondary_period() {
-            // Ticks are compared with half a primary period of slack (see handle_sample).
-            Some(t) => ((now + 0.5 * self.config.primary_period) / t).floor() as u64 + 1,
+    /// T^sc [ns], when there is a secondary control.
+    fn secondary_nanos(&self) -> Option<u64> {
+        self.config
+            .secondary
+            .map(|g| period(g.period).as_nanos() as u64)
+    }
+
+    /// The index of the first secondary tick after `now`: ticks are at k·T^sc.
+    fn first_tick_after(&self, now: Instant) -> u64 {
+        match self.secondary_nanos() {
+            Some(t) => now.nanos() / t + 1,
             None => u64::MAX,
         }
     }
 
-    /// The time of the next secondary tick [s], when one is due in the present mode.
-    pub fn poll_timeout(&self) -> Option<f64> {
-        let t = self.secondary_period()?;
-        self.gossiping().then_some(self.next_tick as f64 * t)
+    /// The time of the next secondary tick, when one is due in the present mode.
+    pub fn poll_timeout(&self) -> Option<Instant> {
+        let t = self.secondary_nanos()?;
+        self.gossiping()
+            .then_some(Instant::from_nanos(self.next_tick.saturating_mul(t)))
     }
 
     /// One primary period: the measured output voltage `v` [V] and current `i` [A] (positive
-    /// when injecting) at time `now` [s]. Runs the secondary step when its tick is due.
+    /// when injecting) at time `now`. Runs the secondary step when its tick is due.
     #[inline]
-    fn handle_sample(&mut self, now: f64, v: f64, i: f64) {
+    fn handle_sample(&mut self, now: Instant, v: f64, i: f64) {
         self.last = (v, i);
         let mut deviation = 0.0;
         if self.dvsss.is_some() {
@@ -389,13 +403,13 @@ impl Agent {
             // behind its droop resistance.
             Mode::Csc => self.role.capacity / self.config.v_ref + deviation / self.config.droop,
             Mode::Vsc => {
-                if let Some(period) = self.secondary_period() {
-                    let tick = self.next_tick as f64 * period;
+                if let Some(period) = self.secondary_nanos() {
+                    let tick = self.next_tick.saturating_mul(period);
                     let gossiping = self.gossiping();
                     if gossiping {
                         self.secondary.accumulate(v, i);
                     }
-                    if now + 0.5 * self.config.primary_period >= tick {
+                    if now.nanos() >= tick {
                         self.next_tick += 1;
                         if gossiping && let Some(a) = self.secondary_tick() {
                             self.push(Packet::Gossip(Gossip {
@@ -482,12 +496,13 @@ impl Agent {
     }
 
     /// The DVSSS timeline at one sample; returns the power-talk deviation [V].
-    fn tertiary(&mut self, now: f64, v: f64) -> f64 {
+    fn tertiary(&mut self, now: Instant, v: f64) -> f64 {
+        let secs = now.secs();
         let Some(d) = self.dvsss.as_mut() else {
             return 0.0;
         };
-        let step = d.handle_sample(now, v);
-        let hello = d.poll_hello(now).then_some(d.period());
+        let step = d.handle_sample(secs, v);
+        let hello = d.poll_hello(secs).then_some(d.period());
         match step {
             Step::None => {}
             Step::Suspend => {
@@ -508,10 +523,10 @@ impl Agent {
             let from = self.config.id;
             self.push(Packet::Hello(Hello { from, period }));
         }
-        self.dvsss.as_ref().map_or(0.0, |d| d.deviation(now))
+        self.dvsss.as_ref().map_or(0.0, |d| d.deviation(secs))
     }
 
-    fn apply_outcome(&mut self, now: f64) {
+    fn apply_outcome(&mut self, now: Instant) {
         let Some(o) = self.outcome().cloned() else {
             return;
         };
@@ -528,7 +543,7 @@ impl Agent {
 
     /// A CSC that sees the bus run away (no VSC left, e.g. after a trip) becomes a VSC on
     /// plain droop until the next selection (see [`Watchdog`]). Never a DER fixed to CSC.
-    fn watchdog(&mut self, now: f64, v: f64, i: f64) {
+    fn watchdog(&mut self, now: Instant, v: f64, i: f64) {
         if self.config.fixed == Some(Mode::Csc) {
             return;
         }
@@ -544,8 +559,8 @@ impl Agent {
         self.next_tick = self.first_tick_after(now);
     }
 
-    /// A packet received from the wireless network at time `now` [s].
-    fn handle_packet(&mut self, now: f64, packet: &Packet) {
+    /// A packet received from the wireless network at time `now`.
+    fn handle_packet(&mut self, now: Instant, packet: &Packet) {
         if packet.from() == self.config.id {
             return;
         }
@@ -554,7 +569,7 @@ impl Agent {
             Packet::Gossip(_) => {}
             Packet::Hello(h) => {
                 if let Some(d) = self.dvsss.as_mut() {
-                    d.handle_hello(now, h.from);
+                    d.handle_hello(now.secs(), h.from);
                 }
             }
         }
@@ -562,7 +577,7 @@ impl Agent {
 
     /// Holds the secondary corrections and stops gossiping (`true`), or resumes (`false`);
     /// used while the power-talk channel deviates the bus voltage.
-    fn suspend_secondary(&mut self, now: f64, suspend: bool) {
+    fn suspend_secondary(&mut self, now: Instant, suspend: bool) {
         if suspend == self.suspended {
             return;
         }
@@ -578,10 +593,10 @@ impl Agent {
         }
     }
 
-    /// Assigns the role of the coming period at time `now` [s]. A switch to VSC is bumpless:
+    /// Assigns the role of the coming period at time `now`. A switch to VSC is bumpless:
     /// the voltage loop starts from the present current, and the correction from the value
     /// that puts the droop reference at the present voltage.
-    fn set_role(&mut self, now: f64, role: Role) {
+    fn set_role(&mut self, now: Instant, role: Role) {
         // An emergency VSC rejoins the secondary control like a CSC switching over.
         let was = match self.control {
             Control::Vsc(_) => Mode::Vsc,
@@ -656,7 +671,7 @@ mod tests {
 
     /// One sample through the contract: every output it produced, in order.
     fn sample(a: &mut Agent, t: f64, v: f64, i: f64) -> Vec<Output> {
-        a.handle(t, Input::Sample { v, i });
+        a.handle(Instant::from_secs(t), Input::Sample { v, i });
         std::iter::from_fn(|| a.poll()).collect()
     }
 
@@ -691,7 +706,7 @@ mod tests {
             alpha: 0.0,
             vsc_count: 0,
         };
-        let mut a = Agent::new(config(3, true), role, 0.0);
+        let mut a = Agent::new(config(3, true), role, Instant::ZERO);
         for k in 0..300 {
             let out = sample(&mut a, k as f64 * 1e-4, 379.0, 5.0);
             assert_eq!(out, [Output::Command(5.0)]);
@@ -701,7 +716,7 @@ mod tests {
 
     #[test]
     fn vsc_gossips_once_per_secondary_period() {
-        let mut a = Agent::new(config(1, true), vsc(3000.0, 0.5, 2), 0.0);
+        let mut a = Agent::new(config(1, true), vsc(3000.0, 0.5, 2), Instant::ZERO);
         let mut sent = Vec::new();
         for k in 0..=1000 {
             // 0.1 s of samples at T^pc = 1e-4 s, both ends included.
@@ -722,19 +737,19 @@ mod tests {
 
     #[test]
     fn suspension_holds_the_corrections() {
-        let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), 0.0);
+        let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), Instant::ZERO);
         for k in 0..500 {
             sample(&mut a, k as f64 * 1e-4, 378.0, 4.0);
         }
         let held = a.corrections();
         assert!(held.0 > 0.0);
-        a.suspend_secondary(0.05, true);
+        a.suspend_secondary(Instant::from_secs(0.05), true);
         for k in 500..1500 {
             let out = sample(&mut a, k as f64 * 1e-4, 370.0, 4.0);
             assert!(transmits(&out).is_empty());
         }
         assert_eq!(a.corrections(), held);
-        a.suspend_secondary(0.15, false);
+        a.suspend_secondary(Instant::from_secs(0.15), false);
         for k in 1500..1700 {
             sample(&mut a, k as f64 * 1e-4, 370.0, 4.0);
         }
@@ -750,9 +765,9 @@ mod tests {
             vsc_count: 0,
         };
         for secondary in [false, true] {
-            let mut a = Agent::new(config(2, secondary), csc, 0.0);
+            let mut a = Agent::new(config(2, secondary), csc, Instant::ZERO);
             assert_eq!(command(&sample(&mut a, 0.0, 379.2, 10.0)), 10.0);
-            a.handle(1e-4, Input::Role(vsc(3800.0, 0.3, 3)));
+            a.handle(Instant::from_secs(1e-4), Input::Role(vsc(3800.0, 0.3, 3)));
             let i = command(&sample(&mut a, 1e-4, 379.2, 10.0));
             assert!((i - 10.0).abs() < 1e-9, "secondary={secondary}: {i}");
         }
@@ -760,14 +775,14 @@ mod tests {
 
     #[test]
     fn ignores_own_and_unwanted_packets() {
-        let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), 0.0);
+        let mut a = Agent::new(config(1, true), vsc(3000.0, 1.0, 1), Instant::ZERO);
         let own = Packet::Gossip(Gossip {
             from: 1,
             period: 0,
             v_bar: 0.0,
             i_bar_pu: 0.0,
         });
-        a.handle(0.0, Input::Packet(&own));
+        a.handle(Instant::from_secs(0.0), Input::Packet(&own));
         for k in 0..=100 {
             sample(&mut a, k as f64 * 1e-4, 380.0, 0.0);
         }
@@ -824,17 +839,17 @@ mod tests {
             };
             380.0 * (1.0 + 0.022 * x)
         };
-        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), Instant::ZERO);
         assert_eq!(takeover(&mut a, 0..400, bump), None);
         // Also right after the role was (re)assigned, as every agent's is when a set applies.
-        a.handle(0.04, Input::Role(csc_role(3000.0)));
+        a.handle(Instant::from_secs(0.04), Input::Role(csc_role(3000.0)));
         assert_eq!(takeover(&mut a, 400..600, |k| bump(k - 200)), None);
     }
 
     #[test]
     fn a_steady_droop_offset_is_not_a_loss() {
         // Droop only, no secondary restoration: the bus sits 5 % low for a second.
-        let mut a = Agent::new(config(4, false), csc_role(3000.0), 0.0);
+        let mut a = Agent::new(config(4, false), csc_role(3000.0), Instant::ZERO);
         assert_eq!(takeover(&mut a, 0..10_000, |_| 0.95 * 380.0), None);
     }
 
@@ -852,7 +867,7 @@ mod tests {
                 };
                 380.0 * (1.0 - from - by * x)
             };
-            let mut a = Agent::new(config(4, false), csc_role(3000.0), 0.0);
+            let mut a = Agent::new(config(4, false), csc_role(3000.0), Instant::ZERO);
             assert_eq!(takeover(&mut a, 0..1000, step), None, "τ = {tau} s");
         }
     }
@@ -874,7 +889,7 @@ mod tests {
             let out = (0..)
                 .find(|&k| (v(k) - 380.0).abs() > WATCHDOG_BAND * 380.0)
                 .unwrap();
-            let mut a = Agent::new(config(4, true), csc_role(6000.0), 0.0);
+            let mut a = Agent::new(config(4, true), csc_role(6000.0), Instant::ZERO);
             let k = takeover(&mut a, 0..1000, &v).expect("a takeover");
             assert!(
                 k >= out,
@@ -890,12 +905,12 @@ mod tests {
     #[test]
     fn far_off_is_taken_over_whatever_the_trend() {
         // A drift of 0.1 V/ms, too slow for the trend, reaches −10 % at sample 3800.
-        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), Instant::ZERO);
         let k = takeover(&mut a, 0..10_000, |k| 380.0 - 0.01 * k as f64).unwrap();
         let persistence = (WATCHDOG_TIME / T).round() as u64;
         assert_eq!(k, 3801 + persistence);
         // A dead bus, as a joiner finds it after every DER tripped.
-        let mut a = Agent::new(config(4, true), csc_role(3000.0), 0.0);
+        let mut a = Agent::new(config(4, true), csc_role(3000.0), Instant::ZERO);
         let k = takeover(&mut a, 0..1000, |_| 0.0).unwrap();
         assert_eq!(k, persistence);
     }
@@ -906,7 +921,7 @@ mod tests {
             fixed: Some(Mode::Csc),
             ..config(4, true)
         };
-        let mut a = Agent::new(fixed, csc_role(6000.0), 0.0);
+        let mut a = Agent::new(fixed, csc_role(6000.0), Instant::ZERO);
         assert_eq!(takeover(&mut a, 0..2000, no_vsc(12_000.0, 9000.0)), None);
         assert_eq!(takeover(&mut a, 2000..4000, |_| 0.0), None);
     }

@@ -24,7 +24,9 @@ pub mod secondary;
 pub mod selection;
 #[cfg(test)]
 mod testing;
+pub mod time;
 pub mod watchdog;
 
 pub use agent::{Agent, AgentConfig, Input, Mode, Output, Role};
 pub use packet::{Gossip, Hello, Packet};
+pub use time::Instant;

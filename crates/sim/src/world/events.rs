@@ -75,7 +75,7 @@ impl World<'_> {
                     alpha: 0.0,
                     vsc_count: 0,
                 };
-                self.agents[der].handle(t, Input::Join(role));
+                self.agents[der].handle(Instant::from_secs(t), Input::Join(role));
             }
         }
     }

@@ -32,7 +32,7 @@ use rand::Rng;
 use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
 use sdmg_agent::selection::{j_cq, select};
-use sdmg_agent::{Agent, AgentConfig, Input, Mode, Output, Packet, Role};
+use sdmg_agent::{Agent, AgentConfig, Input, Instant, Mode, Output, Packet, Role};
 use sdmg_grid::{GridError, TerminalModel, Transient, dc_operating_point};
 use std::io::Write;
 

@@ -42,7 +42,7 @@ impl<'s> World<'s> {
                         ScenarioMode::Csc => Some(Mode::Csc),
                     },
                 };
-                Agent::new(config, csc(d.capacity), 0.0)
+                Agent::new(config, csc(d.capacity), Instant::ZERO)
             })
             .collect();
         let mut channel = Channel::new(

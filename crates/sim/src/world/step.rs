@@ -8,6 +8,7 @@ impl World<'_> {
     #[inline]
     pub(super) fn sample(&mut self, t: f64) {
         let v = self.grid.bus_voltages();
+        let now = Instant::from_secs(t);
         for (u, agent) in self.agents.iter_mut().enumerate() {
             if self.presence[u] != Presence::Online {
                 continue;
@@ -21,7 +22,7 @@ impl World<'_> {
             };
             let measured = v[self.scenario.ders[u].bus] + noise;
             agent.handle(
-                t,
+                now,
                 Input::Sample {
                     v: measured,
                     i: self.injections[u],
@@ -57,7 +58,7 @@ impl World<'_> {
             let (agents, presence) = (&mut self.agents, &self.presence);
             self.channel.broadcast(from, |to| {
                 if presence[to] == Presence::Online {
-                    agents[to].handle(t, Input::Packet(&packet));
+                    agents[to].handle(now, Input::Packet(&packet));
                 }
             });
         }

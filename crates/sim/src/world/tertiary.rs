@@ -35,7 +35,7 @@ impl World<'_> {
                 self.members[u] = self.presence[u] == Presence::Online;
                 if self.members[u] {
                     agent.handle(
-                        t,
+                        Instant::from_secs(t),
                         Input::PeriodStart {
                             period: k,
                             capacity: self.capacity[u],
@@ -48,7 +48,7 @@ impl World<'_> {
         } else {
             for (u, agent) in self.agents.iter_mut().enumerate() {
                 agent.handle(
-                    t,
+                    Instant::from_secs(t),
                     Input::PeriodStart {
                         period: k,
                         capacity: self.capacity[u],
@@ -132,7 +132,7 @@ impl World<'_> {
                     vsc_count: 0,
                 },
             };
-            self.agents[u].handle(t, Input::Role(role));
+            self.agents[u].handle(Instant::from_secs(t), Input::Role(role));
         }
     }
 
