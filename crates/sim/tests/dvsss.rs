@@ -102,6 +102,28 @@ fn case_study_dynamic_routes_around_the_jammer() {
     }
 }
 
+/// The case study over one 20 s period, its jammer from `at` [s] on the disk of `radius` [m]
+/// around `center` [m] (the case study's: from 5 s, 60 m around (170, −40)), and the load
+/// stepped to `load` [W] at 18 s if given.
+fn one_period_jammed(at: f64, center: [f64; 2], radius: f64, load: Option<f64>) -> Scenario {
+    let mut text = edit(
+        sdmg_sim::scenario::CASE_STUDY,
+        "at = 5.0\nkind = \"jam\"\ncenter = [170.0, -40.0]       # [m]\nradius = 60.0",
+        &format!(
+            "at = {at:?}\nkind = \"jam\"\ncenter = [{:?}, {:?}]\nradius = {radius:?}",
+            center[0], center[1]
+        ),
+    );
+    if let Some(power) = load {
+        text += &format!(
+            "\n[[event]]\nat = 18.0\nkind = \"load\"\nload = \"pcc\"\npower = {power:?}\n"
+        );
+    }
+    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+    s.run.duration = 20.0;
+    s
+}
+
 /// The case study's jammer moved to 12 s, after discovery (10 s), during the first channel:
 /// discovery saw DER 2 linked to DERs 1 and 5. Resilient: DER 2 hears no hello for the
 /// neighbour timeout by the channel's end and says so in the cut-off report; every DER drops
@@ -110,13 +132,7 @@ fn case_study_dynamic_routes_around_the_jammer() {
 /// resilient protocol before the report).
 #[test]
 fn a_der_jammed_during_the_channel_reports_itself_cut_off() {
-    let text = edit(
-        sdmg_sim::scenario::CASE_STUDY,
-        "at = 5.0\nkind = \"jam\"",
-        "at = 12.0\nkind = \"jam\"",
-    );
-    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
-    s.run.duration = 20.0;
+    let mut s = one_period_jammed(12.0, [170.0, -40.0], 60.0, None);
     let (resilient, _) = simulate(&s);
     let p = &resilient.periods[0];
     assert_eq!(p.agreed, Some(true));
@@ -143,15 +159,7 @@ fn a_der_jammed_during_the_channel_reports_itself_cut_off() {
 /// (J^sc ≥ 0.1 A).
 #[test]
 fn a_vsc_cut_off_after_the_decision_leaves_the_set() {
-    let text = edit(
-        sdmg_sim::scenario::CASE_STUDY,
-        "at = 5.0\nkind = \"jam\"",
-        "at = 17.0\nkind = \"jam\"",
-    );
-    let text =
-        format!("{text}\n[[event]]\nat = 18.0\nkind = \"load\"\nload = \"pcc\"\npower = 20000.0\n");
-    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
-    s.run.duration = 20.0;
+    let mut s = one_period_jammed(17.0, [170.0, -40.0], 60.0, Some(20_000.0));
     let (resilient, _) = simulate(&s);
     let p = &resilient.periods[0];
     assert_eq!(p.agreed, Some(true));
@@ -175,13 +183,7 @@ fn a_vsc_cut_off_after_the_decision_leaves_the_set() {
 /// sources and no CSC has to take the bus over.
 #[test]
 fn a_jammer_over_the_whole_set_leaves_its_anchor() {
-    let text = edit(
-        sdmg_sim::scenario::CASE_STUDY,
-        "at = 5.0\nkind = \"jam\"\ncenter = [170.0, -40.0]       # [m]\nradius = 60.0",
-        "at = 17.0\nkind = \"jam\"\ncenter = [170.0, -40.0]\nradius = 2000.0",
-    );
-    let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
-    s.run.duration = 20.0;
+    let s = one_period_jammed(17.0, [170.0, -40.0], 2000.0, None);
     let (summary, csv) = simulate(&s);
     let p = &summary.periods[0];
     assert_eq!(p.decision.as_ref().unwrap().vsc, [1, 2, 4, 5, 7]);
@@ -212,16 +214,7 @@ fn no_jammer_after_the_channel_leaves_the_grid_without_a_voltage_source() {
             -100.0 + 80.0 * f64::from(k / 5),
         );
         let radius = 35.0 + 45.0 * f64::from(k % 8);
-        let text = edit(
-            sdmg_sim::scenario::CASE_STUDY,
-            "at = 5.0\nkind = \"jam\"\ncenter = [170.0, -40.0]       # [m]\nradius = 60.0",
-            &format!("at = 16.5\nkind = \"jam\"\ncenter = [{x}, {y}]\nradius = {radius}"),
-        );
-        let text = format!(
-            "{text}\n[[event]]\nat = 18.0\nkind = \"load\"\nload = \"pcc\"\npower = 20000.0\n"
-        );
-        let mut s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
-        s.run.duration = 20.0;
+        let s = one_period_jammed(16.5, [x, y], radius, Some(20_000.0));
         let (summary, csv) = simulate(&s);
         let p = &summary.periods[0];
         assert!(always_a_vsc(&csv), "jammer {k} at ({x}, {y}), {radius} m");
