@@ -19,8 +19,10 @@
 //!    return [`Input::Join`].
 //!
 //! Time is an [`Instant`], integer nanoseconds on the caller's clock: the secondary ticks at
-//! k·T^sc compare exactly with samples at n·T^pc. (The tertiary timeline and power talk
-//! below still keep seconds as `f64` with an epsilon; moving them is the next step.)
+//! k·T^sc compare exactly with samples at n·T^pc, and so do discovery, the hello beacons
+//! and the neighbour timeout in [`Dvsss`]. (Power talk, from the baseline window to the
+//! channel's end, still keeps seconds as `f64` compared with an epsilon; moving it is the
+//! next step.)
 //!
 //! The agent never reads a clock, never sends, never blocks: the same code runs in the
 //! simulator (`crates/sim`) and outside it. [`Agent::mode`], [`Agent::outcome`] and
@@ -282,7 +284,7 @@ impl Agent {
                 self.role.alpha = alpha;
                 self.secondary.set_share(alpha, self.role.vsc_count);
             }
-            d.start_period(now.secs(), period, capacity, draw);
+            d.start_period(now, period, capacity, draw);
         }
     }
 
@@ -497,12 +499,11 @@ impl Agent {
 
     /// The DVSSS timeline at one sample; returns the power-talk deviation [V].
     fn tertiary(&mut self, now: Instant, v: f64) -> f64 {
-        let secs = now.secs();
         let Some(d) = self.dvsss.as_mut() else {
             return 0.0;
         };
-        let step = d.handle_sample(secs, v);
-        let hello = d.poll_hello(secs).then_some(d.period());
+        let step = d.handle_sample(now, v);
+        let hello = d.poll_hello(now).then_some(d.period());
         match step {
             Step::None => {}
             Step::Suspend => {
@@ -523,7 +524,7 @@ impl Agent {
             let from = self.config.id;
             self.push(Packet::Hello(Hello { from, period }));
         }
-        self.dvsss.as_ref().map_or(0.0, |d| d.deviation(secs))
+        self.dvsss.as_ref().map_or(0.0, |d| d.deviation(now))
     }
 
     fn apply_outcome(&mut self, now: Instant) {
@@ -569,7 +570,7 @@ impl Agent {
             Packet::Gossip(_) => {}
             Packet::Hello(h) => {
                 if let Some(d) = self.dvsss.as_mut() {
-                    d.handle_hello(now.secs(), h.from);
+                    d.handle_hello(now, h.from);
                 }
             }
         }

@@ -32,6 +32,7 @@ use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dime
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::powertalk::view::Fnv1a;
 use crate::selection::{Demand, Fixed, Problem, phi, select};
+use crate::time::{Instant, period};
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
 pub const SENSE_THRESHOLD: f64 = 0.7;
@@ -192,7 +193,7 @@ pub enum Step {
 enum Phase {
     Idle,
     Discovery {
-        until: f64,
+        until: Instant,
     },
     Baseline {
         ptch_start: f64,
@@ -232,9 +233,10 @@ pub struct Dvsss {
     capacity: f64,
     /// Uniform draw in [0, 1) supplied by the caller for the back-off counter.
     draw: f64,
-    next_hello: f64,
+    /// When the next hello beacon is due (none outside discovery and the channel).
+    next_hello: Option<Instant>,
     /// Last time each DER was heard (id, t).
-    heard: Vec<(u32, f64)>,
+    heard: Vec<(u32, Instant)>,
     neighbours: Vec<u32>,
     /// U of the previous period (B and T^c follow it, as in the paper).
     ders: usize,
@@ -243,8 +245,8 @@ pub struct Dvsss {
     outcome: Option<Outcome>,
     /// The resilient protocol's settings and dimensioning, fixed for the run.
     resilient: Option<(ResilientSettings, ResilientLayout)>,
-    /// Start of the running tertiary period [s].
-    period_start: f64,
+    /// Start of the running tertiary period.
+    period_start: Instant,
 }
 
 /// Why a DER's DVSSS cannot be set up.
@@ -273,14 +275,14 @@ impl Dvsss {
         };
         Ok(Dvsss {
             resilient,
-            period_start: 0.0,
+            period_start: Instant::ZERO,
             config,
             id,
             phase: Phase::Idle,
             period: 0,
             capacity: 0.0,
             draw: 0.0,
-            next_hello: f64::INFINITY,
+            next_hello: None,
             heard: Vec::new(),
             neighbours: Vec::new(),
             ders: ders.max(1),
@@ -289,16 +291,16 @@ impl Dvsss {
         })
     }
 
-    /// Starts tertiary period `period` at `now` [s] with this DER's capacity [W] and a
-    /// uniform draw in [0, 1) for its back-off counter.
-    pub fn start_period(&mut self, now: f64, period: u64, capacity: f64, draw: f64) {
+    /// Starts tertiary period `period` at `now` with this DER's capacity [W] and a uniform
+    /// draw in [0, 1) for its back-off counter.
+    pub fn start_period(&mut self, now: Instant, period: u64, capacity: f64, draw: f64) {
         self.period = period;
         self.period_start = now;
         self.capacity = capacity;
         self.draw = draw;
-        self.next_hello = now;
+        self.next_hello = Some(now);
         self.phase = Phase::Discovery {
-            until: now + self.config.discovery,
+            until: now + crate::time::period(self.config.discovery),
         };
     }
 
@@ -314,7 +316,7 @@ impl Dvsss {
     /// waits for the next one.
     pub fn abort(&mut self) {
         self.phase = Phase::Idle;
-        self.next_hello = f64::INFINITY;
+        self.next_hello = None;
     }
 
     /// The running tertiary period k.
@@ -323,7 +325,7 @@ impl Dvsss {
     }
 
     /// Whether a hello beacon is due at `now`; call once per sample.
-    pub fn poll_hello(&mut self, now: f64) -> bool {
+    pub fn poll_hello(&mut self, now: Instant) -> bool {
         // Under the resilient protocol the hellos go on until the channel's end, for its
         // cut-off report.
         let beacon = match self.phase {
@@ -331,15 +333,17 @@ impl Dvsss {
             Phase::Baseline { .. } | Phase::Resilient { .. } => self.resilient.is_some(),
             _ => false,
         };
-        if !beacon || now + TIME_EPS < self.next_hello {
-            return false;
+        match self.next_hello {
+            Some(due) if beacon && now >= due => {
+                self.next_hello = Some(due + period(self.config.hello_period));
+                true
+            }
+            _ => false,
         }
-        self.next_hello += self.config.hello_period;
-        true
     }
 
     /// A hello beacon from `from` received at `now`.
-    pub fn handle_hello(&mut self, now: f64, from: u32) {
+    pub fn handle_hello(&mut self, now: Instant, from: u32) {
         match self.heard.iter_mut().find(|(id, _)| *id == from) {
             Some(entry) => entry.1 = now,
             None => self.heard.push((from, now)),
@@ -348,7 +352,8 @@ impl Dvsss {
 
     /// The power-talk deviation of this DER's reference at `now` [V] (0 outside its bursts).
     #[inline]
-    pub fn deviation(&self, now: f64) -> f64 {
+    pub fn deviation(&self, now: Instant) -> f64 {
+        let now = now.secs();
         match &self.phase {
             Phase::Contention { station, .. } => station.deviation(now),
             Phase::Token { station, .. } => station.deviation(now),
@@ -391,18 +396,21 @@ impl Dvsss {
         self.outcome.as_ref()
     }
 
-    /// One (noisy) bus-voltage sample `v` [V] at `now` [s].
-    pub fn handle_sample(&mut self, now: f64, v: f64) -> Step {
+    /// One (noisy) bus-voltage sample `v` [V] at `now`.
+    pub fn handle_sample(&mut self, at: Instant, v: f64) -> Step {
         let guard = self.config.phy.guard;
-        // A DER that hears no hello for the neighbour timeout is cut off, as in discovery.
-        let cut_off_since = now - self.config.neighbour_timeout;
+        // Heard within the neighbour timeout before `at` (a neighbour in discovery; a DER that
+        // hears no other is cut off at the channel's end).
+        let timeout = period(self.config.neighbour_timeout).as_nanos() as u64;
+        let since = Instant::from_nanos(at.nanos().saturating_sub(timeout));
+        // The power-talk timeline below keeps seconds.
+        let now = at.secs();
         match &mut self.phase {
             Phase::Idle => Step::None,
             Phase::Discovery { until } => {
-                if now + TIME_EPS < *until {
+                if at < *until {
                     return Step::None;
                 }
-                let since = now - self.config.neighbour_timeout;
                 let mut neighbours: Vec<u32> = self
                     .heard
                     .iter()
@@ -432,7 +440,7 @@ impl Dvsss {
                 let (ptch_start, start) = (*ptch_start, *contention_start);
                 let baseline = mean.mean().unwrap_or(v);
                 self.begin_contention(ptch_start, start, baseline);
-                self.handle_sample(now, v)
+                self.handle_sample(at, v)
             }
             Phase::Contention {
                 ptch_start,
@@ -470,7 +478,7 @@ impl Dvsss {
                     collided,
                     station: Box::new(token),
                 };
-                self.handle_sample(now, v)
+                self.handle_sample(at, v)
             }
             Phase::Token { station, .. } => {
                 if now + TIME_EPS < station.end() + guard {
@@ -486,7 +494,7 @@ impl Dvsss {
                 let heard = self
                     .heard
                     .iter()
-                    .any(|&(id, t)| id != self.id && t >= cut_off_since);
+                    .any(|&(id, t)| id != self.id && t >= since);
                 channel.set_cut_off(!self.neighbours.is_empty() && !heard);
                 if !channel.handle_sample(now, v) {
                     return Step::None;
@@ -606,7 +614,7 @@ impl Dvsss {
             .filter_map(|&n| u8::try_from(n).ok())
             .collect();
         // Over two samples before the next period, which restarts the timeline.
-        let deadline = self.period_start + r.tertiary_period - 2.0 * r.sample_period;
+        let deadline = self.period_start.secs() + r.tertiary_period - 2.0 * r.sample_period;
         let commissioned = if r.commissioned.is_empty() {
             IdSet::first(r.ders)
         } else {

@@ -6,6 +6,7 @@
 //! below 1e-6 per check; every random stream comes from a fixed seed.
 
 use crate::dvsss::{Dvsss, DvsssConfig, Outcome, Step};
+use crate::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -217,7 +218,7 @@ impl Microgrid {
             bus.set_gains(gains);
             let start = k as f64 * self.period;
             for (d, (&(_, capacity), &draw)) in dvsss.iter_mut().zip(self.ders.iter().zip(draws)) {
-                d.start_period(start, k as u64, capacity, draw);
+                d.start_period(Instant::from_secs(start), k as u64, capacity, draw);
             }
             let mut done = vec![false; n];
             let mut i = 0u64;
@@ -236,7 +237,7 @@ impl Microgrid {
                         .iter()
                         .any(|b| b.der == u && b.from <= t && t < b.to);
                     let v = if blind { flat } else { clean } + bus.noise(&mut r);
-                    if d.handle_sample(t, v) == Step::Done {
+                    if d.handle_sample(Instant::from_secs(t), v) == Step::Done {
                         done[u] = true;
                     }
                 }
@@ -246,7 +247,8 @@ impl Microgrid {
                     .filter(|(at, _)| *at <= t)
                     .max_by(|a, b| a.0.total_cmp(&b.0))
                     .map_or(0.0, |s| s.1);
-                let deviations: Vec<f64> = dvsss.iter().map(|d| d.deviation(t)).collect();
+                let now = Instant::from_secs(t);
+                let deviations: Vec<f64> = dvsss.iter().map(|d| d.deviation(now)).collect();
                 bus.step(deviations.into_iter().chain([offset]));
                 i += 1;
             }
@@ -262,6 +264,7 @@ impl Microgrid {
 
     /// Every hello due at `t` reaches the sender's wireless neighbours.
     fn hellos(&self, dvsss: &mut [Dvsss], t: f64) {
+        let t = Instant::from_secs(t);
         for u in 0..dvsss.len() {
             if !dvsss[u].poll_hello(t) {
                 continue;
