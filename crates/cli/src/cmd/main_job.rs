@@ -4,7 +4,7 @@ use super::{experiment, ptch, report, select, simulate};
 use crate::error::{CliError, Result};
 use crate::table::id_set;
 use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
-use sdmg_sim::scenario::{CASE_STUDY, Policy, Scenario};
+use sdmg_sim::scenario::{CASE_STUDY, Policy, Protocol, Scenario};
 use sdmg_sim::selection::nominal_problem;
 use sdmg_sim::{Options, run as simulate_run};
 use std::path::Path;
@@ -23,6 +23,15 @@ pub fn run() -> Result<()> {
     print!("{}", select::describe(&scenario, &problem, &chosen));
 
     println!();
+    if scenario.powertalk.protocol == Protocol::Resilient {
+        // The channel the simulation below runs; the paper's for comparison.
+        println!("The power-talk channel of the simulation (resilient protocol, the default):");
+        print!(
+            "{}",
+            ptch::describe_resilient(&ptch::resilient_of(&scenario)?)
+        );
+        println!("\nThe paper protocol's, for comparison (`[powertalk] protocol = \"paper\"`):");
+    }
     let own = ptch::params_of(&scenario);
     let d = dimension(&own).map_err(CliError::run)?;
     print!("{}", ptch::describe(&own, &d));

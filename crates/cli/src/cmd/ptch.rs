@@ -288,6 +288,18 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
     Ok(Resilient::new(&layout, &pt, &control))
 }
 
+/// The resilient channel a scenario's simulation runs (its `[powertalk]` and `[control]`,
+/// every commissioned DER), as `sdmg ptch --scenario` prints it.
+pub fn resilient_of(scenario: &Scenario) -> Result<Resilient> {
+    let settings = dvsss::settings(&scenario.powertalk, &scenario.control, scenario.ders.len());
+    let layout = dvsss::layout(&scenario.powertalk, &settings).map_err(CliError::run)?;
+    Ok(Resilient::new(
+        &layout,
+        &scenario.powertalk,
+        &scenario.control,
+    ))
+}
+
 /// The `--json` object. The paper's six keys always (the paper protocol prints exactly
 /// these); `resilient` as well when the protocol is the resilient one. Durations in seconds.
 #[derive(Serialize, Debug)]
