@@ -154,6 +154,8 @@ pub struct Agent {
     outputs: VecDeque<Output>,
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
+    /// T^sc [ns], when there is a secondary control.
+    secondary_nanos: Option<u64>,
     /// The secondary control is held while the power-talk channel deviates the bus.
     suspended: bool,
     /// The tertiary timeline, when the agent selects its own mode (dynamic policy).
@@ -215,6 +217,7 @@ impl Agent {
             symbol_current: 0.0,
             outputs: VecDeque::with_capacity(4),
             next_tick: 0,
+            secondary_nanos: config.secondary.map(|g| period(g.period).as_nanos() as u64),
             suspended: false,
             dvsss: None,
             control: match role.mode {
@@ -248,6 +251,7 @@ impl Agent {
 
     /// The mode the converter is in now (a takeover or a step-down changes it within the
     /// assigned role).
+    #[inline]
     pub fn mode(&self) -> Mode {
         match self.control {
             Control::Vsc(_) | Control::Emergency => Mode::Vsc,
@@ -273,7 +277,7 @@ impl Agent {
         self.dvsss = Some(Box::new(dvsss));
     }
 
-    /// Starts tertiary period `period` at `now` [s] with this DER's capacity P_{u,M} [W] and,
+    /// Starts tertiary period `period` at `now` with this DER's capacity P_{u,M} [W] and,
     /// for the DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
     fn start_period(&mut self, now: Instant, period: u64, capacity: f64, draw: f64) {
         self.role.capacity = capacity;
@@ -288,7 +292,7 @@ impl Agent {
         }
     }
 
-    /// The DER is back on the bus at `now` [s] after a trip, in `role` (a current source until
+    /// The DER is back on the bus at `now` after a trip, in `role` (a current source until
     /// the next selection): a power-talk channel it was part of is abandoned, it joins the
     /// next period's.
     fn join(&mut self, now: Instant, role: Role) {
@@ -329,6 +333,7 @@ impl Agent {
             && !self.suspended
     }
 
+    #[inline]
     fn push(&mut self, packet: Packet) {
         self.outputs.push_back(Output::Transmit(packet));
     }
@@ -339,6 +344,7 @@ impl Agent {
     }
 
     /// Hands the agent one input at time `now` (see the module doc for the contract).
+    #[inline(always)]
     pub fn handle(&mut self, now: Instant, input: Input<'_>) {
         match input {
             Input::Sample { v, i } => self.handle_sample(now, v, i),
@@ -368,16 +374,9 @@ impl Agent {
         self.config.secondary.map(|g| g.period)
     }
 
-    /// T^sc [ns], when there is a secondary control.
-    fn secondary_nanos(&self) -> Option<u64> {
-        self.config
-            .secondary
-            .map(|g| period(g.period).as_nanos() as u64)
-    }
-
     /// The index of the first secondary tick after `now`: ticks are at k·T^sc.
     fn first_tick_after(&self, now: Instant) -> u64 {
-        match self.secondary_nanos() {
+        match self.secondary_nanos {
             Some(t) => now.nanos() / t + 1,
             None => u64::MAX,
         }
@@ -385,7 +384,7 @@ impl Agent {
 
     /// The time of the next secondary tick, when one is due in the present mode.
     pub fn poll_timeout(&self) -> Option<Instant> {
-        let t = self.secondary_nanos()?;
+        let t = self.secondary_nanos?;
         self.gossiping()
             .then_some(Instant::from_nanos(self.next_tick.saturating_mul(t)))
     }
@@ -399,13 +398,15 @@ impl Agent {
         if self.dvsss.is_some() {
             deviation = self.tertiary(now, v);
         }
-        self.watchdog(now, v, i);
+        if self.mode() == Mode::Csc {
+            self.watchdog(now, v, i);
+        }
         let command = match self.mode() {
             // Power talk from a CSC: the current step equivalent to a reference step a^pt
             // behind its droop resistance.
             Mode::Csc => self.role.capacity / self.config.v_ref + deviation / self.config.droop,
             Mode::Vsc => {
-                if let Some(period) = self.secondary_nanos() {
+                if let Some(period) = self.secondary_nanos {
                     let tick = self.next_tick.saturating_mul(period);
                     let gossiping = self.gossiping();
                     if gossiping {
@@ -544,6 +545,7 @@ impl Agent {
 
     /// A CSC that sees the bus run away (no VSC left, e.g. after a trip) becomes a VSC on
     /// plain droop until the next selection (see [`Watchdog`]). Never a DER fixed to CSC.
+    #[inline]
     fn watchdog(&mut self, now: Instant, v: f64, i: f64) {
         if self.config.fixed == Some(Mode::Csc) {
             return;

@@ -247,6 +247,9 @@ pub struct Dvsss {
     resilient: Option<(ResilientSettings, ResilientLayout)>,
     /// Start of the running tertiary period.
     period_start: Instant,
+    /// The neighbour timeout and the hello period in nanoseconds.
+    neighbour_timeout: u64,
+    hello_period: std::time::Duration,
 }
 
 /// Why a DER's DVSSS cannot be set up.
@@ -276,6 +279,8 @@ impl Dvsss {
         Ok(Dvsss {
             resilient,
             period_start: Instant::ZERO,
+            neighbour_timeout: period(config.neighbour_timeout).as_nanos() as u64,
+            hello_period: period(config.hello_period),
             config,
             id,
             phase: Phase::Idle,
@@ -335,7 +340,7 @@ impl Dvsss {
         };
         match self.next_hello {
             Some(due) if beacon && now >= due => {
-                self.next_hello = Some(due + period(self.config.hello_period));
+                self.next_hello = Some(due + self.hello_period);
                 true
             }
             _ => false,
@@ -401,8 +406,7 @@ impl Dvsss {
         let guard = self.config.phy.guard;
         // Heard within the neighbour timeout before `at` (a neighbour in discovery; a DER that
         // hears no other is cut off at the channel's end).
-        let timeout = period(self.config.neighbour_timeout).as_nanos() as u64;
-        let since = Instant::from_nanos(at.nanos().saturating_sub(timeout));
+        let since = Instant::from_nanos(at.nanos().saturating_sub(self.neighbour_timeout));
         // The power-talk timeline below keeps seconds.
         let now = at.secs();
         match &mut self.phase {

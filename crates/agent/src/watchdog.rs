@@ -54,6 +54,7 @@ impl Watchdog {
     /// [`WATCHDOG_BAND`] with a deviation that grew in every step of [`WATCHDOG_TIME`] by
     /// [`WATCHDOG_DRIFT`] towards beyond [`WATCHDOG_FAR`], or beyond [`WATCHDOG_FAR`] for
     /// [`WATCHDOG_TIME`].
+    #[inline]
     pub(crate) fn runs_away(&mut self, v: f64, v_ref: f64) -> bool {
         let len = self.history.len();
         self.history[self.head] = v;
