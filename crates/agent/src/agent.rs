@@ -793,6 +793,41 @@ mod tests {
         assert!((a.estimate()[0] - 380.0).abs() < 1e-9);
     }
 
+    /// Two VSCs of 3 and 1 kW with the secondary control on one ideal bus under a 3.8 kW load,
+    /// through the contract only ([`crate::testing::OneBus`]): after 2 s the bus is back at
+    /// v_ref and the currents share 3 : 1 (the droop alone leaves the bus low and shares
+    /// equally, which puts the small one on its limit); then a load step down to 2.85 kW is
+    /// shared the same way.
+    #[test]
+    fn two_vscs_restore_the_voltage_and_share_in_proportion() {
+        use crate::testing::OneBus;
+        let run = |secondary: bool| {
+            let agents = vec![
+                Agent::new(config(1, secondary), vsc(3000.0, 0.75, 2), Instant::ZERO),
+                Agent::new(config(2, secondary), vsc(1000.0, 0.25, 2), Instant::ZERO),
+            ];
+            let mut bus = OneBus::new(agents, 2.2e-3, 380.0 * 380.0 / 3800.0, 380.0, 1e-4);
+            bus.run(20_000);
+            let before = (bus.v, bus.currents.clone());
+            bus.resistance = 380.0 * 380.0 / 2850.0;
+            bus.run(20_000);
+            assert!(bus.events.is_empty(), "{:?}", bus.events);
+            (before, (bus.v, bus.currents))
+        };
+        let (before, after) = run(true);
+        for (v, i) in [before, after] {
+            assert!((v - 380.0).abs() < 0.05, "v = {v}");
+            assert!((i[0] / i[1] - 3.0).abs() < 0.01, "i = {i:?}");
+        }
+        // With the droop alone both would take 5 A: the 1 kW one sits on its 2.63 A limit.
+        let ((v, i), _) = run(false);
+        assert!(v < 379.0, "droop only: v = {v}");
+        assert!(
+            (i[1] - 1000.0 / 380.0).abs() < 1e-9,
+            "droop only: i = {i:?}"
+        );
+    }
+
     // The watchdog, at T^pc = 1e-4 s on a 380 V bus.
 
     const T: f64 = 1e-4;

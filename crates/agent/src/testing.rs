@@ -1,5 +1,6 @@
 //! Shared test fixtures: seeded random streams, Gaussian noise, binomial checks, the ideal
-//! bus, and a microgrid of [`Dvsss`] instances on it.
+//! bus, a microgrid of [`Dvsss`] instances on it, and [`OneBus`]: whole agents on one ideal
+//! DC bus, driven through their contract.
 //!
 //! Tolerances are binomial: a measured count `k` of `n` trials is accepted when
 //! `|k − n·p| ≤ 5·√(n·p·(1 − p))`, so a correct implementation fails with probability
@@ -298,4 +299,91 @@ fn normal_sampler_moments() {
         m as u64,
         crate::powertalk::phy::q_function(2.0),
     );
+}
+
+/// Agents on one ideal DC bus through their contract (like quinn-proto's `Pair`, for
+/// controllers): each converter injects exactly its command, the bus is `C·dv/dt = Σ i_u −
+/// v/R`, and every packet reaches every other agent at the sample it is sent (no loss, no
+/// range). One [`OneBus::step`] is one primary period.
+pub(crate) struct OneBus {
+    pub(crate) agents: Vec<crate::Agent>,
+    /// v [V], the bus voltage.
+    pub(crate) v: f64,
+    /// u_j [A], each converter's current (its last command).
+    pub(crate) currents: Vec<f64>,
+    /// C [F] and R [Ω] of the bus.
+    capacitance: f64,
+    pub(crate) resistance: f64,
+    /// n, the steps taken.
+    n: u64,
+    period: u64,
+    /// Every output but the commands, with the agent's index and the step.
+    pub(crate) events: Vec<(u64, usize, crate::Output)>,
+}
+
+impl OneBus {
+    /// `agents` on a bus of `capacitance` [F] and a load of `resistance` [Ω], at `v` [V] with
+    /// no current, sampled every `primary_period` [s].
+    pub(crate) fn new(
+        agents: Vec<crate::Agent>,
+        capacitance: f64,
+        resistance: f64,
+        v: f64,
+        primary_period: f64,
+    ) -> OneBus {
+        let n = agents.len();
+        OneBus {
+            agents,
+            v,
+            currents: vec![0.0; n],
+            capacitance,
+            resistance,
+            n: 0,
+            period: crate::time::period(primary_period).as_nanos() as u64,
+            events: Vec::new(),
+        }
+    }
+
+    /// One primary period: every agent samples the bus and its current, its outputs are
+    /// applied (commands held for the period, packets delivered), then the bus advances
+    /// exactly (an RC relaxation under the held currents).
+    pub(crate) fn step(&mut self) {
+        use crate::{Input, Output};
+        let now = Instant::from_nanos(self.n * self.period);
+        let mut packets = Vec::new();
+        for (u, a) in self.agents.iter_mut().enumerate() {
+            a.handle(
+                now,
+                Input::Sample {
+                    v: self.v,
+                    i: self.currents[u],
+                },
+            );
+            while let Some(out) = a.poll() {
+                match out {
+                    Output::Command(i) => self.currents[u] = i,
+                    Output::Transmit(p) => packets.push((u, p)),
+                    other => self.events.push((self.n, u, other)),
+                }
+            }
+        }
+        for (from, p) in packets {
+            for (w, a) in self.agents.iter_mut().enumerate() {
+                if w != from {
+                    a.handle(now, Input::Packet(&p));
+                }
+            }
+        }
+        let h = self.period as f64 * 1e-9;
+        let target = self.currents.iter().sum::<f64>() * self.resistance;
+        let decay = (-h / (self.resistance * self.capacitance)).exp();
+        self.v = target + (self.v - target) * decay;
+        self.n += 1;
+    }
+
+    pub(crate) fn run(&mut self, steps: u64) {
+        for _ in 0..steps {
+            self.step();
+        }
+    }
 }
