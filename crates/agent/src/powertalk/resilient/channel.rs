@@ -74,47 +74,89 @@ enum Stage {
         station: Box<AnnounceStation>,
         repair: Box<Repair>,
     },
-    /// The report of the DERs cut off from the wireless network, the channel's last phase.
+    /// The report of the DERs cut off from the wireless network, the channel's last phase
+    /// (docs/powertalk.md, "Cut-off report"): a [`SlotPoll`] in which a DER that has heard no
+    /// other on the wireless network for the neighbour timeout raises the request and its own
+    /// slot. Every DER drops the links of the DERs that reported.
     Report {
         station: Box<AnnounceStation>,
-        report: Box<Report>,
+        report: Box<SlotPoll>,
     },
     Done,
 }
 
-/// The report at the channel's end (docs/powertalk.md, "Cut-off report"): a DER that has heard
-/// no other DER on the wireless network for the neighbour timeout raises a request slot; if
-/// anyone did, one slot per commissioned DER follows, raised by that DER if it is cut off.
-/// Every DER senses the same slots, drops the links of the DERs that reported and selects on
-/// the graph that is left.
+/// A request slot, then, if it was busy, one slot per commissioned DER: the question "who
+/// needs this?" that the repair and the cut-off report ask. This DER raises the request slot
+/// if `ask` and slot `j` if `raise[j]`; every DER senses the same slots, so all learn the
+/// same answers.
 #[derive(Clone, Debug)]
-enum Report {
-    Ask {
-        slot: RequestSlot,
-    },
-    Slots {
-        j: usize,
-        slot: RequestSlot,
-        busy: Vec<bool>,
-    },
+struct SlotPoll {
+    raise: Vec<bool>,
+    slot: RequestSlot,
+    /// The slots sensed busy so far; `None` during the request slot.
+    busy: Option<Vec<bool>>,
+}
+
+impl SlotPoll {
+    fn new(
+        phy: &PhyParams,
+        layout: &ResilientLayout,
+        start: f64,
+        ask: bool,
+        raise: Vec<bool>,
+        recent: &Recent,
+    ) -> SlotPoll {
+        SlotPoll {
+            slot: RequestSlot::new(phy, layout, start, ask, recent),
+            raise,
+            busy: None,
+        }
+    }
+
+    /// One sample: `None` while the poll runs, then `Some(None)` when the request slot was
+    /// idle, or `Some(Some(busy))`, which of the per-DER slots were busy.
+    fn step(
+        &mut self,
+        phy: &PhyParams,
+        layout: &ResilientLayout,
+        det: &Detector,
+        recent: &Recent,
+        t: f64,
+        v: f64,
+    ) -> Option<Option<Vec<bool>>> {
+        let sensed = self.slot.sense(det, t, v)?;
+        match &mut self.busy {
+            None if !sensed => return Some(None),
+            None => self.busy = Some(Vec::with_capacity(self.raise.len())),
+            Some(busy) => busy.push(sensed),
+        }
+        let j = self.busy.as_ref().map_or(0, Vec::len);
+        if j >= self.raise.len() {
+            return Some(self.busy.take());
+        }
+        self.slot = RequestSlot::new(phy, layout, self.slot.end, self.raise[j], recent);
+        None
+    }
+
+    /// End of the present slot [s].
+    fn end(&self) -> f64 {
+        self.slot.end
+    }
+
+    fn deviation(&self, t: f64) -> f64 {
+        self.slot.burst.map_or(0.0, |b| b.deviation(t))
+    }
 }
 
 /// The repair of missed claims (docs/powertalk.md, "Repair"): a DER that received a
-/// well-formed announcement in the slot of an interval whose claim it missed raises the
-/// repair request; if anyone did, one slot per interval follows, raised by the DERs that
-/// need that interval's claim, and the owner of the first interval asked for sends its claim
-/// again. Everyone senses the same slots, so the schedule is common.
+/// well-formed announcement in the slot of an interval whose claim it missed asks, in a
+/// [`SlotPoll`], for the claims it needs, and the owner of the first one asked for sends its
+/// claim again.
 #[derive(Clone, Debug)]
 enum Repair {
-    Ask {
-        slot: RequestSlot,
+    Poll {
+        poll: SlotPoll,
         need: Vec<bool>,
-    },
-    Nack {
-        j: usize,
-        slot: RequestSlot,
-        need: Vec<bool>,
-        asked: Vec<bool>,
     },
     Resend {
         j: usize,
@@ -130,7 +172,7 @@ impl Repair {
     /// End of the repair's present slot or claim [s].
     fn end(&self) -> f64 {
         match self {
-            Repair::Ask { slot, .. } | Repair::Nack { slot, .. } => slot.end,
+            Repair::Poll { poll, .. } => poll.end(),
             Repair::Resend { end, .. } => *end,
         }
     }
@@ -448,7 +490,7 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    if let Report::Slots { busy, .. } = *report {
+                    if let Some(busy) = report.busy {
                         self.reported = busy;
                     }
                     return self.finish(&station);
@@ -470,49 +512,35 @@ impl ResilientChannel {
             self.finish(&station);
             return false;
         }
-        let slot = RequestSlot::new(&self.phy, &self.layout, start, self.cut_off, &self.recent);
+        let own = self.commissioned.rank(self.own.id);
+        let raise = (0..self.commissioned.len())
+            .map(|j| self.cut_off && own == Some(j))
+            .collect();
+        let poll = SlotPoll::new(
+            &self.phy,
+            &self.layout,
+            start,
+            self.cut_off,
+            raise,
+            &self.recent,
+        );
         self.stage = Stage::Report {
             station,
-            report: Box::new(Report::Ask { slot }),
+            report: Box::new(poll),
         };
         true
     }
 
-    /// One sample of the report; `true` once it is over.
+    /// One sample of the report; `true` once it is over (its answers are then in the poll).
     fn report_step(&mut self, t: f64, v: f64) -> bool {
         let Stage::Report { report, .. } = &mut self.stage else {
             return true;
         };
-        let own = self.commissioned.rank(self.own.id);
-        let cut_off = self.cut_off;
-        let mine = |j: usize| cut_off && own == Some(j);
-        match &mut **report {
-            Report::Ask { slot } => {
-                match slot.sense(&self.det, t, v) {
-                    None => return false,
-                    Some(false) => return true,
-                    Some(true) => {}
-                }
-                let slot =
-                    RequestSlot::new(&self.phy, &self.layout, slot.end, mine(0), &self.recent);
-                **report = Report::Slots {
-                    j: 0,
-                    slot,
-                    busy: Vec::with_capacity(self.commissioned.len()),
-                };
-                false
-            }
-            Report::Slots { j, slot, busy } => {
-                let Some(b) = slot.sense(&self.det, t, v) else {
-                    return false;
-                };
-                busy.push(b);
-                if *j + 1 >= self.commissioned.len() {
-                    return true;
-                }
-                *j += 1;
-                *slot = RequestSlot::new(&self.phy, &self.layout, slot.end, mine(*j), &self.recent);
-                false
+        match report.step(&self.phy, &self.layout, &self.det, &self.recent, t, v) {
+            None => false,
+            Some(busy) => {
+                report.busy = busy;
+                true
             }
         }
     }
@@ -528,10 +556,17 @@ impl ResilientChannel {
         }
         let need = missed_claims(&self.by_slot(), station.slots());
         let ask = need.iter().any(|&n| n);
-        let slot = RequestSlot::new(&self.phy, &self.layout, start, ask, &self.recent);
+        let poll = SlotPoll::new(
+            &self.phy,
+            &self.layout,
+            start,
+            ask,
+            need.clone(),
+            &self.recent,
+        );
         self.stage = Stage::Repair {
             station,
-            repair: Box::new(Repair::Ask { slot, need }),
+            repair: Box::new(Repair::Poll { poll, need }),
         };
         true
     }
@@ -582,42 +617,16 @@ impl ResilientChannel {
         };
         loop {
             match &mut **repair {
-                Repair::Ask { slot, need } => {
-                    match slot.sense(&self.det, t, v) {
-                        None => return false,
-                        Some(false) => return true,
-                        Some(true) => {}
-                    }
-                    let (end, need) = (slot.end, std::mem::take(need));
-                    let slot =
-                        RequestSlot::new(&self.phy, &self.layout, end, need[0], &self.recent);
-                    **repair = Repair::Nack {
-                        j: 0,
-                        slot,
-                        need,
-                        asked: Vec::new(),
-                    };
-                }
-                Repair::Nack {
-                    j,
-                    slot,
-                    need,
-                    asked,
-                } => {
-                    let Some(busy) = slot.sense(&self.det, t, v) else {
+                Repair::Poll { poll, need } => {
+                    let step = poll.step(&self.phy, &self.layout, &self.det, &self.recent, t, v);
+                    let Some(answer) = step else {
                         return false;
                     };
-                    asked.push(busy);
-                    let end = slot.end;
-                    if *j + 1 < need.len() {
-                        *j += 1;
-                        *slot =
-                            RequestSlot::new(&self.phy, &self.layout, end, need[*j], &self.recent);
-                        continue;
-                    }
-                    let Some(k) = asked.iter().position(|&a| a) else {
+                    // Nobody asked, or nobody said for which claim: the repair is over.
+                    let Some(k) = answer.and_then(|asked| asked.iter().position(|&a| a)) else {
                         return true;
                     };
+                    let end = poll.end();
                     let mine =
                         self.owned.is_some() && self.commissioned.rank(self.own.id) == Some(k);
                     let burst = mine.then(|| Burst::new(&self.phy, end, self.own.encode()));
@@ -684,16 +693,10 @@ impl ResilientChannel {
             Stage::Request { slot, .. } => slot.burst.map_or(0.0, |b| b.deviation(t)),
             Stage::Announce { station } => station.deviation(t),
             Stage::Repair { repair, .. } => match &**repair {
-                Repair::Ask { slot, .. } | Repair::Nack { slot, .. } => {
-                    slot.burst.map_or(0.0, |b| b.deviation(t))
-                }
+                Repair::Poll { poll, .. } => poll.deviation(t),
                 Repair::Resend { burst, .. } => burst.map_or(0.0, |b| b.deviation(t)),
             },
-            Stage::Report { report, .. } => match &**report {
-                Report::Ask { slot } | Report::Slots { slot, .. } => {
-                    slot.burst.map_or(0.0, |b| b.deviation(t))
-                }
-            },
+            Stage::Report { report, .. } => report.deviation(t),
             Stage::Done => 0.0,
         }
     }
