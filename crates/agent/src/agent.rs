@@ -398,9 +398,7 @@ impl Agent {
         if self.dvsss.is_some() {
             deviation = self.tertiary(now, v);
         }
-        if self.mode() == Mode::Csc {
-            self.watchdog(now, v, i);
-        }
+        self.watchdog(now, v, i);
         let command = match self.mode() {
             // Power talk from a CSC: the current step equivalent to a reference step a^pt
             // behind its droop resistance.
@@ -510,12 +508,9 @@ impl Agent {
             Step::Suspend => {
                 if matches!(self.control, Control::SteppedDown(_)) {
                     // The channel runs on the decided roles: a VSC that left the set for the
-                    // rest of the period is back in it, and the next decision sees it afresh.
-                    let role = Role {
-                        mode: Mode::Vsc,
-                        ..self.role
-                    };
-                    self.set_role(now, role);
+                    // rest of the period is back in it (its assigned role is still the
+                    // VSC's), and the next decision sees it afresh.
+                    self.set_role(now, self.role);
                 }
                 self.suspend_secondary(now, true)
             }
@@ -547,12 +542,12 @@ impl Agent {
     /// plain droop until the next selection (see [`Watchdog`]). Never a DER fixed to CSC.
     #[inline]
     fn watchdog(&mut self, now: Instant, v: f64, i: f64) {
-        if self.config.fixed == Some(Mode::Csc) {
-            return;
-        }
         let (Control::Csc(w) | Control::SteppedDown(w)) = &mut self.control else {
             return;
         };
+        if self.config.fixed == Some(Mode::Csc) {
+            return;
+        }
         if !w.runs_away(v, self.config.v_ref) {
             return;
         }
