@@ -6,7 +6,9 @@ use crate::error::{CliError, Result};
 use sdmg_agent::powertalk::capacity::{
     WIDE_CAPACITY_BITS, WIDE_MAX_WATTS, WIDE_MIN_WATTS, WIDE_RESOLUTION,
 };
-use sdmg_agent::powertalk::dimensioning::{Ptch, PtchParams, dimension, dimension_layout};
+use sdmg_agent::powertalk::dimensioning::{
+    DimensionError, Ptch, PtchParams, dimension, dimension_layout,
+};
 use sdmg_agent::powertalk::frame::{CAPACITY_BITS, CAPACITY_STEP};
 use sdmg_agent::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, SENSE_Z, WEAKEST_MARGIN};
@@ -283,21 +285,14 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
              most {MAX_ID} DERs, got U = {ders}"
         )));
     }
-    let settings = dvsss::settings(&pt, &control, ders);
-    let layout = dvsss::layout(&pt, &settings).map_err(CliError::input)?;
-    Ok(Resilient::new(&layout, &pt, &control))
+    Resilient::dimension(&pt, &control, ders).map_err(CliError::input)
 }
 
 /// The resilient channel a scenario's simulation runs (its `[powertalk]` and `[control]`,
 /// every commissioned DER), as `sdmg ptch --scenario` prints it.
 pub fn resilient_of(scenario: &Scenario) -> Result<Resilient> {
-    let settings = dvsss::settings(&scenario.powertalk, &scenario.control, scenario.ders.len());
-    let layout = dvsss::layout(&scenario.powertalk, &settings).map_err(CliError::run)?;
-    Ok(Resilient::new(
-        &layout,
-        &scenario.powertalk,
-        &scenario.control,
-    ))
+    let ders = scenario.ders.len();
+    Resilient::dimension(&scenario.powertalk, &scenario.control, ders).map_err(CliError::run)
 }
 
 /// The `--json` object. The paper's six keys always (the paper protocol prints exactly
@@ -489,6 +484,18 @@ pub struct CapacityField {
 }
 
 impl Resilient {
+    /// The channel of `ders` commissioned DERs under `pt` and `control`, dimensioned as the
+    /// simulator dimensions it.
+    fn dimension(
+        pt: &PowerTalk,
+        control: &Control,
+        ders: usize,
+    ) -> std::result::Result<Resilient, DimensionError> {
+        let settings = dvsss::settings(pt, control, ders);
+        let layout = dvsss::layout(pt, &settings)?;
+        Ok(Resilient::new(&layout, pt, control))
+    }
+
     fn new(l: &ResilientLayout, pt: &PowerTalk, control: &Control) -> Resilient {
         let u = l.ders;
         let tpc = control.primary_period;
