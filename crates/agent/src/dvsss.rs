@@ -415,12 +415,7 @@ impl Dvsss {
                 if at < *until {
                     return Step::None;
                 }
-                let mut neighbours: Vec<u32> = self
-                    .heard
-                    .iter()
-                    .filter(|(id, t)| *t >= since && *id != self.id)
-                    .map(|(id, _)| *id)
-                    .collect();
+                let mut neighbours: Vec<u32> = heard_since(&self.heard, self.id, since).collect();
                 neighbours.sort_unstable();
                 self.neighbours = neighbours;
                 let from = now + self.config.settle.max(guard);
@@ -495,10 +490,7 @@ impl Dvsss {
             Phase::Resilient { channel, .. } => {
                 // Hellos go on during the channel: a DER that hears none at its end reports
                 // itself cut off from the wireless network.
-                let heard = self
-                    .heard
-                    .iter()
-                    .any(|&(id, t)| id != self.id && t >= since);
+                let heard = heard_since(&self.heard, self.id, since).next().is_some();
                 channel.set_cut_off(!self.neighbours.is_empty() && !heard);
                 if !channel.handle_sample(now, v) {
                     return Step::None;
@@ -836,6 +828,18 @@ impl Dvsss {
             p_abs: self.config.p_abs,
         }
     }
+}
+
+/// The other DERs of `heard` (id, last hello) heard at `since` or later, by DER `me`.
+fn heard_since(
+    heard: &[(u32, Instant)],
+    me: u32,
+    since: Instant,
+) -> impl Iterator<Item = u32> + '_ {
+    heard
+        .iter()
+        .filter(move |&&(id, t)| t >= since && id != me)
+        .map(|&(id, _)| id)
 }
 
 #[cfg(test)]
