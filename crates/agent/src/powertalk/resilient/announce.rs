@@ -275,19 +275,19 @@ impl AnnounceStation {
 /// up to [`RESENT_SUBSETS`] slots; beyond, each slot alone and all of them).
 fn rosters_without(claims: &[Option<Claim>], resent: &[usize]) -> Vec<Vec<Option<Claim>>> {
     let n = resent.len();
-    let masks: Vec<u32> = if n <= RESENT_SUBSETS {
-        (1..1u32 << n).collect()
+    let subsets: Vec<Vec<usize>> = if n <= RESENT_SUBSETS {
+        (1..1usize << n)
+            .map(|mask| (0..n).filter(|i| mask & (1 << i) != 0).collect())
+            .collect()
     } else {
-        (0..n).map(|i| 1 << i).chain([u32::MAX]).collect()
+        (0..n).map(|i| vec![i]).chain([(0..n).collect()]).collect()
     };
-    masks
+    subsets
         .into_iter()
-        .map(|mask| {
+        .map(|subset| {
             let mut without = claims.to_vec();
-            for (i, &r) in resent.iter().enumerate() {
-                if i >= 32 || mask & (1 << i) != 0 {
-                    without[r] = None;
-                }
+            for i in subset {
+                without[resent[i]] = None;
             }
             without
         })
@@ -296,3 +296,42 @@ fn rosters_without(claims: &[Option<Claim>], resent: &[usize]) -> Vec<Vec<Option
 
 /// Repair rounds whose every combination [`AnnounceStation::recheck`] tries: 4 (15 rosters).
 const RESENT_SUBSETS: usize = 4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn roster(n: usize) -> Vec<Option<Claim>> {
+        (0..n)
+            .map(|k| Some(Claim::new(k as u32 + 1, 1000.0).unwrap()))
+            .collect()
+    }
+
+    /// Which slots each roster lacks.
+    fn lacking(rosters: &[Vec<Option<Claim>>]) -> Vec<Vec<usize>> {
+        rosters
+            .iter()
+            .map(|r| (0..r.len()).filter(|&k| r[k].is_none()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn up_to_four_claims_sent_again_every_subset_is_tried() {
+        let got = lacking(&rosters_without(&roster(9), &[2, 7]));
+        assert_eq!(got, [vec![2], vec![7], vec![2, 7]]);
+        assert_eq!(rosters_without(&roster(9), &[0, 3, 5, 8]).len(), 15);
+    }
+
+    /// Beyond four (and beyond 32, where a bit mask of u32 would run out), each alone and
+    /// all of them.
+    #[test]
+    fn beyond_four_each_alone_and_all() {
+        let resent: Vec<usize> = (0..40).collect();
+        let got = lacking(&rosters_without(&roster(40), &resent));
+        assert_eq!(got.len(), 41);
+        for (i, lack) in got.iter().take(40).enumerate() {
+            assert_eq!(lack, &[i]);
+        }
+        assert_eq!(got[40], resent);
+    }
+}
