@@ -603,6 +603,10 @@ impl Agent {
                     // VSC's), and the next decision sees it afresh.
                     self.set_role(now, self.role);
                 }
+                let vsc = self.mode() == Mode::Vsc;
+                if let Some(d) = self.dvsss.as_mut() {
+                    d.set_voltage_source(vsc);
+                }
                 self.suspend_secondary(now, true)
             }
             Step::Done => self.apply_outcome(now),

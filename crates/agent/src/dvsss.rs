@@ -25,7 +25,7 @@ use crate::powertalk::capacity::WIDE_MAX_WATTS;
 use crate::powertalk::dimensioning::{DimensionError, PtchParams, dimension_layout};
 use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, PhyTiming, WindowMean};
-use crate::powertalk::resilient::channel::{ChannelView, ResilientChannel};
+use crate::powertalk::resilient::channel::ResilientChannel;
 use crate::powertalk::resilient::frames::Claim;
 use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
@@ -243,6 +243,9 @@ pub struct Dvsss {
     /// V in force, for the expected power-talk amplitude a^pt/V.
     vsc_count: usize,
     outcome: Option<Outcome>,
+    /// Whether the converter held the voltage (a VSC) when the channel began: the resilient
+    /// protocol's role in doubt (see [`Dvsss::set_voltage_source`]).
+    voltage_source: bool,
     /// The resilient protocol's settings and dimensioning, fixed for the run.
     resilient: Option<(ResilientSettings, ResilientLayout)>,
     /// Start of the running tertiary period.
@@ -307,6 +310,7 @@ impl Dvsss {
             ders: ders.max(1),
             vsc_count: vsc_count.max(1),
             outcome: None,
+            voltage_source: true,
         })
     }
 
@@ -321,6 +325,13 @@ impl Dvsss {
         self.phase = Phase::Discovery {
             until: now + crate::time::period(self.config.discovery),
         };
+    }
+
+    /// Tells the timeline whether the converter holds the voltage (is a VSC) as the channel
+    /// begins. Under the resilient protocol a DER in doubt keeps that mode (docs/powertalk.md,
+    /// "A DER in doubt keeps its mode"); under the paper protocol it always holds the voltage.
+    pub fn set_voltage_source(&mut self, vsc: bool) {
+        self.voltage_source = vsc;
     }
 
     /// Whether every transmitter of the channel, VSC or CSC, signals by a current step
@@ -703,11 +714,7 @@ impl Dvsss {
             h.write(a.to_be_bytes());
             h.write(b.to_be_bytes());
         }
-        // A DER left out of the roster (its claim never got through) runs as a current source
-        // beside the decided set only when that cannot drive the set beyond its ratings.
-        let member = view.roster.iter().any(|(id, _)| *id == self.id);
-        let fits = !view.complete || member || self.non_member_fits(view);
-        let complete = view.complete && fits;
+        let complete = view.complete;
         h.write([u8::from(complete)]);
         let outcome = self.conclude(
             ptch_start,
@@ -718,15 +725,7 @@ impl Dvsss {
             view.edges.clone(),
             complete,
         );
-        let doubt = match view.doubt {
-            Some(d) => Some(d.to_string()),
-            None if !fits => Some(
-                "left out of the roster, and the set could not take its power as a current \
-                 source"
-                    .to_string(),
-            ),
-            None => None,
-        };
+        let doubt = view.doubt.map(|d| d.to_string());
         self.outcome = Some(Outcome {
             digest: h.finish(),
             doubt,
@@ -736,7 +735,7 @@ impl Dvsss {
     }
 
     /// The decision on a decoded view. Complete views are identical: apply the selection. In
-    /// doubt, hold the voltage.
+    /// doubt, hold the voltage (paper protocol) or keep the mode in force (resilient).
     #[allow(clippy::too_many_arguments)]
     fn conclude(
         &self,
@@ -757,7 +756,11 @@ impl Dvsss {
         let vsc = if complete && selected.is_some() {
             in_set
         } else {
-            true
+            // In doubt. Under the resilient protocol keep the mode in force: when every DER is
+            // in doubt (converters on their limits, nobody answers a symbol) holding the
+            // voltage everywhere made every DER a VSC, and the next channel, answered with
+            // a^pt/U, failed too. The watchdog still takes over if no voltage source is left.
+            self.resilient.is_none() || self.voltage_source
         };
         let (alpha, vsc_count) = if vsc {
             let mut members: Vec<(u32, f64)> = roster
@@ -799,30 +802,6 @@ impl Dvsss {
     }
 
     /// The selection of the foundation on a decoded view (the roster is in ascending id order).
-    /// Whether this DER, left out of the complete `view`'s roster, may inject its capacity
-    /// as a current source beside the set the others select: the chance that the set must
-    /// absorb beyond its ratings, `Φ((Σ_CSC P + P_u + s·P_max − Σ_V P − μ)/σ)`, stays below
-    /// p_abs, with each of the `s` other silent slots taken as a DER on the bus injecting
-    /// the largest capacity claimed. (Many claims failing at once, as when the converters sit
-    /// on their limits, leaves this DER holding the voltage in doubt.)
-    fn non_member_fits(&self, view: &ChannelView) -> bool {
-        let Some(set) = self.select_on(&view.roster, &view.edges) else {
-            return false;
-        };
-        let (mut held, mut injected, mut largest) = (0.0, self.capacity, 0.0_f64);
-        for &(id, p) in &view.roster {
-            largest = largest.max(p);
-            if set.contains(&id) {
-                held += p;
-            } else {
-                injected += p;
-            }
-        }
-        injected += view.silent as f64 * largest;
-        let d = self.config.demand;
-        phi((injected - held - d.mean) / d.std) < self.config.p_abs
-    }
-
     fn select_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Option<Vec<u32>> {
         select(&self.problem_on(roster, edges)).ok().map(|s| s.vsc)
     }

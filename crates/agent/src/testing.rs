@@ -158,6 +158,9 @@ pub(crate) struct Microgrid {
     pub links: Vec<(u32, u32)>,
     /// V at commissioning, given to [`Dvsss::new`] with U = the DERs.
     pub vscs: usize,
+    /// The DERs in VSC mode in the first period (for the mode kept in doubt); `None`: every
+    /// DER. Later periods take the modes the DERs decided.
+    pub vsc_ids: Option<Vec<u32>>,
     /// `a_eff/a^pt` of each DER's deviation, fixed (e.g. one on its current limit sends weaker
     /// symbols); `None`: `1/V` for every DER, `V` the DERs in VSC mode when the period starts
     /// (the commissioning [`Microgrid::vscs`], then the modes the DERs took).
@@ -181,6 +184,7 @@ impl Microgrid {
             ders,
             links: Vec::new(),
             vscs: 1,
+            vsc_ids: None,
             gains: None,
             sigma: 0.0,
             blind: Vec::new(),
@@ -208,7 +212,7 @@ impl Microgrid {
         let mut bus = Bus::new(V0, vec![1.0; n + 1], guard, self.sigma);
         let mut r = rng(self.seed);
         let mut vscs = self.vscs;
-        let mut periods = Vec::with_capacity(draws.len());
+        let mut periods: Vec<Vec<Outcome>> = Vec::with_capacity(draws.len());
         for (k, draws) in draws.iter().enumerate() {
             assert_eq!(draws.len(), n, "one draw per DER");
             let mut gains = match &self.gains {
@@ -218,8 +222,16 @@ impl Microgrid {
             gains.push(1.0);
             bus.set_gains(gains);
             let start = k as f64 * self.period;
-            for (d, (&(_, capacity), &draw)) in dvsss.iter_mut().zip(self.ders.iter().zip(draws)) {
+            for (u, (d, (&(id, capacity), &draw))) in dvsss
+                .iter_mut()
+                .zip(self.ders.iter().zip(draws))
+                .enumerate()
+            {
                 d.start_period(Instant::from_secs(start), k as u64, capacity, draw);
+                d.set_voltage_source(match periods.last() {
+                    Some(last) => last[u].vsc,
+                    None => self.vsc_ids.as_ref().is_none_or(|v| v.contains(&id)),
+                });
             }
             let mut done = vec![false; n];
             let mut i = 0u64;

@@ -178,3 +178,39 @@ fn converters_on_their_limit_get_their_claims_through() {
         assert!(p.v_band[0] > 377.0, "seed {seed}: {:?}", p.v_band);
     }
 }
+
+/// Class 5 from overload: the capacities of `converters_on_their_limit_get_their_claims_through`
+/// (18.46 kW in all) and the load stepping to 18.6 kW as the channel starts (10.5 s) and back
+/// to 12.5 kW after it (17 s). Every converter sits on its current limit during the frames
+/// (the bus sags to about 378.6 V, inside the watchdog's band), nobody can answer a symbol
+/// and every DER is in doubt. Under the resilient protocol each keeps the mode in force, so
+/// the static set {1, 2, 4, 5} holds the bus after the channel and the next period agrees.
+/// Holding the voltage in doubt (the paper protocol's rule, and the resilient one's before)
+/// makes all nine VSCs.
+#[test]
+fn every_der_in_doubt_keeps_the_set_in_force() {
+    let caps = [
+        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
+    ];
+    let steps = "[[event]]\nat = 10.5\nkind = \"load\"\nload = \"pcc\"\npower = 18600.0\n\
+                 [[event]]\nat = 17.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
+    let overloaded = |protocol, seed| {
+        let mut s = case_study(protocol, seed, 2, false, steps);
+        s.generation = None;
+        for (d, c) in s.ders.iter_mut().zip(caps) {
+            d.capacity = c;
+        }
+        simulate(&s)
+    };
+    for seed in 1..=3 {
+        let summary = overloaded(Protocol::Resilient, seed);
+        let p = &summary.periods[0];
+        assert_eq!(p.agreed, Some(false), "seed {seed}");
+        assert!(p.headroom.unwrap() < 0.0, "seed {seed}: {:?}", p.headroom);
+        assert_eq!(vscs(p), [1, 2, 4, 5], "seed {seed}");
+        assert_eq!(p.vsc, [1, 2, 4, 5], "seed {seed}");
+        assert!(p.takeovers.is_empty(), "seed {seed}: {:?}", p.takeovers);
+        assert_eq!(summary.periods[1].agreed, Some(true), "seed {seed}");
+    }
+    assert_eq!(vscs(&overloaded(Protocol::Paper, 1).periods[0]), ALL);
+}

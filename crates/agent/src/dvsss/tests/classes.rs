@@ -320,13 +320,16 @@ fn a_der_whose_own_claim_never_got_through_takes_the_common_view() {
 }
 
 /// The same with the claims of DERs 1 to 6 failing at once, as when the converters sit on
-/// their limits: the three DERs left in the roster select among themselves, and a set of
-/// them could not take the power of six more current sources (each silent slot counted at
-/// the largest claimed capacity). The six stay in doubt and hold the voltage.
+/// their limits: six of the nine slots are silent, a view of a minority. Every DER is in
+/// doubt, the three left in the roster do not select among themselves (a set of them could
+/// not take the power of six more current sources), and each DER keeps the mode in force, the
+/// commissioned set {1, 2, 4, 5}. (Before, the six held the voltage beside the three's set;
+/// with the simulated grid the three then selected a set beside six current sources.)
 #[test]
-fn ders_left_out_in_numbers_hold_the_voltage() {
+fn ders_left_out_in_numbers_keep_their_modes() {
     let protocol = resilient_with(0);
     let mut grid = case_study(protocol);
+    grid.vsc_ids = Some(vec![1, 2, 4, 5]);
     let clean = grid.run(&DRAWS);
     grid.blind = (0..6)
         .map(|u| blind(protocol, &clean, u, u, PhyParams::PAPER.symbol))
@@ -339,16 +342,13 @@ fn ders_left_out_in_numbers_hold_the_voltage() {
             [7, 8, 9],
             "DER {id}"
         );
-        if u < 6 {
-            assert!(!o.complete && o.vsc, "DER {id}: {o:?}");
-            assert!(
-                o.doubt
-                    .as_deref()
-                    .is_some_and(|d| d.starts_with("left out")),
-                "DER {id}: {o:?}"
-            );
-        } else {
-            assert!(o.complete, "DER {id}: {o:?}");
-        }
+        assert!(!o.complete, "DER {id}: {o:?}");
+        assert!(
+            o.doubt
+                .as_deref()
+                .is_some_and(|d| d.starts_with("half or more of the DERs' claims failed")),
+            "DER {id}: {o:?}"
+        );
+        assert_eq!(o.vsc, [1, 2, 4, 5].contains(&id), "DER {id}");
     }
 }

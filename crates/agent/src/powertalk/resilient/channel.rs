@@ -265,6 +265,9 @@ pub enum Doubt {
     /// Fewer than half of the announcements sent were accepted: this DER's slot grid is not
     /// the others' (it counted the busy intervals otherwise).
     LostGrid,
+    /// At least half of the commissioned DERs' announcement slots were silent: their claims
+    /// failed, as when every converter sits on its current limit and nobody answers a symbol.
+    MostSilent,
 }
 
 impl std::fmt::Display for Doubt {
@@ -278,6 +281,10 @@ impl std::fmt::Display for Doubt {
             Doubt::UnknownLink(i) => write!(f, "a link points at slot {i}, of a DER not heard"),
             Doubt::Conflict(id) => write!(f, "DER {id} was claimed with two capacities"),
             Doubt::LostGrid => write!(f, "most announcements were not accepted: slot grid lost"),
+            Doubt::MostSilent => write!(
+                f,
+                "half or more of the DERs' claims failed: the bus did not answer"
+            ),
         }
     }
 }
@@ -904,6 +911,13 @@ fn view(
         .count();
     if sent >= 2 && 2 * accepted < sent {
         note(Doubt::LostGrid);
+    }
+    // A view of no majority is no view to decide on: had the few whose claims got through
+    // selected among themselves, the many left out beside them as current sources would
+    // inject power the set was never sized for.
+    let empty = slots.iter().filter(|s| matches!(s, SlotRx::Empty)).count();
+    if 2 * empty >= by_slot.len() {
+        note(Doubt::MostSilent);
     }
     let mut edges = Vec::new();
     let mut rows: Vec<u8> = Vec::new();
