@@ -41,7 +41,7 @@ use std::collections::VecDeque;
 
 use crate::time::{Instant, period};
 
-use crate::dvsss::{Dvsss, Outcome, Step};
+use crate::dvsss::{Dvsss, InForce, Outcome, Step};
 use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
@@ -603,9 +603,18 @@ impl Agent {
                     // VSC's), and the next decision sees it afresh.
                     self.set_role(now, self.role);
                 }
-                let vsc = self.mode() == Mode::Vsc;
+                // An emergency VSC has no share to keep: in doubt it holds the voltage as
+                // before, with α_u and V from its own view.
+                let in_force = match (self.role.mode, &self.control) {
+                    (_, Control::Emergency) => None,
+                    (Mode::Vsc, _) => Some(InForce::Vsc {
+                        alpha: self.role.alpha,
+                        vsc_count: self.role.vsc_count,
+                    }),
+                    (Mode::Csc, _) => Some(InForce::Csc),
+                };
                 if let Some(d) = self.dvsss.as_mut() {
-                    d.set_voltage_source(vsc);
+                    d.set_role_in_force(in_force);
                 }
                 self.suspend_secondary(now, true)
             }

@@ -178,6 +178,20 @@ pub struct Outcome {
 /// rest's capacity (see [`Dvsss::may_step_down`]): a fifth kept for load steps and symbols.
 pub const STEP_DOWN_LOAD: f64 = 0.8;
 
+/// The role a DER is in as the channel begins, kept in doubt (resilient protocol).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InForce {
+    /// A current source.
+    Csc,
+    /// A voltage source with its share.
+    Vsc {
+        /// α_u, share of the VSC current.
+        alpha: f64,
+        /// V, number of VSCs.
+        vsc_count: usize,
+    },
+}
+
 /// Returned by [`Dvsss::handle_sample`] when the timeline moves on.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
@@ -243,9 +257,9 @@ pub struct Dvsss {
     /// V in force, for the expected power-talk amplitude a^pt/V.
     vsc_count: usize,
     outcome: Option<Outcome>,
-    /// Whether the converter held the voltage (a VSC) when the channel began: the resilient
-    /// protocol's role in doubt (see [`Dvsss::set_voltage_source`]).
-    voltage_source: bool,
+    /// The role in force when the channel began: the resilient protocol's role in doubt (see
+    /// [`Dvsss::set_role_in_force`]); `None` if not told.
+    in_force: Option<InForce>,
     /// The resilient protocol's settings and dimensioning, fixed for the run.
     resilient: Option<(ResilientSettings, ResilientLayout)>,
     /// Start of the running tertiary period.
@@ -310,7 +324,7 @@ impl Dvsss {
             ders: ders.max(1),
             vsc_count: vsc_count.max(1),
             outcome: None,
-            voltage_source: true,
+            in_force: None,
         })
     }
 
@@ -327,11 +341,11 @@ impl Dvsss {
         };
     }
 
-    /// Tells the timeline whether the converter holds the voltage (is a VSC) as the channel
-    /// begins. Under the resilient protocol a DER in doubt keeps that mode (docs/powertalk.md,
-    /// "A DER in doubt keeps its mode"); under the paper protocol it always holds the voltage.
-    pub fn set_voltage_source(&mut self, vsc: bool) {
-        self.voltage_source = vsc;
+    /// Tells the timeline the role in force as the channel begins. Under the resilient
+    /// protocol a DER in doubt keeps it (docs/powertalk.md, "Decision"); under the paper
+    /// protocol, or when never told, it holds the voltage with α_u and V from its own view.
+    pub fn set_role_in_force(&mut self, role: Option<InForce>) {
+        self.in_force = role;
     }
 
     /// Whether every transmitter of the channel, VSC or CSC, signals by a current step
@@ -753,16 +767,24 @@ impl Dvsss {
             .find(|(id, _)| *id == self.id)
             .map_or(self.capacity, |&(_, p)| p);
         let in_set = selected.as_ref().is_some_and(|s| s.contains(&self.id));
-        let vsc = if complete && selected.is_some() {
-            in_set
-        } else {
-            // In doubt. Under the resilient protocol keep the mode in force: when every DER is
-            // in doubt (converters on their limits, nobody answers a symbol) holding the
-            // voltage everywhere made every DER a VSC, and the next channel, answered with
-            // a^pt/U, failed too. The watchdog still takes over if no voltage source is left.
-            self.resilient.is_none() || self.voltage_source
+        let decided = complete && selected.is_some();
+        // In doubt under the resilient protocol, keep the role in force: when every DER is in
+        // doubt (converters on their limits, nobody answers a symbol) holding the voltage
+        // everywhere made every DER a VSC, and the next channel, answered with a^pt/U, failed
+        // too; a VSC kept with α_u and V from its own partial view (α_u = 1, V = 1 when it
+        // decoded nobody) would no longer share. The watchdog still takes over if no voltage
+        // source is left.
+        let kept = (!decided && self.resilient.is_some())
+            .then_some(self.in_force)
+            .flatten();
+        let vsc = match kept {
+            Some(InForce::Csc) => false,
+            Some(InForce::Vsc { .. }) => true,
+            None => !decided || in_set,
         };
-        let (alpha, vsc_count) = if vsc {
+        let (alpha, vsc_count) = if let Some(InForce::Vsc { alpha, vsc_count }) = kept {
+            (alpha, vsc_count)
+        } else if vsc {
             let mut members: Vec<(u32, f64)> = roster
                 .iter()
                 .copied()

@@ -6,7 +6,7 @@
 //! `|k − n·p| ≤ 5·√(n·p·(1 − p))`, so a correct implementation fails with probability
 //! below 1e-6 per check; every random stream comes from a fixed seed.
 
-use crate::dvsss::{Dvsss, DvsssConfig, Outcome, Step};
+use crate::dvsss::{Dvsss, DvsssConfig, InForce, Outcome, Step};
 use crate::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -228,10 +228,14 @@ impl Microgrid {
                 .enumerate()
             {
                 d.start_period(Instant::from_secs(start), k as u64, capacity, draw);
-                d.set_voltage_source(match periods.last() {
-                    Some(last) => last[u].vsc,
-                    None => self.vsc_ids.as_ref().is_none_or(|v| v.contains(&id)),
-                });
+                let vsc = |alpha, vsc_count| InForce::Vsc { alpha, vsc_count };
+                d.set_role_in_force(Some(match (periods.last(), &self.vsc_ids) {
+                    (Some(last), _) if last[u].vsc => vsc(last[u].alpha, last[u].vsc_count),
+                    (Some(_), _) => InForce::Csc,
+                    (None, Some(v)) if !v.contains(&id) => InForce::Csc,
+                    (None, Some(v)) => vsc(1.0 / v.len() as f64, v.len()),
+                    (None, None) => vsc(1.0 / n as f64, n),
+                }));
             }
             let mut done = vec![false; n];
             let mut i = 0u64;

@@ -323,7 +323,8 @@ fn a_der_whose_own_claim_never_got_through_takes_the_common_view() {
 /// their limits: six of the nine slots are silent, a view of a minority. Every DER is in
 /// doubt, the three left in the roster do not select among themselves (a set of them could
 /// not take the power of six more current sources), and each DER keeps the mode in force, the
-/// commissioned set {1, 2, 4, 5}. (Before, the six held the voltage beside the three's set;
+/// commissioned set {1, 2, 4, 5}, its VSCs with their shares. (Before, the six held the
+/// voltage beside the three's set;
 /// with the simulated grid the three then selected a set beside six current sources.)
 #[test]
 fn ders_left_out_in_numbers_keep_their_modes() {
@@ -350,5 +351,9 @@ fn ders_left_out_in_numbers_keep_their_modes() {
             "DER {id}: {o:?}"
         );
         assert_eq!(o.vsc, [1, 2, 4, 5].contains(&id), "DER {id}");
+        // A VSC keeps its share in the set too, not one from its partial view.
+        if o.vsc {
+            assert_eq!((o.alpha, o.vsc_count), (0.25, 4), "DER {id}");
+        }
     }
 }
