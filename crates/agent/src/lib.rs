@@ -15,6 +15,7 @@
 //! - [`powertalk`]: signalling over the DC bus: PHY, frames, CSMA and token phases, views.
 
 pub mod agent;
+pub mod auth;
 pub mod dvsss;
 pub mod packet;
 pub mod pi;

@@ -1,23 +1,34 @@
-//! The wireless data plane: unit-disk links of range ρ, independent packet losses, jammers.
+//! The wireless data plane: unit-disk links of range ρ, independent packet losses, and the
+//! attacks of the scenario ([`crate::attack::Attack`]): jammers silence DERs, listeners
+//! overhear datagrams, injectors put their own on the air.
 
-use crate::attack::Jammer;
+use crate::attack::{Attack, Injection};
 use crate::rng::{Purpose, stream};
 use crate::wireless::unit_disk_links;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// A broadcast medium between DERs (indexed like the scenario's DERs).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Channel {
     positions: Vec<[f64; 2]>,
     /// Neighbours within range of each DER, ascending.
     neighbours: Vec<Vec<usize>>,
     /// Packet-loss probability of each reception.
     loss: f64,
-    jammers: Vec<Jammer>,
+    attacks: Vec<Box<dyn Attack>>,
     rng: ChaCha8Rng,
+    /// The losses of injected datagrams: a stream of their own, so that an attack leaves the
+    /// honest packets' draws as they were.
+    injected_rng: ChaCha8Rng,
     /// Per DER: silenced by a jammer at the time of the last `refresh`.
     jammed: Vec<bool>,
+    /// When some attack's jamming may change next [s].
+    next_change: f64,
+    /// Whether some attack listens to the air.
+    listening: bool,
+    /// Injections of the running step.
+    injections: Vec<Injection>,
 }
 
 impl Channel {
@@ -35,20 +46,39 @@ impl Channel {
             positions,
             neighbours,
             loss,
-            jammers: Vec::new(),
+            attacks: Vec::new(),
             rng: stream(seed, Purpose::PacketLoss, 0),
+            injected_rng: stream(seed, Purpose::PacketLoss, 1),
             jammed: vec![false; n],
+            next_change: f64::INFINITY,
+            listening: false,
+            injections: Vec::new(),
         }
     }
 
-    pub fn add_jammer(&mut self, jammer: Jammer) {
-        self.jammers.push(jammer);
+    pub fn add_attack(&mut self, attack: Box<dyn Attack>) {
+        self.listening |= attack.listens();
+        self.attacks.push(attack);
     }
 
-    /// Recomputes which DERs are jammed at time `t` [s]; call when a jammer may have switched.
+    /// Recomputes which DERs are jammed at time `t` [s] and when that may change next.
     pub fn refresh(&mut self, t: f64) {
         for (u, p) in self.positions.iter().enumerate() {
-            self.jammed[u] = self.jammers.iter().any(|j| j.blocks(t, *p));
+            self.jammed[u] = self.attacks.iter().any(|a| a.jams(t, *p));
+        }
+        self.next_change = self
+            .attacks
+            .iter()
+            .map(|a| a.next_change(t))
+            .fold(f64::INFINITY, f64::min);
+    }
+
+    /// Refreshes when a jammer may have switched by `t + half` [s]: a switch takes effect at
+    /// the step nearest to it.
+    #[inline]
+    pub fn refresh_due(&mut self, t: f64, half: f64) {
+        if t + half >= self.next_change {
+            self.refresh(t + half);
         }
     }
 
@@ -58,6 +88,47 @@ impl Channel {
 
     pub fn neighbours(&self, u: usize) -> &[usize] {
         &self.neighbours[u]
+    }
+
+    /// Whether some attack listens to the air ([`Channel::overhear`] is then worth calling).
+    #[inline]
+    pub fn listening(&self) -> bool {
+        self.listening
+    }
+
+    /// Hands the attacks that listen the datagram `wire` that DER `from` sent at `t` (unless
+    /// a jammer silenced it).
+    pub fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {
+        if self.jammed[from] {
+            return;
+        }
+        for a in &mut self.attacks {
+            if a.listens() {
+                a.overhear(t, from, wire);
+            }
+        }
+    }
+
+    /// The attackers' datagrams of the step at `t`: calls `deliver(to, wire)` for each one
+    /// that reaches its receiver (not jammed, not lost).
+    pub fn inject(&mut self, t: f64, mut deliver: impl FnMut(usize, &[u8])) {
+        if self.attacks.is_empty() {
+            return;
+        }
+        let mut out = std::mem::take(&mut self.injections);
+        for a in &mut self.attacks {
+            a.inject(t, &mut out);
+        }
+        for i in out.drain(..) {
+            if self.jammed[i.to] {
+                continue;
+            }
+            if self.loss > 0.0 && self.injected_rng.random::<f64>() < self.loss {
+                continue;
+            }
+            deliver(i.to, &i.wire);
+        }
+        self.injections = out;
     }
 
     /// Broadcasts from `from`: calls `deliver(v)` for each neighbour `v` that receives it.
@@ -83,6 +154,7 @@ impl Channel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::attack::Jammer;
 
     fn line_of_three() -> Channel {
         Channel::new(vec![[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]], 150.0, 0.0, 1)
@@ -102,12 +174,12 @@ mod tests {
     #[test]
     fn jammed_ders_neither_send_nor_receive() {
         let mut c = line_of_three();
-        c.add_jammer(Jammer {
-            center: [0.0, 0.0],
-            radius: 10.0,
-            start: 1.0,
-            until: f64::INFINITY,
-        });
+        c.add_attack(Box::new(Jammer::constant(
+            [0.0, 0.0],
+            10.0,
+            1.0,
+            f64::INFINITY,
+        )));
         c.refresh(2.0);
         let mut got = Vec::new();
         c.broadcast(0, |v| got.push(v));

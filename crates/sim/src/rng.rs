@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 pub enum Purpose {
     /// Capacity draws P_{u,M} of one tertiary period (index: the period).
     Generation = 1,
-    /// Wireless packet losses (index: 0).
+    /// Wireless packet losses (index: 0 for the DERs' packets, 1 for injected ones).
     PacketLoss = 2,
     /// Measurement noise of one DER (index: the DER's position in the scenario).
     Noise = 3,

@@ -177,9 +177,31 @@ pub struct Summary {
     /// source. Left out when there were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub blackouts: Vec<Blackout>,
+    /// What the data plane's defences saw: left out of a run without attack datagrams and
+    /// without refusals.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub security: Option<SecurityCounts>,
     /// Why the run stopped early, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+}
+
+/// The wireless datagrams attackers put on the air and what the DERs refused, over the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct SecurityCounts {
+    /// Attacker datagrams that reached an online DER.
+    pub injected: u64,
+    /// Datagrams the authenticated data plane accepted (the DERs' own and any attacker's
+    /// that passed; 0 without authentication).
+    pub accepted: u64,
+    /// Refused: too short or not decodable.
+    pub malformed: u64,
+    /// Refused: a sender that is not commissioned.
+    pub unknown_sender: u64,
+    /// Refused: a tag that does not match (forged or altered).
+    pub bad_tag: u64,
+    /// Refused: a counter seen already or behind the replay window (replayed).
+    pub replayed: u64,
 }
 
 /// An interval in which no DER was online.

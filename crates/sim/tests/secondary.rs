@@ -2,7 +2,7 @@
 //! step, with and without packet loss, on one bus and on a meshed grid; and the paper's case
 //! study with the static set {1, 2, 4, 5}, with and without the jammer.
 
-use sdmg_sim::scenario::{EventKind, Policy, Scenario};
+use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
 
@@ -185,8 +185,7 @@ fn case_study(jammed: bool) -> Summary {
     s.selection.policy = Policy::Static;
     assert_eq!(s.selection.fixed_set(), Some(&[1, 2, 4, 5][..]));
     if !jammed {
-        s.events
-            .retain(|e| !matches!(e.kind, EventKind::Jam { .. }));
+        s.events.retain(|e| !e.kind.is_jam());
     }
     simulate(&s).0
 }

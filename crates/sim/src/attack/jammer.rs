@@ -1,11 +1,135 @@
-//! A jammer: a disk in which no DER can send or receive while the jammer is on.
+//! Jamming: a disk in which no DER can send or receive while the jammer is on.
+//!
+//! `[[event]] kind = "jam"` with `center`, `radius` and optionally `until` (a constant
+//! jammer); `period` and `duty` (on for `duty·period` at the start of every `period`);
+//! `during = "discovery"` (on only during neighbour discovery, the first `T^d` of every
+//! tertiary period); `path` and `speed` (a mobile jammer that leaves `center` at `at` and
+//! drives through the waypoints at `speed`, its position updated every
+//! [`MOBILE_STEP`]). Several jammers are several events.
 
+use super::{Attack, Env};
+use crate::scenario::{Fields, ScenarioError};
 use crate::wireless::in_disk;
 
-/// A denial-of-service jammer, active on `[start, until)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How often a mobile jammer's position is updated [s].
+pub const MOBILE_STEP: f64 = 0.1;
+
+/// When a jammer is on within its active span.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Schedule {
+    /// All the time.
+    Always,
+    /// On for `duty·period` at the start of every `period` [s], counted from `at`.
+    Duty { period: f64, duty: f64 },
+    /// During neighbour discovery only: `[k·T^tc, k·T^tc + T^d)`.
+    Discovery,
+}
+
+/// A validated `kind = "jam"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jam {
+    /// Centre of the jammed disk [m] (a mobile jammer's start).
+    pub center: [f64; 2],
+    /// Radius of the jammed disk [m], > 0.
+    pub radius: f64,
+    /// When the jammer stops [s] (> `at`); `None`: until the end of the run.
+    pub until: Option<f64>,
+    /// When it is on.
+    pub schedule: Schedule,
+    /// Waypoints of a mobile jammer [m], driven through after `center`; empty: it stays.
+    pub path: Vec<[f64; 2]>,
+    /// Speed of a mobile jammer [m/s], > 0 when `path` is given.
+    pub speed: f64,
+}
+
+impl Jam {
+    /// A constant jammer.
+    pub fn constant(center: [f64; 2], radius: f64, until: Option<f64>) -> Jam {
+        Jam {
+            center,
+            radius,
+            until,
+            schedule: Schedule::Always,
+            path: Vec::new(),
+            speed: 0.0,
+        }
+    }
+
+    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Jam, ScenarioError> {
+        let center = f.req_point(
+            "center",
+            "a jam event needs the centre [x, y] in m of the jammed disk",
+        )?;
+        let radius = f.req_positive(
+            "radius",
+            "m",
+            "a jam event needs the radius in m of the jammed disk",
+        )?;
+        let until = f.later_than("until", "at", at)?;
+        let period = f.positive("period", "s")?;
+        let duty = f.unit_fraction("duty")?;
+        let during = f.choice("during", &["discovery"])?;
+        let schedule = match (period, duty, during) {
+            (None, None, None) => Schedule::Always,
+            (Some(period), Some(duty), None) => Schedule::Duty { period, duty },
+            (None, None, Some(_)) => Schedule::Discovery,
+            (Some(_), None, None) => {
+                return Err(f.missing(
+                    "duty",
+                    "a duty-cycled jammer needs `duty`, the share of each `period` it is on",
+                ));
+            }
+            (None, Some(_), None) => {
+                return Err(f.missing("period", "a duty-cycled jammer needs `period` in s"));
+            }
+            (_, _, Some(_)) => {
+                return Err(f.err(
+                    "during",
+                    "`during` and `period`/`duty` cannot be combined".to_owned(),
+                ));
+            }
+        };
+        let path = f.points("path")?.unwrap_or_default();
+        let speed = f.positive("speed", "m/s")?;
+        let speed = match (path.is_empty(), speed) {
+            (true, None) => 0.0,
+            (false, Some(s)) => s,
+            (false, None) => {
+                return Err(f.missing("speed", "a mobile jammer (`path`) needs its `speed` in m/s"));
+            }
+            (true, Some(_)) => {
+                return Err(f.err("speed", "`speed` needs a `path` of waypoints".to_owned()));
+            }
+        };
+        Ok(Jam {
+            center,
+            radius,
+            until,
+            schedule,
+            path,
+            speed,
+        })
+    }
+
+    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Jammer {
+        Jammer {
+            center: self.center,
+            radius: self.radius,
+            start: at,
+            until: self.until.unwrap_or(f64::INFINITY),
+            schedule: self.schedule.clone(),
+            path: self.path.clone(),
+            speed: self.speed,
+            tertiary_period: env.tertiary_period,
+            discovery: env.discovery,
+        }
+    }
+}
+
+/// A running jammer, active on `[start, until)`.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Jammer {
-    /// Centre of the jammed disk [m].
+    /// Centre of the jammed disk [m] (a mobile jammer's start).
     pub center: [f64; 2],
     /// Radius of the jammed disk [m].
     pub radius: f64,
@@ -13,16 +137,114 @@ pub struct Jammer {
     pub start: f64,
     /// Switch-off time [s], `f64::INFINITY` for never.
     pub until: f64,
+    pub schedule: Schedule,
+    pub path: Vec<[f64; 2]>,
+    /// [m/s]
+    pub speed: f64,
+    /// T^tc and T^d [s], for [`Schedule::Discovery`].
+    pub tertiary_period: f64,
+    pub discovery: f64,
 }
 
 impl Jammer {
+    /// A constant jammer on `[start, until)`.
+    pub fn constant(center: [f64; 2], radius: f64, start: f64, until: f64) -> Jammer {
+        Jammer {
+            center,
+            radius,
+            start,
+            until,
+            schedule: Schedule::Always,
+            path: Vec::new(),
+            speed: 0.0,
+            tertiary_period: f64::INFINITY,
+            discovery: 0.0,
+        }
+    }
+
+    /// Whether it is on at `t`.
     pub fn active(&self, t: f64) -> bool {
-        t >= self.start && t < self.until
+        if t < self.start || t >= self.until {
+            return false;
+        }
+        match self.schedule {
+            Schedule::Always => true,
+            Schedule::Duty { period, duty } => (t - self.start).rem_euclid(period) < duty * period,
+            Schedule::Discovery => t.rem_euclid(self.tertiary_period) < self.discovery,
+        }
+    }
+
+    /// Centre of the disk at `t` [m]: a mobile jammer's position at the last update.
+    pub fn center_at(&self, t: f64) -> [f64; 2] {
+        if self.path.is_empty() || t <= self.start {
+            return self.center;
+        }
+        let updates = steps(t - self.start);
+        let mut left = updates * MOBILE_STEP * self.speed;
+        let mut at = self.center;
+        for &next in &self.path {
+            let leg = ((next[0] - at[0]).powi(2) + (next[1] - at[1]).powi(2)).sqrt();
+            if left <= leg {
+                let s = if leg > 0.0 { left / leg } else { 1.0 };
+                return [at[0] + s * (next[0] - at[0]), at[1] + s * (next[1] - at[1])];
+            }
+            left -= leg;
+            at = next;
+        }
+        at
     }
 
     /// Is a DER at `position` [m] silenced at time `t` [s]?
     pub fn blocks(&self, t: f64, position: [f64; 2]) -> bool {
-        self.active(t) && in_disk(self.center, self.radius, position)
+        self.active(t) && in_disk(self.center_at(t), self.radius, position)
+    }
+}
+
+/// Whole position updates of a mobile jammer in `elapsed` [s] (a step's rounding forgiven).
+fn steps(elapsed: f64) -> f64 {
+    (elapsed / MOBILE_STEP + 1e-9).floor()
+}
+
+impl Attack for Jammer {
+    fn jams(&self, t: f64, position: [f64; 2]) -> bool {
+        self.blocks(t, position)
+    }
+
+    fn next_change(&self, t: f64) -> f64 {
+        if t < self.start {
+            return self.start;
+        }
+        if t >= self.until {
+            return f64::INFINITY;
+        }
+        let mut next = self.until;
+        match self.schedule {
+            Schedule::Always => {}
+            Schedule::Duty { period, duty } => {
+                let k = ((t - self.start) / period).floor();
+                let on_end = self.start + k * period + duty * period;
+                let edge = if t < on_end {
+                    on_end
+                } else {
+                    self.start + (k + 1.0) * period
+                };
+                next = next.min(edge);
+            }
+            Schedule::Discovery => {
+                let k = (t / self.tertiary_period).floor();
+                let off = k * self.tertiary_period + self.discovery;
+                let edge = if t < off {
+                    off
+                } else {
+                    (k + 1.0) * self.tertiary_period
+                };
+                next = next.min(edge);
+            }
+        }
+        if !self.path.is_empty() {
+            next = next.min(self.start + (steps(t - self.start) + 1.0) * MOBILE_STEP);
+        }
+        next
     }
 }
 
@@ -32,15 +254,59 @@ mod tests {
 
     #[test]
     fn blocks_inside_while_active() {
-        let j = Jammer {
-            center: [170.0, -40.0],
-            radius: 60.0,
-            start: 5.0,
-            until: 45.0,
-        };
+        let j = Jammer::constant([170.0, -40.0], 60.0, 5.0, 45.0);
         assert!(!j.blocks(4.9, [150.0, 0.0]));
         assert!(j.blocks(5.0, [150.0, 0.0]));
         assert!(!j.blocks(5.0, [0.0, 0.0]));
         assert!(!j.blocks(45.0, [150.0, 0.0]));
+        assert_eq!(j.next_change(0.0), 5.0);
+        assert_eq!(j.next_change(5.0), 45.0);
+        assert_eq!(j.next_change(45.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn a_duty_cycled_jammer_is_on_at_the_start_of_each_period() {
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, 2.0, f64::INFINITY);
+        j.schedule = Schedule::Duty {
+            period: 4.0,
+            duty: 0.25,
+        };
+        let on: Vec<bool> = [2.0, 2.9, 3.0, 5.9, 6.0, 6.5, 7.0]
+            .map(|t| j.active(t))
+            .to_vec();
+        assert_eq!(on, [true, true, false, false, true, true, false]);
+        assert_eq!(j.next_change(2.5), 3.0);
+        assert_eq!(j.next_change(3.5), 6.0);
+    }
+
+    #[test]
+    fn a_discovery_jammer_is_on_during_discovery_only() {
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, 0.0, f64::INFINITY);
+        j.schedule = Schedule::Discovery;
+        j.tertiary_period = 20.0;
+        j.discovery = 10.0;
+        assert!(j.active(0.0) && j.active(9.9) && !j.active(10.0) && !j.active(19.9));
+        assert!(j.active(20.0) && !j.active(30.5));
+        assert_eq!(j.next_change(3.0), 10.0);
+        assert_eq!(j.next_change(12.0), 20.0);
+    }
+
+    #[test]
+    fn a_mobile_jammer_drives_its_path_in_steps() {
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, 1.0, f64::INFINITY);
+        j.path = vec![[100.0, 0.0], [100.0, 100.0]];
+        j.speed = 10.0;
+        assert_eq!(j.center_at(1.0), [0.0, 0.0]);
+        assert_eq!(j.center_at(1.05), [0.0, 0.0]);
+        let c = j.center_at(6.0);
+        assert!((c[0] - 50.0).abs() < 1e-9 && c[1] == 0.0, "{c:?}");
+        let c = j.center_at(16.0);
+        assert!(
+            (c[0] - 100.0).abs() < 1e-9 && (c[1] - 50.0).abs() < 1e-9,
+            "{c:?}"
+        );
+        assert_eq!(j.center_at(100.0), [100.0, 100.0]);
+        assert!(!j.blocks(1.0, [60.0, 0.0]) && j.blocks(7.0, [60.0, 0.0]));
+        assert!((j.next_change(1.0) - 1.1).abs() < 1e-12);
     }
 }

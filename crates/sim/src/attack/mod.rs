@@ -1,5 +1,130 @@
-//! Attackers of the wireless data plane. One file per kind of attack.
+//! Attacks on the microgrid's cyber layer, an open set: one file per kind, each a scenario
+//! event (`[[event]] kind = "…"`) documented in docs/scenario.md and docs/security.md.
+//!
+//! A kind is a validated description ([`Spec`], parsed by its own module from the event's
+//! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
+//! consults the runtimes only through the [`Attack`] trait: whether a DER is jammed, what the
+//! attacker overhears and what it injects. A new attack is one new file, one variant of
+//! [`Spec`] and its arms in the three `match`es below; the scenario parser, the validator, the
+//! simulation loop and the channel do not change.
 
+pub mod forge;
 pub mod jammer;
+pub mod replay;
 
 pub use jammer::Jammer;
+
+use crate::scenario::{Fields, ScenarioError};
+use std::fmt::Debug;
+
+/// A validated attack of a scenario event.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Spec {
+    /// Denial of service: a disk where no DER sends or receives ([`jammer`]).
+    Jam(jammer::Jam),
+    /// False data injection: forged gossip in another DER's name ([`forge`]).
+    Forge(forge::Forge),
+    /// Recorded packets sent again later ([`replay`]).
+    Replay(replay::Replay),
+}
+
+/// The `kind` values of the attacks, in the order of [`Spec`].
+pub const KINDS: [&str; 3] = ["jam", "forge", "replay"];
+
+impl Spec {
+    /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when `kind` is
+    /// no attack.
+    pub(crate) fn parse(
+        kind: &str,
+        at: f64,
+        f: &Fields<'_>,
+    ) -> Option<Result<Spec, ScenarioError>> {
+        Some(match kind {
+            "jam" => jammer::Jam::parse(at, f).map(Spec::Jam),
+            "forge" => forge::Forge::parse(at, f).map(Spec::Forge),
+            "replay" => replay::Replay::parse(at, f).map(Spec::Replay),
+            _ => return None,
+        })
+    }
+
+    /// The event's `kind`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Spec::Jam(_) => "jam",
+            Spec::Forge(_) => "forge",
+            Spec::Replay(_) => "replay",
+        }
+    }
+
+    /// The runtime of the attack starting at `at` [s], in a run seeded by `seed`; `index`
+    /// tells the scenario's attacks apart (their random streams).
+    pub fn build(&self, at: f64, env: &Env<'_>) -> Box<dyn Attack> {
+        match self {
+            Spec::Jam(j) => Box::new(j.build(at, env)),
+            Spec::Forge(f) => Box::new(f.build(at, env)),
+            Spec::Replay(r) => Box::new(r.build(at, env)),
+        }
+    }
+}
+
+/// What an attack may know of the grid when it is built.
+#[derive(Clone, Copy, Debug)]
+pub struct Env<'a> {
+    /// DER positions [m], by index.
+    pub positions: &'a [[f64; 2]],
+    /// DER ids, by index.
+    pub ids: &'a [u32],
+    /// T^sc, the secondary period [s] (the rate of gossip).
+    pub secondary_period: f64,
+    /// T^tc [s] and T^d [s]: when neighbour discovery runs.
+    pub tertiary_period: f64,
+    pub discovery: f64,
+    /// ρ, the wireless range [m].
+    pub range: f64,
+    /// Whether the data plane is authenticated (the attacker knows the format, not the keys).
+    pub authenticated: bool,
+}
+
+/// A datagram put on the air by an attacker for one receiver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Injection {
+    /// Receiving DER, by index.
+    pub to: usize,
+    /// The bytes as received (a sealed datagram when the data plane is authenticated, else
+    /// `Packet::encode`'s).
+    pub wire: Vec<u8>,
+}
+
+/// A running attack, as the wireless channel sees it. Times in seconds.
+pub trait Attack: Debug + Send {
+    /// Whether a DER at `position` [m] can neither send nor receive at `t`.
+    fn jams(&self, _t: f64, _position: [f64; 2]) -> bool {
+        false
+    }
+
+    /// The next time after `t` at which [`Attack::jams`] may change (`INFINITY`: never).
+    fn next_change(&self, _t: f64) -> f64 {
+        f64::INFINITY
+    }
+
+    /// Whether the attack listens to the air (the channel then hands it every datagram).
+    fn listens(&self) -> bool {
+        false
+    }
+
+    /// A datagram DER `from` (index) sent at `t`, as on the air.
+    fn overhear(&mut self, _t: f64, _from: usize, _wire: &[u8]) {}
+
+    /// The datagrams the attacker sends at `t`, pushed to `out`. Called once a primary step.
+    fn inject(&mut self, _t: f64, _out: &mut Vec<Injection>) {}
+}
+
+/// The DERs in range of a radio at `position` with range `range` [m], by index.
+pub(crate) fn in_range(env: &Env<'_>, position: [f64; 2], range: f64) -> Vec<usize> {
+    env.positions
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| crate::wireless::in_disk(position, range, **p))
+        .map(|(u, _)| u)
+        .collect()
+}

@@ -12,6 +12,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 mod error;
+mod events;
 mod raw;
 mod validate;
 
@@ -21,6 +22,7 @@ mod tests;
 use std::path::Path;
 
 pub use error::{ErrorKind, ScenarioError};
+pub(crate) use events::Fields;
 
 /// The paper's case study (Results section, Table II) as a commented scenario file;
 /// `sdmg example` prints it.
@@ -47,6 +49,8 @@ pub struct Scenario {
     pub selection: Selection,
     /// Wireless network parameters.
     pub wireless: Wireless,
+    /// `[security]`, the defences of the data plane (docs/security.md).
+    pub security: Security,
     /// Primary and secondary control parameters and periods.
     pub control: Control,
     /// Power-talk channel parameters.
@@ -221,6 +225,28 @@ impl Default for Selection {
             p_abs: 0.01,
             policy: Policy::Dynamic,
             static_set: None,
+        }
+    }
+}
+
+/// The defences of the wireless data plane (docs/security.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Security {
+    /// Every gossip and hello packet carries an HMAC-SHA256 tag, a counter and is checked
+    /// against a replay window ([`sdmg_agent::auth`]).
+    pub authentication: bool,
+    /// The network secret the DERs' keys are derived from at commissioning.
+    pub secret: String,
+}
+
+/// The secret of a scenario that sets none: public, for simulation only.
+pub const DEFAULT_SECRET: &str = "sdmg-commissioning-secret";
+
+impl Default for Security {
+    fn default() -> Self {
+        Security {
+            authentication: true,
+            secret: DEFAULT_SECRET.to_owned(),
         }
     }
 }
@@ -413,15 +439,8 @@ pub enum EventKind {
         /// New power drawn at v_ref [W], > 0
         power: f64,
     },
-    /// A jammer starts blocking every wireless packet sent or received inside a disk.
-    Jam {
-        /// Centre of the jammed disk [m]
-        center: [f64; 2],
-        /// Radius of the jammed disk [m], > 0
-        radius: f64,
-        /// When the jammer stops [s] (> `at`); `None`: until the end of the run
-        until: Option<f64>,
-    },
+    /// An attack on the cyber layer (a jammer, forged or replayed packets: [`crate::attack`]).
+    Attack(crate::attack::Spec),
     /// A DER disconnects from the grid and the networks.
     Trip {
         /// Index into [`Scenario::ders`].
@@ -432,6 +451,21 @@ pub enum EventKind {
         /// Index into [`Scenario::ders`].
         der: usize,
     },
+}
+
+impl EventKind {
+    /// A constant jammer of the disk of `radius` [m] around `center` [m], on until `until` [s]
+    /// (`None`: the end of the run).
+    pub fn jam(center: [f64; 2], radius: f64, until: Option<f64>) -> EventKind {
+        EventKind::Attack(crate::attack::Spec::Jam(
+            crate::attack::jammer::Jam::constant(center, radius, until),
+        ))
+    }
+
+    /// Whether it is a jammer.
+    pub fn is_jam(&self) -> bool {
+        matches!(self, EventKind::Attack(crate::attack::Spec::Jam(_)))
+    }
 }
 
 impl Scenario {

@@ -20,10 +20,11 @@ pub(crate) struct RawScenario {
     pub generation: Option<Spanned<RawGeneration>>,
     pub selection: Option<Spanned<RawSelection>>,
     pub wireless: Option<Spanned<RawWireless>>,
+    pub security: Option<Spanned<RawSecurity>>,
     pub control: Option<Spanned<RawControl>>,
     pub powertalk: Option<Spanned<RawPowerTalk>>,
     pub run: Option<Spanned<RawRun>>,
-    pub event: Option<Vec<Spanned<RawEvent>>>,
+    pub event: Option<Vec<Spanned<super::events::RawEvent>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -112,6 +113,13 @@ pub(crate) struct RawSelection {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+pub(crate) struct RawSecurity {
+    pub authentication: Opt<bool>,
+    pub secret: Opt<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub(crate) struct RawWireless {
     pub range: Opt<f64>,
     pub loss: Opt<f64>,
@@ -161,28 +169,4 @@ pub(crate) enum RawProtocol {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawRun {
     pub duration: Opt<f64>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub(crate) enum RawEventKind {
-    Load,
-    Jam,
-    Trip,
-    Join,
-}
-
-/// One flat struct for all kinds (an internally tagged enum would lose the spans); the
-/// validation rejects keys that do not belong to the given `kind`.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawEvent {
-    pub at: Opt<f64>,
-    pub kind: Opt<RawEventKind>,
-    pub load: Opt<String>,
-    pub power: Opt<f64>,
-    pub center: Opt<Vec<f64>>,
-    pub radius: Opt<f64>,
-    pub until: Opt<f64>,
-    pub der: Opt<i64>,
 }

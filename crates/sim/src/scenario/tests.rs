@@ -2,6 +2,7 @@
 //! input, each checking the file name, line, column and key of the message.
 
 use super::*;
+use crate::attack::Spec;
 use crate::wireless::{components, in_disk};
 
 const FILE: &str = "scenario.toml";
@@ -133,12 +134,8 @@ fn case_study_jammer_covers_der_2_only() {
     let jams: Vec<(f64, [f64; 2], f64, Option<f64>)> = s
         .events
         .iter()
-        .filter_map(|e| match e.kind {
-            EventKind::Jam {
-                center,
-                radius,
-                until,
-            } => Some((e.at, center, radius, until)),
+        .filter_map(|e| match &e.kind {
+            EventKind::Attack(Spec::Jam(j)) => Some((e.at, j.center, j.radius, j.until)),
             _ => None,
         })
         .collect();
@@ -572,7 +569,10 @@ fn wrong_type() {
         7,
         8,
         Some("event.kind"),
-        &["unknown variant `explode`", "`load`, `jam`, `trip`, `join`"],
+        &[
+            "unknown variant `explode`",
+            "`load`, `trip`, `join`, `jam`, `forge`, `replay`",
+        ],
     );
     fails(
         &format!("{DER1}mode = \"VSC\"\n"),
@@ -1699,4 +1699,148 @@ fn symbols_the_bus_cannot_carry() {
     // Without power talk (the static policy) the symbol is not used and not checked.
     let fixed = "[selection]\npolicy = \"static\"\nstatic = [1]\n";
     assert!(parse(&format!("{DER1}{fixed}[powertalk]\nslot = 1e-9\n")).is_ok());
+}
+
+#[test]
+fn attack_events_parse_into_their_specs() {
+    let s = parse(&format!(
+        "{DER1}[[event]]\nat = 1\nkind = \"jam\"\ncenter = [0, 0]\nradius = 5\npath = [[10, 0], [10, 10]]\nspeed = 2\n\
+         [[event]]\nat = 2\nkind = \"jam\"\ncenter = [0, 0]\nradius = 5\nperiod = 4\nduty = 0.5\n\
+         [[event]]\nat = 3\nkind = \"forge\"\nder = 1\nv_bias = -3\nramp = 10\n\
+         [[event]]\nat = 4\nkind = \"replay\"\nrecord_until = 6\nreplay_at = 8\nuntil = 9\n"
+    ))
+    .unwrap();
+    let specs: Vec<&Spec> = s
+        .events
+        .iter()
+        .map(|e| match &e.kind {
+            EventKind::Attack(a) => a,
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    let Spec::Jam(mobile) = specs[0] else {
+        panic!()
+    };
+    assert_eq!(
+        (mobile.path.clone(), mobile.speed),
+        (vec![[10.0, 0.0], [10.0, 10.0]], 2.0)
+    );
+    let Spec::Jam(duty) = specs[1] else { panic!() };
+    assert_eq!(
+        duty.schedule,
+        crate::attack::jammer::Schedule::Duty {
+            period: 4.0,
+            duty: 0.5
+        }
+    );
+    let Spec::Forge(f) = specs[2] else { panic!() };
+    assert_eq!((f.der, f.v_bias, f.i_bias, f.ramp), (0, -3.0, 0.0, 10.0));
+    let Spec::Replay(r) = specs[3] else { panic!() };
+    assert_eq!(
+        (r.record_until, r.replay_at, r.until),
+        (6.0, 8.0, Some(9.0))
+    );
+}
+
+#[test]
+fn attack_events_refuse_bad_keys() {
+    let jam = "at = 1\nkind = \"jam\"\ncenter = [0, 0]\nradius = 5\n"; // lines 8-11
+    fails(
+        &format!("{DER1}{EV}{jam}period = 4\n"),
+        8,
+        1,
+        Some("event.duty"),
+        &["missing", "duty-cycled"],
+    );
+    fails(
+        &format!("{DER1}{EV}{jam}during = \"always\"\n"),
+        13,
+        10,
+        Some("event.during"),
+        &["unknown value \"always\"", "`discovery`"],
+    );
+    fails(
+        &format!("{DER1}{EV}{jam}speed = 3\n"),
+        13,
+        9,
+        Some("event.speed"),
+        &["needs a `path`"],
+    );
+    fails(
+        &format!("{DER1}{EV}{jam}duty = 1.5\nperiod = 2\n"),
+        13,
+        8,
+        Some("event.duty"),
+        &["(0, 1]", "1.5"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 1\nkind = \"forge\"\nv_bias = 2\n"),
+        8,
+        1,
+        Some("event.der"),
+        &["missing", "impersonates"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 1\nkind = \"forge\"\nder = 1\n"),
+        8,
+        1,
+        Some("event.v_bias"),
+        &["missing", "non-zero"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 1\nkind = \"forge\"\nder = 1\nv_bias = \"x\"\n"),
+        12,
+        10,
+        Some("event.v_bias"),
+        &["invalid type: string", "expected a number"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 1\nkind = \"replay\"\nrecord_until = 5\nreplay_at = 4\n"),
+        12,
+        13,
+        Some("event.replay_at"),
+        &["must be >= record_until = 5 s, got 4"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 1\nkind = \"replay\"\nrecord_until = 5\nreplay_at = 6\nder = 1\n"),
+        13,
+        7,
+        Some("event.der"),
+        &[
+            "does not belong to a kind = \"replay\" event",
+            "record_until, replay_at",
+        ],
+    );
+}
+
+#[test]
+fn security_section() {
+    let s = parse(DER1).unwrap();
+    assert_eq!(s.security, Security::default());
+    assert!(s.security.authentication);
+    let s = parse(&format!(
+        "{DER1}[security]\nauthentication = false\nsecret = \"x\"\n"
+    ))
+    .unwrap();
+    assert_eq!(
+        s.security,
+        Security {
+            authentication: false,
+            secret: "x".into()
+        }
+    );
+    fails(
+        &format!("{DER1}[security]\nsecret = \"\"\n"),
+        6,
+        10,
+        Some("security.secret"),
+        &["must not be empty"],
+    );
+    fails(
+        &format!("{DER1}[security]\nauth = true\n"),
+        6,
+        1,
+        Some("security.auth"),
+        &["unknown key `auth`", "`authentication`"],
+    );
 }

@@ -9,12 +9,12 @@ use toml::Spanned;
 
 use super::error::{ErrorKind, ScenarioError, line_of};
 use super::raw::{
-    Opt, RawControl, RawDer, RawEvent, RawEventKind, RawGrid, RawLoad, RawMode, RawPolicy,
-    RawPowerTalk, RawProtocol, RawScenario, RawSelection,
+    Opt, RawControl, RawDer, RawGrid, RawLoad, RawMode, RawPolicy, RawPowerTalk, RawProtocol,
+    RawScenario, RawSelection,
 };
 use super::{
-    Bus, Control, Demand, Der, Event, EventKind, Generation, Grid, Line, Load, Mode, Policy,
-    PowerTalk, Protocol, Run, Scenario, Selection, Wireless,
+    Bus, Control, Demand, Der, Generation, Grid, Line, Load, Mode, Policy, PowerTalk, Protocol,
+    Run, Scenario, Security, Selection, Wireless,
 };
 
 type Result<T> = std::result::Result<T, ScenarioError>;
@@ -28,7 +28,7 @@ const IMPLICIT_BUS: &str = "bus";
 
 /// A range rule for a number, with the message it produces.
 #[derive(Clone, Copy)]
-enum Rule {
+pub(super) enum Rule {
     /// any finite number
     Finite,
     /// > 0
@@ -69,13 +69,13 @@ impl Rule {
 }
 
 /// The text being validated, for positions and quotes of the source.
-struct Cx<'a> {
-    text: &'a str,
-    origin: &'a str,
+pub(super) struct Cx<'a> {
+    pub(super) text: &'a str,
+    pub(super) origin: &'a str,
 }
 
 impl Cx<'_> {
-    fn err(&self, span: &Range<usize>, key: &str, message: String) -> ScenarioError {
+    pub(super) fn err(&self, span: &Range<usize>, key: &str, message: String) -> ScenarioError {
         ScenarioError::at(
             self.origin,
             self.text,
@@ -86,7 +86,7 @@ impl Cx<'_> {
         )
     }
 
-    fn err_at<T>(&self, v: &Spanned<T>, key: &str, message: String) -> ScenarioError {
+    pub(super) fn err_at<T>(&self, v: &Spanned<T>, key: &str, message: String) -> ScenarioError {
         self.err(&v.span(), key, message)
     }
 
@@ -102,7 +102,7 @@ impl Cx<'_> {
         }
     }
 
-    fn quote_num(&self, v: &Spanned<f64>) -> String {
+    pub(super) fn quote_num(&self, v: &Spanned<f64>) -> String {
         self.src(v.span(), || v.get_ref().to_string())
     }
 
@@ -130,7 +130,13 @@ impl Cx<'_> {
         }
     }
 
-    fn checked(&self, v: &Spanned<f64>, key: &str, unit: &str, rule: Rule) -> Result<f64> {
+    pub(super) fn checked(
+        &self,
+        v: &Spanned<f64>,
+        key: &str,
+        unit: &str,
+        rule: Rule,
+    ) -> Result<f64> {
         let x = *v.get_ref();
         if !x.is_finite() {
             return Err(self.err_at(
@@ -150,7 +156,7 @@ impl Cx<'_> {
     }
 
     /// A position `[x, y]` of finite numbers [m].
-    fn point(&self, v: &Spanned<Vec<f64>>, key: &str) -> Result<[f64; 2]> {
+    pub(super) fn point(&self, v: &Spanned<Vec<f64>>, key: &str) -> Result<[f64; 2]> {
         match v.get_ref().as_slice() {
             &[x, y] if x.is_finite() && y.is_finite() => Ok([x, y]),
             &[_, _] => Err(self.err_at(
@@ -193,7 +199,7 @@ impl Cx<'_> {
     }
 
     /// A DER id as written (an integer in 1..=u32::MAX).
-    fn der_id(&self, v: &Spanned<i64>, key: &str) -> Result<u32> {
+    pub(super) fn der_id(&self, v: &Spanned<i64>, key: &str) -> Result<u32> {
         match u32::try_from(*v.get_ref()) {
             Ok(id) if id >= 1 => Ok(id),
             _ => Err(self.err_at(
@@ -210,7 +216,7 @@ impl Cx<'_> {
 }
 
 /// Bus ids in the text of a message: `"a", "b", "c"` (at most 8, then `…`).
-fn list_ids<'a>(ids: impl Iterator<Item = &'a str>) -> String {
+pub(super) fn list_ids<'a>(ids: impl Iterator<Item = &'a str>) -> String {
     let ids: Vec<String> = ids.map(|s| format!("\"{s}\"")).collect();
     if ids.len() > 8 {
         format!("{}, …", ids[..8].join(", "))
@@ -307,6 +313,28 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         }
     };
 
+    let s = Security::default();
+    let security = match &raw.security {
+        None => s,
+        Some(t) => {
+            let t = t.get_ref();
+            let secret = match &t.secret {
+                None => s.secret,
+                Some(v) if v.get_ref().is_empty() => {
+                    return Err(cx.err_at(v, "security.secret", "must not be empty".to_owned()));
+                }
+                Some(v) => v.get_ref().clone(),
+            };
+            Security {
+                authentication: t
+                    .authentication
+                    .as_ref()
+                    .map_or(s.authentication, |v| *v.get_ref()),
+                secret,
+            }
+        }
+    };
+
     let tertiary_span = raw
         .control
         .as_ref()
@@ -354,7 +382,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         },
     };
 
-    let events = events(&cx, raw.event.as_deref(), &ders, &der_lines, &loads)?;
+    let events = super::events::events(&cx, raw.event.as_deref(), &ders, &der_lines, &loads)?;
 
     Ok(Scenario {
         name,
@@ -366,6 +394,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         generation,
         selection,
         wireless,
+        security,
         control,
         powertalk,
         run,
@@ -951,7 +980,7 @@ fn selection(
     })
 }
 
-fn unknown_der(id: u32, ders: &[Der]) -> String {
+pub(super) fn unknown_der(id: u32, ders: &[Der]) -> String {
     format!(
         "unknown der id {id} (ders: {})",
         list_nums(ders.iter().map(|d| d.id))
@@ -1218,204 +1247,4 @@ fn discovery_too_long(
         (None, Some(span)) => cx.err(&span, "control.tertiary_period", message),
         (None, None) => ScenarioError::keyed(cx.origin, "powertalk.discovery", message),
     }
-}
-
-fn events(
-    cx: &Cx<'_>,
-    raw: Option<&[Spanned<RawEvent>]>,
-    ders: &[Der],
-    der_lines: &[usize],
-    loads: &[Load],
-) -> Result<Vec<Event>> {
-    let raw = raw.unwrap_or_default();
-    let mut out = Vec::with_capacity(raw.len());
-    // (der index, span of the `der` value) of trip/join events, in file order
-    let mut der_refs: Vec<Option<(usize, Range<usize>)>> = Vec::with_capacity(raw.len());
-    for e in raw {
-        let t: &RawEvent = e.get_ref();
-        let span = e.span();
-        let at = cx.req_num(
-            &t.at,
-            "event.at",
-            "s",
-            Rule::NonNegative,
-            &span,
-            "every [[event]] needs the time `at` in s",
-        )?;
-        let Some(kind) = &t.kind else {
-            return Err(cx.err(
-                &span,
-                "event.kind",
-                "missing; every [[event]] needs a kind: \"load\", \"jam\", \"trip\" or \"join\""
-                    .to_owned(),
-            ));
-        };
-        let kind = *kind.get_ref();
-        let (name, allowed): (&str, &[&str]) = match kind {
-            RawEventKind::Load => ("load", &["load", "power"]),
-            RawEventKind::Jam => ("jam", &["center", "radius", "until"]),
-            RawEventKind::Trip => ("trip", &["der"]),
-            RawEventKind::Join => ("join", &["der"]),
-        };
-        let present: [(&str, Option<Range<usize>>); 6] = [
-            ("load", t.load.as_ref().map(|v| v.span())),
-            ("power", t.power.as_ref().map(|v| v.span())),
-            ("center", t.center.as_ref().map(|v| v.span())),
-            ("radius", t.radius.as_ref().map(|v| v.span())),
-            ("until", t.until.as_ref().map(|v| v.span())),
-            ("der", t.der.as_ref().map(|v| v.span())),
-        ];
-        for (key, s) in present {
-            if let Some(s) = s {
-                if !allowed.contains(&key) {
-                    return Err(cx.err(
-                        &s,
-                        &format!("event.{key}"),
-                        format!(
-                            "`{key}` does not belong to a kind = \"{name}\" event (it takes at, \
-                             kind, {})",
-                            allowed.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
-        let mut der_ref = None;
-        let kind = match kind {
-            RawEventKind::Load => {
-                let Some(l) = &t.load else {
-                    return Err(cx.err(
-                        &span,
-                        "event.load",
-                        "missing; a load event needs the id of the load it changes".to_owned(),
-                    ));
-                };
-                let Some(load) = loads.iter().position(|x| &x.id == l.get_ref()) else {
-                    let known = if loads.is_empty() {
-                        "the scenario has no [[load]]".to_owned()
-                    } else {
-                        format!("loads: {}", list_ids(loads.iter().map(|x| x.id.as_str())))
-                    };
-                    return Err(cx.err_at(
-                        l,
-                        "event.load",
-                        format!("unknown load \"{}\" ({known})", l.get_ref()),
-                    ));
-                };
-                let power = cx.req_num(
-                    &t.power,
-                    "event.power",
-                    "W",
-                    Rule::Positive,
-                    &span,
-                    "a load event needs the new power in W drawn at v_ref",
-                )?;
-                EventKind::Load { load, power }
-            }
-            RawEventKind::Jam => {
-                let center = match &t.center {
-                    None => {
-                        return Err(cx.err(
-                            &span,
-                            "event.center",
-                            "missing; a jam event needs the centre [x, y] in m of the jammed \
-                             disk"
-                                .to_owned(),
-                        ));
-                    }
-                    Some(c) => cx.point(c, "event.center")?,
-                };
-                let radius = cx.req_num(
-                    &t.radius,
-                    "event.radius",
-                    "m",
-                    Rule::Positive,
-                    &span,
-                    "a jam event needs the radius in m of the jammed disk",
-                )?;
-                let until = match &t.until {
-                    None => None,
-                    Some(u) => {
-                        let x = cx.checked(u, "event.until", "s", Rule::Finite)?;
-                        if x <= at {
-                            return Err(cx.err_at(
-                                u,
-                                "event.until",
-                                format!("must be later than at = {at} s, got {}", cx.quote_num(u)),
-                            ));
-                        }
-                        Some(x)
-                    }
-                };
-                EventKind::Jam {
-                    center,
-                    radius,
-                    until,
-                }
-            }
-            RawEventKind::Trip | RawEventKind::Join => {
-                let Some(v) = &t.der else {
-                    return Err(cx.err(
-                        &span,
-                        "event.der",
-                        format!("missing; a {name} event needs the id of its DER"),
-                    ));
-                };
-                let id = cx.der_id(v, "event.der")?;
-                let Ok(der) = ders.binary_search_by_key(&id, |d| d.id) else {
-                    return Err(cx.err_at(v, "event.der", unknown_der(id, ders)));
-                };
-                der_ref = Some((der, v.span()));
-                if kind == RawEventKind::Trip {
-                    EventKind::Trip { der }
-                } else {
-                    EventKind::Join { der }
-                }
-            }
-        };
-        der_refs.push(der_ref);
-        out.push(Event { at, kind });
-    }
-
-    // Replay trips and joins in time order (stable): a join needs an offline DER, a trip an
-    // online one.
-    let mut order: Vec<usize> = (0..out.len()).collect();
-    order.sort_by(|&a, &b| out[a].at.total_cmp(&out[b].at));
-    // per DER: online now, and the last event that changed it (time, line)
-    let mut state: Vec<(bool, Option<(f64, usize)>)> =
-        ders.iter().map(|d| (d.online, None)).collect();
-    for i in order {
-        let Some((der, span)) = &der_refs[i] else {
-            continue;
-        };
-        let (online, last) = state[*der];
-        let at = out[i].at;
-        let id = ders[*der].id;
-        let joins = matches!(out[i].kind, EventKind::Join { .. });
-        if joins == online {
-            let history = match last {
-                Some((t, line)) => format!(
-                    "it {} at t = {t} s, line {line}",
-                    if online { "joined" } else { "tripped" }
-                ),
-                None if online => format!(
-                    "it is online from the start: set online = false in its [[der]] (line {}) \
-                     to have it join later",
-                    der_lines[*der]
-                ),
-                None => format!(
-                    "it has online = false (line {}) and has not joined yet",
-                    der_lines[*der]
-                ),
-            };
-            let message = if joins {
-                format!("der {id} cannot join at t = {at} s: it is already online ({history})")
-            } else {
-                format!("der {id} cannot trip at t = {at} s: it is offline ({history})")
-            };
-            return Err(cx.err(span, "event.der", message));
-        }
-        state[*der] = (joins, Some((at, line_of(cx.text, span.start))));
-    }
-    Ok(out)
 }

@@ -1,41 +1,33 @@
-//! Scenario events (load steps, jammers, trips, joins) applied at their time.
+//! The grid events (load steps, trips, joins) applied at their time; the attacks run in the
+//! wireless channel ([`crate::attack`]).
 
 use super::*;
-
-/// What the schedule holds: a scenario event, or a jammer switching off.
-#[derive(Clone, Debug)]
-pub(super) enum Action {
-    Event(EventKind),
-    JamOff,
-}
 
 impl World {
     /// Applies every scheduled action due at `t` (within half a step).
     pub(super) fn apply_due(&mut self, t: f64) {
         let half = 0.5 * self.scenario.control.primary_period;
-        while let Some((at, action)) = self.schedule.get(self.next_action) {
+        while let Some((at, kind)) = self.schedule.get(self.next_action) {
             if *at > t + half {
                 break;
             }
-            let action = action.clone();
+            let kind = kind.clone();
             self.next_action += 1;
             let changes_spare = matches!(
-                action,
-                Action::Event(
-                    EventKind::Load { .. } | EventKind::Trip { .. } | EventKind::Join { .. }
-                )
+                kind,
+                EventKind::Load { .. } | EventKind::Trip { .. } | EventKind::Join { .. }
             );
-            self.apply(t, action);
+            self.apply(t, kind);
             if changes_spare {
                 self.spare.push((t, self.spare_now()));
             }
         }
     }
 
-    pub(super) fn apply(&mut self, t: f64, action: Action) {
-        match action {
-            Action::JamOff | Action::Event(EventKind::Jam { .. }) => self.channel.refresh(t),
-            Action::Event(EventKind::Load { load, power }) => {
+    pub(super) fn apply(&mut self, t: f64, kind: EventKind) {
+        match kind {
+            EventKind::Attack(_) => {}
+            EventKind::Load { load, power } => {
                 self.load_power[load] = power;
                 let r = network::load_resistance(&self.scenario, power);
                 // The resistance was validated with the scenario; a failure here would be
@@ -44,7 +36,7 @@ impl World {
                     .set_load_resistance(load, r)
                     .expect("validated load resistance");
             }
-            Action::Event(EventKind::Trip { der }) => {
+            EventKind::Trip { der } => {
                 self.presence[der] = Presence::Offline;
                 self.injections[der] = 0.0;
                 if !self.presence.contains(&Presence::Online) {
@@ -63,7 +55,7 @@ impl World {
                     self.collect_decisions();
                 }
             }
-            Action::Event(EventKind::Join { der }) => {
+            EventKind::Join { der } => {
                 self.presence[der] = Presence::Online;
                 if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
                     b.end = Some(t);

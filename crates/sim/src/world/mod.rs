@@ -16,7 +16,7 @@
 //! and record, `step` drives the agents and the wireless channel for one step, and `observe`
 //! holds what the run reports (time series, period metrics, the summary).
 
-use crate::attack::Jammer;
+use crate::attack;
 use crate::channel::Channel;
 use crate::dvsss;
 use crate::generation::capacities;
@@ -27,8 +27,9 @@ use crate::recorder::Recorder;
 use crate::rng::{Purpose, stream};
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
-use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, Summary};
+use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, SecurityCounts, Summary};
 use rand::Rng;
+use sdmg_agent::auth::SecureLink;
 use sdmg_agent::dvsss::{Dvsss, Outcome};
 use sdmg_agent::secondary::SecondaryGains;
 use sdmg_agent::selection::{j_cq, select};
@@ -45,7 +46,6 @@ mod step;
 mod tertiary;
 
 pub use cyber::{CyberError, CyberLayer, DerMode};
-use events::Action;
 
 /// Bus voltages beyond this multiple of v_ref stop a run as diverged.
 pub const DIVERGED: f64 = 10.0;
@@ -89,6 +89,12 @@ impl<F: FnMut(u64, u64)> Progress for F {
     }
 }
 
+/// Each DER's end of the authenticated data plane.
+#[derive(Debug)]
+struct Security {
+    links: Vec<SecureLink>,
+}
+
 /// Where a DER stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Presence {
@@ -104,12 +110,16 @@ struct World {
     /// u_j, converter currents into the grid [A], by DER.
     injections: Vec<f64>,
     channel: Channel,
+    /// The authenticated data plane, one end per DER (`[security] authentication`).
+    security: Option<Security>,
+    /// Attacker datagrams that reached a DER.
+    injected: u64,
     /// Present power of each load at v_ref [W].
     load_power: Vec<f64>,
     /// Capacities P_{u,M} of the running period [W].
     capacity: Vec<f64>,
-    /// Scenario events and jammer switch-offs, by time (stable).
-    schedule: Vec<(f64, Action)>,
+    /// The grid events, by time (stable); the attacks keep their own in the channel.
+    schedule: Vec<(f64, EventKind)>,
     next_action: usize,
     periods: Vec<Period>,
     outbox: Vec<(usize, Packet)>,

@@ -101,8 +101,28 @@ impl World {
             },
             periods: self.periods.clone(),
             blackouts: self.blackouts.clone(),
+            security: self.security_counts(),
             error: None,
         }
+    }
+}
+
+impl World {
+    fn security_counts(&self) -> Option<SecurityCounts> {
+        let mut c = SecurityCounts {
+            injected: self.injected,
+            ..SecurityCounts::default()
+        };
+        for link in self.security.iter().flat_map(|s| &s.links) {
+            let r = link.rejected();
+            c.accepted += link.accepted();
+            c.malformed += r.malformed;
+            c.unknown_sender += r.unknown_sender;
+            c.bad_tag += r.bad_tag;
+            c.replayed += r.replayed;
+        }
+        let refused = c.malformed + c.unknown_sender + c.bad_tag + c.replayed;
+        (c.injected > 0 || refused > 0).then_some(c)
     }
 }
 

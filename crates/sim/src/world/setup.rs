@@ -53,29 +53,34 @@ impl World {
             scenario.wireless.loss,
             scenario.seed,
         );
+        let (positions, ids) = (
+            scenario.positions(),
+            scenario.ders.iter().map(|d| d.id).collect::<Vec<_>>(),
+        );
+        let env = attack::Env {
+            positions: &positions,
+            ids: &ids,
+            secondary_period: c.secondary_period,
+            tertiary_period: c.tertiary_period,
+            discovery: scenario.powertalk.discovery,
+            range: scenario.wireless.range,
+            authenticated: scenario.security.authentication,
+        };
         let mut schedule = Vec::new();
         for e in scenario.events_by_time() {
-            if let EventKind::Jam {
-                center,
-                radius,
-                until,
-            } = e.kind
-            {
-                let until = until.unwrap_or(f64::INFINITY);
-                channel.add_jammer(Jammer {
-                    center,
-                    radius,
-                    start: e.at,
-                    until,
-                });
-                if until.is_finite() {
-                    schedule.push((until, Action::JamOff));
-                }
+            match &e.kind {
+                // The channel keeps the attacks' own timing.
+                EventKind::Attack(spec) => channel.add_attack(spec.build(e.at, &env)),
+                kind => schedule.push((e.at, kind.clone())),
             }
-            schedule.push((e.at, Action::Event(e.kind.clone())));
         }
-        schedule.sort_by(|a, b| a.0.total_cmp(&b.0));
         channel.refresh(0.0);
+        let security = scenario.security.authentication.then(|| Security {
+            links: ids
+                .iter()
+                .map(|&id| SecureLink::new(id, &ids, scenario.security.secret.as_bytes()))
+                .collect(),
+        });
         let grid = Transient::new(&net, c.primary_period).map_err(setup)?;
         let dynamic = scenario.selection.policy == Policy::Dynamic;
         if dynamic {
@@ -121,6 +126,8 @@ impl World {
                 .collect(),
             injections: vec![0.0; n],
             channel,
+            security,
+            injected: 0,
             load_power: scenario.loads.iter().map(|l| l.power).collect(),
             capacity: vec![0.0; n],
             schedule,

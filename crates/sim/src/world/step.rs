@@ -7,6 +7,8 @@ impl World {
     /// Every online agent samples and commands; packets cross the wireless channel.
     #[inline]
     pub(super) fn sample(&mut self, t: f64) {
+        self.channel
+            .refresh_due(t, 0.5 * self.scenario.control.primary_period);
         let (grid, external) = (self.grid.bus_voltages(), self.external.as_deref());
         let now = Instant::from_secs(t);
         for (u, agent) in self.agents.iter_mut().enumerate() {
@@ -57,19 +59,64 @@ impl World {
         if self.decisions > 0 && self.awaiting.is_some() {
             self.collect_decisions();
         }
+        self.injections(t);
         if self.outbox.is_empty() {
             return;
         }
         let mut outbox = std::mem::take(&mut self.outbox);
+        let (agents, presence, channel) = (&mut self.agents, &self.presence, &mut self.channel);
         for (from, packet) in outbox.drain(..) {
-            let (agents, presence) = (&mut self.agents, &self.presence);
-            self.channel.broadcast(from, |to| {
-                if presence[to] == Presence::Online {
-                    agents[to].handle(now, Input::Packet(&packet));
+            match &mut self.security {
+                Some(security) => {
+                    let sealed = security.links[from].seal(&packet, now);
+                    if channel.listening() {
+                        channel.overhear(t, from, sealed.bytes());
+                    }
+                    let links = &mut security.links;
+                    channel.broadcast(from, |to| {
+                        if presence[to] == Presence::Online
+                            && let Ok(p) = links[to].open(sealed.bytes(), now)
+                        {
+                            agents[to].handle(now, Input::Packet(&p));
+                        }
+                    });
                 }
-            });
+                None => {
+                    if channel.listening() {
+                        let (wire, len) = packet.encode();
+                        channel.overhear(t, from, &wire[..len]);
+                    }
+                    channel.broadcast(from, |to| {
+                        if presence[to] == Presence::Online {
+                            agents[to].handle(now, Input::Packet(&packet));
+                        }
+                    });
+                }
+            }
         }
         self.outbox = outbox;
+    }
+
+    /// The attackers' datagrams of the step: opened by the receiving DER's end of the
+    /// authenticated data plane, or decoded as they are when there is none.
+    #[inline]
+    pub(super) fn injections(&mut self, t: f64) {
+        let now = Instant::from_secs(t);
+        let (agents, presence, security) = (&mut self.agents, &self.presence, &mut self.security);
+        let injected = &mut self.injected;
+        self.channel.inject(t, |to, wire| {
+            if presence[to] != Presence::Online {
+                return;
+            }
+            *injected += 1;
+            let packet = match security {
+                Some(s) => s.links[to].open(wire, now).ok(),
+                None => Packet::decode(wire),
+            };
+            if let Some(p) = packet {
+                agents[to].handle(now, Input::Packet(&p));
+            }
+        });
     }
 }
 

@@ -11,7 +11,7 @@ use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
 use rayon::prelude::*;
-use sdmg_sim::scenario::{EventKind, Policy, Scenario};
+use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, RunError};
 use serde_json::{Value, json};
@@ -96,11 +96,7 @@ pub fn execute(scenario: &Scenario, origin: &str, dir: &Path, record_every: f64)
             "{origin}: the attack experiment needs [selection] static (the static run's set)"
         ))
     })?;
-    if !scenario
-        .events
-        .iter()
-        .any(|e| matches!(e.kind, EventKind::Jam { .. }))
-    {
+    if !scenario.events.iter().any(|e| e.kind.is_jam()) {
         return Err(CliError::input(format!(
             "{origin}: the attack experiment needs a jammer ([[event]] with kind = \"jam\")"
         )));
@@ -178,9 +174,7 @@ fn one_run(
     let mut scenario = base.clone();
     scenario.selection.policy = spec.policy;
     if !spec.jammer {
-        scenario
-            .events
-            .retain(|e| !matches!(e.kind, EventKind::Jam { .. }));
+        scenario.events.retain(|e| !e.kind.is_jam());
     }
     let mut csv = Vec::new();
     let summary = sdmg_sim::run(

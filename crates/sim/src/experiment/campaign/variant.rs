@@ -226,15 +226,10 @@ impl Variant {
         s.wireless.loss = self.loss;
         s.run.duration = duration;
         s.selection.policy = policy;
-        s.events
-            .retain(|e| !matches!(e.kind, EventKind::Jam { .. }));
+        s.events.retain(|e| !e.kind.is_jam());
         s.events.push(Event {
             at: self.jammer.start,
-            kind: EventKind::Jam {
-                center: self.jammer.center,
-                radius: self.jammer.radius,
-                until: None,
-            },
+            kind: EventKind::jam(self.jammer.center, self.jammer.radius, None),
         });
         for step in &self.load_steps {
             s.events.push(Event {

@@ -183,20 +183,12 @@ fn a_variant_becomes_a_scenario() {
             (s.seed, s.wireless.loss, s.run.duration, s.selection.policy),
             (v.seed, v.loss, 60.0, policy)
         );
-        let jams: Vec<_> = s
-            .events
-            .iter()
-            .filter(|e| matches!(e.kind, EventKind::Jam { .. }))
-            .collect();
+        let jams: Vec<_> = s.events.iter().filter(|e| e.kind.is_jam()).collect();
         assert_eq!(jams.len(), 1, "the scenario's jammer is replaced");
         assert_eq!(jams[0].at, v.jammer.start);
         assert_eq!(
             jams[0].kind,
-            EventKind::Jam {
-                center: v.jammer.center,
-                radius: v.jammer.radius,
-                until: None
-            }
+            EventKind::jam(v.jammer.center, v.jammer.radius, None)
         );
         let loads: Vec<(f64, f64)> = s
             .events

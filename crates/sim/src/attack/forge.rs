@@ -1,0 +1,170 @@
+//! False data injection: an outsider's radio sends gossip packets in the name of DER `der`,
+//! carrying the consensus state it last overheard plus a bias.
+//!
+//! `[[event]] kind = "forge"` with `der` (the DER impersonated), `v_bias` [V] and/or `i_bias`
+//! [A] added to the voltage and per-unit current estimates, optionally `ramp` [s] (the bias
+//! grows linearly from zero over that time: a slow attack that a threshold on jumps misses),
+//! `until` [s], `period` [s] (how often it sends; the secondary period T^sc by default),
+//! `position` [m] and `range` [m] of its radio (the impersonated DER's position and the
+//! wireless range by default). Each packet copies the last gossip overheard from `der` (or,
+//! before any, from any DER); on an authenticated data plane it carries a counter one above
+//! the last overheard and a tag it cannot compute, so every DER refuses it.
+
+use super::{Attack, Env, Injection, in_range};
+use crate::scenario::{Fields, ScenarioError};
+use sdmg_agent::auth::TAG_LEN;
+use sdmg_agent::{Gossip, Instant, Packet};
+
+/// A validated `kind = "forge"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Forge {
+    /// The DER impersonated, by index.
+    pub der: usize,
+    /// Bias added to v̄ [V].
+    pub v_bias: f64,
+    /// Bias added to ī/α [A].
+    pub i_bias: f64,
+    /// Time over which the bias grows from zero [s]; 0: at once.
+    pub ramp: f64,
+    /// When it stops [s]; `None`: never.
+    pub until: Option<f64>,
+    /// Interval between forged packets [s]; `None`: T^sc.
+    pub period: Option<f64>,
+    /// Position of the radio [m]; `None`: the impersonated DER's.
+    pub position: Option<[f64; 2]>,
+    /// Range of the radio [m]; `None`: the wireless range.
+    pub range: Option<f64>,
+}
+
+impl Forge {
+    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Forge, ScenarioError> {
+        let der = f.req_der(
+            "der",
+            "a forge event needs the id of the DER it impersonates",
+        )?;
+        let v_bias = f.finite("v_bias", "V")?.unwrap_or(0.0);
+        let i_bias = f.finite("i_bias", "A")?.unwrap_or(0.0);
+        if v_bias == 0.0 && i_bias == 0.0 {
+            return Err(f.missing(
+                "v_bias",
+                "a forge event needs a non-zero `v_bias` [V] and/or `i_bias` [A]",
+            ));
+        }
+        Ok(Forge {
+            der,
+            v_bias,
+            i_bias,
+            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
+            until: f.later_than("until", "at", at)?,
+            period: f.positive("period", "s")?,
+            position: f.point("position")?,
+            range: f.positive("range", "m")?,
+        })
+    }
+
+    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Forger {
+        let position = self.position.unwrap_or(env.positions[self.der]);
+        let mut targets = in_range(env, position, self.range.unwrap_or(env.range));
+        targets.retain(|&u| u != self.der);
+        Forger {
+            spec: self.clone(),
+            start: at,
+            until: self.until.unwrap_or(f64::INFINITY),
+            period: self.period.unwrap_or(env.secondary_period),
+            id: env.ids[self.der],
+            targets,
+            authenticated: env.authenticated,
+            next: at,
+            base: None,
+            counter: 0,
+        }
+    }
+}
+
+/// A running forger.
+#[derive(Clone, Debug)]
+pub struct Forger {
+    spec: Forge,
+    start: f64,
+    until: f64,
+    period: f64,
+    /// The impersonated DER's id.
+    id: u32,
+    /// Receivers in range, by index.
+    targets: Vec<usize>,
+    authenticated: bool,
+    /// Time of the next packet [s].
+    next: f64,
+    /// The last gossip overheard (of the impersonated DER once it has been heard), and
+    /// whether it was its own.
+    base: Option<(Gossip, bool)>,
+    /// The last counter overheard from the impersonated DER.
+    counter: u64,
+}
+
+impl Forger {
+    /// The bias factor at `t`: 0 → 1 over the ramp.
+    fn ramp(&self, t: f64) -> f64 {
+        if self.spec.ramp > 0.0 {
+            ((t - self.start) / self.spec.ramp).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    }
+}
+
+impl Attack for Forger {
+    fn listens(&self) -> bool {
+        true
+    }
+
+    fn overhear(&mut self, _t: f64, from: usize, wire: &[u8]) {
+        let body = &wire[..wire.len().min(Packet::MAX_WIRE_SIZE)];
+        let Some(Packet::Gossip(g)) = Packet::decode(body) else {
+            return;
+        };
+        let own = from == self.spec.der;
+        if own || !self.base.is_some_and(|(_, was_own)| was_own) {
+            self.base = Some((g, own));
+        }
+        if own && self.authenticated && wire.len() >= Packet::MAX_WIRE_SIZE + 16 {
+            let c = &wire[Packet::MAX_WIRE_SIZE..Packet::MAX_WIRE_SIZE + 8];
+            self.counter = u64::from_le_bytes(c.try_into().expect("8 bytes"));
+        }
+    }
+
+    fn inject(&mut self, t: f64, out: &mut Vec<Injection>) {
+        if t < self.next || t >= self.until {
+            return;
+        }
+        while self.next <= t {
+            self.next += self.period;
+        }
+        let Some((base, _)) = self.base else {
+            return;
+        };
+        let k = self.ramp(t);
+        let forged = Packet::Gossip(Gossip {
+            from: self.id,
+            period: base.period,
+            v_bar: base.v_bar + k * self.spec.v_bias,
+            i_bar_pu: base.i_bar_pu + k * self.spec.i_bias,
+        });
+        let (body, n) = forged.encode();
+        let mut wire = body[..n].to_vec();
+        if self.authenticated {
+            // Kerckhoffs: the attacker knows the format (a fresh counter, the present time),
+            // not the key.
+            self.counter += 1;
+            wire.extend_from_slice(&self.counter.to_le_bytes());
+            wire.extend_from_slice(&Instant::from_secs(t).nanos().to_le_bytes());
+            wire.extend_from_slice(&[0u8; TAG_LEN]);
+        }
+        for &to in &self.targets {
+            out.push(Injection {
+                to,
+                wire: wire.clone(),
+            });
+        }
+    }
+}

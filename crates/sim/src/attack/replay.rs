@@ -1,0 +1,131 @@
+//! Replay: an outsider's radio records every datagram it hears in a window and sends them
+//! again later, byte for byte, with the spacing they were recorded with, over and over.
+//!
+//! `[[event]] kind = "replay"` with `record_until` [s] (it records on `[at, record_until)`),
+//! `replay_at` [s] (>= `record_until`), optionally `until` [s], `position` [m] (the centre of
+//! the DERs by default) and `range` [m] of its radio (by default, reaching every DER). Stale
+//! consensus states of another load make the secondary control regulate against the past; on
+//! an authenticated data plane the counters were seen already, so every DER refuses them.
+
+use super::{Attack, Env, Injection, in_range};
+use crate::scenario::{Fields, ScenarioError};
+
+/// A validated `kind = "replay"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    /// End of the recording [s].
+    pub record_until: f64,
+    /// Start of the replay [s].
+    pub replay_at: f64,
+    /// When it stops [s]; `None`: never.
+    pub until: Option<f64>,
+    /// Position of the radio [m]; `None`: the DERs' centroid.
+    pub position: Option<[f64; 2]>,
+    /// Range of the radio [m]; `None`: as far as the farthest DER.
+    pub range: Option<f64>,
+}
+
+impl Replay {
+    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Replay, ScenarioError> {
+        let record_until = f.later_than("record_until", "at", at)?.ok_or_else(|| {
+            f.missing(
+                "record_until",
+                "a replay event needs `record_until` in s, the end of its recording",
+            )
+        })?;
+        let replay_at = f.req_finite(
+            "replay_at",
+            "s",
+            "a replay event needs `replay_at` in s, when it starts sending",
+        )?;
+        if replay_at < record_until {
+            return Err(f.err(
+                "replay_at",
+                format!("must be >= record_until = {record_until} s, got {replay_at}"),
+            ));
+        }
+        Ok(Replay {
+            record_until,
+            replay_at,
+            until: f.later_than("until", "replay_at", replay_at)?,
+            position: f.point("position")?,
+            range: f.positive("range", "m")?,
+        })
+    }
+
+    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Replayer {
+        let position = self.position.unwrap_or_else(|| {
+            let n = env.positions.len().max(1) as f64;
+            let (x, y) = env
+                .positions
+                .iter()
+                .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+            [x / n, y / n]
+        });
+        // By default a radio that reaches every DER (a mast over the grid).
+        let range = self.range.unwrap_or_else(|| {
+            env.positions
+                .iter()
+                .map(|p| ((p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2)).sqrt())
+                .fold(0.0, f64::max)
+        });
+        Replayer {
+            start: at,
+            record_until: self.record_until,
+            replay_at: self.replay_at,
+            until: self.until.unwrap_or(f64::INFINITY),
+            targets: in_range(env, position, range),
+            tape: Vec::new(),
+            next: 0,
+        }
+    }
+}
+
+/// A running replayer.
+#[derive(Clone, Debug)]
+pub struct Replayer {
+    start: f64,
+    record_until: f64,
+    replay_at: f64,
+    until: f64,
+    /// DERs in range, by index: it hears them and they hear it.
+    targets: Vec<usize>,
+    /// (offset from the recording's start [s], sender index, datagram).
+    tape: Vec<(f64, usize, Vec<u8>)>,
+    /// Next datagram of the tape, counted over every pass.
+    next: usize,
+}
+
+impl Attack for Replayer {
+    fn listens(&self) -> bool {
+        true
+    }
+
+    fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {
+        if t >= self.start && t < self.record_until && self.targets.contains(&from) {
+            self.tape.push((t - self.start, from, wire.to_vec()));
+        }
+    }
+
+    fn inject(&mut self, t: f64, out: &mut Vec<Injection>) {
+        if t < self.replay_at || t >= self.until || self.tape.is_empty() {
+            return;
+        }
+        let length = self.record_until - self.start;
+        loop {
+            let (pass, k) = (self.next / self.tape.len(), self.next % self.tape.len());
+            let (offset, from, wire) = &self.tape[k];
+            let due = self.replay_at + pass as f64 * length + offset;
+            if due > t {
+                return;
+            }
+            for &to in self.targets.iter().filter(|&&to| to != *from) {
+                out.push(Injection {
+                    to,
+                    wire: wire.clone(),
+                });
+            }
+            self.next += 1;
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! The attacks of `crate::attack` on the simulated case study, each without its defence
+//! (it reaches its aim) and with it (the authenticated data plane refuses every attacker
+//! datagram and the run is the attack-free one, bit for bit).
+
+use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::{Options, run};
+
+/// The case study with `security` (TOML lines of `[security]`) and `events` (TOML) added.
+fn case_study(security: &str, events: &str) -> Scenario {
+    let text = format!("{CASE_STUDY}\n[security]\n{security}\n{events}");
+    Scenario::from_toml_str(&text, "case_study.toml").unwrap()
+}
+
+/// The summary and the time series (CSV text) of a run.
+fn simulate(s: &Scenario) -> (Summary, String) {
+    let mut csv = Vec::new();
+    let summary = run(s, &Options { record_every: 1e-2 }, &mut csv, &mut |_, _| {}).unwrap();
+    (summary, String::from_utf8(csv).unwrap())
+}
+
+fn j_sc(s: &Summary) -> Vec<f64> {
+    s.periods.iter().map(|p| p.j_sc.unwrap()).collect()
+}
+
+const OFF: &str = "authentication = false";
+const ON: &str = "authentication = true";
+
+/// A forger impersonating VSC 1 from 25 s with `bias` (TOML).
+fn forge(bias: &str) -> String {
+    format!("[[event]]\nat = 25.0\nkind = \"forge\"\nder = 1\n{bias}\n")
+}
+
+/// A replayer recording from 5 to 9 s and sending it all again from 31 s.
+const REPLAY: &str =
+    "[[event]]\nat = 5.0\nkind = \"replay\"\nrecord_until = 9.0\nreplay_at = 31.0\n";
+
+/// A jammer whose start falls between two steps (T^pc = 0.1 ms) is on from the step nearest
+/// to it, like one starting on a step. (It used to be switched on only when its start fell
+/// on or after a step's time, so that about half of the campaign's jammers never jammed.)
+#[test]
+fn a_jammer_starting_between_two_steps_jams() {
+    let on_step = simulate(&Scenario::case_study()).0;
+    let text = CASE_STUDY.replace("at = 5.0\nkind = \"jam\"", "at = 5.00004\nkind = \"jam\"");
+    assert_ne!(text, CASE_STUDY);
+    let between = simulate(&Scenario::from_toml_str(&text, "c.toml").unwrap()).0;
+    for (a, b) in on_step.periods.iter().zip(&between.periods) {
+        assert_eq!(a.vsc, b.vsc);
+        assert!(!b.vsc.contains(&2), "DER 2 is jammed: {:?}", b.vsc);
+    }
+}
+
+/// Jamming neighbour discovery only (the first T^d = 10 s of each period) hides DER 2's links
+/// from every selection although its packets flow the rest of the time: it is left out of
+/// every set, as under the constant jammer, where it is in every set without a jammer.
+#[test]
+fn a_discovery_jammer_keeps_der_2_out_of_every_set() {
+    let text = CASE_STUDY.replace(
+        "at = 5.0\nkind = \"jam\"",
+        "at = 0.0\nduring = \"discovery\"\nkind = \"jam\"",
+    );
+    assert_ne!(text, CASE_STUDY);
+    let s = Scenario::from_toml_str(&text, "c.toml").unwrap();
+    let summary = simulate(&s).0;
+    for p in &summary.periods {
+        assert!(!p.vsc.contains(&2), "period {}: {:?}", p.index + 1, p.vsc);
+        assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
+    }
+    // Without the jammer DER 2 is in the sets.
+    let mut free = Scenario::case_study();
+    free.events.retain(|e| !e.kind.is_jam());
+    let free = simulate(&free).0;
+    assert!(
+        free.periods.iter().all(|p| p.vsc.contains(&2)),
+        "{:?}",
+        free.periods.iter().map(|p| &p.vsc).collect::<Vec<_>>()
+    );
+}
+
+/// False data injection without authentication: +25 V on the voltage estimate of DER 1's
+/// gossip drags the bus 2 % below v_ref (the VSCs believe the average voltage high); +5 A on
+/// the per-unit current estimate breaks the sharing (J^sc > 1 A). With authentication every
+/// forged datagram is refused as a bad tag and the run is the attack-free one.
+#[test]
+fn forged_gossip_moves_the_bus_unless_authenticated() {
+    let clean = simulate(&case_study(OFF, ""));
+    let (voltage, _) = simulate(&case_study(OFF, &forge("v_bias = 25.0")));
+    let v_end = voltage.final_state.bus_voltage.get("bus").copied().unwrap();
+    assert!(v_end < 0.98 * 380.0, "bus at {v_end} V");
+    let c = voltage.security.unwrap();
+    assert!(c.injected > 1000 && c.bad_tag == 0, "{c:?}");
+    let (current, _) = simulate(&case_study(OFF, &forge("i_bias = 5.0")));
+    assert!(
+        j_sc(&current)[1..].iter().all(|&j| j > 1.0),
+        "{:?}",
+        j_sc(&current)
+    );
+    assert!(j_sc(&clean.0).iter().all(|&j| j < 0.1));
+
+    for bias in ["v_bias = 25.0", "i_bias = 5.0"] {
+        let (s, csv) = simulate(&case_study(ON, &forge(bias)));
+        let c = s.security.unwrap();
+        assert!(c.injected > 1000, "{c:?}");
+        assert_eq!(
+            c.bad_tag, c.injected,
+            "{bias}: every forged datagram refused"
+        );
+        assert_eq!(c.replayed + c.malformed + c.unknown_sender, 0, "{c:?}");
+        assert_eq!(csv, clean.1, "{bias}: the attack-free time series");
+        assert_eq!(j_sc(&s), j_sc(&clean.0));
+    }
+}
+
+/// Replay without authentication: the gossip and hellos of 5–9 s sent again from 31 s make
+/// the secondary control regulate against the past (J^sc > 1 A in periods 2 and 3). With
+/// authentication each replayed datagram is refused (its counter was seen, or it is older
+/// than the freshness bound at the DERs that never heard its sender) and the run is the
+/// attack-free one.
+#[test]
+fn replayed_packets_break_sharing_unless_authenticated() {
+    let clean = simulate(&case_study(OFF, ""));
+    let (replayed, _) = simulate(&case_study(OFF, REPLAY));
+    assert!(
+        j_sc(&replayed)[1..].iter().all(|&j| j > 1.0),
+        "{:?}",
+        j_sc(&replayed)
+    );
+    let (s, csv) = simulate(&case_study(ON, REPLAY));
+    let c = s.security.unwrap();
+    assert!(c.injected > 10_000, "{c:?}");
+    assert_eq!(
+        c.replayed, c.injected,
+        "every replayed datagram refused: {c:?}"
+    );
+    assert_eq!(c.bad_tag + c.malformed + c.unknown_sender, 0, "{c:?}");
+    assert_eq!(csv, clean.1);
+}
+
+/// Authentication changes nothing in a run without attackers: the default (on) gives the
+/// same time series as off, and no security record.
+#[test]
+fn authentication_is_transparent_without_attackers() {
+    let (on, csv_on) = simulate(&case_study(ON, ""));
+    let (off, csv_off) = simulate(&case_study(OFF, ""));
+    assert_eq!(csv_on, csv_off);
+    assert!(on.security.is_none() && off.security.is_none());
+    assert_eq!(j_sc(&on), j_sc(&off));
+}
