@@ -208,8 +208,9 @@ enum Control {
 struct Links {
     /// Consecutive secondary periods in which no other VSC was heard.
     unheard: u32,
-    /// s̄_u [A] after the last secondary period in which another VSC was heard: the set's
-    /// per-unit current, which under proportional sharing is the whole set's current.
+    /// The set's current [A] estimated after the last secondary period in which another VSC
+    /// was heard: s̄_u, the per-unit current, which under proportional sharing is the whole
+    /// set's current (V·ī_u in the paper's form).
     heard_share: Option<f64>,
 }
 
@@ -225,6 +226,7 @@ impl Agent {
             ki_i: 0.0,
             period: 1.0,
             limit: 0.0,
+            form: Default::default(),
         });
         let mut agent = Agent {
             primary: Primary::new(
@@ -396,7 +398,8 @@ impl Agent {
         self.outputs.pop_front()
     }
 
-    /// The consensus state a_u = [v̄_u, ī_u/α_u].
+    /// The consensus state a_u = [v̄_u, ī_u/α_u] (consistent form) or [v̄_u, ī_u] (the
+    /// paper's form).
     pub fn estimate(&self) -> [f64; 2] {
         self.secondary.estimate()
     }
@@ -547,7 +550,7 @@ impl Agent {
         }
         let a = self.secondary.step(self.primary.saturation());
         if heard && let Control::Vsc(links) = &mut self.control {
-            links.heard_share = Some(a[1]);
+            links.heard_share = Some(self.secondary.set_current(a));
         }
         Some(a)
     }

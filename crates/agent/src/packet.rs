@@ -14,7 +14,9 @@ pub enum Packet {
 ///
 /// The current component is per-unit (divided by the sharing coefficient α_u), so that the
 /// consensus averages a quantity that is equal at every VSC under proportional sharing
-/// (see docs/model.md, eq. correction).
+/// (see docs/model.md, eq. correction). Under the paper's printed form
+/// (`[control] secondary_form = "paper"`) it carries ī_u, the estimate of the average
+/// current, instead.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gossip {
     /// Sender's DER id.
@@ -23,7 +25,8 @@ pub struct Gossip {
     pub period: u64,
     /// v̄_u, the sender's estimate of the average VSC voltage [V].
     pub v_bar: f64,
-    /// ī_u/α_u, the sender's estimate of the average per-unit VSC current [A].
+    /// ī_u/α_u, the sender's estimate of the average per-unit VSC current [A] (ī_u, the
+    /// average VSC current, in the paper's form).
     pub i_bar_pu: f64,
 }
 

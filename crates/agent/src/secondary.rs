@@ -1,16 +1,47 @@
-//! Distributed secondary control: robust broadcast gossip of `[v̄, ī/α]` and two PI loops that
-//! produce the reference corrections `δx^v` and `δx^i` (eqs. v_star, correction, alpha).
+//! Distributed secondary control: robust broadcast gossip and two PI loops that produce the
+//! reference corrections `δx^v` and `δx^i` (eqs. v_star, correction, alpha).
 //!
-//! Deviations from the printed equations, explained in docs/model.md:
+//! Two forms ([`SecondaryForm`]). The default, [`SecondaryForm::Consistent`], deviates from
+//! the printed equations where they are inconsistent (docs/model.md, "Secondary control"):
 //! - the current consensus is over per-unit currents `ĩ_u/α_u`, and the current error is
 //!   `α_u·s̄_u − ĩ_u`, which is zero at every VSC exactly under proportional sharing;
 //! - the voltage error is `v_ref − v̄_u` (restoration to the reference);
 //! - with no packet in a period (R = 0) the agent keeps its own previous estimate in place of
 //!   the neighbours' average, instead of `[0, ĩ_u/(α_u·V)]`.
+//!
+//! [`SecondaryForm::Paper`] runs the equations as printed: gossip of `[v̄_u, ī_u]` with the
+//! local measurement `[ṽ_u, ĩ_u]`, errors `ĩ_u − α_u·V·ī_u` and `ṽ_u − v̄_u`, and the R = 0
+//! fallback `a'_u = [0, ĩ_u/(α_u·V)]`. One adaptation to sdmg's timing: a VSC's state is
+//! broadcast at the tick that ends a period and used in the next, so in the first period
+//! after a start or a suspension nothing can have come in; there the agent mixes in its own
+//! estimate, as the consistent form does, instead of taking that period as a silent one.
 
 use crate::pi::Pi;
 
-/// Gains and limits of the secondary loops.
+/// Which equations the secondary control runs (docs/model.md, "Secondary control").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SecondaryForm {
+    /// sdmg's self-consistent form (the default): consensus on `[v̄_u, ĩ_u/α_u]`, errors
+    /// `v_ref − v̄_u` and `α_u·s̄_u − ĩ_u`, own previous estimate when nothing is received.
+    #[default]
+    Consistent,
+    /// The paper's equations exactly as printed: consensus on `[v̄_u, ī_u]` with
+    /// `m_u = [ṽ_u, ĩ_u]`, PI errors `ṽ_u − v̄_u` and `ĩ_u − α_u·V·ī_u` (eq. correction),
+    /// `a'_u = [0, ĩ_u/(α_u·V)]` in a period without packets.
+    Paper,
+}
+
+impl SecondaryForm {
+    /// The scenario's spelling (`[control] secondary_form`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SecondaryForm::Consistent => "consistent",
+            SecondaryForm::Paper => "paper",
+        }
+    }
+}
+
+/// Gains and limits of the secondary loops, and the form of its equations.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SecondaryGains {
     /// K^sc_{v,p} [V/V].
@@ -25,17 +56,23 @@ pub struct SecondaryGains {
     pub period: f64,
     /// Largest magnitude of each correction [V].
     pub limit: f64,
+    /// Which equations: sdmg's consistent form or the paper's as printed.
+    pub form: SecondaryForm,
 }
 
 /// One VSC's secondary controller.
 #[derive(Clone, Debug)]
 pub struct Secondary {
     v_ref: f64,
+    form: SecondaryForm,
     /// α_u = P_{u,M}/Σ_{v∈V} P_{v,M}, share of the VSC current (eq. alpha).
     alpha: f64,
     /// β_u = 1/V, consensus weight of the local measurement.
     beta: f64,
-    /// a_u = [v̄_u, s̄_u]: estimates of the average voltage [V] and per-unit current [A].
+    /// V, the number of VSCs of the set (at least 1).
+    vsc_count: f64,
+    /// a_u: estimates of the average voltage v̄_u [V] and, in the consistent form, of the
+    /// per-unit current s̄_u [A]; in the paper's form of the average current ī_u [A].
     estimate: [f64; 2],
     pi_v: Pi,
     pi_i: Pi,
@@ -47,6 +84,9 @@ pub struct Secondary {
     /// Sum and count R of the neighbours' states received in the running period.
     inbox: [f64; 2],
     received: u32,
+    /// Whether the running period follows a period in which this VSC gossiped, so that its
+    /// neighbours could have sent it their states (false after a start or a suspension).
+    primed: bool,
     dv: f64,
     di: f64,
 }
@@ -56,8 +96,10 @@ impl Secondary {
         let l = gains.limit;
         Secondary {
             v_ref,
+            form: gains.form,
             alpha: 1.0,
             beta: 1.0,
+            vsc_count: 1.0,
             estimate: [v_ref, 0.0],
             pi_v: Pi::new(gains.kp_v, gains.ki_v, gains.period, -l, l),
             pi_i: Pi::new(gains.kp_i, gains.ki_i, gains.period, -l, l),
@@ -66,6 +108,7 @@ impl Secondary {
             samples: 0,
             inbox: [0.0; 2],
             received: 0,
+            primed: false,
             dv: 0.0,
             di: 0.0,
         }
@@ -74,18 +117,30 @@ impl Secondary {
     /// Tunes the consensus to a new voltage-source set: α_u and V (β_u = 1/V).
     pub fn set_share(&mut self, alpha: f64, vsc_count: usize) {
         self.alpha = alpha;
-        self.beta = 1.0 / vsc_count.max(1) as f64;
+        self.vsc_count = vsc_count.max(1) as f64;
+        self.beta = 1.0 / self.vsc_count;
+    }
+
+    /// Which equations this controller runs.
+    pub fn form(&self) -> SecondaryForm {
+        self.form
     }
 
     /// Starts from the given corrections and from the local measurement as the estimate, so
-    /// that entering VSC mode does not move the voltage reference.
+    /// that entering VSC mode does not move the voltage reference: the estimate is what it
+    /// would be under proportional sharing, `[v, i/α_u]` (consistent) or `[v, i/(α_u·V)]`
+    /// (paper), so that both errors start at zero.
     pub fn start(&mut self, v: f64, i: f64, dv: f64, di: f64) {
-        self.estimate = [v, i / self.alpha];
+        self.estimate = match self.form {
+            SecondaryForm::Consistent => [v, i / self.alpha],
+            SecondaryForm::Paper => [v, i / (self.alpha * self.vsc_count)],
+        };
         self.pi_v.reset_to(dv, 0.0);
         self.pi_i.reset_to(di, 0.0);
         self.dv = dv;
         self.di = di;
         self.clear();
+        self.primed = false;
     }
 
     fn clear(&mut self) {
@@ -126,22 +181,37 @@ impl Secondary {
         }
         let n = f64::from(self.samples);
         let (v, i) = (self.sum_v / n, self.sum_i / n);
-        let m = [v, i / self.alpha];
+        let (alpha, count) = (self.alpha, self.vsc_count);
+        // m_u(k), and a'_u(k) for a period without packets (R = 0).
+        let (m, fallback) = match self.form {
+            SecondaryForm::Consistent => ([v, i / alpha], self.estimate),
+            SecondaryForm::Paper => ([v, i], [0.0, i / (alpha * count)]),
+        };
         let others = if self.received > 0 {
             let r = f64::from(self.received);
             [self.inbox[0] / r, self.inbox[1] / r]
+        } else if self.primed {
+            fallback
         } else {
+            // The first period after a start or a suspension: the neighbours broadcast at
+            // the tick that ends it, so nothing can have come in yet (docs/model.md).
             self.estimate
         };
+        self.primed = true;
         let b = self.beta;
         self.estimate = [
             b * m[0] + (1.0 - b) * others[0],
             b * m[1] + (1.0 - b) * others[1],
         ];
-        self.dv = self.pi_v.update_held(self.v_ref - self.estimate[0], held);
-        self.di = self
-            .pi_i
-            .update_held(self.alpha * self.estimate[1] - i, held);
+        let (error_v, error_i) = match self.form {
+            SecondaryForm::Consistent => {
+                (self.v_ref - self.estimate[0], alpha * self.estimate[1] - i)
+            }
+            // Eq. (correction) as printed.
+            SecondaryForm::Paper => (v - self.estimate[0], i - alpha * count * self.estimate[1]),
+        };
+        self.dv = self.pi_v.update_held(error_v, held);
+        self.di = self.pi_i.update_held(error_i, held);
         self.clear();
         self.estimate
     }
@@ -162,14 +232,25 @@ impl Secondary {
         (self.dv, self.di)
     }
 
-    /// a_u = [v̄_u, s̄_u].
+    /// a_u = [v̄_u, s̄_u] (consistent form) or [v̄_u, ī_u] (paper's form).
     pub fn estimate(&self) -> [f64; 2] {
         self.estimate
+    }
+
+    /// The estimate of the whole set's current [A] that `a` (a state this controller
+    /// returned) holds: the per-unit current s̄_u in the consistent form (under proportional
+    /// sharing `ĩ_u/α_u` is the set's current), `V·ī_u` in the paper's form.
+    pub fn set_current(&self, a: [f64; 2]) -> f64 {
+        match self.form {
+            SecondaryForm::Consistent => a[1],
+            SecondaryForm::Paper => self.vsc_count * a[1],
+        }
     }
 
     /// Drops the samples and packets of the running period (after a suspension).
     pub fn discard_period(&mut self) {
         self.clear();
+        self.primed = false;
     }
 }
 
@@ -185,7 +266,23 @@ mod tests {
             ki_i: 20.0,
             period: 0.01,
             limit: 20.0,
+            form: SecondaryForm::Consistent,
         }
+    }
+
+    /// The paper's form, with limits wide enough that the hand-computed values below are
+    /// not clamped. With these gains one step of a PI from rest outputs
+    /// `K_p·e + K_i·T·e = (0.1 + 20·0.01)·e = 0.3·e`.
+    fn paper(limit: f64) -> SecondaryGains {
+        SecondaryGains {
+            limit,
+            form: SecondaryForm::Paper,
+            ..gains()
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
     }
 
     #[test]
@@ -249,5 +346,114 @@ mod tests {
         assert!(free < -19.0, "free: {free}");
         assert!((held - 0.1 * (380.0 - 402.0)).abs() < 1e-9, "held: {held}");
         assert_eq!(other, free);
+    }
+
+    /// Eq. (correction) and the gossip with R > 0, as printed. V = 2, α_u = 1/4, β = 1/2;
+    /// two primary samples (381 V, 10 A) and (379 V, 14 A): m_u = [380, 12]; one packet
+    /// a_j = [384, 8]. Then a_u(k+1) = ½·[380, 12] + ½·[384, 8] = [382, 10];
+    /// δx^v = 0.3·(ṽ − v̄) = 0.3·(380 − 382) = −0.6 V;
+    /// δx^i = 0.3·(ĩ − α·V·ī) = 0.3·(12 − ¼·2·10) = 0.3·7 = 2.1 V.
+    #[test]
+    fn paper_form_update_with_packets() {
+        let mut s = Secondary::new(380.0, &paper(1000.0));
+        assert_eq!(s.form(), SecondaryForm::Paper);
+        s.set_share(0.25, 2);
+        s.start(380.0, 10.0, 0.0, 0.0);
+        // The start is bumpless: ī_u = ĩ_u/(α_u·V) = 10/(¼·2) = 20 A.
+        assert_eq!(s.estimate(), [380.0, 20.0]);
+        s.accumulate(381.0, 10.0);
+        s.accumulate(379.0, 14.0);
+        s.receive(384.0, 8.0);
+        let a = s.step(0);
+        assert!(close(a[0], 382.0) && close(a[1], 10.0), "a = {a:?}");
+        let (dv, di) = s.corrections();
+        assert!(close(dv, -0.6), "dv = {dv}");
+        assert!(close(di, 2.1), "di = {di}");
+        // V·ī_u is the set's current.
+        assert!(close(s.set_current(a), 20.0));
+        // The printed voltage error is ṽ − v̄, not v_ref − v̄: the consistent form sees a
+        // voltage error of 380 − 382 as well here, but a per-unit current consensus
+        // ½·[380, 48] + ½·[384, 8] = [382, 28] and the error α·s̄ − ĩ = 7 − 12 = −5.
+        let mut c = Secondary::new(380.0, &gains());
+        c.set_share(0.25, 2);
+        c.start(380.0, 10.0, 0.0, 0.0);
+        c.accumulate(381.0, 10.0);
+        c.accumulate(379.0, 14.0);
+        c.receive(384.0, 8.0);
+        let a = c.step(0);
+        assert!(close(a[0], 382.0) && close(a[1], 28.0), "a = {a:?}");
+        assert!(close(c.corrections().1, -1.5), "di = {}", c.corrections().1);
+    }
+
+    /// The R = 0 fallback as printed, a'_u = [0, ĩ_u/(α_u·V)]. V = 4 (β = ¼), α_u = ½,
+    /// ĩ_u = 6 A. A first period with a packet a_j = [380, 2] leaves both errors at zero:
+    /// ī = ¼·6 + ¾·2 = 3 = ĩ/(α·V). In the next period no packet comes in (R = 0), m_u =
+    /// [380, 6]: a'_u = [0, 6/(½·4)] = [0, 3], a_u(k+1) = ¼·[380, 6] + ¾·[0, 3] = [95, 3.75];
+    /// δx^v = 0.3·(380 − 95) = 85.5 V; δx^i = 0.3·(6 − ½·4·3.75) = −0.45 V. Within the
+    /// ±20 V limit δx^v sits on +20 V after the first such period.
+    #[test]
+    fn paper_form_update_without_packets() {
+        let run = |limit: f64| {
+            let mut s = Secondary::new(380.0, &paper(limit));
+            s.set_share(0.5, 4);
+            s.start(380.0, 6.0, 0.0, 0.0);
+            s.accumulate(380.0, 6.0);
+            s.receive(380.0, 2.0);
+            let a = s.step(0);
+            assert!(close(a[0], 380.0) && close(a[1], 3.0), "a = {a:?}");
+            assert_eq!(s.corrections(), (0.0, 0.0));
+            s.accumulate(380.0, 6.0);
+            assert!(!s.heard());
+            let a = s.step(0);
+            assert!(close(a[0], 95.0) && close(a[1], 3.75), "a = {a:?}");
+            s.corrections()
+        };
+        let (dv, di) = run(1000.0);
+        assert!(close(dv, 85.5), "dv = {dv}");
+        assert!(close(di, -0.45), "di = {di}");
+        let (dv, di) = run(20.0);
+        assert_eq!(dv, 20.0);
+        assert!(close(di, -0.45), "di = {di}");
+    }
+
+    /// In the first period after a start or a suspension nothing can have come in (the
+    /// neighbours broadcast at the tick that ends it), so the paper's form mixes in its own
+    /// estimate there instead of a'_u: ¼·[380, 6] + ¾·[380, 3] = [380, 3.75], no voltage
+    /// error. A second silent period is a real R = 0 and takes the fallback.
+    #[test]
+    fn paper_form_first_period_is_not_a_silent_one() {
+        let mut s = Secondary::new(380.0, &paper(1000.0));
+        s.set_share(0.5, 4);
+        for restart in [false, true] {
+            s.start(380.0, 6.0, 0.0, 0.0);
+            if restart {
+                // A suspension in the middle of the period drops it.
+                s.accumulate(375.0, 1.0);
+                s.discard_period();
+            }
+            s.accumulate(380.0, 6.0);
+            let a = s.step(0);
+            assert!(close(a[0], 380.0) && close(a[1], 3.75), "a = {a:?}");
+            assert!(close(s.corrections().0, 0.0));
+            if !restart {
+                s.accumulate(380.0, 6.0);
+                let a = s.step(0);
+                // ¼·380 + ¾·0 = 95.
+                assert!(close(a[0], 95.0), "a = {a:?}");
+            }
+        }
+    }
+
+    /// Alone (V = 1, α = 1, β = 1) the gossip is the measurement in both forms, so the paper's
+    /// errors are zero whatever the voltage: the printed form does not restore v_ref, where
+    /// the consistent form does.
+    #[test]
+    fn paper_form_does_not_restore_a_single_vsc() {
+        let mut s = Secondary::new(380.0, &paper(20.0));
+        s.set_share(1.0, 1);
+        s.start(370.0, 10.0, 0.0, 0.0);
+        s.accumulate(370.0, 10.0);
+        s.step(0);
+        assert_eq!(s.corrections(), (0.0, 0.0));
     }
 }

@@ -422,6 +422,7 @@ pub(crate) fn agent_config(id: u32, secondary: bool) -> crate::AgentConfig {
             ki_i: 20.0,
             period: 1e-2,
             limit: 20.0,
+            form: crate::secondary::SecondaryForm::Consistent,
         }),
         fixed: None,
     }

@@ -18,6 +18,7 @@ impl World {
             ki_i: c.ki_i,
             period: c.secondary_period,
             limit: 0.05 * v_ref,
+            form: sdmg_agent::secondary::SecondaryForm::Consistent,
         });
         let csc = |capacity| Role {
             mode: Mode::Csc,
