@@ -272,6 +272,29 @@ pub struct Control {
     /// τ_f, time constant of the first-order filter on the output current in the droop term
     /// r_u·i_u [s]; 0 disables it (not in the paper: see docs/model.md)
     pub current_filter: f64,
+    /// Which equations the secondary control runs (`secondary_form`)
+    pub secondary_form: SecondaryForm,
+}
+
+/// The form of the secondary control's equations (docs/model.md, "Secondary control").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SecondaryForm {
+    /// sdmg's self-consistent form, the default: consensus on per-unit currents, restoration
+    /// to v_ref, own previous estimate when no packet comes in.
+    #[default]
+    Consistent,
+    /// The paper's eqs. (v_star) and (correction) and the R = 0 fallback
+    /// `a'_u = [0, ĩ_u/(α_u·V)]`, exactly as printed.
+    Paper,
+}
+
+impl SecondaryForm {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SecondaryForm::Consistent => "consistent",
+            SecondaryForm::Paper => "paper",
+        }
+    }
 }
 
 impl Control {
@@ -311,6 +334,7 @@ impl Default for Control {
             kp_i: 0.1,
             ki_i: 20.0,
             current_filter: 1e-3,
+            secondary_form: SecondaryForm::Consistent,
         }
     }
 }

@@ -132,6 +132,14 @@ pub(crate) struct RawControl {
     pub kp_i: Opt<f64>,
     pub ki_i: Opt<f64>,
     pub current_filter: Opt<f64>,
+    pub secondary_form: Opt<RawSecondaryForm>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum RawSecondaryForm {
+    Consistent,
+    Paper,
 }
 
 #[derive(Debug, Deserialize)]

@@ -237,6 +237,55 @@ fn empty_sections_take_defaults() {
 }
 
 #[test]
+fn secondary_form_defaults_to_consistent_and_reads_paper() {
+    assert_eq!(ok(DER1).control.secondary_form, SecondaryForm::Consistent);
+    assert_eq!(
+        Scenario::case_study().control.secondary_form,
+        SecondaryForm::Consistent
+    );
+    let form = |value: &str| {
+        ok(&format!("{DER1}[control]\nsecondary_form = \"{value}\"\n"))
+            .control
+            .secondary_form
+    };
+    assert_eq!(form("consistent"), SecondaryForm::Consistent);
+    assert_eq!(form("paper"), SecondaryForm::Paper);
+    assert_eq!(SecondaryForm::Paper.as_str(), "paper");
+    assert_eq!(SecondaryForm::Consistent.as_str(), "consistent");
+    // Only the form changes: every other control parameter keeps its default.
+    let c = ok(&format!("{DER1}[control]\nsecondary_form = \"paper\"\n")).control;
+    assert_eq!(
+        c,
+        Control {
+            secondary_form: SecondaryForm::Paper,
+            ..Control::default()
+        }
+    );
+    // A bad value names the key and the allowed values, at the value.
+    fails(
+        &format!("{DER1}[control]\nsecondary_form = \"printed\"\n"),
+        6,
+        18,
+        Some("control.secondary_form"),
+        &["unknown variant `printed`", "`consistent`", "`paper`"],
+    );
+    fails(
+        &format!("{DER1}[control]\nsecondary_form = \"Paper\"\n"),
+        6,
+        18,
+        Some("control.secondary_form"),
+        &["unknown variant `Paper`", "`consistent`", "`paper`"],
+    );
+    fails(
+        &format!("{DER1}[control]\nsecondary_form = true\n"),
+        6,
+        18,
+        Some("control.secondary_form"),
+        &["wanted string"],
+    );
+}
+
+#[test]
 fn duration_defaults_to_three_tertiary_periods() {
     let s = ok(&format!("{DER1}[control]\ntertiary_period = 30\n"));
     assert_eq!(s.run.duration, 90.0);

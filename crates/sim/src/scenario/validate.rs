@@ -579,6 +579,11 @@ fn control(cx: &Cx<'_>, raw: Option<&Spanned<RawControl>>) -> Result<Control> {
             Rule::NonNegative,
             d.current_filter,
         )?,
+        secondary_form: match t.secondary_form.as_ref().map(|f| *f.get_ref()) {
+            None => d.secondary_form,
+            Some(super::raw::RawSecondaryForm::Consistent) => super::SecondaryForm::Consistent,
+            Some(super::raw::RawSecondaryForm::Paper) => super::SecondaryForm::Paper,
+        },
     };
     whole_multiple(
         cx,

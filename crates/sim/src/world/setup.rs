@@ -18,7 +18,14 @@ impl World {
             ki_i: c.ki_i,
             period: c.secondary_period,
             limit: 0.05 * v_ref,
-            form: sdmg_agent::secondary::SecondaryForm::Consistent,
+            form: match c.secondary_form {
+                crate::scenario::SecondaryForm::Consistent => {
+                    sdmg_agent::secondary::SecondaryForm::Consistent
+                }
+                crate::scenario::SecondaryForm::Paper => {
+                    sdmg_agent::secondary::SecondaryForm::Paper
+                }
+            },
         });
         let csc = |capacity| Role {
             mode: Mode::Csc,
