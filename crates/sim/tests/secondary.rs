@@ -1,8 +1,9 @@
 //! Secondary control in the loop: voltage restoration and proportional sharing after a load
 //! step, with and without packet loss, on one bus and on a meshed grid; and the paper's case
-//! study with the static set {1, 2, 4, 5}, with and without the jammer.
+//! study with the static set {1, 2, 4, 5}, with and without the jammer, in sdmg's consistent
+//! form and in the paper's printed form (`[control] secondary_form`).
 
-use sdmg_sim::scenario::{EventKind, Policy, Scenario};
+use sdmg_sim::scenario::{EventKind, Policy, Scenario, SecondaryForm};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
 
@@ -181,7 +182,13 @@ power = 10800
 
 /// The embedded case study with the static set {1, 2, 4, 5}, jammer kept or removed.
 fn case_study(jammed: bool) -> Summary {
+    case_study_in(jammed, SecondaryForm::Consistent)
+}
+
+fn case_study_in(jammed: bool, form: SecondaryForm) -> Summary {
     let mut s = Scenario::case_study();
+    assert_eq!(s.control.secondary_form, SecondaryForm::Consistent);
+    s.control.secondary_form = form;
     s.selection.policy = Policy::Static;
     assert_eq!(s.selection.fixed_set(), Some(&[1, 2, 4, 5][..]));
     if !jammed {
@@ -211,5 +218,35 @@ fn case_study_with_the_jammer_breaks_sharing_after_each_load_step() {
     for p in &summary.periods {
         let j = p.j_sc.unwrap();
         assert!(j >= 0.1, "period {}: J^sc = {j} A", p.index + 1);
+    }
+}
+
+/// Issue 10: the paper's printed equations give a much larger J^sc under the jammer than the
+/// consistent form (Table III(b) prints 9.28, 9.60 and 4.80 A; the consistent form gives
+/// about 1 A). Measured: 24.1, 25.5 and 30.0 A against 0.97, 1.89 and 0.18 A. The printed
+/// current error `ĩ_u − α_u·V·ī_u` fed to a PI that adds to v*_u is positive feedback: the
+/// VSCs run onto their current limits, with or without the jammer (docs/model.md).
+#[test]
+fn case_study_in_the_papers_printed_form_has_a_much_larger_j_sc_under_the_jammer() {
+    let consistent = case_study_in(true, SecondaryForm::Consistent);
+    let paper = case_study_in(true, SecondaryForm::Paper);
+    let unjammed = case_study_in(false, SecondaryForm::Paper);
+    assert_eq!(paper.periods.len(), 3);
+    for ((c, p), u) in consistent
+        .periods
+        .iter()
+        .zip(&paper.periods)
+        .zip(&unjammed.periods)
+    {
+        let (c_j, p_j, u_j) = (c.j_sc.unwrap(), p.j_sc.unwrap(), u.j_sc.unwrap());
+        let n = p.index + 1;
+        assert_eq!(p.vsc, [1, 2, 4, 5], "period {n}: no takeover");
+        assert!(c_j < 2.0, "period {n}: consistent J^sc = {c_j} A");
+        assert!(
+            p_j > 10.0 && p_j > 5.0 * c_j,
+            "period {n}: printed J^sc = {p_j} A, consistent {c_j} A"
+        );
+        // Not the jammer's doing: without it the printed form does not share either.
+        assert!(u_j > 10.0, "period {n}: printed, no jammer: J^sc = {u_j} A");
     }
 }
