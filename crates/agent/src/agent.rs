@@ -96,6 +96,9 @@ pub enum Output {
     TookOver,
     /// This VSC left the voltage-source set, cut off from the wireless network.
     SteppedDown,
+    /// A neighbour's gossip was implausible (its voltage estimate far from this DER's own
+    /// measurement: `[security] plausibility`) and was refused; once per sender per period.
+    Flagged(u32),
 }
 
 /// A deadline of the agent's timer table ([`Agent::timers`]).
@@ -176,6 +179,8 @@ pub struct Agent {
     symbol_current: f64,
     /// What [`Agent::poll`] hands out next.
     outputs: VecDeque<Output>,
+    /// Senders flagged ([`Output::Flagged`]) since the role was last assigned.
+    flagged: Vec<u32>,
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
     /// T^sc [ns], when there is a secondary control.
@@ -227,6 +232,8 @@ impl Agent {
             period: 1.0,
             limit: 0.0,
             form: Default::default(),
+            trim: 0,
+            plausibility: 0.0,
         });
         let mut agent = Agent {
             primary: Primary::new(
@@ -242,6 +249,7 @@ impl Agent {
             last: (config.v_ref, 0.0),
             symbol_current: 0.0,
             outputs: VecDeque::with_capacity(4),
+            flagged: Vec::new(),
             next_tick: 0,
             secondary_nanos: config.secondary.map(|g| period(g.period).as_nanos() as u64),
             suspended: false,
@@ -665,7 +673,12 @@ impl Agent {
             return;
         }
         match packet {
-            Packet::Gossip(g) if self.gossiping() => self.secondary.receive(g.v_bar, g.i_bar_pu),
+            Packet::Gossip(g) if self.gossiping() => {
+                if !self.secondary.receive(g.v_bar, g.i_bar_pu) && !self.flagged.contains(&g.from) {
+                    self.flagged.push(g.from);
+                    self.outputs.push_back(Output::Flagged(g.from));
+                }
+            }
             Packet::Gossip(_) => {}
             Packet::Hello(h) => {
                 if let Some(d) = self.dvsss.as_mut() {
@@ -703,6 +716,7 @@ impl Agent {
             _ => Mode::Csc,
         };
         self.symbol_current = 0.0;
+        self.flagged.clear();
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {

@@ -58,6 +58,13 @@ pub struct SecondaryGains {
     pub limit: f64,
     /// Which equations: sdmg's consistent form or the paper's as printed.
     pub form: SecondaryForm,
+    /// F of the mean-subsequence-reduced update (W-MSR, docs/security.md): of the states
+    /// received in a period, the F largest above this VSC's own and the F smallest below it
+    /// are dropped, per component; 0 averages them all.
+    pub trim: usize,
+    /// A neighbour's voltage estimate v̄_j farther than this from the VSC's own measured
+    /// voltage [V] is implausible: refused, and its sender flagged; 0 accepts every value.
+    pub plausibility: f64,
 }
 
 /// One VSC's secondary controller.
@@ -84,6 +91,14 @@ pub struct Secondary {
     /// Sum and count R of the neighbours' states received in the running period.
     inbox: [f64; 2],
     received: u32,
+    /// W-MSR's F, and the states received in the running period when F > 0.
+    trim: usize,
+    states: Vec<[f64; 2]>,
+    /// The plausibility bound on v̄_j [V] (0: none).
+    plausibility: f64,
+    /// ṽ_u of the last completed period [V]: the states gossiped at a tick arrive before any
+    /// sample of the new period.
+    measured: Option<f64>,
     /// Whether the running period follows a period in which this VSC gossiped, so that its
     /// neighbours could have sent it their states (false after a start or a suspension).
     primed: bool,
@@ -108,6 +123,10 @@ impl Secondary {
             samples: 0,
             inbox: [0.0; 2],
             received: 0,
+            trim: gains.trim,
+            states: Vec::new(),
+            plausibility: gains.plausibility,
+            measured: None,
             primed: false,
             dv: 0.0,
             di: 0.0,
@@ -149,6 +168,7 @@ impl Secondary {
         self.samples = 0;
         self.inbox = [0.0; 2];
         self.received = 0;
+        self.states.clear();
     }
 
     /// Adds one primary-period measurement (v [V], i [A]) to the running period.
@@ -159,11 +179,44 @@ impl Secondary {
         self.samples += 1;
     }
 
-    /// A neighbour's state `a_j` received in the running period.
-    pub fn receive(&mut self, v_bar: f64, i_bar_pu: f64) {
+    /// A neighbour's state `a_j` received in the running period; `false` when it is
+    /// implausible (its v̄_j farther than the bound from this VSC's own measured voltage in
+    /// the period so far) and was refused.
+    pub fn receive(&mut self, v_bar: f64, i_bar_pu: f64) -> bool {
+        if self.plausibility > 0.0 {
+            let own = if self.samples > 0 {
+                Some(self.sum_v / f64::from(self.samples))
+            } else {
+                self.measured
+            };
+            if own.is_some_and(|v| (v_bar - v).abs() > self.plausibility) {
+                return false;
+            }
+        }
         self.inbox[0] += v_bar;
         self.inbox[1] += i_bar_pu;
         self.received += 1;
+        if self.trim > 0 {
+            self.states.push([v_bar, i_bar_pu]);
+        }
+        true
+    }
+
+    /// The mean of the states received, per component without the `trim` largest above
+    /// `own` and the `trim` smallest below it (W-MSR); `own` when nothing is left.
+    fn reduced_mean(&mut self, own: [f64; 2]) -> [f64; 2] {
+        let mut out = own;
+        for (c, o) in out.iter_mut().enumerate() {
+            let mut x: Vec<f64> = self.states.iter().map(|s| s[c]).collect();
+            x.sort_by(f64::total_cmp);
+            let above = x.iter().filter(|&&v| v > *o).count().min(self.trim);
+            let below = x.iter().filter(|&&v| v < *o).count().min(self.trim);
+            let kept = &x[below..x.len() - above];
+            if !kept.is_empty() {
+                *o = kept.iter().sum::<f64>() / kept.len() as f64;
+            }
+        }
+        out
     }
 
     /// Ends a secondary period: gossip update, then both PI loops. Returns the new state
@@ -181,13 +234,17 @@ impl Secondary {
         }
         let n = f64::from(self.samples);
         let (v, i) = (self.sum_v / n, self.sum_i / n);
+        self.measured = Some(v);
         let (alpha, count) = (self.alpha, self.vsc_count);
         // m_u(k), and a'_u(k) for a period without packets (R = 0).
         let (m, fallback) = match self.form {
             SecondaryForm::Consistent => ([v, i / alpha], self.estimate),
             SecondaryForm::Paper => ([v, i], [0.0, i / (alpha * count)]),
         };
-        let others = if self.received > 0 {
+        let others = if self.received > 0 && self.trim > 0 {
+            let own = self.estimate;
+            self.reduced_mean(own)
+        } else if self.received > 0 {
             let r = f64::from(self.received);
             [self.inbox[0] / r, self.inbox[1] / r]
         } else if self.primed {
@@ -267,6 +324,8 @@ mod tests {
             period: 0.01,
             limit: 20.0,
             form: SecondaryForm::Consistent,
+            trim: 0,
+            plausibility: 0.0,
         }
     }
 
@@ -277,6 +336,8 @@ mod tests {
         SecondaryGains {
             limit,
             form: SecondaryForm::Paper,
+            trim: 0,
+            plausibility: 0.0,
             ..gains()
         }
     }
@@ -447,6 +508,44 @@ mod tests {
     /// Alone (V = 1, α = 1, β = 1) the gossip is the measurement in both forms, so the paper's
     /// errors are zero whatever the voltage: the printed form does not restore v_ref, where
     /// the consistent form does.
+    #[test]
+    fn w_msr_drops_the_extremes_beyond_the_own_value_per_component() {
+        let mut g = gains();
+        g.trim = 1;
+        let mut s = Secondary::new(380.0, &g);
+        for (v, i) in [(380.0, 10.0), (381.0, 11.0), (405.0, 9.0), (379.0, 50.0)] {
+            assert!(s.receive(v, i));
+        }
+        // Own [380, 10]: voltages 379 | 380, 381, 405 → drop 405 above and 379 below;
+        // currents 9 | 10, 11, 50 → drop 50 above and 9 below.
+        assert_eq!(s.reduced_mean([380.0, 10.0]), [380.5, 10.5]);
+        // Every value on one side of the own one: only the F most extreme go.
+        assert_eq!(
+            s.reduced_mean([300.0, 100.0]),
+            [(379.0 + 380.0 + 381.0) / 3.0, (10.0 + 11.0 + 50.0) / 3.0]
+        );
+        // Everything dropped: the own value.
+        let mut t = Secondary::new(380.0, &g);
+        assert!(t.receive(400.0, 1.0));
+        assert_eq!(t.reduced_mean([380.0, 2.0]), [380.0, 2.0]);
+    }
+
+    #[test]
+    fn implausible_voltage_estimates_are_refused() {
+        let mut g = gains();
+        g.plausibility = 19.0;
+        let mut s = Secondary::new(380.0, &g);
+        // No own measurement yet: nothing to judge by.
+        assert!(s.receive(500.0, 0.0));
+        s.accumulate(380.0, 5.0);
+        assert!(s.receive(398.0, 0.0));
+        assert!(!s.receive(400.0, 0.0));
+        assert_eq!(s.received, 2);
+        // At the tick the period's mean stays the reference until the next samples.
+        s.step(0);
+        assert!(!s.receive(360.5, 0.0) && s.receive(361.5, 0.0));
+    }
+
     #[test]
     fn paper_form_does_not_restore_a_single_vsc() {
         let mut s = Secondary::new(380.0, &paper(20.0));

@@ -423,6 +423,8 @@ pub(crate) fn agent_config(id: u32, secondary: bool) -> crate::AgentConfig {
             period: 1e-2,
             limit: 20.0,
             form: crate::secondary::SecondaryForm::Consistent,
+            trim: 0,
+            plausibility: 0.0,
         }),
         fixed: None,
     }

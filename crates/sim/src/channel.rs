@@ -27,6 +27,8 @@ pub struct Channel {
     next_change: f64,
     /// Whether some attack listens to the air.
     listening: bool,
+    /// Whether some attack changes DERs' own packets (an insider).
+    tampering: bool,
     /// Injections of the running step.
     injections: Vec<Injection>,
 }
@@ -52,12 +54,14 @@ impl Channel {
             jammed: vec![false; n],
             next_change: f64::INFINITY,
             listening: false,
+            tampering: false,
             injections: Vec::new(),
         }
     }
 
     pub fn add_attack(&mut self, attack: Box<dyn Attack>) {
         self.listening |= attack.listens();
+        self.tampering |= attack.tampers();
         self.attacks.push(attack);
     }
 
@@ -94,6 +98,17 @@ impl Channel {
     #[inline]
     pub fn listening(&self) -> bool {
         self.listening
+    }
+
+    /// Lets the attacks that tamper change the packet DER `from` is about to send at `t`.
+    #[inline]
+    pub fn tamper(&mut self, t: f64, from: usize, packet: &mut sdmg_agent::Packet) {
+        if !self.tampering {
+            return;
+        }
+        for a in &mut self.attacks {
+            a.outgoing(t, from, packet);
+        }
     }
 
     /// Hands the attacks that listen the datagram `wire` that DER `from` sent at `t` (unless

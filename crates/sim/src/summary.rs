@@ -68,6 +68,10 @@ pub struct Period {
     /// were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stepped_down: Vec<u32>,
+    /// DERs whose gossip some VSC refused as implausible during the period (`[security]
+    /// plausibility`), sorted ids. Left out when there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub flagged: Vec<u32>,
     /// J^sc [A] at the end of the period (`null` if the run stopped before).
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.

@@ -146,3 +146,45 @@ fn authentication_is_transparent_without_attackers() {
     assert!(on.security.is_none() && off.security.is_none());
     assert_eq!(j_sc(&on), j_sc(&off));
 }
+
+/// An insider (DER 1, valid keys) adding +25 V to the voltage estimate it gossips drags the
+/// bus 3.8 % below v_ref whether or not the data plane is authenticated. With the
+/// plausibility check at 5 % of v_ref its gossip is refused (its v̄ is 25 V from what every
+/// VSC measures on the bus), DER 1 is flagged in the periods it gossips, and the bus and the
+/// sharing stay as without the attack; the check flags no one without the insider.
+#[test]
+fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
+    let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
+    let clean = simulate(&case_study(ON, ""));
+    let (attacked, _) = simulate(&case_study(ON, insider));
+    let v_end = attacked
+        .final_state
+        .bus_voltage
+        .get("bus")
+        .copied()
+        .unwrap();
+    assert!(v_end < 0.97 * 380.0, "bus at {v_end} V");
+    assert!(attacked.periods.iter().all(|p| p.flagged.is_empty()));
+
+    let checked = "authentication = true\nplausibility = 0.05";
+    let (defended, _) = simulate(&case_study(checked, insider));
+    let v_end = defended
+        .final_state
+        .bus_voltage
+        .get("bus")
+        .copied()
+        .unwrap();
+    assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
+    // The others share without DER 1's states, not as without the attack.
+    assert!(
+        j_sc(&defended).iter().all(|&j| j < 0.1),
+        "{:?}",
+        j_sc(&defended)
+    );
+    let flagged: Vec<&[u32]> = defended.periods.iter().map(|p| &p.flagged[..]).collect();
+    assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
+
+    let (honest, csv) = simulate(&case_study(checked, ""));
+    assert!(honest.periods.iter().all(|p| p.flagged.is_empty()));
+    assert_eq!(csv, clean.1);
+}

@@ -4,11 +4,12 @@
 //! A kind is a validated description ([`Spec`], parsed by its own module from the event's
 //! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
 //! consults the runtimes only through the [`Attack`] trait: whether a DER is jammed, what the
-//! attacker overhears and what it injects. A new attack is one new file, one variant of
+//! attacker overhears and what it injects, and what a compromised DER sends. A new attack is one new file, one variant of
 //! [`Spec`] and its arms in the three `match`es below; the scenario parser, the validator, the
 //! simulation loop and the channel do not change.
 
 pub mod forge;
+pub mod insider;
 pub mod jammer;
 pub mod replay;
 
@@ -26,10 +27,12 @@ pub enum Spec {
     Forge(forge::Forge),
     /// Recorded packets sent again later ([`replay`]).
     Replay(replay::Replay),
+    /// A compromised DER biasing its own gossip ([`insider`]).
+    Insider(insider::Insider),
 }
 
 /// The `kind` values of the attacks, in the order of [`Spec`].
-pub const KINDS: [&str; 3] = ["jam", "forge", "replay"];
+pub const KINDS: [&str; 4] = ["jam", "forge", "replay", "insider"];
 
 impl Spec {
     /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when `kind` is
@@ -43,6 +46,7 @@ impl Spec {
             "jam" => jammer::Jam::parse(at, f).map(Spec::Jam),
             "forge" => forge::Forge::parse(at, f).map(Spec::Forge),
             "replay" => replay::Replay::parse(at, f).map(Spec::Replay),
+            "insider" => insider::Insider::parse(at, f).map(Spec::Insider),
             _ => return None,
         })
     }
@@ -53,6 +57,7 @@ impl Spec {
             Spec::Jam(_) => "jam",
             Spec::Forge(_) => "forge",
             Spec::Replay(_) => "replay",
+            Spec::Insider(_) => "insider",
         }
     }
 
@@ -63,6 +68,7 @@ impl Spec {
             Spec::Jam(j) => Box::new(j.build(at, env)),
             Spec::Forge(f) => Box::new(f.build(at, env)),
             Spec::Replay(r) => Box::new(r.build(at, env)),
+            Spec::Insider(i) => Box::new(i.build(at, env)),
         }
     }
 }
@@ -117,6 +123,14 @@ pub trait Attack: Debug + Send {
 
     /// The datagrams the attacker sends at `t`, pushed to `out`. Called once a primary step.
     fn inject(&mut self, _t: f64, _out: &mut Vec<Injection>) {}
+
+    /// Whether the attack changes DERs' own packets before they are sent (an insider).
+    fn tampers(&self) -> bool {
+        false
+    }
+
+    /// A packet DER `from` (index) is about to send at `t`, before it is sealed.
+    fn outgoing(&mut self, _t: f64, _from: usize, _packet: &mut sdmg_agent::Packet) {}
 }
 
 /// The DERs in range of a radio at `position` with range `range` [m], by index.

@@ -237,6 +237,12 @@ pub struct Security {
     pub authentication: bool,
     /// The network secret the DERs' keys are derived from at commissioning.
     pub secret: String,
+    /// F of the resilient consensus (W-MSR): the F largest and F smallest neighbour states
+    /// dropped per component; 0: plain averaging.
+    pub trim: usize,
+    /// A neighbour's voltage estimate farther than this share of v_ref from the VSC's own
+    /// measurement is refused and its sender flagged; 0: no check.
+    pub plausibility: f64,
 }
 
 /// The secret of a scenario that sets none: public, for simulation only.
@@ -247,6 +253,8 @@ impl Default for Security {
         Security {
             authentication: true,
             secret: DEFAULT_SECRET.to_owned(),
+            trim: 0,
+            plausibility: 0.0,
         }
     }
 }

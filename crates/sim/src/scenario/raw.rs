@@ -116,6 +116,8 @@ pub(crate) struct RawSelection {
 pub(crate) struct RawSecurity {
     pub authentication: Opt<bool>,
     pub secret: Opt<String>,
+    pub trim: Opt<i64>,
+    pub plausibility: Opt<f64>,
 }
 
 #[derive(Debug, Deserialize)]

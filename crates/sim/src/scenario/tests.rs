@@ -1875,7 +1875,8 @@ fn security_section() {
         s.security,
         Security {
             authentication: false,
-            secret: "x".into()
+            secret: "x".into(),
+            ..Security::default()
         }
     );
     fails(
@@ -1884,6 +1885,25 @@ fn security_section() {
         10,
         Some("security.secret"),
         &["must not be empty"],
+    );
+    let s = parse(&format!(
+        "{DER1}[security]\ntrim = 1\nplausibility = 0.05\n"
+    ))
+    .unwrap();
+    assert_eq!((s.security.trim, s.security.plausibility), (1, 0.05));
+    fails(
+        &format!("{DER1}[security]\ntrim = 9\n"),
+        6,
+        8,
+        Some("security.trim"),
+        &["0..=8", "got 9"],
+    );
+    fails(
+        &format!("{DER1}[security]\nplausibility = 1.5\n"),
+        6,
+        16,
+        Some("security.plausibility"),
+        &["[0, 1)"],
     );
     fails(
         &format!("{DER1}[security]\nauth = true\n"),

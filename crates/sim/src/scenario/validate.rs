@@ -325,12 +325,34 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
                 }
                 Some(v) => v.get_ref().clone(),
             };
+            let trim = match &t.trim {
+                None => 0,
+                Some(v) => match usize::try_from(*v.get_ref()) {
+                    Ok(f) if f <= 8 => f,
+                    _ => {
+                        return Err(cx.err_at(
+                            v,
+                            "security.trim",
+                            format!("must be an integer in 0..=8, got {}", v.get_ref()),
+                        ));
+                    }
+                },
+            };
+            let plausibility = cx.num(
+                &t.plausibility,
+                "security.plausibility",
+                "",
+                Rule::HalfOpenUnit,
+                s.plausibility,
+            )?;
             Security {
                 authentication: t
                     .authentication
                     .as_ref()
                     .map_or(s.authentication, |v| *v.get_ref()),
                 secret,
+                trim,
+                plausibility,
             }
         }
     };

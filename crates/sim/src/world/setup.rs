@@ -26,6 +26,8 @@ impl World {
                     sdmg_agent::secondary::SecondaryForm::Paper
                 }
             },
+            trim: scenario.security.trim,
+            plausibility: scenario.security.plausibility * v_ref,
         });
         let csc = |capacity| Role {
             mode: Mode::Csc,

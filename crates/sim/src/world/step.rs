@@ -53,6 +53,11 @@ impl World {
                             insert_sorted(&mut p.stepped_down, id);
                         }
                     }
+                    Output::Flagged(sender) => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.flagged, sender);
+                        }
+                    }
                 }
             }
         }
@@ -65,7 +70,8 @@ impl World {
         }
         let mut outbox = std::mem::take(&mut self.outbox);
         let (agents, presence, channel) = (&mut self.agents, &self.presence, &mut self.channel);
-        for (from, packet) in outbox.drain(..) {
+        for (from, mut packet) in outbox.drain(..) {
+            channel.tamper(t, from, &mut packet);
             match &mut self.security {
                 Some(security) => {
                     let sealed = security.links[from].seal(&packet, now);

@@ -78,6 +78,7 @@ impl World {
             decision,
             takeovers: Vec::new(),
             stepped_down: Vec::new(),
+            flagged: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
                 self.scenario

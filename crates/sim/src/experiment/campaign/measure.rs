@@ -50,6 +50,10 @@ pub struct PeriodMeasure {
     /// The least spare capacity during the power-talk channel [W] (the summary's
     /// `headroom`; dynamic policy).
     pub headroom: Option<f64>,
+    /// DERs whose gossip was refused as implausible (the summary's `flagged`; only with
+    /// `[security] plausibility`). Every DER of a campaign is honest: each is a false flag.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub flagged: Vec<u32>,
 }
 
 /// One policy's run of a variant.
@@ -87,6 +91,7 @@ pub fn measure(p: &Period) -> PeriodMeasure {
         collisions: p.collisions,
         missing: p.missing.clone(),
         headroom: p.headroom,
+        flagged: p.flagged.clone(),
     }
 }
 

@@ -194,6 +194,14 @@ pub struct CampaignResult {
     pub comparison: Comparison,
     pub collisions: Collisions,
     pub missing: Missing,
+    /// Periods, of both policies, in which some DER was flagged as implausible: false flags,
+    /// every DER of a campaign being honest. Left out when there were none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub flagged_periods: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// Everything the campaign reports.
@@ -242,6 +250,10 @@ pub(super) fn reduce(c: &Campaign, records: &[RunRecord]) -> CampaignOutput {
         comparison: comparison(records),
         collisions: collisions(&dynamic),
         missing: missing(&dynamic),
+        flagged_periods: all_periods(&dynamic)
+            .chain(all_periods(&fixed))
+            .filter(|p| !p.flagged.is_empty())
+            .count() as u64,
     };
     let (j_dynamic, j_static) = (sorted(&j_dynamic), sorted(&j_static));
     let cdf = Cdf::on(cdf_grid(&j_dynamic, &j_static), &j_dynamic, &j_static);

@@ -18,6 +18,7 @@ fn period(vsc: &[u32], online: Option<&[u32]>, load: f64) -> Period {
         decision: None,
         takeovers: Vec::new(),
         stepped_down: Vec::new(),
+        flagged: Vec::new(),
         j_sc: Some(0.0),
         capacity: OrderedMap(vec![
             ("1".into(), 3000.0),
@@ -83,6 +84,7 @@ fn pm(index: u64, j_sc: Option<f64>, agreed: Option<bool>, carriable: bool) -> P
         collisions: agreed.map(|_| 0),
         missing: agreed.map(|_| Vec::new()),
         headroom: None,
+        flagged: Vec::new(),
     }
 }
 

@@ -1,0 +1,87 @@
+//! An insider: a compromised DER that holds valid keys and biases the consensus state it
+//! gossips under its own name (the authenticated data plane cannot tell).
+//!
+//! `[[event]] kind = "insider"` with `der` (the compromised DER), `v_bias` [V] and/or
+//! `i_bias` [A] added to its v̄ and ī/α, optionally `ramp` [s] (the bias grows from zero over
+//! that time) and `until` [s]. The defence is resilient consensus (`[security] trim`, W-MSR)
+//! with the plausibility check (`[security] plausibility`) that flags it.
+
+use super::{Attack, Env};
+use crate::scenario::{Fields, ScenarioError};
+use sdmg_agent::Packet;
+
+/// A validated `kind = "insider"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Insider {
+    /// The compromised DER, by index.
+    pub der: usize,
+    /// Bias added to its v̄ [V].
+    pub v_bias: f64,
+    /// Bias added to its ī/α [A].
+    pub i_bias: f64,
+    /// Time over which the bias grows from zero [s]; 0: at once.
+    pub ramp: f64,
+    /// When it stops [s]; `None`: never.
+    pub until: Option<f64>,
+}
+
+impl Insider {
+    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Insider, ScenarioError> {
+        let der = f.req_der(
+            "der",
+            "an insider event needs the id of the compromised DER",
+        )?;
+        let v_bias = f.finite("v_bias", "V")?.unwrap_or(0.0);
+        let i_bias = f.finite("i_bias", "A")?.unwrap_or(0.0);
+        if v_bias == 0.0 && i_bias == 0.0 {
+            return Err(f.missing(
+                "v_bias",
+                "an insider event needs a non-zero `v_bias` [V] and/or `i_bias` [A]",
+            ));
+        }
+        Ok(Insider {
+            der,
+            v_bias,
+            i_bias,
+            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
+            until: f.later_than("until", "at", at)?,
+        })
+    }
+
+    pub(crate) fn build(&self, at: f64, _env: &Env<'_>) -> Corrupt {
+        Corrupt {
+            spec: self.clone(),
+            start: at,
+            until: self.until.unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+/// A running insider.
+#[derive(Clone, Debug)]
+pub struct Corrupt {
+    spec: Insider,
+    start: f64,
+    until: f64,
+}
+
+impl Attack for Corrupt {
+    fn tampers(&self) -> bool {
+        true
+    }
+
+    fn outgoing(&mut self, t: f64, from: usize, packet: &mut Packet) {
+        if from != self.spec.der || t < self.start || t >= self.until {
+            return;
+        }
+        let k = if self.spec.ramp > 0.0 {
+            ((t - self.start) / self.spec.ramp).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        if let Packet::Gossip(g) = packet {
+            g.v_bar += k * self.spec.v_bias;
+            g.i_bar_pu += k * self.spec.i_bias;
+        }
+    }
+}
