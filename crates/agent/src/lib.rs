@@ -16,6 +16,7 @@
 
 pub mod agent;
 pub mod dvsss;
+pub mod fuzz;
 pub mod packet;
 pub mod pi;
 pub mod powertalk;

@@ -207,7 +207,8 @@ impl TokenMessage {
 
     /// Decodes the message expected from `sender` with `row_bits` link bits.
     pub fn decode(bits: &Bits, sender: u8, row_bits: usize) -> Result<TokenMessage, FrameError> {
-        let expected = row_bits + TOKEN_OVERHEAD_BITS;
+        // Saturating: no frame is that long, so an absurd `row_bits` is a length error.
+        let expected = row_bits.saturating_add(TOKEN_OVERHEAD_BITS);
         if bits.len() != expected {
             return Err(FrameError::Length {
                 expected,

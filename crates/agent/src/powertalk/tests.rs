@@ -3,6 +3,7 @@
 
 mod collisions;
 mod end_to_end;
+mod fuzz;
 mod mac_stats;
 mod phy_ber;
 mod resilient_mc;

@@ -157,7 +157,8 @@ impl Announcement {
         claim: Claim,
         identified: &[Option<Claim>],
     ) -> Result<Announcement, FrameError> {
-        let n = ANNOUNCE_OVERHEAD_BITS + link_bits;
+        // Saturating: no frame is that long, so an absurd `link_bits` is a length error.
+        let n = ANNOUNCE_OVERHEAD_BITS.saturating_add(link_bits);
         check_frame(bits, n)?;
         let links = bits.slice(PREAMBLE.len(), n - CRC_BITS);
         let crc = bits.uint(n - CRC_BITS, CRC_BITS).expect("length checked");
