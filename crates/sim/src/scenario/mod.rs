@@ -439,15 +439,21 @@ impl Scenario {
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
         let origin = path.display().to_string();
         let bytes = std::fs::read(path).map_err(|e| ScenarioError::io(&origin, &e))?;
+        Scenario::from_bytes(bytes, &origin)
+    }
+
+    /// Parses and validates the bytes of a scenario file (UTF-8 checked first); `origin` is
+    /// the file name shown in messages.
+    pub fn from_bytes(bytes: Vec<u8>, origin: &str) -> Result<Scenario, ScenarioError> {
         match String::from_utf8(bytes) {
-            Ok(text) => Scenario::from_toml_str(&text, &origin),
+            Ok(text) => Scenario::from_toml_str(&text, origin),
             Err(e) => {
                 let valid = e.utf8_error().valid_up_to();
                 let bytes = e.as_bytes();
                 // position the error after the valid prefix
                 let prefix = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
                 Err(ScenarioError::at(
-                    &origin,
+                    origin,
                     prefix,
                     ErrorKind::Io(std::io::ErrorKind::InvalidData),
                     valid,

@@ -4,6 +4,8 @@
 use super::*;
 use crate::wireless::{components, in_disk};
 
+mod fuzz;
+
 const FILE: &str = "scenario.toml";
 
 /// Lines 1–4 of most test files: one valid DER.
@@ -1699,4 +1701,86 @@ fn symbols_the_bus_cannot_carry() {
     // Without power talk (the static policy) the symbol is not used and not checked.
     let fixed = "[selection]\npolicy = \"static\"\nstatic = [1]\n";
     assert!(parse(&format!("{DER1}{fixed}[powertalk]\nslot = 1e-9\n")).is_ok());
+}
+
+/// A symbol check that fails on a default value names the power-talk key and points at the
+/// `[powertalk]` table, or without one at the value it is compared with (these errors had
+/// no line).
+#[test]
+fn symbol_checks_on_defaults_name_a_line() {
+    // a^pt = 0.5 V (default) on a 5 V bus: at grid.v_ref.
+    fails(
+        &format!("[grid]\nv_ref = 5.0\n{DER1}"),
+        2,
+        9,
+        Some("powertalk.amplitude"),
+        &["a^pt = 0.5 V is more than 5 % of v_ref (0.25 V)"],
+    );
+    // ... and at the [powertalk] table when there is one.
+    let pt_line = 2 + DER1.lines().count() + 1;
+    fails(
+        &format!("[grid]\nv_ref = 5.0\n{DER1}[powertalk]\nnoise = 0.0\n"),
+        pt_line,
+        1,
+        Some("powertalk.amplitude"),
+        &["more than 5 % of v_ref"],
+    );
+    // σ_s = 3 ms (default) shorter than T^pc = 10 ms: at control.primary_period.
+    fails(
+        &format!(
+            "{DER1}[control]\nprimary_period = 0.01\nsecondary_period = 0.01\n\
+             tertiary_period = 20.0\n"
+        ),
+        DER1.lines().count() + 2,
+        18,
+        Some("powertalk.slot"),
+        &["σ_s = 0.003 s is shorter than one sample"],
+    );
+}
+
+/// Under the dynamic policy more than 255 DERs are refused before any `[[der]]` is read:
+/// 10 000 DERs took seconds to be refused (by the channel's length). The first DER here is
+/// invalid, and the limit is reported, not that.
+#[test]
+fn too_many_ders_are_refused_before_they_are_read() {
+    let der = |id: u32| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = -1\n");
+    let text: String = (1..=10_000).map(der).collect();
+    fails(
+        &text,
+        4 * 255 + 1,
+        1,
+        Some("der"),
+        &["10000 [[der]] entries, more than the limit of 255 DERs under policy = \"dynamic\""],
+    );
+    // The limit is 255 DERs, ids 1 ..= 255 (the first DER's capacity is then reported).
+    let at_limit: String = (1..=255).map(der).collect();
+    let e = parse(&at_limit).unwrap_err();
+    assert_eq!((e.key(), e.line()), (Some("der.capacity"), Some(4)), "{e}");
+    // The static policy runs no power talk and has no such limit.
+    let many: String = (1..=300)
+        .map(|id| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = 1000\n"))
+        .collect();
+    let fixed = "[selection]\npolicy = \"static\"\nstatic = [1]\n";
+    assert_eq!(ok(&format!("{many}{fixed}")).ders.len(), 300);
+}
+
+/// Line numbers in messages stay right in a file of many entries (they come from a line
+/// table, no longer from counting the newlines before each entry).
+#[test]
+fn lines_are_right_in_a_long_file() {
+    let loads: String = (1..=5000)
+        .map(|k| format!("[[load]]\nid = \"l{k}\"\npower = 10\n"))
+        .collect();
+    let text = format!("{DER1}{loads}[[load]]\nid = \"l4321\"\npower = 10\n");
+    let first = DER1.lines().count() + 3 * 4320 + 2;
+    let dup = DER1.lines().count() + 3 * 5000 + 2;
+    fails(
+        &text,
+        dup,
+        6,
+        Some("load.id"),
+        &[&format!(
+            "load id \"l4321\" appears twice (first at line {first})"
+        )],
+    );
 }

@@ -72,6 +72,10 @@ impl Rule {
 struct Cx<'a> {
     text: &'a str,
     origin: &'a str,
+    /// Byte offset of the start of every line after the first: the line of an offset is a
+    /// binary search, not a count of the newlines before it (which made validating a file of
+    /// many entries quadratic in its length).
+    line_starts: Vec<usize>,
 }
 
 impl Cx<'_> {
@@ -91,7 +95,12 @@ impl Cx<'_> {
     }
 
     fn line<T>(&self, v: &Spanned<T>) -> usize {
-        line_of(self.text, v.span().start)
+        self.line_at(v.span().start)
+    }
+
+    /// The 1-based line of byte offset `at`, as [`line_of`] gives it.
+    fn line_at(&self, at: usize) -> usize {
+        self.line_starts.partition_point(|&start| start <= at) + 1
     }
 
     /// The value as written in the file (`-5`, `1e-3`, `inf`), falling back to `fallback`.
@@ -229,7 +238,11 @@ fn list_nums(ids: impl Iterator<Item = u32>) -> String {
 }
 
 pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Scenario> {
-    let cx = Cx { text, origin };
+    let cx = Cx {
+        text,
+        origin,
+        line_starts: text.match_indices('\n').map(|(i, _)| i + 1).collect(),
+    };
 
     let name = raw
         .name
@@ -249,6 +262,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         })?,
     };
 
+    der_count(&cx, &raw)?;
     let (grid, bus_listed) = grid(&cx, raw.grid.as_ref())?;
     let control = control(&cx, raw.control.as_ref())?;
     let (ders, der_lines) = ders(&cx, raw.der.as_deref(), &grid, bus_listed, &control)?;
@@ -322,12 +336,22 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         dynamic,
     )?;
     if dynamic {
+        let v_ref_span = raw
+            .grid
+            .as_ref()
+            .and_then(|g| g.get_ref().v_ref.as_ref())
+            .map(|v| v.span());
+        let primary_span = raw
+            .control
+            .as_ref()
+            .and_then(|c| c.get_ref().primary_period.as_ref())
+            .map(|v| v.span());
         symbol_physics(
             &cx,
             raw.powertalk.as_ref(),
             &powertalk,
-            grid.v_ref,
-            control.primary_period,
+            (grid.v_ref, v_ref_span),
+            (control.primary_period, primary_span),
         )?;
     }
     if dynamic && powertalk.protocol == Protocol::Resilient {
@@ -659,6 +683,30 @@ fn whole_multiple(
     Err(cx.err(&span, &format!("control.{key}"), message))
 }
 
+/// Under the dynamic policy power talk names every DER by an 8-bit id (1 ..= 255), so a file
+/// of more `[[der]]` entries is refused before any of them is read: such a file used to take
+/// seconds to validate before the power-talk channel refused it.
+fn der_count(cx: &Cx<'_>, raw: &RawScenario) -> Result<()> {
+    let limit = crate::dvsss::MAX_ID as usize;
+    let ders = raw.der.as_deref().unwrap_or_default();
+    let policy = raw
+        .selection
+        .as_ref()
+        .and_then(|s| s.get_ref().policy.as_ref());
+    if ders.len() <= limit || policy.is_some_and(|p| *p.get_ref() == RawPolicy::Static) {
+        return Ok(());
+    }
+    Err(cx.err(
+        &ders[limit].span(),
+        "der",
+        format!(
+            "{} [[der]] entries, more than the limit of {limit} DERs under policy = \"dynamic\": \
+             power talk carries 8-bit DER ids (1 ..= {limit})",
+            ders.len()
+        ),
+    ))
+}
+
 /// The DERs sorted by id, and the line of each one's `[[der]]` (same order).
 fn ders(
     cx: &Cx<'_>,
@@ -742,7 +790,7 @@ fn ders(
                 mode,
                 online,
             },
-            line_of(cx.text, span.start),
+            cx.line_at(span.start),
         ));
     }
     if !out.iter().any(|(d, _)| d.online && d.mode != Mode::Csc) {
@@ -784,7 +832,7 @@ fn loads(
                 format!("load id \"{id}\" appears twice (first at line {first}){note}"),
             ));
         }
-        first_line.insert(id.clone(), line_of(cx.text, id_span.start));
+        first_line.insert(id.clone(), cx.line_at(id_span.start));
         let bus = bus_ref(cx, &t.bus, "load.bus", &l.span(), grid, listed, "[[load]]")?;
         let power = cx.req_num(
             &t.power,
@@ -1151,23 +1199,34 @@ fn channel_fits(
 /// reference (the secondary control's own limit), a guard shorter than the symbol (the
 /// samples after it carry the bit), and a CSMA slot of at least one sample T^pc (carrier
 /// sensing reads samples; a slot of 1e-9 s made the paper protocol's runs crawl).
+///
+/// An error names the power-talk key; its line is that key's, else the `[powertalk]` table's
+/// (where to add it), else that of the other value of the comparison (`grid.v_ref`,
+/// `control.primary_period`, `powertalk.symbol`), one of which the file sets for the check to
+/// fail.
 fn symbol_physics(
     cx: &Cx<'_>,
     raw: Option<&Spanned<RawPowerTalk>>,
     p: &PowerTalk,
-    v_ref: f64,
-    primary_period: f64,
+    (v_ref, v_ref_span): (f64, Option<Range<usize>>),
+    (primary_period, primary_span): (f64, Option<Range<usize>>),
 ) -> Result<()> {
     let t = raw.map(|t| t.get_ref());
-    let at = |key: &'static str, v: Option<&Spanned<f64>>, message: String| match v {
-        Some(v) => cx.err_at(v, key, message),
-        None => ScenarioError::keyed(cx.origin, key, message),
+    let at = |key: &'static str,
+              v: Option<&Spanned<f64>>,
+              other: Option<Range<usize>>,
+              message: String| {
+        match v.map(|v| v.span()).or(raw.map(|t| t.span())).or(other) {
+            Some(span) => cx.err(&span, key, message),
+            None => ScenarioError::keyed(cx.origin, key, message),
+        }
     };
     let limit = 0.05 * v_ref;
     if p.amplitude > limit {
         return Err(at(
             "powertalk.amplitude",
             t.and_then(|t| t.amplitude.as_ref()),
+            v_ref_span,
             format!(
                 "a^pt = {:?} V is more than 5 % of v_ref ({limit:?} V): a power-talk symbol is \
                  a small deviation of the reference",
@@ -1179,6 +1238,7 @@ fn symbol_physics(
         return Err(at(
             "powertalk.slot",
             t.and_then(|t| t.slot.as_ref()),
+            primary_span,
             format!(
                 "σ_s = {:?} s is shorter than one sample, control.primary_period = {:?} s: \
                  carrier sensing reads the samples of a slot",
@@ -1190,6 +1250,7 @@ fn symbol_physics(
         return Err(at(
             "powertalk.guard",
             t.and_then(|t| t.guard.as_ref()),
+            t.and_then(|t| t.symbol.as_ref()).map(|v| v.span()),
             format!(
                 "τ = {:?} s is not shorter than the symbol period powertalk.symbol = {:?} s: \
                  the samples after the guard carry the bit",
