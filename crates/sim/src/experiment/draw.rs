@@ -53,6 +53,10 @@ impl Area {
 
 /// A random layout: the seed of the layout's realizations, then `ders` positions [m]
 /// uniform in `area` (`x` then `y` of each DER).
+///
+/// # Panics
+/// When the area's width or height is not finite (`rand` cannot draw in such a range);
+/// [`super::topologies::Topologies::new`] refuses those positions first.
 pub fn layout(rng: &mut impl Rng, ders: usize, area: Area) -> (u64, Vec<[f64; 2]>) {
     let seed = rng.next_u64();
     let positions = (0..ders)

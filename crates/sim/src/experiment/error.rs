@@ -56,6 +56,14 @@ pub enum ExperimentError {
         /// What is missing.
         detail: String,
     },
+    /// The DERs' positions span an area the random layouts cannot draw in.
+    #[error("{origin}: {detail}")]
+    Area {
+        /// The scenario file.
+        origin: String,
+        /// Which axis, and its span.
+        detail: String,
+    },
     /// The simulator refuses the scenario (before its first step).
     #[error("{origin}: cannot simulate the {policy} runs: {message}")]
     Setup {

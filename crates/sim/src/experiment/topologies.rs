@@ -211,6 +211,20 @@ impl Topologies {
         let (base, members) = problem(&scenario, &capacity, &online);
         let own = scenario.positions();
         let area = Area::around(&own);
+        // The layouts draw x and y uniformly between the extremes, which needs their
+        // difference: positions near ±1.7e308 m are finite, their span is not.
+        for (axis, [lo, hi]) in [("x", area.x), ("y", area.y)] {
+            if !(hi - lo).is_finite() {
+                return Err(ExperimentError::Area {
+                    origin: origin.to_string(),
+                    detail: format!(
+                        "der.position: the DERs' {axis} coordinates span [{lo:e}, {hi:e}] m, \
+                         whose width is not a finite number: the random layouts are drawn in \
+                         the bounding box of the positions"
+                    ),
+                });
+            }
+        }
         let layouts = (1..=graphs)
             .map(|g| {
                 let mut rng = stream(header.seed, Purpose::Layout, g);
