@@ -407,6 +407,11 @@ fn bad_input_exits_2_with_a_clear_message() {
     assert_input_error(&r, &["--realizations"]);
     let r = sdmg(&["experiment", "realizations", "--threads", "0", "--out", &o]);
     assert_input_error(&r, &["--threads"]);
+    // 4096 threads under a memory limit ended in a worker thread's panic: at most 256.
+    for kind in ["realizations", "topologies", "campaign"] {
+        let r = sdmg(&["experiment", kind, "--threads", "4096", "--out", &o]);
+        assert_input_error(&r, &["--threads", "4096 is not in 1..=256"]);
+    }
 }
 
 #[test]

@@ -12,6 +12,12 @@ use serde_json::json;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// The most worker threads `--threads` starts. More than the cores gain nothing, and every
+/// thread reserves a stack: 4096 of them under a memory limit ended in a worker thread's
+/// panic (std's own, when it cannot map the thread's signal stack) or an aborted allocation
+/// rather than an error.
+pub const MAX_THREADS: u64 = 256;
+
 /// N, realizations (per graph), of the realizations and topologies experiments.
 #[derive(clap::Args, Debug)]
 pub struct RealizationsArg {
@@ -40,8 +46,8 @@ pub struct SweepArgs {
     /// `sdmg experiment merge` combines the slices
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
-    /// Worker threads [default: all cores]; the result does not depend on it
-    #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..=4096))]
+    /// Worker threads, at most 256 [default: all cores]; the result does not depend on it
+    #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
 }
 
@@ -135,7 +141,12 @@ fn pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build()
-        .map_err(|e| CliError::run(format!("cannot start {n} worker threads: {e}")))
+        .map_err(|e| {
+            CliError::run(format!(
+                "cannot start {n} worker threads: {e}; lower --threads (the result does not \
+                 depend on it)"
+            ))
+        })
 }
 
 /// A bar on stderr, drawn only when stderr is a terminal; `unit` names what is counted.
