@@ -315,7 +315,7 @@ fn topology_shards_in_one_directory_and_thread_counts() {
     assert_input_error(
         &m,
         &[
-            "no shard covers indices 25..50 of 0..50",
+            "shard-1-of-2.json covers indices 25..50 of 0..50",
             "run the missing --shard K/N slice(s)",
         ],
     );
@@ -486,4 +486,81 @@ fn merge_refuses_what_does_not_belong_together() {
         &out(t, "m"),
     ]);
     assert_input_error(&r, &["not an sdmg experiment shard file"]);
+}
+
+/// `merge` exited 0 on edited shards (a DER that does not exist, an empty set, a J^cq of -1
+/// or 1e308) and aborted on a header claiming 2^32 realizations: now exit 2, naming the file.
+#[test]
+fn merge_refuses_tampered_shards() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let dir = out(t, "s");
+    let r = sdmg(&[
+        "experiment",
+        "realizations",
+        "--realizations",
+        "5",
+        "--shard",
+        "1/1",
+        "--out",
+        &dir,
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = fs::read_to_string(Path::new(&dir).join("shard-1-of-1.json")).unwrap();
+    let good: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let merge = |name: &str, v: &serde_json::Value| {
+        let f = write(t, name, &v.to_string());
+        sdmg(&[
+            "experiment",
+            "merge",
+            f.to_str().unwrap(),
+            "--out",
+            &out(t, "m"),
+        ])
+    };
+    assert_eq!(merge("good.json", &good).code, 0);
+    let cases: [(&str, &str, serde_json::Value, &str); 4] = [
+        (
+            "unknown.json",
+            "vsc",
+            serde_json::json!([1, 99]),
+            "has DER 99",
+        ),
+        ("empty.json", "vsc", serde_json::json!([]), "is empty"),
+        (
+            "negative.json",
+            "j_dynamic",
+            serde_json::json!(-1.0),
+            "is not a probability",
+        ),
+        (
+            "huge.json",
+            "j_static",
+            serde_json::json!(1e308),
+            "is not a probability",
+        ),
+    ];
+    for (name, key, value, needle) in cases {
+        let mut v = good.clone();
+        v["records"][3][key] = value;
+        let r = merge(name, &v);
+        assert_input_error(
+            &r,
+            &[
+                &format!("{name}: not an sdmg experiment shard file: record 3"),
+                needle,
+            ],
+        );
+    }
+    let mut v = good.clone();
+    v["header"]["realizations"] = 4294967296u64.into();
+    v["shard"]["end"] = 4294967296u64.into();
+    let r = merge("claims.json", &v);
+    assert_input_error(
+        &r,
+        &[
+            "claims.json: ",
+            "it has 5 records for the 4294967296 indices",
+        ],
+    );
 }

@@ -66,8 +66,89 @@ pub trait Experiment: Sync {
     /// The index a record was computed for.
     fn index_of(record: &Self::Record) -> u64;
 
+    /// Why `record` (of index [`Experiment::index_of`], `< len()`) cannot be one of this
+    /// experiment's: `sdmg experiment merge` reads records from shard files, which may have
+    /// been edited, so every id must be one of the scenario's and every number in its range
+    /// (or equal to what the header and index give, where that is cheap to recompute).
+    fn check(&self, record: &Self::Record) -> Result<(), String>;
+
     /// The result from every record, in index order (`records[i]` is index `i`).
     fn finish(&self, records: &[Self::Record]) -> Result<Self::Output, ExperimentError>;
+}
+
+/// Checks that `ids` (`what` in messages) are strictly ascending DER ids of `known`
+/// (ascending).
+pub(crate) fn check_ids(what: &str, ids: &[u32], known: &[u32]) -> Result<(), String> {
+    if let Some(w) = ids.windows(2).find(|w| w[0] >= w[1]) {
+        return Err(format!(
+            "{what} lists DER {} after DER {}: ids must be strictly ascending",
+            w[1], w[0]
+        ));
+    }
+    match ids.iter().find(|id| known.binary_search(id).is_err()) {
+        Some(id) => Err(format!(
+            "{what} has DER {id}, which is not one of the experiment's DERs {known:?}"
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Checks that `x` (`what` in messages) is a probability: a finite number in [0, 1].
+pub(crate) fn check_probability(what: &str, x: f64) -> Result<(), String> {
+    if (0.0..=1.0).contains(&x) {
+        Ok(())
+    } else {
+        Err(format!("{what} = {x:e} is not a probability in [0, 1]"))
+    }
+}
+
+/// Checks that `record`'s `J^cq` (`what`) of `set` is the one the problem gives, bit for bit
+/// (records hold `j_cq` as computed, and JSON round-trips every f64).
+pub(crate) fn check_j_cq(
+    what: &str,
+    recorded: f64,
+    problem: &sdmg_agent::selection::Problem,
+    set: &[u32],
+) -> Result<(), String> {
+    check_probability(what, recorded)?;
+    let j = sdmg_agent::selection::j_cq(problem, |i| set.contains(&problem.ids[i]));
+    if recorded.to_bits() == j.to_bits() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} = {recorded:e}, but the draws of this index give J^cq = {j:e} for that set"
+        ))
+    }
+}
+
+/// Checks that a DVSSS set `vsc` of `problem` is not empty, has only its DERs, ascending,
+/// and respects their fixed modes.
+pub(crate) fn check_vsc(
+    vsc: &[u32],
+    problem: &sdmg_agent::selection::Problem,
+) -> Result<(), String> {
+    use sdmg_agent::selection::Fixed;
+    if vsc.is_empty() {
+        return Err("its DVSSS set `vsc` is empty: a selection has at least one VSC".to_string());
+    }
+    check_ids("its DVSSS set `vsc`", vsc, &problem.ids)?;
+    for (id, fixed) in problem.ids.iter().zip(&problem.fixed) {
+        let listed = vsc.contains(id);
+        match fixed {
+            Fixed::Vsc if !listed => {
+                return Err(format!(
+                    "its DVSSS set `vsc` lacks DER {id}, which has mode = \"vsc\""
+                ));
+            }
+            Fixed::Csc if listed => {
+                return Err(format!(
+                    "its DVSSS set `vsc` has DER {id}, which has mode = \"csc\""
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// `[min, max]` [W] of the capacity draws, as reported.

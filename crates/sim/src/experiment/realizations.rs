@@ -189,6 +189,17 @@ impl Experiment for Realizations {
         record.index
     }
 
+    fn check(&self, record: &Sample) -> Result<(), String> {
+        let p = self.problem(record.index);
+        super::check_vsc(&record.vsc, &p)?;
+        super::check_j_cq("its `j_dynamic`", record.j_dynamic, &p, &record.vsc)?;
+        let fixed: Vec<u32> = (0..p.ids.len())
+            .filter(|&i| self.in_static[i])
+            .map(|i| p.ids[i])
+            .collect();
+        super::check_j_cq("its `j_static`", record.j_static, &p, &fixed)
+    }
+
     fn finish(&self, records: &[Sample]) -> Result<RealizationsOutput, ExperimentError> {
         check_complete::<Self>(records, self.len())?;
         let p_abs = self.scenario.selection.p_abs;

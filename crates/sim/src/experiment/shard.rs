@@ -194,10 +194,12 @@ pub enum MergeError {
     },
     /// Indices no shard covers.
     #[error(
-        "no shard covers indices {missing:?} of 0..{total}; run the missing --shard K/N slice(s) \
-         and merge again"
+        "no shard of {shards} covers indices {missing:?} of 0..{total}; run the missing --shard \
+         K/N slice(s) and merge again"
     )]
     Gap {
+        /// The shard files given (at most 8 named).
+        shards: String,
         /// The first uncovered stretch.
         missing: Range<u64>,
         /// Number of indices of the experiment.
@@ -234,6 +236,17 @@ pub fn parse(name: &str, text: &str) -> Result<Loaded, MergeError> {
     let place = head.shard;
     if place.k == 0 || place.k > place.n || place.start > place.end {
         return Err(not(format!("its slice {place:?} is not valid")));
+    }
+    let Some(count) = records.as_array().map(Vec::len) else {
+        return Err(not("its `records` is not an array".into()));
+    };
+    if count as u64 != place.end - place.start {
+        return Err(not(format!(
+            "it has {count} records for the {} indices {}..{} of its slice",
+            place.end - place.start,
+            place.start,
+            place.end
+        )));
     }
     Ok(Loaded {
         name: name.to_string(),
@@ -301,14 +314,32 @@ pub fn same_experiment(shards: &[Loaded]) -> Result<&Header, MergeError> {
     Ok(a)
 }
 
-/// The records of the whole index range of `experiment` from `shards` (of its header, see
-/// [`same_experiment`]): the shards must cover `0..experiment.len()` exactly once.
-pub fn merge<E: Experiment>(
-    experiment: &E,
-    mut shards: Vec<Loaded>,
-) -> Result<Vec<E::Record>, MergeError> {
-    let total = experiment.len();
-    for s in &shards {
+/// The number of indices of the experiment of `header`: N, or G·N for the topologies
+/// experiment (saturating; the experiment bounds both).
+pub fn total(header: &Header) -> u64 {
+    match header.experiment {
+        Kind::Topologies => header
+            .realizations
+            .saturating_mul(header.graphs.unwrap_or(0)),
+        Kind::Realizations | Kind::Campaign => header.realizations,
+    }
+}
+
+/// The names of `shards` for a message: at most 8, then `…`.
+fn names(shards: &[Loaded]) -> String {
+    let mut shown: Vec<&str> = shards.iter().take(8).map(|s| s.name.as_str()).collect();
+    if shards.len() > 8 {
+        shown.push("…");
+    }
+    shown.join(", ")
+}
+
+/// Checks that the slices of `shards` are those of `0..total` they claim, and cover it
+/// exactly once. [`parse`] checked that each shard holds one record per index of its slice,
+/// so `total` is then no more than the records read: a header claiming 2^32 realizations is
+/// refused here, before an experiment of that size is set up or its records allocated.
+pub fn check_cover(shards: &mut [Loaded], total: u64) -> Result<(), MergeError> {
+    for s in shards.iter() {
         let slice = Shard {
             k: s.shard.k,
             n: s.shard.n,
@@ -324,9 +355,14 @@ pub fn merge<E: Experiment>(
         }
     }
     shards.sort_by_key(|s| (s.shard.start, s.shard.end));
+    let gap = |missing: Range<u64>| MergeError::Gap {
+        shards: names(shards),
+        missing,
+        total,
+    };
     let mut covered = 0;
     let mut prev: Option<(&str, Range<u64>)> = None;
-    for s in &shards {
+    for s in shards.iter() {
         let range = s.shard.start..s.shard.end;
         if range.is_empty() {
             continue;
@@ -341,22 +377,29 @@ pub fn merge<E: Experiment>(
             });
         }
         if range.start > covered {
-            return Err(MergeError::Gap {
-                missing: covered..range.start,
-                total,
-            });
+            return Err(gap(covered..range.start));
         }
         covered = range.end;
         prev = Some((&s.name, range));
     }
     // Every slice lies within 0..total (checked above).
     if covered != total {
-        return Err(MergeError::Gap {
-            missing: covered..total,
-            total,
-        });
+        return Err(gap(covered..total));
     }
+    Ok(())
+}
 
+/// The records of the whole index range of `experiment` from `shards` (of its header, see
+/// [`same_experiment`]): the shards must cover `0..experiment.len()` exactly once
+/// ([`check_cover`]), and every record must be for its index and pass
+/// [`Experiment::check`]. Every error names the shard file.
+pub fn merge<E: Experiment>(
+    experiment: &E,
+    mut shards: Vec<Loaded>,
+) -> Result<Vec<E::Record>, MergeError> {
+    let total = experiment.len();
+    check_cover(&mut shards, total)?;
+    // total <= the records read (check_cover), so this allocation is bounded by the input.
     let mut records = Vec::with_capacity(total as usize);
     for s in shards {
         let not = |why: String| MergeError::NotAShard {
@@ -382,6 +425,9 @@ pub fn merge<E: Experiment>(
                     E::index_of(&record)
                 )));
             }
+            experiment
+                .check(&record)
+                .map_err(|why| not(format!("record {k} (index {want}): {why}")))?;
             records.push(record);
         }
     }

@@ -1,5 +1,6 @@
 //! Tests of the experiments against independent computations, and of sharding and threads.
 
+mod fuzz;
 mod independent;
 mod sharding;
 

@@ -362,6 +362,12 @@ impl Experiment for Topologies {
         record.index
     }
 
+    fn check(&self, record: &Sample) -> Result<(), String> {
+        let (p, _, _) = self.problem(record.index);
+        super::check_vsc(&record.vsc, &p)?;
+        super::check_j_cq("its `j_dynamic`", record.j_dynamic, &p, &record.vsc)
+    }
+
     fn finish(&self, records: &[Sample]) -> Result<TopologiesOutput, ExperimentError> {
         check_complete::<Self>(records, self.len())?;
         let n = self.header.realizations as usize;

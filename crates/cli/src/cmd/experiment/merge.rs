@@ -36,6 +36,8 @@ pub fn run(args: &Args) -> Result<()> {
     let header = shard::same_experiment(&shards)
         .map_err(merge_error)?
         .clone();
+    // Before the experiment is set up: its size is then bounded by the records read.
+    shard::check_cover(&mut shards, shard::total(&header)).map_err(merge_error)?;
     // The scenario travels inside the shards; messages about it name the first shard.
     let origin = format!("{} (its scenario)", shards[0].name);
     files::create_dir(&args.out)?;

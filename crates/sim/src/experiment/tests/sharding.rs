@@ -112,9 +112,14 @@ fn merge_errors_name_the_problem() {
     let err = |texts: &[(String, String)]| merged(&r, texts).unwrap_err().to_string();
 
     let e = err(&[texts[0].clone(), texts[2].clone()]);
-    assert!(e.contains("no shard covers indices 10..20 of 0..30"), "{e}");
+    assert!(
+        e.contains(
+            "no shard of shard-1-of-3.json, shard-3-of-3.json covers indices 10..20 of 0..30"
+        ),
+        "{e}"
+    );
     let e = err(&texts[..2]);
-    assert!(e.contains("no shard covers indices 20..30"), "{e}");
+    assert!(e.contains("covers indices 20..30"), "{e}");
     let e = err(&[
         texts[0].clone(),
         texts[0].clone(),
@@ -182,4 +187,97 @@ fn shard_specs() {
     );
     assert_eq!(Shard { k: 3, n: 3 }.range(10), 6..10);
     assert_eq!(Shard { k: 1, n: 1 }.file_name(), "shard-1-of-1.json");
+}
+
+/// A shard of the realizations experiment (seed 3, 30 draws, slice 1/1) as JSON, its records
+/// edited by `edit`, merged: the error, which must name the shard file.
+fn tampered_realizations(edit: impl Fn(&mut serde_json::Value)) -> String {
+    let r = Realizations::new(realizations_header(3, 30), "c.toml").unwrap();
+    let (_, text) = shard_texts(&r, 1).remove(0);
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    edit(&mut v);
+    let e = merged(&r, &[("t.json".into(), v.to_string())])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("t.json: not an sdmg experiment shard file: "),
+        "{e}"
+    );
+    e
+}
+
+/// `merge` accepted shards whose records were edited (exit 0): each record is now checked
+/// against the scenario and recomputed where that is cheap.
+#[test]
+fn tampered_records_are_refused() {
+    // The untouched shard merges.
+    let r = Realizations::new(realizations_header(3, 30), "c.toml").unwrap();
+    assert!(merged(&r, &shard_texts(&r, 1)).is_ok());
+
+    let e = tampered_realizations(|v| v["records"][4]["vsc"] = serde_json::json!([1, 99]));
+    assert!(
+        e.contains("record 4 (index 4): its DVSSS set `vsc` has DER 99, which is not one of"),
+        "{e}"
+    );
+    let e = tampered_realizations(|v| v["records"][0]["vsc"] = serde_json::json!([]));
+    assert!(e.contains("its DVSSS set `vsc` is empty"), "{e}");
+    let e = tampered_realizations(|v| v["records"][0]["vsc"] = serde_json::json!([2, 1]));
+    assert!(e.contains("lists DER 1 after DER 2"), "{e}");
+    for bad in [-0.5, 1e308] {
+        let e = tampered_realizations(|v| v["records"][7]["j_dynamic"] = bad.into());
+        assert!(
+            e.contains("record 7 (index 7): its `j_dynamic` = ")
+                && e.contains("is not a probability in [0, 1]"),
+            "{e}"
+        );
+    }
+    // A J^cq in range but not the one of the set: recomputed from the index's draws.
+    let e = tampered_realizations(|v| {
+        let j = v["records"][2]["j_static"].as_f64().unwrap();
+        v["records"][2]["j_static"] = f64::from_bits(j.to_bits() + 1).into();
+    });
+    assert!(
+        e.contains("its `j_static` = ") && e.contains("but the draws of this index give"),
+        "{e}"
+    );
+    // The topologies experiment checks its records the same way.
+    let t = Topologies::new(topologies_header(3, 2, 10), "c.toml").unwrap();
+    let (_, text) = shard_texts(&t, 1).remove(0);
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["records"][0]["vsc"] = serde_json::json!([77]);
+    let e = merged(&t, &[("topo.json".into(), v.to_string())])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("topo.json: ") && e.contains("has DER 77"), "{e}");
+}
+
+/// A header claiming 2^32 realizations aborted `merge` on an allocation of that many
+/// records; sizes are now checked against the records the shards hold first.
+#[test]
+fn claimed_sizes_are_bounded_by_the_records_present() {
+    let r = Realizations::new(realizations_header(3, 3), "c.toml").unwrap();
+    let (_, text) = shard_texts(&r, 1).remove(0);
+    let huge = text
+        .replace("\"realizations\": 3", "\"realizations\": 4294967296")
+        .replace("\"end\": 3", "\"end\": 4294967296");
+    let e = shard::parse("huge.json", &huge).unwrap_err().to_string();
+    assert!(
+        e.contains("huge.json: not an sdmg experiment shard file: it has 3 records for the 4294967296 indices 0..4294967296"),
+        "{e}"
+    );
+    // A slice that is honest about its records leaves the rest of 0..2^32 uncovered: refused
+    // by the cover check, before any experiment of that size is set up.
+    let first = huge
+        .replace("\"n\": 1", "\"n\": 1431655765")
+        .replace("\"end\": 4294967296", "\"end\": 3");
+    let mut loaded = vec![shard::parse("first.json", &first).unwrap()];
+    let total = shard::total(&loaded[0].header);
+    assert_eq!(total, 1 << 32);
+    let e = shard::check_cover(&mut loaded, total)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no shard of first.json covers indices 3..4294967296 of 0..4294967296"),
+        "{e}"
+    );
 }

@@ -222,3 +222,46 @@ fn the_reduction_needs_every_run_once_in_order() {
     assert!(matches!(e, ExperimentError::Incomplete { .. }), "{e}");
     assert!(c.finish(&records()[..2]).is_err());
 }
+
+/// What `merge` checks of a campaign record read from a shard file: the hand-made records
+/// pass, and each edit a tampered shard could carry is named.
+#[test]
+fn records_from_shards_are_checked() {
+    let c = campaign(SHORT, 1, 3, 2);
+    for r in records() {
+        assert_eq!(c.check(&r), Ok(()), "run {}", r.index);
+    }
+    let refused = |edit: &dyn Fn(&mut PeriodMeasure), needle: &str| {
+        let mut r = records().remove(0);
+        edit(&mut r.dynamic.periods[1]);
+        let e = c.check(&r).unwrap_err();
+        assert!(e.contains(needle), "{e}");
+        assert!(e.starts_with("its dynamic run's period 1 "), "{e}");
+    };
+    refused(&|p| p.vsc = vec![1, 42], "has DER 42, which is not one of");
+    refused(&|p| p.vsc = vec![2, 1], "lists DER 1 after DER 2");
+    refused(&|p| p.j_cq = -1.0, "`j_cq` = -1e0 is not a probability");
+    refused(&|p| p.j_cq = 1e308, "`j_cq` = 1e308 is not a probability");
+    refused(
+        &|p| p.j_sc = Some(-0.5),
+        "`j_sc` = -5e-1 is not a number >= 0",
+    );
+    refused(
+        &|p| p.load = Some(-1.0),
+        "`load` = -1e0 is not a number >= 0",
+    );
+    refused(&|p| p.v_band = [381.0, 379.0], "is not a [min, max] band");
+    refused(
+        &|p| p.collisions = Some(10),
+        "`collisions` = 10, more than the 9 DERs",
+    );
+    refused(&|p| p.missing = Some(vec![0]), "`missing` has DER 0");
+    refused(&|p| p.index = 7, "is numbered 7");
+    let mut long = records().remove(0);
+    long.static_policy.periods.push(pm(2, None, None, false));
+    let e = c.check(&long).unwrap_err();
+    assert!(
+        e.contains("its static run has 3 periods, more than the campaign's 2"),
+        "{e}"
+    );
+}

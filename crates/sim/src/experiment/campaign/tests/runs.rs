@@ -96,7 +96,8 @@ fn shards_of_other_campaign_parameters_do_not_merge() {
     let b = campaign(SHORT, 7, 2, 1);
     let file = |c: &crate::experiment::campaign::Campaign, k| {
         let s = Shard { k, n: 2 };
-        let f = ShardFile::<RunRecord>::new(c.header().clone(), s, 2, Vec::new());
+        // Empty slices (of 0 indices) with no records: only the headers differ.
+        let f = ShardFile::<RunRecord>::new(c.header().clone(), s, 0, Vec::new());
         shard::parse(&s.file_name(), &serde_json::to_string(&f).unwrap()).unwrap()
     };
     let e = shard::same_experiment(&[file(&a, 1), file(&b, 2)]).unwrap_err();
