@@ -187,6 +187,35 @@ fn bad_parameters_are_input_errors() {
     );
 }
 
+/// `ptch --json --guard 1e308` printed `null` durations; a guard not shorter than the symbol
+/// and durations that overflow are refused, naming the flag, for either protocol.
+#[test]
+fn physically_meaningless_durations_are_refused() {
+    for protocol in ["resilient", "paper"] {
+        for guard in ["1e308", "0.01"] {
+            let r = sdmg(&["ptch", "--json", "--protocol", protocol, "--guard", guard]);
+            assert_input_error(
+                &r,
+                &[
+                    "--guard: guard (τ) = ",
+                    "is not shorter than the symbol (T^pt) = 0.01 s",
+                ],
+            );
+            assert!(r.stdout.is_empty(), "{}", r.stdout);
+        }
+        for (flag, value) in [("--symbol", "1e308"), ("--slot", "1e308")] {
+            let r = sdmg(&["ptch", "--json", "--protocol", protocol, flag, value]);
+            assert_input_error(&r, &["is not a finite number of seconds"]);
+        }
+    }
+    // Every duration printed is a number.
+    let v = json(&sdmg(&[
+        "ptch", "--json", "--symbol", "1e300", "--guard", "1e299",
+    ]));
+    let text = v.to_string();
+    assert!(!text.contains("null"), "{text}");
+}
+
 // ---------------------------------------------------------------------------------------
 // The resilient protocol, against the formulas of the layout module doc
 // (sdmg_agent::powertalk::resilient::layout), computed here independently.

@@ -76,12 +76,42 @@ pub enum DimensionError {
     Duration { name: &'static str, value: f64 },
     #[error("guard (τ) must be a finite number >= 0 s, got {0}")]
     Guard(f64),
+    #[error(
+        "guard (τ) = {guard} s is not shorter than the symbol (T^pt) = {symbol} s: the samples \
+         after the guard carry the bit"
+    )]
+    GuardNotShorter { guard: f64, symbol: f64 },
+    #[error(
+        "the channel's {what} is not a finite number of seconds: the durations (σ_s, T^pt, τ) \
+         are too long"
+    )]
+    Overflow { what: &'static str },
     #[error("bits (b) must be at least 1")]
     NoBits,
     #[error("no back-off window up to 2^62 reaches p_c > {target} for U = {ders}")]
     WindowTooLarge { ders: usize, target: f64 },
     #[error("U = {0} DERs: the frames carry {ID_BITS}-bit DER ids, so at most {MAX_DERS} DERs")]
     TooManyDers(usize),
+}
+
+/// τ must be shorter than T^pt: a symbol is read from the samples after the guard.
+pub(crate) fn check_guard(guard: f64, symbol: f64) -> Result<(), DimensionError> {
+    if !(guard.is_finite() && guard >= 0.0) {
+        return Err(DimensionError::Guard(guard));
+    }
+    if guard >= symbol {
+        return Err(DimensionError::GuardNotShorter { guard, symbol });
+    }
+    Ok(())
+}
+
+/// Checks that the durations `(name, value)` computed from finite parameters are finite:
+/// parameters near f64::MAX overflow to infinity, which JSON prints as `null`.
+pub(crate) fn check_finite(durations: &[(&'static str, f64)]) -> Result<(), DimensionError> {
+    match durations.iter().find(|(_, t)| !t.is_finite()) {
+        Some(&(what, _)) => Err(DimensionError::Overflow { what }),
+        None => Ok(()),
+    }
 }
 
 /// The most DERs a power-talk frame can name: ids 0 ..= 255.
@@ -135,9 +165,7 @@ pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
             return Err(DimensionError::Duration { name, value });
         }
     }
-    if !(p.guard.is_finite() && p.guard >= 0.0) {
-        return Err(DimensionError::Guard(p.guard));
-    }
+    check_guard(p.guard, p.symbol)?;
     if p.bits == 0 {
         return Err(DimensionError::NoBits);
     }
@@ -151,6 +179,12 @@ pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
     let t_dt = frame + p.guard;
     let t_contention = u * t_dt + window as f64 * p.slot;
     let t_contention_free = frame * p.edges as f64 + u * p.guard;
+    check_finite(&[
+        ("T^dt", t_dt),
+        ("T^c", t_contention),
+        ("T^cf", t_contention_free),
+        ("T^PTCh", t_contention + t_contention_free),
+    ])?;
     Ok(Ptch {
         backoff_window: window,
         p_c: collision_free_probability(window, p.ders),
@@ -210,6 +244,12 @@ pub fn dimension_layout(p: &PtchParams) -> Result<LayoutPtch, DimensionError> {
     let t_dt = frame_bits as f64 * p.symbol + p.guard;
     let t_contention = u as f64 * t_dt + paper.backoff_window as f64 * p.slot;
     let t_contention_free = token_bits as f64 * p.symbol + u as f64 * p.guard;
+    check_finite(&[
+        ("T^dt", t_dt),
+        ("T^c", t_contention),
+        ("T^cf", t_contention_free),
+        ("T^PTCh", t_contention + t_contention_free),
+    ])?;
     Ok(LayoutPtch {
         backoff_window: paper.backoff_window,
         p_c: paper.p_c,
@@ -396,5 +436,36 @@ mod tests {
             dimension(&PtchParams { bits: 0, ..p }),
             Err(DimensionError::NoBits)
         );
+    }
+
+    /// `sdmg ptch --json --guard 1e308` printed `null` durations: a guard not shorter than
+    /// the symbol, or durations that overflow, are refused.
+    #[test]
+    fn meaningless_durations_are_refused() {
+        let p = PtchParams::PAPER;
+        for guard in [0.01, 1e308] {
+            assert_eq!(
+                dimension(&PtchParams { guard, ..p }),
+                Err(DimensionError::GuardNotShorter {
+                    guard,
+                    symbol: 0.01
+                })
+            );
+            assert!(dimension_layout(&PtchParams { guard, ..p }).is_err());
+        }
+        let huge = PtchParams {
+            symbol: 1e308,
+            guard: 1e307,
+            ..p
+        };
+        assert_eq!(
+            dimension(&huge),
+            Err(DimensionError::Overflow { what: "T^dt" })
+        );
+        assert_eq!(
+            dimension(&PtchParams { slot: 1e308, ..p }),
+            Err(DimensionError::Overflow { what: "T^c" })
+        );
+        assert!(dimension(&PtchParams { guard: 0.0099, ..p }).is_ok());
     }
 }

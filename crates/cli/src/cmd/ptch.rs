@@ -193,7 +193,7 @@ pub fn run(args: &Args) -> Result<()> {
         Some(ProtocolArg::Paper) => Protocol::Paper,
         None => base.powertalk.protocol,
     };
-    let d = dimension(&p).map_err(CliError::input)?;
+    let d = dimension(&p).map_err(|e| dimension_error(&e, args))?;
     let resilient = match protocol {
         Protocol::Paper => {
             let given: Vec<&str> = args
@@ -285,7 +285,33 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
              most {MAX_ID} DERs, got U = {ders}"
         )));
     }
-    Resilient::dimension(&pt, &control, ders).map_err(CliError::input)
+    Resilient::dimension(&pt, &control, ders).map_err(|e| dimension_error(&e, args))
+}
+
+/// A parameter set that cannot be dimensioned, with the flag (and the scenario's key) to
+/// change.
+fn dimension_error(e: &DimensionError, args: &Args) -> CliError {
+    let (flag, key) = match e {
+        DimensionError::Guard(_) | DimensionError::GuardNotShorter { .. } => ("--guard", "guard"),
+        DimensionError::Duration { name, .. } if name.starts_with("slot") => ("--slot", "slot"),
+        DimensionError::Duration { name, .. } if name.starts_with("symbol") => {
+            ("--symbol", "symbol")
+        }
+        DimensionError::Duration { .. } => ("--sample-period", "control.primary_period"),
+        DimensionError::TargetPc(_) => ("--target-pc", "target_pc"),
+        DimensionError::NoBits => ("--bits", "bits"),
+        DimensionError::NoDers
+        | DimensionError::TooManyDers(_)
+        | DimensionError::WindowTooLarge { .. } => ("--ders", "[[der]]"),
+        DimensionError::Overflow { .. } => ("--slot, --symbol, --guard", "slot, symbol, guard"),
+    };
+    match &args.scenario {
+        Some(path) => CliError::input(format!(
+            "{flag} (or powertalk.{key} of {}): {e}",
+            path.display()
+        )),
+        None => CliError::input(format!("{flag}: {e}")),
+    }
 }
 
 /// The resilient channel a scenario's simulation runs (its `[powertalk]` and `[control]`,

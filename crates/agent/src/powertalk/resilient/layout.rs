@@ -275,9 +275,7 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
             return Err(DimensionError::Duration { name, value });
         }
     }
-    if !(p.phy.guard.is_finite() && p.phy.guard >= 0.0) {
-        return Err(DimensionError::Guard(p.phy.guard));
-    }
+    crate::powertalk::dimensioning::check_guard(p.phy.guard, p.phy.symbol)?;
     let window = backoff_window(p.ders, p.target_pc)?;
     let weakest = p.phy.amplitude / (WEAKEST_MARGIN * p.ders as f64);
     let threshold = 0.5 * weakest;
@@ -299,7 +297,14 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     } else {
         q_function(threshold / (noise * (2.0 / sense_samples as f64).sqrt()))
     };
-    Ok(ResilientLayout {
+    crate::powertalk::dimensioning::check_finite(&[
+        ("slot", slot),
+        ("T^dt", t_dt),
+        ("T^c", t_contention),
+        ("recovery round", t_round),
+        ("request", t_request),
+    ])?;
+    let layout = ResilientLayout {
         ders: p.ders,
         weakest,
         threshold,
@@ -319,7 +324,10 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         symbol: p.phy.symbol,
         guard: p.phy.guard,
         p_sense,
-    })
+    };
+    // Every phase ends within the whole channel.
+    crate::powertalk::dimensioning::check_finite(&[("whole channel", layout.t_channel(p.ders))])?;
+    Ok(layout)
 }
 
 /// The probability that some of `ders` (U) DERs has not got its claim through after the main
