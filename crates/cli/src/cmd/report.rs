@@ -91,11 +91,22 @@ th { background: #eef4f8; }\nfigure { margin: 1.5em 0; }\n\
 figure img { max-width: 100%; border: 1px solid #ddd; }\n\
 figcaption { color: #444; font-size: 0.92em; }\ncode { background: #f4f4f4; padding: 0 0.2em; }\n";
 
+/// `s` as HTML text or attribute value: every character that could end either escaped.
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+        .replace('\'', "&#39;")
+}
+
+/// A value of `result.json` as escaped HTML text: a string as it is, anything else as JSON.
+/// Every value taken from a result file reaches the page through this or [`escape`].
+fn text(v: &Value) -> String {
+    match v {
+        Value::String(s) => escape(s),
+        other => escape(&other.to_string()),
+    }
 }
 
 /// Standard base64 with padding.
@@ -151,12 +162,16 @@ fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
+/// A set of ids as `{1, 2, 4}`, not yet escaped.
 fn set(v: &Value) -> String {
     let ids: Vec<String> = v
         .as_array()
         .into_iter()
         .flatten()
-        .map(|x| x.to_string())
+        .map(|x| match x {
+            Value::String(s) => s.clone(),
+            other => other.to_string(),
+        })
         .collect();
     format!("{{{}}}", ids.join(", "))
 }
@@ -175,7 +190,7 @@ fn heading(title: &str, name: &str, r: &Value) -> String {
         title,
         escape(name),
         escape(r["scenario"].as_str().unwrap_or("?")),
-        r["seed"]
+        text(&r["seed"])
     )
 }
 
@@ -204,7 +219,10 @@ fn realizations(dir: &Path, name: &str, r: &Value) -> Result<String> {
         s,
         "<p>{} realizations, p<sub>abs</sub> = {}; the static set had the lower J<sup>cq</sup> in {} \
          draws; {} distinct DVSSS sets.</p>",
-        r["realizations"], r["p_abs"], r["static_better"], r["distinct_sets"]
+        text(&r["realizations"]),
+        text(&r["p_abs"]),
+        text(&r["static_better"]),
+        text(&r["distinct_sets"])
     );
     s.push_str(&figure(
         dir,
@@ -258,8 +276,8 @@ fn topologies(dir: &Path, name: &str, r: &Value) -> Result<String> {
         s,
         "<p>{} graphs × {} realizations; overall P(J<sup>cq</sup> &lt; p<sub>abs</sub>): DVSSS {}, \
          static {}.</p>",
-        r["graphs"],
-        r["realizations"],
+        text(&r["graphs"]),
+        text(&r["realizations"]),
         f3(&r["overall"]["dynamic"]["p_below_p_abs"]),
         f3(&r["overall"]["static"]["p_below_p_abs"])
     );
@@ -279,8 +297,8 @@ fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
         "<p>{} s simulated three times: the static set V = {} without and with the jammer, and \
          DVSSS (the set chosen over power talk every tertiary period) with it. J<sup>sc</sup> \
          [A] is the current-sharing error at the end of each period.</p>",
-        r["duration"],
-        set(&r["static_set"])
+        text(&r["duration"]),
+        escape(&set(&r["static_set"]))
     );
     let rows: Vec<Vec<String>> = r["periods"]
         .as_array()
@@ -320,6 +338,15 @@ fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
         let (Some(sub), Some(title)) = (run["name"].as_str(), run["title"].as_str()) else {
             continue;
         };
+        // A run's figures are in a subdirectory of its own: a name that is not one plain
+        // directory name (`..`, `/etc`) would read files from elsewhere into the page.
+        let mut parts = Path::new(sub).components();
+        if !matches!(
+            (parts.next(), parts.next()),
+            (Some(std::path::Component::Normal(_)), None)
+        ) {
+            continue;
+        }
         let d = dir.join(sub);
         let _ = writeln!(s, "<h3>{}</h3>", escape(title));
         s.push_str(&figure(
@@ -365,11 +392,11 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
          and start, random packet loss, random load steps{}. J<sup>sc</sup> [A] is the \
          current-sharing error at the end of each period; a period is carriable when its VSCs \
          can supply what the CSCs leave of the load without absorbing power.</p>",
-        r["runs"],
-        r["duration"],
-        r["periods_per_run"],
+        text(&r["runs"]),
+        text(&r["duration"]),
+        text(&r["periods_per_run"]),
         if r["trips"] == true { "on" } else { "off" },
-        set(&r["static_set"]),
+        escape(&set(&r["static_set"])),
         if r["trips"] == true {
             " and a DER that may trip and rejoin"
         } else {
@@ -462,6 +489,183 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use scraper::{Html, Selector};
+    use serde_json::json;
+
+    /// What an attacker writes into every field of a result file.
+    const PAYLOAD: &str = "<script>alert(1)</script>\"'><img src=x onerror=alert(2)>";
+
+    /// A result file of each experiment the report reads, with `p` in every field it shows.
+    fn results(p: &Value) -> [(&'static str, Value); 4] {
+        let share = json!({"count": p, "of": p, "fraction": p});
+        [
+            (
+                "realizations",
+                json!({
+                    "experiment": "realizations", "scenario": p, "seed": p, "realizations": p,
+                    "p_abs": p, "static_better": p, "distinct_sets": p,
+                    "dynamic": {"p_below_p_abs": p, "j_cq": {"median": p}},
+                    "static": {"set": [p, 1], "p_below_p_abs": p, "j_cq": {"median": p}},
+                }),
+            ),
+            (
+                "topologies",
+                json!({
+                    "experiment": "topologies", "scenario": p, "seed": p, "graphs": p,
+                    "realizations": p,
+                    "per_graph": [{"graph": p, "subgraphs": p, "links": p, "static_set": [p]}],
+                    "overall": {"dynamic": {"p_below_p_abs": p}, "static": {"p_below_p_abs": p}},
+                }),
+            ),
+            (
+                "attack",
+                json!({
+                    "experiment": "attack", "scenario": p, "seed": p, "duration": p,
+                    "static_set": [p],
+                    "periods": [{"period": p, "dynamic": {"vsc": [p], "agreed": p}}],
+                    "runs": [{"name": p, "title": p}, {"name": "../../etc", "title": "up"}],
+                }),
+            ),
+            (
+                "campaign",
+                json!({
+                    "experiment": "campaign", "scenario": p, "seed": p, "runs": p,
+                    "duration": p, "periods_per_run": p, "trips": true, "static_set": [p],
+                    "comparison": {"largest_gap": {"gap": 1.0, "run": p, "period": p},
+                                   "dynamic_worse": share},
+                    "agreement": {"periods": share, "after_failure": share},
+                    "thresholds": {"j_sc": p, "gap": p},
+                    "dynamic": {"carriable_j_sc_ok": share, "all_vsc": p, "v_band": [p, p]},
+                    "static": {"carriable_j_sc_ok": share, "all_vsc": p},
+                    "collisions": {"total": p, "periods": p},
+                    "missing": {"periods": p},
+                }),
+            ),
+        ]
+    }
+
+    /// Writes the result files into subdirectories of a fresh directory (one named `name`
+    /// when it is a valid directory name) and returns the report's HTML.
+    fn report_of(results: &[(&str, Value)], name: &str) -> String {
+        let tmp = tempfile::tempdir().unwrap();
+        for (k, (kind, result)) in results.iter().enumerate() {
+            let sub = tmp.path().join(format!("{k}-{kind}-{name}"));
+            fs::create_dir_all(&sub).unwrap();
+            fs::write(sub.join("result.json"), result.to_string()).unwrap();
+        }
+        let path = write(tmp.path()).unwrap();
+        fs::read_to_string(path).unwrap()
+    }
+
+    /// The elements of `html` (parsed as a browser does) that a result file could have
+    /// injected: scripts, and any element with an event-handler attribute.
+    fn injected(html: &str) -> Vec<String> {
+        let doc = Html::parse_document(html);
+        let mut found: Vec<String> = doc
+            .select(&Selector::parse("script, iframe, object, embed").unwrap())
+            .map(|e| e.html())
+            .collect();
+        for e in doc.select(&Selector::parse("*").unwrap()) {
+            if e.value().attrs().any(|(a, _)| a.starts_with("on")) {
+                found.push(e.html());
+            }
+        }
+        found
+    }
+
+    /// `sdmg report` escapes everything it takes from a result file: a `<script>` in every
+    /// field, and in a directory name, is text on the page, never an element; a run name that
+    /// leaves the directory is not followed.
+    #[test]
+    fn injected_markup_stays_text() {
+        let html = report_of(&results(&json!(PAYLOAD)), "<script>alert(3)");
+        assert_eq!(injected(&html), Vec::<String>::new(), "{html}");
+        let doc = Html::parse_document(&html);
+        let page_text: String = doc.root_element().text().collect();
+        for kind in ["realizations", "topologies", "attack", "campaign"] {
+            assert!(
+                html.contains(&format!("-{kind}-")),
+                "{kind} section missing"
+            );
+        }
+        // Shown, not dropped: the page's text holds the payload as written.
+        assert!(page_text.matches(PAYLOAD).count() >= 20, "{page_text}");
+        assert!(page_text.contains("<script>alert(3)"), "{page_text}");
+        assert!(
+            !html.contains("../../etc"),
+            "a run name outside the directory was used"
+        );
+        // Without escaping the same page would have the elements: the check can fail.
+        let raw = html
+            .replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&quot;", "\"");
+        assert!(!injected(&raw).is_empty());
+    }
+
+    fn config() -> ProptestConfig {
+        ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
+    }
+
+    /// A value for a field: mostly text built of markup fragments, sometimes another type.
+    fn field() -> impl Strategy<Value = Value> {
+        let fragment = prop::sample::select(
+            &[
+                "<",
+                ">",
+                "\"",
+                "'",
+                "&",
+                "<script>",
+                "</script>",
+                "<img src=x onerror=f()>",
+                "<!--",
+                "-->",
+                "<![CDATA[",
+                "]]>",
+                "</td>",
+                "</table>",
+                "<svg onload=f()>",
+                "javascript:",
+                "&lt;",
+                "\u{0}",
+                "\n",
+                " ",
+                "x",
+            ][..],
+        );
+        prop_oneof![
+            6 => prop::collection::vec(fragment, 0..8).prop_map(|v| json!(v.concat())),
+            2 => "\\PC{0,20}".prop_map(|s| json!(s)),
+            1 => any::<f64>().prop_map(|x| json!(x)),
+            1 => any::<i64>().prop_map(|x| json!(x)),
+            1 => Just(json!(null)),
+            1 => prop::collection::vec("\\PC{0,5}", 0..3).prop_map(|v| json!(v)),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        /// Fuzz target of the result files read by `sdmg report`: any field values give a
+        /// report (never a panic) in which nothing became an element.
+        #[test]
+        fn fuzz_report_results(
+            values in prop::collection::vec(field(), 4),
+            which in 0usize..4,
+        ) {
+            let mut chosen: Vec<(&str, Value)> = Vec::new();
+            for (k, v) in values.iter().enumerate() {
+                let (kind, result) = results(v)[if k == 0 { which } else { k }].clone();
+                chosen.push((kind, result));
+            }
+            let html = report_of(&chosen, "d");
+            prop_assert_eq!(injected(&html), Vec::<String>::new());
+        }
+    }
+
     #[test]
     fn base64_matches_rfc4648() {
         for (input, expected) in [
