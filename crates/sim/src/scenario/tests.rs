@@ -1784,3 +1784,29 @@ fn lines_are_right_in_a_long_file() {
         )],
     );
 }
+
+/// A channel too long for the default periods named control.tertiary_period but no line
+/// (found by fuzz_scenario_mutated: fourteen-ders.toml without its tertiary_period and
+/// discovery); it now points at [control], else [powertalk], else the last [[der]].
+#[test]
+fn a_channel_too_long_for_default_periods_names_a_line() {
+    let ders: String = (1..=14)
+        .map(|id| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = 1000\n"))
+        .collect();
+    let needle = "more than control.tertiary_period − powertalk.discovery = 10.000 s";
+    fails(&ders, 53, 1, Some("control.tertiary_period"), &[needle]);
+    fails(
+        &format!("{ders}[powertalk]\nnoise = 0.01\n"),
+        57,
+        1,
+        Some("control.tertiary_period"),
+        &[needle],
+    );
+    fails(
+        &format!("{ders}[powertalk]\nnoise = 0.01\n[control]\nsecondary = true\n"),
+        59,
+        1,
+        Some("control.tertiary_period"),
+        &[needle],
+    );
+}

@@ -355,12 +355,20 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         )?;
     }
     if dynamic && powertalk.protocol == Protocol::Resilient {
+        // Where an error on default periods points: the [control] table (where to set the
+        // tertiary period), else [powertalk], else the last [[der]] (the DERs make the length).
+        let fallback = raw
+            .control
+            .as_ref()
+            .map(|c| c.span())
+            .or(raw.powertalk.as_ref().map(|t| t.span()))
+            .or(raw.der.as_deref().and_then(|d| d.last()).map(|d| d.span()));
         channel_fits(
             &cx,
             raw.powertalk.as_ref(),
             &powertalk,
             &control,
-            tertiary_span,
+            (tertiary_span, fallback),
             &ders,
         )?;
     }
@@ -1125,13 +1133,13 @@ fn channel_fits(
     raw: Option<&Spanned<RawPowerTalk>>,
     p: &PowerTalk,
     control: &Control,
-    tertiary_span: Option<Range<usize>>,
+    (tertiary_span, fallback): (Option<Range<usize>>, Option<Range<usize>>),
     ders: &[Der],
 ) -> Result<()> {
     let dimension_error = |e: String| {
         let message = format!("the power-talk channel cannot be dimensioned: {e}");
-        match raw {
-            Some(t) => cx.err(&t.span(), "powertalk", message),
+        match raw.map(|t| t.span()).or(fallback.clone()) {
+            Some(span) => cx.err(&span, "powertalk", message),
             None => ScenarioError::keyed(cx.origin, "powertalk", message),
         }
     };
@@ -1188,10 +1196,11 @@ fn channel_fits(
         },
     );
     let at = raw.and_then(|t| t.get_ref().discovery.as_ref());
-    Err(match (at, tertiary_span) {
-        (_, Some(span)) => cx.err(&span, "control.tertiary_period", message),
-        (Some(v), None) => cx.err_at(v, "powertalk.discovery", message),
-        (None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
+    Err(match (at, tertiary_span, fallback) {
+        (_, Some(span), _) => cx.err(&span, "control.tertiary_period", message),
+        (Some(v), None, _) => cx.err_at(v, "powertalk.discovery", message),
+        (None, None, Some(span)) => cx.err(&span, "control.tertiary_period", message),
+        (None, None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
     })
 }
 
