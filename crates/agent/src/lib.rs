@@ -17,6 +17,7 @@
 pub mod agent;
 pub mod auth;
 pub mod dvsss;
+pub mod fuzz;
 pub mod packet;
 pub mod pi;
 pub mod powertalk;

@@ -201,11 +201,6 @@ pub(crate) fn locate(text: &str, at: usize) -> (usize, usize, &str) {
     (line, column, source_line)
 }
 
-/// The 1-based line of byte offset `at`.
-pub(crate) fn line_of(text: &str, at: usize) -> usize {
-    locate(text, at).0
-}
-
 /// Serde speaks Rust; say it in TOML terms.
 fn polish_toml_message(message: &str) -> String {
     let mut m = message.trim().replace('\n', "; ");

@@ -9,7 +9,7 @@ use std::ops::Range;
 
 use toml::{Spanned, Value};
 
-use super::error::{ScenarioError, line_of};
+use super::error::ScenarioError;
 use super::validate::{Cx, Rule, list_ids, unknown_der};
 use super::{Der, Event, EventKind, Load};
 use crate::attack;
@@ -427,7 +427,7 @@ pub(super) fn events(
             };
             return Err(cx.err(span, "event.der", message));
         }
-        state[*der] = (joins, Some((at, line_of(cx.text, span.start))));
+        state[*der] = (joins, Some((at, cx.line_at(span.start))));
     }
     Ok(out)
 }

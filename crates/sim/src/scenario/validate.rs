@@ -7,7 +7,7 @@ use std::ops::Range;
 
 use toml::Spanned;
 
-use super::error::{ErrorKind, ScenarioError, line_of};
+use super::error::{ErrorKind, ScenarioError};
 use super::raw::{
     Opt, RawControl, RawDer, RawGrid, RawLoad, RawMode, RawPolicy, RawPowerTalk, RawProtocol,
     RawScenario, RawSelection,
@@ -72,6 +72,10 @@ impl Rule {
 pub(super) struct Cx<'a> {
     pub(super) text: &'a str,
     pub(super) origin: &'a str,
+    /// Byte offset of the start of every line after the first: the line of an offset is a
+    /// binary search, not a count of the newlines before it (which made validating a file of
+    /// many entries quadratic in its length).
+    line_starts: Vec<usize>,
 }
 
 impl Cx<'_> {
@@ -91,7 +95,12 @@ impl Cx<'_> {
     }
 
     fn line<T>(&self, v: &Spanned<T>) -> usize {
-        line_of(self.text, v.span().start)
+        self.line_at(v.span().start)
+    }
+
+    /// The 1-based line of byte offset `at`.
+    pub(super) fn line_at(&self, at: usize) -> usize {
+        self.line_starts.partition_point(|&start| start <= at) + 1
     }
 
     /// The value as written in the file (`-5`, `1e-3`, `inf`), falling back to `fallback`.
@@ -235,7 +244,11 @@ fn list_nums(ids: impl Iterator<Item = u32>) -> String {
 }
 
 pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Scenario> {
-    let cx = Cx { text, origin };
+    let cx = Cx {
+        text,
+        origin,
+        line_starts: text.match_indices('\n').map(|(i, _)| i + 1).collect(),
+    };
 
     let name = raw
         .name
@@ -255,6 +268,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         })?,
     };
 
+    der_count(&cx, &raw)?;
     let (grid, bus_listed) = grid(&cx, raw.grid.as_ref())?;
     let control = control(&cx, raw.control.as_ref())?;
     let (ders, der_lines) = ders(&cx, raw.der.as_deref(), &grid, bus_listed, &control)?;
@@ -372,21 +386,39 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         dynamic,
     )?;
     if dynamic {
+        let v_ref_span = raw
+            .grid
+            .as_ref()
+            .and_then(|g| g.get_ref().v_ref.as_ref())
+            .map(|v| v.span());
+        let primary_span = raw
+            .control
+            .as_ref()
+            .and_then(|c| c.get_ref().primary_period.as_ref())
+            .map(|v| v.span());
         symbol_physics(
             &cx,
             raw.powertalk.as_ref(),
             &powertalk,
-            grid.v_ref,
-            control.primary_period,
+            (grid.v_ref, v_ref_span),
+            (control.primary_period, primary_span),
         )?;
     }
     if dynamic && powertalk.protocol == Protocol::Resilient {
+        // Where an error on default periods points: the [control] table (where to set the
+        // tertiary period), else [powertalk], else the last [[der]] (the DERs make the length).
+        let fallback = raw
+            .control
+            .as_ref()
+            .map(|c| c.span())
+            .or(raw.powertalk.as_ref().map(|t| t.span()))
+            .or(raw.der.as_deref().and_then(|d| d.last()).map(|d| d.span()));
         channel_fits(
             &cx,
             raw.powertalk.as_ref(),
             &powertalk,
             &control,
-            tertiary_span,
+            (tertiary_span, fallback),
             &ders,
         )?;
     }
@@ -715,6 +747,30 @@ fn whole_multiple(
     Err(cx.err(&span, &format!("control.{key}"), message))
 }
 
+/// Under the dynamic policy power talk names every DER by an 8-bit id (1 ..= 255), so a file
+/// of more `[[der]]` entries is refused before any of them is read: such a file used to take
+/// seconds to validate before the power-talk channel refused it.
+fn der_count(cx: &Cx<'_>, raw: &RawScenario) -> Result<()> {
+    let limit = crate::dvsss::MAX_ID as usize;
+    let ders = raw.der.as_deref().unwrap_or_default();
+    let policy = raw
+        .selection
+        .as_ref()
+        .and_then(|s| s.get_ref().policy.as_ref());
+    if ders.len() <= limit || policy.is_some_and(|p| *p.get_ref() == RawPolicy::Static) {
+        return Ok(());
+    }
+    Err(cx.err(
+        &ders[limit].span(),
+        "der",
+        format!(
+            "{} [[der]] entries, more than the limit of {limit} DERs under policy = \"dynamic\": \
+             power talk carries 8-bit DER ids (1 ..= {limit})",
+            ders.len()
+        ),
+    ))
+}
+
 /// The DERs sorted by id, and the line of each one's `[[der]]` (same order).
 fn ders(
     cx: &Cx<'_>,
@@ -798,7 +854,7 @@ fn ders(
                 mode,
                 online,
             },
-            line_of(cx.text, span.start),
+            cx.line_at(span.start),
         ));
     }
     if !out.iter().any(|(d, _)| d.online && d.mode != Mode::Csc) {
@@ -840,7 +896,7 @@ fn loads(
                 format!("load id \"{id}\" appears twice (first at line {first}){note}"),
             ));
         }
-        first_line.insert(id.clone(), line_of(cx.text, id_span.start));
+        first_line.insert(id.clone(), cx.line_at(id_span.start));
         let bus = bus_ref(cx, &t.bus, "load.bus", &l.span(), grid, listed, "[[load]]")?;
         let power = cx.req_num(
             &t.power,
@@ -1133,13 +1189,13 @@ fn channel_fits(
     raw: Option<&Spanned<RawPowerTalk>>,
     p: &PowerTalk,
     control: &Control,
-    tertiary_span: Option<Range<usize>>,
+    (tertiary_span, fallback): (Option<Range<usize>>, Option<Range<usize>>),
     ders: &[Der],
 ) -> Result<()> {
     let dimension_error = |e: String| {
         let message = format!("the power-talk channel cannot be dimensioned: {e}");
-        match raw {
-            Some(t) => cx.err(&t.span(), "powertalk", message),
+        match raw.map(|t| t.span()).or(fallback.clone()) {
+            Some(span) => cx.err(&span, "powertalk", message),
             None => ScenarioError::keyed(cx.origin, "powertalk", message),
         }
     };
@@ -1196,10 +1252,11 @@ fn channel_fits(
         },
     );
     let at = raw.and_then(|t| t.get_ref().discovery.as_ref());
-    Err(match (at, tertiary_span) {
-        (_, Some(span)) => cx.err(&span, "control.tertiary_period", message),
-        (Some(v), None) => cx.err_at(v, "powertalk.discovery", message),
-        (None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
+    Err(match (at, tertiary_span, fallback) {
+        (_, Some(span), _) => cx.err(&span, "control.tertiary_period", message),
+        (Some(v), None, _) => cx.err_at(v, "powertalk.discovery", message),
+        (None, None, Some(span)) => cx.err(&span, "control.tertiary_period", message),
+        (None, None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
     })
 }
 
@@ -1207,23 +1264,34 @@ fn channel_fits(
 /// reference (the secondary control's own limit), a guard shorter than the symbol (the
 /// samples after it carry the bit), and a CSMA slot of at least one sample T^pc (carrier
 /// sensing reads samples; a slot of 1e-9 s made the paper protocol's runs crawl).
+///
+/// An error names the power-talk key; its line is that key's, else the `[powertalk]` table's
+/// (where to add it), else that of the other value of the comparison (`grid.v_ref`,
+/// `control.primary_period`, `powertalk.symbol`), one of which the file sets for the check to
+/// fail.
 fn symbol_physics(
     cx: &Cx<'_>,
     raw: Option<&Spanned<RawPowerTalk>>,
     p: &PowerTalk,
-    v_ref: f64,
-    primary_period: f64,
+    (v_ref, v_ref_span): (f64, Option<Range<usize>>),
+    (primary_period, primary_span): (f64, Option<Range<usize>>),
 ) -> Result<()> {
     let t = raw.map(|t| t.get_ref());
-    let at = |key: &'static str, v: Option<&Spanned<f64>>, message: String| match v {
-        Some(v) => cx.err_at(v, key, message),
-        None => ScenarioError::keyed(cx.origin, key, message),
+    let at = |key: &'static str,
+              v: Option<&Spanned<f64>>,
+              other: Option<Range<usize>>,
+              message: String| {
+        match v.map(|v| v.span()).or(raw.map(|t| t.span())).or(other) {
+            Some(span) => cx.err(&span, key, message),
+            None => ScenarioError::keyed(cx.origin, key, message),
+        }
     };
     let limit = 0.05 * v_ref;
     if p.amplitude > limit {
         return Err(at(
             "powertalk.amplitude",
             t.and_then(|t| t.amplitude.as_ref()),
+            v_ref_span,
             format!(
                 "a^pt = {:?} V is more than 5 % of v_ref ({limit:?} V): a power-talk symbol is \
                  a small deviation of the reference",
@@ -1235,6 +1303,7 @@ fn symbol_physics(
         return Err(at(
             "powertalk.slot",
             t.and_then(|t| t.slot.as_ref()),
+            primary_span,
             format!(
                 "σ_s = {:?} s is shorter than one sample, control.primary_period = {:?} s: \
                  carrier sensing reads the samples of a slot",
@@ -1246,6 +1315,7 @@ fn symbol_physics(
         return Err(at(
             "powertalk.guard",
             t.and_then(|t| t.guard.as_ref()),
+            t.and_then(|t| t.symbol.as_ref()).map(|v| v.span()),
             format!(
                 "τ = {:?} s is not shorter than the symbol period powertalk.symbol = {:?} s: \
                  the samples after the guard carry the bit",
