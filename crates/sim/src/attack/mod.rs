@@ -61,8 +61,7 @@ impl Spec {
         }
     }
 
-    /// The runtime of the attack starting at `at` [s], in a run seeded by `seed`; `index`
-    /// tells the scenario's attacks apart (their random streams).
+    /// The runtime of the attack that starts at `at` [s].
     pub fn build(&self, at: f64, env: &Env<'_>) -> Box<dyn Attack> {
         match self {
             Spec::Jam(j) => Box::new(j.build(at, env)),
