@@ -56,6 +56,8 @@ pub use crate::watchdog::{
 /// on its one link to the set, a connected VSC misses every packet of T^cut with probability
 /// p^(T^cut/T^sc): 1e-15 at p = 0.5 and T^sc = 10 ms.
 pub const CUT_OFF_TIME: f64 = 0.5;
+/// How long a neighbour's states must stay implausible in a row before it is flagged [s].
+pub const FLAG_AFTER: f64 = 1.0;
 
 /// What the caller hands an agent (see the module doc for when).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,8 +98,9 @@ pub enum Output {
     TookOver,
     /// This VSC left the voltage-source set, cut off from the wireless network.
     SteppedDown,
-    /// A neighbour's gossip was implausible (its voltage estimate far from this DER's own
-    /// measurement: `[security] plausibility`) and was refused; once per sender per period.
+    /// A neighbour's gossip has been implausible (its voltage estimate far from this DER's
+    /// own measurement: `[security] plausibility`) for [`FLAG_AFTER`] in a row, each state
+    /// refused; once per sender per period.
     Flagged(u32),
 }
 
@@ -181,6 +184,8 @@ pub struct Agent {
     outputs: VecDeque<Output>,
     /// Senders flagged ([`Output::Flagged`]) since the role was last assigned.
     flagged: Vec<u32>,
+    /// (sender, implausible states received from it in a row).
+    implausible: Vec<(u32, u32)>,
     /// Index k of the next secondary tick, at k·T^sc.
     next_tick: u64,
     /// T^sc [ns], when there is a secondary control.
@@ -250,6 +255,7 @@ impl Agent {
             symbol_current: 0.0,
             outputs: VecDeque::with_capacity(4),
             flagged: Vec::new(),
+            implausible: Vec::new(),
             next_tick: 0,
             secondary_nanos: config.secondary.map(|g| period(g.period).as_nanos() as u64),
             suspended: false,
@@ -674,10 +680,8 @@ impl Agent {
         }
         match packet {
             Packet::Gossip(g) if self.gossiping() => {
-                if !self.secondary.receive(g.v_bar, g.i_bar_pu) && !self.flagged.contains(&g.from) {
-                    self.flagged.push(g.from);
-                    self.outputs.push_back(Output::Flagged(g.from));
-                }
+                let plausible = self.secondary.receive(g.v_bar, g.i_bar_pu);
+                self.judge(g.from, plausible);
             }
             Packet::Gossip(_) => {}
             Packet::Hello(h) => {
@@ -685,6 +689,31 @@ impl Agent {
                     d.handle_hello(now, h.from);
                 }
             }
+        }
+    }
+
+    /// Counts a sender's implausible states in a row ([`SecondaryGains::plausibility`]; each
+    /// is refused) and flags it once they have lasted [`FLAG_AFTER`]: a transient that
+    /// sags the bus under every estimate (an overload, a trip) passes within it.
+    fn judge(&mut self, from: u32, plausible: bool) {
+        let k = match self.implausible.iter().position(|(id, _)| *id == from) {
+            Some(k) => k,
+            None if plausible => return,
+            None => {
+                self.implausible.push((from, 0));
+                self.implausible.len() - 1
+            }
+        };
+        let needed = (FLAG_AFTER / self.secondary_period().unwrap_or(1.0)).ceil() as u32;
+        let entry = &mut self.implausible[k].1;
+        *entry = if plausible {
+            0
+        } else {
+            entry.saturating_add(1)
+        };
+        if *entry >= needed.max(1) && !self.flagged.contains(&from) {
+            self.flagged.push(from);
+            self.outputs.push_back(Output::Flagged(from));
         }
     }
 
@@ -717,6 +746,7 @@ impl Agent {
         };
         self.symbol_current = 0.0;
         self.flagged.clear();
+        self.implausible.clear();
         self.role = role;
         self.primary.set_limit(rating(&self.config, role.capacity));
         match role.mode {

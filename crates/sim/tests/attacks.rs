@@ -150,8 +150,9 @@ fn authentication_is_transparent_without_attackers() {
 /// An insider (DER 1, valid keys) adding +25 V to the voltage estimate it gossips drags the
 /// bus 3.8 % below v_ref whether or not the data plane is authenticated. With the
 /// plausibility check at 5 % of v_ref its gossip is refused (its v̄ is 25 V from what every
-/// VSC measures on the bus), DER 1 is flagged in the periods it gossips, and the bus and the
-/// sharing stay as without the attack; the check flags no one without the insider.
+/// VSC measures on the bus), DER 1 is flagged once that has lasted 1 s, in the periods it
+/// gossips, and the bus and the sharing stay as without the attack; the check flags no one
+/// without the insider, nor an insider implausible for half a second only.
 #[test]
 fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
@@ -187,4 +188,11 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let (honest, csv) = simulate(&case_study(checked, ""));
     assert!(honest.periods.iter().all(|p| p.flagged.is_empty()));
     assert_eq!(csv, clean.1);
+
+    // Implausible for less than FLAG_AFTER (1 s) in a row: refused, not flagged.
+    let burst = insider.replace("v_bias", "until = 25.5\nv_bias");
+    let (short, _) = simulate(&case_study(checked, &burst));
+    assert!(short.periods.iter().all(|p| p.flagged.is_empty()));
+    let v_end = short.final_state.bus_voltage.get("bus").copied().unwrap();
+    assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
 }
