@@ -137,9 +137,8 @@ impl Attack for Forger {
         if t < self.next || t >= self.until {
             return;
         }
-        while self.next <= t {
-            self.next += self.period;
-        }
+        // The next send time after `t`, in one step whatever the period.
+        self.next += (((t - self.next) / self.period).floor() + 1.0) * self.period;
         let Some((base, _)) = self.base else {
             return;
         };

@@ -71,6 +71,9 @@ impl Replay {
         });
         Replayer {
             start: at,
+            // A pass lasts at least a secondary period, so that a recording shorter than a
+            // step is not replayed many times a step.
+            length: (self.record_until - at).max(env.secondary_period),
             record_until: self.record_until,
             replay_at: self.replay_at,
             until: self.until.unwrap_or(f64::INFINITY),
@@ -85,6 +88,8 @@ impl Replay {
 #[derive(Clone, Debug)]
 pub struct Replayer {
     start: f64,
+    /// Time between the starts of two passes over the tape [s].
+    length: f64,
     record_until: f64,
     replay_at: f64,
     until: f64,
@@ -111,7 +116,7 @@ impl Attack for Replayer {
         if t < self.replay_at || t >= self.until || self.tape.is_empty() {
             return;
         }
-        let length = self.record_until - self.start;
+        let length = self.length;
         loop {
             let (pass, k) = (self.next / self.tape.len(), self.next % self.tape.len());
             let (offset, from, wire) = &self.tape[k];
