@@ -4,9 +4,10 @@
 //! A kind is a validated description ([`Spec`], parsed by its own module from the event's
 //! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
 //! consults the runtimes only through the [`Attack`] trait: whether a DER is jammed, what the
-//! attacker overhears and what it injects, and what a compromised DER sends. A new attack is one new file, one variant of
-//! [`Spec`] and its arms in the three `match`es below; the scenario parser, the validator, the
-//! simulation loop and the channel do not change.
+//! attacker overhears and what it injects, and what a compromised DER sends. A new attack is
+//! one new file plus, here, a variant of [`Spec`], its `kind` in [`KINDS`] and its arm in
+//! [`Spec::parse`], [`Spec::kind`] and [`Spec::build`]; the scenario parser, the validator,
+//! the simulation loop and the channel do not change.
 
 pub mod forge;
 pub mod insider;
