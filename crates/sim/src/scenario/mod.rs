@@ -23,6 +23,8 @@ use std::path::Path;
 
 pub use error::{ErrorKind, ScenarioError};
 pub(crate) use events::Fields;
+/// The form of the secondary control's equations: the controller's own type.
+pub use sdmg_agent::secondary::SecondaryForm;
 
 /// The paper's case study (Results section, Table II) as a commented scenario file;
 /// `sdmg example` prints it.
@@ -308,27 +310,6 @@ pub struct Control {
     pub current_filter: f64,
     /// Which equations the secondary control runs (`secondary_form`)
     pub secondary_form: SecondaryForm,
-}
-
-/// The form of the secondary control's equations (docs/model.md, "Secondary control").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum SecondaryForm {
-    /// sdmg's self-consistent form, the default: consensus on per-unit currents, restoration
-    /// to v_ref, own previous estimate when no packet comes in.
-    #[default]
-    Consistent,
-    /// The paper's eqs. (v_star) and (correction) and the R = 0 fallback
-    /// `a'_u = [0, ĩ_u/(α_u·V)]`, exactly as printed.
-    Paper,
-}
-
-impl SecondaryForm {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SecondaryForm::Consistent => "consistent",
-            SecondaryForm::Paper => "paper",
-        }
-    }
 }
 
 impl Control {

@@ -18,14 +18,7 @@ impl World {
             ki_i: c.ki_i,
             period: c.secondary_period,
             limit: 0.05 * v_ref,
-            form: match c.secondary_form {
-                crate::scenario::SecondaryForm::Consistent => {
-                    sdmg_agent::secondary::SecondaryForm::Consistent
-                }
-                crate::scenario::SecondaryForm::Paper => {
-                    sdmg_agent::secondary::SecondaryForm::Paper
-                }
-            },
+            form: c.secondary_form,
             trim: scenario.security.trim,
             plausibility: scenario.security.plausibility * v_ref,
         });
