@@ -10,6 +10,7 @@
 //! before any, from any DER); on an authenticated data plane it carries a counter one above
 //! the last overheard and a tag it cannot compute, so every DER refuses it.
 
+use super::bias::Bias;
 use super::{Attack, Env, Injection, in_range};
 use crate::scenario::{Fields, ScenarioError};
 use sdmg_agent::auth::TAG_LEN;
@@ -20,12 +21,8 @@ use sdmg_agent::{Gossip, Instant, Packet};
 pub struct Forge {
     /// The DER impersonated, by index.
     pub der: usize,
-    /// Bias added to v̄ [V].
-    pub v_bias: f64,
-    /// Bias added to ī/α [A].
-    pub i_bias: f64,
-    /// Time over which the bias grows from zero [s]; 0: at once.
-    pub ramp: f64,
+    /// What it adds to the copied state.
+    pub bias: Bias,
     /// When it stops [s]; `None`: never.
     pub until: Option<f64>,
     /// Interval between forged packets [s]; `None`: T^sc.
@@ -42,19 +39,10 @@ impl Forge {
             "der",
             "a forge event needs the id of the DER it impersonates",
         )?;
-        let v_bias = f.finite("v_bias", "V")?.unwrap_or(0.0);
-        let i_bias = f.finite("i_bias", "A")?.unwrap_or(0.0);
-        if v_bias == 0.0 && i_bias == 0.0 {
-            return Err(f.missing(
-                "v_bias",
-                "a forge event needs a non-zero `v_bias` [V] and/or `i_bias` [A]",
-            ));
-        }
+        let bias = Bias::parse(f, "a forge event")?;
         Ok(Forge {
             der,
-            v_bias,
-            i_bias,
-            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
+            bias,
             until: f.later_than("until", "at", at)?,
             period: f.positive("period", "s")?,
             position: f.point("position")?,
@@ -102,17 +90,6 @@ pub struct Forger {
     counter: u64,
 }
 
-impl Forger {
-    /// The bias factor at `t`: 0 → 1 over the ramp.
-    fn ramp(&self, t: f64) -> f64 {
-        if self.spec.ramp > 0.0 {
-            ((t - self.start) / self.spec.ramp).clamp(0.0, 1.0)
-        } else {
-            1.0
-        }
-    }
-}
-
 impl Attack for Forger {
     fn listens(&self) -> bool {
         true
@@ -142,13 +119,12 @@ impl Attack for Forger {
         let Some((base, _)) = self.base else {
             return;
         };
-        let k = self.ramp(t);
-        let forged = Packet::Gossip(Gossip {
+        let mut forged = Gossip {
             from: self.id,
-            period: base.period,
-            v_bar: base.v_bar + k * self.spec.v_bias,
-            i_bar_pu: base.i_bar_pu + k * self.spec.i_bias,
-        });
+            ..base
+        };
+        self.spec.bias.apply(self.start, t, &mut forged);
+        let forged = Packet::Gossip(forged);
         let (body, n) = forged.encode();
         let mut wire = body[..n].to_vec();
         if self.authenticated {

@@ -6,6 +6,7 @@
 //! that time) and `until` [s]. The defence is resilient consensus (`[security] trim`, W-MSR)
 //! with the plausibility check (`[security] plausibility`) that flags it.
 
+use super::bias::Bias;
 use super::{Attack, Env};
 use crate::scenario::{Fields, ScenarioError};
 use sdmg_agent::Packet;
@@ -15,12 +16,8 @@ use sdmg_agent::Packet;
 pub struct Insider {
     /// The compromised DER, by index.
     pub der: usize,
-    /// Bias added to its v̄ [V].
-    pub v_bias: f64,
-    /// Bias added to its ī/α [A].
-    pub i_bias: f64,
-    /// Time over which the bias grows from zero [s]; 0: at once.
-    pub ramp: f64,
+    /// What it adds to its own state.
+    pub bias: Bias,
     /// When it stops [s]; `None`: never.
     pub until: Option<f64>,
 }
@@ -31,19 +28,10 @@ impl Insider {
             "der",
             "an insider event needs the id of the compromised DER",
         )?;
-        let v_bias = f.finite("v_bias", "V")?.unwrap_or(0.0);
-        let i_bias = f.finite("i_bias", "A")?.unwrap_or(0.0);
-        if v_bias == 0.0 && i_bias == 0.0 {
-            return Err(f.missing(
-                "v_bias",
-                "an insider event needs a non-zero `v_bias` [V] and/or `i_bias` [A]",
-            ));
-        }
+        let bias = Bias::parse(f, "an insider event")?;
         Ok(Insider {
             der,
-            v_bias,
-            i_bias,
-            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
+            bias,
             until: f.later_than("until", "at", at)?,
         })
     }
@@ -74,14 +62,8 @@ impl Attack for Corrupt {
         if from != self.spec.der || t < self.start || t >= self.until {
             return;
         }
-        let k = if self.spec.ramp > 0.0 {
-            ((t - self.start) / self.spec.ramp).clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
         if let Packet::Gossip(g) = packet {
-            g.v_bar += k * self.spec.v_bias;
-            g.i_bar_pu += k * self.spec.i_bias;
+            self.spec.bias.apply(self.start, t, g);
         }
     }
 }

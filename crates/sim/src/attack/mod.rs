@@ -9,6 +9,7 @@
 //! [`Spec::parse`], [`Spec::kind`] and [`Spec::build`]; the scenario parser, the validator,
 //! the simulation loop and the channel do not change.
 
+pub mod bias;
 pub mod forge;
 pub mod insider;
 pub mod jammer;

@@ -1785,7 +1785,10 @@ fn attack_events_parse_into_their_specs() {
         }
     );
     let Spec::Forge(f) = specs[2] else { panic!() };
-    assert_eq!((f.der, f.v_bias, f.i_bias, f.ramp), (0, -3.0, 0.0, 10.0));
+    assert_eq!(
+        (f.der, f.bias.v, f.bias.i, f.bias.ramp),
+        (0, -3.0, 0.0, 10.0)
+    );
     let Spec::Replay(r) = specs[3] else { panic!() };
     assert_eq!(
         (r.record_until, r.replay_at, r.until),

@@ -1,0 +1,47 @@
+//! The bias that a forger ([`super::forge`]) or an insider ([`super::insider`]) adds to a
+//! consensus state: `v_bias` [V] and `i_bias` [A], grown in from zero over `ramp` [s].
+
+use crate::scenario::{Fields, ScenarioError};
+use sdmg_agent::Gossip;
+
+/// Biases on a gossiped state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bias {
+    /// Added to v̄ [V].
+    pub v: f64,
+    /// Added to ī/α [A].
+    pub i: f64,
+    /// Time over which the bias grows from zero [s]; 0: at once.
+    pub ramp: f64,
+}
+
+impl Bias {
+    /// `v_bias`, `i_bias` (not both zero) and `ramp`; `event` names the event in messages
+    /// ("a forge event").
+    pub(crate) fn parse(f: &Fields<'_>, event: &str) -> Result<Bias, ScenarioError> {
+        let v = f.finite("v_bias", "V")?.unwrap_or(0.0);
+        let i = f.finite("i_bias", "A")?.unwrap_or(0.0);
+        if v == 0.0 && i == 0.0 {
+            return Err(f.missing(
+                "v_bias",
+                &format!("{event} needs a non-zero `v_bias` [V] and/or `i_bias` [A]"),
+            ));
+        }
+        Ok(Bias {
+            v,
+            i,
+            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
+        })
+    }
+
+    /// Adds the bias to `g` at `t` [s] of an attack that started at `start` [s].
+    pub fn apply(&self, start: f64, t: f64, g: &mut Gossip) {
+        let k = if self.ramp > 0.0 {
+            ((t - start) / self.ramp).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        g.v_bar += k * self.v;
+        g.i_bar_pu += k * self.i;
+    }
+}
