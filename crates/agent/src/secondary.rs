@@ -202,15 +202,19 @@ impl Secondary {
         true
     }
 
-    /// The mean of the states received, per component without the `trim` largest above
-    /// `own` and the `trim` smallest below it (W-MSR); `own` when nothing is left.
+    /// The mean of the states received, per component without the F_u largest above `own`
+    /// and the F_u smallest below it (W-MSR). F_u is `trim`, but
+    /// at most ⌊(R − 1)/2⌋ of the R states received: a VSC that heard fewer than 2F + 1
+    /// neighbours would otherwise drop every state unlike its own and stop converging
+    /// (docs/security.md). At least one state is always kept.
     fn reduced_mean(&mut self, own: [f64; 2]) -> [f64; 2] {
+        let f = self.trim.min(self.states.len().saturating_sub(1) / 2);
         let mut out = own;
         for (c, o) in out.iter_mut().enumerate() {
             let mut x: Vec<f64> = self.states.iter().map(|s| s[c]).collect();
             x.sort_by(f64::total_cmp);
-            let above = x.iter().filter(|&&v| v > *o).count().min(self.trim);
-            let below = x.iter().filter(|&&v| v < *o).count().min(self.trim);
+            let above = x.iter().filter(|&&v| v > *o).count().min(f);
+            let below = x.iter().filter(|&&v| v < *o).count().min(f);
             let kept = &x[below..x.len() - above];
             if !kept.is_empty() {
                 *o = kept.iter().sum::<f64>() / kept.len() as f64;
@@ -524,10 +528,22 @@ mod tests {
             s.reduced_mean([300.0, 100.0]),
             [(379.0 + 380.0 + 381.0) / 3.0, (10.0 + 11.0 + 50.0) / 3.0]
         );
-        // Everything dropped: the own value.
-        let mut t = Secondary::new(380.0, &g);
-        assert!(t.receive(400.0, 1.0));
-        assert_eq!(t.reduced_mean([380.0, 2.0]), [380.0, 2.0]);
+    }
+
+    /// Fewer than 2F + 1 states (R = 1 or 2 with F = 1): F_u = ⌊(R − 1)/2⌋ = 0, so the mean
+    /// of them all, as without trimming; a third state makes F_u = 1 again.
+    #[test]
+    fn w_msr_trims_only_what_the_states_received_can_spare() {
+        let mut g = gains();
+        g.trim = 1;
+        let mut s = Secondary::new(380.0, &g);
+        assert!(s.receive(400.0, 1.0));
+        assert_eq!(s.reduced_mean([380.0, 2.0]), [400.0, 1.0]);
+        assert!(s.receive(390.0, 3.0));
+        assert_eq!(s.reduced_mean([380.0, 2.0]), [395.0, 2.0]);
+        assert!(s.receive(370.0, 2.0));
+        // 370 | 390, 400 → drop 400 and 370; currents 1 | 2, 3 → drop 3 and 1.
+        assert_eq!(s.reduced_mean([380.0, 2.0]), [390.0, 2.0]);
     }
 
     #[test]

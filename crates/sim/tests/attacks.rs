@@ -196,3 +196,40 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let v_end = short.final_state.bus_voltage.get("bus").copied().unwrap();
     assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
 }
+
+/// Resilient consensus as `[security]` sets it up against an insider: W-MSR with F = 1 and
+/// the plausibility check at 5 % of v_ref. Without any attack F = 1 changes nothing on the
+/// case study, whose VSCs have one to three VSC neighbours: F_u = ⌊(R − 1)/2⌋ of the R states
+/// received is 0 at most of them. (Before, a VSC with fewer than 2F + 1 neighbours dropped
+/// every state unlike its own and J^sc rose to 3.2, 4.3 and 7.0 A.) Against the +25 V
+/// insider, the bus stays within 1 % of v_ref of the attack-free run, J^sc below 0.5 A, and
+/// DER 1 is flagged.
+#[test]
+fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_run() {
+    let resilient = "trim = 1\nplausibility = 0.05";
+    let clean = simulate(&case_study(ON, ""));
+    let (honest, csv) = simulate(&case_study(resilient, ""));
+    assert!(j_sc(&honest).iter().all(|&j| j < 0.1), "{:?}", j_sc(&honest));
+    for (a, b) in j_sc(&honest).iter().zip(j_sc(&clean.0)) {
+        assert!((a - b).abs() < 0.05, "{a} A against {b} A untrimmed");
+    }
+    assert!(honest.periods.iter().all(|p| p.flagged.is_empty()));
+    // The F_u = 1 VSC (DER 4, three VSC neighbours in V = {1, 4, 5, 7}) trims, so the time
+    // series is not the untrimmed one bit for bit.
+    assert_ne!(csv, clean.1);
+
+    let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
+    let (attacked, _) = simulate(&case_study(resilient, insider));
+    let v_end = attacked.final_state.bus_voltage.get("bus").copied().unwrap();
+    assert!((v_end - 380.0).abs() < 0.01 * 380.0, "bus at {v_end} V");
+    // Every period's voltage band within 1 % of v_ref of the attack-free run's.
+    for (a, h) in attacked.periods.iter().zip(&honest.periods) {
+        for k in 0..2 {
+            let moved = (a.v_band[k] - h.v_band[k]).abs();
+            assert!(moved < 0.01 * 380.0, "period {}: {a:?} against {h:?}", a.index + 1);
+        }
+    }
+    assert!(j_sc(&attacked).iter().all(|&j| j < 0.5), "{:?}", j_sc(&attacked));
+    let flagged: Vec<&[u32]> = attacked.periods.iter().map(|p| &p.flagged[..]).collect();
+    assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
+}
