@@ -31,7 +31,7 @@ use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
 use crate::powertalk::view::Fnv1a;
-use crate::selection::{Demand, Fixed, Problem, phi, select};
+use crate::selection::{Demand, Fixed, Problem, phi, select, select_robust};
 use crate::time::{Instant, Span, period};
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
@@ -71,6 +71,9 @@ pub struct DvsssConfig {
     pub fixed: Vec<(u32, Fixed)>,
     /// Which power-talk protocol the channel runs.
     pub protocol: Protocol,
+    /// Prefer voltage-source sets that stay connected when any one member leaves
+    /// ([`select_robust`]); `false` runs Alg. 1 as the paper states it.
+    pub robust: bool,
 }
 
 /// The power-talk protocol of the channel.
@@ -825,7 +828,13 @@ impl Dvsss {
 
     /// The selection of the foundation on a decoded view (the roster is in ascending id order).
     fn select_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Option<Vec<u32>> {
-        select(&self.problem_on(roster, edges)).ok().map(|s| s.vsc)
+        let problem = self.problem_on(roster, edges);
+        let chosen = if self.config.robust {
+            select_robust(&problem)
+        } else {
+            select(&problem)
+        };
+        chosen.ok().map(|s| s.vsc)
     }
 
     /// Whether this VSC may leave the voltage-source set once it is cut off from the wireless

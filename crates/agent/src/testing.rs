@@ -540,5 +540,6 @@ pub(crate) fn dvsss_config() -> DvsssConfig {
         p_abs: 0.01,
         fixed: Vec::new(),
         protocol: crate::dvsss::Protocol::Paper,
+        robust: false,
     }
 }

@@ -77,7 +77,12 @@ fn case_study_selects_a_connected_set() {
     let j = v["j_cq"].as_f64().unwrap();
     assert!((j - 1.0780e-4).abs() < 1e-7, "J^cq = {j}");
     let keys: BTreeSet<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-    assert_eq!(keys, BTreeSet::from(["feasible", "j_cq", "links", "vsc"]));
+    assert_eq!(
+        keys,
+        BTreeSet::from(["feasible", "j_cq", "links", "robust", "vsc"])
+    );
+    // The cycle survives the loss of any member: DVSSS's robust rule takes it too.
+    assert_eq!(v["robust"]["vsc"], v["vsc"]);
 }
 
 #[test]

@@ -136,6 +136,7 @@ pub fn config(s: &Scenario) -> DvsssConfig {
             std: s.demand.std,
         },
         p_abs: s.selection.p_abs,
+        robust: s.selection.robust,
         fixed: s
             .ders
             .iter()

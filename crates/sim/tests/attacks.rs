@@ -66,12 +66,15 @@ fn a_discovery_jammer_keeps_der_2_out_of_every_set() {
         assert!(!p.vsc.contains(&2), "period {}: {:?}", p.index + 1, p.vsc);
         assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
     }
-    // Without the jammer DER 2 is in the sets.
+    // Without the jammer DER 2 is in the sets of periods 1 and 3 (in period 2 the
+    // robust rule prefers the triangle {1, 4, 7}).
     let mut free = Scenario::case_study();
     free.events.retain(|e| !e.kind.is_jam());
     let free = simulate(&free).0;
-    assert!(
-        free.periods.iter().all(|p| p.vsc.contains(&2)),
+    let with_2: Vec<bool> = free.periods.iter().map(|p| p.vsc.contains(&2)).collect();
+    assert_eq!(
+        with_2,
+        [true, false, true],
         "{:?}",
         free.periods.iter().map(|p| &p.vsc).collect::<Vec<_>>()
     );
@@ -164,7 +167,8 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
         .get("bus")
         .copied()
         .unwrap();
-    assert!(v_end < 0.97 * 380.0, "bus at {v_end} V");
+    // The aim of issue 10: more than 2 % of v_ref.
+    assert!(v_end < 0.98 * 380.0, "bus at {v_end} V");
     assert!(attacked.periods.iter().all(|p| p.flagged.is_empty()));
 
     let checked = "authentication = true\nplausibility = 0.05";
@@ -209,7 +213,11 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
     let resilient = "trim = 1\nplausibility = 0.05";
     let clean = simulate(&case_study(ON, ""));
     let (honest, csv) = simulate(&case_study(resilient, ""));
-    assert!(j_sc(&honest).iter().all(|&j| j < 0.1), "{:?}", j_sc(&honest));
+    assert!(
+        j_sc(&honest).iter().all(|&j| j < 0.1),
+        "{:?}",
+        j_sc(&honest)
+    );
     for (a, b) in j_sc(&honest).iter().zip(j_sc(&clean.0)) {
         assert!((a - b).abs() < 0.05, "{a} A against {b} A untrimmed");
     }
@@ -220,16 +228,29 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
 
     let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
     let (attacked, _) = simulate(&case_study(resilient, insider));
-    let v_end = attacked.final_state.bus_voltage.get("bus").copied().unwrap();
+    let v_end = attacked
+        .final_state
+        .bus_voltage
+        .get("bus")
+        .copied()
+        .unwrap();
     assert!((v_end - 380.0).abs() < 0.01 * 380.0, "bus at {v_end} V");
     // Every period's voltage band within 1 % of v_ref of the attack-free run's.
     for (a, h) in attacked.periods.iter().zip(&honest.periods) {
         for k in 0..2 {
             let moved = (a.v_band[k] - h.v_band[k]).abs();
-            assert!(moved < 0.01 * 380.0, "period {}: {a:?} against {h:?}", a.index + 1);
+            assert!(
+                moved < 0.01 * 380.0,
+                "period {}: {a:?} against {h:?}",
+                a.index + 1
+            );
         }
     }
-    assert!(j_sc(&attacked).iter().all(|&j| j < 0.5), "{:?}", j_sc(&attacked));
+    assert!(
+        j_sc(&attacked).iter().all(|&j| j < 0.5),
+        "{:?}",
+        j_sc(&attacked)
+    );
     let flagged: Vec<&[u32]> = attacked.periods.iter().map(|p| &p.flagged[..]).collect();
     assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
 }

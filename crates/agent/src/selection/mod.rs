@@ -22,6 +22,7 @@
 mod exhaustive;
 mod graph;
 mod quality;
+mod robust;
 mod search;
 
 #[cfg(test)]
@@ -30,6 +31,7 @@ mod proptests;
 mod tests;
 
 pub use quality::{j_cq, phi};
+pub use robust::{ROBUST_BUDGET, select_robust};
 
 /// The most DERs a problem may have: the sets are `u64` bitsets.
 pub const MAX_DERS: usize = 64;

@@ -167,3 +167,95 @@ proptest! {
         prop_assert!(bound.lower(cap) <= j, "{} > {}", bound.lower(cap), j);
     }
 }
+
+/// The robust rule by brute force over every subset: the plain selection if it is
+/// infeasible or survives the loss of any member; else, of the connected feasible
+/// surviving sets containing the forced DERs and at least as large, the smallest, then the
+/// lowest `J^cq`, then the smallest id list; else the plain selection.
+fn robust_by_brute_force(p: &Problem) -> Result<Selection, SelectionError> {
+    let plain = select_exhaustive(p)?;
+    let n = p.ids.len();
+    let index = |id: u32| p.ids.iter().position(|&x| x == id).unwrap();
+    let adjacent = |a: usize, b: usize| {
+        p.links
+            .iter()
+            .any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b))
+    };
+    let connected = |set: &[usize]| {
+        let Some(&first) = set.first() else {
+            return false;
+        };
+        let mut seen = vec![first];
+        let mut i = 0;
+        while i < seen.len() {
+            let u = seen[i];
+            for &v in set {
+                if !seen.contains(&v) && adjacent(u, v) {
+                    seen.push(v);
+                }
+            }
+            i += 1;
+        }
+        seen.len() == set.len()
+    };
+    let survives = |set: &[usize]| {
+        set.len() < 3
+            || (0..set.len()).all(|k| {
+                let rest: Vec<usize> = set.iter().copied().filter(|&x| x != set[k]).collect();
+                connected(&rest)
+            })
+    };
+    let plain_set: Vec<usize> = plain.vsc.iter().map(|&id| index(id)).collect();
+    if !plain.feasible || survives(&plain_set) {
+        return Ok(plain);
+    }
+    let mut best: Option<(usize, f64, Vec<usize>)> = None;
+    for mask in 1u32..1 << n {
+        let set: Vec<usize> = (0..n).filter(|&i| mask >> i & 1 == 1).collect();
+        let allowed = set.iter().all(|&i| p.fixed[i] != Fixed::Csc)
+            && (0..n).all(|i| p.fixed[i] != Fixed::Vsc || set.contains(&i));
+        if !allowed || set.len() < plain_set.len() || !connected(&set) || !survives(&set) {
+            continue;
+        }
+        let j = j_cq(p, |i| set.contains(&i));
+        if j >= p.p_abs {
+            continue;
+        }
+        let better = best.as_ref().is_none_or(|(k, bj, bs)| {
+            (set.len(), j, &set)
+                .partial_cmp(&(*k, *bj, bs))
+                .is_some_and(|o| o.is_lt())
+        });
+        if better {
+            best = Some((set.len(), j, set));
+        }
+    }
+    Ok(match best {
+        Some((_, j, set)) => Selection {
+            vsc: set.iter().map(|&i| p.ids[i]).collect(),
+            j_cq: j,
+            feasible: true,
+        },
+        None => plain,
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1024))]
+
+    /// `select_robust` is the robust rule as stated, and what it returns survives the loss
+    /// of any member whenever it differs from the plain selection.
+    #[test]
+    fn select_robust_equals_brute_force(r in raw()) {
+        let p = build(&r);
+        let robust = select_robust(&p);
+        prop_assert_eq!(&robust, &robust_by_brute_force(&p));
+        if let (Ok(a), Ok(plain)) = (&robust, select(&p)) {
+            prop_assert!(a.vsc.len() >= plain.vsc.len());
+            prop_assert_eq!(a.feasible, a.j_cq < p.p_abs);
+            if a != &plain {
+                prop_assert!(a.feasible && plain.feasible);
+            }
+        }
+    }
+}

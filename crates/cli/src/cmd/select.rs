@@ -3,7 +3,7 @@
 use super::{load_scenario, print_json};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
-use sdmg_agent::selection::{Fixed, Problem, Selection, select, select_exhaustive};
+use sdmg_agent::selection::{Fixed, Problem, Selection, select, select_exhaustive, select_robust};
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::selection::nominal_problem;
 use sdmg_sim::wireless::components;
@@ -17,7 +17,8 @@ pub struct Args {
     /// Use the paper's exhaustive Alg. 1 instead of the fast exact search (same answer, slower)
     #[arg(long)]
     exhaustive: bool,
-    /// Print one JSON object (keys: vsc, j_cq, feasible, links) instead of the table
+    /// Print one JSON object (keys: vsc, j_cq, feasible, links, and robust: the set of
+    /// DVSSS's robust rule, or null when the scenario does not use it) instead of the table
     #[arg(long)]
     json: bool,
 }
@@ -31,7 +32,12 @@ pub fn run(args: &Args) -> Result<()> {
         &args.scenario.display().to_string(),
     )?;
     if args.json {
-        print_json(&to_json(&problem, &chosen))
+        let mut value = to_json(&problem, &chosen);
+        value["robust"] = match robust_alternative(&scenario, &problem) {
+            Some(r) => json!({ "vsc": r.vsc, "j_cq": r.j_cq, "feasible": r.feasible }),
+            None => serde_json::Value::Null,
+        };
+        print_json(&value)
     } else {
         print!("{}", describe(&scenario, &problem, &chosen));
         Ok(())
@@ -132,5 +138,22 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
         id_set(&s.vsc),
         s.j_cq
     ));
+    if let Some(r) = robust_alternative(scenario, problem).filter(|r| r != s) {
+        out.push_str(&format!(
+            "DVSSS's robust rule ([selection] robust) takes V = {}   J^cq = {:.3e} instead: \
+             the set above splits when one of its members leaves\n",
+            id_set(&r.vsc),
+            r.j_cq
+        ));
+    }
     out
+}
+
+/// The set of the robust rule when the scenario's DVSSS uses it (`[selection] robust`).
+fn robust_alternative(scenario: &Scenario, problem: &Problem) -> Option<Selection> {
+    scenario
+        .selection
+        .robust
+        .then(|| select_robust(problem).ok())
+        .flatten()
 }

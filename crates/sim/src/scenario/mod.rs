@@ -209,6 +209,10 @@ pub struct Selection {
     /// The static VSC set (DER ids, ascending, each an existing DER): the set used when
     /// `policy` is [`Policy::Static`] (then always `Some`), the comparison set otherwise.
     pub static_set: Option<Vec<u32>>,
+    /// DVSSS prefers sets that stay connected when any one member leaves
+    /// (`sdmg_agent::selection::select_robust`, docs/model.md). Default: on with the
+    /// resilient protocol, off with `protocol = "paper"` (Alg. 1 as printed).
+    pub robust: bool,
 }
 
 impl Selection {
@@ -227,6 +231,7 @@ impl Default for Selection {
             p_abs: 0.01,
             policy: Policy::Dynamic,
             static_set: None,
+            robust: true,
         }
     }
 }

@@ -109,6 +109,7 @@ pub(crate) struct RawSelection {
     pub policy: Opt<RawPolicy>,
     #[serde(rename = "static")]
     pub static_set: Opt<Vec<Spanned<i64>>>,
+    pub robust: Opt<bool>,
 }
 
 #[derive(Debug, Deserialize)]

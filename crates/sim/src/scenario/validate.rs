@@ -404,6 +404,14 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
             (control.primary_period, primary_span),
         )?;
     }
+    let selection = Selection {
+        robust: raw
+            .selection
+            .as_ref()
+            .and_then(|s| s.get_ref().robust.as_ref())
+            .map_or(powertalk.protocol == Protocol::Resilient, |v| *v.get_ref()),
+        ..selection
+    };
     if dynamic && powertalk.protocol == Protocol::Resilient {
         // Where an error on default periods points: the [control] table (where to set the
         // tertiary period), else [powertalk], else the last [[der]] (the DERs make the length).
@@ -1060,6 +1068,8 @@ fn selection(
         p_abs,
         policy,
         static_set,
+        // Resolved once the protocol is known (its default follows it).
+        robust: d.robust,
     })
 }
 
