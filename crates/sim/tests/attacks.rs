@@ -151,7 +151,7 @@ fn authentication_is_transparent_without_attackers() {
 }
 
 /// An insider (DER 1, valid keys) adding +25 V to the voltage estimate it gossips drags the
-/// bus 3.8 % below v_ref whether or not the data plane is authenticated. With the
+/// bus 3.0 % below v_ref whether or not the data plane is authenticated. With the
 /// plausibility check at 5 % of v_ref its gossip is refused (its v̄ is 25 V from what every
 /// VSC measures on the bus), DER 1 is flagged once that has lasted 1 s, in the periods it
 /// gossips, and the bus and the sharing stay as without the attack; the check flags no one
