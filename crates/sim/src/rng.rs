@@ -24,6 +24,9 @@ pub enum Purpose {
     /// The drawn variant of one run of the fault campaign: its run seed, jammer, packet
     /// loss, load steps and trip (index: the run).
     Campaign = 7,
+    /// The draw of one run of the security matrix: its run seed, target and attack start
+    /// (index: the run).
+    Security = 8,
 }
 
 /// The stream for `purpose` and `index` under `seed`.

@@ -20,6 +20,8 @@ pub enum Kind {
     /// The fault campaign: variants of the scenario under DVSSS and the static set
     /// ([`super::campaign`]).
     Campaign,
+    /// The attack × defence matrix ([`super::security`]).
+    Security,
 }
 
 impl Kind {
@@ -29,6 +31,7 @@ impl Kind {
             Kind::Realizations => "realizations",
             Kind::Topologies => "topologies",
             Kind::Campaign => "campaign",
+            Kind::Security => "security",
         }
     }
 
@@ -36,7 +39,7 @@ impl Kind {
     pub fn unit(self) -> &'static str {
         match self {
             Kind::Realizations | Kind::Topologies => "draws",
-            Kind::Campaign => "runs",
+            Kind::Campaign | Kind::Security => "runs",
         }
     }
 
@@ -44,7 +47,7 @@ impl Kind {
     pub fn size_flag(self) -> &'static str {
         match self {
             Kind::Realizations | Kind::Topologies => "--realizations",
-            Kind::Campaign => "--runs",
+            Kind::Campaign | Kind::Security => "--runs",
         }
     }
 }
@@ -72,7 +75,8 @@ pub struct Header {
     pub sdmg: String,
     /// Seed of every random stream of the experiment.
     pub seed: u64,
-    /// N, realizations (per graph, for the topologies experiment); the runs of a campaign.
+    /// N, realizations (per graph, for the topologies experiment); the runs of a campaign;
+    /// the runs per cell of the security matrix.
     pub realizations: u64,
     /// G, wireless layouts (topologies experiment only).
     #[serde(default, skip_serializing_if = "Option::is_none")]

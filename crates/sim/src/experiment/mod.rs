@@ -7,6 +7,7 @@
 //! - [`topologies`] (Fig. 10): G wireless layouts, N draws of `P_M` and `P_d` on each;
 //! - [`campaign`]: N random fault variants of the scenario (jammer, losses, load steps,
 //!   trips), each simulated under DVSSS and under the static set;
+//! - [`security`]: the attack × defence matrix, N runs per cell;
 //! - [`shard`]: `--shard K/N` slices, shard files and their merge;
 //! - [`stats`]: quartiles, boxplot statistics, empirical CDFs; [`draw`]: the random draws.
 //!
@@ -23,6 +24,7 @@ mod sweep;
 pub mod campaign;
 pub mod draw;
 pub mod realizations;
+pub mod security;
 pub mod shard;
 pub mod stats;
 pub mod topologies;

@@ -276,7 +276,7 @@ pub fn same_experiment(shards: &[Loaded]) -> Result<&Header, MergeError> {
             format!("seed {} rather than {}", b.seed, a.seed)
         } else if a.realizations != b.realizations {
             let unit = match a.experiment {
-                Kind::Campaign => "runs",
+                Kind::Campaign | Kind::Security => "runs",
                 _ => "realizations",
             };
             format!("{} {unit} rather than {}", b.realizations, a.realizations)
@@ -314,10 +314,13 @@ pub fn same_experiment(shards: &[Loaded]) -> Result<&Header, MergeError> {
     Ok(a)
 }
 
-/// The number of indices of the experiment of `header`: N, or G·N for the topologies
-/// experiment (saturating; the experiment bounds both).
+/// The number of indices of the experiment of `header`: N, G·N for the topologies
+/// experiment, or cells·N for the security matrix (saturating; the experiment bounds both).
 pub fn total(header: &Header) -> u64 {
     match header.experiment {
+        Kind::Security => header
+            .realizations
+            .saturating_mul(super::security::matrix::CELLS),
         Kind::Topologies => header
             .realizations
             .saturating_mul(header.graphs.unwrap_or(0)),

@@ -64,6 +64,12 @@ fn merge_texts(texts: &[(String, String)]) -> Result<(), String> {
         // Campaign shards take simulations to make; their records' checks are tested on
         // hand-made records (campaign::tests::reduce).
         Kind::Campaign => Ok(()),
+        // Reducing needs no simulation: tampered records go through the whole merge.
+        Kind::Security => finish(
+            &crate::experiment::security::SecurityMatrix::new(header, &origin)
+                .map_err(|e| e.to_string())?,
+            shards,
+        ),
     }
 }
 
