@@ -10,6 +10,7 @@ mod campaign;
 mod files;
 mod merge;
 mod realizations;
+mod security;
 mod sweep;
 mod topologies;
 
@@ -38,6 +39,10 @@ enum Command {
     /// steps, trips), each simulated with DVSSS and with the static set: agreement, J^sc,
     /// bus-voltage band per period
     Campaign(campaign::Args),
+    /// The attack × defence matrix: every attack (none, jam, forge-v, forge-i, replay,
+    /// insider-v) against every defence (none, auth, auth+resilient, all), N runs per cell:
+    /// bus-voltage deviation, J^sc per period, aim reached, packets refused, DERs flagged
+    Security(security::Args),
     /// Combine the shard files of one `--shard K/N` sweep into the result of a single run
     Merge(merge::Args),
 }
@@ -48,6 +53,7 @@ pub fn run(args: &Args) -> Result<()> {
         Command::Topologies(a) => topologies::run(a),
         Command::Attack(a) => attack::run(a),
         Command::Campaign(a) => campaign::run(a),
+        Command::Security(a) => security::run(a),
         Command::Merge(a) => merge::run(a),
     }
 }

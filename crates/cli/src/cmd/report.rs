@@ -57,6 +57,7 @@ pub fn write(dir: &Path) -> Result<PathBuf> {
             Some("topologies") => topologies(d, &name, &result)?,
             Some("attack") => attack(d, &name, &result)?,
             Some("campaign") => campaign(d, &name, &result)?,
+            Some("security") => security(d, &name, &result)?,
             _ => continue,
         };
         body.push_str(&section);
@@ -64,8 +65,8 @@ pub fn write(dir: &Path) -> Result<PathBuf> {
     }
     if found == 0 {
         return Err(CliError::input(format!(
-            "{}: no experiment outputs (result.json of realizations, topologies, attack or \
-             campaign) in it or its subdirectories",
+            "{}: no experiment outputs (result.json of realizations, topologies, attack, \
+             campaign or security) in it or its subdirectories",
             dir.display()
         )));
     }
@@ -106,6 +107,15 @@ fn text(v: &Value) -> String {
     match v {
         Value::String(s) => escape(s),
         other => escape(&other.to_string()),
+    }
+}
+
+/// A value of `result.json` as plain text, not yet escaped (for [`table`], which escapes):
+/// a string as it is, anything else as JSON.
+fn raw(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
     }
 }
 
@@ -487,6 +497,179 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
     Ok(s)
 }
 
+/// Whether `name` is one plain directory name (not `..`, `/etc` or `a/b`): names taken from
+/// a result file must not lead the report to read files from elsewhere.
+fn plain(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(
+        (parts.next(), parts.next()),
+        (Some(std::path::Component::Normal(_)), None)
+    )
+}
+
+/// `count/of` of a `{count, of, fraction}`, or `-`.
+fn share_of(v: &Value) -> String {
+    match (v["count"].as_u64(), v["of"].as_u64()) {
+        (Some(k), Some(n)) => format!("{k}/{n}"),
+        _ => "-".into(),
+    }
+}
+
+/// `mean / max` of a `{runs, mean, max}` spread.
+fn spread(v: &Value) -> String {
+    match (v["mean"].as_f64(), v["max"].as_f64()) {
+        (Some(a), Some(b)) => format!("{a:.2} / {b:.2}"),
+        _ => "-".into(),
+    }
+}
+
+fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
+    let mut s = heading("Attack × defence matrix", name, r);
+    let _ = writeln!(
+        s,
+        "<p>Every attack against every defence, {} runs per cell of {} s ({} policy); each run \
+         draws its seed, the target DER among the static set V = {} and the attack's start. An \
+         attack on the voltage reaches its aim when a bus ends more than {} V from v_ref; an \
+         attack on the sharing when J<sup>sc</sup> exceeds {} A at the end of some period. \
+         |Δv| is max |v − v_ref| over every bus and primary step from {} s to {} s (mean / max \
+         over the runs); refused counts the attacker datagrams the data plane refused, of those \
+         injected.</p>",
+        text(&r["runs"]),
+        text(&r["duration"]),
+        text(&r["policy"]),
+        escape(&set(&r["static_set"])),
+        text(&r["thresholds"]["voltage"]),
+        text(&r["thresholds"]["j_sc"]),
+        text(&r["window"][0]),
+        text(&r["window"][1])
+    );
+    let rows: Vec<Vec<String>> = r["cells"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|c| {
+            let max_j = c["j_sc"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|p| p["j_sc"]["max"].as_f64())
+                .reduce(f64::max);
+            let x = &c["rejected"];
+            let refused = ["bad_tag", "replayed", "malformed", "unknown_sender"]
+                .iter()
+                .map(|k| x[k].as_u64())
+                .try_fold(0u64, |acc, n| n.map(|n| acc.saturating_add(n)));
+            vec![
+                raw(&c["attack"]),
+                raw(&c["defence"]),
+                share_of(&c["aim"]),
+                share_of(&c["voltage_moved"]),
+                share_of(&c["sharing_broken"]),
+                spread(&c["max_deviation"]),
+                spread(&c["end_deviation"]),
+                max_j.map_or("-".into(), |j| format!("{j:.3}")),
+                match refused {
+                    Some(n) => format!("{n}/{}", raw(&x["injected"])),
+                    None => "-".into(),
+                },
+                raw(&c["flagged_runs"]),
+                c["target_flagged"]
+                    .as_u64()
+                    .map_or("-".into(), |n| n.to_string()),
+            ]
+        })
+        .collect();
+    s.push_str(&table(
+        &[
+            "attack",
+            "defence",
+            "aim reached",
+            "v moved > 2 %",
+            "J^sc > 1 A",
+            "|Δv| [V]",
+            "end |Δv| [V]",
+            "max J^sc [A]",
+            "refused",
+            "runs with a DER flagged",
+            "target flagged",
+        ],
+        &rows,
+    ));
+    let alarms: Vec<Vec<String>> = r["false_alarms"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|f| {
+            vec![
+                raw(&f["defence"]),
+                format!("{}/{}", raw(&f["runs"]["count"]), raw(&f["runs"]["of"])),
+                format!(
+                    "{}/{}",
+                    raw(&f["periods"]["count"]),
+                    raw(&f["periods"]["of"])
+                ),
+            ]
+        })
+        .collect();
+    s.push_str("<p>False alarms: DERs flagged in the attack-free runs.</p>\n");
+    s.push_str(&table(
+        &["defence", "runs with a flag", "periods with a flag"],
+        &alarms,
+    ));
+    s.push_str(&figure(
+        dir,
+        "aim.png",
+        "Share of the runs in which each attack reached its aim, per defence.",
+    ));
+    let defences: Vec<&str> = r["defences"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|d| d["name"].as_str())
+        .collect();
+    let shown: Vec<&str> = match (defences.first(), defences.last()) {
+        (Some(a), Some(b)) if a != b => vec![a, b],
+        (Some(a), _) => vec![a],
+        _ => vec![],
+    };
+    for a in r["attacks"].as_array().into_iter().flatten().skip(1) {
+        let Some(attack) = a["name"].as_str().filter(|n| plain(n)) else {
+            continue;
+        };
+        let _ = writeln!(
+            s,
+            "<h3>{}: its worst run without a defence and with the strongest</h3>\n<p>{}</p>",
+            escape(attack),
+            text(&a["what"])
+        );
+        for d in shown.iter().filter(|d| plain(d)) {
+            let sub = dir.join("worst").join(attack).join(d);
+            if !sub.is_dir() {
+                continue;
+            }
+            s.push_str(&figure(
+                &sub,
+                "voltage.png",
+                &format!(
+                    "Bus voltage over time, attack {}, defence {}.",
+                    escape(attack),
+                    escape(d)
+                ),
+            ));
+            s.push_str(&figure(
+                &sub,
+                "currents.png",
+                &format!(
+                    "DER output currents over time, attack {}, defence {}.",
+                    escape(attack),
+                    escape(d)
+                ),
+            ));
+        }
+    }
+    Ok(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -498,7 +681,7 @@ mod tests {
     const PAYLOAD: &str = "<script>alert(1)</script>\"'><img src=x onerror=alert(2)>";
 
     /// A result file of each experiment the report reads, with `p` in every field it shows.
-    fn results(p: &Value) -> [(&'static str, Value); 4] {
+    fn results(p: &Value) -> [(&'static str, Value); 5] {
         let share = json!({"count": p, "of": p, "fraction": p});
         [
             (
@@ -543,6 +726,26 @@ mod tests {
                     "missing": {"periods": p},
                 }),
             ),
+            (
+                "security",
+                json!({
+                    "experiment": "security", "scenario": p, "seed": p, "runs": p,
+                    "duration": p, "policy": p, "static_set": [p],
+                    "thresholds": {"voltage": p, "j_sc": p}, "window": [p, p],
+                    "cells": [{"attack": p, "defence": p, "aim": {"count": p, "of": p},
+                               "voltage_moved": {"count": p, "of": p},
+                               "max_deviation": {"mean": p, "max": p},
+                               "end_deviation": {"mean": p, "max": p},
+                               "j_sc": [{"j_sc": {"max": p}}],
+                               "rejected": {"injected": p, "bad_tag": p},
+                               "flagged_runs": p, "target_flagged": p}],
+                    "false_alarms": [{"defence": p, "runs": {"count": p, "of": p},
+                                      "periods": {"count": p, "of": p}}],
+                    "defences": [{"name": p}, {"name": "../.."}],
+                    "attacks": [{"name": "none"}, {"name": p, "what": p},
+                                {"name": "../../etc", "what": p}],
+                }),
+            ),
         ]
     }
 
@@ -584,7 +787,13 @@ mod tests {
         assert_eq!(injected(&html), Vec::<String>::new(), "{html}");
         let doc = Html::parse_document(&html);
         let page_text: String = doc.root_element().text().collect();
-        for kind in ["realizations", "topologies", "attack", "campaign"] {
+        for kind in [
+            "realizations",
+            "topologies",
+            "attack",
+            "campaign",
+            "security",
+        ] {
             assert!(
                 html.contains(&format!("-{kind}-")),
                 "{kind} section missing"
@@ -653,8 +862,8 @@ mod tests {
         /// report (never a panic) in which nothing became an element.
         #[test]
         fn fuzz_report_results(
-            values in prop::collection::vec(field(), 4),
-            which in 0usize..4,
+            values in prop::collection::vec(field(), 5),
+            which in 0usize..5,
         ) {
             let mut chosen: Vec<(&str, Value)> = Vec::new();
             for (k, v) in values.iter().enumerate() {

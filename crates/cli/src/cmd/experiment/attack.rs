@@ -193,12 +193,12 @@ fn one_run(
     files::write_text(&out.join("timeseries.csv"), &text)?;
     files::write_text(&out.join("summary.json"), &files::json_text(&summary)?)?;
     let trace = Trace::parse(&text).map_err(CliError::run)?;
-    plots(&scenario, spec, &summary, &trace, &out)?;
+    plots(&scenario, spec.title, &summary, &trace, &out)?;
     Ok(summary)
 }
 
 /// The columns of `timeseries.csv` that are plotted.
-struct Trace {
+pub(super) struct Trace {
     time: Vec<f64>,
     /// Name and samples of the first bus' voltage.
     pcc: (String, Vec<f64>),
@@ -207,7 +207,7 @@ struct Trace {
 }
 
 impl Trace {
-    fn parse(text: &str) -> std::result::Result<Trace, String> {
+    pub(super) fn parse(text: &str) -> std::result::Result<Trace, String> {
         let mut lines = text.lines();
         let header: Vec<&str> = lines
             .next()
@@ -275,7 +275,14 @@ fn annotations(summary: &Summary) -> (Vec<(f64, f64)>, Vec<Event>) {
     (windows, events)
 }
 
-fn plots(scenario: &Scenario, spec: &Spec, summary: &Summary, t: &Trace, dir: &Path) -> Result<()> {
+/// `voltage.{csv,png,svg}` and `currents.{csv,png,svg}` of a run titled `title` in `dir`.
+pub(super) fn plots(
+    scenario: &Scenario,
+    title: &str,
+    summary: &Summary,
+    t: &Trace,
+    dir: &Path,
+) -> Result<()> {
     let (windows, events) = annotations(summary);
     let x_range = 0.0..scenario.run.duration;
     let points = |y: &[f64]| -> Vec<(f64, f64)> {
@@ -295,7 +302,7 @@ fn plots(scenario: &Scenario, spec: &Spec, summary: &Summary, t: &Trace, dir: &P
     let voltage = TimePlot {
         title: format!(
             "PCC voltage (bus '{}'), {}, '{}'",
-            t.pcc.0, spec.title, scenario.name
+            t.pcc.0, title, scenario.name
         ),
         y_label: "bus voltage v [V]".into(),
         x_range: x_range.clone(),
@@ -320,7 +327,7 @@ fn plots(scenario: &Scenario, spec: &Spec, summary: &Summary, t: &Trace, dir: &P
     }
     csv.write(&dir.join("currents.csv"))?;
     let currents = TimePlot {
-        title: format!("DER currents, {}, '{}'", spec.title, scenario.name),
+        title: format!("DER currents, {title}, '{}'", scenario.name),
         y_label: "output current i [A]".into(),
         x_range,
         y_range: padded_range(t.currents.iter().flat_map(|(_, i)| i.iter().copied()), 1.0),

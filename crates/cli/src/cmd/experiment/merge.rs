@@ -1,10 +1,11 @@
 //! `sdmg experiment merge DIR... --out DIR`: the shard files of one sweep, checked and
 //! combined, give the output directory a single run would have written, byte for byte.
 
-use super::{campaign, files, realizations, topologies};
+use super::{campaign, files, realizations, security, topologies};
 use crate::error::{CliError, Result};
 use sdmg_sim::experiment::campaign::Campaign;
 use sdmg_sim::experiment::realizations::Realizations;
+use sdmg_sim::experiment::security::SecurityMatrix;
 use sdmg_sim::experiment::shard::{self, Loaded, MergeError};
 use sdmg_sim::experiment::topologies::Topologies;
 use sdmg_sim::experiment::{Experiment, Kind};
@@ -60,6 +61,12 @@ pub fn run(args: &Args) -> Result<()> {
             let output = combine(&experiment, shards)?;
             campaign::write(&output, &args.out, args.json)
         }
+        Kind::Security => {
+            let experiment =
+                SecurityMatrix::new(header, &origin).map_err(super::sweep::experiment_error)?;
+            let output = combine(&experiment, shards)?;
+            security::write(&experiment, &output, &args.out, args.json)
+        }
     }
 }
 
@@ -96,7 +103,7 @@ fn shard_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         if found.is_empty() {
             return Err(CliError::input(format!(
                 "{} holds no shard-K-of-N.json file; write shards with `sdmg experiment \
-                 realizations|topologies|campaign --shard K/N --out {}`",
+                 realizations|topologies|campaign|security --shard K/N --out {}`",
                 input.display(),
                 input.display()
             )));

@@ -9,6 +9,8 @@ use serde::{Deserialize, Serialize};
 pub struct PeriodFigures {
     /// k, from 0 (the summary's `index`).
     pub index: u64,
+    /// V, the DERs in VSC mode at the period's end (the summary's `vsc`).
+    pub vsc: Vec<u32>,
     /// J^sc [A] at the period's end (`null` if the run stopped before).
     pub j_sc: Option<f64>,
     /// `[min, max]` of every bus voltage over the period, every primary step [V].
@@ -125,6 +127,7 @@ impl CellRun {
 fn period(p: &Period) -> PeriodFigures {
     PeriodFigures {
         index: p.index,
+        vsc: p.vsc.clone(),
         j_sc: p.j_sc,
         v_band: p.v_band,
         flagged: p.flagged.clone(),

@@ -320,6 +320,7 @@ impl Experiment for SecurityMatrix {
             if p.index != k as u64 {
                 return Err(format!("{} is numbered {}", at(""), p.index));
             }
+            super::check_ids(&at("`vsc`"), &p.vsc, &ids)?;
             super::check_ids(&at("`flagged`"), &p.flagged, &ids)?;
             if let Some(j) = p.j_sc.filter(|j| j.is_nan() || *j < 0.0) {
                 return Err(format!("{} = {j:e} is not a number >= 0", at("`j_sc`")));

@@ -104,8 +104,14 @@ pub struct CellResult {
     /// J^sc per period.
     pub j_sc: Vec<PeriodJsc>,
     /// Runs in which the attack reached its aim, of the runs that finished (`null` for the
-    /// attack-free row).
+    /// attack-free row): `voltage_moved` or `sharing_broken`, whichever its aim is.
     pub aim: Option<Fraction>,
+    /// Runs that ended with a bus more than [`VOLTAGE_AIM`]·v_ref from v_ref, of the runs
+    /// that finished, whatever the attack (in the attack-free row: without any).
+    pub voltage_moved: Fraction,
+    /// Runs with J^sc > [`SHARING_AIM`] at the end of some period, of the runs that
+    /// finished, whatever the attack (in the attack-free row, the defence's own effect).
+    pub sharing_broken: Fraction,
     /// The datagrams refused over all runs, by kind, and the attacker's injected.
     pub rejected: Rejected,
     /// Runs in which some DER was flagged as implausible.
@@ -280,6 +286,13 @@ fn cell(m: &SecurityMatrix, a: usize, d: usize, runs: &[&RunRecord]) -> CellResu
         .iter()
         .filter_map(|f| reached(aim, f, v_ref))
         .collect();
+    let share = |aim: Aim| {
+        let r: Vec<bool> = figures
+            .iter()
+            .filter_map(|f| self::reached(aim, f, v_ref))
+            .collect();
+        Fraction::new(r.iter().filter(|&&x| x).count() as u64, r.len() as u64)
+    };
     let has_target = !matches!(ATTACKS[a].name, "none" | "replay");
     let mut flagged: Vec<Flags> = Vec::new();
     for f in &figures {
@@ -316,6 +329,8 @@ fn cell(m: &SecurityMatrix, a: usize, d: usize, runs: &[&RunRecord]) -> CellResu
                 reached.len() as u64,
             )
         }),
+        voltage_moved: share(Aim::Voltage),
+        sharing_broken: share(Aim::Sharing),
         rejected: figures
             .iter()
             .fold(Rejected::default(), |acc, f| acc.add(&f.rejected)),

@@ -163,9 +163,19 @@ fn the_matrix_on_the_case_study() {
     let insider = cell("insider-v", "auth+resilient");
     assert_eq!(insider.target_flagged, Some(2), "{insider:?}");
     for d in ["none", "auth"] {
-        assert_eq!(cell("none", d).flagged_runs, 0);
-        assert_eq!(cell("none", d).rejected, Default::default());
+        let free = cell("none", d);
+        assert_eq!(free.flagged_runs, 0);
+        assert_eq!(free.rejected, Default::default());
+        assert_eq!(
+            (free.voltage_moved.count, free.sharing_broken.count),
+            (0, 0)
+        );
+        assert!(free.aim.is_none() && free.target_flagged.is_none());
     }
+    // The aim is the figure of the row's kind.
+    assert_eq!(forged.aim, Some(forged.voltage_moved));
+    let current = cell("forge-i", "none");
+    assert_eq!(current.aim, Some(current.sharing_broken));
     let fa = &r.false_alarms;
     assert_eq!(fa.len(), 4);
     assert_eq!(fa[0].runs.count, 0);
@@ -217,6 +227,7 @@ fn edited_records_are_refused() {
         figures: super::measure::CellRun {
             periods: vec![super::measure::PeriodFigures {
                 index: 0,
+                vsc: vec![1, 2],
                 j_sc: Some(0.1),
                 v_band: [379.0, 381.0],
                 flagged: vec![1],
@@ -237,6 +248,9 @@ fn edited_records_are_refused() {
     let mut bad = good.clone();
     bad.figures.periods[0].flagged = vec![42];
     assert!(m.check(&bad).unwrap_err().contains("DER 42"));
+    let mut bad = good.clone();
+    bad.figures.periods[0].vsc = vec![2, 1];
+    assert!(m.check(&bad).unwrap_err().contains("strictly ascending"));
     let mut bad = good.clone();
     bad.figures.periods[0].v_band = [f64::NAN, 1.0];
     assert!(m.check(&bad).is_err());

@@ -1,0 +1,155 @@
+//! `sdmg experiment security`: the attack × defence matrix on the scenario, N runs per cell,
+//! reduced to `result.json`, `security.csv` (one row per cell), `runs.csv` (one row per cell
+//! run), `aim.{csv,png,svg}` (how often
+//! each attack reached its aim, per defence), and per attack the time series of its worst run
+//! without a defence and with the strongest one, re-simulated with recording:
+//! `worst/ATTACK/DEFENCE/{summary.json,voltage.*,currents.*}`.
+
+mod plots;
+mod tables;
+
+use super::files;
+use super::sweep::{self, SweepArgs};
+use crate::error::{CliError, Result};
+use crate::plot;
+use crate::table::Table;
+use sdmg_sim::experiment::security::SecurityMatrix;
+use sdmg_sim::experiment::security::result::{Fraction, SecurityOutput, Spread};
+use sdmg_sim::experiment::{Header, Kind, MAX_INDEX};
+use std::path::Path;
+
+/// Interval between the recorded samples of the worst runs' time series [s].
+const RECORD_EVERY: f64 = 5e-3;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// N, runs per cell: each draws the run seed, the target DER (among the static set) and
+    /// the attack's start
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
+    runs: u64,
+    #[command(flatten)]
+    sweep: SweepArgs,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let a = &args.sweep;
+    let src = sweep::source(a.scenario.as_deref())?;
+    let seed = a.seed.unwrap_or(src.scenario.seed);
+    let header = Header::new(Kind::Security, src.text, seed, args.runs, None);
+    let matrix = SecurityMatrix::new(header, &src.origin).map_err(sweep::experiment_error)?;
+    sweep::execute(&matrix, a, |out| write(&matrix, out, &a.out, a.json))
+}
+
+/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
+pub fn write(m: &SecurityMatrix, out: &SecurityOutput, dir: &Path, json: bool) -> Result<()> {
+    let result_json = files::json_text(&out.result)?;
+    files::write_text(&dir.join("result.json"), &result_json)?;
+    tables::cells(out).write(&dir.join("security.csv"))?;
+    tables::runs(m, out).write(&dir.join("runs.csv"))?;
+    tables::aim(out).write(&dir.join("aim.csv"))?;
+    plot::save(&plots::aim(out), dir, "aim").map_err(CliError::run)?;
+    plots::worst_runs(m, out, dir, RECORD_EVERY)?;
+    if json {
+        print!("{result_json}");
+    } else {
+        print!("{}", describe(out));
+        println!(
+            "wrote {}: result.json, security.csv, runs.csv, aim.{{csv,png,svg}}, and per attack \
+             worst/ATTACK/{{none,{}}}/ with summary.json, voltage.{{csv,png,svg}}, \
+             currents.{{csv,png,svg}}",
+            dir.display(),
+            plots::strongest()
+        );
+    }
+    Ok(())
+}
+
+/// `count/of`, or `-` without an aim.
+pub(super) fn fraction(f: Option<&Fraction>) -> String {
+    f.map_or("-".into(), |f| format!("{}/{}", f.count, f.of))
+}
+
+/// `mean / max` of a spread with `digits` decimals, or `-`.
+pub(super) fn spread(s: Option<&Spread>, digits: usize) -> String {
+    s.map_or("-".into(), |s| {
+        format!("{:.digits$} / {:.digits$}", s.mean, s.max)
+    })
+}
+
+fn describe(out: &SecurityOutput) -> String {
+    let r = &out.result;
+    let mut s = format!(
+        "Security matrix on '{}': {} attacks × {} defences, {} runs per cell of {} s ({} \
+         policy), seed {}; targets drawn from V = {}\n",
+        r.scenario,
+        r.attacks.len(),
+        r.defences.len(),
+        r.runs,
+        r.duration,
+        r.policy,
+        r.seed,
+        files::set_label(&r.static_set)
+    );
+    s.push_str(&format!(
+        "  aim: a voltage attack's, a bus more than {:.2} V from v_ref at the run's end; a \
+         sharing attack's, J^sc > {} A at the end of some period; |Δv| over {}..{} s\n",
+        r.thresholds.voltage, r.thresholds.j_sc, r.window[0], r.window[1]
+    ));
+    let mut t = Table::new([
+        "attack",
+        "defence",
+        "aim",
+        "v moved",
+        "J^sc > 1 A",
+        "max |Δv| [V]",
+        "end |Δv| [V]",
+        "max J^sc [A]",
+        "rejected",
+        "flagged runs",
+        "target flagged",
+    ]);
+    for c in &r.cells {
+        let max_j = c.j_sc.iter().filter_map(|p| p.j_sc).fold(None, |m, s| {
+            Some(m.map_or(s, |m: Spread| Spread {
+                runs: m.runs,
+                mean: m.mean.max(s.mean),
+                max: m.max.max(s.max),
+            }))
+        });
+        t.row([
+            c.attack.clone(),
+            c.defence.clone(),
+            fraction(c.aim.as_ref()),
+            fraction(Some(&c.voltage_moved)),
+            fraction(Some(&c.sharing_broken)),
+            spread(c.max_deviation.as_ref(), 2),
+            spread(c.end_deviation.as_ref(), 2),
+            max_j.map_or("-".into(), |s| format!("{:.3}", s.max)),
+            format!("{}/{}", c.rejected.total(), c.rejected.injected),
+            c.flagged_runs.to_string(),
+            c.target_flagged.map_or("-".into(), |n| n.to_string()),
+        ]);
+    }
+    s.push_str(&t.render());
+    s.push_str(
+        "  (aim, v moved, J^sc > 1 A: runs, of those that finished; |Δv|: mean / max over the \
+         runs; rejected: refused / injected datagrams)\n",
+    );
+    let alarms: Vec<String> = r
+        .false_alarms
+        .iter()
+        .map(|f| format!("{} {}", f.defence, fraction(Some(&f.periods))))
+        .collect();
+    s.push_str(&format!(
+        "  false alarms (attack-free periods with a DER flagged): {}\n",
+        alarms.join(", ")
+    ));
+    let failed: usize = r.cells.iter().map(|c| c.failed_runs.len()).sum();
+    if failed > 0 {
+        s.push_str(&format!(
+            "  {failed} simulations stopped early (numerical blow-up); see result.json\n"
+        ));
+    }
+    s
+}
