@@ -23,7 +23,8 @@ struct Cli {
 enum Command {
     /// Print the embedded case-study scenario (TOML): copy it and edit it.
     Example,
-    /// The paper's Monte-Carlo experiments (Figs. 9, 10): result.json, CSVs, PNG/SVG plots.
+    /// The paper's experiments (Figs. 7–10), the fault campaign and the attack × defence
+    /// matrix: result.json, CSVs, PNG/SVG plots.
     Experiment(cmd::experiment::Args),
     /// Write an FMI 2.0 co-simulation FMU of a scenario's cyber layer (agents, wireless, DVSSS).
     Fmu(cmd::fmu::Args),

@@ -1,5 +1,6 @@
 //! `sdmg experiment`: the paper's Monte-Carlo experiments on the voltage-source-set
-//! selection, its attack runs and the fault campaign, written to a directory as
+//! selection, its attack runs, the fault campaign and the attack × defence matrix, written to
+//! a directory as
 //! `result.json`, CSV tables and PNG/SVG plots.
 //!
 //! The computation lives in `sdmg_sim::experiment`; here are the flags, the thread pool,

@@ -24,7 +24,7 @@ const RECORD_EVERY: f64 = 5e-3;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// N, runs per cell: each draws the run seed, the target DER (among the static set) and
-    /// the attack's start
+    /// the attack's start; 10 take about 50 s on the case study on 2 cores
     #[arg(long, value_name = "N", default_value_t = 10,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     runs: u64,
