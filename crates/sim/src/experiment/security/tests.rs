@@ -80,7 +80,7 @@ fn a_cell_is_the_scenario_with_its_attack_and_defence() {
         (4, vec!["replay"]),
         (5, vec!["insider"]),
     ] {
-        for d in 0..DEFENCES.len() {
+        for (d, column) in DEFENCES.iter().enumerate() {
             let s = m
                 .scenario_of(Cell {
                     attack: a,
@@ -91,9 +91,9 @@ fn a_cell_is_the_scenario_with_its_attack_and_defence() {
             assert_eq!(loads(&s), 3, "the case study's load steps");
             assert_eq!(attacks(&s), kinds, "{}", ATTACKS[a].name);
             assert_eq!(s.seed, m.draw(1).seed);
-            assert_eq!(s.security.authentication, DEFENCES[d].authentication);
-            assert_eq!(s.security.trim, DEFENCES[d].trim);
-            assert_eq!(s.security.plausibility, DEFENCES[d].plausibility);
+            assert_eq!(s.security.authentication, column.authentication);
+            assert_eq!(s.security.trim, column.trim);
+            assert_eq!(s.security.plausibility, column.plausibility);
         }
     }
     let forge = m.events(2, 1);
