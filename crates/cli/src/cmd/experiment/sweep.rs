@@ -92,7 +92,7 @@ pub fn experiment_error(e: ExperimentError) -> CliError {
 pub fn execute<E: Experiment>(
     experiment: &E,
     args: &SweepArgs,
-    write: impl FnOnce(&E::Output) -> Result<()>,
+    write: impl FnOnce(&E::Output) -> Result<()> + Send,
 ) -> Result<()> {
     let pool = pool(args.threads)?;
     files::create_dir(&args.out)?;
@@ -101,7 +101,10 @@ pub fn execute<E: Experiment>(
         let bar = progress(experiment.len(), unit);
         let output = pool.install(|| run(experiment, &|k| bar.inc(k)));
         bar.finish_and_clear();
-        return write(&output.map_err(experiment_error)?);
+        let output = output.map_err(experiment_error)?;
+        // In the pool too: what `write` computes in parallel (the security matrix's worst
+        // runs) keeps to --threads.
+        return pool.install(move || write(&output));
     };
     let range = shard.range(experiment.len());
     let bar = progress(range.end - range.start, unit);
