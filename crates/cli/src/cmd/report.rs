@@ -538,7 +538,9 @@ fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
         text(&r["duration"]),
         text(&r["policy"]),
         escape(&set(&r["static_set"])),
-        text(&r["thresholds"]["voltage"]),
+        r["thresholds"]["voltage"]
+            .as_f64()
+            .map_or("-".into(), |v| format!("{v:.2}")),
         text(&r["thresholds"]["j_sc"]),
         text(&r["window"][0]),
         text(&r["window"][1])
