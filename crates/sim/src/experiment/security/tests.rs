@@ -9,6 +9,10 @@ use crate::rng::{Purpose, stream};
 use crate::scenario::{CASE_STUDY, EventKind};
 use rand::{Rng, RngCore};
 
+/// The case study shortened to two 10 s tertiary periods (`tests/fixtures`, shared with the
+/// campaign's tests and the cli's).
+const SHORT: &str = include_str!("../../../tests/fixtures/short-campaign.toml");
+
 fn matrix(text: &str, seed: u64, runs: u64) -> SecurityMatrix {
     SecurityMatrix::new(
         Header::new(Kind::Security, text.into(), seed, runs, None),
@@ -187,7 +191,7 @@ fn the_matrix_on_the_case_study() {
 
 #[test]
 fn threads_and_shards_change_nothing() {
-    let m = matrix(CASE_STUDY, 3, 1);
+    let m = matrix(SHORT, 3, 2);
     let in_pool = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
