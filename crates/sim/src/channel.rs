@@ -1,6 +1,8 @@
 //! The wireless data plane: unit-disk links of range ρ, independent packet losses, and the
 //! attacks of the scenario ([`crate::attack::Attack`]): jammers silence DERs, listeners
-//! overhear datagrams, injectors put their own on the air.
+//! overhear datagrams, injectors put their own on the air. The channel holds every attack of
+//! the run; the bus asks the ones with a device on it for their power
+//! ([`Channel::bus_power`]).
 
 use crate::attack::{Attack, Injection};
 use crate::rng::{Purpose, stream};
@@ -31,6 +33,8 @@ pub struct Channel {
     tampering: bool,
     /// Injections of the running step.
     injections: Vec<Injection>,
+    /// The attacks with a device on a bus ([`Attack::bus`]), by position in `attacks`.
+    on_bus: Vec<usize>,
 }
 
 impl Channel {
@@ -56,13 +60,35 @@ impl Channel {
             listening: false,
             tampering: false,
             injections: Vec::new(),
+            on_bus: Vec::new(),
         }
     }
 
     pub fn add_attack(&mut self, attack: Box<dyn Attack>) {
         self.listening |= attack.listens();
         self.tampering |= attack.tampers();
+        if attack.bus().is_some() {
+            self.on_bus.push(self.attacks.len());
+        }
         self.attacks.push(attack);
+    }
+
+    /// The buses (indices) of the attackers' devices, one per attack with a device, in the
+    /// order of [`Channel::bus_power`].
+    pub fn attack_buses(&self) -> Vec<usize> {
+        self.on_bus
+            .iter()
+            .filter_map(|&a| self.attacks[a].bus())
+            .collect()
+    }
+
+    /// The power each attacker's device draws over the step from `t` [W], into `out` (one
+    /// per [`Channel::attack_buses`] entry).
+    #[inline]
+    pub fn bus_power(&mut self, t: f64, out: &mut [f64]) {
+        for (&a, p) in self.on_bus.iter().zip(out) {
+            *p = self.attacks[a].bus_power(t);
+        }
     }
 
     /// Recomputes which DERs are jammed at time `t` [s] and when that may change next.

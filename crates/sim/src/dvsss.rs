@@ -108,6 +108,24 @@ pub fn paper_channel_time(pt: &PowerTalk, layout: &LayoutPtch) -> f64 {
     SETTLE.max(pt.guard) + BASELINE_SYMBOLS * pt.symbol + layout.t_ptch + pt.guard
 }
 
+/// When the resilient channel runs in each period, as an attacker on the bus can work out from
+/// the public protocol and the scenario: `None` under the static policy, the paper protocol,
+/// or a channel that cannot be dimensioned (the run refuses it anyway).
+pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
+    use crate::scenario::Policy;
+    if s.selection.policy != Policy::Dynamic || s.powertalk.protocol != ScenarioProtocol::Resilient
+    {
+        return None;
+    }
+    let pt = &s.powertalk;
+    let layout = layout(pt, &settings(pt, &s.control, s.ders.len())).ok()?;
+    let overhead = ChannelOverhead::of(&layout, s.control.primary_period);
+    Some(crate::attack::ChannelTiming {
+        start: pt.discovery + overhead.settle + overhead.baseline,
+        length: layout.t_channel(s.ders.len()),
+    })
+}
+
 /// The configuration every agent shares (commissioning data).
 pub fn config(s: &Scenario) -> DvsssConfig {
     let pt = &s.powertalk;

@@ -1,5 +1,5 @@
 //! The scenario's electrical data as a `sdmg-grid` network: one terminal per DER, in the
-//! scenario's DER order.
+//! scenario's DER order, then one per attacker's device on a bus.
 
 use crate::scenario::Scenario;
 use sdmg_grid::{GridError, Network, NetworkBuilder};
@@ -7,6 +7,12 @@ use sdmg_grid::{GridError, Network, NetworkBuilder};
 /// Builds the network: buses with their capacitance, lines, loads as the constant
 /// resistances `v_ref²/P` [Ω], and terminal `u` at the bus of DER `u`.
 pub fn build(scenario: &Scenario) -> Result<Network, GridError> {
+    build_with(scenario, &[])
+}
+
+/// [`build`], with one more terminal on each of `devices` (bus indices) after the DERs': the
+/// attackers' devices on the bus ([`crate::attack::Attack::bus`]).
+pub fn build_with(scenario: &Scenario, devices: &[usize]) -> Result<Network, GridError> {
     let mut nb = NetworkBuilder::new();
     for bus in &scenario.grid.buses {
         nb.add_bus(bus.capacitance);
@@ -19,6 +25,9 @@ pub fn build(scenario: &Scenario) -> Result<Network, GridError> {
     }
     for der in &scenario.ders {
         nb.add_terminal(der.bus);
+    }
+    for &bus in devices {
+        nb.add_terminal(bus);
     }
     nb.build()
 }

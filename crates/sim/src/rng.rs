@@ -24,6 +24,9 @@ pub enum Purpose {
     /// The drawn variant of one run of the fault campaign: its run seed, jammer, packet
     /// loss, load steps and trip (index: the run).
     Campaign = 7,
+    /// The random symbols of a bus-side interference (index: the event's position in the
+    /// scenario).
+    Interference = 8,
 }
 
 /// The stream for `purpose` and `index` under `seed`.

@@ -4,7 +4,8 @@
 //! A kind is a validated description ([`Spec`], parsed by its own module from the event's
 //! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
 //! consults the runtimes only through the [`Attack`] trait: whether a DER is jammed, what the
-//! attacker overhears and what it injects, and what a compromised DER sends. A new attack is
+//! attacker overhears and what it injects, and what a compromised DER sends; the bus, through
+//! the same trait, asks what power an attacker's device draws from it. A new attack is
 //! one new file plus, here, a variant of [`Spec`], its `kind` in [`KINDS`] and its arm in
 //! [`Spec::parse`], [`Spec::kind`] and [`Spec::build`]; the scenario parser, the validator,
 //! the simulation loop and the channel do not change.
@@ -12,6 +13,7 @@
 pub mod bias;
 pub mod forge;
 pub mod insider;
+pub mod interference;
 pub mod jammer;
 pub mod replay;
 
@@ -31,10 +33,12 @@ pub enum Spec {
     Replay(replay::Replay),
     /// A compromised DER biasing its own gossip ([`insider`]).
     Insider(insider::Insider),
+    /// A device on a bus modulating its power against power talk ([`interference`]).
+    Interference(interference::Interference),
 }
 
 /// The `kind` values of the attacks, in the order of [`Spec`].
-pub const KINDS: [&str; 4] = ["jam", "forge", "replay", "insider"];
+pub const KINDS: [&str; 5] = ["jam", "forge", "replay", "insider", "interference"];
 
 impl Spec {
     /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when `kind` is
@@ -49,6 +53,7 @@ impl Spec {
             "forge" => forge::Forge::parse(at, f).map(Spec::Forge),
             "replay" => replay::Replay::parse(at, f).map(Spec::Replay),
             "insider" => insider::Insider::parse(at, f).map(Spec::Insider),
+            "interference" => interference::Interference::parse(at, f).map(Spec::Interference),
             _ => return None,
         })
     }
@@ -60,6 +65,7 @@ impl Spec {
             Spec::Forge(_) => "forge",
             Spec::Replay(_) => "replay",
             Spec::Insider(_) => "insider",
+            Spec::Interference(_) => "interference",
         }
     }
 
@@ -70,6 +76,7 @@ impl Spec {
             Spec::Forge(f) => Box::new(f.build(at, env)),
             Spec::Replay(r) => Box::new(r.build(at, env)),
             Spec::Insider(i) => Box::new(i.build(at, env)),
+            Spec::Interference(i) => Box::new(i.build(at, env)),
         }
     }
 }
@@ -90,6 +97,25 @@ pub struct Env<'a> {
     pub range: f64,
     /// Whether the data plane is authenticated (the attacker knows the format, not the keys).
     pub authenticated: bool,
+    /// T^pt, the power-talk symbol period [s].
+    pub symbol: f64,
+    /// The power-talk channel's timing, the same in every period (the protocol is public);
+    /// `None` when no resilient channel runs (static policy, paper protocol).
+    pub ptch: Option<ChannelTiming>,
+    /// The scenario's seed, and the event's position among the scenario's events (an
+    /// attack's own random stream).
+    pub seed: u64,
+    pub index: usize,
+}
+
+/// When the resilient power-talk channel runs within each tertiary period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChannelTiming {
+    /// From the period's start to the main round's first slot t_c0 [s]: T^d, the settling
+    /// and the baseline.
+    pub start: f64,
+    /// The channel's phases at worst, from t_c0 [s] (T^PTCh's worst case).
+    pub length: f64,
 }
 
 /// A datagram put on the air by an attacker for one receiver.
@@ -132,6 +158,19 @@ pub trait Attack: Debug + Send {
 
     /// A packet DER `from` (index) is about to send at `t`, before it is sealed.
     fn outgoing(&mut self, _t: f64, _from: usize, _packet: &mut sdmg_agent::Packet) {}
+
+    /// The bus (index) on which the attack has a device; `None`: none. The world gives each
+    /// such attack a terminal on its bus.
+    fn bus(&self) -> Option<usize> {
+        None
+    }
+
+    /// The power the device draws from its bus over the primary step from `t` [W] (negative:
+    /// it injects), as a current `P/v_ref`. Called once a step for an attack with a
+    /// [`Attack::bus`].
+    fn bus_power(&mut self, _t: f64) -> f64 {
+        0.0
+    }
 }
 
 /// The DERs in range of a radio at `position` with range `range` [m], by index.

@@ -10,8 +10,8 @@ use std::ops::Range;
 use toml::{Spanned, Value};
 
 use super::error::ScenarioError;
-use super::validate::{Cx, Rule, list_ids, unknown_der};
-use super::{Der, Event, EventKind, Load};
+use super::validate::{Cx, Rule, list_ids, unknown_bus, unknown_der};
+use super::{Bus, Der, Event, EventKind, Load};
 use crate::attack;
 
 type Result<T> = std::result::Result<T, ScenarioError>;
@@ -31,6 +31,9 @@ pub(crate) struct Fields<'a> {
     span: Range<usize>,
     kind: &'a str,
     ders: &'a [Der],
+    /// The grid's buses, and whether they were listed (`[[grid.bus]]`) or the implicit one.
+    buses: &'a [Bus],
+    bus_listed: bool,
     read: RefCell<Vec<&'static str>>,
 }
 
@@ -230,6 +233,20 @@ impl<'a> Fields<'a> {
             })
     }
 
+    /// A required bus id, as its index in the grid; `what` explains it when missing.
+    pub(crate) fn req_bus(&self, key: &'static str, what: &str) -> Result<usize> {
+        let Some(v) = self.get(key) else {
+            return Err(self.missing(key, what));
+        };
+        let Value::String(id) = v.get_ref() else {
+            return Err(self.type_error(key, v, "a bus id (a string)"));
+        };
+        self.buses
+            .iter()
+            .position(|b| &b.id == id)
+            .ok_or_else(|| self.err(key, unknown_bus(id, self.buses, self.bus_listed)))
+    }
+
     /// A required DER id, as its index in the scenario; `what` explains it when missing.
     pub(crate) fn req_der(&self, key: &'static str, what: &str) -> Result<usize> {
         Ok(self.der(key, what)?.0)
@@ -287,6 +304,7 @@ fn quoted(options: &[&str]) -> String {
 pub(super) fn events(
     cx: &Cx<'_>,
     raw: Option<&[Spanned<RawEvent>]>,
+    (buses, bus_listed): (&[Bus], bool),
     ders: &[Der],
     der_lines: &[usize],
     loads: &[Load],
@@ -305,6 +323,8 @@ pub(super) fn events(
             span: span.clone(),
             kind: "",
             ders,
+            buses,
+            bus_listed,
             read: RefCell::new(Vec::new()),
         };
         let at = match f.number("at")? {

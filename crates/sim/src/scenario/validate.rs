@@ -436,7 +436,14 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         },
     };
 
-    let events = super::events::events(&cx, raw.event.as_deref(), &ders, &der_lines, &loads)?;
+    let events = super::events::events(
+        &cx,
+        raw.event.as_deref(),
+        (&grid.buses, bus_listed),
+        &ders,
+        &der_lines,
+        &loads,
+    )?;
 
     Ok(Scenario {
         name,
@@ -579,7 +586,7 @@ fn grid(cx: &Cx<'_>, raw: Option<&Spanned<RawGrid>>) -> Result<(Grid, bool)> {
     ))
 }
 
-fn unknown_bus(id: &str, buses: &[Bus], listed: bool) -> String {
+pub(super) fn unknown_bus(id: &str, buses: &[Bus], listed: bool) -> String {
     if listed {
         format!(
             "unknown bus \"{id}\" (buses: {})",

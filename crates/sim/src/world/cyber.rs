@@ -71,6 +71,13 @@ impl CyberLayer {
     /// [`CyberLayer::prime`] says otherwise.
     pub fn new(scenario: Scenario) -> Result<Self, RunError> {
         let mut world = World::new(Arc::new(scenario))?;
+        if !world.terminals.is_empty() {
+            return Err(RunError::Setup(
+                "a bus-side attack (kind = \"interference\") needs the grid simulated here, \
+                 not a plant outside"
+                    .to_owned(),
+            ));
+        }
         world.apply_due(0.0);
         world.tertiary(0, 0.0);
         let s = &world.scenario;

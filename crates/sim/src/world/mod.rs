@@ -109,6 +109,9 @@ struct World {
     presence: Vec<Presence>,
     /// u_j, converter currents into the grid [A], by DER.
     injections: Vec<f64>,
+    /// Every terminal's current into the grid [A]: the DERs' `injections`, then the
+    /// attackers' devices on the bus (`Attack::bus`); empty when there are none.
+    terminals: Vec<f64>,
     channel: Channel,
     /// The authenticated data plane, one end per DER (`[security] authentication`).
     security: Option<Security>,
@@ -233,7 +236,7 @@ pub fn run_partial<W: Write>(
             failure = Some(e.into());
             break;
         }
-        if let Err(e) = world.grid.step(&world.injections) {
+        if let Err(e) = world.step_grid(t) {
             failure = Some(diverged(e, t + h));
             break;
         }

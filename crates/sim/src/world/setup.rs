@@ -8,7 +8,6 @@ impl World {
         let shared = Arc::clone(&scenario);
         let scenario: &Scenario = &shared;
         let setup = |e: GridError| RunError::Setup(format!("the electrical network: {e}"));
-        let net = network::build(scenario).map_err(setup)?;
         let c = &scenario.control;
         let v_ref = scenario.grid.v_ref;
         let secondary = c.secondary.then_some(SecondaryGains {
@@ -68,16 +67,29 @@ impl World {
             discovery: scenario.powertalk.discovery,
             range: scenario.wireless.range,
             authenticated: scenario.security.authentication,
+            symbol: scenario.powertalk.symbol,
+            ptch: dvsss::channel_timing(scenario),
+            seed: scenario.seed,
+            index: 0,
         };
         let mut schedule = Vec::new();
-        for e in scenario.events_by_time() {
+        // By time (stable), each with its position in the file (an attack's random stream).
+        let mut order: Vec<usize> = (0..scenario.events.len()).collect();
+        order.sort_by(|&a, &b| scenario.events[a].at.total_cmp(&scenario.events[b].at));
+        for index in order {
+            let e = &scenario.events[index];
             match &e.kind {
                 // The channel keeps the attacks' own timing.
-                EventKind::Attack(spec) => channel.add_attack(spec.build(e.at, &env)),
+                EventKind::Attack(spec) => {
+                    channel.add_attack(spec.build(e.at, &attack::Env { index, ..env }))
+                }
                 kind => schedule.push((e.at, kind.clone())),
             }
         }
         channel.refresh(0.0);
+        // The attackers' devices on the bus are terminals after the DERs'.
+        let devices = channel.attack_buses();
+        let net = network::build_with(scenario, &devices).map_err(setup)?;
         let security = scenario.security.authentication.then(|| Security {
             links: ids
                 .iter()
@@ -128,6 +140,11 @@ impl World {
                 })
                 .collect(),
             injections: vec![0.0; n],
+            terminals: if devices.is_empty() {
+                Vec::new()
+            } else {
+                vec![0.0; n + devices.len()]
+            },
             channel,
             security,
             injected: 0,
@@ -156,14 +173,21 @@ impl World {
     /// period, so a run does not begin with an artificial start-up transient.
     pub(super) fn start_steady(&mut self) {
         let v_ref = self.scenario.grid.v_ref;
-        let models: Vec<TerminalModel> = (0..self.agents.len())
-            .map(|u| match (self.online(u), self.agents[u].mode()) {
-                (false, _) => TerminalModel::Current(0.0),
-                (true, Mode::Csc) => TerminalModel::Current(self.capacity[u] / v_ref),
-                (true, Mode::Vsc) => TerminalModel::Thevenin {
-                    emf: v_ref,
-                    resistance: self.scenario.ders[u].droop,
-                },
+        let n = self.agents.len();
+        // The attackers' devices start idle.
+        let models: Vec<TerminalModel> = (0..self.terminals.len().max(n))
+            .map(|u| {
+                match (
+                    u < n && self.online(u),
+                    u < n && self.agents[u].mode() == Mode::Vsc,
+                ) {
+                    (false, _) => TerminalModel::Current(0.0),
+                    (true, false) => TerminalModel::Current(self.capacity[u] / v_ref),
+                    (true, true) => TerminalModel::Thevenin {
+                        emf: v_ref,
+                        resistance: self.scenario.ders[u].droop,
+                    },
+                }
             })
             .collect();
         let loads = self.grid.load_resistances().to_vec();
@@ -182,6 +206,11 @@ impl World {
             agent.handle(Instant::ZERO, Input::Steady { v, i });
             self.injections[u] = i;
         }
-        let _ = self.grid.set_held_injections(&self.injections);
+        if self.terminals.is_empty() {
+            let _ = self.grid.set_held_injections(&self.injections);
+        } else {
+            self.terminals[..n].copy_from_slice(&self.injections);
+            let _ = self.grid.set_held_injections(&self.terminals);
+        }
     }
 }

@@ -103,6 +103,24 @@ impl World {
         self.outbox = outbox;
     }
 
+    /// The grid's step from `t` with the commands held, and the attackers' devices on the bus
+    /// drawing their power as a current `P/v_ref`.
+    #[inline]
+    pub(super) fn step_grid(&mut self, t: f64) -> Result<(), GridError> {
+        if self.terminals.is_empty() {
+            return self.grid.step(&self.injections);
+        }
+        let n = self.injections.len();
+        let v_ref = self.scenario.grid.v_ref;
+        self.terminals[..n].copy_from_slice(&self.injections);
+        let devices = &mut self.terminals[n..];
+        self.channel.bus_power(t, devices);
+        for i in devices {
+            *i = -*i / v_ref;
+        }
+        self.grid.step(&self.terminals)
+    }
+
     /// The attackers' datagrams of the step: opened by the receiving DER's end of the
     /// authenticated data plane, or decoded as they are when there is none.
     #[inline]

@@ -1,0 +1,447 @@
+//! Bus-side interference (attacker (b)): an outsider's device on a bus of the DC grid whose
+//! power follows a pattern that disturbs or imitates power-talk symbols. Power talk is bits
+//! on the bus voltage (a DER's symbol is a current step `±a^pt/r_u`, about 494 W in the case
+//! study), so any load that steps its power by that much at the symbol rate speaks on the
+//! channel too; no key is needed to be heard.
+//!
+//! `[[event]] kind = "interference"` with `bus` (the bus it is connected to), `power` [W]
+//! (the modulation amplitude: it draws `+power` or `−power`, a device that can also inject,
+//! e.g. a battery converter; a plain load drawing `base ± power` is the same plus a constant
+//! that the droop and the secondary control absorb), `pattern` and optionally `until` [s]:
+//!
+//! - `"noise"`: a random sign every symbol period `T^pt` from `at` on, drawn from the
+//!   scenario's seed (its own stream, [`Purpose::Interference`]);
+//! - `"collide"`: the same, but only while a power-talk channel runs (from the main round's
+//!   first slot to the end of its worst case, every period): the same damage to the channel
+//!   with less energy, and nothing the control loops notice outside it;
+//! - `"imitate"`: in every period, a well-formed claim frame (preamble, id, capacity, CRC-8:
+//!   the format is public) in the name of DER `der` with capacity `capacity` [W], sent in the
+//!   main round's first slot (counter 0): every DER decodes it as that DER's claim.
+//!
+//! The world draws the device's power as a current `power/v_ref` from its bus
+//! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
+//! protocol, whose timing differs) `collide` and `imitate` stay idle.
+
+use super::{Attack, ChannelTiming, Env};
+use crate::rng::{Purpose, stream};
+use crate::scenario::{Fields, ScenarioError};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use sdmg_agent::powertalk::bits::Bits;
+use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
+use sdmg_agent::powertalk::resilient::frames::Claim;
+
+/// What the device's power follows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pattern {
+    /// A random sign each symbol period, all the time.
+    Noise,
+    /// A random sign each symbol period, while the power-talk channel runs.
+    Collide,
+    /// A claim in the name of `der` (index) with `capacity` [W], every period.
+    Imitate { der: usize, capacity: f64 },
+}
+
+/// A validated `kind = "interference"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Interference {
+    /// The bus it is connected to, by index.
+    pub bus: usize,
+    /// The modulation amplitude [W].
+    pub power: f64,
+    pub pattern: Pattern,
+    /// When it stops [s]; `None`: never.
+    pub until: Option<f64>,
+}
+
+const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
+
+impl Interference {
+    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Interference, ScenarioError> {
+        let bus = f.req_bus(
+            "bus",
+            "an interference event needs the id of the bus its device is connected to",
+        )?;
+        let power = f.req_positive(
+            "power",
+            "W",
+            "an interference event needs its modulation amplitude `power` in W \
+             (a power-talk symbol is about v_ref·a^pt/r_d, 494 W in the case study)",
+        )?;
+        let Some(pattern) = f.choice("pattern", &PATTERNS)? else {
+            return Err(f.missing(
+                "pattern",
+                "an interference event needs a `pattern`: \"noise\", \"collide\" or \"imitate\"",
+            ));
+        };
+        let pattern = match pattern {
+            "noise" => Pattern::Noise,
+            "collide" => Pattern::Collide,
+            _ => {
+                let der = f.req_der(
+                    "der",
+                    "an imitating interference needs the id of the DER whose claim it forges",
+                )?;
+                let capacity = f.req_positive(
+                    "capacity",
+                    "W",
+                    "an imitating interference needs the capacity in W its forged claim carries",
+                )?;
+                if capacity > WIDE_MAX_WATTS {
+                    return Err(f.err(
+                        "capacity",
+                        format!(
+                            "a claim carries at most {WIDE_MAX_WATTS} W (12-bit log scale), \
+                             got {capacity}"
+                        ),
+                    ));
+                }
+                Pattern::Imitate { der, capacity }
+            }
+        };
+        Ok(Interference {
+            bus,
+            power,
+            pattern,
+            until: f.later_than("until", "at", at)?,
+        })
+    }
+
+    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Interferer {
+        let frame = match self.pattern {
+            // The id and capacity were validated with the scenario (ids ≤ 255, capacity in
+            // the claim's range); a claim that cannot be encoded leaves the device idle.
+            Pattern::Imitate { der, capacity } => {
+                Claim::new(env.ids[der], capacity).ok().map(|c| c.encode())
+            }
+            _ => None,
+        };
+        Interferer {
+            bus: self.bus,
+            power: self.power,
+            pattern: self.pattern,
+            start: at,
+            until: self.until.unwrap_or(f64::INFINITY),
+            symbol: env.symbol,
+            tertiary: env.tertiary_period,
+            ptch: env.ptch,
+            rng: stream(env.seed, Purpose::Interference, env.index as u64),
+            drawn: None,
+            sign: 1.0,
+            frame,
+        }
+    }
+}
+
+/// A running interferer.
+#[derive(Clone, Debug)]
+pub struct Interferer {
+    bus: usize,
+    power: f64,
+    pattern: Pattern,
+    start: f64,
+    until: f64,
+    /// T^pt [s].
+    symbol: f64,
+    /// T^tc [s].
+    tertiary: f64,
+    ptch: Option<ChannelTiming>,
+    rng: ChaCha8Rng,
+    /// The symbol (period, index) whose sign was drawn last.
+    drawn: Option<(u64, u64)>,
+    sign: f64,
+    /// The forged claim's symbols (`imitate`).
+    frame: Option<Bits>,
+}
+
+impl Interferer {
+    /// A random ±1 for symbol `key`, drawn once per symbol.
+    fn random_sign(&mut self, key: (u64, u64)) -> f64 {
+        if self.drawn != Some(key) {
+            self.drawn = Some(key);
+            self.sign = if self.rng.random::<bool>() { 1.0 } else { -1.0 };
+        }
+        self.sign
+    }
+
+    /// The tertiary period of `t` and the time since the main round's first slot in it [s],
+    /// when a channel runs.
+    fn in_channel(&self, t: f64) -> Option<(u64, f64)> {
+        let ptch = self.ptch?;
+        let k = (t / self.tertiary).floor();
+        let since = t - k * self.tertiary - ptch.start;
+        (since >= 0.0).then_some((k as u64, since))
+    }
+}
+
+impl Attack for Interferer {
+    fn bus(&self) -> Option<usize> {
+        Some(self.bus)
+    }
+
+    fn bus_power(&mut self, t: f64) -> f64 {
+        if t < self.start || t >= self.until {
+            return 0.0;
+        }
+        // +1 raises the bus as a DER's `1` symbol does: the device injects.
+        let level = match self.pattern {
+            Pattern::Noise => {
+                let n = ((t - self.start) / self.symbol).floor() as u64;
+                self.random_sign((0, n))
+            }
+            Pattern::Collide => match self.in_channel(t) {
+                Some((k, since)) if self.ptch.is_some_and(|p| since < p.length) => {
+                    let n = (since / self.symbol).floor() as u64;
+                    self.random_sign((k, n))
+                }
+                _ => 0.0,
+            },
+            Pattern::Imitate { .. } => {
+                let (Some((k, since)), Some(frame)) = (self.in_channel(t), &self.frame) else {
+                    return 0.0;
+                };
+                // Only a claim that starts after the attack does.
+                if (k as f64) * self.tertiary + self.ptch.map_or(0.0, |p| p.start) < self.start {
+                    return 0.0;
+                }
+                // Within half a sample of the symbol edge the symbol is the DERs' (whose
+                // bursts start on their sample grid).
+                let n = (since / self.symbol + 1e-9).floor() as usize;
+                match frame.get(n) {
+                    Some(true) => 1.0,
+                    Some(false) => -1.0,
+                    None => 0.0,
+                }
+            }
+        };
+        -level * self.power
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{EventKind, Scenario};
+
+    /// One DER on the implicit bus "bus", then an interference event from line 6 on.
+    const HEAD: &str = "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 3000\n[[event]]\n\
+                        at = 1\nkind = \"interference\"\n"; // lines 1-7
+
+    /// The scenario's error for the event `keys` (from line 8): its line, key and message.
+    #[track_caller]
+    fn refused(keys: &str) -> (Option<usize>, Option<String>, String) {
+        match Scenario::from_toml_str(&format!("{HEAD}{keys}"), "s.toml") {
+            Ok(_) => panic!("accepted:\n{keys}"),
+            Err(e) => (e.line(), e.key().map(str::to_owned), e.to_string()),
+        }
+    }
+
+    #[track_caller]
+    fn assert_refused(keys: &str, line: usize, key: &str, needles: &[&str]) {
+        let (l, k, shown) = refused(keys);
+        assert_eq!((l, k.as_deref()), (Some(line), Some(key)), "{shown}");
+        assert!(!shown.contains('\n'), "{shown}");
+        for needle in needles {
+            assert!(shown.contains(needle), "`{needle}` not in `{shown}`");
+        }
+    }
+
+    #[test]
+    fn parses_each_pattern() {
+        let keys = "bus = \"bus\"\npower = 50\npattern = \"collide\"\nuntil = 30\n";
+        let s = Scenario::from_toml_str(&format!("{HEAD}{keys}"), "s.toml").unwrap();
+        let EventKind::Attack(super::super::Spec::Interference(i)) = &s.events[0].kind else {
+            panic!("{:?}", s.events[0].kind);
+        };
+        assert_eq!(
+            *i,
+            Interference {
+                bus: 0,
+                power: 50.0,
+                pattern: Pattern::Collide,
+                until: Some(30.0),
+            }
+        );
+        let keys = "bus = \"bus\"\npower = 500\npattern = \"imitate\"\nder = 1\ncapacity = 9e3\n";
+        let s = Scenario::from_toml_str(&format!("{HEAD}{keys}"), "s.toml").unwrap();
+        let EventKind::Attack(spec) = &s.events[0].kind else {
+            panic!("{:?}", s.events[0].kind);
+        };
+        assert_eq!(spec.kind(), "interference");
+    }
+
+    #[test]
+    fn refuses_bad_keys_naming_line_and_key() {
+        assert_refused(
+            "power = 5\npattern = \"noise\"\n",
+            5,
+            "event.bus",
+            &["missing", "bus"],
+        );
+        assert_refused(
+            "bus = \"b2\"\npower = 5\npattern = \"noise\"\n",
+            8,
+            "event.bus",
+            &["unknown bus \"b2\"", "single bus \"bus\""],
+        );
+        assert_refused(
+            "bus = 3\npower = 5\npattern = \"noise\"\n",
+            8,
+            "event.bus",
+            &["a bus id"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npattern = \"noise\"\n",
+            5,
+            "event.power",
+            &["missing", "494 W"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = -5\npattern = \"noise\"\n",
+            9,
+            "event.power",
+            &["-5"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\n",
+            5,
+            "event.pattern",
+            &["missing", "\"imitate\""],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"sweep\"\n",
+            10,
+            "event.pattern",
+            &["unknown value \"sweep\"", "`noise`, `collide`, `imitate`"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"imitate\"\ncapacity = 9e3\n",
+            5,
+            "event.der",
+            &["missing", "forges"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"imitate\"\nder = 7\ncapacity = 9e3\n",
+            11,
+            "event.der",
+            &["7"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"imitate\"\nder = 1\n",
+            5,
+            "event.capacity",
+            &["missing"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"imitate\"\nder = 1\ncapacity = 2e6\n",
+            12,
+            "event.capacity",
+            &["at most 1000000 W"],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"noise\"\nder = 1\n",
+            11,
+            "event.der",
+            &[
+                "does not belong to a kind = \"interference\" event",
+                "pattern",
+            ],
+        );
+        assert_refused(
+            "bus = \"bus\"\npower = 5\npattern = \"noise\"\nuntil = 0.5\n",
+            11,
+            "event.until",
+            &["at"],
+        );
+    }
+
+    fn env<'a>(ids: &'a [u32], positions: &'a [[f64; 2]]) -> Env<'a> {
+        Env {
+            positions,
+            ids,
+            secondary_period: 0.01,
+            tertiary_period: 20.0,
+            discovery: 10.0,
+            range: 175.0,
+            authenticated: false,
+            symbol: 0.01,
+            ptch: Some(ChannelTiming {
+                start: 10.12,
+                length: 9.5,
+            }),
+            seed: 1,
+            index: 0,
+        }
+    }
+
+    fn interferer(pattern: Pattern) -> Interferer {
+        interferer_from(5.0, pattern)
+    }
+
+    fn interferer_from(at: f64, pattern: Pattern) -> Interferer {
+        let ids = [1, 2];
+        let positions = [[0.0, 0.0]; 2];
+        Interference {
+            bus: 0,
+            power: 500.0,
+            pattern,
+            until: Some(50.0),
+        }
+        .build(at, &env(&ids, &positions))
+    }
+
+    #[test]
+    fn noise_is_a_random_sign_held_for_a_symbol() {
+        let mut a = interferer(Pattern::Noise);
+        assert_eq!(a.bus(), Some(0));
+        assert_eq!(a.bus_power(4.99), 0.0);
+        assert_eq!(a.bus_power(50.0), 0.0);
+        let symbols: Vec<f64> = (0..200)
+            .map(|n| a.bus_power(5.0 + 0.01 * n as f64 + 0.004))
+            .collect();
+        assert!(symbols.iter().all(|p| p.abs() == 500.0));
+        let ups = symbols.iter().filter(|p| **p > 0.0).count();
+        assert!((70..130).contains(&ups), "{ups} of 200");
+        // Held within a symbol; the same seed draws the same signs.
+        let mut b = interferer(Pattern::Noise);
+        for n in 0..200 {
+            let t = 5.0 + 0.01 * n as f64;
+            assert_eq!(b.bus_power(t + 0.001), b.bus_power(t + 0.009));
+            assert_eq!(b.bus_power(t + 0.009), symbols[n]);
+        }
+    }
+
+    #[test]
+    fn collide_is_on_only_while_the_channel_runs() {
+        let mut a = interferer(Pattern::Collide);
+        assert_eq!(a.bus_power(10.0), 0.0);
+        assert_eq!(a.bus_power(30.11), 0.0);
+        assert_eq!(a.bus_power(10.12 + 9.51), 0.0);
+        assert_eq!(a.bus_power(30.13).abs(), 500.0);
+        assert_eq!(a.bus_power(19.0).abs(), 500.0);
+    }
+
+    #[test]
+    fn imitate_sends_the_claims_symbols_from_the_first_slot() {
+        let mut a = interferer_from(
+            15.0,
+            Pattern::Imitate {
+                der: 1,
+                capacity: 9000.0,
+            },
+        );
+        let claim = Claim::new(2, 9000.0).unwrap().encode();
+        // Period 0's channel starts before the attack: silent.
+        assert_eq!(a.bus_power(10.125), 0.0);
+        for (n, bit) in claim.iter().enumerate() {
+            let t = 30.12 + 0.01 * n as f64 + 0.005;
+            assert_eq!(
+                a.bus_power(t),
+                if bit { -500.0 } else { 500.0 },
+                "symbol {n}"
+            );
+        }
+        assert_eq!(a.bus_power(30.12 + 0.3 + 0.001), 0.0);
+        assert_eq!(a.bus_power(30.11), 0.0);
+    }
+}

@@ -1,0 +1,136 @@
+//! Bus-side interference (`kind = "interference"`, attacker (b) of docs/security.md) on the
+//! simulated case study: what each pattern does to the power-talk channel, and what the
+//! resilient protocol's own checks (CRCs, the collision rules, the conflict rule) make of it.
+
+use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_sim::summary::Summary;
+use sdmg_sim::{Options, run};
+
+/// The case study with a device on its bus from t = 0, modulating `power` [W] with
+/// `pattern` (and the pattern's own `keys`, TOML).
+fn case_study(power: f64, pattern: &str, keys: &str) -> Scenario {
+    let text = format!(
+        "{CASE_STUDY}\n[[event]]\nat = 0.0\nkind = \"interference\"\nbus = \"bus\"\n\
+         power = {power:?}\npattern = \"{pattern}\"\n{keys}\n"
+    );
+    Scenario::from_toml_str(&text, "case_study.toml").unwrap()
+}
+
+fn simulate(s: &Scenario) -> Summary {
+    run(
+        s,
+        &Options { record_every: 1e-2 },
+        std::io::sink(),
+        &mut |_, _| {},
+    )
+    .unwrap()
+}
+
+fn sets(s: &Summary) -> Vec<Vec<u32>> {
+    s.periods.iter().map(|p| p.vsc.clone()).collect()
+}
+
+/// The set the case study starts with (`[selection] static`), kept by DERs in doubt.
+const COMMISSIONED: [u32; 4] = [1, 2, 4, 5];
+
+/// Without an attack every channel agrees, on sets whose probability of absorbing, J^cq, is
+/// 0.05, 0.0008 and 0.31.
+#[test]
+fn the_case_study_agrees_without_interference() {
+    let free = simulate(&Scenario::case_study());
+    for p in &free.periods {
+        assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
+        assert!(p.j_cq < 0.31, "period {}: J^cq {}", p.index + 1, p.j_cq);
+        assert!(
+            p.j_sc.unwrap() < 0.02,
+            "period {}: {:?}",
+            p.index + 1,
+            p.j_sc
+        );
+    }
+    assert_eq!(
+        sets(&free),
+        [vec![1, 4, 5, 7], vec![1, 4, 5], vec![1, 4, 5, 7]]
+    );
+}
+
+/// 50 W of random symbols while the channel runs (a tenth of a DER's symbol, 494 W) spoil
+/// the claims of DERs 1, 4 and 5 in the first channel, at every DER alike: every DER then has
+/// a complete view without them (they take it as non-members), and the channel agrees on
+/// {3, 8}, a set that cannot hold the bus with the others as current sources (J^cq = 1.00
+/// against 0.05 attack-free). Later channels disagree and the third leaves every DER a VSC,
+/// J^sc 18.3 A.
+#[test]
+fn colliding_symbols_make_the_ders_agree_on_an_infeasible_set() {
+    let s = simulate(&case_study(50.0, "collide", ""));
+    let first = &s.periods[0];
+    assert_eq!(first.agreed, Some(true));
+    assert_eq!(first.vsc, [3, 8]);
+    assert!(first.j_cq > 0.99, "J^cq {}", first.j_cq);
+    assert_eq!(first.missing.as_deref(), Some(&[1, 4, 5][..]));
+    for p in &s.periods[1..] {
+        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
+    }
+    assert_eq!(s.periods[2].vsc, [1, 2, 3, 4, 5, 6, 7, 8, 9]);
+    assert!(s.periods[2].j_sc.unwrap() > 18.0, "{:?}", s.periods[2].j_sc);
+}
+
+/// A device below the carrier-sense threshold does nothing: 10 W of colliding symbols leave
+/// every decision as it was without them.
+#[test]
+fn ten_watts_of_colliding_symbols_change_no_decision() {
+    let free = simulate(&Scenario::case_study());
+    let s = simulate(&case_study(10.0, "collide", ""));
+    assert_eq!(sets(&s), sets(&free));
+    assert!(s.periods.iter().all(|p| p.agreed == Some(true)));
+}
+
+/// At the power of a DER's symbol, random symbols all the time spoil every claim: every DER
+/// is in doubt in every period and keeps its mode, so the commissioning set stays whatever
+/// the capacities, and the sharing suffers from the noise too (J^sc above 1 A every period).
+#[test]
+fn noise_at_a_symbols_power_fails_every_channel() {
+    let s = simulate(&case_study(500.0, "noise", ""));
+    for p in &s.periods {
+        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
+        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+        assert!(
+            p.j_sc.unwrap() > 1.0,
+            "period {}: {:?}",
+            p.index + 1,
+            p.j_sc
+        );
+        let views = p.views.as_ref().unwrap();
+        assert!(
+            views.0.iter().all(|(_, v)| !v.complete),
+            "period {}",
+            p.index + 1
+        );
+    }
+}
+
+/// A forged claim in DER 1's name (9 kW instead of its 3.0–4.0 kW draws) is decoded by every
+/// DER: the format is public and the CRC-8 is no authentication. DER 1's own claim follows,
+/// and the conflict rule (one id claimed with two capacities) puts every DER in doubt: the
+/// forgery is detected but turns into a denial of service, every channel failing and the
+/// commissioning set kept (J^cq 0.68 and 0.89 in periods 1 and 3, against 0.05 and 0.31).
+#[test]
+fn an_imitated_claim_is_decoded_everywhere_and_stopped_by_the_conflict_rule() {
+    let s = simulate(&case_study(500.0, "imitate", "der = 1\ncapacity = 9000.0"));
+    for p in &s.periods {
+        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
+        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+        for (id, v) in &p.views.as_ref().unwrap().0 {
+            let claimed = v.roster.0.iter().find(|(d, _)| d == "1").map(|(_, w)| *w);
+            let claimed = claimed.unwrap_or_else(|| panic!("DER {id} has no claim of DER 1"));
+            assert!((claimed - 9000.0).abs() < 20.0, "DER {id}: {claimed} W");
+            assert!(!v.complete);
+            assert_eq!(
+                v.doubt.as_deref(),
+                Some("DER 1 was claimed with two capacities"),
+                "DER {id}"
+            );
+        }
+    }
+    assert!(s.periods[0].j_cq > 0.6 && s.periods[2].j_cq > 0.8);
+}
