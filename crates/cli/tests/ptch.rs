@@ -755,3 +755,68 @@ fn bad_resilient_flags_are_input_errors() {
         assert_eq!(r.code, 0, "{args:?}: {}", r.stderr);
     }
 }
+
+/// `--tag-bits b`: a b-symbol tag on every claim and every announcement costs b·T^pt on each
+/// of the worst case's U + R·K + 1 + U = 25 frames. At the case study even one symbol leaves
+/// 0.065 s of the 0.315 s to spare; 16 symbols (4.0 s) and 32 (8.0 s) do not fit T^tc − T^d
+/// = 10 s, and fit from T^tc = 23.685 s and 27.685 s.
+#[test]
+fn a_frame_tag_costs_b_symbols_per_frame() {
+    let plain = json(&sdmg(&["ptch", "--json"]));
+    assert!(plain["resilient"].get("tag").is_none());
+    for (bits, extra, fits, spare, min_ttc) in [
+        (1, 0.25, true, 0.065, 20.0 - 0.065),
+        (16, 4.0, false, -3.685, 23.685),
+        (32, 8.0, false, -7.685, 27.685),
+    ] {
+        let v = json(&sdmg(&["ptch", "--json", &format!("--tag-bits={bits}")]));
+        let t = &v["resilient"]["tag"];
+        let close = |k: &str, x: f64| {
+            let got = t[k].as_f64().unwrap();
+            assert!((got - x).abs() < 1e-9, "b = {bits}, {k}: {got} vs {x}");
+        };
+        assert_eq!(t["bits"], bits);
+        assert_eq!(t["frames"], 25);
+        close("t_frame", bits as f64 * 0.01);
+        close("t_dt", 0.3443 + bits as f64 * 0.01);
+        close("t_extra", extra);
+        close("t_channel", 9.5648 + extra);
+        close("spare", spare);
+        close("min_tertiary_period", min_ttc);
+        assert_eq!(t["fits"], fits, "b = {bits}");
+        // The untagged channel's figures stay as they were.
+        assert_eq!(v["resilient"]["t_channel"], plain["resilient"]["t_channel"]);
+    }
+    let r = sdmg(&["ptch", "--tag-bits", "16"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    for needle in [
+        "b = 16 symbols on every claim and every announcement: +0.1600 s each",
+        "T^dt' = 0.5043 s",
+        "13.5648 s at worst (+4.0000 s: 25 frames of the worst case)",
+        "13.6850 s of 10.0000 s: does NOT fit, 3.6850 s too long (it fits from T^tc = 23.6850 s)",
+    ] {
+        assert!(
+            r.stdout.contains(needle),
+            "{needle:?} missing from\n{}",
+            r.stdout
+        );
+    }
+    let r = sdmg(&["ptch", "--tag-bits", "16", "--tertiary-period", "24"]);
+    assert!(
+        r.stdout
+            .contains("13.6850 s of 14.0000 s: fits, 0.3150 s to spare"),
+        "{}",
+        r.stdout
+    );
+    for (args, needle) in [
+        (&["ptch", "--tag-bits", "0"][..], "--tag-bits"),
+        (
+            &["ptch", "--tag-bits", "16", "--protocol", "paper"],
+            "--tag-bits",
+        ),
+    ] {
+        let r = sdmg(args);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(needle), "{args:?}: {}", r.stderr);
+    }
+}

@@ -80,6 +80,10 @@ pub struct Args {
     /// protocol) [default: 10, or the scenario's]
     #[arg(long, value_name = "T")]
     discovery: Option<f64>,
+    /// b, symbols of an authentication tag on every claim and every announcement: prints
+    /// what it costs and whether the channel still fits T^tc − T^d (resilient protocol)
+    #[arg(long, value_name = "B", value_parser = clap::value_parser!(u32).range(1..=256))]
+    tag_bits: Option<u32>,
     /// Take U and e from the scenario's DERs and wireless graph, the rest from its [powertalk]
     /// and [control]
     #[arg(long, value_name = "FILE")]
@@ -91,8 +95,9 @@ pub struct Args {
 
 impl Args {
     /// The flags that only the resilient protocol uses, with whether each was given.
-    fn resilient_only(&self) -> [(&'static str, bool); 6] {
+    fn resilient_only(&self) -> [(&'static str, bool); 7] {
         [
+            ("--tag-bits", self.tag_bits.is_some()),
             ("--recovery-rounds", self.recovery_rounds.is_some()),
             ("--recovery-window", self.recovery_window.is_some()),
             ("--noise", self.noise.is_some()),
@@ -285,7 +290,8 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
              most {MAX_ID} DERs, got U = {ders}"
         )));
     }
-    Resilient::dimension(&pt, &control, ders).map_err(|e| dimension_error(&e, args))
+    let tag = args.tag_bits.map(|b| b as usize);
+    Resilient::dimension(&pt, &control, ders, tag).map_err(|e| dimension_error(&e, args))
 }
 
 /// A parameter set that cannot be dimensioned, with the flag (and the scenario's key) to
@@ -318,7 +324,7 @@ fn dimension_error(e: &DimensionError, args: &Args) -> CliError {
 /// every commissioned DER), as `sdmg ptch --scenario` prints it.
 pub fn resilient_of(scenario: &Scenario) -> Result<Resilient> {
     let ders = scenario.ders.len();
-    Resilient::dimension(&scenario.powertalk, &scenario.control, ders).map_err(CliError::run)
+    Resilient::dimension(&scenario.powertalk, &scenario.control, ders, None).map_err(CliError::run)
 }
 
 /// The `--json` object. The paper's six keys always (the paper protocol prints exactly
@@ -429,6 +435,47 @@ pub struct Resilient {
     pub p_miss: f64,
     /// The capacity field of a claim, against the paper protocol's.
     pub capacity: CapacityField,
+    /// What a tag on every frame costs (`--tag-bits`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tag: Option<TagCost>,
+}
+
+/// The channel with a b-symbol authentication tag on every claim and every announcement
+/// (`ResilientLayout::with_tag`), against the untagged one. Durations in seconds.
+#[derive(Serialize, Debug)]
+pub struct TagCost {
+    /// b.
+    pub bits: usize,
+    /// b·T^pt, added to every claim and to every announcement.
+    pub t_frame: f64,
+    /// T^dt' with the tag.
+    pub t_dt: f64,
+    /// T^c with the tag.
+    pub t_contention: f64,
+    /// T^r with the tag.
+    pub t_round: f64,
+    /// One announcement slot with the tag.
+    pub t_announce_slot: f64,
+    /// T^a(U) with the tag.
+    pub t_announce: f64,
+    /// T^rep(U) with the tag.
+    pub t_repair: f64,
+    /// Claims and announcements of the worst case: U + R·K + 1 + U.
+    pub frames: usize,
+    /// T^PTCh without a collision, with the tag.
+    pub t_channel_quiet: f64,
+    /// T^PTCh at worst, with the tag.
+    pub t_channel: f64,
+    /// t_channel minus the untagged worst case, frames·b·T^pt.
+    pub t_extra: f64,
+    /// settle + baseline + t_channel + margin.
+    pub needed: f64,
+    /// needed ≤ T^tc − T^d.
+    pub fits: bool,
+    /// T^tc − T^d − needed (negative: by how much it does not fit).
+    pub spare: f64,
+    /// The shortest T^tc the tagged worst case fits, T^d + needed.
+    pub min_tertiary_period: f64,
 }
 
 /// One recovery round, times from the start of the main round.
@@ -516,10 +563,13 @@ impl Resilient {
         pt: &PowerTalk,
         control: &Control,
         ders: usize,
+        tag: Option<usize>,
     ) -> std::result::Result<Resilient, DimensionError> {
         let settings = dvsss::settings(pt, control, ders);
         let layout = dvsss::layout(pt, &settings)?;
-        Ok(Resilient::new(&layout, pt, control))
+        let mut r = Resilient::new(&layout, pt, control);
+        r.tag = tag.map(|bits| TagCost::new(&layout, bits, pt, control));
+        Ok(r)
     }
 
     fn new(l: &ResilientLayout, pt: &PowerTalk, control: &Control) -> Resilient {
@@ -610,6 +660,35 @@ impl Resilient {
                 extra_symbols,
                 t_extra: u as f64 * extra_symbols as f64 * l.symbol,
             },
+            tag: None,
+        }
+    }
+}
+
+impl TagCost {
+    fn new(l: &ResilientLayout, bits: usize, pt: &PowerTalk, control: &Control) -> TagCost {
+        let u = l.ders;
+        let t = l.with_tag(bits);
+        let tpc = control.primary_period;
+        let needed = dvsss::channel_time(&t, u, tpc);
+        let budget = control.tertiary_period - pt.discovery;
+        TagCost {
+            bits,
+            t_frame: bits as f64 * l.symbol,
+            t_dt: t.t_dt,
+            t_contention: t.t_contention,
+            t_round: t.t_round,
+            t_announce_slot: t.announce_slot(u),
+            t_announce: t.t_announce(u),
+            t_repair: t.t_repair(u),
+            frames: u + l.rounds * l.recovery_frames + 1 + u,
+            t_channel_quiet: t.t_channel_quiet(u),
+            t_channel: t.t_channel(u),
+            t_extra: t.t_channel(u) - l.t_channel(u),
+            needed,
+            fits: needed <= budget,
+            spare: budget - needed,
+            min_tertiary_period: pt.discovery + needed,
         }
     }
 }
@@ -747,7 +826,45 @@ pub fn describe_resilient(r: &Resilient) -> String {
         x = r.capacity.extra_symbols,
         tx = r.capacity.t_extra,
     );
+    if let Some(t) = &r.tag {
+        s += &describe_tag(t, r);
+    }
     s
+}
+
+/// The lines of `--tag-bits`.
+fn describe_tag(t: &TagCost, r: &Resilient) -> String {
+    let verdict = if t.fits {
+        format!("fits, {:.4} s to spare", t.spare)
+    } else {
+        format!(
+            "does NOT fit, {:.4} s too long (it fits from T^tc = {:.4} s)",
+            -t.spare, t.min_tertiary_period
+        )
+    };
+    format!(
+        "  frame tag             b = {b} symbols on every claim and every announcement: \
+         +{tf:.4} s each (b·T^pt)\n\
+         \x20                       T^dt' = {tdt:.4} s, T^c = {tc:.4} s, T^r = {tr:.4} s, \
+         T^a({u}) = {ta:.4} s, T^rep({u}) = {trep:.4} s\n\
+         \x20                       channel {tq:.4} s without a collision, {tw:.4} s at worst \
+         (+{tx:.4} s: {n} frames of the worst case)\n\
+         \x20                       fit in T^tc − T^d: {need:.4} s of {budget:.4} s: {verdict}\n",
+        b = t.bits,
+        tf = t.t_frame,
+        tdt = t.t_dt,
+        tc = t.t_contention,
+        tr = t.t_round,
+        u = r.ders,
+        ta = t.t_announce,
+        trep = t.t_repair,
+        tq = t.t_channel_quiet,
+        tw = t.t_channel,
+        tx = t.t_extra,
+        n = t.frames,
+        need = t.needed,
+        budget = r.fit.budget,
+    )
 }
 
 /// The same channel with the frames sdmg actually sends: what the integrity checks cost.

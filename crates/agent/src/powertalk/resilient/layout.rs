@@ -117,6 +117,25 @@ pub struct ResilientLayout {
     pub guard: f64,
     /// Carrier-sense error probability per slot (false alarm = miss of `a_min`).
     pub p_sense: f64,
+    /// b, symbols of an authentication tag on every claim and every announcement (0: none;
+    /// [`ResilientLayout::with_tag`]).
+    pub tag_bits: usize,
+}
+
+/// The frame-dependent durations for claims of `claim_bits` symbols: T^dt', T^c and T^r [s].
+fn claim_times(
+    claim_bits: usize,
+    symbol: f64,
+    settle: f64,
+    guard: f64,
+    window_time: f64,
+    (ders, window, slot): (usize, u64, f64),
+    (frames, recovery_window): (usize, u64),
+) -> (f64, f64, f64) {
+    let t_dt = claim_bits as f64 * symbol + settle + guard + window_time;
+    let t_contention = ders as f64 * t_dt + window as f64 * slot;
+    let t_round = frames as f64 * t_dt + recovery_window as f64 * slot;
+    (t_dt, t_contention, t_round)
 }
 
 /// The channel's miss probability ([`ResilientLayout::miss`]): computed on demand, since the
@@ -207,7 +226,30 @@ impl ResilientLayout {
     /// One announcement slot among `m` (one per commissioned DER), settling and guard
     /// included [s].
     pub fn announce_slot(&self, m: usize) -> f64 {
-        announce_bits(m) as f64 * self.symbol + self.settle + self.guard
+        (announce_bits(m) + self.tag_bits) as f64 * self.symbol + self.settle + self.guard
+    }
+
+    /// The same channel with a tag of `bits` symbols on every claim and every announcement
+    /// (docs/security.md, "A tag on power-talk frames"): T^dt' grows by `bits·T^pt`, and with
+    /// it T^c (U claims), T^r (K claims) and T^rep (one claim); each announcement slot grows
+    /// by as much. Slots, windows and the MAC are unchanged.
+    pub fn with_tag(&self, bits: usize) -> ResilientLayout {
+        let (t_dt, t_contention, t_round) = claim_times(
+            CLAIM_BITS + bits,
+            self.symbol,
+            self.settle,
+            self.guard,
+            self.sense_samples as f64 * self.sample_period,
+            (self.ders, self.backoff_window, self.slot),
+            (self.recovery_frames, self.recovery_window),
+        );
+        ResilientLayout {
+            t_dt,
+            t_contention,
+            t_round,
+            tag_bits: bits,
+            ..*self
+        }
     }
 
     /// T^a(M), the announcements in `m` slots [s].
@@ -287,9 +329,15 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     let window_time = sense_samples as f64 * tpc;
     let slot = p.slot.max(p.phy.guard + window_time);
     let settle = SETTLE_SYMBOLS * p.phy.symbol;
-    let t_dt = CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard + window_time;
-    let t_contention = p.ders as f64 * t_dt + window as f64 * slot;
-    let t_round = p.recovery_frames as f64 * t_dt + p.recovery_window as f64 * slot;
+    let (t_dt, t_contention, t_round) = claim_times(
+        CLAIM_BITS,
+        p.phy.symbol,
+        settle,
+        p.phy.guard,
+        window_time,
+        (p.ders, window, slot),
+        (p.recovery_frames, p.recovery_window),
+    );
     let t_request = 2.0 * p.phy.guard + window_time + settle;
     let p_c = collision_free_probability(window, p.ders);
     let p_sense = if noise == 0.0 {
@@ -324,6 +372,7 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         symbol: p.phy.symbol,
         guard: p.phy.guard,
         p_sense,
+        tag_bits: 0,
     };
     // Every phase ends within the whole channel.
     crate::powertalk::dimensioning::check_finite(&[("whole channel", layout.t_channel(p.ders))])?;
@@ -444,6 +493,32 @@ pub fn unresolved_probability(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A b-symbol tag costs b·T^pt on each of the U claims of the main round, the R·K of the
+    /// recovery rounds, the repair's claim and the U announcements: 25·b·10 ms at the case
+    /// study, 4.0 s for b = 16 (the worst case, 9.56 s untagged, becomes 13.56 s).
+    #[test]
+    fn a_tag_lengthens_every_claim_and_announcement() {
+        let l = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
+        assert_eq!(l.with_tag(0), l);
+        let t = l.with_tag(16);
+        assert_eq!(t.tag_bits, 16);
+        assert!((t.t_dt - l.t_dt - 0.16).abs() < 1e-12);
+        assert!((t.announce_slot(9) - l.announce_slot(9) - 0.16).abs() < 1e-12);
+        let frames = 9 + 3 * 2 + 1 + 9;
+        assert!((t.t_channel(9) - l.t_channel(9) - frames as f64 * 0.16).abs() < 1e-9);
+        assert!(
+            (t.t_channel(9) - 13.5648).abs() < 1e-4,
+            "{}",
+            t.t_channel(9)
+        );
+        // Slots, windows and the back-off are those of the untagged channel.
+        assert_eq!(
+            (t.slot, t.backoff_window, t.t_request),
+            (l.slot, l.backoff_window, l.t_request)
+        );
+        assert_eq!(t.with_tag(0), l);
+    }
 
     #[test]
     fn case_study_numbers() {
