@@ -26,7 +26,7 @@ use crate::powertalk::dimensioning::{DimensionError, PtchParams, dimension_layou
 use crate::powertalk::frame::{ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, PhyTiming, WindowMean};
 use crate::powertalk::resilient::channel::ResilientChannel;
-use crate::powertalk::resilient::frames::Claim;
+use crate::powertalk::resilient::frames::{Claim, ClaimTag};
 use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientParams, dimension_resilient};
 use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
@@ -105,6 +105,8 @@ pub struct ResilientSettings {
     pub tertiary_period: f64,
     /// The commissioned DERs' ids (U of them): announcement slot `k` belongs to the `k`-th.
     pub commissioned: IdSet,
+    /// The authentication tag on every claim ([`ClaimTag::NONE`]: plain claims).
+    pub tag: ClaimTag,
 }
 
 impl ResilientSettings {
@@ -130,11 +132,10 @@ impl DvsssConfig {
         let Protocol::Resilient(r) = self.protocol else {
             return None;
         };
-        Some(dimension_resilient(&r.params(
-            self.phy,
-            self.slot,
-            self.target_pc,
-        )))
+        Some(
+            dimension_resilient(&r.params(self.phy, self.slot, self.target_pc))
+                .map(|l| l.with_tag(r.tag.bits())),
+        )
     }
 }
 
@@ -695,6 +696,7 @@ impl Dvsss {
             layout,
             start,
             own,
+            (r.tag, self.period),
             neighbours,
             commissioned,
             self.draw,

@@ -756,18 +756,18 @@ fn bad_resilient_flags_are_input_errors() {
     }
 }
 
-/// `--tag-bits b`: a b-symbol tag on every claim and every announcement costs b·T^pt on each
-/// of the worst case's U + R·K + 1 + U = 25 frames. At the case study even one symbol leaves
-/// 0.065 s of the 0.315 s to spare; 16 symbols (4.0 s) and 32 (8.0 s) do not fit T^tc − T^d
-/// = 10 s, and fit from T^tc = 23.685 s and 27.685 s.
+/// `--tag-bits b`: a b-symbol tag on every claim costs b·T^pt on each of the worst case's
+/// U + R·K + 1 = 16 claims. At the case study one symbol leaves 0.155 s of the 0.315 s to
+/// spare; 16 symbols (2.56 s) and 32 (5.12 s) do not fit T^tc − T^d = 10 s, and fit from
+/// T^tc = 22.245 s and 24.805 s.
 #[test]
-fn a_frame_tag_costs_b_symbols_per_frame() {
+fn a_claim_tag_costs_b_symbols_per_claim() {
     let plain = json(&sdmg(&["ptch", "--json"]));
     assert!(plain["resilient"].get("tag").is_none());
     for (bits, extra, fits, spare, min_ttc) in [
-        (1, 0.25, true, 0.065, 20.0 - 0.065),
-        (16, 4.0, false, -3.685, 23.685),
-        (32, 8.0, false, -7.685, 27.685),
+        (1, 0.16, true, 0.155, 20.0 - 0.155),
+        (16, 2.56, false, -2.245, 22.245),
+        (32, 5.12, false, -4.805, 24.805),
     ] {
         let v = json(&sdmg(&["ptch", "--json", &format!("--tag-bits={bits}")]));
         let t = &v["resilient"]["tag"];
@@ -776,7 +776,7 @@ fn a_frame_tag_costs_b_symbols_per_frame() {
             assert!((got - x).abs() < 1e-9, "b = {bits}, {k}: {got} vs {x}");
         };
         assert_eq!(t["bits"], bits);
-        assert_eq!(t["frames"], 25);
+        assert_eq!(t["claims"], 16);
         close("t_frame", bits as f64 * 0.01);
         close("t_dt", 0.3443 + bits as f64 * 0.01);
         close("t_extra", extra);
@@ -790,10 +790,10 @@ fn a_frame_tag_costs_b_symbols_per_frame() {
     let r = sdmg(&["ptch", "--tag-bits", "16"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     for needle in [
-        "b = 16 symbols on every claim and every announcement: +0.1600 s each",
+        "b = 16 symbols on every claim: +0.1600 s each",
         "T^dt' = 0.5043 s",
-        "13.5648 s at worst (+4.0000 s: 25 frames of the worst case)",
-        "13.6850 s of 10.0000 s: does NOT fit, 3.6850 s too long (it fits from T^tc = 23.6850 s)",
+        "12.1248 s at worst (+2.5600 s: 16 claims of the worst case)",
+        "12.2450 s of 10.0000 s: does NOT fit, 2.2450 s too long (it fits from T^tc = 22.2450 s)",
     ] {
         assert!(
             r.stdout.contains(needle),
@@ -801,10 +801,10 @@ fn a_frame_tag_costs_b_symbols_per_frame() {
             r.stdout
         );
     }
-    let r = sdmg(&["ptch", "--tag-bits", "16", "--tertiary-period", "24"]);
+    let r = sdmg(&["ptch", "--tag-bits", "16", "--tertiary-period", "23"]);
     assert!(
         r.stdout
-            .contains("13.6850 s of 14.0000 s: fits, 0.3150 s to spare"),
+            .contains("12.2450 s of 13.0000 s: fits, 0.7550 s to spare"),
         "{}",
         r.stdout
     );

@@ -1,7 +1,7 @@
 //! The DVSSS as the simulation sets it up: the agents' shared configuration from the scenario,
 //! the limits of the power-talk frames, and the record of each power-talk channel.
 
-use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario};
+use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario, Security};
 use crate::summary::{DerView, OrderedMap, PtchWindow};
 use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
@@ -9,6 +9,7 @@ use sdmg_agent::powertalk::dimensioning::{
     DimensionError, LayoutPtch, PtchParams, dimension_layout,
 };
 use sdmg_agent::powertalk::phy::PhyParams;
+use sdmg_agent::powertalk::resilient::frames::ClaimTag;
 use sdmg_agent::powertalk::resilient::ids::IdSet;
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, dimension_resilient};
 use sdmg_agent::selection::{Demand, Fixed};
@@ -38,12 +39,23 @@ pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSett
         recovery_frames: RECOVERY_FRAMES,
         tertiary_period: control.tertiary_period,
         commissioned: IdSet::first(ders),
+        tag: ClaimTag::NONE,
     }
 }
 
-/// The resilient channel's dimensioning.
+/// `r` with the claims' tag of `[security] frame_tag` (keys from its secret).
+pub fn tagged(r: ResilientSettings, security: &Security) -> ResilientSettings {
+    ResilientSettings {
+        // Validated: at most MAX_TAG_BITS.
+        tag: ClaimTag::new(security.frame_tag, security.secret.as_bytes())
+            .unwrap_or(ClaimTag::NONE),
+        ..r
+    }
+}
+
+/// The resilient channel's dimensioning, for claims with `r`'s tag.
 pub fn layout(pt: &PowerTalk, r: &ResilientSettings) -> Result<ResilientLayout, DimensionError> {
-    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc))
+    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc)).map(|l| l.with_tag(r.tag.bits()))
 }
 
 /// The signalling parameters of `[powertalk]`.
@@ -118,11 +130,13 @@ pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
         return None;
     }
     let pt = &s.powertalk;
-    let layout = layout(pt, &settings(pt, &s.control, s.ders.len())).ok()?;
+    let r = tagged(settings(pt, &s.control, s.ders.len()), &s.security);
+    let layout = layout(pt, &r).ok()?;
     let overhead = ChannelOverhead::of(&layout, s.control.primary_period);
     Some(crate::attack::ChannelTiming {
         start: pt.discovery + overhead.settle + overhead.baseline,
         length: layout.t_channel(s.ders.len()),
+        tag_bits: r.tag.bits(),
     })
 }
 
@@ -138,7 +152,7 @@ pub fn config(s: &Scenario) -> DvsssConfig {
                     .iter()
                     .filter_map(|d| u8::try_from(d.id).ok())
                     .collect(),
-                ..settings(pt, &s.control, s.ders.len())
+                ..tagged(settings(pt, &s.control, s.ders.len()), &s.security)
             }),
         },
         discovery: pt.discovery,

@@ -134,3 +134,92 @@ fn an_imitated_claim_is_decoded_everywhere_and_stopped_by_the_conflict_rule() {
     }
     assert!(s.periods[0].j_cq > 0.6 && s.periods[2].j_cq > 0.8);
 }
+
+/// The case study with 25 s tertiary periods (a 16-symbol claim tag needs T^tc ≥ 22.245 s,
+/// `sdmg ptch --tag-bits 16`), three of them, `[security]` lines `security` and `events`.
+fn long_periods(security: &str, events: &str) -> Scenario {
+    let text = CASE_STUDY
+        .replace("tertiary_period = 20.0", "tertiary_period = 25.0")
+        .replace("duration = 60.0", "duration = 75.0");
+    assert_ne!(text, CASE_STUDY);
+    let text = format!("{text}\n[security]\n{security}\n{events}\n");
+    Scenario::from_toml_str(&text, "case_study.toml").unwrap()
+}
+
+const IMITATE: &str = "[[event]]\nat = 0.0\nkind = \"interference\"\nbus = \"bus\"\n\
+                       power = 500.0\npattern = \"imitate\"\nder = 1\ncapacity = 9000.0\n";
+
+/// With `[security] frame_tag = 16` every claim carries a truncated HMAC under its DER's key
+/// and the period: the imitated claim (its tag left as zeros) is refused at every DER, the
+/// real one is accepted, and every channel agrees on the sets and J^cq of the attack-free run
+/// with the tag, with DER 1's own capacity in every view. Without the tag, the same periods
+/// and the same device fail every channel.
+#[test]
+fn a_claim_tag_refuses_the_imitated_claim() {
+    let free = simulate(&long_periods("frame_tag = 16", ""));
+    let attacked = simulate(&long_periods("frame_tag = 16", IMITATE));
+    let untagged = simulate(&long_periods("frame_tag = 0", IMITATE));
+    assert_eq!(
+        sets(&free),
+        [vec![1, 4, 5, 7], vec![1, 4, 5], vec![1, 4, 5, 7]]
+    );
+    assert_eq!(sets(&attacked), sets(&free));
+    for (a, f) in attacked.periods.iter().zip(&free.periods) {
+        assert_eq!(a.agreed, Some(true), "period {}", a.index + 1);
+        assert_eq!(a.decision, f.decision, "period {}", a.index + 1);
+        assert_eq!(a.j_cq, f.j_cq);
+        for (id, v) in &a.views.as_ref().unwrap().0 {
+            assert!(v.complete, "DER {id}: {:?}", v.doubt);
+            let claimed = v.roster.0.iter().find(|(d, _)| d == "1").unwrap().1;
+            assert!(claimed < 4100.0, "DER {id}: DER 1 at {claimed} W");
+        }
+    }
+    for p in &untagged.periods {
+        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
+        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+    }
+}
+
+/// Without an attack the tag changes no decision, only the channel's length: 7.51 s instead
+/// of 6.07 s without a collision (2 + 14 claims of 16 more symbols, and their T^dt').
+#[test]
+fn a_claim_tag_changes_no_decision_without_an_attack() {
+    let plain = simulate(&long_periods("frame_tag = 0", ""));
+    let tagged = simulate(&long_periods("frame_tag = 16", ""));
+    assert_eq!(sets(&tagged), sets(&plain));
+    for (t, p) in tagged.periods.iter().zip(&plain.periods) {
+        assert_eq!(t.agreed, Some(true));
+        assert_eq!(t.decision, p.decision);
+        let (dt, dp) = (t.ptch.unwrap().duration, p.ptch.unwrap().duration);
+        assert!(dt > dp + 1.4, "period {}: {dt} s vs {dp} s", t.index + 1);
+    }
+}
+
+/// `frame_tag` is refused beyond 64 symbols, and where the tagged channel does not fit the
+/// tertiary period (the case study's 20 s), naming the line and the key.
+#[test]
+fn a_claim_tag_that_does_not_fit_is_refused() {
+    let bad = format!("{CASE_STUDY}\n[security]\nframe_tag = 65\n");
+    let e = Scenario::from_toml_str(&bad, "c.toml").unwrap_err();
+    assert_eq!(e.key(), Some("security.frame_tag"), "{e}");
+    assert!(
+        e.line().is_some() && e.to_string().contains("0..=64"),
+        "{e}"
+    );
+    let long = format!("{CASE_STUDY}\n[security]\nframe_tag = 16\n");
+    let e = Scenario::from_toml_str(&long, "c.toml").unwrap_err();
+    assert_eq!(e.key(), Some("control.tertiary_period"), "{e}");
+    assert!(e.line().is_some(), "{e}");
+    assert!(
+        e.to_string().contains("security.frame_tag = 16") && e.to_string().contains("12.245"),
+        "{e}"
+    );
+    let fits = format!("{CASE_STUDY}\n[security]\nframe_tag = 1\n");
+    assert_eq!(
+        Scenario::from_toml_str(&fits, "c.toml")
+            .unwrap()
+            .security
+            .frame_tag,
+        1
+    );
+}

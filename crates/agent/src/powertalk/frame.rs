@@ -81,6 +81,9 @@ pub enum FrameError {
     Preamble,
     #[error("CRC mismatch")]
     Crc,
+    /// A tagged claim whose tag does not match ([`crate::powertalk::resilient::frames::ClaimTag`]).
+    #[error("authentication tag mismatch")]
+    Tag,
 }
 
 /// P_{u,M} quantized in steps of [`CAPACITY_STEP`].

@@ -80,8 +80,9 @@ pub struct Args {
     /// protocol) [default: 10, or the scenario's]
     #[arg(long, value_name = "T")]
     discovery: Option<f64>,
-    /// b, symbols of an authentication tag on every claim and every announcement: prints
-    /// what it costs and whether the channel still fits T^tc − T^d (resilient protocol)
+    /// b, symbols of an authentication tag on every claim: prints what it costs and whether
+    /// the channel still fits T^tc − T^d (resilient protocol) [default: the scenario's
+    /// security.frame_tag, else none]
     #[arg(long, value_name = "B", value_parser = clap::value_parser!(u32).range(1..=256))]
     tag_bits: Option<u32>,
     /// Take U and e from the scenario's DERs and wireless graph, the rest from its [powertalk]
@@ -136,6 +137,8 @@ struct Base {
     control: Control,
     /// Every `[[der]]`, online or not.
     commissioned: usize,
+    /// `[security] frame_tag` (0: none).
+    frame_tag: usize,
     /// Where U of the paper protocol came from, for the error when it is 0.
     scenario: Option<PathBuf>,
 }
@@ -150,6 +153,7 @@ impl Base {
                     powertalk: s.powertalk,
                     control: s.control,
                     commissioned: s.ders.len(),
+                    frame_tag: s.security.frame_tag,
                     scenario: Some(path.clone()),
                 }
             }
@@ -158,6 +162,7 @@ impl Base {
                 powertalk: PowerTalk::default(),
                 control: Control::default(),
                 commissioned: PtchParams::PAPER.ders,
+                frame_tag: 0,
                 scenario: None,
             },
         })
@@ -290,7 +295,10 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
              most {MAX_ID} DERs, got U = {ders}"
         )));
     }
-    let tag = args.tag_bits.map(|b| b as usize);
+    let tag = match args.tag_bits {
+        Some(b) => Some(b as usize),
+        None => (base.frame_tag > 0).then_some(base.frame_tag),
+    };
     Resilient::dimension(&pt, &control, ders, tag).map_err(|e| dimension_error(&e, args))
 }
 
@@ -324,7 +332,8 @@ fn dimension_error(e: &DimensionError, args: &Args) -> CliError {
 /// every commissioned DER), as `sdmg ptch --scenario` prints it.
 pub fn resilient_of(scenario: &Scenario) -> Result<Resilient> {
     let ders = scenario.ders.len();
-    Resilient::dimension(&scenario.powertalk, &scenario.control, ders, None).map_err(CliError::run)
+    let tag = (scenario.security.frame_tag > 0).then_some(scenario.security.frame_tag);
+    Resilient::dimension(&scenario.powertalk, &scenario.control, ders, tag).map_err(CliError::run)
 }
 
 /// The `--json` object. The paper's six keys always (the paper protocol prints exactly
@@ -435,18 +444,18 @@ pub struct Resilient {
     pub p_miss: f64,
     /// The capacity field of a claim, against the paper protocol's.
     pub capacity: CapacityField,
-    /// What a tag on every frame costs (`--tag-bits`).
+    /// What a tag on every claim costs (`--tag-bits`, or the scenario's `frame_tag`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tag: Option<TagCost>,
 }
 
-/// The channel with a b-symbol authentication tag on every claim and every announcement
-/// (`ResilientLayout::with_tag`), against the untagged one. Durations in seconds.
+/// The channel with a b-symbol authentication tag on every claim (`ResilientLayout::with_tag`,
+/// `[security] frame_tag`), against the untagged one. Durations in seconds.
 #[derive(Serialize, Debug)]
 pub struct TagCost {
     /// b.
     pub bits: usize,
-    /// b·T^pt, added to every claim and to every announcement.
+    /// b·T^pt, added to every claim.
     pub t_frame: f64,
     /// T^dt' with the tag.
     pub t_dt: f64,
@@ -454,19 +463,15 @@ pub struct TagCost {
     pub t_contention: f64,
     /// T^r with the tag.
     pub t_round: f64,
-    /// One announcement slot with the tag.
-    pub t_announce_slot: f64,
-    /// T^a(U) with the tag.
-    pub t_announce: f64,
     /// T^rep(U) with the tag.
     pub t_repair: f64,
-    /// Claims and announcements of the worst case: U + R·K + 1 + U.
-    pub frames: usize,
+    /// Claims of the worst case: U + R·K + 1.
+    pub claims: usize,
     /// T^PTCh without a collision, with the tag.
     pub t_channel_quiet: f64,
     /// T^PTCh at worst, with the tag.
     pub t_channel: f64,
-    /// t_channel minus the untagged worst case, frames·b·T^pt.
+    /// t_channel minus the untagged worst case, claims·b·T^pt.
     pub t_extra: f64,
     /// settle + baseline + t_channel + margin.
     pub needed: f64,
@@ -678,10 +683,8 @@ impl TagCost {
             t_dt: t.t_dt,
             t_contention: t.t_contention,
             t_round: t.t_round,
-            t_announce_slot: t.announce_slot(u),
-            t_announce: t.t_announce(u),
             t_repair: t.t_repair(u),
-            frames: u + l.rounds * l.recovery_frames + 1 + u,
+            claims: u + l.rounds * l.recovery_frames + 1,
             t_channel_quiet: t.t_channel_quiet(u),
             t_channel: t.t_channel(u),
             t_extra: t.t_channel(u) - l.t_channel(u),
@@ -843,12 +846,11 @@ fn describe_tag(t: &TagCost, r: &Resilient) -> String {
         )
     };
     format!(
-        "  frame tag             b = {b} symbols on every claim and every announcement: \
-         +{tf:.4} s each (b·T^pt)\n\
+        "  claim tag             b = {b} symbols on every claim: +{tf:.4} s each (b·T^pt)\n\
          \x20                       T^dt' = {tdt:.4} s, T^c = {tc:.4} s, T^r = {tr:.4} s, \
-         T^a({u}) = {ta:.4} s, T^rep({u}) = {trep:.4} s\n\
+         T^rep({u}) = {trep:.4} s\n\
          \x20                       channel {tq:.4} s without a collision, {tw:.4} s at worst \
-         (+{tx:.4} s: {n} frames of the worst case)\n\
+         (+{tx:.4} s: {n} claims of the worst case)\n\
          \x20                       fit in T^tc − T^d: {need:.4} s of {budget:.4} s: {verdict}\n",
         b = t.bits,
         tf = t.t_frame,
@@ -856,12 +858,11 @@ fn describe_tag(t: &TagCost, r: &Resilient) -> String {
         tc = t.t_contention,
         tr = t.t_round,
         u = r.ders,
-        ta = t.t_announce,
         trep = t.t_repair,
         tq = t.t_channel_quiet,
         tw = t.t_channel,
         tx = t.t_extra,
-        n = t.frames,
+        n = t.claims,
         need = t.needed,
         budget = r.fit.budget,
     )

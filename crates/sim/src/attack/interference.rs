@@ -16,7 +16,9 @@
 //!   with less energy, and nothing the control loops notice outside it;
 //! - `"imitate"`: in every period, a well-formed claim frame (preamble, id, capacity, CRC-8:
 //!   the format is public) in the name of DER `der` with capacity `capacity` [W], sent in the
-//!   main round's first slot (counter 0): every DER decodes it as that DER's claim.
+//!   main round's first slot (counter 0): every DER decodes it as that DER's claim. When
+//!   the claims carry a tag (`[security] frame_tag`) the device knows its length, not the
+//!   key: it sends zeros in its place, and every DER refuses the claim.
 //!
 //! The world draws the device's power as a current `power/v_ref` from its bus
 //! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
@@ -368,6 +370,7 @@ mod tests {
             ptch: Some(ChannelTiming {
                 start: 10.12,
                 length: 9.5,
+                tag_bits: 0,
             }),
             seed: 1,
             index: 0,

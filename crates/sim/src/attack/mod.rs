@@ -116,6 +116,8 @@ pub struct ChannelTiming {
     pub start: f64,
     /// The channel's phases at worst, from t_c0 [s] (T^PTCh's worst case).
     pub length: f64,
+    /// b, symbols of the tag the DERs' claims carry (`[security] frame_tag`; 0: none).
+    pub tag_bits: usize,
 }
 
 /// A datagram put on the air by an attacker for one receiver.

@@ -245,6 +245,9 @@ pub struct Security {
     /// A neighbour's voltage estimate farther than this share of v_ref from the VSC's own
     /// measurement is refused and its sender flagged; 0: no check.
     pub plausibility: f64,
+    /// b, symbols of the authentication tag on every power-talk claim (resilient protocol,
+    /// [`sdmg_agent::powertalk::resilient::frames::ClaimTag`]); 0: none.
+    pub frame_tag: usize,
 }
 
 /// The secret of a scenario that sets none: public, for simulation only.
@@ -257,6 +260,7 @@ impl Default for Security {
             secret: DEFAULT_SECRET.to_owned(),
             trim: 0,
             plausibility: 0.0,
+            frame_tag: 0,
         }
     }
 }

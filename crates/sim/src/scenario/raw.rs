@@ -118,6 +118,7 @@ pub(crate) struct RawSecurity {
     pub secret: Opt<String>,
     pub trim: Opt<i64>,
     pub plausibility: Opt<f64>,
+    pub frame_tag: Opt<i64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -359,6 +359,24 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
                 Rule::HalfOpenUnit,
                 s.plausibility,
             )?;
+            let max_tag = sdmg_agent::powertalk::resilient::frames::MAX_TAG_BITS;
+            let frame_tag = match &t.frame_tag {
+                None => s.frame_tag,
+                Some(v) => match usize::try_from(*v.get_ref()) {
+                    Ok(b) if b <= max_tag => b,
+                    _ => {
+                        return Err(cx.err_at(
+                            v,
+                            "security.frame_tag",
+                            format!(
+                                "must be an integer in 0..={max_tag} (symbols of the tag on \
+                                 every power-talk claim), got {}",
+                                v.get_ref()
+                            ),
+                        ));
+                    }
+                },
+            };
             Security {
                 authentication: t
                     .authentication
@@ -367,6 +385,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
                 secret,
                 trim,
                 plausibility,
+                frame_tag,
             }
         }
     };
@@ -420,6 +439,7 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
             &control,
             (tertiary_span, fallback),
             &ders,
+            &security,
         )?;
     }
 
@@ -1198,6 +1218,7 @@ fn channel_fits(
     control: &Control,
     (tertiary_span, fallback): (Option<Range<usize>>, Option<Range<usize>>),
     ders: &[Der],
+    security: &Security,
 ) -> Result<()> {
     let dimension_error = |e: String| {
         let message = format!("the power-talk channel cannot be dimensioned: {e}");
@@ -1211,7 +1232,7 @@ fn channel_fits(
         Protocol::Resilient => {
             // Dimensioned once for every commissioned DER: one announcement slot each.
             let u = ders.len();
-            let config = crate::dvsss::settings(p, control, u);
+            let config = crate::dvsss::tagged(crate::dvsss::settings(p, control, u), security);
             let layout =
                 crate::dvsss::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
             (
@@ -1220,7 +1241,7 @@ fn channel_fits(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
                      {:.3} s, announcements in {} slots, a repair of {:.3} s, a cut-off report \
-                     of {:.3} s)",
+                     of {:.3} s{})",
                     layout.backoff_window,
                     layout.slot,
                     layout.rounds,
@@ -1228,6 +1249,10 @@ fn channel_fits(
                     u,
                     layout.t_repair(u),
                     layout.t_report(u),
+                    match security.frame_tag {
+                        0 => String::new(),
+                        b => format!(", claims with a tag of security.frame_tag = {b} symbols"),
+                    },
                 ),
             )
         }

@@ -32,6 +32,7 @@ fn resilient_with(rounds: usize) -> Protocol {
         recovery_frames: 2,
         tertiary_period: PERIOD,
         commissioned: IdSet::first(9),
+        tag: ClaimTag::NONE,
     })
 }
 

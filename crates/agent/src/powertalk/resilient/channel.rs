@@ -30,7 +30,7 @@
 
 use crate::powertalk::phy::{Burst, Detector, PhyTiming, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
-use crate::powertalk::resilient::frames::{Announcement, CLAIM_BITS, Claim};
+use crate::powertalk::resilient::frames::{Announcement, Claim, ClaimTag};
 use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientTiming};
 use crate::powertalk::resilient::round::{Busy, Recent, RoundStation};
@@ -298,6 +298,9 @@ pub struct ResilientChannel {
     /// The layout's durations in nanoseconds.
     timing: ResilientTiming,
     own: Claim,
+    /// The claims' tag and the tertiary period it covers ([`ClaimTag::NONE`]: plain claims).
+    tag: ClaimTag,
+    period: u64,
     neighbours: Vec<u8>,
     /// The commissioned ids: announcement slot `k` is the `k`-th one's.
     commissioned: IdSet,
@@ -330,7 +333,8 @@ impl ResilientChannel {
     /// wireless `neighbours` (ids, from discovery), the `commissioned` DERs' ids (which key
     /// the announcement slots), the caller's uniform draw in [0, 1), and the time by which the
     /// channel must be over. The layout's durations are converted to nanoseconds here, once
-    /// ([`ResilientLayout::timing`]).
+    /// ([`ResilientLayout::timing`]). Claims carry `tag` for the tertiary period given with it
+    /// (the layout must be dimensioned for it: [`ResilientLayout::with_tag`]).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         phy: &PhyTiming,
@@ -338,6 +342,7 @@ impl ResilientChannel {
         layout: ResilientLayout,
         start: Instant,
         own: Claim,
+        (tag, period): (ClaimTag, u64),
         neighbours: Vec<u8>,
         commissioned: IdSet,
         draw: f64,
@@ -349,6 +354,8 @@ impl ResilientChannel {
             layout,
             timing: layout.timing(),
             own,
+            tag,
+            period,
             neighbours,
             commissioned,
             draw,
@@ -380,6 +387,7 @@ impl ResilientChannel {
             start,
             contend.then_some((self.own, counter)),
             recent,
+            (self.tag, self.period),
         );
         Stage::Round {
             r,
@@ -678,9 +686,15 @@ impl ResilientChannel {
                     let end = poll.end();
                     let mine =
                         self.owned.is_some() && self.commissioned.rank(self.own.id) == Some(k);
-                    let burst = mine.then(|| Burst::new(&self.phy, end, self.own.encode()));
-                    let rx =
-                        FrameRx::new(&self.phy, &self.det, end, CLAIM_BITS, Amplitude::Preamble);
+                    let bits = self.tag.encode(&self.own, self.period);
+                    let burst = mine.then(|| Burst::new(&self.phy, end, bits));
+                    let rx = FrameRx::new(
+                        &self.phy,
+                        &self.det,
+                        end,
+                        self.tag.claim_bits(),
+                        Amplitude::Preamble,
+                    );
                     **repair = Repair::Resend {
                         j: k,
                         need: need[k],
@@ -692,7 +706,7 @@ impl ResilientChannel {
                 }
                 Repair::Resend { rx, claim, end, .. } => {
                     if let Some(r) = rx.as_mut().and_then(|rx| rx.push(t, v)) {
-                        *claim = Claim::receive(&r).ok();
+                        *claim = self.tag.receive(&r, self.period).ok();
                         *rx = None;
                     }
                     return t >= *end;

@@ -35,6 +35,129 @@ use crate::powertalk::crc::{CRC_BITS, crc8};
 use crate::powertalk::frame::{FrameError, ID_BITS, PREAMBLE};
 use crate::powertalk::rx::Reception;
 use crate::powertalk::station::Dropped;
+use hmac::{Hmac, KeyInit, Mac};
+use sha2::Sha256;
+
+type HmacSha256 = Hmac<Sha256>;
+
+/// Largest tag a claim carries [symbols]: the tag is a truncated HMAC-SHA256 read as a u64.
+pub const MAX_TAG_BITS: usize = 64;
+
+/// A short authentication tag on every claim (`[security] frame_tag`, docs/security.md):
+///
+/// ```text
+/// claim' = claim (CLAIM_BITS symbols) ‖ tag (b symbols)
+/// tag    = the first b bits of HMAC-SHA256(K_id, "sdmg-claim" ‖ k (u64 LE) ‖ claim's symbols)
+/// K_id   = HMAC-SHA256(K_ptch, "sdmg-der-key" ‖ id as u32 LE)
+/// K_ptch = HMAC-SHA256(secret, "sdmg-ptch-key")
+/// ```
+///
+/// with `k` the tertiary period (a claim recorded in one period is refused in the next). Every
+/// DER holds `K_ptch` from commissioning, as it holds the data plane's keys. RustCrypto's
+/// `hmac` over `sha2`; the tag is compared as one word, without an early exit. A claim whose
+/// tag fails is dropped as a CRC failure is. `Copy`, so that the commissioning data stays
+/// `Copy`; [`ClaimTag::NONE`] sends plain claims.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct ClaimTag {
+    /// b, 0 for none.
+    bits: u8,
+    /// K_ptch.
+    key: [u8; 32],
+}
+
+impl std::fmt::Debug for ClaimTag {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The key stays out of logs and summaries.
+        f.debug_struct("ClaimTag")
+            .field("bits", &self.bits)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ClaimTag {
+    /// Plain claims.
+    pub const NONE: ClaimTag = ClaimTag {
+        bits: 0,
+        key: [0; 32],
+    };
+
+    /// Tags of `bits` symbols (1 ..= [`MAX_TAG_BITS`]; 0 is [`ClaimTag::NONE`]) under keys
+    /// derived from the commissioning `secret`; `None` for more than [`MAX_TAG_BITS`].
+    pub fn new(bits: usize, secret: &[u8]) -> Option<ClaimTag> {
+        if bits == 0 {
+            return Some(ClaimTag::NONE);
+        }
+        if bits > MAX_TAG_BITS {
+            return None;
+        }
+        let mut m = HmacSha256::new_from_slice(secret).expect("HMAC takes any key length");
+        m.update(b"sdmg-ptch-key");
+        Some(ClaimTag {
+            bits: bits as u8,
+            key: m.finalize().into_bytes().into(),
+        })
+    }
+
+    /// b [symbols].
+    pub fn bits(&self) -> usize {
+        self.bits.into()
+    }
+
+    /// Symbols of a claim with its tag.
+    pub fn claim_bits(&self) -> usize {
+        CLAIM_BITS + self.bits()
+    }
+
+    /// The tag of the claim's symbols `claim` in period `period`, in its low b bits.
+    fn tag(&self, claim: &Bits, id: u8, period: u64) -> u64 {
+        let mut k = HmacSha256::new_from_slice(&self.key).expect("HMAC takes any key length");
+        k.update(b"sdmg-der-key");
+        k.update(&u32::from(id).to_le_bytes());
+        let der_key: [u8; 32] = k.finalize().into_bytes().into();
+        let mut m = HmacSha256::new_from_slice(&der_key).expect("HMAC takes any key length");
+        m.update(b"sdmg-claim");
+        m.update(&period.to_le_bytes());
+        m.update(&[claim.len() as u8]);
+        for byte in claim.to_bytes() {
+            m.update(&[byte]);
+        }
+        let mac = m.finalize().into_bytes();
+        let first = u64::from_be_bytes(mac[..8].try_into().expect("32-byte MAC"));
+        first >> (64 - self.bits())
+    }
+
+    /// The symbols of `claim` in period `period`: the claim, then its tag.
+    pub fn encode(&self, claim: &Claim, period: u64) -> Bits {
+        let mut b = claim.encode();
+        if self.bits > 0 {
+            let tag = self.tag(&b, claim.id, period);
+            b.push_uint(tag, self.bits());
+        }
+        b
+    }
+
+    /// Decodes a claim of period `period` and checks its tag.
+    pub fn decode(&self, bits: &Bits, period: u64) -> Result<Claim, FrameError> {
+        if self.bits == 0 {
+            return Claim::decode(bits);
+        }
+        check_frame(bits, self.claim_bits())?;
+        let body = bits.slice(0, CLAIM_BITS);
+        let claim = Claim::decode(&body)?;
+        let sent = bits.uint(CLAIM_BITS, self.bits()).expect("length checked");
+        let expected = self.tag(&body, claim.id, period);
+        if sent ^ expected != 0 {
+            return Err(FrameError::Tag);
+        }
+        Ok(claim)
+    }
+
+    /// The claim of a reception in period `period`: clean symbols, the frame, its CRC and
+    /// its tag.
+    pub(crate) fn receive(&self, r: &Reception, period: u64) -> Result<Claim, Dropped> {
+        Dropped::check(r).and_then(|()| self.decode(&r.bits, period).map_err(Dropped::frame))
+    }
+}
 
 /// Symbols of a claim: preamble + id + capacity + CRC.
 pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CRC_BITS;
@@ -89,12 +212,7 @@ impl Claim {
         b
     }
 
-    /// Decodes a claim, preamble included.
-    /// The claim of a reception: clean symbols, then the frame and its CRC.
-    pub(crate) fn receive(r: &Reception) -> Result<Claim, Dropped> {
-        Dropped::check(r).and_then(|()| Claim::decode(&r.bits).map_err(Dropped::frame))
-    }
-
+    /// Decodes a claim, preamble included (a reception's claim: [`ClaimTag::receive`]).
     pub fn decode(bits: &Bits) -> Result<Claim, FrameError> {
         check_frame(bits, CLAIM_BITS)?;
         let at = PREAMBLE.len();
@@ -199,6 +317,57 @@ pub(crate) fn frame_shaped(r: &Reception) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A tagged claim decodes under the same key and period; another key, another period,
+    /// another id or capacity, a flipped tag bit, or the tag left off (zeros, as a device
+    /// that imitates a claim without the key sends it) is refused.
+    #[test]
+    fn a_claim_tag_binds_key_period_and_contents() {
+        let tag = ClaimTag::new(16, b"secret").unwrap();
+        assert_eq!(tag.bits(), 16);
+        assert_eq!(tag.claim_bits(), CLAIM_BITS + 16);
+        let c = Claim::new(4, 2900.0).unwrap();
+        let b = tag.encode(&c, 7);
+        assert_eq!(b.len(), CLAIM_BITS + 16);
+        assert_eq!(b.slice(0, CLAIM_BITS), c.encode());
+        assert_eq!(tag.decode(&b, 7), Ok(c));
+        assert_eq!(tag.decode(&b, 8), Err(FrameError::Tag));
+        let other = ClaimTag::new(16, b"other").unwrap();
+        assert_eq!(other.decode(&b, 7), Err(FrameError::Tag));
+        for i in CLAIM_BITS..b.len() {
+            let mut e = b;
+            e.flip(i);
+            assert_eq!(tag.decode(&e, 7), Err(FrameError::Tag), "bit {i}");
+        }
+        let forged = Claim::new(4, 9000.0).unwrap();
+        let mut zeros = forged.encode();
+        zeros.push_uint(0, 16);
+        assert_eq!(tag.decode(&zeros, 7), Err(FrameError::Tag));
+        // Another DER's key: the same claim bits under id 5 get another tag.
+        let five = Claim::new(5, 2900.0).unwrap();
+        assert_ne!(
+            tag.encode(&five, 7).slice(CLAIM_BITS, CLAIM_BITS + 16),
+            b.slice(CLAIM_BITS, CLAIM_BITS + 16)
+        );
+        // Lengths: the plain claim is not a tagged one, nor the reverse.
+        assert!(matches!(
+            tag.decode(&c.encode(), 7),
+            Err(FrameError::Length { .. })
+        ));
+        assert!(matches!(
+            ClaimTag::NONE.decode(&b, 7),
+            Err(FrameError::Length { .. })
+        ));
+        assert_eq!(ClaimTag::NONE.encode(&c, 7), c.encode());
+        // 1 to 64 bits; 0 is none.
+        assert_eq!(ClaimTag::new(0, b"secret"), Some(ClaimTag::NONE));
+        assert!(ClaimTag::new(64, b"secret").is_some());
+        assert!(ClaimTag::new(65, b"secret").is_none());
+        let wide = ClaimTag::new(64, b"secret").unwrap();
+        assert_eq!(wide.decode(&wide.encode(&c, 0), 0), Ok(c));
+        // The key stays out of Debug.
+        assert_eq!(format!("{tag:?}"), "ClaimTag { bits: 16, .. }");
+    }
 
     #[test]
     fn claims_round_trip_and_detect_single_errors() {

@@ -117,7 +117,7 @@ pub struct ResilientLayout {
     pub guard: f64,
     /// Carrier-sense error probability per slot (false alarm = miss of `a_min`).
     pub p_sense: f64,
-    /// b, symbols of an authentication tag on every claim and every announcement (0: none;
+    /// b, symbols of the authentication tag on every claim (0: none;
     /// [`ResilientLayout::with_tag`]).
     pub tag_bits: usize,
 }
@@ -226,13 +226,13 @@ impl ResilientLayout {
     /// One announcement slot among `m` (one per commissioned DER), settling and guard
     /// included [s].
     pub fn announce_slot(&self, m: usize) -> f64 {
-        (announce_bits(m) + self.tag_bits) as f64 * self.symbol + self.settle + self.guard
+        announce_bits(m) as f64 * self.symbol + self.settle + self.guard
     }
 
-    /// The same channel with a tag of `bits` symbols on every claim and every announcement
-    /// (docs/security.md, "A tag on power-talk frames"): T^dt' grows by `bits·T^pt`, and with
-    /// it T^c (U claims), T^r (K claims) and T^rep (one claim); each announcement slot grows
-    /// by as much. Slots, windows and the MAC are unchanged.
+    /// The same channel with a tag of `bits` symbols on every claim (docs/security.md, "A tag
+    /// on power-talk claims"; [`crate::powertalk::resilient::frames::ClaimTag`]): T^dt' grows
+    /// by `bits·T^pt`, and with it T^c (U claims), T^r (K claims) and T^rep (one claim). The
+    /// announcements, slots, windows and the MAC are unchanged.
     pub fn with_tag(&self, bits: usize) -> ResilientLayout {
         let (t_dt, t_contention, t_round) = claim_times(
             CLAIM_BITS + bits,
@@ -495,20 +495,20 @@ mod tests {
     use super::*;
 
     /// A b-symbol tag costs b·T^pt on each of the U claims of the main round, the R·K of the
-    /// recovery rounds, the repair's claim and the U announcements: 25·b·10 ms at the case
-    /// study, 4.0 s for b = 16 (the worst case, 9.56 s untagged, becomes 13.56 s).
+    /// recovery rounds and the repair's claim: 16·b·10 ms at the case study, 2.56 s for
+    /// b = 16 (the worst case, 9.56 s untagged, becomes 12.12 s).
     #[test]
-    fn a_tag_lengthens_every_claim_and_announcement() {
+    fn a_tag_lengthens_every_claim() {
         let l = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
         assert_eq!(l.with_tag(0), l);
         let t = l.with_tag(16);
         assert_eq!(t.tag_bits, 16);
         assert!((t.t_dt - l.t_dt - 0.16).abs() < 1e-12);
-        assert!((t.announce_slot(9) - l.announce_slot(9) - 0.16).abs() < 1e-12);
-        let frames = 9 + 3 * 2 + 1 + 9;
-        assert!((t.t_channel(9) - l.t_channel(9) - frames as f64 * 0.16).abs() < 1e-9);
+        assert_eq!(t.announce_slot(9), l.announce_slot(9));
+        let claims = 9 + 3 * 2 + 1;
+        assert!((t.t_channel(9) - l.t_channel(9) - claims as f64 * 0.16).abs() < 1e-9);
         assert!(
-            (t.t_channel(9) - 13.5648).abs() < 1e-4,
+            (t.t_channel(9) - 12.1248).abs() < 1e-4,
             "{}",
             t.t_channel(9)
         );

@@ -14,7 +14,7 @@
 
 use crate::powertalk::mac::{Contention, ContentionTiming, Interval};
 use crate::powertalk::phy::{Burst, Detector, PhyTiming, WindowMean};
-use crate::powertalk::resilient::frames::{CLAIM_BITS, Claim};
+use crate::powertalk::resilient::frames::{Claim, ClaimTag};
 use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::powertalk::station::Dropped;
 use crate::time::{Instant, Span};
@@ -84,12 +84,16 @@ pub struct RoundStation {
     rx: Option<FrameRx>,
     burst: Option<Burst>,
     log: Vec<Busy>,
+    /// The claims' tag and the tertiary period it covers.
+    tag: ClaimTag,
+    period: u64,
 }
 
 impl RoundStation {
     /// The round starting at `start`. With `own` the DER contends with back-off `counter`
     /// (uniform in `[0, B − 1]`, drawn by the caller); without it, it only listens. `recent`
-    /// holds the last samples before `start`.
+    /// holds the last samples before `start`. Claims carry `tag` for tertiary period
+    /// `period` ([`ClaimTag`]; [`ClaimTag::NONE`]: plain claims).
     pub fn new(
         phy: &PhyTiming,
         params: ContentionTiming,
@@ -97,6 +101,7 @@ impl RoundStation {
         start: Instant,
         own: Option<(Claim, u64)>,
         recent: Recent,
+        (tag, period): (ClaimTag, u64),
     ) -> RoundStation {
         let counter = own.map_or(u64::MAX, |(_, c)| c);
         let mut s = RoundStation {
@@ -111,13 +116,16 @@ impl RoundStation {
             rx: None,
             burst: None,
             log: Vec::with_capacity(16),
+            tag,
+            period,
         };
         s.begin(s.mac.current());
         s
     }
 
     fn begin(&mut self, interval: Interval) {
-        let rx = |start| FrameRx::new(&self.phy, &self.det, start, CLAIM_BITS, Amplitude::Preamble);
+        let bits = self.tag.claim_bits();
+        let rx = |start| FrameRx::new(&self.phy, &self.det, start, bits, Amplitude::Preamble);
         match interval {
             Interval::Sense { start, .. } => {
                 self.reference = self.recent.mean();
@@ -126,7 +134,8 @@ impl RoundStation {
             }
             Interval::Transmit { start, .. } => {
                 if let Some(own) = self.own {
-                    self.burst = Some(Burst::new(&self.phy, start, own.encode()));
+                    let bits = self.tag.encode(&own, self.period);
+                    self.burst = Some(Burst::new(&self.phy, start, bits));
                 }
                 self.rx = Some(rx(start));
             }
@@ -158,7 +167,7 @@ impl RoundStation {
             && let Some(r) = rx.push(t, v)
         {
             let start = rx.start();
-            let result = Claim::receive(&r);
+            let result = self.tag.receive(&r, self.period);
             let own = self.burst.is_some_and(|b| b.start() == start);
             self.log.push(Busy {
                 start,

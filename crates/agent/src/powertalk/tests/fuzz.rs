@@ -9,7 +9,9 @@ use crate::powertalk::frame::{
     CONTENTION_FRAME_BITS, Capacity, ContentionFrame, FrameError, TOKEN_OVERHEAD_BITS, TokenMessage,
 };
 use crate::powertalk::phy::{Detector, PhyTiming};
-use crate::powertalk::resilient::frames::{Announcement, CLAIM_BITS, Claim, frame_shaped};
+use crate::powertalk::resilient::frames::{
+    Announcement, CLAIM_BITS, Claim, ClaimTag, frame_shaped,
+};
 use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::time::{Instant, Span};
 use proptest::prelude::*;
@@ -154,7 +156,8 @@ proptest! {
             prop_assert_eq!(*k, 4 * symbols);
             prop_assert_eq!(r.bits.len(), symbols);
             let _ = frame_shaped(r);
-            let _ = Claim::receive(r);
+            let _ = ClaimTag::NONE.receive(r, 0);
+            let _ = ClaimTag::new(16, b"k").expect("16 bits").receive(r, 3);
             let _ = ContentionFrame::decode(&r.bits);
         }
     }

@@ -6,7 +6,7 @@ use super::*;
 use crate::dvsss::COLLISION_BAND;
 use crate::powertalk::phy::{Detector, PhyParams, WindowMean};
 use crate::powertalk::resilient::channel::{ChannelView, ResilientChannel};
-use crate::powertalk::resilient::frames::Claim;
+use crate::powertalk::resilient::frames::{Claim, ClaimTag};
 use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{
     ResilientLayout, ResilientParams, dimension_resilient, unresolved_probability,
@@ -75,7 +75,16 @@ impl Run {
                 let own = claims[usize::from(id) - 1];
                 let ids = IdSet::first(u);
                 ResilientChannel::new(
-                    &phy, det, *layout, start, own, neighbours, ids, draw, deadline,
+                    &phy,
+                    det,
+                    *layout,
+                    start,
+                    own,
+                    (ClaimTag::NONE, 0),
+                    neighbours,
+                    ids,
+                    draw,
+                    deadline,
                 )
             })
             .collect();
