@@ -223,3 +223,14 @@ fn a_claim_tag_that_does_not_fit_is_refused() {
         1
     );
 }
+
+/// A device on the bus needs the bus simulated here: the cyber layer, which leaves the grid
+/// to a plant outside, refuses it rather than ignoring it.
+#[test]
+fn the_cyber_layer_refuses_a_device_on_the_bus() {
+    let Err(e) = sdmg_sim::CyberLayer::new(case_study(50.0, "noise", "")) else {
+        panic!("a device on the bus was accepted by the cyber layer");
+    };
+    assert!(e.to_string().contains("kind = \"interference\""), "{e}");
+    assert!(sdmg_sim::CyberLayer::new(Scenario::case_study()).is_ok());
+}

@@ -407,10 +407,10 @@ mod tests {
         assert!((70..130).contains(&ups), "{ups} of 200");
         // Held within a symbol; the same seed draws the same signs.
         let mut b = interferer(Pattern::Noise);
-        for n in 0..200 {
+        for (n, &p) in symbols.iter().enumerate() {
             let t = 5.0 + 0.01 * n as f64;
             assert_eq!(b.bus_power(t + 0.001), b.bus_power(t + 0.009));
-            assert_eq!(b.bus_power(t + 0.009), symbols[n]);
+            assert_eq!(b.bus_power(t + 0.009), p);
         }
     }
 

@@ -231,7 +231,7 @@ impl Default for Selection {
     }
 }
 
-/// The defences of the wireless data plane (docs/security.md).
+/// The defences of the wireless data plane and of the power-talk claims (docs/security.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Security {
     /// Every gossip and hello packet carries an HMAC-SHA256 tag, a counter and is checked
