@@ -1,7 +1,7 @@
 //! The DVSSS as the simulation sets it up: the agents' shared configuration from the scenario,
 //! the limits of the power-talk frames, and the record of each power-talk channel.
 
-use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario};
+use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario, Security};
 use crate::summary::{DerView, OrderedMap, PtchWindow};
 use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
@@ -9,6 +9,7 @@ use sdmg_agent::powertalk::dimensioning::{
     DimensionError, LayoutPtch, PtchParams, dimension_layout,
 };
 use sdmg_agent::powertalk::phy::PhyParams;
+use sdmg_agent::powertalk::resilient::frames::ClaimTag;
 use sdmg_agent::powertalk::resilient::ids::IdSet;
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, dimension_resilient};
 use sdmg_agent::selection::{Demand, Fixed};
@@ -38,12 +39,23 @@ pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSett
         recovery_frames: RECOVERY_FRAMES,
         tertiary_period: control.tertiary_period,
         commissioned: IdSet::first(ders),
+        tag: ClaimTag::NONE,
     }
 }
 
-/// The resilient channel's dimensioning.
+/// `r` with the claims' tag of `[security] frame_tag` (keys from its secret).
+pub fn tagged(r: ResilientSettings, security: &Security) -> ResilientSettings {
+    ResilientSettings {
+        // Validated: at most MAX_TAG_BITS.
+        tag: ClaimTag::new(security.frame_tag, security.secret.as_bytes())
+            .unwrap_or(ClaimTag::NONE),
+        ..r
+    }
+}
+
+/// The resilient channel's dimensioning, for claims with `r`'s tag.
 pub fn layout(pt: &PowerTalk, r: &ResilientSettings) -> Result<ResilientLayout, DimensionError> {
-    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc))
+    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc)).map(|l| l.with_tag(r.tag.bits()))
 }
 
 /// The signalling parameters of `[powertalk]`.
@@ -108,6 +120,26 @@ pub fn paper_channel_time(pt: &PowerTalk, layout: &LayoutPtch) -> f64 {
     SETTLE.max(pt.guard) + BASELINE_SYMBOLS * pt.symbol + layout.t_ptch + pt.guard
 }
 
+/// When the resilient channel runs in each period, as an attacker on the bus can work out from
+/// the public protocol and the scenario: `None` under the static policy, the paper protocol,
+/// or a channel that cannot be dimensioned (the run refuses it anyway).
+pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
+    use crate::scenario::Policy;
+    if s.selection.policy != Policy::Dynamic || s.powertalk.protocol != ScenarioProtocol::Resilient
+    {
+        return None;
+    }
+    let pt = &s.powertalk;
+    let r = tagged(settings(pt, &s.control, s.ders.len()), &s.security);
+    let layout = layout(pt, &r).ok()?;
+    let overhead = ChannelOverhead::of(&layout, s.control.primary_period);
+    Some(crate::attack::ChannelTiming {
+        start: pt.discovery + overhead.settle + overhead.baseline,
+        length: layout.t_channel(s.ders.len()),
+        tag_bits: r.tag.bits(),
+    })
+}
+
 /// The configuration every agent shares (commissioning data).
 pub fn config(s: &Scenario) -> DvsssConfig {
     let pt = &s.powertalk;
@@ -120,7 +152,7 @@ pub fn config(s: &Scenario) -> DvsssConfig {
                     .iter()
                     .filter_map(|d| u8::try_from(d.id).ok())
                     .collect(),
-                ..settings(pt, &s.control, s.ders.len())
+                ..tagged(settings(pt, &s.control, s.ders.len()), &s.security)
             }),
         },
         discovery: pt.discovery,

@@ -26,7 +26,10 @@ pub enum Purpose {
     Campaign = 7,
     /// The draw of one run of the security matrix: its run seed, target and attack start
     /// (index: the run).
-    Security = 8,
+    Security = 9,
+    /// The random symbols of a bus-side interference (index: the event's position in the
+    /// scenario).
+    Interference = 8,
 }
 
 /// The stream for `purpose` and `index` under `seed`.

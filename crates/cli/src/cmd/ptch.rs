@@ -80,6 +80,11 @@ pub struct Args {
     /// protocol) [default: 10, or the scenario's]
     #[arg(long, value_name = "T")]
     discovery: Option<f64>,
+    /// b, symbols of an authentication tag on every claim: prints what it costs and whether
+    /// the channel still fits T^tc − T^d (resilient protocol) [default: the scenario's
+    /// security.frame_tag, else none]
+    #[arg(long, value_name = "B", value_parser = clap::value_parser!(u32).range(1..=256))]
+    tag_bits: Option<u32>,
     /// Take U and e from the scenario's DERs and wireless graph, the rest from its [powertalk]
     /// and [control]
     #[arg(long, value_name = "FILE")]
@@ -91,8 +96,9 @@ pub struct Args {
 
 impl Args {
     /// The flags that only the resilient protocol uses, with whether each was given.
-    fn resilient_only(&self) -> [(&'static str, bool); 6] {
+    fn resilient_only(&self) -> [(&'static str, bool); 7] {
         [
+            ("--tag-bits", self.tag_bits.is_some()),
             ("--recovery-rounds", self.recovery_rounds.is_some()),
             ("--recovery-window", self.recovery_window.is_some()),
             ("--noise", self.noise.is_some()),
@@ -131,6 +137,8 @@ struct Base {
     control: Control,
     /// Every `[[der]]`, online or not.
     commissioned: usize,
+    /// `[security] frame_tag` (0: none).
+    frame_tag: usize,
     /// Where U of the paper protocol came from, for the error when it is 0.
     scenario: Option<PathBuf>,
 }
@@ -145,6 +153,7 @@ impl Base {
                     powertalk: s.powertalk,
                     control: s.control,
                     commissioned: s.ders.len(),
+                    frame_tag: s.security.frame_tag,
                     scenario: Some(path.clone()),
                 }
             }
@@ -153,6 +162,7 @@ impl Base {
                 powertalk: PowerTalk::default(),
                 control: Control::default(),
                 commissioned: PtchParams::PAPER.ders,
+                frame_tag: 0,
                 scenario: None,
             },
         })
@@ -285,7 +295,11 @@ fn resilient(args: &Args, base: &Base, p: &PtchParams) -> Result<Resilient> {
              most {MAX_ID} DERs, got U = {ders}"
         )));
     }
-    Resilient::dimension(&pt, &control, ders).map_err(|e| dimension_error(&e, args))
+    let tag = match args.tag_bits {
+        Some(b) => Some(b as usize),
+        None => (base.frame_tag > 0).then_some(base.frame_tag),
+    };
+    Resilient::dimension(&pt, &control, ders, tag).map_err(|e| dimension_error(&e, args))
 }
 
 /// A parameter set that cannot be dimensioned, with the flag (and the scenario's key) to
@@ -318,7 +332,8 @@ fn dimension_error(e: &DimensionError, args: &Args) -> CliError {
 /// every commissioned DER), as `sdmg ptch --scenario` prints it.
 pub fn resilient_of(scenario: &Scenario) -> Result<Resilient> {
     let ders = scenario.ders.len();
-    Resilient::dimension(&scenario.powertalk, &scenario.control, ders).map_err(CliError::run)
+    let tag = (scenario.security.frame_tag > 0).then_some(scenario.security.frame_tag);
+    Resilient::dimension(&scenario.powertalk, &scenario.control, ders, tag).map_err(CliError::run)
 }
 
 /// The `--json` object. The paper's six keys always (the paper protocol prints exactly
@@ -429,6 +444,43 @@ pub struct Resilient {
     pub p_miss: f64,
     /// The capacity field of a claim, against the paper protocol's.
     pub capacity: CapacityField,
+    /// What a tag on every claim costs (`--tag-bits`, or the scenario's `frame_tag`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tag: Option<TagCost>,
+}
+
+/// The channel with a b-symbol authentication tag on every claim (`ResilientLayout::with_tag`,
+/// `[security] frame_tag`), against the untagged one. Durations in seconds.
+#[derive(Serialize, Debug)]
+pub struct TagCost {
+    /// b.
+    pub bits: usize,
+    /// b·T^pt, added to every claim.
+    pub t_frame: f64,
+    /// T^dt' with the tag.
+    pub t_dt: f64,
+    /// T^c with the tag.
+    pub t_contention: f64,
+    /// T^r with the tag.
+    pub t_round: f64,
+    /// T^rep(U) with the tag.
+    pub t_repair: f64,
+    /// Claims of the worst case: U + R·K + 1.
+    pub claims: usize,
+    /// T^PTCh without a collision, with the tag.
+    pub t_channel_quiet: f64,
+    /// T^PTCh at worst, with the tag.
+    pub t_channel: f64,
+    /// t_channel minus the untagged worst case, claims·b·T^pt.
+    pub t_extra: f64,
+    /// settle + baseline + t_channel + margin.
+    pub needed: f64,
+    /// needed ≤ T^tc − T^d.
+    pub fits: bool,
+    /// T^tc − T^d − needed (negative: by how much it does not fit).
+    pub spare: f64,
+    /// The shortest T^tc the tagged worst case fits, T^d + needed.
+    pub min_tertiary_period: f64,
 }
 
 /// One recovery round, times from the start of the main round.
@@ -516,10 +568,13 @@ impl Resilient {
         pt: &PowerTalk,
         control: &Control,
         ders: usize,
+        tag: Option<usize>,
     ) -> std::result::Result<Resilient, DimensionError> {
         let settings = dvsss::settings(pt, control, ders);
         let layout = dvsss::layout(pt, &settings)?;
-        Ok(Resilient::new(&layout, pt, control))
+        let mut r = Resilient::new(&layout, pt, control);
+        r.tag = tag.map(|bits| TagCost::new(&layout, bits, pt, control));
+        Ok(r)
     }
 
     fn new(l: &ResilientLayout, pt: &PowerTalk, control: &Control) -> Resilient {
@@ -610,6 +665,33 @@ impl Resilient {
                 extra_symbols,
                 t_extra: u as f64 * extra_symbols as f64 * l.symbol,
             },
+            tag: None,
+        }
+    }
+}
+
+impl TagCost {
+    fn new(l: &ResilientLayout, bits: usize, pt: &PowerTalk, control: &Control) -> TagCost {
+        let u = l.ders;
+        let t = l.with_tag(bits);
+        let tpc = control.primary_period;
+        let needed = dvsss::channel_time(&t, u, tpc);
+        let budget = control.tertiary_period - pt.discovery;
+        TagCost {
+            bits,
+            t_frame: bits as f64 * l.symbol,
+            t_dt: t.t_dt,
+            t_contention: t.t_contention,
+            t_round: t.t_round,
+            t_repair: t.t_repair(u),
+            claims: u + l.rounds * l.recovery_frames + 1,
+            t_channel_quiet: t.t_channel_quiet(u),
+            t_channel: t.t_channel(u),
+            t_extra: t.t_channel(u) - l.t_channel(u),
+            needed,
+            fits: needed <= budget,
+            spare: budget - needed,
+            min_tertiary_period: pt.discovery + needed,
         }
     }
 }
@@ -747,7 +829,43 @@ pub fn describe_resilient(r: &Resilient) -> String {
         x = r.capacity.extra_symbols,
         tx = r.capacity.t_extra,
     );
+    if let Some(t) = &r.tag {
+        s += &describe_tag(t, r);
+    }
     s
+}
+
+/// The lines of `--tag-bits`.
+fn describe_tag(t: &TagCost, r: &Resilient) -> String {
+    let verdict = if t.fits {
+        format!("fits, {:.4} s to spare", t.spare)
+    } else {
+        format!(
+            "does NOT fit, {:.4} s too long (it fits from T^tc = {:.4} s)",
+            -t.spare, t.min_tertiary_period
+        )
+    };
+    format!(
+        "  claim tag             b = {b} symbols on every claim: +{tf:.4} s each (b·T^pt)\n\
+         \x20                       T^dt' = {tdt:.4} s, T^c = {tc:.4} s, T^r = {tr:.4} s, \
+         T^rep({u}) = {trep:.4} s\n\
+         \x20                       channel {tq:.4} s without a collision, {tw:.4} s at worst \
+         (+{tx:.4} s: {n} claims of the worst case)\n\
+         \x20                       fit in T^tc − T^d: {need:.4} s of {budget:.4} s: {verdict}\n",
+        b = t.bits,
+        tf = t.t_frame,
+        tdt = t.t_dt,
+        tc = t.t_contention,
+        tr = t.t_round,
+        u = r.ders,
+        trep = t.t_repair,
+        tq = t.t_channel_quiet,
+        tw = t.t_channel,
+        tx = t.t_extra,
+        n = t.claims,
+        need = t.needed,
+        budget = r.fit.budget,
+    )
 }
 
 /// The same channel with the frames sdmg actually sends: what the integrity checks cost.

@@ -236,7 +236,7 @@ impl Default for Selection {
     }
 }
 
-/// The defences of the wireless data plane (docs/security.md).
+/// The defences of the wireless data plane and of the power-talk claims (docs/security.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Security {
     /// Every gossip and hello packet carries an HMAC-SHA256 tag, a counter and is checked
@@ -250,6 +250,9 @@ pub struct Security {
     /// A neighbour's voltage estimate farther than this share of v_ref from the VSC's own
     /// measurement is refused and its sender flagged; 0: no check.
     pub plausibility: f64,
+    /// b, symbols of the authentication tag on every power-talk claim (resilient protocol,
+    /// [`sdmg_agent::powertalk::resilient::frames::ClaimTag`]); 0: none.
+    pub frame_tag: usize,
 }
 
 /// The secret of a scenario that sets none: public, for simulation only.
@@ -262,6 +265,7 @@ impl Default for Security {
             secret: DEFAULT_SECRET.to_owned(),
             trim: 0,
             plausibility: 0.0,
+            frame_tag: 0,
         }
     }
 }
