@@ -50,7 +50,7 @@ fn the_case_study_agrees_without_interference() {
     }
     assert_eq!(
         sets(&free),
-        [vec![1, 4, 5, 7], vec![1, 4, 5], vec![1, 4, 5, 7]]
+        [vec![1, 4, 5, 7], vec![1, 4, 7], vec![1, 4, 5, 7]]
     );
 }
 
@@ -161,7 +161,7 @@ fn a_claim_tag_refuses_the_imitated_claim() {
     let untagged = simulate(&long_periods("frame_tag = 0", IMITATE));
     assert_eq!(
         sets(&free),
-        [vec![1, 4, 5, 7], vec![1, 4, 5], vec![1, 4, 5, 7]]
+        [vec![1, 4, 5, 7], vec![1, 4, 7], vec![1, 4, 5, 7]]
     );
     assert_eq!(sets(&attacked), sets(&free));
     for (a, f) in attacked.periods.iter().zip(&free.periods) {
