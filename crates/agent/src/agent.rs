@@ -342,6 +342,15 @@ impl Agent {
         self.set_role(now, role);
     }
 
+    /// Installs (or removes) a compromised firmware's power-talk claims
+    /// ([`crate::dvsss::Dvsss::compromise`]): attack modelling for the simulator's `insider`
+    /// event only; an honest controller never has one.
+    pub fn compromise(&mut self, lie: Option<crate::dvsss::claims::Lie>) {
+        if let Some(d) = self.dvsss.as_mut() {
+            d.compromise(lie);
+        }
+    }
+
     /// The last DVSSS outcome (view and decision), if any.
     pub fn outcome(&self) -> Option<&Outcome> {
         self.dvsss.as_ref()?.outcome()
@@ -714,6 +723,10 @@ impl Agent {
         if *entry >= needed.max(1) && !self.flagged.contains(&from) {
             self.flagged.push(from);
             self.outputs.push_back(Output::Flagged(from));
+            // The reaction (`[security] exclude_flagged`): no link claimed to it any more.
+            if let Some(d) = self.dvsss.as_mut() {
+                d.distrust(from);
+            }
         }
     }
 

@@ -21,9 +21,11 @@
 //! roster, same rows), so they select the same non-empty set; hence some DER is a VSC either
 //! way. See docs/model.md.
 
-use crate::powertalk::capacity::WIDE_MAX_WATTS;
+pub mod claims;
+
+use crate::powertalk::capacity::{WIDE_MAX_WATTS, WideCapacity};
 use crate::powertalk::dimensioning::{DimensionError, PtchParams, dimension_layout};
-use crate::powertalk::frame::{ContentionFrame, FrameError};
+use crate::powertalk::frame::{Capacity, ContentionFrame, FrameError};
 use crate::powertalk::phy::{Detector, PhyParams, PhyTiming, WindowMean};
 use crate::powertalk::resilient::channel::ResilientChannel;
 use crate::powertalk::resilient::frames::Claim;
@@ -33,6 +35,10 @@ use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation}
 use crate::powertalk::view::Fnv1a;
 use crate::selection::{Demand, Fixed, Problem, phi, select};
 use crate::time::{Instant, Span, period};
+use claims::{ClaimChecks, Lie};
+
+/// Largest capacity a contention frame of the paper protocol carries [W].
+const PAPER_MAX_WATTS: f64 = 10_230.0;
 
 /// Carrier-sense threshold θ as a fraction of the expected amplitude a^pt/V.
 pub const SENSE_THRESHOLD: f64 = 0.7;
@@ -71,6 +77,9 @@ pub struct DvsssConfig {
     pub fixed: Vec<(u32, Fixed)>,
     /// Which power-talk protocol the channel runs.
     pub protocol: Protocol,
+    /// Power-talk plausibility: the commissioned ratings and the link rules
+    /// ([`claims`]; default: no check).
+    pub claims: ClaimChecks,
 }
 
 /// The power-talk protocol of the channel.
@@ -164,6 +173,9 @@ pub struct Outcome {
     /// The DERs that reported themselves cut off from the wireless network at the channel's
     /// end (resilient protocol); their links are not in `edges`.
     pub cut_off: Vec<u32>,
+    /// The DERs taken out of the candidates, as disowned by [`claims::EXCLUDE_AFTER`] or
+    /// more of their claimed neighbours (`[security] exclude_flagged`); ascending.
+    pub excluded: Vec<u32>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view (sorted ids), if it succeeded.
@@ -236,6 +248,17 @@ enum Phase {
     },
 }
 
+/// A decoded view as [`Dvsss::conclude`] takes it.
+struct View {
+    /// (id, P_{u,M} [W]), ascending id.
+    roster: Vec<(u32, f64)>,
+    /// Wireless links (a, b), a < b.
+    edges: Vec<(u32, u32)>,
+    /// Links announced by one end only, (claimant, other end).
+    one_sided: Vec<(u32, u32)>,
+    complete: bool,
+}
+
 /// One DER's DVSSS state machine.
 #[derive(Clone, Debug)]
 pub struct Dvsss {
@@ -262,6 +285,11 @@ pub struct Dvsss {
     in_force: Option<InForce>,
     /// The resilient protocol's settings and dimensioning, fixed for the run.
     resilient: Option<(ResilientSettings, ResilientLayout)>,
+    /// The DERs this one flagged ([`Dvsss::distrust`]), ascending: with
+    /// [`ClaimChecks::exclude_flagged`] it claims no link to them, for the rest of the run.
+    distrusted: Vec<u32>,
+    /// A compromised firmware's claims ([`Dvsss::compromise`]); `None` on an honest DER.
+    lie: Option<Lie>,
     /// Start of the running tertiary period.
     period_start: Instant,
     /// The neighbour timeout and the hello period in nanoseconds.
@@ -325,6 +353,8 @@ impl Dvsss {
             vsc_count: vsc_count.max(1),
             outcome: None,
             in_force: None,
+            distrusted: Vec::new(),
+            lie: None,
         })
     }
 
@@ -339,6 +369,50 @@ impl Dvsss {
         self.phase = Phase::Discovery {
             until: now + crate::time::period(self.config.discovery),
         };
+    }
+
+    /// This DER flagged DER `id` (its gossip implausible, `Output::Flagged`): with
+    /// [`ClaimChecks::exclude_flagged`] its announcements claim no link to `id` from the next
+    /// channel on, for the rest of the run (docs/security.md, "Exclusion of a flagged DER").
+    pub fn distrust(&mut self, id: u32) {
+        if let Err(k) = self.distrusted.binary_search(&id) {
+            self.distrusted.insert(k, id);
+        }
+    }
+
+    /// Installs (or, with `None`, removes) a compromised firmware's power-talk claims from
+    /// the next channel on. Attack modelling only (the simulator's `insider` event): an
+    /// honest controller never calls it.
+    pub fn compromise(&mut self, lie: Option<Lie>) {
+        self.lie = lie;
+    }
+
+    /// The capacity this DER claims [W]: its own, unless compromised.
+    fn claimed_capacity(&self) -> f64 {
+        self.lie
+            .as_ref()
+            .map_or(self.capacity, |l| l.capacity(self.capacity))
+    }
+
+    /// The neighbours this DER claims links to: those of discovery, less the DERs it flagged
+    /// when [`ClaimChecks::exclude_flagged`] (and as a compromised firmware lies).
+    fn claimed_neighbours(&self) -> Vec<u32> {
+        claimed_neighbours(
+            &self.neighbours,
+            &self.distrusted,
+            self.lie.as_ref(),
+            self.config.claims.exclude_flagged,
+            self.id,
+        )
+    }
+
+    /// A capacity [W] as this protocol's frames carry it (clamped to their range).
+    fn quantize(&self, watts: f64) -> f64 {
+        if self.resilient.is_some() {
+            WideCapacity::from_watts(watts.clamp(0.0, WIDE_MAX_WATTS)).map_or(0.0, |c| c.watts())
+        } else {
+            Capacity::from_watts(watts.clamp(0.0, PAPER_MAX_WATTS)).map_or(0.0, |c| c.watts())
+        }
     }
 
     /// Tells the timeline the role in force as the channel begins. Under the resilient
@@ -528,7 +602,13 @@ impl Dvsss {
                     .iter()
                     .filter(|r| r.result == Err(Dropped::Collision))
                     .count();
-                let neighbours = &self.neighbours;
+                let neighbours = claimed_neighbours(
+                    &self.neighbours,
+                    &self.distrusted,
+                    self.lie.as_ref(),
+                    self.config.claims.exclude_flagged,
+                    self.id,
+                );
                 let token = TokenStation::new(
                     &self.phy,
                     *det,
@@ -595,8 +675,9 @@ impl Dvsss {
             ..Detector::for_amplitude(baseline, a_eff)
         };
         // The id was checked by `new`, the capacity is clamped to the frame's range.
-        let own = ContentionFrame::new(self.id, self.capacity.clamp(0.0, 10_230.0))
-            .expect("id and capacity within the frame's range");
+        let own =
+            ContentionFrame::new(self.id, self.claimed_capacity().clamp(0.0, PAPER_MAX_WATTS))
+                .expect("id and capacity within the frame's range");
         let station = ContentionStation::new(
             &self.phy,
             layout.contention().timing(),
@@ -638,7 +719,13 @@ impl Dvsss {
         edges.sort_unstable();
         let complete = view.is_complete() && !roster.is_empty();
         let digest = view.digest();
-        let outcome = self.conclude(ptch_start, now, baseline, sent_at, roster, edges, complete);
+        let view = View {
+            roster,
+            edges,
+            one_sided: Vec::new(),
+            complete,
+        };
+        let outcome = self.conclude(ptch_start, now, baseline, sent_at, view);
         // U for the next B and T^c: the roster plus at least two DERs per collision seen on the
         // bus, falling by at most one a period (a trip); a failed channel must not shrink the
         // back-off window, or the next one collides all the more. V sets the expected
@@ -675,10 +762,10 @@ impl Dvsss {
             midpoint: true,
         };
         // The id was checked by `new`; capacities beyond the frame's range are sent clamped.
-        let own = Claim::new(self.id, self.capacity.clamp(0.0, WIDE_MAX_WATTS))
+        let own = Claim::new(self.id, self.claimed_capacity().clamp(0.0, WIDE_MAX_WATTS))
             .expect("id and capacity within the frame's range");
         let neighbours = self
-            .neighbours
+            .claimed_neighbours()
             .iter()
             .filter_map(|&n| u8::try_from(n).ok())
             .collect();
@@ -689,7 +776,7 @@ impl Dvsss {
         } else {
             r.commissioned
         };
-        let channel = ResilientChannel::new(
+        let mut channel = ResilientChannel::new(
             &self.phy,
             det,
             layout,
@@ -700,6 +787,7 @@ impl Dvsss {
             self.draw,
             deadline,
         );
+        channel.set_mutual_links(self.config.claims.mutual_links);
         self.phase = Phase::Resilient {
             ptch_start,
             baseline,
@@ -730,15 +818,13 @@ impl Dvsss {
         }
         let complete = view.complete;
         h.write([u8::from(complete)]);
-        let outcome = self.conclude(
-            ptch_start,
-            now,
-            baseline,
-            channel.sent_at(),
-            view.roster.clone(),
-            view.edges.clone(),
+        let decoded = View {
+            roster: view.roster.clone(),
+            edges: view.edges.clone(),
+            one_sided: view.one_sided.clone(),
             complete,
-        );
+        };
+        let outcome = self.conclude(ptch_start, now, baseline, channel.sent_at(), decoded);
         let doubt = view.doubt.map(|d| d.to_string());
         self.outcome = Some(Outcome {
             digest: h.finish(),
@@ -749,19 +835,26 @@ impl Dvsss {
     }
 
     /// The decision on a decoded view. Complete views are identical: apply the selection. In
-    /// doubt, hold the voltage (paper protocol) or keep the mode in force (resilient).
-    #[allow(clippy::too_many_arguments)]
+    /// doubt, hold the voltage (paper protocol) or keep the mode in force (resilient). The
+    /// plausibility checks ([`claims`]) come first: claims above their ratings capped, the
+    /// DERs disowned by their neighbours out of the candidates.
     fn conclude(
         &self,
         ptch_start: Instant,
         now: Instant,
         baseline: f64,
         sent_at: Option<Instant>,
-        roster: Vec<(u32, f64)>,
-        edges: Vec<(u32, u32)>,
-        complete: bool,
+        view: View,
     ) -> Outcome {
-        let selected = self.select_on(&roster, &edges);
+        let View {
+            mut roster,
+            edges,
+            one_sided,
+            complete,
+        } = view;
+        self.config.claims.cap(&mut roster, |w| self.quantize(w));
+        let excluded = self.config.claims.excluded(&one_sided);
+        let selected = self.select_on(&roster, &edges, &excluded);
         let own_capacity = roster
             .iter()
             .find(|(id, _)| *id == self.id)
@@ -815,6 +908,7 @@ impl Dvsss {
             complete,
             doubt: None,
             cut_off: Vec::new(),
+            excluded,
             digest: 0,
             selected,
             vsc,
@@ -824,8 +918,15 @@ impl Dvsss {
     }
 
     /// The selection of the foundation on a decoded view (the roster is in ascending id order).
-    fn select_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Option<Vec<u32>> {
-        select(&self.problem_on(roster, edges)).ok().map(|s| s.vsc)
+    fn select_on(
+        &self,
+        roster: &[(u32, f64)],
+        edges: &[(u32, u32)],
+        excluded: &[u32],
+    ) -> Option<Vec<u32>> {
+        select(&self.problem_on(roster, edges, excluded))
+            .ok()
+            .map(|s| s.vsc)
     }
 
     /// Whether this VSC may leave the voltage-source set once it is cut off from the wireless
@@ -891,21 +992,22 @@ impl Dvsss {
         })
     }
 
-    /// Alg. 1's input on a decoded view (the roster is in ascending id order).
-    fn problem_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)]) -> Problem {
+    /// Alg. 1's input on a decoded view (the roster is in ascending id order), the
+    /// `excluded` DERs fixed to CSC unless commissioned as VSCs.
+    fn problem_on(&self, roster: &[(u32, f64)], edges: &[(u32, u32)], excluded: &[u32]) -> Problem {
         let index = |id: u32| roster.iter().position(|(r, _)| *r == id);
         Problem {
             ids: roster.iter().map(|(id, _)| *id).collect(),
             capacity: roster.iter().map(|(_, p)| *p).collect(),
             fixed: roster
                 .iter()
-                .map(|(id, _)| {
-                    self.config
-                        .fixed
-                        .iter()
-                        .find(|(f, _)| f == id)
-                        .map_or(Fixed::Auto, |(_, m)| *m)
-                })
+                .map(
+                    |(id, _)| match self.config.fixed.iter().find(|(f, _)| f == id) {
+                        Some(&(_, m)) => m,
+                        None if excluded.contains(id) => Fixed::Csc,
+                        None => Fixed::Auto,
+                    },
+                )
                 .collect(),
             links: edges
                 .iter()
@@ -914,6 +1016,25 @@ impl Dvsss {
             demand: self.config.demand,
             p_abs: self.config.p_abs,
         }
+    }
+}
+
+/// The neighbours DER `me` claims links to: those of discovery (`neighbours`), less the
+/// `distrusted` (ascending) when `exclude` is on, and as a compromised firmware's `lie` says.
+fn claimed_neighbours(
+    neighbours: &[u32],
+    distrusted: &[u32],
+    lie: Option<&Lie>,
+    exclude: bool,
+    me: u32,
+) -> Vec<u32> {
+    let mut honest = neighbours.to_vec();
+    if exclude {
+        honest.retain(|j| distrusted.binary_search(j).is_err());
+    }
+    match lie {
+        Some(lie) => lie.neighbours(&honest, me),
+        None => honest,
     }
 }
 

@@ -174,6 +174,11 @@ pub(crate) struct Microgrid {
     /// T^tc [s].
     pub period: f64,
     pub seed: u64,
+    /// (DER index, its compromised firmware's claims) ([`Dvsss::compromise`]).
+    pub lies: Vec<(usize, crate::dvsss::claims::Lie)>,
+    /// (DER index, id): the DER has flagged that one before the first period
+    /// ([`Dvsss::distrust`]).
+    pub distrusts: Vec<(usize, u32)>,
 }
 
 impl Microgrid {
@@ -191,6 +196,8 @@ impl Microgrid {
             steps: Vec::new(),
             period,
             seed: 1,
+            lies: Vec::new(),
+            distrusts: Vec::new(),
         }
     }
 
@@ -207,6 +214,12 @@ impl Microgrid {
             .iter()
             .map(|&(id, _)| Dvsss::new(self.config.clone(), id, n, self.vscs).unwrap())
             .collect();
+        for (u, lie) in &self.lies {
+            dvsss[*u].compromise(Some(lie.clone()));
+        }
+        for &(u, id) in &self.distrusts {
+            dvsss[u].distrust(id);
+        }
         let guard = self.config.phy.guard;
         // One input more than the DERs: the bus offset of the load steps, gain 1.
         let mut bus = Bus::new(V0, vec![1.0; n + 1], guard, self.sigma);
@@ -540,5 +553,6 @@ pub(crate) fn dvsss_config() -> DvsssConfig {
         p_abs: 0.01,
         fixed: Vec::new(),
         protocol: crate::dvsss::Protocol::Paper,
+        claims: Default::default(),
     }
 }

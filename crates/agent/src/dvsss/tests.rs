@@ -2,6 +2,7 @@
 //! the safe rule, and (in [`classes`]) failure classes of issue 8 under both protocols.
 
 mod classes;
+mod plausibility;
 
 use super::*;
 use crate::testing::{Blind, Microgrid};

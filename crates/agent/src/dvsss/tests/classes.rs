@@ -15,9 +15,9 @@ const SIGMA: f64 = 0.01;
 const PERIOD: f64 = 10.0;
 /// Distinct back-off counters in B = 165 (U = 9, both protocols): 8, 99, 24, 132, 49, 156,
 /// 74, 115, 33.
-const DRAWS: [f64; 9] = [0.05, 0.6, 0.15, 0.8, 0.3, 0.95, 0.45, 0.7, 0.2];
+pub(super) const DRAWS: [f64; 9] = [0.05, 0.6, 0.15, 0.8, 0.3, 0.95, 0.45, 0.7, 0.2];
 
-fn resilient() -> Protocol {
+pub(super) fn resilient() -> Protocol {
     resilient_with(3)
 }
 
@@ -37,7 +37,7 @@ fn resilient_with(rounds: usize) -> Protocol {
 
 /// The case study on the ideal bus with Table II's noise and the paper's initial V = 4
 /// (a_eff = a^pt/4 for every transmitter).
-fn case_study(protocol: Protocol) -> Microgrid {
+pub(super) fn case_study(protocol: Protocol) -> Microgrid {
     let config = DvsssConfig {
         demand: Demand {
             mean: 14_440.0,

@@ -244,6 +244,10 @@ pub struct ChannelView {
     /// The DERs that reported themselves cut off from the wireless network at the channel's
     /// end, ascending; their links are not in `edges`.
     pub cut_off: Vec<u32>,
+    /// Links announced by one end only, (claimant, other end), ascending: the other end's
+    /// announcement was accepted and does not claim the link (docs/security.md,
+    /// "Power-talk plausibility"). Not in `edges` when links must be mutual.
+    pub one_sided: Vec<(u32, u32)>,
     /// Commissioned DERs other than this one whose announcement slot was empty: off the bus,
     /// or on it with a claim that never got through.
     pub silent: usize,
@@ -323,6 +327,8 @@ pub struct ResilientChannel {
     owned: Option<usize>,
     first_sent: Option<Instant>,
     finished: Option<ChannelView>,
+    /// A link counts only when both ends announce it ([`ResilientChannel::set_mutual_links`]).
+    mutual_links: bool,
 }
 
 impl ResilientChannel {
@@ -364,6 +370,7 @@ impl ResilientChannel {
             owned: None,
             first_sent: None,
             finished: None,
+            mutual_links: false,
         };
         c.stage = c.round(0, start, Recent::new(layout.sense_samples));
         c
@@ -521,6 +528,12 @@ impl ResilientChannel {
         }
     }
 
+    /// Whether a link counts only when both its ends announce it (`[security] claims`):
+    /// every DER of the channel must be told the same, before the announcements end.
+    pub fn set_mutual_links(&mut self, mutual: bool) {
+        self.mutual_links = mutual;
+    }
+
     /// Whether this DER hears no other DER on the wireless network now; the caller sets it
     /// before every sample (it is read when the report starts).
     pub fn set_cut_off(&mut self, cut_off: bool) {
@@ -601,6 +614,7 @@ impl ResilientChannel {
             station.slots(),
             self.owned,
             self.commissioned.rank(self.own.id),
+            self.mutual_links,
         );
         let cut_off: Vec<u32> = self
             .reported
@@ -611,6 +625,8 @@ impl ResilientChannel {
             .map(u32::from)
             .collect();
         view.edges
+            .retain(|(a, b)| !cut_off.contains(a) && !cut_off.contains(b));
+        view.one_sided
             .retain(|(a, b)| !cut_off.contains(a) && !cut_off.contains(b));
         view.cut_off = cut_off;
         self.finished = Some(view);
@@ -836,7 +852,7 @@ fn compose(by_slot: &[Option<Claim>], j: usize, own: Claim, neighbours: &[u8]) -
 
 /// The view left by the rounds' `intervals`, the roster `by_slot` (a claim per commissioned
 /// id, repairs included) and the announcement `slots` (one per commissioned id; this DER's
-/// is `own_slot`).
+/// is `own_slot`); with `mutual`, a link counts only when both its ends announce it.
 fn view(
     intervals: &[Busy],
     by_slot: &[Option<Claim>],
@@ -844,6 +860,7 @@ fn view(
     slots: &[SlotRx],
     owned: Option<usize>,
     own_slot: Option<usize>,
+    mutual: bool,
 ) -> ChannelView {
     let m = intervals.len();
     let collided = collisions(intervals);
@@ -920,6 +937,8 @@ fn view(
         note(Doubt::MostSilent);
     }
     let mut edges = Vec::new();
+    // Each link as announced, (from, to).
+    let mut announced: Vec<(u32, u32)> = Vec::new();
     let mut rows: Vec<u8> = Vec::new();
     for (j, slot) in slots.iter().enumerate() {
         let (SlotRx::Decoded(a) | SlotRx::Own(a)) = slot else {
@@ -935,6 +954,7 @@ fn view(
             match by_slot.get(i).copied().flatten() {
                 Some(c) if c.id != from => {
                     edges.push((u32::from(from.min(c.id)), u32::from(from.max(c.id))));
+                    announced.push((u32::from(from), u32::from(c.id)));
                 }
                 Some(_) => {}
                 // A link to a DER silent in its slot is dropped with it by every DER.
@@ -947,6 +967,19 @@ fn view(
     edges.retain(|&(a, b)| member(a) && member(b));
     edges.sort_unstable();
     edges.dedup();
+    // Every DER holds the same rows in a complete view, so every DER keeps the same links.
+    announced.sort_unstable();
+    let claims_link = |a: u32, b: u32| announced.binary_search(&(a, b)).is_ok();
+    if mutual {
+        edges.retain(|&(a, b)| claims_link(a, b) && claims_link(b, a));
+    }
+    let row_of = |id: u32| rows.iter().any(|&r| u32::from(r) == id);
+    let mut one_sided: Vec<(u32, u32)> = announced
+        .iter()
+        .copied()
+        .filter(|&(a, b)| member(a) && member(b) && row_of(b) && !claims_link(b, a))
+        .collect();
+    one_sided.dedup();
     // A pair neither of whose rows was accepted counts as not linked. Rows are lost by
     // disturbances of the bus (a load step, a trip or a join during the announcements), which
     // every DER sees alike, not by noise (a symbol error at Table II's noise is Q(37)): all
@@ -966,6 +999,7 @@ fn view(
     ChannelView {
         uncovered,
         cut_off: Vec::new(),
+        one_sided,
         silent: silent_others,
         roster: claims
             .iter()
