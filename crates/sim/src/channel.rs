@@ -111,6 +111,20 @@ impl Channel {
         }
     }
 
+    /// What DER `u` claims on power talk in the channel of the period starting at `t` [s]
+    /// with capacity `capacity` [W]: the first attack that compromised it says
+    /// ([`Attack::power_talk`]); `None` for an honest DER.
+    pub fn power_talk(
+        &self,
+        t: f64,
+        u: usize,
+        capacity: f64,
+    ) -> Option<sdmg_agent::dvsss::claims::Lie> {
+        self.attacks
+            .iter()
+            .find_map(|a| a.power_talk(t, u, capacity))
+    }
+
     /// Hands the attacks that listen the datagram `wire` that DER `from` sent at `t` (unless
     /// a jammer silenced it).
     pub fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {

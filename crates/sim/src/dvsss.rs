@@ -3,6 +3,7 @@
 
 use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario};
 use crate::summary::{DerView, OrderedMap, PtchWindow};
+use sdmg_agent::dvsss::claims::ClaimChecks;
 use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
 use sdmg_agent::powertalk::dimensioning::{
@@ -145,6 +146,15 @@ pub fn config(s: &Scenario) -> DvsssConfig {
                 Mode::Csc => Some((d.id, Fixed::Csc)),
             })
             .collect(),
+        claims: ClaimChecks {
+            ratings: if s.security.claims {
+                s.ders.iter().map(|d| (d.id, d.rating)).collect()
+            } else {
+                Vec::new()
+            },
+            mutual_links: s.security.claims,
+            exclude_flagged: s.security.exclude_flagged,
+        },
     }
 }
 
@@ -193,6 +203,7 @@ pub fn der_view(o: &Outcome) -> DerView {
         complete: o.complete,
         doubt: o.doubt.clone(),
         cut_off: o.cut_off.clone(),
+        excluded: o.excluded.clone(),
         digest: o.digest,
         selected: o.selected.clone(),
         mode: if o.vsc { "vsc" } else { "csc" }.to_string(),

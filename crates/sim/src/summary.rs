@@ -72,6 +72,11 @@ pub struct Period {
     /// plausibility`), sorted ids. Left out when there were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub flagged: Vec<u32>,
+    /// DERs that some DER's view of the period's power-talk channel took out of the
+    /// voltage-source candidates (`[security] exclude_flagged`), sorted ids. Left out when
+    /// there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub excluded: Vec<u32>,
     /// J^sc [A] at the end of the period (`null` if the run stopped before).
     pub j_sc: Option<f64>,
     /// DER id → P_{u,M} [W] of the period.
@@ -156,6 +161,10 @@ pub struct DerView {
     /// there were none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub cut_off: Vec<u32>,
+    /// The DERs this view took out of the candidates, disowned by two or more of their
+    /// claimed neighbours (`[security] exclude_flagged`); left out when there were none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub excluded: Vec<u32>,
     /// Digest of the view.
     pub digest: u32,
     /// The selection on this view.

@@ -167,7 +167,8 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     assert!(v_end < 0.97 * 380.0, "bus at {v_end} V");
     assert!(attacked.periods.iter().all(|p| p.flagged.is_empty()));
 
-    let checked = "authentication = true\nplausibility = 0.05";
+    // The check alone: the reaction to a flag is tested in tests/powertalk_insider.rs.
+    let checked = "authentication = true\nplausibility = 0.05\nexclude_flagged = false";
     let (defended, _) = simulate(&case_study(checked, insider));
     let v_end = defended
         .final_state

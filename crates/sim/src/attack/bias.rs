@@ -19,19 +19,34 @@ impl Bias {
     /// `v_bias`, `i_bias` (not both zero) and `ramp`; `event` names the event in messages
     /// ("a forge event").
     pub(crate) fn parse(f: &Fields<'_>, event: &str) -> Result<Bias, ScenarioError> {
-        let v = f.finite("v_bias", "V")?.unwrap_or(0.0);
-        let i = f.finite("i_bias", "A")?.unwrap_or(0.0);
-        if v == 0.0 && i == 0.0 {
-            return Err(f.missing(
+        Bias::parse_optional(f)?.ok_or_else(|| {
+            f.missing(
                 "v_bias",
                 &format!("{event} needs a non-zero `v_bias` [V] and/or `i_bias` [A]"),
-            ));
+            )
+        })
+    }
+
+    /// `v_bias`, `i_bias` and `ramp`, or `None` when both biases are absent or zero (a
+    /// `ramp` then has nothing to ramp and is refused).
+    pub(crate) fn parse_optional(f: &Fields<'_>) -> Result<Option<Bias>, ScenarioError> {
+        let v = f.finite("v_bias", "V")?.unwrap_or(0.0);
+        let i = f.finite("i_bias", "A")?.unwrap_or(0.0);
+        let ramp = f.non_negative("ramp", "s")?;
+        if v == 0.0 && i == 0.0 {
+            if ramp.is_some() {
+                return Err(f.err(
+                    "ramp",
+                    "ramps a bias in: give a non-zero `v_bias` [V] and/or `i_bias` [A]".to_owned(),
+                ));
+            }
+            return Ok(None);
         }
-        Ok(Bias {
+        Ok(Some(Bias {
             v,
             i,
-            ramp: f.non_negative("ramp", "s")?.unwrap_or(0.0),
-        })
+            ramp: ramp.unwrap_or(0.0),
+        }))
     }
 
     /// Adds the bias to `g` at `t` [s] of an attack that started at `start` [s].

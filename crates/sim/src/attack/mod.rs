@@ -3,8 +3,9 @@
 //!
 //! A kind is a validated description ([`Spec`], parsed by its own module from the event's
 //! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
-//! consults the runtimes only through the [`Attack`] trait: whether a DER is jammed, what the
-//! attacker overhears and what it injects, and what a compromised DER sends. A new attack is
+//! and the DER roles consult the runtimes only through the [`Attack`] trait: whether a DER is
+//! jammed, what the attacker overhears and what it injects, what a compromised DER sends on
+//! the wireless network and what it claims on power talk. A new attack is
 //! one new file plus, here, a variant of [`Spec`], its `kind` in [`KINDS`] and its arm in
 //! [`Spec::parse`], [`Spec::kind`] and [`Spec::build`]; the scenario parser, the validator,
 //! the simulation loop and the channel do not change.
@@ -18,6 +19,7 @@ pub mod replay;
 pub use jammer::Jammer;
 
 use crate::scenario::{Fields, ScenarioError};
+use sdmg_agent::dvsss::claims::Lie;
 use std::fmt::Debug;
 
 /// A validated attack of a scenario event.
@@ -132,6 +134,13 @@ pub trait Attack: Debug + Send {
 
     /// A packet DER `from` (index) is about to send at `t`, before it is sealed.
     fn outgoing(&mut self, _t: f64, _from: usize, _packet: &mut sdmg_agent::Packet) {}
+
+    /// What DER `der` (index), if compromised, claims on power talk in the channel of the
+    /// tertiary period starting at `period_start` [s], its true capacity being `capacity`
+    /// [W]; `None`: the truth. Asked for every DER at every period's start (dynamic policy).
+    fn power_talk(&self, _period_start: f64, _der: usize, _capacity: f64) -> Option<Lie> {
+        None
+    }
 }
 
 /// The DERs in range of a radio at `position` with range `range` [m], by index.

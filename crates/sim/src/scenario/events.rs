@@ -230,6 +230,45 @@ impl<'a> Fields<'a> {
             })
     }
 
+    /// An optional non-empty list of distinct DER ids, as their indices in the scenario (in
+    /// the order written).
+    pub(crate) fn ders(&self, key: &'static str) -> Result<Option<Vec<usize>>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let expected = "a list of DER ids [1, 2, …]";
+        let Value::Array(items) = v.get_ref() else {
+            return Err(self.type_error(key, v, expected));
+        };
+        if items.is_empty() {
+            return Err(self.err(key, "must list at least one DER id".to_owned()));
+        }
+        let mut out = Vec::with_capacity(items.len());
+        for item in items {
+            let Value::Integer(i) = item else {
+                return Err(self.type_error(key, v, expected));
+            };
+            let id = self
+                .cx
+                .der_id(&Spanned::new(v.span(), *i), &Self::key(key))?;
+            let Ok(der) = self.ders.binary_search_by_key(&id, |d| d.id) else {
+                return Err(self
+                    .cx
+                    .err(&v.span(), &Self::key(key), unknown_der(id, self.ders)));
+            };
+            if out.contains(&der) {
+                return Err(self.err(key, format!("lists DER {id} twice")));
+            }
+            out.push(der);
+        }
+        Ok(Some(out))
+    }
+
+    /// The id of the DER at index `der`.
+    pub(crate) fn der_id(&self, der: usize) -> u32 {
+        self.ders[der].id
+    }
+
     /// A required DER id, as its index in the scenario; `what` explains it when missing.
     pub(crate) fn req_der(&self, key: &'static str, what: &str) -> Result<usize> {
         Ok(self.der(key, what)?.0)

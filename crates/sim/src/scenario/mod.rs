@@ -117,6 +117,10 @@ pub struct Der {
     /// P_{u,M}, capacity (maximum produced power) [W]; redrawn every tertiary period when
     /// [`Scenario::generation`] is set
     pub capacity: f64,
+    /// The commissioned rating [W], the most P_{u,M} can be: known to every DER, which caps
+    /// a power-talk claim above it (`[security] claims`). `[[der]] rating`, by default the
+    /// capacity, or `[generation] max` when capacities are drawn; never below either.
+    pub rating: f64,
     /// Index into [`Grid::buses`] of the bus the converter feeds.
     pub bus: usize,
     /// r_u, droop (virtual) resistance [Ω]
@@ -245,6 +249,12 @@ pub struct Security {
     /// A neighbour's voltage estimate farther than this share of v_ref from the VSC's own
     /// measurement is refused and its sender flagged; 0: no check.
     pub plausibility: f64,
+    /// Power-talk plausibility: a capacity claim above the DER's rating is capped at it, and
+    /// a link counts only when both its ends announce it (resilient protocol).
+    pub claims: bool,
+    /// The reaction to a flag: a DER claims no link to the DERs it flagged, and a DER that two
+    /// or more of its claimed neighbours disown is no voltage-source candidate.
+    pub exclude_flagged: bool,
 }
 
 /// The secret of a scenario that sets none: public, for simulation only.
@@ -257,6 +267,8 @@ impl Default for Security {
             secret: DEFAULT_SECRET.to_owned(),
             trim: 0,
             plausibility: 0.0,
+            claims: true,
+            exclude_flagged: true,
         }
     }
 }

@@ -67,6 +67,7 @@ pub(crate) struct RawDer {
     /// a `Vec` and not `[f64; 2]`: serde's array impl silently drops extra elements
     pub position: Opt<Vec<f64>>,
     pub capacity: Opt<f64>,
+    pub rating: Opt<f64>,
     pub bus: Opt<String>,
     pub droop: Opt<f64>,
     pub mode: Opt<RawMode>,
@@ -118,6 +119,8 @@ pub(crate) struct RawSecurity {
     pub secret: Opt<String>,
     pub trim: Opt<i64>,
     pub plausibility: Opt<f64>,
+    pub claims: Opt<bool>,
+    pub exclude_flagged: Opt<bool>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -175,6 +175,7 @@ fn defaults_are_table_ii() {
             id: 1,
             position: [0.0, 0.0],
             capacity: 3000.0,
+            rating: 3000.0,
             bus: 0,
             droop: 0.385,
             mode: Mode::Auto,

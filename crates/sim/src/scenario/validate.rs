@@ -271,22 +271,6 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
     der_count(&cx, &raw)?;
     let (grid, bus_listed) = grid(&cx, raw.grid.as_ref())?;
     let control = control(&cx, raw.control.as_ref())?;
-    let (ders, der_lines) = ders(&cx, raw.der.as_deref(), &grid, bus_listed, &control)?;
-    let loads = loads(&cx, raw.load.as_deref(), &grid, bus_listed)?;
-    check_connected(&cx, raw.grid.as_ref(), &grid, &ders)?;
-
-    let d = Demand::default();
-    let demand = match &raw.demand {
-        None => d,
-        Some(t) => {
-            let t = t.get_ref();
-            Demand {
-                mean: cx.num(&t.mean, "demand.mean", "W", Rule::NonNegative, d.mean)?,
-                std: cx.num(&t.std, "demand.std", "W", Rule::Positive, d.std)?,
-            }
-        }
-    };
-
     let generation = match &raw.generation {
         None => None,
         Some(t) => {
@@ -310,6 +294,29 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
                 ));
             }
             Some(Generation { min, max })
+        }
+    };
+
+    let (ders, der_lines) = ders(
+        &cx,
+        raw.der.as_deref(),
+        &grid,
+        bus_listed,
+        &control,
+        generation.as_ref(),
+    )?;
+    let loads = loads(&cx, raw.load.as_deref(), &grid, bus_listed)?;
+    check_connected(&cx, raw.grid.as_ref(), &grid, &ders)?;
+
+    let d = Demand::default();
+    let demand = match &raw.demand {
+        None => d,
+        Some(t) => {
+            let t = t.get_ref();
+            Demand {
+                mean: cx.num(&t.mean, "demand.mean", "W", Rule::NonNegative, d.mean)?,
+                std: cx.num(&t.std, "demand.std", "W", Rule::Positive, d.std)?,
+            }
         }
     };
 
@@ -359,14 +366,16 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
                 Rule::HalfOpenUnit,
                 s.plausibility,
             )?;
+            let flag = |v: &Option<Spanned<bool>>, default: bool| {
+                v.as_ref().map_or(default, |v| *v.get_ref())
+            };
             Security {
-                authentication: t
-                    .authentication
-                    .as_ref()
-                    .map_or(s.authentication, |v| *v.get_ref()),
+                authentication: flag(&t.authentication, s.authentication),
                 secret,
                 trim,
                 plausibility,
+                claims: flag(&t.claims, s.claims),
+                exclude_flagged: flag(&t.exclude_flagged, s.exclude_flagged),
             }
         }
     };
@@ -778,6 +787,7 @@ fn ders(
     grid: &Grid,
     listed: bool,
     control: &Control,
+    generation: Option<&Generation>,
 ) -> Result<(Vec<Der>, Vec<usize>)> {
     let raw = raw.unwrap_or_default();
     if raw.is_empty() {
@@ -836,6 +846,7 @@ fn ders(
                  value until the first draw)"
             ),
         )?;
+        let rating = der_rating(cx, t, id, capacity, generation)?;
         let bus = bus_ref(cx, &t.bus, "der.bus", &span, grid, listed, "[[der]]")?;
         let droop = cx.num(&t.droop, "der.droop", "Ω", Rule::Positive, control.droop)?;
         let mode = match t.mode.as_ref().map(|m| *m.get_ref()) {
@@ -849,6 +860,7 @@ fn ders(
                 id,
                 position,
                 capacity,
+                rating,
                 bus,
                 droop,
                 mode,
@@ -868,6 +880,36 @@ fn ders(
     }
     out.sort_by_key(|(d, _)| d.id);
     Ok(out.into_iter().unzip())
+}
+
+/// `[[der]] rating` [W]: by default the capacity, or `[generation] max` when capacities are
+/// drawn; never below either (an honest claim never exceeds the rating).
+fn der_rating(
+    cx: &Cx<'_>,
+    t: &RawDer,
+    id: u32,
+    capacity: f64,
+    generation: Option<&Generation>,
+) -> Result<f64> {
+    let (floor, what) = match generation {
+        Some(g) => (g.max, format!("generation.max = {} W", g.max)),
+        None => (capacity, format!("its capacity = {capacity} W")),
+    };
+    let Some(v) = &t.rating else {
+        return Ok(floor);
+    };
+    let rating = cx.checked(v, "der.rating", "W", Rule::Positive)?;
+    if rating < floor {
+        return Err(cx.err_at(
+            v,
+            "der.rating",
+            format!(
+                "der {id} has rating {} W below {what}: the rating is the most it can ever                  claim on power talk",
+                cx.quote_num(v)
+            ),
+        ));
+    }
+    Ok(rating)
 }
 
 fn loads(

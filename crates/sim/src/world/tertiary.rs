@@ -34,6 +34,8 @@ impl World {
                 let draw: f64 = rng.random();
                 self.members[u] = self.presence[u] == Presence::Online;
                 if self.members[u] {
+                    // A compromised DER's power-talk claims for this period's channel.
+                    agent.compromise(self.channel.power_talk(t, u, self.capacity[u]));
                     agent.handle(
                         Instant::from_secs(t),
                         Input::PeriodStart {
@@ -79,6 +81,7 @@ impl World {
             takeovers: Vec::new(),
             stepped_down: Vec::new(),
             flagged: Vec::new(),
+            excluded: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
                 self.scenario
@@ -190,7 +193,14 @@ impl World {
             vsc,
         };
         let headroom = window.and_then(|w| self.least_spare(w.start, w.start + w.duration));
+        let mut excluded: Vec<u32> = all
+            .iter()
+            .flat_map(|o| o.excluded.iter().copied())
+            .collect();
+        excluded.sort_unstable();
+        excluded.dedup();
         if let Some(p) = self.periods.last_mut() {
+            p.excluded = excluded;
             p.ptch = window;
             p.headroom = headroom;
             p.collisions = Some(collisions);

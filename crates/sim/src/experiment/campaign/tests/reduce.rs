@@ -19,6 +19,7 @@ fn period(vsc: &[u32], online: Option<&[u32]>, load: f64) -> Period {
         takeovers: Vec::new(),
         stepped_down: Vec::new(),
         flagged: Vec::new(),
+        excluded: Vec::new(),
         j_sc: Some(0.0),
         capacity: OrderedMap(vec![
             ("1".into(), 3000.0),
