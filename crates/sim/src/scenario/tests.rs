@@ -2027,3 +2027,140 @@ fn a_channel_too_long_for_default_periods_names_a_line() {
         &[needle],
     );
 }
+
+/// `[[der]] rating`: the capacity by default, `[generation] max` when capacities are drawn;
+/// never below either.
+#[test]
+fn der_ratings() {
+    let s = parse(DER1).unwrap();
+    assert_eq!(s.ders[0].rating, 3000.0);
+    let s = parse(&format!("{DER1}rating = 5000\n")).unwrap();
+    assert_eq!(s.ders[0].rating, 5000.0);
+    let drawn = "[generation]\nmin = 1000\nmax = 4000\n";
+    let s = parse(&format!("{DER1}{drawn}")).unwrap();
+    assert_eq!(s.ders[0].rating, 4000.0);
+    fails(
+        &format!("{DER1}rating = 2000\n"),
+        5,
+        10,
+        Some("der.rating"),
+        &["der 1 has rating 2000 W below its capacity = 3000 W"],
+    );
+    fails(
+        &format!("{DER1}rating = 3500\n{drawn}"),
+        5,
+        10,
+        Some("der.rating"),
+        &["below generation.max = 4000 W"],
+    );
+    fails(
+        &format!("{DER1}rating = -1\n"),
+        5,
+        10,
+        Some("der.rating"),
+        &["> 0"],
+    );
+    let s = parse(&format!(
+        "{DER1}[security]\nclaims = false\nexclude_flagged = false\n"
+    ))
+    .unwrap();
+    assert!(!s.security.claims && !s.security.exclude_flagged);
+    assert!(Security::default().claims && Security::default().exclude_flagged);
+}
+
+/// The insider's power-talk keys: a claimed capacity (a factor or watts, not both) and
+/// claimed or denied links to other DERs; at least one lie, gossip or power talk.
+#[test]
+fn insider_power_talk_keys() {
+    let ders = format!("{DER1}[[der]]\nid = 2\nposition = [1, 0]\ncapacity = 2000\n");
+    // Lines 9-12: [[event]], at, kind, der; the keys under test from line 13.
+    let head = format!("{ders}[[event]]\nat = 1\nkind = \"insider\"\nder = 1\n");
+    let s = parse(&format!("{head}capacity_factor = 3\nclaim_links = [2]\n")).unwrap();
+    let EventKind::Attack(Spec::Insider(i)) = &s.events[0].kind else {
+        panic!("{:?}", s.events[0]);
+    };
+    assert_eq!(i.bias, None);
+    assert_eq!(
+        i.capacity,
+        Some(crate::attack::insider::Claimed::Factor(3.0))
+    );
+    assert_eq!((&i.claim_links[..], &i.deny_links[..]), (&[1][..], &[][..]));
+    let s = parse(&format!("{head}capacity = 0\ndeny_links = [2]\nv_bias = 5\n")).unwrap();
+    let EventKind::Attack(Spec::Insider(i)) = &s.events[0].kind else {
+        panic!()
+    };
+    assert_eq!(i.capacity, Some(crate::attack::insider::Claimed::Watts(0.0)));
+    assert_eq!(i.deny_links, [1]);
+    assert_eq!(i.bias.map(|b| b.v), Some(5.0));
+
+    fails(
+        &format!("{head}capacity_factor = 3\ncapacity = 5000\n"),
+        14,
+        12,
+        Some("event.capacity"),
+        &["either `capacity_factor`", "not both"],
+    );
+    fails(
+        &format!("{head}capacity_factor = -1\n"),
+        13,
+        19,
+        Some("event.capacity_factor"),
+        &[">= 0"],
+    );
+    fails(
+        &format!("{head}claim_links = [1]\n"),
+        13,
+        15,
+        Some("event.claim_links"),
+        &["the insider, DER 1, itself"],
+    );
+    fails(
+        &format!("{head}claim_links = [2]\ndeny_links = [2]\n"),
+        14,
+        14,
+        Some("event.deny_links"),
+        &["DER 2 is in both"],
+    );
+    fails(
+        &format!("{head}claim_links = [7]\n"),
+        13,
+        15,
+        Some("event.claim_links"),
+        &["unknown der id 7"],
+    );
+    fails(
+        &format!("{head}claim_links = [2, 2]\n"),
+        13,
+        15,
+        Some("event.claim_links"),
+        &["lists DER 2 twice"],
+    );
+    fails(
+        &format!("{head}claim_links = []\n"),
+        13,
+        15,
+        Some("event.claim_links"),
+        &["at least one DER id"],
+    );
+    fails(
+        &format!("{head}deny_links = 2\n"),
+        13,
+        14,
+        Some("event.deny_links"),
+        &["invalid type: integer", "a list of DER ids"],
+    );
+    fails(
+        &head,
+        9,
+        1,
+        Some("event.v_bias"),
+        &["needs a lie", "claim_links"],
+    );
+    fails(
+        &format!("{head}ramp = 3\n"),
+        13,
+        8,
+        Some("event.ramp"),
+        &["non-zero `v_bias`"],
+    );
+}

@@ -54,6 +54,11 @@ pub struct PeriodMeasure {
     /// `[security] plausibility`). Every DER of a campaign is honest: each is a false flag.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub flagged: Vec<u32>,
+    /// DERs some view took out of the voltage-source candidates (the summary's `excluded`;
+    /// `[security] exclude_flagged`). Every DER of a campaign is honest: each is a false
+    /// exclusion.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub excluded: Vec<u32>,
 }
 
 /// One policy's run of a variant.
@@ -92,6 +97,7 @@ pub fn measure(p: &Period) -> PeriodMeasure {
         missing: p.missing.clone(),
         headroom: p.headroom,
         flagged: p.flagged.clone(),
+        excluded: p.excluded.clone(),
     }
 }
 

@@ -198,6 +198,11 @@ pub struct CampaignResult {
     /// every DER of a campaign being honest. Left out when there were none.
     #[serde(skip_serializing_if = "is_zero")]
     pub flagged_periods: u64,
+    /// Periods of the DVSSS runs in which some DER was taken out of the voltage-source
+    /// candidates (`[security] exclude_flagged`): false exclusions. Left out when there were
+    /// none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub excluded_periods: u64,
 }
 
 fn is_zero(n: &u64) -> bool {
@@ -253,6 +258,9 @@ pub(super) fn reduce(c: &Campaign, records: &[RunRecord]) -> CampaignOutput {
         flagged_periods: all_periods(&dynamic)
             .chain(all_periods(&fixed))
             .filter(|p| !p.flagged.is_empty())
+            .count() as u64,
+        excluded_periods: all_periods(&dynamic)
+            .filter(|p| !p.excluded.is_empty())
             .count() as u64,
     };
     let (j_dynamic, j_static) = (sorted(&j_dynamic), sorted(&j_static));

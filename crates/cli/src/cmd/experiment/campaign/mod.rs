@@ -126,13 +126,15 @@ fn describe(out: &CampaignOutput) -> String {
     }
     s.push_str(&format!(
         "  every DER a VSC: DVSSS {} periods, static {}; collisions {} in {} periods; \
-         missing DERs in {} periods; DERs flagged as implausible in {} periods\n",
+         missing DERs in {} periods; DERs flagged as implausible in {} periods, excluded \
+         in {}\n",
         r.dynamic.all_vsc,
         r.static_policy.all_vsc,
         r.collisions.total,
         r.collisions.periods,
         r.missing.periods,
-        r.flagged_periods
+        r.flagged_periods,
+        r.excluded_periods
     ));
     let band = |b: Option<[f64; 2]>| b.map_or("-".into(), |[lo, hi]| format!("{lo:.2}..{hi:.2} V"));
     s.push_str(&format!(

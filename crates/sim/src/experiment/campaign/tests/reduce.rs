@@ -86,6 +86,7 @@ fn pm(index: u64, j_sc: Option<f64>, agreed: Option<bool>, carriable: bool) -> P
         missing: agreed.map(|_| Vec::new()),
         headroom: None,
         flagged: Vec::new(),
+        excluded: Vec::new(),
     }
 }
 
