@@ -60,7 +60,7 @@ pub(super) fn case_study(protocol: Protocol) -> Microgrid {
 
 /// DER `der` (index) sees a flat bus during the first frame of DER `sender` (index) as sent
 /// in `clean`, from `from` [s] after the frame's start to its end and guard.
-fn blind(protocol: Protocol, clean: &[Outcome], der: usize, sender: usize, from: f64) -> Blind {
+pub(super) fn blind(protocol: Protocol, clean: &[Outcome], der: usize, sender: usize, from: f64) -> Blind {
     let bits = match protocol {
         Protocol::Paper => CONTENTION_FRAME_BITS,
         Protocol::Resilient(_) => CLAIM_BITS,
@@ -85,7 +85,7 @@ fn with_a_miss(protocol: Protocol, der: usize, sender: usize, from: f64) -> [Vec
 }
 
 /// Every DER complete, with the view (roster, links, digest), selection and mode of `clean`.
-fn assert_decided_as_clean(clean: &[Outcome], outcomes: &[Outcome]) {
+pub(super) fn assert_decided_as_clean(clean: &[Outcome], outcomes: &[Outcome]) {
     for (u, (o, c)) in outcomes.iter().zip(clean).enumerate() {
         assert!(o.complete, "DER {}: {o:?}", u + 1);
         assert_eq!(

@@ -3,7 +3,7 @@
 //! of the honest run, in every DER's view alike; flagged DERs lose their links and, disowned
 //! by two, their candidacy.
 
-use super::classes::{DRAWS, case_study, resilient};
+use super::classes::{DRAWS, assert_decided_as_clean, blind, case_study, resilient};
 use super::*;
 use crate::dvsss::claims::{ClaimChecks, Lie};
 use crate::testing::CASE_CAPACITIES;
@@ -156,4 +156,25 @@ fn a_der_disowned_by_two_of_its_neighbours_is_no_candidate() {
     };
     g.distrusts = vec![(3, 1), (6, 1)];
     assert_eq!(common_set(&g.run(&DRAWS)), [1, 2, 4, 5]);
+}
+
+/// DERs 1 to 5 miss DER 7's claim and announce before the repair brings it back: the rows of
+/// DERs 1 and 4, DER 7's neighbours, have no link to it, which here means "unknown", not
+/// "no". A claim sent again in a repair is not denied by a missing link: every DER keeps the
+/// links (1, 7) and (4, 7), excludes no one and decides as without the miss.
+#[test]
+fn a_row_composed_before_a_repair_denies_no_link() {
+    let symbol = PhyParams::PAPER.symbol;
+    let mut grid = case_study(resilient());
+    grid.config.claims = checked();
+    let clean = grid.run(&DRAWS);
+    grid.blind = (0..5)
+        .map(|der| blind(resilient(), &clean, der, 6, symbol))
+        .collect();
+    let missed = grid.run(&DRAWS);
+    assert_decided_as_clean(&clean, &missed);
+    for o in &missed {
+        assert!(o.edges.contains(&(1, 7)) && o.edges.contains(&(4, 7)), "{:?}", o.edges);
+        assert!(o.excluded.is_empty());
+    }
 }

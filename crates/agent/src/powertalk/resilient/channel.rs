@@ -614,7 +614,10 @@ impl ResilientChannel {
             station.slots(),
             self.owned,
             self.commissioned.rank(self.own.id),
-            self.mutual_links,
+            Links {
+                mutual: self.mutual_links,
+                resent: &self.resent,
+            },
         );
         let cut_off: Vec<u32> = self
             .reported
@@ -850,9 +853,21 @@ fn compose(by_slot: &[Option<Claim>], j: usize, own: Claim, neighbours: &[u8]) -
     Announcement { claim: own, links }
 }
 
+/// How [`view`] counts the links announced.
+#[derive(Clone, Copy, Debug)]
+struct Links<'a> {
+    /// A link counts only when no end denies it (see [`view`]).
+    mutual: bool,
+    /// The slots whose claims a repair round sent again (the same at every DER).
+    resent: &'a [usize],
+}
+
 /// The view left by the rounds' `intervals`, the roster `by_slot` (a claim per commissioned
 /// id, repairs included) and the announcement `slots` (one per commissioned id; this DER's
-/// is `own_slot`); with `mutual`, a link counts only when both its ends announce it.
+/// is `own_slot`). An end *denies* a link claimed by the other when its announcement was
+/// accepted, was composed holding the other's claim (a claim sent again in a repair may have
+/// been missing then: its sender's row has no link to it that means no), and has no link to
+/// it; with `links.mutual` a denied link does not count.
 fn view(
     intervals: &[Busy],
     by_slot: &[Option<Claim>],
@@ -860,7 +875,7 @@ fn view(
     slots: &[SlotRx],
     owned: Option<usize>,
     own_slot: Option<usize>,
-    mutual: bool,
+    links: Links<'_>,
 ) -> ChannelView {
     let m = intervals.len();
     let collided = collisions(intervals);
@@ -967,19 +982,29 @@ fn view(
     edges.retain(|&(a, b)| member(a) && member(b));
     edges.sort_unstable();
     edges.dedup();
-    // Every DER holds the same rows in a complete view, so every DER keeps the same links.
+    // A link one end claims and the other end denies is dropped with `mutual`; one whose
+    // other end's announcement was lost (to a disturbance of the bus, seen alike by every
+    // DER) or could not know the claimant still counts. Every DER holds the same rows and
+    // the same repairs in a complete view, so every DER keeps the same links.
     announced.sort_unstable();
     let claims_link = |a: u32, b: u32| announced.binary_search(&(a, b)).is_ok();
-    if mutual {
-        edges.retain(|&(a, b)| claims_link(a, b) && claims_link(b, a));
-    }
     let row_of = |id: u32| rows.iter().any(|&r| u32::from(r) == id);
-    let mut one_sided: Vec<(u32, u32)> = announced
+    let sure_of = |id: u32| {
+        u8::try_from(id)
+            .ok()
+            .and_then(|id| commissioned.rank(id))
+            .is_some_and(|k| !links.resent.contains(&k))
+    };
+    // `b` denies the link `a` claims.
+    let denies = |b: u32, a: u32| row_of(b) && sure_of(a) && !claims_link(b, a);
+    if links.mutual {
+        edges.retain(|&(a, b)| !denies(a, b) && !denies(b, a));
+    }
+    let one_sided: Vec<(u32, u32)> = announced
         .iter()
         .copied()
-        .filter(|&(a, b)| member(a) && member(b) && row_of(b) && !claims_link(b, a))
+        .filter(|&(a, b)| member(a) && member(b) && denies(b, a))
         .collect();
-    one_sided.dedup();
     // A pair neither of whose rows was accepted counts as not linked. Rows are lost by
     // disturbances of the bus (a load step, a trip or a join during the announcements), which
     // every DER sees alike, not by noise (a symbol error at Table II's noise is Q(37)): all
