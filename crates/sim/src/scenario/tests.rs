@@ -2085,11 +2085,17 @@ fn insider_power_talk_keys() {
         Some(crate::attack::insider::Claimed::Factor(3.0))
     );
     assert_eq!((&i.claim_links[..], &i.deny_links[..]), (&[1][..], &[][..]));
-    let s = parse(&format!("{head}capacity = 0\ndeny_links = [2]\nv_bias = 5\n")).unwrap();
+    let s = parse(&format!(
+        "{head}capacity = 0\ndeny_links = [2]\nv_bias = 5\n"
+    ))
+    .unwrap();
     let EventKind::Attack(Spec::Insider(i)) = &s.events[0].kind else {
         panic!()
     };
-    assert_eq!(i.capacity, Some(crate::attack::insider::Claimed::Watts(0.0)));
+    assert_eq!(
+        i.capacity,
+        Some(crate::attack::insider::Claimed::Watts(0.0))
+    );
     assert_eq!(i.deny_links, [1]);
     assert_eq!(i.bias.map(|b| b.v), Some(5.0));
 

@@ -60,7 +60,13 @@ pub(super) fn case_study(protocol: Protocol) -> Microgrid {
 
 /// DER `der` (index) sees a flat bus during the first frame of DER `sender` (index) as sent
 /// in `clean`, from `from` [s] after the frame's start to its end and guard.
-pub(super) fn blind(protocol: Protocol, clean: &[Outcome], der: usize, sender: usize, from: f64) -> Blind {
+pub(super) fn blind(
+    protocol: Protocol,
+    clean: &[Outcome],
+    der: usize,
+    sender: usize,
+    from: f64,
+) -> Blind {
     let bits = match protocol {
         Protocol::Paper => CONTENTION_FRAME_BITS,
         Protocol::Resilient(_) => CLAIM_BITS,

@@ -174,7 +174,11 @@ fn a_row_composed_before_a_repair_denies_no_link() {
     let missed = grid.run(&DRAWS);
     assert_decided_as_clean(&clean, &missed);
     for o in &missed {
-        assert!(o.edges.contains(&(1, 7)) && o.edges.contains(&(4, 7)), "{:?}", o.edges);
+        assert!(
+            o.edges.contains(&(1, 7)) && o.edges.contains(&(4, 7)),
+            "{:?}",
+            o.edges
+        );
         assert!(o.excluded.is_empty());
     }
 }
