@@ -15,9 +15,9 @@ const SIGMA: f64 = 0.01;
 const PERIOD: f64 = 10.0;
 /// Distinct back-off counters in B = 165 (U = 9, both protocols): 8, 99, 24, 132, 49, 156,
 /// 74, 115, 33.
-const DRAWS: [f64; 9] = [0.05, 0.6, 0.15, 0.8, 0.3, 0.95, 0.45, 0.7, 0.2];
+pub(super) const DRAWS: [f64; 9] = [0.05, 0.6, 0.15, 0.8, 0.3, 0.95, 0.45, 0.7, 0.2];
 
-fn resilient() -> Protocol {
+pub(super) fn resilient() -> Protocol {
     resilient_with(3)
 }
 
@@ -38,7 +38,7 @@ fn resilient_with(rounds: usize) -> Protocol {
 
 /// The case study on the ideal bus with Table II's noise and the paper's initial V = 4
 /// (a_eff = a^pt/4 for every transmitter).
-fn case_study(protocol: Protocol) -> Microgrid {
+pub(super) fn case_study(protocol: Protocol) -> Microgrid {
     let config = DvsssConfig {
         demand: Demand {
             mean: 14_440.0,
@@ -61,7 +61,13 @@ fn case_study(protocol: Protocol) -> Microgrid {
 
 /// DER `der` (index) sees a flat bus during the first frame of DER `sender` (index) as sent
 /// in `clean`, from `from` [s] after the frame's start to its end and guard.
-fn blind(protocol: Protocol, clean: &[Outcome], der: usize, sender: usize, from: f64) -> Blind {
+pub(super) fn blind(
+    protocol: Protocol,
+    clean: &[Outcome],
+    der: usize,
+    sender: usize,
+    from: f64,
+) -> Blind {
     let bits = match protocol {
         Protocol::Paper => CONTENTION_FRAME_BITS,
         Protocol::Resilient(_) => CLAIM_BITS,
@@ -86,7 +92,7 @@ fn with_a_miss(protocol: Protocol, der: usize, sender: usize, from: f64) -> [Vec
 }
 
 /// Every DER complete, with the view (roster, links, digest), selection and mode of `clean`.
-fn assert_decided_as_clean(clean: &[Outcome], outcomes: &[Outcome]) {
+pub(super) fn assert_decided_as_clean(clean: &[Outcome], outcomes: &[Outcome]) {
     for (u, (o, c)) in outcomes.iter().zip(clean).enumerate() {
         assert!(o.complete, "DER {}: {o:?}", u + 1);
         assert_eq!(

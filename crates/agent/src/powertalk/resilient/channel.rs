@@ -244,6 +244,10 @@ pub struct ChannelView {
     /// The DERs that reported themselves cut off from the wireless network at the channel's
     /// end, ascending; their links are not in `edges`.
     pub cut_off: Vec<u32>,
+    /// Links announced by one end only, (claimant, other end), ascending: the other end's
+    /// announcement was accepted and does not claim the link (docs/security.md,
+    /// "Power-talk plausibility"). Not in `edges` when links must be mutual.
+    pub one_sided: Vec<(u32, u32)>,
     /// Commissioned DERs other than this one whose announcement slot was empty: off the bus,
     /// or on it with a claim that never got through.
     pub silent: usize,
@@ -326,6 +330,8 @@ pub struct ResilientChannel {
     owned: Option<usize>,
     first_sent: Option<Instant>,
     finished: Option<ChannelView>,
+    /// A link counts only when both ends announce it ([`ResilientChannel::set_mutual_links`]).
+    mutual_links: bool,
 }
 
 impl ResilientChannel {
@@ -371,6 +377,7 @@ impl ResilientChannel {
             owned: None,
             first_sent: None,
             finished: None,
+            mutual_links: false,
         };
         c.stage = c.round(0, start, Recent::new(layout.sense_samples));
         c
@@ -529,6 +536,12 @@ impl ResilientChannel {
         }
     }
 
+    /// Whether a link counts only when both its ends announce it (`[security] claims`):
+    /// every DER of the channel must be told the same, before the announcements end.
+    pub fn set_mutual_links(&mut self, mutual: bool) {
+        self.mutual_links = mutual;
+    }
+
     /// Whether this DER hears no other DER on the wireless network now; the caller sets it
     /// before every sample (it is read when the report starts).
     pub fn set_cut_off(&mut self, cut_off: bool) {
@@ -609,6 +622,10 @@ impl ResilientChannel {
             station.slots(),
             self.owned,
             self.commissioned.rank(self.own.id),
+            Links {
+                mutual: self.mutual_links,
+                resent: &self.resent,
+            },
         );
         let cut_off: Vec<u32> = self
             .reported
@@ -619,6 +636,8 @@ impl ResilientChannel {
             .map(u32::from)
             .collect();
         view.edges
+            .retain(|(a, b)| !cut_off.contains(a) && !cut_off.contains(b));
+        view.one_sided
             .retain(|(a, b)| !cut_off.contains(a) && !cut_off.contains(b));
         view.cut_off = cut_off;
         self.finished = Some(view);
@@ -848,9 +867,21 @@ fn compose(by_slot: &[Option<Claim>], j: usize, own: Claim, neighbours: &[u8]) -
     Announcement { claim: own, links }
 }
 
+/// How [`view`] counts the links announced.
+#[derive(Clone, Copy, Debug)]
+struct Links<'a> {
+    /// A link counts only when no end denies it (see [`view`]).
+    mutual: bool,
+    /// The slots whose claims a repair round sent again (the same at every DER).
+    resent: &'a [usize],
+}
+
 /// The view left by the rounds' `intervals`, the roster `by_slot` (a claim per commissioned
 /// id, repairs included) and the announcement `slots` (one per commissioned id; this DER's
-/// is `own_slot`).
+/// is `own_slot`). An end *denies* a link claimed by the other when its announcement was
+/// accepted, was composed holding the other's claim (a claim sent again in a repair may have
+/// been missing then: its sender's row has no link to it that means no), and has no link to
+/// it; with `links.mutual` a denied link does not count.
 fn view(
     intervals: &[Busy],
     by_slot: &[Option<Claim>],
@@ -858,6 +889,7 @@ fn view(
     slots: &[SlotRx],
     owned: Option<usize>,
     own_slot: Option<usize>,
+    links: Links<'_>,
 ) -> ChannelView {
     let m = intervals.len();
     let collided = collisions(intervals);
@@ -934,6 +966,8 @@ fn view(
         note(Doubt::MostSilent);
     }
     let mut edges = Vec::new();
+    // Each link as announced, (from, to).
+    let mut announced: Vec<(u32, u32)> = Vec::new();
     let mut rows: Vec<u8> = Vec::new();
     for (j, slot) in slots.iter().enumerate() {
         let (SlotRx::Decoded(a) | SlotRx::Own(a)) = slot else {
@@ -949,6 +983,7 @@ fn view(
             match by_slot.get(i).copied().flatten() {
                 Some(c) if c.id != from => {
                     edges.push((u32::from(from.min(c.id)), u32::from(from.max(c.id))));
+                    announced.push((u32::from(from), u32::from(c.id)));
                 }
                 Some(_) => {}
                 // A link to a DER silent in its slot is dropped with it by every DER.
@@ -961,6 +996,29 @@ fn view(
     edges.retain(|&(a, b)| member(a) && member(b));
     edges.sort_unstable();
     edges.dedup();
+    // A link one end claims and the other end denies is dropped with `mutual`; one whose
+    // other end's announcement was lost (to a disturbance of the bus, seen alike by every
+    // DER) or could not know the claimant still counts. Every DER holds the same rows and
+    // the same repairs in a complete view, so every DER keeps the same links.
+    announced.sort_unstable();
+    let claims_link = |a: u32, b: u32| announced.binary_search(&(a, b)).is_ok();
+    let row_of = |id: u32| rows.iter().any(|&r| u32::from(r) == id);
+    let sure_of = |id: u32| {
+        u8::try_from(id)
+            .ok()
+            .and_then(|id| commissioned.rank(id))
+            .is_some_and(|k| !links.resent.contains(&k))
+    };
+    // `b` denies the link `a` claims.
+    let denies = |b: u32, a: u32| row_of(b) && sure_of(a) && !claims_link(b, a);
+    if links.mutual {
+        edges.retain(|&(a, b)| !denies(a, b) && !denies(b, a));
+    }
+    let one_sided: Vec<(u32, u32)> = announced
+        .iter()
+        .copied()
+        .filter(|&(a, b)| member(a) && member(b) && denies(b, a))
+        .collect();
     // A pair neither of whose rows was accepted counts as not linked. Rows are lost by
     // disturbances of the bus (a load step, a trip or a join during the announcements), which
     // every DER sees alike, not by noise (a symbol error at Table II's noise is Q(37)): all
@@ -980,6 +1038,7 @@ fn view(
     ChannelView {
         uncovered,
         cut_off: Vec::new(),
+        one_sided,
         silent: silent_others,
         roster: claims
             .iter()
