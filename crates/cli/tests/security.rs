@@ -73,7 +73,7 @@ fn the_matrix_writes_every_file_and_they_agree() {
 
     // security.csv: one row per cell, as in result.json.
     let cells = table(&dir, "security.csv");
-    assert_eq!(cells.rows.len(), 24);
+    assert_eq!(cells.rows.len(), 32);
     let cell_json = v["cells"].as_array().unwrap();
     assert_eq!(
         cells.column("attack"),
@@ -98,7 +98,7 @@ fn the_matrix_writes_every_file_and_they_agree() {
     }
     // runs.csv: one row per cell run; its aims add up to the cells'.
     let runs = table(&dir, "runs.csv");
-    assert_eq!(runs.rows.len(), 48);
+    assert_eq!(runs.rows.len(), 64);
     let reached = runs.column("aim_reached");
     for (k, c) in cell_json.iter().enumerate() {
         let here = &reached[2 * k..2 * k + 2];
@@ -135,10 +135,10 @@ fn the_matrix_writes_every_file_and_they_agree() {
     assert!(html.contains("Attack × defence matrix"));
     assert!(html.contains("<td>forge-v</td><td>auth+resilient</td>"));
     assert!(html.contains("False alarms"));
-    // aim.png and, for five attacks, voltage and currents without and with the defence.
+    // aim.png and, for seven attacks, voltage and currents without and with the defence.
     assert_eq!(
         html.matches("src=\"data:image/png;base64,").count(),
-        1 + 5 * 2 * 2
+        1 + 7 * 2 * 2
     );
 }
 
@@ -152,7 +152,7 @@ fn shards_merge_into_a_single_run_whatever_the_threads() {
         assert_eq!(r.code, 0, "{}", r.stderr);
         assert!(
             r.stdout
-                .contains("Security matrix on 'short-case-study': 6 attacks × 4 defences, 1 runs"),
+                .contains("Security matrix on 'short-case-study': 8 attacks × 4 defences, 1 runs"),
             "{}",
             r.stdout
         );

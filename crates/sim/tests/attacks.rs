@@ -211,7 +211,9 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
 /// DER 1 is flagged.
 #[test]
 fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_run() {
-    let resilient = "trim = 1\nplausibility = 0.05";
+    // Without the exclusion (on by default), which would keep the flagged DER out of the
+    // set of period 3 and so stop its gossip there (tests/powertalk_insider.rs).
+    let resilient = "trim = 1\nplausibility = 0.05\nexclude_flagged = false";
     let clean = simulate(&case_study(ON, ""));
     let (honest, csv) = simulate(&case_study(resilient, ""));
     assert!(

@@ -109,8 +109,9 @@ fn noise_at_a_symbols_power_fails_every_channel() {
     }
 }
 
-/// A forged claim in DER 1's name (9 kW instead of its 3.0–4.0 kW draws) is decoded by every
-/// DER: the format is public and the CRC-8 is no authentication. DER 1's own claim follows,
+/// A forged claim in DER 1's name (9 kW instead of its 3.0–4.0 kW draws; `claims` caps it at
+/// DER 1's rating, the 4 kW of `[generation] max`) is decoded by every DER: the format is
+/// public and the CRC-8 is no authentication. DER 1's own claim follows,
 /// and the conflict rule (one id claimed with two capacities) puts every DER in doubt: the
 /// forgery is detected but turns into a denial of service, every channel failing and the
 /// commissioning set kept (J^cq 0.68 and 0.89 in periods 1 and 3, against 0.05 and 0.31).
@@ -123,7 +124,8 @@ fn an_imitated_claim_is_decoded_everywhere_and_stopped_by_the_conflict_rule() {
         for (id, v) in &p.views.as_ref().unwrap().0 {
             let claimed = v.roster.0.iter().find(|(d, _)| d == "1").map(|(_, w)| *w);
             let claimed = claimed.unwrap_or_else(|| panic!("DER {id} has no claim of DER 1"));
-            assert!((claimed - 9000.0).abs() < 20.0, "DER {id}: {claimed} W");
+            // 4 kW as the 12-bit log scale carries it (within 0.17 %).
+            assert!((claimed - 4000.0).abs() < 7.0, "DER {id}: {claimed} W");
             assert!(!v.complete);
             assert_eq!(
                 v.doubt.as_deref(),

@@ -97,8 +97,9 @@ fn a_capacity_claim_above_the_rating_does_not_change_the_selection() {
 }
 
 /// DER 1 claims a link to DER 8, 575 m away in the other subgraph. Unchecked, every view
-/// has it: the sets of periods 1 and 3 take DER 8 in, and period 2's {1, 4, 8} is a set
-/// whose consensus cannot reach DER 8 (J^sc 1.8 A). With the both-ends rule no view counts
+/// has it: the sets of periods 1 and 3 take DER 8 in (it then hears no other VSC and steps
+/// down, so J^sc stays low; with the plain rule period 2 took {1, 4, 8}, J^sc 1.8 A, where
+/// the robust rule prefers the triangle {1, 4, 7}). With the both-ends rule no view counts
 /// the link (DER 8 does not claim it): the attack-free sets.
 #[test]
 fn a_one_sided_link_claim_does_not_change_the_selection() {
@@ -107,9 +108,9 @@ fn a_one_sided_link_claim_does_not_change_the_selection() {
     let attacked = simulate(&format!("{CASE_STUDY}\n[security]\nclaims = false\n{lie}"));
     assert_eq!(
         decisions(&attacked),
-        [vec![1, 4, 5, 7, 8], vec![1, 4, 8], vec![1, 4, 5, 7, 8]]
+        [vec![1, 4, 5, 7, 8], vec![1, 4, 7], vec![1, 4, 5, 7, 8]]
     );
-    assert!(j_sc(&attacked)[1] > 1.0, "{:?}", j_sc(&attacked));
+    assert_ne!(decisions(&attacked), decisions(&clean));
     let defended = simulate(&format!("{CASE_STUDY}{lie}"));
     assert_eq!(decisions(&defended), decisions(&clean));
     for p in &defended.periods {

@@ -47,6 +47,11 @@ pub const SHARING_AIM: f64 = 1.0;
 pub const V_BIAS: f64 = 25.0;
 /// The current forger's bias on the per-unit current estimate [A].
 pub const I_BIAS: f64 = 5.0;
+/// The power-talk insider claims this many times its capacity.
+pub const CAPACITY_FACTOR: f64 = 4.0;
+/// The interfering device's symbol power [W]: a tenth of a case-study DER's symbol (494 W),
+/// enough to spoil claims (docs/security.md, "Bus-side interference").
+pub const INTERFERENCE_POWER: f64 = 50.0;
 /// The replayer records from `RECORD.0·T^tc` to `RECORD.1·T^tc` (5 to 9 s on the case
 /// study, inside the first period) and replays from the run's start time.
 pub const RECORD: (f64, f64) = (0.25, 0.45);
@@ -54,10 +59,12 @@ pub const RECORD: (f64, f64) = (0.25, 0.45);
 pub const START: (f64, f64) = (1.0, 1.5);
 
 /// What an attack's events are made of in run `r`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Setting {
     /// The target's id (the DER jammed, impersonated or compromised).
     pub target: u32,
+    /// The id of the target's bus (where the interfering device sits).
+    pub bus: String,
     /// Its position [m].
     pub position: [f64; 2],
     /// The jammer's radius [m] ([`jam_radius`]).
@@ -81,7 +88,7 @@ pub struct AttackRow {
 }
 
 /// The attacks, attack-free first.
-pub const ATTACKS: [AttackRow; 6] = [
+pub const ATTACKS: [AttackRow; 8] = [
     AttackRow {
         name: "none",
         what: "no attack (the scenario's own attack events removed; its grid events kept)",
@@ -141,6 +148,34 @@ pub const ATTACKS: [AttackRow; 6] = [
             )
         },
     },
+    AttackRow {
+        name: "insider-pt",
+        what: "the target compromised, claiming 4 times its capacity on power talk",
+        aim: Aim::Sharing,
+        events: |s| {
+            format!(
+                "[[event]]\nat = {}\nkind = \"insider\"\nder = {}\ncapacity_factor = {}\n",
+                toml_f(s.start),
+                s.target,
+                toml_f(CAPACITY_FACTOR)
+            )
+        },
+    },
+    AttackRow {
+        name: "interference",
+        what: "a device on the target's bus drawing ±50 W at the symbol rate while the \
+               power-talk channel runs",
+        aim: Aim::Sharing,
+        events: |s| {
+            format!(
+                "[[event]]\nat = {}\nkind = \"interference\"\nbus = \"{}\"\npower = {}\n\
+                 pattern = \"collide\"\n",
+                toml_f(s.start),
+                s.bus.replace('\\', "\\\\").replace('"', "\\\""),
+                toml_f(INTERFERENCE_POWER)
+            )
+        },
+    },
 ];
 
 fn forge(s: &Setting, key: &str, bias: f64) -> String {
@@ -170,16 +205,24 @@ pub struct DefenceColumn {
     pub trim: usize,
     /// `plausibility`, a share of v_ref.
     pub plausibility: f64,
+    /// `claims`: power-talk plausibility (capacity claims capped at the rating, denied links
+    /// dropped).
+    pub claims: bool,
+    /// `exclude_flagged`: a flagged DER loses its flaggers' links and, disowned by two, its
+    /// candidacy.
+    pub exclude_flagged: bool,
 }
 
 impl DefenceColumn {
     /// Its `[security]` keys as TOML.
     pub fn keys(&self) -> String {
         format!(
-            "authentication = {}, trim = {}, plausibility = {}",
+            "authentication = {}, trim = {}, plausibility = {}, claims = {}, exclude_flagged = {}",
             self.authentication,
             self.trim,
-            toml_f(self.plausibility)
+            toml_f(self.plausibility),
+            self.claims,
+            self.exclude_flagged
         )
     }
 
@@ -188,6 +231,8 @@ impl DefenceColumn {
         s.authentication = self.authentication;
         s.trim = self.trim;
         s.plausibility = self.plausibility;
+        s.claims = self.claims;
+        s.exclude_flagged = self.exclude_flagged;
     }
 }
 
@@ -198,27 +243,34 @@ pub const DEFENCES: [DefenceColumn; 4] = [
         authentication: false,
         trim: 0,
         plausibility: 0.0,
+        claims: false,
+        exclude_flagged: false,
     },
     DefenceColumn {
         name: "auth",
         authentication: true,
         trim: 0,
         plausibility: 0.0,
+        claims: false,
+        exclude_flagged: false,
     },
     DefenceColumn {
         name: "auth+resilient",
         authentication: true,
         trim: 1,
         plausibility: 0.05,
+        claims: false,
+        exclude_flagged: false,
     },
-    // The power-talk checks (capacity claims against the commissioned rating, one-sided
-    // links, tagged frames) go here as their `[security]` keys are added; until then `all`
-    // is `auth+resilient`.
+    // Everything that fits the channel: the claim tag (`frame_tag`) is left out, since 16
+    // tag symbols do not fit a 20 s tertiary period (docs/security.md).
     DefenceColumn {
         name: "all",
         authentication: true,
         trim: 1,
         plausibility: 0.05,
+        claims: true,
+        exclude_flagged: true,
     },
 ];
 

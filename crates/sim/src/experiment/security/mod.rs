@@ -176,6 +176,7 @@ impl SecurityMatrix {
         let positions = self.base.positions();
         Setting {
             target: d.target,
+            bus: self.base.grid.buses[self.base.ders[u].bus].id.clone(),
             position: positions[u],
             jam_radius: matrix::jam_radius(&positions, u, self.base.wireless.range),
             start: d.start,

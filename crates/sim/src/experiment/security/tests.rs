@@ -40,7 +40,7 @@ fn draws_follow_their_documented_definition() {
 fn indices_and_cells_correspond() {
     let m = matrix(CASE_STUDY, 1, 3);
     assert_eq!(m.len(), CELLS * 3);
-    assert_eq!(CELLS, 24);
+    assert_eq!(CELLS, 32);
     for i in 0..m.len() {
         let c = m.cell(i);
         assert!(c.attack < ATTACKS.len() && c.defence < DEFENCES.len() && c.run < 3);
@@ -140,7 +140,7 @@ fn the_matrix_on_the_case_study() {
     let m = matrix(CASE_STUDY, 1, 2);
     let out = run(&m, &|_| {}).unwrap();
     let r = &out.result;
-    assert_eq!(r.cells.len(), 24);
+    assert_eq!(r.cells.len(), 32);
     let cell = |a: &str, d: &str| r.cell(a, d).unwrap();
     let end = |a: &str, d: &str, run: u64| {
         let i = m.index(Cell {
