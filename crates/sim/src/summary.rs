@@ -84,8 +84,9 @@ pub struct Period {
     /// The bus-voltage band `[min, max]` [V]: the extremes of every bus voltage over the
     /// period, sampled after every primary step T^pc (and at the period's start).
     pub v_band: [f64; 2],
-    /// Σ_k P_k [W], the power of every load at v_ref at the period's end (`null` if the run
-    /// stopped before).
+    /// Σ_k P_k [W], the power of every load at v_ref at the period's end, averaged over its
+    /// last secondary period like the currents J^sc compares (`null` if the run stopped
+    /// before).
     pub load: Option<f64>,
     /// The online DERs at the period's end, sorted ids (`null` if the run stopped before).
     pub online: Option<Vec<u32>>,

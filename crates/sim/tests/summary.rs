@@ -138,3 +138,29 @@ fn vsc_is_the_set_at_the_end_of_the_period_takeovers_included() {
     );
     assert!(serde_json::to_value(first).unwrap()["takeovers"] == serde_json::json!([2, 3]));
 }
+
+/// A load step on a period's boundary belongs to the next period: with T^tc = 30 s the case
+/// study's step from 17.3 to 12.5 kW at 30.0 s falls on the first period's end. J^sc compares
+/// the currents averaged over the last secondary period with the load they carried then;
+/// it used to take the 12.5 kW switched in at that very step, and reported 12.6 A (the
+/// 4.8 kW difference over v_ref) for a period that shared to within 0.01 A.
+#[test]
+fn a_load_step_on_the_boundary_counts_in_the_next_period() {
+    let text = edit(
+        &edit(
+            sdmg_sim::scenario::CASE_STUDY,
+            "tertiary_period = 20.0",
+            "tertiary_period = 30.0",
+        ),
+        "duration = 60.0",
+        "duration = 90.0",
+    );
+    let s = Scenario::from_toml_str(&text, "case_study.toml").unwrap();
+    assert_eq!(s.control.tertiary_period, 30.0);
+    let mut csv = Vec::new();
+    let summary = run(&s, &Options { record_every: 0.1 }, &mut csv, &mut |_, _| {}).unwrap();
+    let first = &summary.periods[0];
+    assert_eq!(first.load, Some(17_300.0));
+    assert!(first.j_sc.unwrap() < 0.1, "J^sc {:?}", first.j_sc);
+    assert_eq!(summary.periods[1].load, Some(15_500.0));
+}

@@ -143,6 +143,10 @@ struct World {
     /// Sum and count of the currents over the averaging window before a period's end.
     current_sum: Vec<f64>,
     averaged: u64,
+    /// Sum of the total load power [W] over the same window: J^sc compares the currents with
+    /// the load they were carrying, not with one that a step at the period's boundary has
+    /// just switched in.
+    load_sum: f64,
     /// Intervals with no DER online, the last one open while it lasts.
     blackouts: Vec<Blackout>,
     /// The running period's spare capacity Σ_{online} P_{u,M} − Σ_k P_k [W] from each time

@@ -26,6 +26,7 @@ impl World {
         for (sum, i) in self.current_sum.iter_mut().zip(&self.injections) {
             *sum += i;
         }
+        self.load_sum += self.load_power.iter().sum::<f64>();
         self.averaged += 1;
     }
 

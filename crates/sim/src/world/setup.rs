@@ -163,6 +163,7 @@ impl World {
             noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
             current_sum: vec![0.0; n],
             averaged: 0,
+            load_sum: 0.0,
             blackouts: Vec::new(),
             spare: Vec::new(),
             external: None,

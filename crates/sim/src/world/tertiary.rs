@@ -230,7 +230,12 @@ impl World {
             .filter(|&u| self.presence[u] == Presence::Online && !online_vsc.contains(&u))
             .map(|u| self.capacity[u])
             .sum();
-        let load: f64 = self.load_power.iter().sum();
+        // The load over the same window as the currents (an event at the boundary step is
+        // applied before the period closes).
+        let load = match self.averaged {
+            0 => self.load_power.iter().sum(),
+            n => self.load_sum / n as f64,
+        };
         let ideal = ideal_currents(&alphas(&caps), load, csc_power, v_ref);
         let actual: Vec<f64> = online_vsc.iter().map(|&u| current(u)).collect();
         let j = j_sc(&actual, &ideal);
@@ -244,6 +249,7 @@ impl World {
             period.online = Some(online);
         }
         self.current_sum.fill(0.0);
+        self.load_sum = 0.0;
         self.averaged = 0;
     }
 
