@@ -15,8 +15,6 @@
 //! without the set Alg. 1 gives, and every agent, visiting the same sets in the same order,
 //! reaches the same answer.
 
-use std::collections::BTreeSet;
-
 use super::graph::{Graph, Set, members};
 use super::{Found, Problem, Selection, SelectionError, search};
 
@@ -42,7 +40,9 @@ pub(super) fn survives_a_loss(graph: &Graph, set: Set) -> bool {
 /// The best feasible surviving set of the smallest cardinality `>= k` that has one.
 fn surviving(graph: &Graph, k: u32) -> Option<Found> {
     let p_abs = graph.problem.p_abs;
-    let mut level: BTreeSet<Set> = members(graph.cand).map(|i| 1 << i).collect();
+    // Each level sorted and without duplicates: the sets in ascending bitset order, the same
+    // for every agent.
+    let mut level: Vec<Set> = members(graph.cand).map(|i| 1 << i).collect();
     let mut visited = level.len();
     let mut size = 1;
     loop {
@@ -64,10 +64,10 @@ fn surviving(graph: &Graph, k: u32) -> Option<Found> {
                 });
             }
         }
-        let mut next = BTreeSet::new();
+        let mut next = Vec::new();
         for &s in &level {
             for v in members(graph.neighbours(s) & graph.cand & !s) {
-                next.insert(s | 1 << v);
+                next.push(s | 1 << v);
                 visited += 1;
                 if visited > ROBUST_BUDGET {
                     return None;
@@ -77,6 +77,8 @@ fn surviving(graph: &Graph, k: u32) -> Option<Found> {
         if next.is_empty() {
             return None;
         }
+        next.sort_unstable();
+        next.dedup();
         level = next;
         size += 1;
     }
