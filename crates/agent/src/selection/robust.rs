@@ -1,7 +1,8 @@
 //! sdmg's robust rule, an extension of Alg. 1 for the resilient protocol (docs/model.md,
-//! "Sets that survive the loss of a member"): among the feasible sets of the smallest
-//! cardinality that has one, prefer those whose consensus graph stays connected when any
-//! one member trips or is jammed, so that the rest of the set keeps sharing among itself.
+//! "Sets that survive the loss of a member"): when Alg. 1's set is feasible but would split
+//! if one member tripped or were jammed, prefer the smallest feasible set, at least as large,
+//! whose consensus graph stays connected without any one member, so that the rest of the set
+//! keeps sharing among itself.
 //!
 //! The smallest feasible sets are often paths or trees over the wireless graph; one member
 //! cut off after the decision then splits the rest into groups that regulate against each
