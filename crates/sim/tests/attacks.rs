@@ -19,6 +19,14 @@ fn simulate(s: &Scenario) -> (Summary, String) {
     (summary, String::from_utf8(csv).unwrap())
 }
 
+/// The bus voltage at the run's end [V].
+fn final_bus(s: &Summary) -> f64 {
+    s.final_state.bus_voltage.get("bus").copied().unwrap()
+}
+
+/// DER 1 compromised from 25 s, adding 25 V to the voltage estimate it gossips.
+const INSIDER: &str = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
+
 fn j_sc(s: &Summary) -> Vec<f64> {
     s.periods.iter().map(|p| p.j_sc.unwrap()).collect()
 }
@@ -88,7 +96,7 @@ fn a_discovery_jammer_keeps_der_2_out_of_every_set() {
 fn forged_gossip_moves_the_bus_unless_authenticated() {
     let clean = simulate(&case_study(OFF, ""));
     let (voltage, _) = simulate(&case_study(OFF, &forge("v_bias = 25.0")));
-    let v_end = voltage.final_state.bus_voltage.get("bus").copied().unwrap();
+    let v_end = final_bus(&voltage);
     assert!(v_end < 0.98 * 380.0, "bus at {v_end} V");
     let c = voltage.security.unwrap();
     assert!(c.injected > 1000 && c.bad_tag == 0, "{c:?}");
@@ -158,15 +166,10 @@ fn authentication_is_transparent_without_attackers() {
 /// without the insider, nor an insider implausible for half a second only.
 #[test]
 fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
-    let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
+    let insider = INSIDER;
     let clean = simulate(&case_study(ON, ""));
     let (attacked, _) = simulate(&case_study(ON, insider));
-    let v_end = attacked
-        .final_state
-        .bus_voltage
-        .get("bus")
-        .copied()
-        .unwrap();
+    let v_end = final_bus(&attacked);
     // The aim of issue 10: more than 2 % of v_ref.
     assert!(v_end < 0.98 * 380.0, "bus at {v_end} V");
     assert!(attacked.periods.iter().all(|p| p.flagged.is_empty()));
@@ -174,12 +177,7 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     // The check alone: the reaction to a flag is tested in tests/powertalk_insider.rs.
     let checked = "authentication = true\nplausibility = 0.05\nexclude_flagged = false";
     let (defended, _) = simulate(&case_study(checked, insider));
-    let v_end = defended
-        .final_state
-        .bus_voltage
-        .get("bus")
-        .copied()
-        .unwrap();
+    let v_end = final_bus(&defended);
     assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
     // The others share without DER 1's states, not as without the attack.
     assert!(
@@ -198,7 +196,7 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let burst = insider.replace("v_bias", "until = 25.5\nv_bias");
     let (short, _) = simulate(&case_study(checked, &burst));
     assert!(short.periods.iter().all(|p| p.flagged.is_empty()));
-    let v_end = short.final_state.bus_voltage.get("bus").copied().unwrap();
+    let v_end = final_bus(&short);
     assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
 }
 
@@ -229,14 +227,9 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
     // series is not the untrimmed one bit for bit.
     assert_ne!(csv, clean.1);
 
-    let insider = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
+    let insider = INSIDER;
     let (attacked, _) = simulate(&case_study(resilient, insider));
-    let v_end = attacked
-        .final_state
-        .bus_voltage
-        .get("bus")
-        .copied()
-        .unwrap();
+    let v_end = final_bus(&attacked);
     assert!((v_end - 380.0).abs() < 0.01 * 380.0, "bus at {v_end} V");
     // Every period's voltage band within 1 % of v_ref of the attack-free run's.
     for (a, h) in attacked.periods.iter().zip(&honest.periods) {
