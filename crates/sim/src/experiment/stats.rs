@@ -1,7 +1,30 @@
 //! Statistics of samples of `J^cq` (and of `J^sc`): quartiles, Tukey boxplots, empirical CDFs
 //! on a log grid.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// A count and its fraction of a total (the campaign's periods or runs, the security
+/// matrix's runs or periods).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Share {
+    /// What was counted in.
+    pub of: u64,
+    /// What has the property.
+    pub count: u64,
+    /// `count / of` (`null` when `of` is 0).
+    pub fraction: Option<f64>,
+}
+
+impl Share {
+    pub fn new(count: u64, of: u64) -> Share {
+        Share {
+            of,
+            count,
+            fraction: (of > 0).then(|| count as f64 / of as f64),
+        }
+    }
+}
 
 /// The `p`-quantile of an ascending, non-empty sample: linear interpolation between order
 /// statistics, `h = (n − 1)·p`, `Q(p) = x_⌊h⌋ + (h − ⌊h⌋)·(x_⌊h⌋+1 − x_⌊h⌋)` (Hyndman and

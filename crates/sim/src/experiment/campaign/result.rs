@@ -10,6 +10,7 @@ use super::measure::{PeriodMeasure, PolicyRun};
 use super::variant::Variant;
 use super::{Campaign, RunRecord};
 use crate::experiment::draw::Area;
+pub use crate::experiment::stats::Share;
 use crate::experiment::stats::{BoxStats, Cdf, box_stats, log_grid_to, sorted};
 use crate::experiment::{Experiment, Kind};
 use crate::summary::OrderedMap;
@@ -34,27 +35,6 @@ pub struct Thresholds {
     /// One symbol's power `v_ref·a^pt/r_u` [W] (the smallest `r_u` of the scenario's DERs):
     /// a channel with less spare capacity has no headroom (docs/experiments.md).
     pub symbol_power: f64,
-}
-
-/// A count and its fraction of a total.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Share {
-    /// The periods (or runs) counted in.
-    pub of: u64,
-    /// Those that have the property.
-    pub count: u64,
-    /// `count / of` (`null` when `of` is 0).
-    pub fraction: Option<f64>,
-}
-
-impl Share {
-    fn new(count: u64, of: u64) -> Share {
-        Share {
-            of,
-            count,
-            fraction: (of > 0).then(|| count as f64 / of as f64),
-        }
-    }
 }
 
 /// How often the DERs agreed (dynamic runs).

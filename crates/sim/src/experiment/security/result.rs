@@ -13,6 +13,7 @@
 use super::matrix::{ATTACKS, Aim, DEFENCES, SHARING_AIM, VOLTAGE_AIM};
 use super::measure::{CellRun, Rejected};
 use super::{RunRecord, SecurityMatrix};
+pub use crate::experiment::stats::Share;
 use crate::experiment::{Experiment, Kind};
 use crate::scenario::Policy;
 use serde::{Deserialize, Serialize};
@@ -42,28 +43,6 @@ impl Spread {
             mean: sum / n as f64,
             max,
         })
-    }
-}
-
-/// A count and its fraction of a total.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Fraction {
-    /// What was counted in.
-    pub of: u64,
-    /// What has the property.
-    pub count: u64,
-    /// `count / of` (`null` when `of` is 0).
-    pub fraction: Option<f64>,
-}
-
-impl Fraction {
-    fn new(count: u64, of: u64) -> Fraction {
-        Fraction {
-            of,
-            count,
-            fraction: (of > 0).then(|| count as f64 / of as f64),
-        }
     }
 }
 
@@ -105,13 +84,13 @@ pub struct CellResult {
     pub j_sc: Vec<PeriodJsc>,
     /// Runs in which the attack reached its aim, of the runs that finished (`null` for the
     /// attack-free row): `voltage_moved` or `sharing_broken`, whichever its aim is.
-    pub aim: Option<Fraction>,
+    pub aim: Option<Share>,
     /// Runs that ended with a bus more than [`VOLTAGE_AIM`]·v_ref from v_ref, of the runs
     /// that finished, whatever the attack (in the attack-free row: without any).
-    pub voltage_moved: Fraction,
+    pub voltage_moved: Share,
     /// Runs with J^sc > [`SHARING_AIM`] at the end of some period, of the runs that
     /// finished, whatever the attack (in the attack-free row, the defence's own effect).
-    pub sharing_broken: Fraction,
+    pub sharing_broken: Share,
     /// The datagrams refused over all runs, by kind, and the attacker's injected.
     pub rejected: Rejected,
     /// Runs in which some DER was flagged as implausible.
@@ -170,9 +149,9 @@ pub struct DrawOut {
 pub struct FalseAlarms {
     pub defence: String,
     /// Attack-free runs with some DER flagged, of all.
-    pub runs: Fraction,
+    pub runs: Share,
     /// Attack-free periods with some DER flagged, of all periods of those runs.
-    pub periods: Fraction,
+    pub periods: Share,
 }
 
 /// The aims' thresholds.
@@ -291,7 +270,7 @@ fn cell(m: &SecurityMatrix, a: usize, d: usize, runs: &[&RunRecord]) -> CellResu
             .iter()
             .filter_map(|f| self::reached(aim, f, v_ref))
             .collect();
-        Fraction::new(r.iter().filter(|&&x| x).count() as u64, r.len() as u64)
+        Share::new(r.iter().filter(|&&x| x).count() as u64, r.len() as u64)
     };
     let has_target = !matches!(ATTACKS[a].name, "none" | "replay");
     let mut flagged: Vec<Flags> = Vec::new();
@@ -324,7 +303,7 @@ fn cell(m: &SecurityMatrix, a: usize, d: usize, runs: &[&RunRecord]) -> CellResu
         end_deviation: Spread::of(figures.iter().filter_map(|f| f.end_deviation)),
         j_sc,
         aim: (aim != Aim::None).then(|| {
-            Fraction::new(
+            Share::new(
                 reached.iter().filter(|&&x| x).count() as u64,
                 reached.len() as u64,
             )
@@ -373,13 +352,13 @@ pub(super) fn reduce(m: &SecurityMatrix, records: &[RunRecord]) -> SecurityOutpu
             let periods: u64 = runs.iter().map(|r| r.figures.periods.len() as u64).sum();
             FalseAlarms {
                 defence: DEFENCES[d].name.to_string(),
-                runs: Fraction::new(
+                runs: Share::new(
                     runs.iter()
                         .filter(|r| !r.figures.flagged().is_empty())
                         .count() as u64,
                     n as u64,
                 ),
-                periods: Fraction::new(
+                periods: Share::new(
                     runs.iter()
                         .flat_map(|r| &r.figures.periods)
                         .filter(|p| !p.flagged.is_empty())

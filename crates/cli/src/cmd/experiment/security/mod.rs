@@ -14,7 +14,7 @@ use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::Table;
 use sdmg_sim::experiment::security::SecurityMatrix;
-use sdmg_sim::experiment::security::result::{Fraction, SecurityOutput, Spread};
+use sdmg_sim::experiment::security::result::{SecurityOutput, Share, Spread};
 use sdmg_sim::experiment::{Header, Kind, MAX_INDEX};
 use std::path::Path;
 
@@ -24,7 +24,7 @@ const RECORD_EVERY: f64 = 5e-3;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// N, runs per cell: each draws the run seed, the target DER (among the static set) and
-    /// the attack's start; 10 take about 50 s on the case study on 2 cores
+    /// the attack's start; 10 take about 30 s on the case study on 2 cores
     #[arg(long, value_name = "N", default_value_t = 10,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     runs: u64,
@@ -66,7 +66,7 @@ pub fn write(m: &SecurityMatrix, out: &SecurityOutput, dir: &Path, json: bool) -
 }
 
 /// `count/of`, or `-` without an aim.
-pub(super) fn fraction(f: Option<&Fraction>) -> String {
+pub(super) fn fraction(f: Option<&Share>) -> String {
     f.map_or("-".into(), |f| format!("{}/{}", f.count, f.of))
 }
 
