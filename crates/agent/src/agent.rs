@@ -516,6 +516,12 @@ impl Agent {
         let mut deviation = 0.0;
         if self.dvsss.is_some() {
             deviation = self.tertiary(now, v);
+            if self.signals_current() {
+                // Upward-only symbols (1: +2a^pt, 0: nothing): the others answer by giving
+                // current back, which a converter near its limit can always do
+                // (docs/powertalk.md, "Physical layer, for any voltage-source set").
+                deviation += deviation.abs();
+            }
         }
         self.watchdog(now, v, i);
         let command = match self.mode() {

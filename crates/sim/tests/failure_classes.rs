@@ -179,6 +179,34 @@ fn converters_on_their_limit_get_their_claims_through() {
     }
 }
 
+/// Class 4 near the rating: the capacities of `converters_on_their_limit_get_their_claims_through`
+/// (18.46 kW in all) and the load stepping to 18.2 kW as the channel starts, 260 W below
+/// them: less than one symbol's power (`v_ref·a^pt/r_u` = 494 W). With antipodal current
+/// steps a `0` asked the others for current they did not have, the bus dived on the load's
+/// 18 ms and the claims failed; with upward-only steps the others give current back, and
+/// every DER agrees.
+#[test]
+fn a_channel_within_one_symbol_of_the_rating_agrees() {
+    let caps = [
+        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
+    ];
+    let steps = "[[event]]\nat = 10.5\nkind = \"load\"\nload = \"pcc\"\npower = 18200.0\n\
+                 [[event]]\nat = 17.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
+    for seed in 1..=3 {
+        let mut s = case_study(Protocol::Resilient, seed, 2, false, steps);
+        s.generation = None;
+        for (d, c) in s.ders.iter_mut().zip(caps) {
+            d.capacity = c;
+        }
+        let summary = simulate(&s);
+        let p = &summary.periods[0];
+        let headroom = p.headroom.unwrap();
+        assert!((0.0..494.0).contains(&headroom), "seed {seed}: {headroom}");
+        assert_eq!(p.agreed, Some(true), "seed {seed}");
+        assert_eq!(p.missing.as_deref(), Some(&[][..]), "seed {seed}");
+    }
+}
+
 /// Class 5 from overload: the capacities of `converters_on_their_limit_get_their_claims_through`
 /// (18.46 kW in all) and the load stepping to 18.6 kW as the channel starts (10.5 s) and back
 /// to 12.5 kW after it (17 s). Every converter sits on its current limit during the frames

@@ -58,8 +58,8 @@ fn the_case_study_agrees_without_interference() {
 /// the claims of DERs 1, 4 and 5 in the first channel, at every DER alike: every DER then has
 /// a complete view without them (they take it as non-members), and the channel agrees on
 /// {3, 8}, a set that cannot hold the bus with the others as current sources (J^cq = 1.00
-/// against 0.05 attack-free). Later channels disagree and the third leaves every DER a VSC,
-/// J^sc 18.3 A.
+/// against 0.05 attack-free). The second agrees on {4} without DERs 1 and 3 (J^cq 0.89), the
+/// third disagrees and leaves every DER a VSC, J^sc 13.6 A.
 #[test]
 fn colliding_symbols_make_the_ders_agree_on_an_infeasible_set() {
     let s = simulate(&case_study(50.0, "collide", ""));
@@ -68,11 +68,13 @@ fn colliding_symbols_make_the_ders_agree_on_an_infeasible_set() {
     assert_eq!(first.vsc, [3, 8]);
     assert!(first.j_cq > 0.99, "J^cq {}", first.j_cq);
     assert_eq!(first.missing.as_deref(), Some(&[1, 4, 5][..]));
-    for p in &s.periods[1..] {
-        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
-    }
+    let second = &s.periods[1];
+    assert_eq!(second.agreed, Some(true));
+    assert_eq!(second.vsc, [4]);
+    assert!(second.j_cq > 0.85, "J^cq {}", second.j_cq);
+    assert_eq!(s.periods[2].agreed, Some(false));
     assert_eq!(s.periods[2].vsc, [1, 2, 3, 4, 5, 6, 7, 8, 9]);
-    assert!(s.periods[2].j_sc.unwrap() > 18.0, "{:?}", s.periods[2].j_sc);
+    assert!(s.periods[2].j_sc.unwrap() > 13.0, "{:?}", s.periods[2].j_sc);
 }
 
 /// A device below the carrier-sense threshold does nothing: 10 W of colliding symbols leave
