@@ -56,7 +56,7 @@ pub struct Interference {
     pub until: Option<f64>,
 }
 
-const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
+pub(crate) const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
 
 impl Interference {
     pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Interference, ScenarioError> {

@@ -14,6 +14,7 @@
 mod error;
 mod events;
 mod raw;
+mod schema;
 mod validate;
 
 #[cfg(test)]
@@ -23,6 +24,7 @@ use std::path::Path;
 
 pub use error::{ErrorKind, ScenarioError};
 pub(crate) use events::Fields;
+pub use schema::json_schema;
 /// The form of the secondary control's equations: the controller's own type.
 pub use sdmg_agent::secondary::SecondaryForm;
 
