@@ -32,6 +32,8 @@ enum Command {
     Ptch(cmd::ptch::Args),
     /// Write DIR/report.html: the tables and figures of every experiment in DIR, self-contained.
     Report(cmd::report::Args),
+    /// Print the JSON Schema of the scenario format, for TOML editors (taplo, Even Better TOML).
+    Schema(cmd::schema::Args),
     /// Select the voltage-source set of a scenario (Alg. 1 with J^cq).
     Select(cmd::select::Args),
     /// Simulate a scenario in time; writes timeseries.csv and summary.json to --out.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Some(Command::Fmu(args)) => cmd::fmu::run(&args),
         Some(Command::Ptch(args)) => cmd::ptch::run(&args),
         Some(Command::Report(args)) => cmd::report::run(&args),
+        Some(Command::Schema(args)) => cmd::schema::run(&args),
         Some(Command::Select(args)) => cmd::select::run(&args),
         Some(Command::Simulate(args)) => cmd::simulate::run(&args),
     };

@@ -6,6 +6,7 @@ pub mod fmu;
 pub mod main_job;
 pub mod ptch;
 pub mod report;
+pub mod schema;
 pub mod select;
 pub mod simulate;
 
