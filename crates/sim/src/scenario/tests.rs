@@ -6,14 +6,20 @@ use crate::attack::Spec;
 use crate::wireless::{components, in_disk};
 
 mod fuzz;
+mod schema;
 
 const FILE: &str = "scenario.toml";
 
 /// Lines 1–4 of most test files: one valid DER.
 const DER1: &str = "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 3000\n";
 
+/// Parses `text`; when sdmg accepts it, checks that the JSON Schema does too.
 fn parse(text: &str) -> Result<Scenario, ScenarioError> {
-    Scenario::from_toml_str(text, FILE)
+    let parsed = Scenario::from_toml_str(text, FILE);
+    if parsed.is_ok() {
+        schema::assert_accepted("a scenario of the tests", text);
+    }
+    parsed
 }
 
 fn ok(text: &str) -> Scenario {

@@ -9,7 +9,7 @@ use proptest::prelude::*;
 use std::sync::OnceLock;
 
 /// The valid scenarios the mutations start from: the case study and `examples/*.toml`.
-fn bases() -> &'static [(String, String)] {
+pub(super) fn bases() -> &'static [(String, String)] {
     static BASES: OnceLock<Vec<(String, String)>> = OnceLock::new();
     BASES.get_or_init(|| {
         let mut bases = vec![("case_study.toml".to_owned(), CASE_STUDY.to_owned())];
@@ -169,7 +169,7 @@ const LINES: &[&str] = &[
 ];
 
 #[derive(Clone, Debug)]
-enum Mutation {
+pub(super) enum Mutation {
     /// Replace the value of the `key = value` line at (index mod lines).
     Value(usize, &'static str),
     /// Replace the key of that line.
@@ -183,7 +183,7 @@ enum Mutation {
     Char(usize, char),
 }
 
-fn mutation() -> impl Strategy<Value = Mutation> {
+pub(super) fn mutation() -> impl Strategy<Value = Mutation> {
     let any_of = |pool: &'static [&'static str]| proptest::sample::select(pool);
     prop_oneof![
         6 => (any::<usize>(), any_of(VALUES)).prop_map(|(i, v)| Mutation::Value(i, v)),
@@ -197,7 +197,7 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 }
 
 /// `text` with the mutations applied in order.
-fn mutate(text: &str, mutations: &[Mutation]) -> String {
+pub(super) fn mutate(text: &str, mutations: &[Mutation]) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
     for m in mutations {
         let n = lines.len().max(1);
