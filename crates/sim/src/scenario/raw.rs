@@ -121,11 +121,8 @@ pub(crate) struct RawLine {
 #[serde(rename_all = "lowercase")]
 #[schemars(rename = "Mode")]
 pub(crate) enum RawMode {
-    /// The selection decides VSC or CSC.
     Auto,
-    /// Always a voltage source.
     Vsc,
-    /// Always a current source.
     Csc,
 }
 
@@ -215,9 +212,7 @@ pub(crate) struct RawGeneration {
 #[serde(rename_all = "lowercase")]
 #[schemars(rename = "Policy")]
 pub(crate) enum RawPolicy {
-    /// DVSSS: Alg. 1 every tertiary period.
     Dynamic,
-    /// The set `static` for the whole run.
     Static,
 }
 
@@ -355,9 +350,7 @@ pub(crate) struct RawControl {
 #[serde(rename_all = "lowercase")]
 #[schemars(rename = "SecondaryForm")]
 pub(crate) enum RawSecondaryForm {
-    /// Consensus on per-unit currents; restores v_ref and shares the load.
     Consistent,
-    /// The paper's equations and fallback exactly as printed.
     Paper,
 }
 
@@ -415,10 +408,7 @@ pub(crate) struct RawPowerTalk {
 #[serde(rename_all = "lowercase")]
 #[schemars(rename = "Protocol")]
 pub(crate) enum RawProtocol {
-    /// Recovery rounds, announcements by interval, thresholds for any voltage-source set
-    /// (docs/powertalk.md).
     Resilient,
-    /// The paper's channel as printed, no retransmission.
     Paper,
 }
 
