@@ -185,6 +185,41 @@ fn every_scenario_file_of_the_repo_validates() {
     }
 }
 
+/// `.taplo.toml` points editors at the committed schema for every scenario file of the repo.
+#[test]
+fn taplo_config_covers_every_scenario_file() {
+    let text = std::fs::read_to_string(repo().join(".taplo.toml")).expect(".taplo.toml");
+    let config: toml::Table = toml::from_str(&text).expect("TOML");
+    let rules = config["rule"].as_array().expect("[[rule]]");
+    let rule = rules
+        .iter()
+        .find(|r| r.get("schema").is_some())
+        .expect("a rule with a schema");
+    let path = rule["schema"]["path"].as_str().expect("schema.path");
+    assert_eq!(path.trim_start_matches("./"), COMMITTED);
+    let include: Vec<&str> = rule["include"]
+        .as_array()
+        .expect("include")
+        .iter()
+        .map(|p| p.as_str().expect("a glob"))
+        .collect();
+    // the globs used there: exact paths and `dir/*.toml`
+    let matches = |glob: &str, file: &str| match glob.split_once("*") {
+        None => glob == file,
+        Some((dir, ext)) => file
+            .strip_prefix(dir)
+            .and_then(|rest| rest.strip_suffix(ext))
+            .is_some_and(|stem| !stem.contains('/')),
+    };
+    for file in scenario_files() {
+        let file = file.display().to_string();
+        assert!(
+            include.iter().any(|g| matches(g, &file)),
+            "{file} is not in .taplo.toml's include {include:?}"
+        );
+    }
+}
+
 #[test]
 fn the_docs_examples_validate() {
     let scenario_md = include_str!("../../../../../docs/scenario.md");
