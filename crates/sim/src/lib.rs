@@ -4,6 +4,8 @@
 //! - [`network`]: the scenario's electrical data as a `sdmg-grid` network;
 //! - [`wireless`], [`channel`], [`attack`]: the data plane's geometry, losses and jammers;
 //! - [`world`]: the co-simulation loop; [`summary`], [`recorder`], [`metrics`]: its outputs;
+//! - [`table`]: typed tables (time series, experiments' tables) and their CSV and Parquet
+//!   writers;
 //! - [`selection`], [`generation`]: the tertiary level's inputs; [`rng`]: seeded streams.
 
 pub mod attack;
@@ -19,9 +21,11 @@ pub mod rng;
 pub mod scenario;
 pub mod selection;
 pub mod summary;
+pub mod table;
 pub mod wireless;
 pub mod world;
 
 pub use world::{
     CyberError, CyberLayer, DerMode, Options, Progress, RunError, RunFailure, run, run_partial,
+    run_to,
 };

@@ -1,90 +1,243 @@
-//! Streams decimated samples to a CSV writer: memory stays flat whatever the duration.
+//! The time series of a run: rows gathered in [`Table`] chunks of at most [`CHUNK_ROWS`] rows
+//! and handed to a [`Sink`] (a CSV file, a Parquet file, memory): memory stays flat whatever
+//! the duration.
+//!
+//! The columns are `time` [s], `v_<bus>` [V] for every bus, `i_<der>` [A] for every DER
+//! (its current into the grid), all `f64`, then `mode_<der>` (`vsc`, `csc` or `off`),
+//! strings.
 
+use crate::table::{Table, Type, Values};
 use std::io::{self, Write};
 
-/// Writes `time,v_<bus>…,i_<der>…,mode_<der>…` rows.
-///
-/// Rows are formatted straight into one buffer that goes to the writer in 64 KiB chunks
-/// (one copy per byte, no per-row allocation).
-pub struct Recorder<W: Write> {
-    out: W,
-    buf: ryu::Buffer,
-    pending: Vec<u8>,
+/// The most rows a chunk holds before it goes to the sink.
+pub const CHUNK_ROWS: usize = 4096;
+
+/// Where the chunks of a time series go.
+pub trait Sink {
+    /// Takes the next rows. The first call gives the columns (its chunk may have no rows);
+    /// every chunk has the same columns.
+    fn write(&mut self, chunk: &Table) -> io::Result<()>;
+    /// Called once after the last chunk: completes the output.
+    fn finish(&mut self) -> io::Result<()>;
 }
 
-const CHUNK: usize = 1 << 16;
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn write(&mut self, chunk: &Table) -> io::Result<()> {
+        (**self).write(chunk)
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        (**self).finish()
+    }
+}
 
-impl<W: Write> Recorder<W> {
-    /// Writes the header.
-    pub fn new(out: W, buses: &[String], ders: &[u32]) -> io::Result<Self> {
-        let mut header = String::from("time");
-        for b in buses {
-            header.push_str(&format!(",v_{b}"));
-        }
-        for d in ders {
-            header.push_str(&format!(",i_{d}"));
-        }
-        for d in ders {
-            header.push_str(&format!(",mode_{d}"));
-        }
-        header.push('\n');
-        let mut pending = Vec::with_capacity(CHUNK + 4096);
-        pending.extend_from_slice(header.as_bytes());
-        Ok(Recorder {
+/// CSV text ([`Table::write_csv`]): the header, then the rows.
+pub struct Csv<W: Write> {
+    out: W,
+    started: bool,
+}
+
+impl<W: Write> Csv<W> {
+    pub fn new(out: W) -> Self {
+        Csv {
             out,
-            buf: ryu::Buffer::new(),
-            pending,
-        })
+            started: false,
+        }
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+impl<W: Write> Sink for Csv<W> {
+    fn write(&mut self, chunk: &Table) -> io::Result<()> {
+        chunk.write_csv(&mut self.out, !self.started)?;
+        self.started = true;
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// A Parquet file ([`crate::table::parquet::Writer`]), completed by [`Sink::finish`].
+#[cfg(feature = "parquet")]
+pub struct Parquet<W: Write + Send> {
+    writer: Option<crate::table::parquet::Writer<W>>,
+}
+
+#[cfg(feature = "parquet")]
+impl<W: Write + Send> Parquet<W> {
+    /// A file to `out` with `metadata` (see [`crate::table::provenance`]).
+    pub fn new(out: W, metadata: Vec<(String, String)>) -> Self {
+        Parquet {
+            writer: Some(crate::table::parquet::Writer::new(out, metadata)),
+        }
+    }
+}
+
+#[cfg(feature = "parquet")]
+impl<W: Write + Send> Sink for Parquet<W> {
+    fn write(&mut self, chunk: &Table) -> io::Result<()> {
+        match &mut self.writer {
+            Some(w) => w.write(chunk).map_err(io::Error::other),
+            None => Err(io::Error::other("the Parquet file is already complete")),
+        }
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        match self.writer.take() {
+            Some(w) => match w.finish().map_err(io::Error::other)? {
+                Some(mut out) => out.flush(),
+                None => Ok(()),
+            },
+            None => Ok(()),
+        }
+    }
+}
+
+/// Every row in memory: the whole time series as one [`Table`] (`None` before the first
+/// chunk).
+#[derive(Clone, Debug, Default)]
+pub struct Collect {
+    pub table: Option<Table>,
+}
+
+impl Sink for Collect {
+    fn write(&mut self, chunk: &Table) -> io::Result<()> {
+        match &mut self.table {
+            Some(t) => t.append(chunk.clone()).map_err(io::Error::other),
+            None => {
+                self.table = Some(chunk.clone());
+                Ok(())
+            }
+        }
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Gathers the rows of a run and passes them to its sink chunk by chunk.
+pub struct Recorder<'a> {
+    sink: &'a mut dyn Sink,
+    chunk: Table,
+    /// Whether a chunk went to the sink (the first one gives the columns, even if empty).
+    started: bool,
+}
+
+/// The columns of the time series of `buses` and `ders`, with no rows.
+pub fn columns(buses: &[String], ders: &[u32]) -> Table {
+    let mut schema = vec![("time".to_string(), Type::F64)];
+    schema.extend(buses.iter().map(|b| (format!("v_{b}"), Type::F64)));
+    schema.extend(ders.iter().map(|d| (format!("i_{d}"), Type::F64)));
+    schema.extend(ders.iter().map(|d| (format!("mode_{d}"), Type::Str)));
+    Table::new(schema)
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder of the columns of `buses` and `ders` ([`columns`]) to `sink`.
+    pub fn new(sink: &'a mut dyn Sink, buses: &[String], ders: &[u32]) -> Self {
+        Recorder {
+            sink,
+            chunk: columns(buses, ders),
+            started: false,
+        }
     }
 
     /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
     pub fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[&str]) -> io::Result<()> {
         // Rounded to the nanosecond so that k·h prints as the decimal it stands for.
         let t = (time * 1e9).round() / 1e9;
-        self.pending
-            .extend_from_slice(self.buf.format(t).as_bytes());
-        for &x in v.iter().chain(i) {
-            self.pending.push(b',');
-            self.pending
-                .extend_from_slice(self.buf.format(x).as_bytes());
+        let columns = self.chunk.columns_mut();
+        assert_eq!(
+            columns.len(),
+            1 + v.len() + i.len() + modes.len(),
+            "a row of the recorder's columns"
+        );
+        let (numbers, strings) = columns.split_at_mut(1 + v.len() + i.len());
+        for (c, x) in numbers.iter_mut().zip(std::iter::once(&t).chain(v).chain(i)) {
+            match &mut c.values {
+                Values::F64(values) => values.push(Some(*x)),
+                _ => unreachable!("the recorder's numeric columns are f64"),
+            }
         }
-        for m in modes {
-            self.pending.push(b',');
-            self.pending.extend_from_slice(m.as_bytes());
+        for (c, m) in strings.iter_mut().zip(modes) {
+            match &mut c.values {
+                Values::Str(values) => values.push(Some((*m).to_string())),
+                _ => unreachable!("the recorder's mode columns are strings"),
+            }
         }
-        self.pending.push(b'\n');
-        if self.pending.len() >= CHUNK {
-            self.out.write_all(&self.pending)?;
-            self.pending.clear();
+        if self.chunk.num_rows() >= CHUNK_ROWS {
+            self.send()?;
         }
         Ok(())
     }
 
-    /// Writes out every row so far.
-    pub fn flush(&mut self) -> io::Result<()> {
-        self.out.write_all(&self.pending)?;
-        self.pending.clear();
-        self.out.flush()
+    fn send(&mut self) -> io::Result<()> {
+        self.sink.write(&self.chunk)?;
+        self.started = true;
+        self.chunk.clear();
+        Ok(())
+    }
+
+    /// Passes on the rows not yet passed (the columns, if no chunk was), and completes the
+    /// output.
+    pub fn finish(&mut self) -> io::Result<()> {
+        if !self.started || self.chunk.num_rows() > 0 {
+            self.send()?;
+        }
+        self.sink.finish()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table::Cell;
+
+    fn csv_of(rows: usize) -> String {
+        let mut sink = Csv::new(Vec::new());
+        {
+            let mut r = Recorder::new(&mut sink, &["bus".into()], &[1, 2]);
+            for k in 0..rows {
+                r.row(0.1 + 0.2 + k as f64, &[380.0], &[1.5, -2.0], &["vsc", "csc"])
+                    .unwrap();
+            }
+            r.finish().unwrap();
+        }
+        String::from_utf8(sink.into_inner()).unwrap()
+    }
 
     #[test]
     fn writes_header_and_rows() {
-        let mut out = Vec::new();
-        {
-            let mut r = Recorder::new(&mut out, &["bus".into()], &[1, 2]).unwrap();
-            r.row(0.1 + 0.2, &[380.0], &[1.5, -2.0], &["vsc", "csc"])
-                .unwrap();
-            r.flush().unwrap();
-        }
-        let text = String::from_utf8(out).unwrap();
         assert_eq!(
-            text,
+            csv_of(1),
             "time,v_bus,i_1,i_2,mode_1,mode_2\n0.3,380.0,1.5,-2.0,vsc,csc\n"
         );
+        assert_eq!(csv_of(0), "time,v_bus,i_1,i_2,mode_1,mode_2\n");
+    }
+
+    /// Rows across chunks: one header, every row once, in order.
+    #[test]
+    fn chunks_make_one_file() {
+        let n = 2 * CHUNK_ROWS + 5;
+        let text = csv_of(n);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), n + 1);
+        assert_eq!(text.matches("time").count(), 1);
+        assert!(lines[1].starts_with("0.3,"));
+        assert!(lines[n].ends_with(",vsc,csc"));
+        let mut c = Collect::default();
+        {
+            let mut r = Recorder::new(&mut c, &["bus".into()], &[1]);
+            for k in 0..n {
+                r.row(k as f64, &[1.0], &[2.0], &["off"]).unwrap();
+            }
+            r.finish().unwrap();
+        }
+        let t = c.table.unwrap();
+        assert_eq!(t.num_rows(), n);
+        assert_eq!(t.columns()[0].name, "time");
+        assert_eq!(t.columns()[0].values.get(n - 1), Cell::F64(Some((n - 1) as f64)));
     }
 }

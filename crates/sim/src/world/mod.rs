@@ -23,7 +23,7 @@ use crate::generation::capacities;
 use crate::metrics::{alphas, ideal_currents, j_sc};
 use crate::network;
 use crate::noise::Noise;
-use crate::recorder::Recorder;
+use crate::recorder::{self, Recorder, Sink};
 use crate::rng::{Purpose, stream};
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
@@ -209,6 +209,19 @@ pub fn run_partial<W: Write>(
     csv: W,
     progress: &mut dyn Progress,
 ) -> Result<Summary, Box<RunFailure>> {
+    run_to(scenario, options, &mut recorder::Csv::new(csv), progress)
+}
+
+/// Like [`run_partial`], with the time series going to `sink` in [`crate::table::Table`]
+/// chunks (see [`crate::recorder`]): CSV, Parquet, or memory ([`recorder::Collect`]).
+/// The sink is completed ([`Sink::finish`]) also when the run fails, so it holds the rows
+/// up to then.
+pub fn run_to(
+    scenario: &Scenario,
+    options: &Options,
+    sink: &mut dyn Sink,
+    progress: &mut dyn Progress,
+) -> Result<Summary, Box<RunFailure>> {
     let mut world = World::new(Arc::new(scenario.clone())).map_err(RunFailure::before_start)?;
     let h = scenario.control.primary_period;
     let total = (scenario.run.duration / h).round() as u64;
@@ -217,8 +230,7 @@ pub fn run_partial<W: Write>(
     let record = ((options.record_every / h).round() as u64).max(1);
     let buses: Vec<String> = scenario.grid.buses.iter().map(|b| b.id.clone()).collect();
     let ids: Vec<u32> = scenario.ders.iter().map(|d| d.id).collect();
-    let mut recorder =
-        Recorder::new(csv, &buses, &ids).map_err(|e| RunFailure::before_start(e.into()))?;
+    let mut recorder = Recorder::new(sink, &buses, &ids);
     let report_every = (total / 100).max(1);
 
     let mut failure = None;
@@ -264,7 +276,7 @@ pub fn run_partial<W: Write>(
         world.close_period();
         progress.update(total, total);
     }
-    if let Err(e) = recorder.flush() {
+    if let Err(e) = recorder.finish() {
         failure.get_or_insert(e.into());
     }
     let mut summary = world.summary(end);

@@ -45,9 +45,9 @@ impl World {
         }
     }
 
-    pub(super) fn record<W: Write>(
+    pub(super) fn record(
         &mut self,
-        recorder: &mut Recorder<W>,
+        recorder: &mut Recorder<'_>,
         t: f64,
     ) -> std::io::Result<()> {
         for (u, slot) in self.mode_names.iter_mut().enumerate() {
