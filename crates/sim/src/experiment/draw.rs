@@ -28,7 +28,8 @@ pub fn standard_normal(rng: &mut impl Rng) -> f64 {
 }
 
 /// The axis-aligned bounding box of a set of positions [m].
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Area {
     /// `[x_min, x_max]` [m]
     pub x: [f64; 2],

@@ -8,6 +8,8 @@
 //! - [`campaign`]: N random fault variants of the scenario (jammer, losses, load steps,
 //!   trips), each simulated under DVSSS and under the static set;
 //! - [`security`]: the attack × defence matrix, N runs per cell;
+//! - [`attack`]: the result of the attack experiment (three simulations, run by the CLI);
+//! - [`result`]: every experiment's `result.json` as one typed value;
 //! - [`shard`]: `--shard K/N` slices, shard files and their merge;
 //! - [`stats`]: quartiles, boxplot statistics, empirical CDFs; [`draw`]: the random draws.
 //!
@@ -21,12 +23,15 @@ mod error;
 mod header;
 mod sweep;
 
+pub mod attack;
 pub mod campaign;
 pub mod draw;
 pub mod realizations;
+pub mod result;
 pub mod security;
 pub mod shard;
 pub mod stats;
+pub mod tables;
 pub mod topologies;
 
 #[cfg(test)]
@@ -36,8 +41,8 @@ pub use error::ExperimentError;
 pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
 pub use sweep::{compute, run};
 
-use serde::Serialize;
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 
 /// An experiment as an index range `0..len()` of independent records and a reduction of
 /// all of them into the result.
@@ -154,7 +159,8 @@ pub(crate) fn check_vsc(
 }
 
 /// `[min, max]` [W] of the capacity draws, as reported.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GenerationOut {
     /// p_min [W]
     pub min: f64,
@@ -163,7 +169,8 @@ pub struct GenerationOut {
 }
 
 /// `P_d ~ N(μ, σ²)` [W], as reported.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DemandOut {
     /// μ [W]
     pub mean: f64,

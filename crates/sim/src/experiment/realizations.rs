@@ -52,7 +52,8 @@ pub struct Sample {
 }
 
 /// One policy's statistics over the draws.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PolicyResult {
     /// The static set (static policy only).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -66,7 +67,8 @@ pub struct PolicyResult {
 }
 
 /// `result.json` of the realizations experiment.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RealizationsResult {
     /// `"realizations"`.
     pub experiment: Kind,

@@ -39,7 +39,8 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// The statistics of a sample drawn as a boxplot, and its extremes and mean.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BoxStats {
     /// Smallest value.
     pub min: f64,

@@ -73,7 +73,8 @@ pub struct Sample {
 }
 
 /// One policy on one graph (or over all graphs).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PolicyResult {
     /// Draws with `J^cq < p_abs`.
     pub below_p_abs: u64,
@@ -85,7 +86,8 @@ pub struct PolicyResult {
 }
 
 /// One graph of `result.json`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GraphResult {
     /// g, counted from 1 (1: the scenario's layout).
     pub graph: u64,
@@ -113,7 +115,8 @@ pub struct GraphResult {
 }
 
 /// Both policies over all graphs.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Overall {
     /// DVSSS.
     pub dynamic: PolicyResult,
@@ -125,7 +128,8 @@ pub struct Overall {
 }
 
 /// `result.json` of the topologies experiment.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TopologiesResult {
     /// `"topologies"`.
     pub experiment: Kind,

@@ -14,7 +14,7 @@ pub use crate::experiment::stats::Share;
 use crate::experiment::stats::{BoxStats, Cdf, box_stats, log_grid_to, sorted};
 use crate::experiment::{Experiment, Kind};
 use crate::summary::OrderedMap;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// A period shares well when `J^sc` is below this [A].
@@ -26,7 +26,8 @@ pub const GAP: f64 = 0.1;
 const MAX_DECADE: i32 = 6;
 
 /// The thresholds of the counts [A].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Thresholds {
     /// [`J_SC_OK`] [A]
     pub j_sc: f64,
@@ -38,7 +39,8 @@ pub struct Thresholds {
 }
 
 /// How often the DERs agreed (dynamic runs).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Agreement {
     /// Periods agreed, of all periods of the dynamic runs.
     pub periods: Share,
@@ -60,7 +62,7 @@ pub struct Agreement {
 }
 
 /// The agreement in period `period` over the runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PeriodAgreement {
     /// The period, from 1 (the summary's `index` + 1).
     pub period: u64,
@@ -70,7 +72,8 @@ pub struct PeriodAgreement {
 }
 
 /// One policy over all periods.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PolicyStats {
     /// Runs whose simulation stopped early (numerical blow-up), by index.
     pub failed_runs: Vec<u64>,
@@ -89,7 +92,8 @@ pub struct PolicyStats {
 }
 
 /// Where DVSSS did worst against the static set.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Gap {
     /// The run.
     pub run: u64,
@@ -105,7 +109,8 @@ pub struct Gap {
 }
 
 /// DVSSS against the static set, period by period.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Comparison {
     /// Periods with J^sc_dyn − J^sc_static > [`GAP`], of the periods with both.
     pub dynamic_worse: Share,
@@ -117,7 +122,8 @@ pub struct Comparison {
 }
 
 /// Collisions in the power-talk channels (dynamic runs).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Collisions {
     /// Σ of the periods' collided DERs.
     pub total: u64,
@@ -128,7 +134,8 @@ pub struct Collisions {
 }
 
 /// Online DERs missing from decoded rosters (dynamic runs).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Missing {
     /// Periods with at least one missing DER.
     pub periods: u64,
@@ -139,7 +146,8 @@ pub struct Missing {
 }
 
 /// `result.json` of the campaign.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CampaignResult {
     /// `"campaign"`.
     pub experiment: Kind,
@@ -176,12 +184,12 @@ pub struct CampaignResult {
     pub missing: Missing,
     /// Periods, of both policies, in which some DER was flagged as implausible: false flags,
     /// every DER of a campaign being honest. Left out when there were none.
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub flagged_periods: u64,
     /// Periods of the DVSSS runs in which some DER was taken out of the voltage-source
     /// candidates (`[security] exclude_flagged`): false exclusions. Left out when there were
     /// none.
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub excluded_periods: u64,
 }
 
