@@ -4,7 +4,14 @@
 //! opens anywhere, offline, with no external reference.
 
 use crate::error::{CliError, Result};
-use serde_json::Value;
+use sdmg_sim::experiment::attack::AttackResult;
+use sdmg_sim::experiment::campaign::result::CampaignResult;
+use sdmg_sim::experiment::realizations::RealizationsResult;
+use sdmg_sim::experiment::result::ExperimentResult;
+use sdmg_sim::experiment::security::result::{SecurityResult, Spread};
+use sdmg_sim::experiment::stats::Share;
+use sdmg_sim::experiment::topologies::TopologiesResult;
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -41,24 +48,28 @@ pub fn write(dir: &Path) -> Result<PathBuf> {
     let mut body = String::new();
     let mut found = 0;
     for d in &candidates {
-        let Ok(text) = fs::read_to_string(d.join("result.json")) else {
+        let file = d.join("result.json");
+        let Ok(text) = fs::read_to_string(&file) else {
             continue;
         };
-        let Ok(result) = serde_json::from_str::<Value>(&text) else {
-            continue;
+        // A result.json of an experiment must be that experiment's result, whole: a field
+        // missing or renamed is an error here, not a "-" on the page.
+        let result = match ExperimentResult::from_json(&text) {
+            Ok(Some(result)) => result,
+            Ok(None) => continue,
+            Err(e) => return Err(CliError::input(format!("{}: {e}", file.display()))),
         };
         let name = d
             .strip_prefix(dir)
             .ok()
             .filter(|p| !p.as_os_str().is_empty())
             .map_or(".".to_string(), |p| p.display().to_string());
-        let section = match result["experiment"].as_str() {
-            Some("realizations") => realizations(d, &name, &result)?,
-            Some("topologies") => topologies(d, &name, &result)?,
-            Some("attack") => attack(d, &name, &result)?,
-            Some("campaign") => campaign(d, &name, &result)?,
-            Some("security") => security(d, &name, &result)?,
-            _ => continue,
+        let section = match &result {
+            ExperimentResult::Realizations(r) => realizations(d, &name, r),
+            ExperimentResult::Topologies(r) => topologies(d, &name, r),
+            ExperimentResult::Attack(r) => attack(d, &name, r),
+            ExperimentResult::Campaign(r) => campaign(d, &name, r),
+            ExperimentResult::Security(r) => security(d, &name, r),
         };
         body.push_str(&section);
         found += 1;
@@ -101,22 +112,20 @@ fn escape(s: &str) -> String {
         .replace('\'', "&#39;")
 }
 
-/// A value of `result.json` as escaped HTML text: a string as it is, anything else as JSON.
-/// Every value taken from a result file reaches the page through this or [`escape`].
-fn text(v: &Value) -> String {
-    match v {
-        Value::String(s) => escape(s),
-        other => escape(&other.to_string()),
+/// A value of `result.json` as plain text, not yet escaped: a string as it is, anything
+/// else as its JSON (`1.0`, `[1, 2]` as `[1,2]`, `null`).
+fn raw<T: Serialize + ?Sized>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => "-".into(),
     }
 }
 
-/// A value of `result.json` as plain text, not yet escaped (for [`table`], which escapes):
-/// a string as it is, anything else as JSON.
-fn raw(v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
+/// [`raw`], escaped as HTML text. Every value taken from a result file reaches the page
+/// through this, [`escape`] or [`table`] (which escapes).
+fn text<T: Serialize + ?Sized>(v: &T) -> String {
+    escape(&raw(v))
 }
 
 /// Standard base64 with padding.
@@ -173,55 +182,52 @@ fn table(header: &[&str], rows: &[Vec<String>]) -> String {
 }
 
 /// A set of ids as `{1, 2, 4}`, not yet escaped.
-fn set(v: &Value) -> String {
-    let ids: Vec<String> = v
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|x| match x {
-            Value::String(s) => s.clone(),
-            other => other.to_string(),
-        })
-        .collect();
-    format!("{{{}}}", ids.join(", "))
+fn set(ids: &[u32]) -> String {
+    sdmg_sim::table::id_set(ids)
 }
 
-fn f3(v: &Value) -> String {
-    v.as_f64().map_or("-".into(), |x| format!("{x:.3}"))
+fn f3(x: f64) -> String {
+    format!("{x:.3}")
 }
 
-fn e2(v: &Value) -> String {
-    v.as_f64().map_or("-".into(), |x| format!("{x:.2e}"))
+fn e2(x: f64) -> String {
+    format!("{x:.2e}")
 }
 
-fn heading(title: &str, name: &str, r: &Value) -> String {
+fn opt3(x: Option<f64>) -> String {
+    x.map_or("-".into(), f3)
+}
+
+fn heading(title: &str, name: &str, scenario: &str, seed: u64) -> String {
     format!(
         "<h2>{} <small>(<code>{}</code>)</small></h2>\n<p>Scenario <code>{}</code>, seed {}.</p>\n",
         title,
         escape(name),
-        escape(r["scenario"].as_str().unwrap_or("?")),
-        text(&r["seed"])
+        escape(scenario),
+        seed
     )
 }
 
-fn realizations(dir: &Path, name: &str, r: &Value) -> Result<String> {
-    let mut s = heading("Realizations of P<sub>M</sub> (Fig. 9)", name, r);
+fn realizations(dir: &Path, name: &str, r: &RealizationsResult) -> String {
+    let mut s = heading(
+        "Realizations of P<sub>M</sub> (Fig. 9)",
+        name,
+        &r.scenario,
+        r.seed,
+    );
+    let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
     s.push_str(&table(
-        &[
-            "",
-            "DVSSS",
-            &format!("static V = {}", set(&r["static"]["set"])),
-        ],
+        &["", "DVSSS", &format!("static V = {}", set(static_set))],
         &[
             vec![
                 "P(J^cq < p_abs)".into(),
-                f3(&r["dynamic"]["p_below_p_abs"]),
-                f3(&r["static"]["p_below_p_abs"]),
+                f3(r.dynamic.p_below_p_abs),
+                f3(r.static_policy.p_below_p_abs),
             ],
             vec![
                 "median J^cq".into(),
-                e2(&r["dynamic"]["j_cq"]["median"]),
-                e2(&r["static"]["j_cq"]["median"]),
+                e2(r.dynamic.j_cq.median),
+                e2(r.static_policy.j_cq.median),
             ],
         ],
     ));
@@ -229,10 +235,10 @@ fn realizations(dir: &Path, name: &str, r: &Value) -> Result<String> {
         s,
         "<p>{} realizations, p<sub>abs</sub> = {}; the static set had the lower J<sup>cq</sup> in {} \
          draws; {} distinct DVSSS sets.</p>",
-        text(&r["realizations"]),
-        text(&r["p_abs"]),
-        text(&r["static_better"]),
-        text(&r["distinct_sets"])
+        r.realizations,
+        text(&r.p_abs),
+        r.static_better,
+        r.distinct_sets
     );
     s.push_str(&figure(
         dir,
@@ -247,25 +253,32 @@ fn realizations(dir: &Path, name: &str, r: &Value) -> Result<String> {
          cannot cover the demand) is below x, for DVSSS and for the static set; the dashed line \
          is p<sub>abs</sub>.",
     ));
-    Ok(s)
+    s
 }
 
-fn topologies(dir: &Path, name: &str, r: &Value) -> Result<String> {
-    let mut s = heading("Random wireless topologies (Fig. 10)", name, r);
-    let rows: Vec<Vec<String>> = r["per_graph"]
-        .as_array()
-        .into_iter()
-        .flatten()
+fn topologies(dir: &Path, name: &str, r: &TopologiesResult) -> String {
+    let mut s = heading(
+        "Random wireless topologies (Fig. 10)",
+        name,
+        &r.scenario,
+        r.seed,
+    );
+    let median = |p: &sdmg_sim::experiment::topologies::PolicyResult| {
+        p.j_cq.map_or("-".into(), |b| e2(b.median))
+    };
+    let rows: Vec<Vec<String>> = r
+        .per_graph
+        .iter()
         .map(|g| {
             vec![
-                g["graph"].to_string(),
-                g["subgraphs"].to_string(),
-                g["links"].to_string(),
-                set(&g["static_set"]),
-                f3(&g["dynamic"]["p_below_p_abs"]),
-                f3(&g["static"]["p_below_p_abs"]),
-                e2(&g["dynamic"]["j_cq"]["median"]),
-                e2(&g["static"]["j_cq"]["median"]),
+                g.graph.to_string(),
+                g.subgraphs.to_string(),
+                g.links.to_string(),
+                set(&g.static_set),
+                f3(g.dynamic.p_below_p_abs),
+                f3(g.static_policy.p_below_p_abs),
+                median(&g.dynamic),
+                median(&g.static_policy),
             ]
         })
         .collect();
@@ -286,10 +299,10 @@ fn topologies(dir: &Path, name: &str, r: &Value) -> Result<String> {
         s,
         "<p>{} graphs × {} realizations; overall P(J<sup>cq</sup> &lt; p<sub>abs</sub>): DVSSS {}, \
          static {}.</p>",
-        text(&r["graphs"]),
-        text(&r["realizations"]),
-        f3(&r["overall"]["dynamic"]["p_below_p_abs"]),
-        f3(&r["overall"]["static"]["p_below_p_abs"])
+        r.graphs,
+        r.realizations,
+        f3(r.overall.dynamic.p_below_p_abs),
+        f3(r.overall.static_policy.p_below_p_abs)
     );
     s.push_str(&figure(
         dir,
@@ -297,35 +310,39 @@ fn topologies(dir: &Path, name: &str, r: &Value) -> Result<String> {
         "Fig. 10: J<sup>cq</sup> per wireless layout for its most frequent set (static) and for \
          DVSSS: median, quartiles, whiskers and outliers.",
     ));
-    Ok(s)
+    s
 }
 
-fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
-    let mut s = heading("Jamming attack (Figs. 7–8, Table III)", name, r);
+fn attack(dir: &Path, name: &str, r: &AttackResult) -> String {
+    let mut s = heading(
+        "Jamming attack (Figs. 7–8, Table III)",
+        name,
+        &r.scenario,
+        r.seed,
+    );
     let _ = writeln!(
         s,
         "<p>{} s simulated three times: the static set V = {} without and with the jammer, and \
          DVSSS (the set chosen over power talk every tertiary period) with it. J<sup>sc</sup> \
          [A] is the current-sharing error at the end of each period.</p>",
-        text(&r["duration"]),
-        escape(&set(&r["static_set"]))
+        text(&r.duration),
+        escape(&set(&r.static_set))
     );
-    let rows: Vec<Vec<String>> = r["periods"]
-        .as_array()
-        .into_iter()
-        .flatten()
+    let rows: Vec<Vec<String>> = r
+        .periods
+        .iter()
         .map(|p| {
             vec![
-                p["period"].to_string(),
-                e2(&p["static_no_jam"]["j_cq"]),
-                f3(&p["static_no_jam"]["j_sc"]),
-                e2(&p["static_jam"]["j_cq"]),
-                f3(&p["static_jam"]["j_sc"]),
-                set(&p["dynamic"]["vsc"]),
-                e2(&p["dynamic"]["j_cq"]),
-                f3(&p["dynamic"]["j_sc"]),
-                p["dynamic"]["agreed"]
-                    .as_bool()
+                p.period.to_string(),
+                e2(p.static_no_jam.j_cq),
+                opt3(p.static_no_jam.j_sc),
+                e2(p.static_jam.j_cq),
+                opt3(p.static_jam.j_sc),
+                set(&p.dynamic.vsc),
+                e2(p.dynamic.j_cq),
+                opt3(p.dynamic.j_sc),
+                p.dynamic
+                    .agreed
                     .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
             ]
         })
@@ -344,21 +361,14 @@ fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
         ],
         &rows,
     ));
-    for run in r["runs"].as_array().into_iter().flatten() {
-        let (Some(sub), Some(title)) = (run["name"].as_str(), run["title"].as_str()) else {
-            continue;
-        };
+    for run in &r.runs {
         // A run's figures are in a subdirectory of its own: a name that is not one plain
         // directory name (`..`, `/etc`) would read files from elsewhere into the page.
-        let mut parts = Path::new(sub).components();
-        if !matches!(
-            (parts.next(), parts.next()),
-            (Some(std::path::Component::Normal(_)), None)
-        ) {
+        if !plain(&run.name) {
             continue;
         }
-        let d = dir.join(sub);
-        let _ = writeln!(s, "<h3>{}</h3>", escape(title));
+        let d = dir.join(&run.name);
+        let _ = writeln!(s, "<h3>{}</h3>", escape(&run.title));
         s.push_str(&figure(
             &d,
             "voltage.png",
@@ -375,26 +385,23 @@ fn attack(dir: &Path, name: &str, r: &Value) -> Result<String> {
              out of V.",
         ));
     }
-    Ok(s)
+    s
 }
 
-/// `count/of (x %)` of a `{of, count, fraction}` share.
-fn share(v: &Value) -> String {
-    match v["fraction"].as_f64() {
-        Some(f) => format!("{}/{} ({:.1} %)", v["count"], v["of"], 100.0 * f),
-        None => format!("{}/{}", v["count"], v["of"]),
+/// `count/of (x %)` of a share.
+fn share(v: &Share) -> String {
+    match v.fraction {
+        Some(f) => format!("{}/{} ({:.1} %)", v.count, v.of, 100.0 * f),
+        None => format!("{}/{}", v.count, v.of),
     }
 }
 
-fn band(v: &Value) -> String {
-    match (v[0].as_f64(), v[1].as_f64()) {
-        (Some(lo), Some(hi)) => format!("{lo:.2} – {hi:.2}"),
-        _ => "-".into(),
-    }
+fn band(v: Option<[f64; 2]>) -> String {
+    v.map_or("-".into(), |[lo, hi]| format!("{lo:.2} – {hi:.2}"))
 }
 
-fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
-    let mut s = heading("Fault campaign", name, r);
+fn campaign(dir: &Path, name: &str, r: &CampaignResult) -> String {
+    let mut s = heading("Fault campaign", name, &r.scenario, r.seed);
     let _ = writeln!(
         s,
         "<p>{} random variants of the scenario ({} s, {} tertiary periods each; trips {}), each \
@@ -402,56 +409,51 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
          and start, random packet loss, random load steps{}. J<sup>sc</sup> [A] is the \
          current-sharing error at the end of each period; a period is carriable when its VSCs \
          can supply what the CSCs leave of the load without absorbing power.</p>",
-        text(&r["runs"]),
-        text(&r["duration"]),
-        text(&r["periods_per_run"]),
-        if r["trips"] == true { "on" } else { "off" },
-        escape(&set(&r["static_set"])),
-        if r["trips"] == true {
+        r.runs,
+        text(&r.duration),
+        r.periods_per_run,
+        if r.trips { "on" } else { "off" },
+        escape(&set(&r.static_set)),
+        if r.trips {
             " and a DER that may trip and rejoin"
         } else {
             ""
         }
     );
-    let gap = &r["comparison"]["largest_gap"];
-    let largest = match gap["gap"].as_f64() {
-        Some(g) => format!("{g:.3} A (run {}, period {})", gap["run"], gap["period"]),
+    let largest = match r.comparison.largest_gap {
+        Some(g) => format!("{:.3} A (run {}, period {})", g.gap, g.run, g.period),
         None => "-".into(),
     };
-    let (d, st) = (&r["dynamic"], &r["static"]);
+    let (d, st) = (&r.dynamic, &r.static_policy);
     let j_ok = format!(
         "J^sc < {} A, of the carriable periods",
-        r["thresholds"]["j_sc"]
+        raw(&r.thresholds.j_sc)
     );
     let rows = vec![
         vec![
             "periods agreed".into(),
-            share(&r["agreement"]["periods"]),
+            share(&r.agreement.periods),
             "".into(),
         ],
         vec![
             "agreed right after a failed period".into(),
-            share(&r["agreement"]["after_failure"]),
+            share(&r.agreement.after_failure),
             "".into(),
         ],
         vec![
             j_ok,
-            share(&d["carriable_j_sc_ok"]),
-            share(&st["carriable_j_sc_ok"]),
+            share(&d.carriable_j_sc_ok),
+            share(&st.carriable_j_sc_ok),
         ],
         vec![
             "periods with every DER a VSC".into(),
-            d["all_vsc"].to_string(),
-            st["all_vsc"].to_string(),
+            d.all_vsc.to_string(),
+            st.all_vsc.to_string(),
         ],
+        vec!["bus-voltage band [V]".into(), band(d.v_band), band(st.v_band)],
         vec![
-            "bus-voltage band [V]".into(),
-            band(&d["v_band"]),
-            band(&st["v_band"]),
-        ],
-        vec![
-            format!("DVSSS worse by > {} A", r["thresholds"]["gap"]),
-            share(&r["comparison"]["dynamic_worse"]),
+            format!("DVSSS worse by > {} A", raw(&r.thresholds.gap)),
+            share(&r.comparison.dynamic_worse),
             "".into(),
         ],
         vec![
@@ -461,24 +463,17 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
         ],
         vec![
             "collisions (periods with any)".into(),
-            format!(
-                "{} ({})",
-                r["collisions"]["total"], r["collisions"]["periods"]
-            ),
+            format!("{} ({})", r.collisions.total, r.collisions.periods),
             "".into(),
         ],
         vec![
             "periods with DERs missing from a roster".into(),
-            r["missing"]["periods"].to_string(),
+            r.missing.periods.to_string(),
             "".into(),
         ],
     ];
     s.push_str(&table(
-        &[
-            "",
-            "DVSSS",
-            &format!("static V = {}", set(&r["static_set"])),
-        ],
+        &["", "DVSSS", &format!("static V = {}", set(&r.static_set))],
         &rows,
     ));
     s.push_str(&figure(
@@ -494,7 +489,7 @@ fn campaign(dir: &Path, name: &str, r: &Value) -> Result<String> {
         "Fraction of the runs in which every DER decoded the same complete view in the power-talk \
          channel of each tertiary period.",
     ));
-    Ok(s)
+    s
 }
 
 /// Whether `name` is one plain directory name (not `..`, `/etc` or `a/b`): names taken from
@@ -507,77 +502,61 @@ fn plain(name: &str) -> bool {
     )
 }
 
-/// `count/of` of a `{count, of, fraction}`, or `-`.
-fn share_of(v: &Value) -> String {
-    match (v["count"].as_u64(), v["of"].as_u64()) {
-        (Some(k), Some(n)) => format!("{k}/{n}"),
-        _ => "-".into(),
-    }
+/// `count/of` of a share, or `-`.
+fn share_of(v: Option<Share>) -> String {
+    v.map_or("-".into(), |v| format!("{}/{}", v.count, v.of))
 }
 
-/// `mean / max` of a `{runs, mean, max}` spread.
-fn spread(v: &Value) -> String {
-    match (v["mean"].as_f64(), v["max"].as_f64()) {
-        (Some(a), Some(b)) => format!("{a:.2} / {b:.2}"),
-        _ => "-".into(),
-    }
+/// `mean / max` of a spread, or `-`.
+fn spread(v: Option<Spread>) -> String {
+    v.map_or("-".into(), |v| format!("{:.2} / {:.2}", v.mean, v.max))
 }
 
-fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
-    let mut s = heading("Attack × defence matrix", name, r);
+fn security(dir: &Path, name: &str, r: &SecurityResult) -> String {
+    let mut s = heading("Attack × defence matrix", name, &r.scenario, r.seed);
     let _ = writeln!(
         s,
         "<p>Every attack against every defence, {} runs per cell of {} s ({} policy); each run \
          draws its seed, the target DER among the static set V = {} and the attack's start. An \
-         attack on the voltage reaches its aim when a bus ends more than {} V from v_ref; an \
+         attack on the voltage reaches its aim when a bus ends more than {:.2} V from v_ref; an \
          attack on the sharing when J<sup>sc</sup> exceeds {} A at the end of some period. \
          |Δv| is max |v − v_ref| over every bus and primary step from {} s to {} s (mean / max \
          over the runs); refused counts the attacker datagrams the data plane refused, of those \
          injected.</p>",
-        text(&r["runs"]),
-        text(&r["duration"]),
-        text(&r["policy"]),
-        escape(&set(&r["static_set"])),
-        r["thresholds"]["voltage"]
-            .as_f64()
-            .map_or("-".into(), |v| format!("{v:.2}")),
-        text(&r["thresholds"]["j_sc"]),
-        text(&r["window"][0]),
-        text(&r["window"][1])
+        r.runs,
+        text(&r.duration),
+        escape(&r.policy),
+        escape(&set(&r.static_set)),
+        r.thresholds.voltage,
+        text(&r.thresholds.j_sc),
+        text(&r.window[0]),
+        text(&r.window[1])
     );
-    let rows: Vec<Vec<String>> = r["cells"]
-        .as_array()
-        .into_iter()
-        .flatten()
+    let rows: Vec<Vec<String>> = r
+        .cells
+        .iter()
         .map(|c| {
-            let max_j = c["j_sc"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|p| p["j_sc"]["max"].as_f64())
-                .reduce(f64::max);
-            let x = &c["rejected"];
-            let refused = ["bad_tag", "replayed", "malformed", "unknown_sender"]
+            let max_j = c
+                .j_sc
                 .iter()
-                .map(|k| x[k].as_u64())
-                .try_fold(0u64, |acc, n| n.map(|n| acc.saturating_add(n)));
+                .filter_map(|p| p.j_sc.map(|j| j.max))
+                .reduce(f64::max);
+            let x = &c.rejected;
+            let refused = [x.bad_tag, x.replayed, x.malformed, x.unknown_sender]
+                .into_iter()
+                .fold(0u64, u64::saturating_add);
             vec![
-                raw(&c["attack"]),
-                raw(&c["defence"]),
-                share_of(&c["aim"]),
-                share_of(&c["voltage_moved"]),
-                share_of(&c["sharing_broken"]),
-                spread(&c["max_deviation"]),
-                spread(&c["end_deviation"]),
-                max_j.map_or("-".into(), |j| format!("{j:.3}")),
-                match refused {
-                    Some(n) => format!("{n}/{}", raw(&x["injected"])),
-                    None => "-".into(),
-                },
-                raw(&c["flagged_runs"]),
-                c["target_flagged"]
-                    .as_u64()
-                    .map_or("-".into(), |n| n.to_string()),
+                c.attack.clone(),
+                c.defence.clone(),
+                share_of(c.aim),
+                share_of(Some(c.voltage_moved)),
+                share_of(Some(c.sharing_broken)),
+                spread(c.max_deviation),
+                spread(c.end_deviation),
+                opt3(max_j),
+                format!("{refused}/{}", x.injected),
+                c.flagged_runs.to_string(),
+                c.target_flagged.map_or("-".into(), |n| n.to_string()),
             ]
         })
         .collect();
@@ -597,19 +576,14 @@ fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
         ],
         &rows,
     ));
-    let alarms: Vec<Vec<String>> = r["false_alarms"]
-        .as_array()
-        .into_iter()
-        .flatten()
+    let alarms: Vec<Vec<String>> = r
+        .false_alarms
+        .iter()
         .map(|f| {
             vec![
-                raw(&f["defence"]),
-                format!("{}/{}", raw(&f["runs"]["count"]), raw(&f["runs"]["of"])),
-                format!(
-                    "{}/{}",
-                    raw(&f["periods"]["count"]),
-                    raw(&f["periods"]["of"])
-                ),
+                f.defence.clone(),
+                format!("{}/{}", f.runs.count, f.runs.of),
+                format!("{}/{}", f.periods.count, f.periods.of),
             ]
         })
         .collect();
@@ -623,26 +597,21 @@ fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
         "aim.png",
         "Share of the runs in which each attack reached its aim, per defence.",
     ));
-    let defences: Vec<&str> = r["defences"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(|d| d["name"].as_str())
-        .collect();
-    let shown: Vec<&str> = match (defences.first(), defences.last()) {
-        (Some(a), Some(b)) if a != b => vec![a, b],
-        (Some(a), _) => vec![a],
+    let shown: Vec<&str> = match (r.defences.first(), r.defences.last()) {
+        (Some(a), Some(b)) if a.name != b.name => vec![&a.name, &b.name],
+        (Some(a), _) => vec![&a.name],
         _ => vec![],
     };
-    for a in r["attacks"].as_array().into_iter().flatten().skip(1) {
-        let Some(attack) = a["name"].as_str().filter(|n| plain(n)) else {
+    for a in r.attacks.iter().skip(1) {
+        if !plain(&a.name) {
             continue;
-        };
+        }
+        let attack = &a.name;
         let _ = writeln!(
             s,
             "<h3>{}: its worst run without a defence and with the strongest</h3>\n<p>{}</p>",
             escape(attack),
-            text(&a["what"])
+            escape(&a.what)
         );
         for d in shown.iter().filter(|d| plain(d)) {
             let sub = dir.join("worst").join(attack).join(d);
@@ -669,7 +638,7 @@ fn security(dir: &Path, name: &str, r: &Value) -> Result<String> {
             ));
         }
     }
-    Ok(s)
+    s
 }
 
 #[cfg(test)]
@@ -677,91 +646,173 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
     use scraper::{Html, Selector};
-    use serde_json::json;
+    use sdmg_sim::experiment::attack::{
+        AttackPeriod, AttackRun, AttackTag, DynamicPeriod, PtchOut, StaticPeriod,
+    };
+    use sdmg_sim::experiment::campaign::Campaign;
+    use sdmg_sim::experiment::realizations::Realizations;
+    use sdmg_sim::experiment::security::SecurityMatrix;
+    use sdmg_sim::experiment::topologies::Topologies;
+    use sdmg_sim::experiment::{CampaignParams, Header, Kind, run};
+    use sdmg_sim::scenario::CASE_STUDY;
+    use serde_json::{Value, json};
+    use std::sync::OnceLock;
 
     /// What an attacker writes into every field of a result file.
     const PAYLOAD: &str = "<script>alert(1)</script>\"'><img src=x onerror=alert(2)>";
 
-    /// A result file of each experiment the report reads, with `p` in every field it shows.
-    fn results(p: &Value) -> [(&'static str, Value); 5] {
-        let share = json!({"count": p, "of": p, "fraction": p});
-        [
-            (
-                "realizations",
-                json!({
-                    "experiment": "realizations", "scenario": p, "seed": p, "realizations": p,
-                    "p_abs": p, "static_better": p, "distinct_sets": p,
-                    "dynamic": {"p_below_p_abs": p, "j_cq": {"median": p}},
-                    "static": {"set": [p, 1], "p_below_p_abs": p, "j_cq": {"median": p}},
-                }),
+    /// The case study shortened to two 10 s tertiary periods.
+    const SHORT: &str = include_str!("../../../sim/tests/fixtures/short-campaign.toml");
+
+    /// A real result of each experiment the report reads, as JSON: small runs of the
+    /// library's experiments, and an attack result of two periods. Computed once.
+    fn templates() -> &'static [(&'static str, Value); 5] {
+        static T: OnceLock<[(&'static str, Value); 5]> = OnceLock::new();
+        T.get_or_init(|| {
+            let none = |_: u64| {};
+            let header = |kind, text: &str, n, g| Header::new(kind, text.into(), 3, n, g);
+            let realizations = Realizations::new(
+                header(Kind::Realizations, CASE_STUDY, 4, None),
+                "t",
+            )
+            .unwrap();
+            let realizations = run(&realizations, &none).unwrap().result;
+            let topologies =
+                Topologies::new(header(Kind::Topologies, CASE_STUDY, 3, Some(2)), "t").unwrap();
+            let topologies = run(&topologies, &none).unwrap().result;
+            let params = CampaignParams {
+                periods: 2,
+                trips: true,
+            };
+            let campaign =
+                Campaign::new(Header::campaign(SHORT.into(), 3, 2, params), "t").unwrap();
+            let campaign = run(&campaign, &none).unwrap().result;
+            let security =
+                SecurityMatrix::new(header(Kind::Security, SHORT, 1, None), "t").unwrap();
+            let security = run(&security, &none).unwrap().result;
+            let period = |k: u64, agreed, j_sc| AttackPeriod {
+                dynamic: DynamicPeriod {
+                    agreed,
+                    j_cq: 1e-3,
+                    j_sc,
+                    ptch: Some(PtchOut {
+                        duration: 0.5,
+                        start: 20.0 * k as f64,
+                    }),
+                    vsc: vec![1, 2],
+                },
+                period: k + 1,
+                start: 20.0 * k as f64,
+                static_jam: StaticPeriod {
+                    j_cq: 0.5,
+                    j_sc: None,
+                    vsc: vec![4],
+                },
+                static_no_jam: StaticPeriod {
+                    j_cq: 0.25,
+                    j_sc: Some(0.125),
+                    vsc: vec![4, 5],
+                },
+            };
+            let attack = AttackResult {
+                duration: 40.0,
+                experiment: AttackTag::Attack,
+                periods: vec![period(0, Some(true), Some(2.5)), period(1, None, None)],
+                runs: vec![AttackRun {
+                    jammer: true,
+                    name: "static-jam".into(),
+                    policy: "static".into(),
+                    title: "static V, with the jammer".into(),
+                }],
+                scenario: "s".into(),
+                seed: 7,
+                static_set: vec![4, 5],
+            };
+            let v = |r: &dyn erased::Json| r.json();
+            [
+                ("realizations", v(&realizations)),
+                ("topologies", v(&topologies)),
+                ("attack", v(&attack)),
+                ("campaign", v(&campaign)),
+                ("security", v(&security)),
+            ]
+        })
+    }
+
+    mod erased {
+        /// Any result as JSON (the templates are of five types).
+        pub trait Json {
+            fn json(&self) -> serde_json::Value;
+        }
+        impl<T: serde::Serialize> Json for T {
+            fn json(&self) -> serde_json::Value {
+                serde_json::to_value(self).unwrap()
+            }
+        }
+    }
+
+    /// What replaces the leaves of a result: strings, integers (in the range of every
+    /// integer field, `u32`) and finite floats, taken in turn.
+    #[derive(Clone, Debug)]
+    struct Fill {
+        strings: Vec<String>,
+        ints: Vec<u64>,
+        floats: Vec<f64>,
+    }
+
+    /// `v` with every string (but the `experiment` tag), integer and float leaf replaced
+    /// from `fill`: a result of the same types with other values.
+    fn fill(v: &Value, f: &Fill, k: &mut usize) -> Value {
+        *k += 1;
+        let pick = |n: usize| *k % n.max(1);
+        match v {
+            Value::String(_) => json!(f.strings[pick(f.strings.len())]),
+            Value::Number(n) if n.is_u64() => json!(f.ints[pick(f.ints.len())]),
+            Value::Number(_) => json!(f.floats[pick(f.floats.len())]),
+            Value::Array(a) => Value::Array(a.iter().map(|x| fill(x, f, k)).collect()),
+            Value::Object(o) => Value::Object(
+                o.iter()
+                    .map(|(key, x)| {
+                        let x = if key == "experiment" {
+                            x.clone()
+                        } else {
+                            fill(x, f, k)
+                        };
+                        (key.clone(), x)
+                    })
+                    .collect(),
             ),
-            (
-                "topologies",
-                json!({
-                    "experiment": "topologies", "scenario": p, "seed": p, "graphs": p,
-                    "realizations": p,
-                    "per_graph": [{"graph": p, "subgraphs": p, "links": p, "static_set": [p]}],
-                    "overall": {"dynamic": {"p_below_p_abs": p}, "static": {"p_below_p_abs": p}},
-                }),
-            ),
-            (
-                "attack",
-                json!({
-                    "experiment": "attack", "scenario": p, "seed": p, "duration": p,
-                    "static_set": [p],
-                    "periods": [{"period": p, "dynamic": {"vsc": [p], "agreed": p}}],
-                    "runs": [{"name": p, "title": p}, {"name": "../../etc", "title": "up"}],
-                }),
-            ),
-            (
-                "campaign",
-                json!({
-                    "experiment": "campaign", "scenario": p, "seed": p, "runs": p,
-                    "duration": p, "periods_per_run": p, "trips": true, "static_set": [p],
-                    "comparison": {"largest_gap": {"gap": 1.0, "run": p, "period": p},
-                                   "dynamic_worse": share},
-                    "agreement": {"periods": share, "after_failure": share},
-                    "thresholds": {"j_sc": p, "gap": p},
-                    "dynamic": {"carriable_j_sc_ok": share, "all_vsc": p, "v_band": [p, p]},
-                    "static": {"carriable_j_sc_ok": share, "all_vsc": p},
-                    "collisions": {"total": p, "periods": p},
-                    "missing": {"periods": p},
-                }),
-            ),
-            (
-                "security",
-                json!({
-                    "experiment": "security", "scenario": p, "seed": p, "runs": p,
-                    "duration": p, "policy": p, "static_set": [p],
-                    "thresholds": {"voltage": p, "j_sc": p}, "window": [p, p],
-                    "cells": [{"attack": p, "defence": p, "aim": {"count": p, "of": p},
-                               "voltage_moved": {"count": p, "of": p},
-                               "max_deviation": {"mean": p, "max": p},
-                               "end_deviation": {"mean": p, "max": p},
-                               "j_sc": [{"j_sc": {"max": p}}],
-                               "rejected": {"injected": p, "bad_tag": p},
-                               "flagged_runs": p, "target_flagged": p}],
-                    "false_alarms": [{"defence": p, "runs": {"count": p, "of": p},
-                                      "periods": {"count": p, "of": p}}],
-                    "defences": [{"name": p}, {"name": "../.."}],
-                    "attacks": [{"name": "none"}, {"name": p, "what": p},
-                                {"name": "../../etc", "what": p}],
-                }),
-            ),
-        ]
+            other => other.clone(),
+        }
+    }
+
+    /// Every result with `PAYLOAD` in every string field.
+    fn payload_results() -> Vec<(&'static str, Value)> {
+        let f = Fill {
+            strings: vec![PAYLOAD.into()],
+            ints: vec![3],
+            floats: vec![0.5],
+        };
+        templates()
+            .iter()
+            .map(|(kind, v)| (*kind, fill(v, &f, &mut 0)))
+            .collect()
     }
 
     /// Writes the result files into subdirectories of a fresh directory (one named `name`
-    /// when it is a valid directory name) and returns the report's HTML.
-    fn report_of(results: &[(&str, Value)], name: &str) -> String {
+    /// when it is a valid directory name) and returns the report (its HTML, or the error).
+    fn try_report(results: &[(&str, Value)], name: &str) -> Result<String> {
         let tmp = tempfile::tempdir().unwrap();
         for (k, (kind, result)) in results.iter().enumerate() {
             let sub = tmp.path().join(format!("{k}-{kind}-{name}"));
             fs::create_dir_all(&sub).unwrap();
             fs::write(sub.join("result.json"), result.to_string()).unwrap();
         }
-        let path = write(tmp.path()).unwrap();
-        fs::read_to_string(path).unwrap()
+        write(tmp.path()).map(|path| fs::read_to_string(path).unwrap())
+    }
+
+    fn report_of(results: &[(&str, Value)], name: &str) -> String {
+        try_report(results, name).unwrap()
     }
 
     /// The elements of `html` (parsed as a browser does) that a result file could have
@@ -780,12 +831,29 @@ mod tests {
         found
     }
 
+    /// The templates are results of their experiments: each reads back as its type, and as
+    /// that experiment.
+    #[test]
+    fn templates_are_typed_results() {
+        for (kind, v) in templates() {
+            let r = ExperimentResult::from_json(&v.to_string()).unwrap().unwrap();
+            assert_eq!(r.experiment(), *kind);
+            assert_eq!(&serde_json::to_value(&r).unwrap(), v, "{kind}");
+        }
+    }
+
     /// `sdmg report` escapes everything it takes from a result file: a `<script>` in every
     /// field, and in a directory name, is text on the page, never an element; a run name that
     /// leaves the directory is not followed.
     #[test]
     fn injected_markup_stays_text() {
-        let html = report_of(&results(&json!(PAYLOAD)), "<script>alert(3)");
+        let mut results = payload_results();
+        results[2].1["runs"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"jammer": true, "name": "../../etc", "policy": "static", "title": "up"}));
+        results[4].1["attacks"][1]["name"] = json!("../../etc");
+        let html = report_of(&results, "<script>alert(3)");
         assert_eq!(injected(&html), Vec::<String>::new(), "{html}");
         let doc = Html::parse_document(&html);
         let page_text: String = doc.root_element().text().collect();
@@ -816,12 +884,47 @@ mod tests {
         assert!(!injected(&raw).is_empty());
     }
 
+    /// A result.json of an experiment that lacks a field, has one of the wrong type or an
+    /// unknown one is an input error naming the file, not a page with "-" in it; one of
+    /// another program (no known `experiment`) is skipped.
+    #[test]
+    fn a_result_that_does_not_match_is_an_error() {
+        let (_, good) = &templates()[0];
+        let mut missing = good.clone();
+        missing.as_object_mut().unwrap().remove("p_abs");
+        let mut wrong = good.clone();
+        wrong["seed"] = json!("seven");
+        let mut unknown = good.clone();
+        unknown["renamed"] = json!(1);
+        for (bad, needle) in [
+            (missing, "missing field `p_abs`"),
+            (wrong, "invalid type: string \"seven\""),
+            (unknown, "unknown field `renamed`"),
+        ] {
+            let e = try_report(&[("realizations", bad)], "d").unwrap_err();
+            assert_eq!(e.exit_code(), 2);
+            let msg = e.to_string();
+            assert!(msg.contains("result.json") && msg.contains(needle), "{msg}");
+            assert!(msg.contains("realizations experiment"), "{msg}");
+        }
+        // Another program's result.json beside a good one is left out.
+        let html = report_of(
+            &[
+                ("other", json!({"experiment": "something-else", "x": 1})),
+                ("untagged", json!({"x": 1})),
+                ("realizations", good.clone()),
+            ],
+            "d",
+        );
+        assert!(html.contains("-realizations-") && !html.contains("-other-"));
+    }
+
     fn config() -> ProptestConfig {
         ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
     }
 
-    /// A value for a field: mostly text built of markup fragments, sometimes another type.
-    fn field() -> impl Strategy<Value = Value> {
+    /// A value for a string field: mostly text built of markup fragments.
+    fn string_field() -> impl Strategy<Value = String> {
         let fragment = prop::sample::select(
             &[
                 "<",
@@ -848,32 +951,120 @@ mod tests {
             ][..],
         );
         prop_oneof![
-            6 => prop::collection::vec(fragment, 0..8).prop_map(|v| json!(v.concat())),
-            2 => "\\PC{0,20}".prop_map(|s| json!(s)),
-            1 => any::<f64>().prop_map(|x| json!(x)),
-            1 => any::<i64>().prop_map(|x| json!(x)),
-            1 => Just(json!(null)),
-            1 => prop::collection::vec("\\PC{0,5}", 0..3).prop_map(|v| json!(v)),
+            6 => prop::collection::vec(fragment, 0..8).prop_map(|v| v.concat()),
+            2 => "\\PC{0,20}",
         ]
+    }
+
+    fn fill_strategy() -> impl Strategy<Value = Fill> {
+        (
+            prop::collection::vec(string_field(), 1..6),
+            prop::collection::vec(any::<u32>().prop_map(u64::from), 1..4),
+            prop::collection::vec(
+                prop_oneof![any::<f64>().prop_filter("finite", |x| x.is_finite()), -1e3..1e3],
+                1..4,
+            ),
+        )
+            .prop_map(|(strings, ints, floats)| Fill {
+                strings,
+                ints,
+                floats,
+            })
+    }
+
+    /// How a result file is broken: cut short, or one leaf of another JSON type.
+    #[derive(Clone, Debug)]
+    enum Break {
+        Cut(usize),
+        Retype(usize),
+    }
+
+    /// The number of leaves of `v`, but the `experiment` tag.
+    fn leaves(v: &Value) -> usize {
+        match v {
+            Value::Array(a) => a.iter().map(leaves).sum(),
+            Value::Object(o) => o
+                .iter()
+                .filter(|(k, _)| *k != "experiment")
+                .map(|(_, x)| leaves(x))
+                .sum(),
+            _ => 1,
+        }
+    }
+
+    /// Gives the `n`-th leaf of `v` (in document order, the `experiment` tag left out)
+    /// another JSON type; whether it found it.
+    fn retype(v: &mut Value, n: &mut usize) -> bool {
+        match v {
+            Value::Array(a) => a.iter_mut().any(|x| retype(x, n)),
+            Value::Object(o) => o
+                .iter_mut()
+                .filter(|(k, _)| *k != "experiment")
+                .any(|(_, x)| retype(x, n)),
+            leaf if *n == 0 => {
+                *leaf = match leaf {
+                    Value::String(_) => json!([1]),
+                    _ => json!({"x": "y"}),
+                };
+                true
+            }
+            _ => {
+                *n -= 1;
+                false
+            }
+        }
     }
 
     proptest! {
         #![proptest_config(config())]
 
-        /// Fuzz target of the result files read by `sdmg report`: any field values give a
-        /// report (never a panic) in which nothing became an element.
+        /// Fuzz target of the result files read by `sdmg report`: results of every type with
+        /// any strings and numbers in their fields give a report (never a panic) in which
+        /// nothing became an element; a result file broken (cut short, a value of another
+        /// type) is an input error naming the file, never a panic.
         #[test]
         fn fuzz_report_results(
-            values in prop::collection::vec(field(), 5),
+            fills in prop::collection::vec(fill_strategy(), 5),
             which in 0usize..5,
+            broken in prop_oneof![
+                (0usize..1 << 20).prop_map(Break::Cut),
+                (0usize..1 << 20).prop_map(Break::Retype),
+            ],
         ) {
             let mut chosen: Vec<(&str, Value)> = Vec::new();
-            for (k, v) in values.iter().enumerate() {
-                let (kind, result) = results(v)[if k == 0 { which } else { k }].clone();
-                chosen.push((kind, result));
+            for (k, f) in fills.iter().enumerate() {
+                let (kind, v) = &templates()[if k == 0 { which } else { k }];
+                let v = fill(v, f, &mut 0);
+                // Of its type still: the report cannot refuse it.
+                prop_assert!(ExperimentResult::from_json(&v.to_string()).is_ok());
+                chosen.push((kind, v));
             }
             let html = report_of(&chosen, "d");
             prop_assert_eq!(injected(&html), Vec::<String>::new());
+
+            let (kind, mut v) = chosen[0].clone();
+            let tmp = tempfile::tempdir().unwrap();
+            let text = match broken {
+                Break::Cut(n) => {
+                    let text = v.to_string();
+                    let mut cut = n % text.len();
+                    while !text.is_char_boundary(cut) {
+                        cut -= 1;
+                    }
+                    text[..cut].to_string()
+                }
+                Break::Retype(n) => {
+                    let mut n = n % leaves(&v);
+                    prop_assert!(retype(&mut v, &mut n));
+                    v.to_string()
+                }
+            };
+            fs::write(tmp.path().join("result.json"), &text).unwrap();
+            let e = write(tmp.path());
+            prop_assert!(e.is_err(), "{kind}: {text}");
+            let e = e.unwrap_err();
+            prop_assert_eq!(e.exit_code(), 2);
+            prop_assert!(e.to_string().contains("result.json"), "{}", e);
         }
     }
 
