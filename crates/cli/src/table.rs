@@ -50,10 +50,7 @@ impl Table {
 }
 
 /// `{1, 2, 4}` for a set of DER ids.
-pub fn id_set(ids: &[u32]) -> String {
-    let inner: Vec<String> = ids.iter().map(u32::to_string).collect();
-    format!("{{{}}}", inner.join(", "))
-}
+pub use sdmg_sim::table::id_set;
 
 #[cfg(test)]
 mod tests {

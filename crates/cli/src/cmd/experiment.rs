@@ -8,7 +8,7 @@
 
 pub mod attack;
 mod campaign;
-mod files;
+pub mod files;
 mod merge;
 mod realizations;
 mod security;

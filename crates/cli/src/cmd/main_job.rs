@@ -67,7 +67,13 @@ pub fn run() -> Result<()> {
     // The attack experiment (Figs. 7–8) and the HTML report, as files.
     let out = Path::new(OUT);
     let attack_dir = out.join("attack");
-    experiment::attack::execute(&scenario, "<embedded case study>", &attack_dir, 5e-3)?;
+    experiment::attack::execute(
+        &scenario,
+        "<embedded case study>",
+        &attack_dir,
+        5e-3,
+        &experiment::files::TableFormat::default(),
+    )?;
     let html = report::write(out)?;
     println!(
         "\nwrote the attack experiment to {} (table.csv, result.json, plots per run) and the \

@@ -1,11 +1,13 @@
 //! `sdmg simulate`: the co-simulation of a scenario, written to a directory.
 
 use super::{load_scenario, print_json, record_interval};
+use super::experiment::files::Format;
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use indicatif::{ProgressBar, ProgressStyle};
 use sdmg_sim::summary::{Blackout, Summary};
-use sdmg_sim::{Options, RunError, run_partial};
+use sdmg_sim::recorder::{self, Sink};
+use sdmg_sim::{Options, RunError, run_to};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,13 +16,17 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// Scenario file (TOML); `sdmg example` prints one to start from
     scenario: PathBuf,
-    /// Output directory: timeseries.csv and summary.json are written there
+    /// Output directory: timeseries.csv (or .parquet) and summary.json are written there
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
-    /// Interval between rows of timeseries.csv [s]; by default 1 ms, or every primary period
+    /// Interval between rows of the time series [s]; by default 1 ms, or every primary period
     /// when a step is longer
     #[arg(long, value_name = "S")]
     record_every: Option<f64>,
+    /// File format of the time series: timeseries.csv, or timeseries.parquet with the seed,
+    /// the sdmg version, the scenario file's SHA-256 and the record interval in its metadata
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
     /// Also print summary.json to stdout
     #[arg(long)]
     json: bool,
@@ -28,6 +34,11 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let scenario = load_scenario(&args.scenario)?;
+    // The bytes whose SHA-256 a Parquet file carries (read after the parse, which reports an
+    // unreadable file with its cause).
+    let source = fs::read(&args.scenario).map_err(|e| {
+        CliError::input(format!("{}: cannot read file: {e}", args.scenario.display()))
+    })?;
     let record_every = record_interval(args.record_every, 1e-3, scenario.control.primary_period)?;
     fs::create_dir_all(&args.out).map_err(|e| {
         CliError::input(format!(
@@ -38,16 +49,26 @@ pub fn run(args: &Args) -> Result<()> {
     let options = Options { record_every };
     // Both files are written under temporary names and renamed when complete, so an earlier
     // run's outputs are never left half-overwritten.
-    let csv_path = args.out.join("timeseries.csv");
-    let csv_tmp = args.out.join(".timeseries.csv.partial");
+    let ext = args.format.extension();
+    let csv_path = args.out.join(format!("timeseries.{ext}"));
+    let csv_tmp = args.out.join(format!(".timeseries.{ext}.partial"));
     let file = fs::File::create(&csv_tmp)
         .map_err(|e| CliError::run(format!("cannot create {}: {e}", csv_tmp.display())))?;
+    let file = std::io::BufWriter::new(file);
+    let mut sink: Box<dyn Sink> = match args.format {
+        Format::Csv => Box::new(recorder::Csv::new(file)),
+        Format::Parquet => Box::new(recorder::Parquet::new(
+            file,
+            sdmg_sim::table::provenance(scenario.seed, &source, Some(record_every)),
+        )),
+    };
     let bar = progress_bar();
     let mut progress = |done: u64, total: u64| {
         bar.set_length(total);
         bar.set_position(done);
     };
-    let result = run_partial(&scenario, &options, file, &mut progress);
+    let result = run_to(&scenario, &options, &mut *sink, &mut progress);
+    drop(sink);
     bar.finish_and_clear();
     let (summary, failure) = match result {
         Ok(s) => (Some(s), None),
@@ -60,13 +81,11 @@ pub fn run(args: &Args) -> Result<()> {
     }
     // A run that failed leaves its partial outputs beside an earlier run's complete ones,
     // named as partial; a complete run clears the partial ones an earlier failure left.
+    let partial = format!("timeseries.partial.{ext}");
     let (csv_path, summary_path) = if failure.is_some() {
-        (
-            args.out.join("timeseries.partial.csv"),
-            args.out.join("summary.partial.json"),
-        )
+        (args.out.join(&partial), args.out.join("summary.partial.json"))
     } else {
-        for stale in ["timeseries.partial.csv", "summary.partial.json"] {
+        for stale in [partial.as_str(), "summary.partial.json"] {
             let _ = fs::remove_file(args.out.join(stale));
         }
         (csv_path, args.out.join("summary.json"))
@@ -96,7 +115,7 @@ pub fn run(args: &Args) -> Result<()> {
             ))),
         },
         Some(e) => Err(CliError::run(format!(
-            "{e} (the run up to then is in {} and {}; an earlier run's timeseries.csv and \
+            "{e} (the run up to then is in {} and {}; an earlier run's timeseries.{ext} and \
              summary.json there are kept)",
             csv_path.display(),
             summary_path.display()

@@ -3,7 +3,7 @@
 //! per run `timeseries.csv`, `summary.json`, `voltage.{csv,png,svg}` and
 //! `currents.{csv,png,svg}`; then `table.csv` and `result.json` with J^cq and J^sc per period.
 
-use super::files::{self, Csv, num, set_label};
+use super::files::{self, Format, TableFormat, set_label};
 use super::sweep;
 use crate::error::{CliError, Result};
 use crate::plot::lines::Series;
@@ -13,8 +13,10 @@ use crate::table::Table;
 use rayon::prelude::*;
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
+use sdmg_sim::recorder;
+use sdmg_sim::table::{Column, Table as SimTable, Values};
 use sdmg_sim::{Options, RunError};
-use serde_json::{Value, json};
+use sdmg_sim::experiment::attack::{AttackResult, AttackRun};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -33,6 +35,10 @@ pub struct Args {
     /// Also print result.json to stdout
     #[arg(long)]
     json: bool,
+    /// File format of the tables and time series: .csv, or .parquet with the seed, the sdmg
+    /// version and the scenario's SHA-256 in its metadata
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    format: Format,
 }
 
 /// One of the three runs.
@@ -69,7 +75,11 @@ pub fn run(args: &Args) -> Result<()> {
     let src = sweep::source(args.scenario.as_deref())?;
     let h = src.scenario.control.primary_period;
     let record_every = crate::cmd::record_interval(args.record_every, 5e-3, h)?;
-    let result = execute(&src.scenario, &src.origin, &args.out, record_every)?;
+    let how = TableFormat {
+        format: args.format,
+        metadata: sdmg_sim::table::provenance(src.scenario.seed, src.text.as_bytes(), None),
+    };
+    let result = execute(&src.scenario, &src.origin, &args.out, record_every, &how)?;
     if args.json {
         print!("{}", files::json_text(&result)?);
     } else {
@@ -85,7 +95,13 @@ pub fn run(args: &Args) -> Result<()> {
 
 /// Runs the three simulations in parallel and writes every output to `dir`; returns
 /// `result.json`'s value.
-pub fn execute(scenario: &Scenario, origin: &str, dir: &Path, record_every: f64) -> Result<Value> {
+pub fn execute(
+    scenario: &Scenario,
+    origin: &str,
+    dir: &Path,
+    record_every: f64,
+    how: &TableFormat,
+) -> Result<AttackResult> {
     let record_every = crate::cmd::record_interval(
         Some(record_every),
         record_every,
@@ -104,63 +120,49 @@ pub fn execute(scenario: &Scenario, origin: &str, dir: &Path, record_every: f64)
     files::create_dir(dir)?;
     let summaries: Vec<Summary> = RUNS
         .par_iter()
-        .map(|spec| one_run(scenario, origin, spec, dir, record_every))
+        .map(|spec| one_run(scenario, origin, spec, dir, record_every, how))
         .collect::<Result<_>>()?;
 
-    let [a, b, c] = [&summaries[0], &summaries[1], &summaries[2]];
-    let mut table = Csv::new(&[
-        "period",
-        "start",
-        "static_no_jam_j_cq",
-        "static_no_jam_j_sc",
-        "static_jam_j_cq",
-        "static_jam_j_sc",
-        "dynamic_vsc",
-        "dynamic_j_cq",
-        "dynamic_j_sc",
-        "agreed",
-    ]);
-    let opt = |x: Option<f64>| x.map_or(String::new(), num);
-    let mut rows = Vec::new();
-    for ((pa, pb), pc) in a.periods.iter().zip(&b.periods).zip(&c.periods) {
-        table.row([
-            (pa.index + 1).to_string(),
-            num(pa.start),
-            num(pa.j_cq),
-            opt(pa.j_sc),
-            num(pb.j_cq),
-            opt(pb.j_sc),
-            set_label(&pc.vsc),
-            num(pc.j_cq),
-            opt(pc.j_sc),
-            pc.agreed.map_or(String::new(), |x| x.to_string()),
-        ]);
-        rows.push(json!({
-            "period": pa.index + 1,
-            "start": pa.start,
-            "static_no_jam": {"vsc": pa.vsc, "j_cq": pa.j_cq, "j_sc": pa.j_sc},
-            "static_jam": {"vsc": pb.vsc, "j_cq": pb.j_cq, "j_sc": pb.j_sc},
-            "dynamic": {
-                "vsc": pc.vsc, "j_cq": pc.j_cq, "j_sc": pc.j_sc, "agreed": pc.agreed,
-                "ptch": pc.ptch.map(|w| json!({"start": w.start, "duration": w.duration})),
-            },
-        }));
-    }
-    table.write(&dir.join("table.csv"))?;
-    let result = json!({
-        "experiment": "attack",
-        "scenario": scenario.name,
-        "seed": scenario.seed,
-        "duration": scenario.run.duration,
-        "static_set": static_set,
-        "runs": RUNS.iter().map(|s| json!({
-            "name": s.name, "title": s.title, "jammer": s.jammer,
-            "policy": match s.policy { Policy::Static => "static", Policy::Dynamic => "dynamic" },
-        })).collect::<Vec<_>>(),
-        "periods": rows,
-    });
+    let runs = RUNS
+        .iter()
+        .map(|s| AttackRun {
+            jammer: s.jammer,
+            name: s.name.to_string(),
+            policy: match s.policy {
+                Policy::Static => "static",
+                Policy::Dynamic => "dynamic",
+            }
+            .to_string(),
+            title: s.title.to_string(),
+        })
+        .collect();
+    let result = AttackResult::new(
+        &scenario.name,
+        scenario.seed,
+        scenario.run.duration,
+        static_set,
+        runs,
+        [&summaries[0], &summaries[1], &summaries[2]],
+    );
+    files::write_tables(dir, &[("table", result.table())], how)?;
     files::write_text(&dir.join("result.json"), &files::json_text(&result)?)?;
     Ok(result)
+}
+
+/// Simulates `scenario`, keeping its time series in memory.
+pub(super) fn record(
+    scenario: &Scenario,
+    record_every: f64,
+) -> std::result::Result<(Summary, SimTable), RunError> {
+    let mut series = recorder::Collect::default();
+    let summary = sdmg_sim::run_to(
+        scenario,
+        &Options { record_every },
+        &mut series,
+        &mut |_, _| {},
+    )
+    .map_err(|f| f.error)?;
+    Ok((summary, series.table.expect("a run gives its columns")))
 }
 
 /// Simulates one variant and writes its subdirectory.
@@ -170,30 +172,27 @@ fn one_run(
     spec: &Spec,
     dir: &Path,
     record_every: f64,
+    how: &TableFormat,
 ) -> Result<Summary> {
     let mut scenario = base.clone();
     scenario.selection.policy = spec.policy;
     if !spec.jammer {
         scenario.events.retain(|e| !e.kind.is_jam());
     }
-    let mut csv = Vec::new();
-    let summary = sdmg_sim::run(
-        &scenario,
-        &Options { record_every },
-        &mut csv,
-        &mut |_, _| {},
-    )
-    .map_err(|e| match e {
+    let (summary, series) = record(&scenario, record_every).map_err(|e| match e {
         RunError::Setup(m) => CliError::input(format!("{origin}: {m}")),
         e => CliError::run(format!("the {} run: {e}", spec.name)),
     })?;
     let out = dir.join(spec.name);
     files::create_dir(&out)?;
-    let text = String::from_utf8(csv).map_err(CliError::run)?;
-    files::write_text(&out.join("timeseries.csv"), &text)?;
+    files::write_tables(
+        &out,
+        &[("timeseries", series.clone())],
+        &how.with_record_every(record_every),
+    )?;
     files::write_text(&out.join("summary.json"), &files::json_text(&summary)?)?;
-    let trace = Trace::parse(&text).map_err(CliError::run)?;
-    plots(&scenario, spec.title, &summary, &trace, &out)?;
+    let trace = Trace::of(&series).map_err(CliError::run)?;
+    plots(&scenario, spec.title, &summary, &trace, &out, how)?;
     Ok(summary)
 }
 
@@ -207,38 +206,30 @@ pub(super) struct Trace {
 }
 
 impl Trace {
-    pub(super) fn parse(text: &str) -> std::result::Result<Trace, String> {
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines
-            .next()
-            .ok_or("empty time series")?
-            .split(',')
-            .collect();
-        let v = header
-            .iter()
-            .position(|h| h.starts_with("v_"))
-            .ok_or("no bus voltage in the time series")?;
-        let i: Vec<usize> = (0..header.len())
-            .filter(|&k| header[k].starts_with("i_"))
-            .collect();
-        let mut t = Trace {
-            time: Vec::new(),
-            pcc: (header[v][2..].to_string(), Vec::new()),
-            currents: i
-                .iter()
-                .map(|&k| (header[k][2..].to_string(), Vec::new()))
-                .collect(),
+    /// The plotted columns of a time series ([`sdmg_sim::recorder`]'s columns).
+    pub(super) fn of(table: &SimTable) -> std::result::Result<Trace, String> {
+        let numbers = |c: &Column| match &c.values {
+            Values::F64(v) => Ok(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
+            _ => Err(format!("column {} of the time series is not numeric", c.name)),
         };
-        for line in lines {
-            let cells: Vec<&str> = line.split(',').collect();
-            let x = |k: usize| cells.get(k).and_then(|c| c.parse::<f64>().ok());
-            t.time.push(x(0).ok_or("bad time")?);
-            t.pcc.1.push(x(v).unwrap_or(f64::NAN));
-            for (slot, &k) in t.currents.iter_mut().zip(&i) {
-                slot.1.push(x(k).unwrap_or(f64::NAN));
-            }
-        }
-        Ok(t)
+        let columns = table.columns();
+        let time = columns
+            .first()
+            .filter(|c| c.name == "time")
+            .ok_or("no time in the time series")?;
+        let v = columns
+            .iter()
+            .find(|c| c.name.starts_with("v_"))
+            .ok_or("no bus voltage in the time series")?;
+        Ok(Trace {
+            time: numbers(time)?,
+            pcc: (v.name[2..].to_string(), numbers(v)?),
+            currents: columns
+                .iter()
+                .filter(|c| c.name.starts_with("i_"))
+                .map(|c| Ok((c.name[2..].to_string(), numbers(c)?)))
+                .collect::<std::result::Result<_, String>>()?,
+        })
     }
 }
 
@@ -282,6 +273,7 @@ pub(super) fn plots(
     summary: &Summary,
     t: &Trace,
     dir: &Path,
+    how: &TableFormat,
 ) -> Result<()> {
     let (windows, events) = annotations(summary);
     let x_range = 0.0..scenario.run.duration;
@@ -294,11 +286,15 @@ pub(super) fn plots(
             .collect()
     };
 
-    let mut csv = Csv::new(&["time", &format!("v_{}", t.pcc.0)]);
-    for (k, &time) in t.time.iter().enumerate() {
-        csv.row([num(time), num(t.pcc.1[k])]);
-    }
-    csv.write(&dir.join("voltage.csv"))?;
+    let column = |name: String, x: &[f64]| {
+        Column::new(name, Values::F64(x.iter().copied().map(Some).collect()))
+    };
+    let voltage = SimTable::from_columns(vec![
+        column("time".into(), &t.time),
+        column(format!("v_{}", t.pcc.0), &t.pcc.1),
+    ])
+    .map_err(CliError::run)?;
+    files::write_tables(dir, &[("voltage", voltage)], how)?;
     let voltage = TimePlot {
         title: format!(
             "PCC voltage (bus '{}'), {}, '{}'",
@@ -317,15 +313,13 @@ pub(super) fn plots(
     };
     plot::save(&voltage, dir, "voltage").map_err(CliError::run)?;
 
-    let header: Vec<String> = std::iter::once("time".to_string())
-        .chain(t.currents.iter().map(|(id, _)| format!("i_{id}")))
-        .collect();
-    let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    let mut csv = Csv::new(&header);
-    for (k, &time) in t.time.iter().enumerate() {
-        csv.row(std::iter::once(num(time)).chain(t.currents.iter().map(|(_, i)| num(i[k]))));
-    }
-    csv.write(&dir.join("currents.csv"))?;
+    let currents = SimTable::from_columns(
+        std::iter::once(column("time".into(), &t.time))
+            .chain(t.currents.iter().map(|(id, i)| column(format!("i_{id}"), i)))
+            .collect(),
+    )
+    .map_err(CliError::run)?;
+    files::write_tables(dir, &[("currents", currents)], how)?;
     let currents = TimePlot {
         title: format!("DER currents, {title}, '{}'", scenario.name),
         y_label: "output current i [A]".into(),
@@ -349,11 +343,11 @@ pub(super) fn plots(
 }
 
 /// Table III on the terminal.
-fn describe(result: &Value) -> String {
+fn describe(result: &AttackResult) -> String {
     let mut s = format!(
         "Attack on '{}': static V = {} without and with the jammer, and DVSSS with it\n",
-        result["scenario"].as_str().unwrap_or(""),
-        result["static_set"]
+        result.scenario,
+        serde_json::to_string(&result.static_set).unwrap_or_default()
     );
     let mut t = Table::new([
         "period",
@@ -366,26 +360,20 @@ fn describe(result: &Value) -> String {
         "J^sc [A]",
         "agreed",
     ]);
-    let f = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.3}"));
-    let e = |v: &Value| v.as_f64().map_or("-".into(), |x| format!("{x:.2e}"));
-    for p in result["periods"].as_array().into_iter().flatten() {
-        let set: Vec<u32> = p["dynamic"]["vsc"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|x| x.as_u64().map(|x| x as u32))
-            .collect();
+    let f = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.3}"));
+    let e = |x: f64| format!("{x:.2e}");
+    for p in &result.periods {
         t.row([
-            p["period"].to_string(),
-            e(&p["static_no_jam"]["j_cq"]),
-            f(&p["static_no_jam"]["j_sc"]),
-            e(&p["static_jam"]["j_cq"]),
-            f(&p["static_jam"]["j_sc"]),
-            set_label(&set),
-            e(&p["dynamic"]["j_cq"]),
-            f(&p["dynamic"]["j_sc"]),
-            p["dynamic"]["agreed"]
-                .as_bool()
+            p.period.to_string(),
+            e(p.static_no_jam.j_cq),
+            f(p.static_no_jam.j_sc),
+            e(p.static_jam.j_cq),
+            f(p.static_jam.j_sc),
+            set_label(&p.dynamic.vsc),
+            e(p.dynamic.j_cq),
+            f(p.dynamic.j_sc),
+            p.dynamic
+                .agreed
                 .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
         ]);
     }

@@ -24,6 +24,10 @@ pub struct Args {
     /// Also print result.json to stdout
     #[arg(long)]
     json: bool,
+    /// File format of the tables: NAME.csv, or NAME.parquet with the seed, the sdmg version
+    /// and the scenario's SHA-256 in its metadata
+    #[arg(long, value_enum, default_value_t = files::Format::Csv)]
+    format: files::Format,
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -42,30 +46,31 @@ pub fn run(args: &Args) -> Result<()> {
     // The scenario travels inside the shards; messages about it name the first shard.
     let origin = format!("{} (its scenario)", shards[0].name);
     files::create_dir(&args.out)?;
+    let how = files::TableFormat::of(args.format, &header);
     match header.experiment {
         Kind::Realizations => {
             let experiment =
                 Realizations::new(header, &origin).map_err(super::sweep::experiment_error)?;
             let output = combine(&experiment, shards)?;
-            realizations::write(&output, &args.out, args.json)
+            realizations::write(&output, &args.out, args.json, &how)
         }
         Kind::Topologies => {
             let experiment =
                 Topologies::new(header, &origin).map_err(super::sweep::experiment_error)?;
             let output = combine(&experiment, shards)?;
-            topologies::write(&output, &args.out, args.json)
+            topologies::write(&output, &args.out, args.json, &how)
         }
         Kind::Campaign => {
             let experiment =
                 Campaign::new(header, &origin).map_err(super::sweep::experiment_error)?;
             let output = combine(&experiment, shards)?;
-            campaign::write(&output, &args.out, args.json)
+            campaign::write(&output, &args.out, args.json, &how)
         }
         Kind::Security => {
             let experiment =
                 SecurityMatrix::new(header, &origin).map_err(super::sweep::experiment_error)?;
             let output = combine(&experiment, shards)?;
-            security::write(&experiment, &output, &args.out, args.json)
+            security::write(&experiment, &output, &args.out, args.json, &how)
         }
     }
 }

@@ -1,7 +1,7 @@
 //! `sdmg experiment realizations` (Fig. 9) and its output directory:
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
-use super::files::{self, Csv, num, set_label};
+use super::files::{self, set_label};
 use super::sweep::{self, RealizationsArg, SweepArgs};
 use crate::error::Result;
 use crate::plot::bars::BarChart;
@@ -10,7 +10,7 @@ use crate::plot::{self, style};
 use crate::table::Table;
 use plotters::prelude::SeriesLabelPosition;
 use sdmg_sim::experiment::realizations::{Realizations, RealizationsOutput};
-use sdmg_sim::experiment::{Header, Kind};
+use sdmg_sim::experiment::{Experiment, Header, Kind};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -33,43 +33,21 @@ pub fn run(args: &Args) -> Result<()> {
         None,
     );
     let experiment = Realizations::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
+    let how = files::TableFormat::of(a.format, experiment.header());
+    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(out: &RealizationsOutput, dir: &Path, json: bool) -> Result<()> {
+pub fn write(
+    out: &RealizationsOutput,
+    dir: &Path,
+    json: bool,
+    how: &files::TableFormat,
+) -> Result<()> {
     let result_json = files::json_text(&out.result)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
-    let n = out.result.realizations as f64;
 
-    let mut histogram = Csv::new(&["set", "count", "frequency"]);
-    for c in &out.histogram {
-        histogram.row([
-            set_label(&c.set),
-            c.count.to_string(),
-            num(c.count as f64 / n),
-        ]);
-    }
-    histogram.write(&dir.join("histogram.csv"))?;
-    let mut cdf = Csv::new(&["x", "dynamic", "static"]);
-    for (k, &x) in out.cdf.x.iter().enumerate() {
-        cdf.row([
-            num(x),
-            num(out.cdf.dynamic[k]),
-            num(out.cdf.static_policy[k]),
-        ]);
-    }
-    cdf.write(&dir.join("cdf.csv"))?;
-    let mut samples = Csv::new(&["realization", "vsc", "j_cq_dynamic", "j_cq_static"]);
-    for s in &out.samples {
-        samples.row([
-            s.index.to_string(),
-            set_label(&s.vsc),
-            num(s.j_dynamic),
-            num(s.j_static),
-        ]);
-    }
-    samples.write(&dir.join("samples.csv"))?;
+    files::write_tables(dir, &out.tables(), how)?;
 
     plot::save(&histogram_plot(out), dir, "histogram").map_err(crate::error::CliError::run)?;
     plot::save(&cdf_plot(out), dir, "cdf").map_err(crate::error::CliError::run)?;

@@ -46,6 +46,10 @@ pub struct SweepArgs {
     /// `sdmg experiment merge` combines the slices
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// File format of the tables: NAME.csv, or NAME.parquet with the seed, the sdmg version
+    /// and the scenario's SHA-256 in its metadata
+    #[arg(long, value_enum, default_value_t = files::Format::Csv)]
+    pub format: files::Format,
     /// Worker threads, at most 256 [default: all cores]; the result does not depend on it
     #[arg(long, value_name = "T", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,

@@ -1,7 +1,7 @@
 //! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
-use super::files::{self, Csv, num, set_label};
+use super::files::{self, set_label};
 use super::sweep::{self, RealizationsArg, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
@@ -9,7 +9,7 @@ use crate::plot::{self, style};
 use crate::table::Table;
 use sdmg_sim::experiment::stats::BoxStats;
 use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
-use sdmg_sim::experiment::{Header, Kind, MAX_INDEX};
+use sdmg_sim::experiment::{Experiment, Header, Kind, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -36,91 +36,22 @@ pub fn run(args: &Args) -> Result<()> {
         Some(args.graphs),
     );
     let experiment = Topologies::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
+    let how = files::TableFormat::of(a.format, experiment.header());
+    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(out: &TopologiesOutput, dir: &Path, json: bool) -> Result<()> {
+pub fn write(
+    out: &TopologiesOutput,
+    dir: &Path,
+    json: bool,
+    how: &files::TableFormat,
+) -> Result<()> {
     let r = &out.result;
     let result_json = files::json_text(r)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
 
-    let mut boxes = Csv::new(&[
-        "graph",
-        "subgraphs",
-        "policy",
-        "static_set",
-        "p_below_p_abs",
-        "min",
-        "whisker_low",
-        "q1",
-        "median",
-        "q3",
-        "whisker_high",
-        "max",
-        "mean",
-        "outliers",
-    ]);
-    let mut outliers = Csv::new(&["graph", "policy", "j_cq"]);
-    let mut layouts = Csv::new(&["graph", "der", "x", "y"]);
-    for (g, o) in r.per_graph.iter().zip(&out.outliers) {
-        for (policy, p, extreme) in [
-            ("static", &g.static_policy, &o.static_policy),
-            ("dynamic", &g.dynamic, &o.dynamic),
-        ] {
-            let b = p.j_cq.expect("per-graph results carry a boxplot");
-            let mut row = vec![
-                g.graph.to_string(),
-                g.subgraphs.to_string(),
-                policy.to_string(),
-                set_label(&g.static_set),
-                num(p.p_below_p_abs),
-            ];
-            row.extend(
-                [
-                    b.min,
-                    b.whisker_low,
-                    b.q1,
-                    b.median,
-                    b.q3,
-                    b.whisker_high,
-                    b.max,
-                    b.mean,
-                ]
-                .map(num),
-            );
-            row.push(b.outliers.to_string());
-            boxes.row(row);
-            for &v in extreme {
-                outliers.row([g.graph.to_string(), policy.to_string(), num(v)]);
-            }
-        }
-        for (id, xy) in &g.positions.0 {
-            layouts.row([g.graph.to_string(), id.clone(), num(xy[0]), num(xy[1])]);
-        }
-    }
-    boxes.write(&dir.join("boxplots.csv"))?;
-    outliers.write(&dir.join("outliers.csv"))?;
-    layouts.write(&dir.join("layouts.csv"))?;
-    let mut samples = Csv::new(&[
-        "graph",
-        "realization",
-        "p_d",
-        "vsc",
-        "j_cq_dynamic",
-        "j_cq_static",
-    ]);
-    for s in &out.rows {
-        samples.row([
-            s.graph.to_string(),
-            s.realization.to_string(),
-            num(s.p_d),
-            set_label(&s.vsc),
-            num(s.j_dynamic),
-            num(s.j_static),
-        ]);
-    }
-    samples.write(&dir.join("samples.csv"))?;
+    files::write_tables(dir, &out.tables(), how)?;
     plot::save(&boxplot(out), dir, "boxplots").map_err(CliError::run)?;
 
     if json {

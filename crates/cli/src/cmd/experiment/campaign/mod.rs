@@ -4,7 +4,6 @@
 //! data: `cdf.{csv,png,svg}` (P(J^sc < x)) and `agreement.{csv,png,svg}` (by period).
 
 mod plots;
-mod tables;
 
 use super::files;
 use super::sweep::{self, SweepArgs};
@@ -13,7 +12,7 @@ use crate::plot;
 use sdmg_sim::experiment::campaign::Campaign;
 use sdmg_sim::experiment::campaign::result::{CampaignOutput, Share};
 use sdmg_sim::experiment::campaign::setup;
-use sdmg_sim::experiment::{CampaignParams, Header, MAX_INDEX};
+use sdmg_sim::experiment::{CampaignParams, Experiment, Header, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -44,18 +43,20 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let header = Header::campaign(src.text, seed, args.runs, params);
     let experiment = Campaign::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json))
+    let how = files::TableFormat::of(a.format, experiment.header());
+    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(out: &CampaignOutput, dir: &Path, json: bool) -> Result<()> {
+pub fn write(
+    out: &CampaignOutput,
+    dir: &Path,
+    json: bool,
+    how: &files::TableFormat,
+) -> Result<()> {
     let result_json = files::json_text(&out.result)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
-    tables::periods(out).write(&dir.join("periods.csv"))?;
-    tables::runs(out).write(&dir.join("runs.csv"))?;
-    tables::load_steps(out).write(&dir.join("load_steps.csv"))?;
-    tables::cdf(out).write(&dir.join("cdf.csv"))?;
-    tables::agreement(out).write(&dir.join("agreement.csv"))?;
+    files::write_tables(dir, &out.tables(), how)?;
     plot::save(&plots::cdf(out), dir, "cdf").map_err(CliError::run)?;
     plot::save(&plots::agreement(out), dir, "agreement").map_err(CliError::run)?;
     if json {

@@ -6,7 +6,6 @@
 //! `worst/ATTACK/DEFENCE/{summary.json,voltage.*,currents.*}`.
 
 mod plots;
-mod tables;
 
 use super::files;
 use super::sweep::{self, SweepArgs};
@@ -15,7 +14,7 @@ use crate::plot;
 use crate::table::Table;
 use sdmg_sim::experiment::security::SecurityMatrix;
 use sdmg_sim::experiment::security::result::{SecurityOutput, Share, Spread};
-use sdmg_sim::experiment::{Header, Kind, MAX_INDEX};
+use sdmg_sim::experiment::{Experiment, Header, Kind, MAX_INDEX};
 use std::path::Path;
 
 /// Interval between the recorded samples of the worst runs' time series [s].
@@ -38,18 +37,23 @@ pub fn run(args: &Args) -> Result<()> {
     let seed = a.seed.unwrap_or(src.scenario.seed);
     let header = Header::new(Kind::Security, src.text, seed, args.runs, None);
     let matrix = SecurityMatrix::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    sweep::execute(&matrix, a, |out| write(&matrix, out, &a.out, a.json))
+    let how = files::TableFormat::of(a.format, matrix.header());
+    sweep::execute(&matrix, a, |out| write(&matrix, out, &a.out, a.json, &how))
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(m: &SecurityMatrix, out: &SecurityOutput, dir: &Path, json: bool) -> Result<()> {
+pub fn write(
+    m: &SecurityMatrix,
+    out: &SecurityOutput,
+    dir: &Path,
+    json: bool,
+    how: &files::TableFormat,
+) -> Result<()> {
     let result_json = files::json_text(&out.result)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
-    tables::cells(out).write(&dir.join("security.csv"))?;
-    tables::runs(m, out).write(&dir.join("runs.csv"))?;
-    tables::aim(out).write(&dir.join("aim.csv"))?;
+    files::write_tables(dir, &out.tables(m), how)?;
     plot::save(&plots::aim(out), dir, "aim").map_err(CliError::run)?;
-    plots::worst_runs(m, out, dir, RECORD_EVERY)?;
+    plots::worst_runs(m, out, dir, RECORD_EVERY, how)?;
     if json {
         print!("{result_json}");
     } else {

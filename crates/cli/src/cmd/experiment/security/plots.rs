@@ -2,7 +2,7 @@
 //! series of each attack's worst run without a defence and with the strongest, re-simulated
 //! with recording.
 
-use super::super::attack::{Trace, plots};
+use super::super::attack::{Trace, plots, record};
 use super::super::files;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use sdmg_sim::experiment::security::matrix::{ATTACKS, DEFENCES};
 use sdmg_sim::experiment::security::result::SecurityOutput;
 use sdmg_sim::experiment::security::{Cell, SecurityMatrix};
-use sdmg_sim::{Options, RunError};
+use sdmg_sim::RunError;
 use std::path::Path;
 
 /// The strongest defence, the matrix's last column.
@@ -63,6 +63,7 @@ pub fn worst_runs(
     out: &SecurityOutput,
     dir: &Path,
     record_every: f64,
+    how: &files::TableFormat,
 ) -> Result<()> {
     let mut jobs = Vec::new();
     for (a, row) in ATTACKS.iter().enumerate().skip(1) {
@@ -82,37 +83,35 @@ pub fn worst_runs(
         }
     }
     jobs.par_iter()
-        .map(|&cell| one(m, cell, dir, record_every))
+        .map(|&cell| one(m, cell, dir, record_every, how))
         .collect::<Result<Vec<()>>>()?;
     Ok(())
 }
 
-fn one(m: &SecurityMatrix, cell: Cell, dir: &Path, record_every: f64) -> Result<()> {
+fn one(
+    m: &SecurityMatrix,
+    cell: Cell,
+    dir: &Path,
+    record_every: f64,
+    how: &files::TableFormat,
+) -> Result<()> {
     let (a, d) = (ATTACKS[cell.attack].name, DEFENCES[cell.defence].name);
     let scenario = m
         .scenario_of(cell)
         .map_err(super::sweep::experiment_error)?;
     let record_every = record_every.max(scenario.control.primary_period);
-    let mut csv = Vec::new();
-    let summary = sdmg_sim::run(
-        &scenario,
-        &Options { record_every },
-        &mut csv,
-        &mut |_, _| {},
-    )
-    .map_err(|e| match e {
+    let (summary, series) = record(&scenario, record_every).map_err(|e| match e {
         RunError::Setup(msg) => CliError::input(msg),
         e => CliError::run(format!("the worst {a} run under {d}: {e}")),
     })?;
     let out = dir.join("worst").join(a).join(d);
     files::create_dir(&out)?;
     files::write_text(&out.join("summary.json"), &files::json_text(&summary)?)?;
-    let text = String::from_utf8(csv).map_err(CliError::run)?;
-    let trace = Trace::parse(&text).map_err(CliError::run)?;
+    let trace = Trace::of(&series).map_err(CliError::run)?;
     let title = format!(
         "{a} (target DER {}), defence {d}, run {}",
         m.draw(cell.run).target,
         cell.run
     );
-    plots(&scenario, &title, &summary, &trace, &out)
+    plots(&scenario, &title, &summary, &trace, &out, how)
 }
