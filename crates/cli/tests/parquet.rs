@@ -137,7 +137,10 @@ fn parquet_holds_the_csv_columns_and_the_provenance() {
         Some(env!("CARGO_PKG_VERSION"))
     );
     assert_eq!(kv.get("sdmg.scenario_sha256"), Some(&sha256sum(&scenario)));
-    assert_eq!(kv.get("sdmg.record_every").map(String::as_str), Some("0.01"));
+    assert_eq!(
+        kv.get("sdmg.record_every").map(String::as_str),
+        Some("0.01")
+    );
 }
 
 /// A run that blows up leaves a complete, readable Parquet file of the rows up to then, as
@@ -157,7 +160,11 @@ fn a_failed_run_leaves_a_readable_partial_parquet() {
     fs::write(out.join("timeseries.parquet"), "earlier").unwrap();
     let r = simulate(&scenario, &out, &["--format", "parquet"]);
     assert_eq!(r.code, 1, "{}", r.stderr);
-    assert!(r.stderr.contains("timeseries.partial.parquet"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("timeseries.partial.parquet"),
+        "{}",
+        r.stderr
+    );
     assert!(r.stderr.contains("timeseries.parquet and"), "{}", r.stderr);
     assert_eq!(
         fs::read_to_string(out.join("timeseries.parquet")).unwrap(),

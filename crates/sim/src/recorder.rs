@@ -155,7 +155,10 @@ impl<'a> Recorder<'a> {
             "a row of the recorder's columns"
         );
         let (numbers, strings) = columns.split_at_mut(1 + v.len() + i.len());
-        for (c, x) in numbers.iter_mut().zip(std::iter::once(&t).chain(v).chain(i)) {
+        for (c, x) in numbers
+            .iter_mut()
+            .zip(std::iter::once(&t).chain(v).chain(i))
+        {
             match &mut c.values {
                 Values::F64(values) => values.push(Some(*x)),
                 _ => unreachable!("the recorder's numeric columns are f64"),
@@ -200,8 +203,13 @@ mod tests {
         {
             let mut r = Recorder::new(&mut sink, &["bus".into()], &[1, 2]);
             for k in 0..rows {
-                r.row(0.1 + 0.2 + k as f64, &[380.0], &[1.5, -2.0], &["vsc", "csc"])
-                    .unwrap();
+                r.row(
+                    0.1 + 0.2 + k as f64,
+                    &[380.0],
+                    &[1.5, -2.0],
+                    &["vsc", "csc"],
+                )
+                .unwrap();
             }
             r.finish().unwrap();
         }
@@ -238,6 +246,9 @@ mod tests {
         let t = c.table.unwrap();
         assert_eq!(t.num_rows(), n);
         assert_eq!(t.columns()[0].name, "time");
-        assert_eq!(t.columns()[0].values.get(n - 1), Cell::F64(Some((n - 1) as f64)));
+        assert_eq!(
+            t.columns()[0].values.get(n - 1),
+            Cell::F64(Some((n - 1) as f64))
+        );
     }
 }

@@ -27,7 +27,10 @@ impl<'de, T: serde::Deserialize<'de>> serde::Deserialize<'de> for OrderedMap<T> 
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str("a map")
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Self::Value, A::Error> {
                 let mut entries: Vec<(String, T)> = Vec::new();
                 while let Some((k, v)) = a.next_entry::<String, T>()? {
                     if entries.iter().any(|(e, _)| *e == k) {

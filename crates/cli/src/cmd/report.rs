@@ -450,7 +450,11 @@ fn campaign(dir: &Path, name: &str, r: &CampaignResult) -> String {
             d.all_vsc.to_string(),
             st.all_vsc.to_string(),
         ],
-        vec!["bus-voltage band [V]".into(), band(d.v_band), band(st.v_band)],
+        vec![
+            "bus-voltage band [V]".into(),
+            band(d.v_band),
+            band(st.v_band),
+        ],
         vec![
             format!("DVSSS worse by > {} A", raw(&r.thresholds.gap)),
             share(&r.comparison.dynamic_worse),
@@ -671,11 +675,8 @@ mod tests {
         T.get_or_init(|| {
             let none = |_: u64| {};
             let header = |kind, text: &str, n, g| Header::new(kind, text.into(), 3, n, g);
-            let realizations = Realizations::new(
-                header(Kind::Realizations, CASE_STUDY, 4, None),
-                "t",
-            )
-            .unwrap();
+            let realizations =
+                Realizations::new(header(Kind::Realizations, CASE_STUDY, 4, None), "t").unwrap();
             let realizations = run(&realizations, &none).unwrap().result;
             let topologies =
                 Topologies::new(header(Kind::Topologies, CASE_STUDY, 3, Some(2)), "t").unwrap();
@@ -836,7 +837,9 @@ mod tests {
     #[test]
     fn templates_are_typed_results() {
         for (kind, v) in templates() {
-            let r = ExperimentResult::from_json(&v.to_string()).unwrap().unwrap();
+            let r = ExperimentResult::from_json(&v.to_string())
+                .unwrap()
+                .unwrap();
             assert_eq!(r.experiment(), *kind);
             assert_eq!(&serde_json::to_value(&r).unwrap(), v, "{kind}");
         }
@@ -961,7 +964,10 @@ mod tests {
             prop::collection::vec(string_field(), 1..6),
             prop::collection::vec(any::<u32>().prop_map(u64::from), 1..4),
             prop::collection::vec(
-                prop_oneof![any::<f64>().prop_filter("finite", |x| x.is_finite()), -1e3..1e3],
+                prop_oneof![
+                    any::<f64>().prop_filter("finite", |x| x.is_finite()),
+                    -1e3..1e3
+                ],
                 1..4,
             ),
         )

@@ -1,12 +1,12 @@
 //! `sdmg simulate`: the co-simulation of a scenario, written to a directory.
 
-use super::{load_scenario, print_json, record_interval};
 use super::experiment::files::Format;
+use super::{load_scenario, print_json, record_interval};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use indicatif::{ProgressBar, ProgressStyle};
-use sdmg_sim::summary::{Blackout, Summary};
 use sdmg_sim::recorder::{self, Sink};
+use sdmg_sim::summary::{Blackout, Summary};
 use sdmg_sim::{Options, RunError, run_to};
 use std::fs;
 use std::io::Write;
@@ -37,7 +37,10 @@ pub fn run(args: &Args) -> Result<()> {
     // The bytes whose SHA-256 a Parquet file carries (read after the parse, which reports an
     // unreadable file with its cause).
     let source = fs::read(&args.scenario).map_err(|e| {
-        CliError::input(format!("{}: cannot read file: {e}", args.scenario.display()))
+        CliError::input(format!(
+            "{}: cannot read file: {e}",
+            args.scenario.display()
+        ))
     })?;
     let record_every = record_interval(args.record_every, 1e-3, scenario.control.primary_period)?;
     fs::create_dir_all(&args.out).map_err(|e| {
@@ -83,7 +86,10 @@ pub fn run(args: &Args) -> Result<()> {
     // named as partial; a complete run clears the partial ones an earlier failure left.
     let partial = format!("timeseries.partial.{ext}");
     let (csv_path, summary_path) = if failure.is_some() {
-        (args.out.join(&partial), args.out.join("summary.partial.json"))
+        (
+            args.out.join(&partial),
+            args.out.join("summary.partial.json"),
+        )
     } else {
         for stale in [partial.as_str(), "summary.partial.json"] {
             let _ = fs::remove_file(args.out.join(stale));

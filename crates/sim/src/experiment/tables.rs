@@ -51,7 +51,10 @@ impl RealizationsOutput {
         }
         vec![
             ("histogram", histogram),
-            ("cdf", cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy)),
+            (
+                "cdf",
+                cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy),
+            ),
             ("samples", samples),
         ]
     }
@@ -338,7 +341,10 @@ impl CampaignOutput {
             ("periods", periods),
             ("runs", runs),
             ("load_steps", steps),
-            ("cdf", cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy)),
+            (
+                "cdf",
+                cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy),
+            ),
             ("agreement", agreement),
         ]
     }

@@ -321,9 +321,7 @@ impl Table {
             )));
         }
         for (a, b) in self.columns.iter_mut().zip(other.columns) {
-            a.values
-                .append(b.values)
-                .expect("the types were compared");
+            a.values.append(b.values).expect("the types were compared");
         }
         Ok(())
     }
@@ -418,11 +416,21 @@ pub fn id_set(ids: &[u32]) -> String {
 ///   as the caller has it: the CLI passes the scenario file's bytes as read (the embedded
 ///   case study's text when no file is given), so `sha256sum scenario.toml` gives the same;
 /// - `sdmg.record_every`: the interval between rows of a time series [s], when there is one.
-pub fn provenance(seed: u64, scenario_text: &[u8], record_every: Option<f64>) -> Vec<(String, String)> {
+pub fn provenance(
+    seed: u64,
+    scenario_text: &[u8],
+    record_every: Option<f64>,
+) -> Vec<(String, String)> {
     let mut kv = vec![
-        ("sdmg.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (
+            "sdmg.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
         ("sdmg.seed".to_string(), seed.to_string()),
-        ("sdmg.scenario_sha256".to_string(), sha256_hex(scenario_text)),
+        (
+            "sdmg.scenario_sha256".to_string(),
+            sha256_hex(scenario_text),
+        ),
     ];
     if let Some(dt) = record_every {
         kv.push((

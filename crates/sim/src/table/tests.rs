@@ -145,7 +145,11 @@ mod parquet_files {
         );
         // Also on the Arrow schema, where pyarrow's `read_table(..).schema.metadata` looks.
         assert_eq!(
-            builder.schema().metadata().get("sdmg.seed").map(String::as_str),
+            builder
+                .schema()
+                .metadata()
+                .get("sdmg.seed")
+                .map(String::as_str),
             Some("9")
         );
         let batches: Vec<_> = builder.build().unwrap().map(Result::unwrap).collect();
@@ -166,7 +170,12 @@ mod parquet_files {
             n.extend(b.column(1).as_primitive::<UInt64Type>().iter());
             d.extend(b.column(2).as_primitive::<Int64Type>().iter());
             ok.extend(b.column(3).as_boolean().iter());
-            set.extend(b.column(4).as_string::<i32>().iter().map(|s| s.map(str::to_owned)));
+            set.extend(
+                b.column(4)
+                    .as_string::<i32>()
+                    .iter()
+                    .map(|s| s.map(str::to_owned)),
+            );
         }
         assert_eq!(x.len(), 6);
         assert_eq!(x[..3], [Some(0.5), Some(1e-12), None]);

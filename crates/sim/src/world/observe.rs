@@ -45,11 +45,7 @@ impl World {
         }
     }
 
-    pub(super) fn record(
-        &mut self,
-        recorder: &mut Recorder<'_>,
-        t: f64,
-    ) -> std::io::Result<()> {
+    pub(super) fn record(&mut self, recorder: &mut Recorder<'_>, t: f64) -> std::io::Result<()> {
         for (u, slot) in self.mode_names.iter_mut().enumerate() {
             *slot = mode_name(self.presence[u], self.agents[u].mode());
         }

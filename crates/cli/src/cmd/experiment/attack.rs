@@ -11,12 +11,12 @@ use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
 use rayon::prelude::*;
+use sdmg_sim::experiment::attack::{AttackResult, AttackRun};
+use sdmg_sim::recorder;
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
-use sdmg_sim::recorder;
 use sdmg_sim::table::{Column, Table as SimTable, Values};
 use sdmg_sim::{Options, RunError};
-use sdmg_sim::experiment::attack::{AttackResult, AttackRun};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -210,7 +210,10 @@ impl Trace {
     pub(super) fn of(table: &SimTable) -> std::result::Result<Trace, String> {
         let numbers = |c: &Column| match &c.values {
             Values::F64(v) => Ok(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
-            _ => Err(format!("column {} of the time series is not numeric", c.name)),
+            _ => Err(format!(
+                "column {} of the time series is not numeric",
+                c.name
+            )),
         };
         let columns = table.columns();
         let time = columns
@@ -315,7 +318,11 @@ pub(super) fn plots(
 
     let currents = SimTable::from_columns(
         std::iter::once(column("time".into(), &t.time))
-            .chain(t.currents.iter().map(|(id, i)| column(format!("i_{id}"), i)))
+            .chain(
+                t.currents
+                    .iter()
+                    .map(|(id, i)| column(format!("i_{id}"), i)),
+            )
             .collect(),
     )
     .map_err(CliError::run)?;

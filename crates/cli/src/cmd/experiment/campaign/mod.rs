@@ -48,12 +48,7 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    out: &CampaignOutput,
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
+pub fn write(out: &CampaignOutput, dir: &Path, json: bool, how: &files::TableFormat) -> Result<()> {
     let result_json = files::json_text(&out.result)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
     files::write_tables(dir, &out.tables(), how)?;
