@@ -6,6 +6,7 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::Float64Type;
 use common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use sdmg_sim::table::parquet::arrow_schema::DataType;
 use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
@@ -183,4 +184,100 @@ fn an_unknown_format_is_an_input_error() {
     let r = simulate(&scenario, &dir.path().join("o"), &["--format", "xlsx"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("xlsx"), "{}", r.stderr);
+}
+
+/// An experiment's tables as Parquet: the same columns and values as its CSVs (read back
+/// through the same cells), with the experiment's seed and scenario hash in the metadata.
+#[test]
+fn experiment_tables_as_parquet_match_the_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (csv_dir, pq_dir) = (dir.path().join("csv"), dir.path().join("pq"));
+    for (out, format) in [(&csv_dir, "csv"), (&pq_dir, "parquet")] {
+        let r = sdmg(&[
+            "experiment",
+            "realizations",
+            "--realizations",
+            "20",
+            "--seed",
+            "5",
+            "--format",
+            format,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    assert_eq!(
+        fs::read(csv_dir.join("result.json")).unwrap(),
+        fs::read(pq_dir.join("result.json")).unwrap()
+    );
+    for name in ["histogram", "cdf", "samples"] {
+        assert!(!pq_dir.join(format!("{name}.csv")).exists());
+        let builder = ParquetRecordBatchReaderBuilder::try_new(
+            fs::File::open(pq_dir.join(format!("{name}.parquet"))).unwrap(),
+        )
+        .unwrap();
+        let kv: HashMap<String, String> = builder
+            .metadata()
+            .file_metadata()
+            .key_value_metadata()
+            .into_iter()
+            .flatten()
+            .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+            .collect();
+        assert_eq!(kv.get("sdmg.seed").map(String::as_str), Some("5"));
+        // The embedded case study's text.
+        assert_eq!(
+            kv.get("sdmg.scenario_sha256"),
+            Some(&sdmg_sim::table::sha256_hex(
+                sdmg_sim::scenario::CASE_STUDY.as_bytes()
+            ))
+        );
+        // Every cell as CSV text: numbers by ryu, integers and strings as they are.
+        let mut cells: Vec<Vec<String>> = Vec::new();
+        let names: Vec<String> = builder
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        for batch in builder.build().unwrap() {
+            let batch = batch.unwrap();
+            for r in 0..batch.num_rows() {
+                let row = (0..batch.num_columns())
+                    .map(|k| {
+                        let a = batch.column(k);
+                        match a.data_type() {
+                            DataType::Float64 => ryu::Buffer::new()
+                                .format(a.as_primitive::<Float64Type>().value(r))
+                                .to_string(),
+                            DataType::UInt64 => a
+                                .as_primitive::<arrow_array::types::UInt64Type>()
+                                .value(r)
+                                .to_string(),
+                            DataType::Utf8 => {
+                                let s = a.as_string::<i32>().value(r);
+                                if s.contains(',') {
+                                    format!("\"{s}\"")
+                                } else {
+                                    s.to_string()
+                                }
+                            }
+                            other => panic!("unexpected column type {other}"),
+                        }
+                    })
+                    .collect();
+                cells.push(row);
+            }
+        }
+        let text: String = std::iter::once(names.join(","))
+            .chain(cells.iter().map(|r| r.join(",")))
+            .map(|l| l + "\n")
+            .collect();
+        assert_eq!(
+            text,
+            fs::read_to_string(csv_dir.join(format!("{name}.csv"))).unwrap(),
+            "{name}"
+        );
+    }
 }
