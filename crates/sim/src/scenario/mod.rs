@@ -15,6 +15,7 @@ mod error;
 mod events;
 mod raw;
 mod validate;
+mod write;
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,518 @@
+//! The canonical TOML of a validated [`Scenario`]: every key written out, defaults included,
+//! references by id, so that parsing it gives the same scenario back
+//! (`Scenario::from_toml_str(&s.to_toml(), …) == Ok(s)`, tested on the case study, every
+//! example and every event kind).
+//!
+//! Numbers are written in Rust's shortest round-trip form, so no value changes on the way.
+
+use std::fmt::Write;
+
+use super::{EventKind, Mode, Policy, Scenario, SecondaryForm};
+use crate::attack::Spec;
+use crate::attack::bias::Bias;
+use crate::attack::insider::Claimed;
+use crate::attack::interference::Pattern;
+use crate::attack::jammer::Schedule;
+
+/// A TOML value in its canonical spelling.
+fn value(x: impl Into<toml::Value>) -> String {
+    x.into().to_string()
+}
+
+fn point(p: [f64; 2]) -> String {
+    value(toml::Value::Array(vec![p[0].into(), p[1].into()]))
+}
+
+fn points(ps: &[[f64; 2]]) -> String {
+    let items: Vec<String> = ps.iter().map(|&p| point(p)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn ids(list: impl IntoIterator<Item = u32>) -> String {
+    let items: Vec<String> = list.into_iter().map(|id| id.to_string()).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// The lines of one table, `key = value` each.
+struct Out(String);
+
+impl Out {
+    fn header(&mut self, h: &str) {
+        let _ = write!(self.0, "\n{h}\n");
+    }
+
+    fn raw(&mut self, key: &str, v: &str) {
+        let _ = writeln!(self.0, "{key} = {v}");
+    }
+
+    fn num(&mut self, key: &str, x: f64) {
+        self.raw(key, &value(x));
+    }
+
+    fn int(&mut self, key: &str, x: u64) {
+        self.raw(key, &x.to_string());
+    }
+
+    fn bool(&mut self, key: &str, x: bool) {
+        self.raw(key, if x { "true" } else { "false" });
+    }
+
+    fn str(&mut self, key: &str, x: &str) {
+        self.raw(key, &value(x));
+    }
+
+    fn opt_num(&mut self, key: &str, x: Option<f64>) {
+        if let Some(x) = x {
+            self.num(key, x);
+        }
+    }
+
+    fn bias(&mut self, b: &Bias) {
+        self.num("v_bias", b.v);
+        self.num("i_bias", b.i);
+        self.num("ramp", b.ramp);
+    }
+}
+
+fn mode(m: Mode) -> &'static str {
+    match m {
+        Mode::Auto => "auto",
+        Mode::Vsc => "vsc",
+        Mode::Csc => "csc",
+    }
+}
+
+impl Scenario {
+    /// The scenario as TOML with every key explicit (see the module doc): the canonical form,
+    /// which parses back to the very same scenario.
+    pub fn to_toml(&self) -> String {
+        let mut o = Out(String::new());
+        o.str("name", &self.name);
+        o.int("seed", self.seed);
+
+        let g = &self.grid;
+        o.header("[grid]");
+        o.num("v_ref", g.v_ref);
+        for b in &g.buses {
+            o.header("[[grid.bus]]");
+            o.str("id", &b.id);
+            o.num("capacitance", b.capacitance);
+        }
+        let bus = |i: usize| g.buses[i].id.as_str();
+        for l in &g.lines {
+            o.header("[[grid.line]]");
+            o.str("from", bus(l.from));
+            o.str("to", bus(l.to));
+            o.num("resistance", l.resistance);
+            o.num("inductance", l.inductance);
+        }
+
+        for d in &self.ders {
+            o.header("[[der]]");
+            o.int("id", d.id.into());
+            o.raw("position", &point(d.position));
+            o.num("capacity", d.capacity);
+            o.num("rating", d.rating);
+            o.str("bus", bus(d.bus));
+            o.num("droop", d.droop);
+            o.str("mode", mode(d.mode));
+            o.bool("online", d.online);
+        }
+        for l in &self.loads {
+            o.header("[[load]]");
+            o.str("id", &l.id);
+            o.str("bus", bus(l.bus));
+            o.num("power", l.power);
+        }
+
+        o.header("[demand]");
+        o.num("mean", self.demand.mean);
+        o.num("std", self.demand.std);
+        if let Some(gen_) = &self.generation {
+            o.header("[generation]");
+            o.num("min", gen_.min);
+            o.num("max", gen_.max);
+        }
+
+        let s = &self.selection;
+        o.header("[selection]");
+        o.num("p_abs", s.p_abs);
+        o.str(
+            "policy",
+            match s.policy {
+                Policy::Dynamic => "dynamic",
+                Policy::Static => "static",
+            },
+        );
+        if let Some(set) = &s.static_set {
+            o.raw("static", &ids(set.iter().copied()));
+        }
+        o.bool("robust", s.robust);
+
+        o.header("[wireless]");
+        o.num("range", self.wireless.range);
+        o.num("loss", self.wireless.loss);
+
+        let sec = &self.security;
+        o.header("[security]");
+        o.bool("authentication", sec.authentication);
+        o.str("secret", &sec.secret);
+        o.int("trim", sec.trim as u64);
+        o.num("plausibility", sec.plausibility);
+        o.int("frame_tag", sec.frame_tag as u64);
+        o.bool("claims", sec.claims);
+        o.bool("exclude_flagged", sec.exclude_flagged);
+
+        let c = &self.control;
+        o.header("[control]");
+        o.bool("secondary", c.secondary);
+        o.num("droop", c.droop);
+        o.num("primary_period", c.primary_period);
+        o.num("secondary_period", c.secondary_period);
+        o.num("tertiary_period", c.tertiary_period);
+        o.num("kp_primary", c.kp_primary);
+        o.num("ki_primary", c.ki_primary);
+        o.num("kp_v", c.kp_v);
+        o.num("ki_v", c.ki_v);
+        o.num("kp_i", c.kp_i);
+        o.num("ki_i", c.ki_i);
+        o.num("current_filter", c.current_filter);
+        o.str(
+            "secondary_form",
+            match c.secondary_form {
+                SecondaryForm::Consistent => "consistent",
+                SecondaryForm::Paper => "paper",
+            },
+        );
+
+        let p = &self.powertalk;
+        o.header("[powertalk]");
+        o.num("slot", p.slot);
+        o.int("bits", p.bits.into());
+        o.num("symbol", p.symbol);
+        o.num("amplitude", p.amplitude);
+        o.num("guard", p.guard);
+        o.num("target_pc", p.target_pc);
+        o.num("discovery", p.discovery);
+        o.num("noise", p.noise);
+        o.str("protocol", p.protocol.as_str());
+        o.int("recovery_rounds", p.recovery_rounds.into());
+        o.int("recovery_window", p.recovery_window.into());
+
+        o.header("[run]");
+        o.num("duration", self.run.duration);
+
+        for e in &self.events {
+            o.header("[[event]]");
+            self.write_event(&mut o, e.at, &e.kind);
+        }
+        o.0
+    }
+
+    /// One `[[event]]` table's keys.
+    fn write_event(&self, o: &mut Out, at: f64, kind: &EventKind) {
+        let der = |u: usize| u64::from(self.ders[u].id);
+        let der_ids = |list: &[usize]| ids(list.iter().map(|&u| self.ders[u].id));
+        o.num("at", at);
+        match kind {
+            EventKind::Load { load, power } => {
+                o.str("kind", "load");
+                o.str("load", &self.loads[*load].id);
+                o.num("power", *power);
+            }
+            EventKind::Trip { der: u } => {
+                o.str("kind", "trip");
+                o.int("der", der(*u));
+            }
+            EventKind::Join { der: u } => {
+                o.str("kind", "join");
+                o.int("der", der(*u));
+            }
+            EventKind::Attack(spec) => {
+                o.str("kind", spec.kind());
+                match spec {
+                    Spec::Jam(j) => {
+                        o.raw("center", &point(j.center));
+                        o.num("radius", j.radius);
+                        o.opt_num("until", j.until);
+                        match j.schedule {
+                            Schedule::Always => {}
+                            Schedule::Duty { period, duty } => {
+                                o.num("period", period);
+                                o.num("duty", duty);
+                            }
+                            Schedule::Discovery => o.str("during", "discovery"),
+                        }
+                        if !j.path.is_empty() {
+                            o.raw("path", &points(&j.path));
+                            o.num("speed", j.speed);
+                        }
+                    }
+                    Spec::Forge(f) => {
+                        o.int("der", der(f.der));
+                        o.bias(&f.bias);
+                        o.opt_num("until", f.until);
+                        o.opt_num("period", f.period);
+                        if let Some(p) = f.position {
+                            o.raw("position", &point(p));
+                        }
+                        o.opt_num("range", f.range);
+                    }
+                    Spec::Replay(r) => {
+                        o.num("record_until", r.record_until);
+                        o.num("replay_at", r.replay_at);
+                        o.opt_num("until", r.until);
+                        if let Some(p) = r.position {
+                            o.raw("position", &point(p));
+                        }
+                        o.opt_num("range", r.range);
+                    }
+                    Spec::Insider(i) => {
+                        o.int("der", der(i.der));
+                        if let Some(b) = &i.bias {
+                            o.bias(b);
+                        }
+                        match i.capacity {
+                            None => {}
+                            Some(Claimed::Factor(k)) => o.num("capacity_factor", k),
+                            Some(Claimed::Watts(w)) => o.num("capacity", w),
+                        }
+                        if !i.claim_links.is_empty() {
+                            o.raw("claim_links", &der_ids(&i.claim_links));
+                        }
+                        if !i.deny_links.is_empty() {
+                            o.raw("deny_links", &der_ids(&i.deny_links));
+                        }
+                        o.opt_num("until", i.until);
+                    }
+                    Spec::Interference(i) => {
+                        o.str("bus", &self.grid.buses[i.bus].id);
+                        o.num("power", i.power);
+                        match i.pattern {
+                            Pattern::Noise => o.str("pattern", "noise"),
+                            Pattern::Collide => o.str("pattern", "collide"),
+                            Pattern::Imitate { der: u, capacity } => {
+                                o.str("pattern", "imitate");
+                                o.int("der", der(u));
+                                o.num("capacity", capacity);
+                            }
+                        }
+                        o.opt_num("until", i.until);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn round_trip(s: &Scenario, origin: &str) {
+        let text = s.to_toml();
+        let back = Scenario::from_toml_str(&text, origin)
+            .unwrap_or_else(|e| panic!("{origin}: the canonical TOML does not parse: {e}\n{text}"));
+        assert_eq!(
+            &back, s,
+            "{origin}: the round trip changed the scenario\n{text}"
+        );
+        // canonical: writing it again gives the same text
+        assert_eq!(back.to_toml(), text, "{origin}");
+    }
+
+    #[test]
+    fn case_study_round_trips() {
+        round_trip(&Scenario::case_study(), "case_study.toml");
+    }
+
+    #[test]
+    fn every_example_and_fixture_round_trips() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut n = 0;
+        for dir in [root.join("../../examples"), root.join("tests/fixtures")] {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.extension().is_some_and(|e| e == "toml") {
+                    let s = Scenario::from_path(&path).unwrap();
+                    round_trip(&s, &path.display().to_string());
+                    n += 1;
+                }
+            }
+        }
+        assert!(n >= 2, "found {n} scenario files");
+    }
+
+    /// Every event kind and every optional key of each.
+    const EVERY_EVENT: &str = r#"
+[[grid.bus]]
+id = "a"
+[[grid.bus]]
+id = "b"
+capacitance = 1e-3
+[[grid.line]]
+from = "a"
+to = "b"
+resistance = 0.1
+inductance = 2e-5
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 3000
+bus = "a"
+[[der]]
+id = 2
+position = [100, 0]
+capacity = 3000
+bus = "b"
+rating = 5000
+droop = 0.5
+[[der]]
+id = 3
+position = [0, 100]
+capacity = 3000
+bus = "a"
+mode = "vsc"
+[[der]]
+id = 4
+position = [100, 100]
+capacity = 3000
+bus = "b"
+online = false
+[[load]]
+bus = "a"
+power = 4000
+[[load]]
+id = "heater"
+bus = "b"
+power = 3000.5
+[generation]
+min = 2000
+max = 4000
+[selection]
+static = [1, 3]
+[control]
+tertiary_period = 40
+[run]
+duration = 0.25
+[[event]]
+at = 0.1
+kind = "load"
+load = "heater"
+power = 2500
+[[event]]
+at = 1
+kind = "join"
+der = 4
+[[event]]
+at = 2
+kind = "trip"
+der = 2
+[[event]]
+at = 0
+kind = "jam"
+center = [0.5, -1.25]
+radius = 10
+[[event]]
+at = 1
+kind = "jam"
+center = [0, 0]
+radius = 10
+until = 3
+period = 0.5
+duty = 0.25
+path = [[10, 0], [20, 5]]
+speed = 3
+[[event]]
+at = 1
+kind = "jam"
+center = [0, 0]
+radius = 10
+during = "discovery"
+[[event]]
+at = 1
+kind = "forge"
+der = 2
+v_bias = 2
+[[event]]
+at = 1
+kind = "forge"
+der = 2
+i_bias = -1
+ramp = 4
+until = 9
+period = 0.02
+position = [5, 5]
+range = 50
+[[event]]
+at = 1
+kind = "replay"
+record_until = 2
+replay_at = 3
+[[event]]
+at = 1
+kind = "replay"
+record_until = 2
+replay_at = 3
+until = 8
+position = [1, 2]
+range = 300
+[[event]]
+at = 1
+kind = "insider"
+der = 1
+v_bias = 25
+[[event]]
+at = 1
+kind = "insider"
+der = 1
+capacity_factor = 2
+claim_links = [4, 3]
+until = 30
+[[event]]
+at = 1
+kind = "insider"
+der = 3
+capacity = 9000
+deny_links = [1]
+[[event]]
+at = 1
+kind = "interference"
+bus = "a"
+power = 400
+pattern = "noise"
+[[event]]
+at = 1
+kind = "interference"
+bus = "b"
+power = 400
+pattern = "imitate"
+der = 2
+capacity = 3500
+until = 5
+"#;
+
+    #[test]
+    fn every_event_kind_round_trips() {
+        let s = Scenario::from_toml_str(EVERY_EVENT, "every-event.toml").unwrap();
+        assert_eq!(s.events.len(), 15);
+        round_trip(&s, "every-event.toml");
+        // with the static policy and the paper's protocol as well
+        let text = format!(
+            "{}\n[powertalk]\nprotocol = \"paper\"\n",
+            EVERY_EVENT.replace("[selection]\n", "[selection]\npolicy = \"static\"\n")
+        );
+        let s = Scenario::from_toml_str(&text, "every-event-static.toml").unwrap();
+        assert_eq!(s.selection.policy, Policy::Static);
+        round_trip(&s, "every-event-static.toml");
+    }
+
+    #[test]
+    fn strings_are_escaped() {
+        let mut s = Scenario::case_study();
+        s.name = "a \"quoted\" name\\ with\nnewline and é".to_owned();
+        s.security.secret = "'single' \t tab".to_owned();
+        round_trip(&s, "escaped");
+    }
+}
