@@ -3,7 +3,10 @@
 
 use crate::scenario::{Mode, Scenario};
 use crate::wireless::unit_disk_links;
-use sdmg_agent::selection::{Demand, Fixed, Problem};
+use sdmg_agent::selection::{
+    Demand, Fixed, Problem, Selection, SelectionError, select, select_exhaustive, select_robust,
+};
+use serde::{Deserialize, Serialize};
 
 /// The selection problem over the DERs of `scenario` for which `present[u]` holds, with
 /// capacities `capacity[u]` [W] (both indexed like `scenario.ders`).
@@ -37,4 +40,85 @@ pub fn nominal_problem(scenario: &Scenario) -> (Problem, Vec<usize>) {
     let capacity: Vec<f64> = scenario.ders.iter().map(|d| d.capacity).collect();
     let present: Vec<bool> = scenario.ders.iter().map(|d| d.online).collect();
     problem(scenario, &capacity, &present)
+}
+
+/// The voltage-source set of a scenario as `sdmg select --json` prints it (and the Python
+/// package returns it). Fields in alphabetical order: the JSON's key order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SelectOutput {
+    /// Whether `J^cq(V) < p_abs`.
+    pub feasible: bool,
+    /// `J^cq(V)`.
+    pub j_cq: f64,
+    /// The wireless links as sorted `[a, b]` id pairs, a < b.
+    pub links: Vec<[u32; 2]>,
+    /// The set of DVSSS's robust rule (`[selection] robust`), `None` when the scenario does
+    /// not use it.
+    pub robust: Option<RobustOutput>,
+    /// `V`, the selected DER ids, ascending.
+    pub vsc: Vec<u32>,
+}
+
+/// The robust rule's set in [`SelectOutput::robust`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobustOutput {
+    pub feasible: bool,
+    pub j_cq: f64,
+    pub vsc: Vec<u32>,
+}
+
+/// Runs the selection of the scenario's nominal problem ([`nominal_problem`]): the fast exact
+/// search, or the paper's exhaustive Alg. 1 when `exhaustive`. The problem comes back too.
+pub fn select_nominal(
+    scenario: &Scenario,
+    exhaustive: bool,
+) -> Result<(Problem, Selection), SelectionError> {
+    let (problem, _) = nominal_problem(scenario);
+    let chosen = if exhaustive {
+        select_exhaustive(&problem)
+    } else {
+        select(&problem)
+    }?;
+    Ok((problem, chosen))
+}
+
+impl SelectOutput {
+    /// The output for `chosen` on `scenario`'s nominal `problem`.
+    pub fn new(scenario: &Scenario, problem: &Problem, chosen: &Selection) -> SelectOutput {
+        SelectOutput {
+            feasible: chosen.feasible,
+            j_cq: chosen.j_cq,
+            links: link_ids(problem),
+            robust: robust_alternative(scenario, problem).map(|r| RobustOutput {
+                feasible: r.feasible,
+                j_cq: r.j_cq,
+                vsc: r.vsc,
+            }),
+            vsc: chosen.vsc.clone(),
+        }
+    }
+}
+
+/// Wireless links as sorted `[a, b]` id pairs with a < b.
+pub fn link_ids(problem: &Problem) -> Vec<[u32; 2]> {
+    let mut links: Vec<[u32; 2]> = problem
+        .links
+        .iter()
+        .map(|&(a, b)| {
+            let (x, y) = (problem.ids[a], problem.ids[b]);
+            [x.min(y), x.max(y)]
+        })
+        .collect();
+    links.sort_unstable();
+    links.dedup();
+    links
+}
+
+/// The set of the robust rule when the scenario's DVSSS uses it (`[selection] robust`).
+pub fn robust_alternative(scenario: &Scenario, problem: &Problem) -> Option<Selection> {
+    scenario
+        .selection
+        .robust
+        .then(|| select_robust(problem).ok())
+        .flatten()
 }

@@ -5,7 +5,7 @@ use crate::error::{CliError, Result};
 use crate::table::id_set;
 use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
 use sdmg_sim::scenario::{CASE_STUDY, Policy, Protocol, Scenario};
-use sdmg_sim::selection::nominal_problem;
+use sdmg_sim::selection::select_nominal;
 use sdmg_sim::{Options, run as simulate_run};
 use std::path::Path;
 
@@ -18,8 +18,8 @@ pub fn run() -> Result<()> {
     println!("sdmg — software-defined DC microgrid control, on the paper's case study");
     println!("(`sdmg example` prints the scenario; `sdmg --help` lists the commands)\n");
 
-    let (problem, _) = nominal_problem(&scenario);
-    let chosen = select::solve(&problem, false, "<embedded case study>")?;
+    let (problem, chosen) = select_nominal(&scenario, false)
+        .map_err(|e| CliError::input(format!("<embedded case study>: {e}")))?;
     print!("{}", select::describe(&scenario, &problem, &chosen));
 
     println!();

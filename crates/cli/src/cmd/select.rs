@@ -3,11 +3,10 @@
 use super::{load_scenario, print_json};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
-use sdmg_agent::selection::{Fixed, Problem, Selection, select, select_exhaustive, select_robust};
+use sdmg_agent::selection::{Fixed, Problem, Selection};
 use sdmg_sim::scenario::Scenario;
-use sdmg_sim::selection::nominal_problem;
+use sdmg_sim::selection::{SelectOutput, link_ids, robust_alternative, select_nominal};
 use sdmg_sim::wireless::components;
-use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -25,57 +24,14 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let scenario = load_scenario(&args.scenario)?;
-    let (problem, _) = nominal_problem(&scenario);
-    let chosen = solve(
-        &problem,
-        args.exhaustive,
-        &args.scenario.display().to_string(),
-    )?;
+    let (problem, chosen) = select_nominal(&scenario, args.exhaustive)
+        .map_err(|e| CliError::input(format!("{}: {e}", args.scenario.display())))?;
     if args.json {
-        let mut value = to_json(&problem, &chosen);
-        value["robust"] = match robust_alternative(&scenario, &problem) {
-            Some(r) => json!({ "vsc": r.vsc, "j_cq": r.j_cq, "feasible": r.feasible }),
-            None => serde_json::Value::Null,
-        };
-        print_json(&value)
+        print_json(&SelectOutput::new(&scenario, &problem, &chosen))
     } else {
         print!("{}", describe(&scenario, &problem, &chosen));
         Ok(())
     }
-}
-
-/// Runs the chosen search; a problem without any admissible set is an input error.
-pub fn solve(problem: &Problem, exhaustive: bool, origin: &str) -> Result<Selection> {
-    let result = if exhaustive {
-        select_exhaustive(problem)
-    } else {
-        select(problem)
-    };
-    result.map_err(|e| CliError::input(format!("{origin}: {e}")))
-}
-
-/// Wireless links as sorted `[a, b]` id pairs with a < b.
-pub fn link_ids(problem: &Problem) -> Vec<[u32; 2]> {
-    let mut links: Vec<[u32; 2]> = problem
-        .links
-        .iter()
-        .map(|&(a, b)| {
-            let (x, y) = (problem.ids[a], problem.ids[b]);
-            [x.min(y), x.max(y)]
-        })
-        .collect();
-    links.sort_unstable();
-    links.dedup();
-    links
-}
-
-pub fn to_json(problem: &Problem, s: &Selection) -> serde_json::Value {
-    json!({
-        "vsc": s.vsc,
-        "j_cq": s.j_cq,
-        "feasible": s.feasible,
-        "links": link_ids(problem),
-    })
 }
 
 /// The wireless subgraphs as id sets, in order of their smallest id.
@@ -147,13 +103,4 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
         ));
     }
     out
-}
-
-/// The set of the robust rule when the scenario's DVSSS uses it (`[selection] robust`).
-fn robust_alternative(scenario: &Scenario, problem: &Problem) -> Option<Selection> {
-    scenario
-        .selection
-        .robust
-        .then(|| select_robust(problem).ok())
-        .flatten()
 }
