@@ -8,12 +8,14 @@
 
 pub mod attack;
 pub mod channel;
+pub mod columns;
 pub mod dvsss;
 pub mod experiment;
 pub mod generation;
 pub mod metrics;
 pub mod network;
 pub mod noise;
+pub mod ptch;
 pub mod recorder;
 pub mod rng;
 pub mod scenario;
@@ -23,5 +25,6 @@ pub mod wireless;
 pub mod world;
 
 pub use world::{
-    CyberError, CyberLayer, DerMode, Options, Progress, RunError, RunFailure, run, run_partial,
+    CyberError, CyberLayer, DerMode, Options, Progress, RunError, RunFailure, Simulation, Sink,
+    run, run_partial,
 };

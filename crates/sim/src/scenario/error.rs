@@ -168,6 +168,20 @@ impl ScenarioError {
     }
 }
 
+impl ScenarioError {
+    /// The error of a text that was `inner` placed after `offset` lines of another: its
+    /// position moved into `inner` (and the origin renamed) when it lies there.
+    pub(crate) fn relocated(mut self, origin: &str, inner: &str, offset: usize) -> Self {
+        self.0.origin = origin.to_owned();
+        if let Some(line) = self.0.line.filter(|&l| l > offset) {
+            let line = line - offset;
+            self.0.line = Some(line);
+            self.0.source_line = inner.lines().nth(line - 1).map(str::to_owned);
+        }
+        self
+    }
+}
+
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.0.origin)?;

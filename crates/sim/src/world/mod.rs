@@ -42,10 +42,12 @@ mod cyber;
 mod events;
 mod observe;
 mod setup;
+mod simulation;
 mod step;
 mod tertiary;
 
 pub use cyber::{CyberError, CyberLayer, DerMode};
+pub use simulation::{Simulation, Sink};
 
 /// Bus voltages beyond this multiple of v_ref stop a run as diverged.
 pub const DIVERGED: f64 = 10.0;
@@ -209,75 +211,11 @@ pub fn run_partial<W: Write>(
     csv: W,
     progress: &mut dyn Progress,
 ) -> Result<Summary, Box<RunFailure>> {
-    let mut world = World::new(Arc::new(scenario.clone())).map_err(RunFailure::before_start)?;
-    let h = scenario.control.primary_period;
-    let total = (scenario.run.duration / h).round() as u64;
-    let per_tertiary = scenario.control.primary_per_tertiary().max(1);
-    let per_secondary = scenario.control.primary_per_secondary().max(1);
-    let record = ((options.record_every / h).round() as u64).max(1);
-    let buses: Vec<String> = scenario.grid.buses.iter().map(|b| b.id.clone()).collect();
-    let ids: Vec<u32> = scenario.ders.iter().map(|d| d.id).collect();
+    let sim = Simulation::new(scenario, options).map_err(RunFailure::before_start)?;
+    let (buses, ids) = sim.columns();
     let mut recorder =
         Recorder::new(csv, &buses, &ids).map_err(|e| RunFailure::before_start(e.into()))?;
-    let report_every = (total / 100).max(1);
-
-    let mut failure = None;
-    for n in 0..total {
-        let t = n as f64 * h;
-        world.apply_due(t);
-        if n % per_tertiary == 0 {
-            world.tertiary(n / per_tertiary, t);
-        }
-        world.sample(t);
-        // J^sc is taken from the currents of the last secondary period before each period's
-        // end (and before the end of the run).
-        if n % per_tertiary + per_secondary >= per_tertiary || n + per_secondary >= total {
-            world.accumulate_currents();
-        }
-        if n % record == 0
-            && let Err(e) = world.record(&mut recorder, t)
-        {
-            failure = Some(e.into());
-            break;
-        }
-        if let Err(e) = world.step_grid(t) {
-            failure = Some(diverged(e, t + h));
-            break;
-        }
-        world.track_band();
-        if let Some(e) = world.implausible(t + h) {
-            failure = Some(e);
-            break;
-        }
-        if n % report_every == 0 {
-            progress.update(n, total);
-        }
-    }
-    let end = world.grid.time();
-    if failure.is_some() {
-        // The unfinished period's V is the one the run stopped with.
-        world.record_end_state();
-    } else {
-        if let Err(e) = world.record(&mut recorder, end) {
-            failure = Some(e.into());
-        }
-        world.close_period();
-        progress.update(total, total);
-    }
-    if let Err(e) = recorder.flush() {
-        failure.get_or_insert(e.into());
-    }
-    let mut summary = world.summary(end);
-    match failure {
-        None => Ok(summary),
-        Some(error) => {
-            summary.error = Some(error.to_string());
-            Err(Box::new(RunFailure {
-                error,
-                partial: Some(summary),
-            }))
-        }
-    }
+    sim.finish(&mut recorder, progress)
 }
 
 fn diverged(e: GridError, step_end: f64) -> RunError {

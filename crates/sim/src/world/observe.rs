@@ -45,11 +45,7 @@ impl World {
         }
     }
 
-    pub(super) fn record<W: Write>(
-        &mut self,
-        recorder: &mut Recorder<W>,
-        t: f64,
-    ) -> std::io::Result<()> {
+    pub(super) fn record(&mut self, recorder: &mut dyn Sink, t: f64) -> std::io::Result<()> {
         for (u, slot) in self.mode_names.iter_mut().enumerate() {
             *slot = mode_name(self.presence[u], self.agents[u].mode());
         }

@@ -59,19 +59,7 @@ impl World {
             scenario.positions(),
             scenario.ders.iter().map(|d| d.id).collect::<Vec<_>>(),
         );
-        let env = attack::Env {
-            positions: &positions,
-            ids: &ids,
-            secondary_period: c.secondary_period,
-            tertiary_period: c.tertiary_period,
-            discovery: scenario.powertalk.discovery,
-            range: scenario.wireless.range,
-            authenticated: scenario.security.authentication,
-            symbol: scenario.powertalk.symbol,
-            ptch: dvsss::channel_timing(scenario),
-            seed: scenario.seed,
-            index: 0,
-        };
+        let env = attack_env(scenario, &positions, &ids, 0);
         let mut schedule = Vec::new();
         // By time (stable), each with its position in the file (an attack's random stream).
         let mut order: Vec<usize> = (0..scenario.events.len()).collect();
@@ -213,5 +201,29 @@ impl World {
             self.terminals[..n].copy_from_slice(&self.injections);
             let _ = self.grid.set_held_injections(&self.terminals);
         }
+    }
+}
+
+/// What an attack of event `index` may know of the grid of `scenario`, whose DER positions
+/// and ids are `positions` and `ids`.
+pub(super) fn attack_env<'a>(
+    scenario: &Scenario,
+    positions: &'a [[f64; 2]],
+    ids: &'a [u32],
+    index: usize,
+) -> attack::Env<'a> {
+    let c = &scenario.control;
+    attack::Env {
+        positions,
+        ids,
+        secondary_period: c.secondary_period,
+        tertiary_period: c.tertiary_period,
+        discovery: scenario.powertalk.discovery,
+        range: scenario.wireless.range,
+        authenticated: scenario.security.authentication,
+        symbol: scenario.powertalk.symbol,
+        ptch: dvsss::channel_timing(scenario),
+        seed: scenario.seed,
+        index,
     }
 }
