@@ -1,0 +1,277 @@
+"""sdmg from Python: scenarios, the voltage-source selection, the power-talk channel's
+dimensioning and the co-simulation of DC microgrids under cyber attack.
+
+The Rust core does the work (``sdmg._sdmg``); this module gives it Python types:
+
+>>> import sdmg
+>>> s = sdmg.Scenario.example()
+>>> sdmg.select(s)["vsc"]
+[1, 2, 4, 5]
+>>> result = sdmg.simulate(s.with_duration(1.0))
+>>> result.timeseries.num_rows            # a pyarrow.Table, the columns of timeseries.csv
+1001
+
+See docs/python.md.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import TYPE_CHECKING, Any, Literal, Mapping
+
+from . import _sdmg
+from ._sdmg import InternalError, Scenario, ScenarioError, SimulationError
+from ._types import (
+    DerView,
+    Final,
+    Period,
+    PtchOutput,
+    SelectOutput,
+    State,
+    Summary,
+)
+
+if TYPE_CHECKING:
+    import pandas
+    import pyarrow
+
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
+    "InternalError",
+    "select",
+    "ptch",
+    "simulate",
+    "Simulation",
+    "SimulationResult",
+    "MODE_NAMES",
+    "SelectOutput",
+    "PtchOutput",
+    "Summary",
+    "Period",
+    "Final",
+    "State",
+    "DerView",
+]
+
+__version__: str = _sdmg.VERSION
+
+#: The DER modes of the time series' ``mode_<id>`` columns.
+MODE_NAMES: tuple[str, ...] = tuple(_sdmg.MODE_NAMES)
+
+
+def select(scenario: Scenario, *, exhaustive: bool = False) -> SelectOutput:
+    """The voltage-source set of ``scenario`` (Alg. 1 with J^cq), as ``sdmg select --json``
+    prints it: ``vsc``, ``j_cq``, ``feasible``, ``links`` and ``robust`` (the set of DVSSS's
+    robust rule, or None when the scenario does not use it). ``exhaustive`` runs the paper's
+    exhaustive search instead of the fast exact one (same answer). Raises ValueError when no
+    set is admissible."""
+    return json.loads(_sdmg.select_json(scenario, exhaustive))
+
+
+def ptch(
+    scenario: Scenario | None = None,
+    *,
+    protocol: Literal["resilient", "paper"] | None = None,
+    ders: int | None = None,
+    edges: int | None = None,
+    target_pc: float | None = None,
+    slot: float | None = None,
+    bits: int | None = None,
+    symbol: float | None = None,
+    guard: float | None = None,
+    recovery_rounds: int | None = None,
+    recovery_window: int | None = None,
+    noise: float | None = None,
+    sample_period: float | None = None,
+    tertiary_period: float | None = None,
+    discovery: float | None = None,
+    tag_bits: int | None = None,
+) -> PtchOutput:
+    """The power-talk channel's dimensioning, as ``sdmg ptch --json`` prints it: the paper's
+    six numbers (``backoff_window``, ``p_c``, ``t_dt``, ``t_contention``,
+    ``t_contention_free``, ``t_ptch``) always, and ``resilient`` when the protocol is the
+    resilient one. Each keyword is the CLI's flag of the same name (``guard`` is
+    ``--guard``) and overrides the scenario's value (or the defaults: the paper's nine DERs
+    in a full mesh). Raises ValueError with the CLI's message (which names the flag)."""
+    origin = f"<scenario {scenario.name!r}>" if scenario is not None else ""
+    return json.loads(
+        _sdmg.ptch_json(
+            scenario,
+            origin,
+            protocol,
+            ders,
+            edges,
+            target_pc,
+            slot,
+            bits,
+            symbol,
+            guard,
+            recovery_rounds,
+            recovery_window,
+            noise,
+            sample_period,
+            tertiary_period,
+            discovery,
+            tag_bits,
+        )
+    )
+
+
+def _table(columns: Any) -> "pyarrow.Table":
+    """The Arrow table of the native columns: one buffer per column, no copy per value."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    names, floats, modes, n = columns
+    arrays: list[pa.Array] = [
+        pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(b)]) for b in floats
+    ]
+    mode_names = pa.array(MODE_NAMES, type=pa.string())
+    for b in modes:
+        codes = pa.Array.from_buffers(pa.uint8(), n, [None, pa.py_buffer(b)])
+        arrays.append(pc.take(mode_names, codes))
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+class SimulationResult:
+    """The outputs of a run, those of ``sdmg simulate``: ``timeseries`` (the columns and
+    values of ``timeseries.csv``, as a ``pyarrow.Table``) and ``summary`` (``summary.json``,
+    a :class:`Summary`)."""
+
+    __slots__ = ("_columns", "_table", "summary")
+
+    summary: Summary
+
+    def __init__(self, summary_json: str, columns: Any) -> None:
+        self.summary = json.loads(summary_json)
+        self._columns = columns
+        self._table: "pyarrow.Table | None" = None
+
+    @property
+    def timeseries(self) -> "pyarrow.Table":
+        """``time``, ``v_<bus>``…, ``i_<der>``… (float64) and ``mode_<der>``… (string:
+        "vsc", "csc" or "off"), one row every ``record_every``."""
+        if self._table is None:
+            self._table = _table(self._columns)
+        return self._table
+
+    def to_pandas(self) -> "pandas.DataFrame":
+        """The time series as a pandas DataFrame (needs pandas)."""
+        return self.timeseries.to_pandas()
+
+    @property
+    def periods(self) -> list[Period]:
+        """One record per tertiary period (``summary["periods"]``)."""
+        return self.summary["periods"]
+
+    @property
+    def final(self) -> Final:
+        """The state at the end (``summary["final"]``)."""
+        return self.summary["final"]
+
+    def __repr__(self) -> str:
+        rows = self._columns[3]
+        return (
+            f"SimulationResult(scenario={self.summary['scenario']!r}, "
+            f"duration={self.summary['duration']} s, rows={rows}, "
+            f"periods={len(self.summary['periods'])})"
+        )
+
+
+def _failed(e: SimulationError) -> SimulationError:
+    """Attaches the partial result (summary and time series) of a run that stopped."""
+    summary_json = getattr(e, "summary_json", None)
+    columns = getattr(e, "columns", None)
+    partial = SimulationResult(summary_json, columns) if summary_json else None
+    e.result = partial  # type: ignore[attr-defined]
+    e.summary = partial.summary if partial else None  # type: ignore[attr-defined]
+    return e
+
+
+def simulate(scenario: Scenario, record_every: float | None = None) -> SimulationResult:
+    """Simulates ``scenario`` in time, as ``sdmg simulate`` does (same rows, same summary).
+
+    ``record_every`` [s] is the interval between rows (``--record-every``): by default 1 ms,
+    or every primary period when a step is longer. Raises :class:`SimulationError` when the
+    run cannot start or stops early (``e.result`` then holds what was completed)."""
+    try:
+        summary_json, columns = _sdmg.simulate_raw(scenario, record_every)
+    except SimulationError as e:
+        raise _failed(e) from None
+    return SimulationResult(summary_json, columns)
+
+
+class Simulation:
+    """A run stepped from Python: ``run_until(t)``, ``state()``, ``apply(event)``, then
+    ``finish()``. Stepped to the end, it gives the rows and summary of one
+    :func:`simulate` call; an applied event makes it the run of the scenario with that
+    event appended.
+
+    >>> sim = sdmg.Simulation(sdmg.Scenario.example())
+    >>> sim.run_until(5.0)
+    >>> sim.state()["bus_voltage"]
+    {'bus': 380.0...}
+    >>> sim.apply({"kind": "trip", "der": 2})        # at the time reached
+    >>> result = sim.finish()
+    """
+
+    __slots__ = ("_raw", "scenario")
+
+    def __init__(self, scenario: Scenario, record_every: float | None = None) -> None:
+        self.scenario = scenario
+        try:
+            self._raw = _sdmg.RawSimulation(scenario, record_every)
+        except SimulationError as e:
+            raise _failed(e) from None
+
+    @property
+    def time(self) -> float:
+        """The time reached [s] (a whole number of primary periods)."""
+        return self._raw.time
+
+    @property
+    def steps(self) -> tuple[int, int]:
+        """Steps done, and steps of the whole run."""
+        return self._raw.steps
+
+    def run_until(self, t: float) -> None:
+        """Runs to time ``t`` [s] (to the nearest step, at most the run's duration; a time
+        already reached does nothing). Raises :class:`SimulationError` when the run stops
+        early (the state stays that of the stop)."""
+        failure = self._raw.run_until(t)
+        if failure is not None:
+            raise SimulationError(failure)
+
+    def state(self) -> State:
+        """The state now: ``time`` [s], ``bus_voltage`` (bus id → V), ``der_current`` (DER
+        id → A) and ``der_mode`` (DER id → "vsc", "csc" or "off")."""
+        return json.loads(self._raw.state_json())
+
+    def periods(self) -> list[Period]:
+        """The tertiary periods so far, the last one running."""
+        return json.loads(self._raw.periods_json())
+
+    def apply(self, event: Mapping[str, Any] | str) -> None:
+        """Applies an event from its time on: a dict or the TOML text of one ``[[event]]``
+        table's keys, any kind of docs/scenario.md (``load``, ``trip``, ``join``, ``jam``,
+        ``forge``, ``replay``, ``insider``; ``interference`` only in the scenario). ``at``
+        defaults to the time reached (in a dict) and may not be earlier. It is validated
+        with the scenario and the events applied before: a bad one raises
+        :class:`ScenarioError` (file ``<event>``), one in the past ValueError."""
+        if not isinstance(event, str):
+            event = dict(event)
+        self._raw.apply(event)
+
+    def finish(self) -> SimulationResult:
+        """Runs the rest of the run and returns its result (the rows from t = 0)."""
+        try:
+            summary_json, columns = self._raw.finish()
+        except SimulationError as e:
+            raise _failed(e) from None
+        return SimulationResult(summary_json, columns)
+
+    def __repr__(self) -> str:
+        done, total = self.steps
+        return f"Simulation({self.scenario.name!r}, t={self.time} s, step {done}/{total})"

@@ -1,0 +1,111 @@
+"""Stubs of the native module ``sdmg._sdmg`` (crates/py/src/lib.rs)."""
+
+import os
+from typing import Any, Final as _Final
+
+VERSION: _Final[str]
+MODE_NAMES: _Final[list[str]]
+
+class ScenarioError(ValueError):
+    """A scenario (file, text, dict or event) that is not valid. ``str(e)`` is the CLI's
+    message: ``file:line:column: key: message`` and the offending line with a caret."""
+
+    #: the file name, "<string>" (text), "<dict>" or "<event>"
+    file: str
+    #: 1-based line and column of the offending text, when known
+    line: int | None
+    column: int | None
+    #: the dotted key (``der.capacity``, ``event.der``), when known
+    key: str | None
+    #: "io", "syntax", "schema" or "invalid"
+    kind: str
+    #: the message without the file, position and key
+    message: str
+    #: the offending line with a caret under the column, when known
+    snippet: str | None
+
+class SimulationError(RuntimeError):
+    """A run that cannot start or that stopped early."""
+
+    #: the summary of what was completed (None when the run did not start)
+    summary: Any
+    #: the partial result (``sdmg.SimulationResult``), or None
+    result: Any
+
+class InternalError(RuntimeError):
+    """A panic in sdmg's Rust code, with its message: a bug."""
+
+class Scenario:
+    """A validated scenario (docs/scenario.md); compare with ``==``."""
+
+    @staticmethod
+    def example() -> Scenario:
+        """The paper's case study (``sdmg example``)."""
+    @staticmethod
+    def example_toml() -> str:
+        """The commented TOML of the case study."""
+    @staticmethod
+    def from_toml(path_or_text: str | os.PathLike[str]) -> Scenario:
+        """From a file (an ``os.PathLike``, or a ``str`` without newline naming an existing
+        file) or from TOML text. Raises ScenarioError."""
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> Scenario:
+        """From a dict of the TOML's tables and keys (as ``to_dict`` gives). Raises
+        ScenarioError (file ``<dict>``)."""
+    def to_toml(self) -> str:
+        """The canonical TOML, every key explicit; ``from_toml`` of it is equal."""
+    def to_dict(self) -> dict[str, Any]:
+        """The canonical TOML as a dict; ``from_dict`` of it is equal."""
+    def with_duration(self, duration: float) -> Scenario:
+        """A copy whose run lasts ``duration`` [s]."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def duration(self) -> float:
+        """The run's length [s]."""
+    @property
+    def primary_period(self) -> float:
+        """T^pc, the integration step [s]."""
+    @property
+    def der_ids(self) -> list[int]: ...
+    @property
+    def bus_ids(self) -> list[str]: ...
+    def __eq__(self, other: object) -> bool: ...
+
+_Columns = tuple[list[str], list[bytes], list[bytes], int]
+
+def select_json(scenario: Scenario, exhaustive: bool = False) -> str: ...
+def ptch_json(
+    scenario: Scenario | None,
+    scenario_origin: str,
+    protocol: str | None,
+    ders: int | None,
+    edges: int | None,
+    target_pc: float | None,
+    slot: float | None,
+    bits: int | None,
+    symbol: float | None,
+    guard_time: float | None,
+    recovery_rounds: int | None,
+    recovery_window: int | None,
+    noise: float | None,
+    sample_period: float | None,
+    tertiary_period: float | None,
+    discovery: float | None,
+    tag_bits: int | None,
+) -> str: ...
+def simulate_raw(scenario: Scenario, record_every: float | None = None) -> tuple[str, _Columns]: ...
+
+class RawSimulation:
+    def __init__(self, scenario: Scenario, record_every: float | None = None) -> None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def steps(self) -> tuple[int, int]: ...
+    def run_until(self, t: float) -> str | None: ...
+    def state_json(self) -> str: ...
+    def periods_json(self) -> str: ...
+    def apply(self, event: dict[str, Any] | str) -> None: ...
+    def finish(self) -> tuple[str, _Columns]: ...

@@ -1,0 +1,638 @@
+//! `sdmg._sdmg`, the native part of the Python package `sdmg` (crates/py/python/sdmg): the
+//! scenario format, the selection, the power-talk dimensioning and the co-simulation, with
+//! their outputs handed over as JSON text or as one contiguous buffer per column.
+//!
+//! No panic crosses into Python: every entry point runs under [`guard`], which turns a
+//! panic into `sdmg.InternalError` with the panic's message.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+use std::sync::Mutex;
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyList, PyString};
+use sdmg_sim::columns::{Columns, MODE_NAMES};
+use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError};
+use sdmg_sim::{Options, RunError};
+
+create_exception!(
+    sdmg,
+    ScenarioError,
+    PyValueError,
+    "A scenario (file, text, dict or event) that is not valid: `str(e)` is the message of the \
+     CLI (`file:line:column: key: message`, then the offending line with a caret), and \
+     `e.file`, `e.line`, `e.column`, `e.key`, `e.kind` (\"io\", \"syntax\", \"schema\", \
+     \"invalid\"), `e.message` and `e.snippet` its parts (None when unknown)."
+);
+create_exception!(
+    sdmg,
+    SimulationError,
+    PyRuntimeError,
+    "A run that cannot start (`e.summary` is None) or that stopped early (a numerical \
+     blow-up): `e.summary` is then the summary up to that point, `e.timeseries` its rows."
+);
+create_exception!(
+    sdmg,
+    InternalError,
+    PyRuntimeError,
+    "A bug in sdmg (a panic in its Rust code), with the panic's message. Please report it."
+);
+
+/// Runs `f`, turning a panic into `InternalError` with the panic's message.
+fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(payload) => {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".to_owned());
+            Err(InternalError::new_err(format!("internal error: {message}")))
+        }
+    }
+}
+
+/// The CLI's message for a scenario error (`CliError::from`): the line, then the snippet.
+fn cli_message(e: &RustScenarioError) -> String {
+    match e.snippet() {
+        Some(snippet) => format!("{e}\n{snippet}"),
+        None => e.to_string(),
+    }
+}
+
+fn kind_name(kind: ErrorKind) -> &'static str {
+    match kind {
+        ErrorKind::Io(_) => "io",
+        ErrorKind::Syntax => "syntax",
+        ErrorKind::Schema => "schema",
+        _ => "invalid",
+    }
+}
+
+/// `sdmg.ScenarioError` with its attributes.
+fn scenario_error(py: Python<'_>, e: &RustScenarioError) -> PyErr {
+    let err = ScenarioError::new_err(cli_message(e));
+    let value = err.value(py);
+    let set = || -> PyResult<()> {
+        value.setattr("file", e.origin())?;
+        value.setattr("line", e.line())?;
+        value.setattr("column", e.column())?;
+        value.setattr("key", e.key())?;
+        value.setattr("kind", kind_name(e.kind()))?;
+        value.setattr("message", e.message())?;
+        value.setattr("snippet", e.snippet())?;
+        Ok(())
+    };
+    match set() {
+        Ok(()) => err,
+        Err(other) => other,
+    }
+}
+
+fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn json_dumps(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<String> {
+    py.import("json")?
+        .call_method1("dumps", (value,))?
+        .extract::<String>()
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> PyResult<String> {
+    serde_json::to_string(value)
+        .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))
+}
+
+/// A JSON value as a TOML value: objects are tables, `null` has no TOML form.
+fn json_to_toml(v: serde_json::Value, path: &str) -> Result<toml::Value, String> {
+    use serde_json::Value as J;
+    Ok(match v {
+        J::Null => {
+            return Err(format!(
+                "{path}: None has no TOML form; leave the key out instead"
+            ));
+        }
+        J::Bool(b) => toml::Value::Boolean(b),
+        J::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => match n.as_f64() {
+                Some(x) if n.is_f64() => toml::Value::Float(x),
+                _ => {
+                    return Err(format!(
+                        "{path}: the integer {n} does not fit TOML's 64 bits"
+                    ));
+                }
+            },
+        },
+        J::String(s) => toml::Value::String(s),
+        J::Array(items) => toml::Value::Array(
+            items
+                .into_iter()
+                .map(|x| json_to_toml(x, path))
+                .collect::<Result<_, _>>()?,
+        ),
+        J::Object(map) => toml::Value::Table(json_object_to_table(map, path)?),
+    })
+}
+
+fn json_object_to_table(
+    map: serde_json::Map<String, serde_json::Value>,
+    path: &str,
+) -> Result<toml::Table, String> {
+    let mut table = toml::Table::new();
+    for (k, v) in map {
+        let inner = if path.is_empty() {
+            k.clone()
+        } else {
+            format!("{path}.{k}")
+        };
+        table.insert(k, json_to_toml(v, &inner)?);
+    }
+    Ok(table)
+}
+
+/// A Python dict (anything `json.dumps` takes) as a TOML table.
+fn dict_to_table(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<toml::Table> {
+    if !d.is_instance_of::<PyDict>() {
+        return Err(PyTypeError::new_err(format!(
+            "expected a dict, got {}",
+            d.get_type().name()?
+        )));
+    }
+    let text = json_dumps(py, d)?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| PyValueError::new_err(format!("not JSON-like data: {e}")))?;
+    let serde_json::Value::Object(map) = value else {
+        return Err(PyTypeError::new_err("expected a dict"));
+    };
+    json_object_to_table(map, "").map_err(PyValueError::new_err)
+}
+
+/// TOML text as JSON text (tables become objects).
+fn toml_to_json(text: &str) -> PyResult<String> {
+    let table: toml::Table = toml::from_str(text)
+        .map_err(|e| InternalError::new_err(format!("internal error: canonical TOML: {e}")))?;
+    to_json(&table)
+}
+
+/// A validated scenario of sdmg (the TOML format of docs/scenario.md).
+#[pyclass(module = "sdmg", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct Scenario {
+    inner: sdmg_sim::scenario::Scenario,
+}
+
+#[pymethods]
+impl Scenario {
+    /// The paper's case study (`sdmg example`).
+    #[staticmethod]
+    fn example() -> PyResult<Scenario> {
+        guard(|| {
+            Ok(Scenario {
+                inner: sdmg_sim::scenario::Scenario::case_study(),
+            })
+        })
+    }
+
+    /// The commented TOML text of the case study, as `sdmg example` prints it.
+    #[staticmethod]
+    fn example_toml() -> &'static str {
+        CASE_STUDY
+    }
+
+    /// A scenario from a file (a path: `str` without a newline naming an existing file, or
+    /// `os.PathLike`) or from TOML text. Raises `ScenarioError`.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, path_or_text: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+        let os = py.import("os")?;
+        let is_pathlike = path_or_text.is_instance(&os.getattr("PathLike")?)?;
+        let (path, text) = if is_pathlike {
+            let p: String = os.call_method1("fspath", (path_or_text,))?.extract()?;
+            (Some(p), None)
+        } else if let Ok(s) = path_or_text.cast::<PyString>() {
+            let s = s.to_str()?.to_owned();
+            if !s.contains('\n') && !s.trim().is_empty() && Path::new(&s).is_file() {
+                (Some(s), None)
+            } else {
+                (None, Some(s))
+            }
+        } else {
+            return Err(PyTypeError::new_err(format!(
+                "from_toml takes a path or TOML text, got {}",
+                path_or_text.get_type().name()?
+            )));
+        };
+        guard(|| {
+            let r = match (path, text) {
+                (Some(p), _) => sdmg_sim::scenario::Scenario::from_path(Path::new(&p)),
+                (None, Some(t)) => sdmg_sim::scenario::Scenario::from_toml_str(&t, "<string>"),
+                (None, None) => unreachable!("one of the two"),
+            };
+            r.map(|inner| Scenario { inner })
+                .map_err(|e| scenario_error(py, &e))
+        })
+    }
+
+    /// A scenario from a dict of the TOML's tables and keys (as `to_dict` gives; tables are
+    /// dicts, arrays of tables lists of dicts). It is written as TOML and parsed: a message's
+    /// line counts in that text (file `<dict>`), its key names the offending entry.
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+        let table = dict_to_table(py, d)?;
+        guard(|| {
+            let text = toml::to_string(&table).map_err(|e| {
+                PyValueError::new_err(format!("cannot write the dict as TOML: {e}"))
+            })?;
+            sdmg_sim::scenario::Scenario::from_toml_str(&text, "<dict>")
+                .map(|inner| Scenario { inner })
+                .map_err(|e| scenario_error(py, &e))
+        })
+    }
+
+    /// The canonical TOML: every key explicit, defaults included; `from_toml` of it gives
+    /// an equal scenario.
+    fn to_toml(&self) -> PyResult<String> {
+        guard(|| Ok(self.inner.to_toml()))
+    }
+
+    /// The canonical TOML as a dict (`from_dict` of it gives an equal scenario).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let json = guard(|| toml_to_json(&self.inner.to_toml()))?;
+        json_loads(py, &json)
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// The seed of every random stream.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.seed
+    }
+
+    /// The length of the run [s].
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.run.duration
+    }
+
+    /// T^pc, the integration step [s].
+    #[getter]
+    fn primary_period(&self) -> f64 {
+        self.inner.control.primary_period
+    }
+
+    /// The DER ids, ascending.
+    #[getter]
+    fn der_ids(&self) -> Vec<u32> {
+        self.inner.ders.iter().map(|d| d.id).collect()
+    }
+
+    /// The bus ids, in scenario order.
+    #[getter]
+    fn bus_ids(&self) -> Vec<String> {
+        self.inner.grid.buses.iter().map(|b| b.id.clone()).collect()
+    }
+
+    /// A copy with the run's length set to `duration` [s] (> 0).
+    fn with_duration(&self, py: Python<'_>, duration: f64) -> PyResult<Scenario> {
+        let mut table: toml::Table = toml::from_str(&self.inner.to_toml())
+            .map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
+        let mut run = toml::Table::new();
+        run.insert("duration".into(), toml::Value::Float(duration));
+        table.insert("run".into(), toml::Value::Table(run));
+        guard(|| {
+            let text = toml::to_string(&table)
+                .map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
+            sdmg_sim::scenario::Scenario::from_toml_str(&text, "<with_duration>")
+                .map(|inner| Scenario { inner })
+                .map_err(|e| scenario_error(py, &e))
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario(name={:?}, ders={}, buses={}, duration={} s)",
+            self.inner.name,
+            self.inner.ders.len(),
+            self.inner.grid.buses.len(),
+            self.inner.run.duration
+        )
+    }
+}
+
+/// `sdmg select --json` as JSON text.
+#[pyfunction]
+#[pyo3(signature = (scenario, exhaustive = false))]
+fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
+    guard(|| {
+        let s = &scenario.inner;
+        let (problem, chosen) = sdmg_sim::selection::select_nominal(s, exhaustive)
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", s.name)))?;
+        to_json(&sdmg_sim::selection::SelectOutput::new(
+            s, &problem, &chosen,
+        ))
+    })
+}
+
+/// `sdmg ptch --json` as JSON text; `scenario_origin` names the scenario in messages.
+#[pyfunction]
+#[pyo3(signature = (scenario, scenario_origin, protocol, ders, edges, target_pc, slot, bits, symbol, guard_time, recovery_rounds, recovery_window, noise, sample_period, tertiary_period, discovery, tag_bits))]
+#[allow(clippy::too_many_arguments)]
+fn ptch_json(
+    scenario: Option<&Scenario>,
+    scenario_origin: &str,
+    protocol: Option<&str>,
+    ders: Option<usize>,
+    edges: Option<usize>,
+    target_pc: Option<f64>,
+    slot: Option<f64>,
+    bits: Option<u32>,
+    symbol: Option<f64>,
+    guard_time: Option<f64>,
+    recovery_rounds: Option<u32>,
+    recovery_window: Option<u32>,
+    noise: Option<f64>,
+    sample_period: Option<f64>,
+    tertiary_period: Option<f64>,
+    discovery: Option<f64>,
+    tag_bits: Option<u32>,
+) -> PyResult<String> {
+    let protocol = match protocol {
+        None => None,
+        Some("resilient") => Some(Protocol::Resilient),
+        Some("paper") => Some(Protocol::Paper),
+        Some(other) => {
+            return Err(PyValueError::new_err(format!(
+                "protocol: expected \"resilient\" or \"paper\", got {other:?}"
+            )));
+        }
+    };
+    let req = sdmg_sim::ptch::Request {
+        protocol,
+        ders,
+        edges,
+        target_pc,
+        slot,
+        bits,
+        symbol,
+        guard: guard_time,
+        recovery_rounds,
+        recovery_window,
+        noise,
+        sample_period,
+        tertiary_period,
+        discovery,
+        tag_bits,
+    };
+    guard(|| {
+        let with = scenario.map(|s| (&s.inner, scenario_origin));
+        let (_, _, out) =
+            sdmg_sim::ptch::dimension_request(&req, with).map_err(PyValueError::new_err)?;
+        to_json(&out)
+    })
+}
+
+/// The interval between rows: as the CLI's `--record-every` (1 ms by default, or every
+/// primary period when a step is longer).
+fn record_interval(given: Option<f64>, h: f64) -> PyResult<f64> {
+    match given {
+        Some(x) if x.is_finite() && x >= h => Ok(x),
+        Some(x) => Err(PyValueError::new_err(format!(
+            "record_every must be a duration of at least one primary period ({h} s), got {x}"
+        ))),
+        None => Ok(if 1e-3 >= h { 1e-3 } else { h }),
+    }
+}
+
+/// The columns as Python objects: (names, f64 columns as bytes, mode columns as bytes of
+/// codes into MODE_NAMES). One copy per column, none per value.
+fn columns_out<'py>(
+    py: Python<'py>,
+    buses: &[String],
+    ids: &[u32],
+    cols: &Columns,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut names = vec!["time".to_owned()];
+    names.extend(buses.iter().map(|b| format!("v_{b}")));
+    names.extend(ids.iter().map(|d| format!("i_{d}")));
+    names.extend(ids.iter().map(|d| format!("mode_{d}")));
+    let f64_bytes = |col: &[f64]| -> Bound<'py, PyBytes> {
+        let bytes: Vec<u8> = col.iter().flat_map(|x| x.to_le_bytes()).collect();
+        PyBytes::new(py, &bytes)
+    };
+    let floats = PyList::empty(py);
+    floats.append(f64_bytes(&cols.time))?;
+    for c in cols.voltage.iter().chain(&cols.current) {
+        floats.append(f64_bytes(c))?;
+    }
+    let modes = PyList::empty(py);
+    for c in &cols.modes {
+        modes.append(PyBytes::new(py, c))?;
+    }
+    Ok((names, floats, modes, cols.len())
+        .into_pyobject(py)?
+        .into_any())
+}
+
+/// A run: the summary as JSON text, the columns, and the failure's message (None when the
+/// run completed).
+fn run_error(py: Python<'_>, e: &RunError, partial: Option<(String, Bound<'_, PyAny>)>) -> PyErr {
+    let err = SimulationError::new_err(e.to_string());
+    let value = err.value(py);
+    let (summary, columns) = match partial {
+        Some((s, c)) => (Some(s), Some(c)),
+        None => (None, None),
+    };
+    let set = || -> PyResult<()> {
+        value.setattr("summary_json", summary)?;
+        value.setattr("columns", columns)?;
+        Ok(())
+    };
+    match set() {
+        Ok(()) => err,
+        Err(other) => other,
+    }
+}
+
+/// Simulates `scenario`: (summary JSON, columns). Raises SimulationError.
+#[pyfunction]
+#[pyo3(signature = (scenario, record_every = None))]
+fn simulate_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    record_every: Option<f64>,
+) -> PyResult<(String, Bound<'py, PyAny>)> {
+    let s = &scenario.inner;
+    let record_every = record_interval(record_every, s.control.primary_period)?;
+    let outcome = guard(|| {
+        py.detach(|| {
+            let sim = sdmg_sim::Simulation::new(s, &Options { record_every });
+            Ok(sim.map(|sim| {
+                let (buses, ids) = sim.columns();
+                let mut cols = Columns::new(buses.len(), ids.len());
+                let r = sim.finish(&mut cols, &mut |_: u64, _: u64| {});
+                (buses, ids, cols, r)
+            }))
+        })
+    })?;
+    match outcome {
+        Err(e) => Err(run_error(py, &e, None)),
+        Ok((buses, ids, cols, Ok(summary))) => {
+            Ok((to_json(&summary)?, columns_out(py, &buses, &ids, &cols)?))
+        }
+        Ok((buses, ids, cols, Err(failure))) => {
+            let partial = match &failure.partial {
+                Some(summary) => Some((to_json(summary)?, columns_out(py, &buses, &ids, &cols)?)),
+                None => None,
+            };
+            Err(run_error(py, &failure.error, partial))
+        }
+    }
+}
+
+/// A run in progress (`sdmg.Simulation` wraps it).
+#[pyclass(module = "sdmg._sdmg")]
+pub struct RawSimulation {
+    inner: Mutex<Stepping>,
+}
+
+struct Stepping {
+    /// `None` once finished.
+    sim: Option<sdmg_sim::Simulation>,
+    cols: Columns,
+    buses: Vec<String>,
+    ids: Vec<u32>,
+}
+
+fn finished() -> PyErr {
+    PyRuntimeError::new_err("the simulation is finished (finish() was called)")
+}
+
+impl RawSimulation {
+    /// Runs `f` on the state, the lock held (a panic inside only poisons this simulation).
+    fn with<T>(&self, f: impl FnOnce(&mut Stepping) -> PyResult<T>) -> PyResult<T> {
+        let mut guard_ = self
+            .inner
+            .lock()
+            .map_err(|_| InternalError::new_err("internal error: an earlier call panicked"))?;
+        guard(|| f(&mut guard_))
+    }
+}
+
+#[pymethods]
+impl RawSimulation {
+    #[new]
+    #[pyo3(signature = (scenario, record_every = None))]
+    fn new(py: Python<'_>, scenario: &Scenario, record_every: Option<f64>) -> PyResult<Self> {
+        let s = &scenario.inner;
+        let record_every = record_interval(record_every, s.control.primary_period)?;
+        let sim = guard(|| Ok(sdmg_sim::Simulation::new(s, &Options { record_every })))?
+            .map_err(|e| run_error(py, &e, None))?;
+        let (buses, ids) = sim.columns();
+        Ok(RawSimulation {
+            inner: Mutex::new(Stepping {
+                cols: Columns::new(buses.len(), ids.len()),
+                sim: Some(sim),
+                buses,
+                ids,
+            }),
+        })
+    }
+
+    /// The time reached [s].
+    #[getter]
+    fn time(&self) -> PyResult<f64> {
+        self.with(|s| Ok(s.sim.as_ref().ok_or_else(finished)?.time()))
+    }
+
+    /// Steps done, and of the whole run.
+    #[getter]
+    fn steps(&self) -> PyResult<(u64, u64)> {
+        self.with(|s| {
+            let sim = s.sim.as_ref().ok_or_else(finished)?;
+            Ok((sim.steps(), sim.total_steps()))
+        })
+    }
+
+    /// Runs to `t` [s]; the failure's message if the run stopped early.
+    fn run_until(&self, py: Python<'_>, t: f64) -> PyResult<Option<String>> {
+        self.with(|s| {
+            let sim = s.sim.as_mut().ok_or_else(finished)?;
+            let cols = &mut s.cols;
+            py.detach(|| sim.run_until(t, cols));
+            Ok(sim.failure().map(|e| e.to_string()))
+        })
+    }
+
+    /// The state now as JSON text.
+    fn state_json(&self) -> PyResult<String> {
+        self.with(|s| to_json(&s.sim.as_ref().ok_or_else(finished)?.state()))
+    }
+
+    /// The periods so far as JSON text.
+    fn periods_json(&self) -> PyResult<String> {
+        self.with(|s| to_json(&s.sim.as_ref().ok_or_else(finished)?.periods()))
+    }
+
+    /// Applies an event given as a dict or as TOML text of one `[[event]]` table.
+    fn apply(&self, py: Python<'_>, event: &Bound<'_, PyAny>) -> PyResult<()> {
+        let table = if let Ok(text) = event.cast::<PyString>() {
+            Err(text.to_str()?.to_owned())
+        } else {
+            Ok(dict_to_table(py, event)?)
+        };
+        self.with(|s| {
+            let sim = s.sim.as_mut().ok_or_else(finished)?;
+            let parsed = match table {
+                Ok(table) => sim.event_from_table(table),
+                Err(text) => sim.event_from_toml(&text),
+            };
+            let e = parsed.map_err(|e| scenario_error(py, &e))?;
+            sim.apply(e).map_err(PyValueError::new_err)
+        })
+    }
+
+    /// Runs the rest and returns (summary JSON, columns); raises SimulationError.
+    fn finish<'py>(&self, py: Python<'py>) -> PyResult<(String, Bound<'py, PyAny>)> {
+        self.with(|s| {
+            let sim = s.sim.take().ok_or_else(finished)?;
+            let cols = &mut s.cols;
+            let r = py.detach(|| sim.finish(cols, &mut |_: u64, _: u64| {}));
+            let out = columns_out(py, &s.buses, &s.ids, &s.cols)?;
+            match r {
+                Ok(summary) => Ok((to_json(&summary)?, out)),
+                Err(failure) => {
+                    let partial = match &failure.partial {
+                        Some(p) => Some((to_json(p)?, out)),
+                        None => None,
+                    };
+                    Err(run_error(py, &failure.error, partial))
+                }
+            }
+        })
+    }
+}
+
+#[pymodule]
+fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add("MODE_NAMES", MODE_NAMES.to_vec())?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Scenario>()?;
+    m.add_class::<RawSimulation>()?;
+    m.add_function(wrap_pyfunction!(select_json, m)?)?;
+    m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,198 @@
+"""simulate and the stepping API against the CLI's `sdmg simulate` of the same scenario."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pyarrow as pa
+import pyarrow.csv as pacsv
+import pytest
+
+import sdmg
+
+DURATION = 22.0
+
+
+def short(root: pathlib.Path | None = None, name: str | None = None) -> sdmg.Scenario:
+    """The case study (its load step at 10 s, its jammer from 5 s, a second tertiary period
+    from 20 s) or an example, cut to DURATION s."""
+    if name is None:
+        d = sdmg.Scenario.example().to_dict()
+    else:
+        assert root is not None
+        d = sdmg.Scenario.from_toml(root / "examples" / name).to_dict()
+    d["run"]["duration"] = DURATION
+    return sdmg.Scenario.from_dict(d)
+
+
+def cli_run(cli, tmp_path: pathlib.Path, s: sdmg.Scenario, *flags: str):
+    path = tmp_path / "scenario.toml"
+    path.write_text(s.to_toml())
+    out = tmp_path / "out"
+    code, _, err = cli("simulate", path, "--out", out, *flags)
+    assert code == 0, err
+    csv = pacsv.read_csv(out / "timeseries.csv")
+    summary = json.loads((out / "summary.json").read_text())
+    return csv, summary
+
+
+@pytest.mark.parametrize("name", [None, "fourteen-ders.toml"])
+def test_timeseries_and_summary_are_the_cli_outputs(name, root, tmp_path, cli):
+    s = short(root, name)
+    csv, summary = cli_run(cli, tmp_path, s)
+    r = sdmg.simulate(s)
+    t = r.timeseries
+    assert isinstance(t, pa.Table)
+    assert t.column_names == csv.column_names
+    assert t.schema == csv.schema
+    assert t.num_rows == csv.num_rows == round(DURATION / 1e-3) + 1
+    assert t.equals(csv)
+    assert r.summary == summary
+    assert r.final == summary["final"] and r.periods == summary["periods"]
+    df = r.to_pandas()
+    assert list(df.columns) == csv.column_names
+    assert df.equals(csv.to_pandas())
+    modes = set(t.column("mode_1").to_pylist())
+    assert modes <= set(sdmg.MODE_NAMES) and modes
+
+
+def test_record_every(root, tmp_path, cli):
+    s = short()
+    csv, _ = cli_run(cli, tmp_path, s, "--record-every", "0.0137")
+    t = sdmg.simulate(s, record_every=0.0137).timeseries
+    assert t.equals(csv)
+    assert t.num_rows < 200
+    for bad in (1e-5, float("nan")):
+        with pytest.raises(ValueError, match="at least one primary period"):
+            sdmg.simulate(s, record_every=bad)
+
+
+def test_the_table_shares_the_buffers():
+    """One buffer per column, no per-value copies: the array's data buffer is the bytes
+    object the native side made."""
+    r = sdmg.simulate(short().with_duration(0.1))
+    col = r.timeseries.column("v_bus").chunk(0)
+    assert col.buffers()[0] is None  # no validity bitmap
+    assert col.buffers()[1].size == 8 * len(col)
+    assert r.timeseries.column("time").to_pylist()[:3] == [0.0, 0.001, 0.002]
+
+
+def test_stepping_reaches_the_state_of_one_simulate_call():
+    s = short()
+    whole = sdmg.simulate(s)
+    sim = sdmg.Simulation(s)
+    assert sim.time == 0.0 and sim.steps == (0, round(DURATION / s.primary_period))
+    for t in (0.25, 0.7, 0.7, 1.31):
+        sim.run_until(t)
+        assert sim.time == pytest.approx(t, abs=1e-9)
+        # the state there is the final state of a run that ends there
+        assert sim.state() == sdmg.simulate(s.with_duration(t)).final
+    state = sim.state()
+    assert set(state) == {"time", "bus_voltage", "der_current", "der_mode"}
+    assert set(state["der_mode"].values()) <= {"vsc", "csc", "off"}
+    assert len(sim.periods()) == 1
+    stepped = sim.finish()
+    assert stepped.summary == whole.summary
+    assert stepped.timeseries.equals(whole.timeseries)
+    with pytest.raises(RuntimeError, match="finished"):
+        sim.state()
+
+
+def test_an_applied_event_is_one_of_the_scenario():
+    base = short()
+    events = [
+        {"at": 0.3, "kind": "load", "load": "pcc", "power": 9000.0},
+        {"kind": "trip", "der": 3},  # at the time reached, 0.8 s
+        'at = 1.2\nkind = "jam"\ncenter = [0.0, 150.0]\nradius = 40.0\nuntil = 1.7\n',
+        {"at": 1.5, "kind": "insider", "der": 5, "v_bias": 20.0},
+    ]
+    sim = sdmg.Simulation(base)
+    sim.run_until(0.1)
+    sim.apply(events[0])
+    sim.run_until(0.8)
+    sim.apply(events[1])
+    sim.apply(events[2])
+    sim.apply(events[3])
+    stepped = sim.finish()
+    d = base.to_dict()
+    d["event"] += [
+        events[0],
+        {"at": 0.8, "kind": "trip", "der": 3},
+        {"at": 1.2, "kind": "jam", "center": [0.0, 150.0], "radius": 40.0, "until": 1.7},
+        events[3],
+    ]
+    whole = sdmg.simulate(sdmg.Scenario.from_dict(d))
+    assert stepped.summary == whole.summary
+    assert stepped.timeseries.equals(whole.timeseries)
+    assert whole.final["der_mode"]["3"] == "off"
+    # and it changed the run
+    assert not stepped.timeseries.equals(sdmg.simulate(base).timeseries)
+
+
+def test_bad_events():
+    sim = sdmg.Simulation(short())
+    sim.run_until(0.5)
+    with pytest.raises(sdmg.ScenarioError) as info:
+        sim.apply({"kind": "trip", "der": 42})
+    e = info.value
+    assert (e.file, e.key, e.kind) == ("<event>", "event.der", "invalid")
+    assert "unknown" in e.message and e.line is not None
+    with pytest.raises(sdmg.ScenarioError) as info:
+        sim.apply('at = 1.0\nkind = "jam"\ncenter = [0.0, 0.0]\nradius = -3.0\n')
+    e = info.value
+    assert (e.line, e.column, e.key) == (4, 10, "event.radius")
+    assert str(e).startswith("<event>:4:10: event.radius: ")
+    with pytest.raises(sdmg.ScenarioError) as info:
+        sim.apply('kind = "jam"\ncenter = [0.0, 0.0]\nradius = ')
+    assert info.value.kind == "syntax" and info.value.line == 3
+    with pytest.raises(ValueError, match="before the time reached"):
+        sim.apply({"at": 0.1, "kind": "trip", "der": 1})
+    with pytest.raises(ValueError, match="interference"):
+        sim.apply({"kind": "interference", "bus": "bus", "power": 300.0, "pattern": "noise"})
+    # a trip of a DER that is already offline
+    sim.apply({"kind": "trip", "der": 1})
+    with pytest.raises(sdmg.ScenarioError, match="offline"):
+        sim.apply({"at": 0.9, "kind": "trip", "der": 1})
+
+
+BLOW_UP = """
+[[der]]
+id = 1
+position = [0, 0]
+capacity = 1e300
+[[load]]
+power = 10000
+[control]
+kp_primary = 1e6
+[run]
+duration = 1.0
+[selection]
+policy = "static"
+static = [1]
+"""
+
+
+def test_a_blow_up_raises_with_the_partial_result(tmp_path, cli):
+    s = sdmg.Scenario.from_toml(BLOW_UP)
+    with pytest.raises(sdmg.SimulationError) as info:
+        sdmg.simulate(s)
+    e = info.value
+    assert "numerical blow-up" in str(e)
+    assert e.summary["error"] == str(e)
+    rows = e.result.timeseries
+    assert 0 < rows.num_rows < 1001
+    # the CLI's partial outputs are the same
+    path = tmp_path / "blow.toml"
+    path.write_text(BLOW_UP)
+    code, _, err = cli("simulate", path, "--out", tmp_path / "out")
+    assert code == 1 and str(e) in err
+    assert rows.equals(pacsv.read_csv(tmp_path / "out" / "timeseries.partial.csv"))
+    assert e.summary == json.loads((tmp_path / "out" / "summary.partial.json").read_text())
+    # and stepping stops there too
+    sim = sdmg.Simulation(s)
+    with pytest.raises(sdmg.SimulationError, match="numerical blow-up"):
+        sim.run_until(1.0)
+    with pytest.raises(sdmg.SimulationError) as info:
+        sim.finish()
+    assert info.value.result.timeseries.equals(rows)
