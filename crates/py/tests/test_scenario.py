@@ -177,7 +177,8 @@ def test_ptch_is_the_cli_json(root, cli):
     with pytest.raises(ValueError) as info:
         sdmg.ptch(protocol="paper", noise=0.1)
     assert err == f"sdmg: error: {info.value}\n"
-    code, _, err = cli("ptch", "--guard", "-1")
+    code, _, err = cli("ptch", "--guard=-1")
+    assert code == 2
     with pytest.raises(ValueError) as info:
         sdmg.ptch(guard=-1.0)
     assert err == f"sdmg: error: {info.value}\n"

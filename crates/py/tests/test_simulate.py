@@ -62,7 +62,7 @@ def test_record_every(root, tmp_path, cli):
     csv, _ = cli_run(cli, tmp_path, s, "--record-every", "0.0137")
     t = sdmg.simulate(s, record_every=0.0137).timeseries
     assert t.equals(csv)
-    assert t.num_rows < 200
+    assert t.num_rows == round(DURATION / 0.0137) + 1
     for bad in (1e-5, float("nan")):
         with pytest.raises(ValueError, match="at least one primary period"):
             sdmg.simulate(s, record_every=bad)
