@@ -621,6 +621,13 @@ impl RawSimulation {
     }
 }
 
+/// Panics with `message` under [`guard`], as a bug in the Rust code would: for the test that
+/// no panic crosses into Python.
+#[pyfunction]
+fn _panic_for_test(message: &str) -> PyResult<()> {
+    guard(|| panic!("{message}"))
+}
+
 #[pymodule]
 fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -634,5 +641,6 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(select_json, m)?)?;
     m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

@@ -184,3 +184,9 @@ def test_ptch_is_the_cli_json(root, cli):
     assert err == f"sdmg: error: {info.value}\n"
     with pytest.raises(ValueError, match="recovery-rounds"):
         sdmg.ptch(recovery_rounds=9)
+
+
+def test_a_panic_becomes_an_internal_error():
+    with pytest.raises(sdmg.InternalError, match="internal error: boom 42") as info:
+        sdmg._sdmg._panic_for_test("boom 42")
+    assert isinstance(info.value, RuntimeError)
