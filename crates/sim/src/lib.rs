@@ -10,12 +10,14 @@
 
 pub mod attack;
 pub mod channel;
+pub mod columns;
 pub mod dvsss;
 pub mod experiment;
 pub mod generation;
 pub mod metrics;
 pub mod network;
 pub mod noise;
+pub mod ptch;
 pub mod recorder;
 pub mod rng;
 pub mod scenario;
@@ -26,6 +28,6 @@ pub mod wireless;
 pub mod world;
 
 pub use world::{
-    CyberError, CyberLayer, DerMode, Options, Progress, RunError, RunFailure, run, run_partial,
-    run_to,
+    CyberError, CyberLayer, DerMode, Options, Progress, RowSink, RunError, RunFailure, Simulation,
+    run, run_partial, run_to,
 };

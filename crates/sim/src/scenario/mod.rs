@@ -16,6 +16,7 @@ mod events;
 mod raw;
 mod schema;
 mod validate;
+mod write;
 
 #[cfg(test)]
 mod tests;
