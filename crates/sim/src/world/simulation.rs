@@ -335,7 +335,7 @@ mod tests {
         assert_eq!(state.bus_voltage.0.len(), 1);
         let stepped = sim.finish(&mut rec, &mut |_, _| {}).unwrap();
         drop(rec);
-        drop(csv_sink);
+        let out = std::mem::take(csv_sink.into_inner());
         assert_eq!(stepped, summary);
         assert_eq!(String::from_utf8(out).unwrap(), csv);
     }
