@@ -11,18 +11,23 @@ use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
 
-/// The columns of a Parquet time series as text cells, the CSV's way (ryu for the numbers),
-/// and the file's key-value metadata.
-fn read_parquet(path: &Path) -> (Vec<String>, Vec<Vec<String>>, HashMap<String, String>) {
-    let builder = ParquetRecordBatchReaderBuilder::try_new(fs::File::open(path).unwrap()).unwrap();
-    let kv: HashMap<String, String> = builder
+/// The file's key-value metadata.
+fn key_values(builder: &ParquetRecordBatchReaderBuilder<fs::File>) -> HashMap<String, String> {
+    builder
         .metadata()
         .file_metadata()
         .key_value_metadata()
         .into_iter()
         .flatten()
         .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-        .collect();
+        .collect()
+}
+
+/// The columns of a Parquet time series as text cells, the CSV's way (ryu for the numbers),
+/// and the file's key-value metadata.
+fn read_parquet(path: &Path) -> (Vec<String>, Vec<Vec<String>>, HashMap<String, String>) {
+    let builder = ParquetRecordBatchReaderBuilder::try_new(fs::File::open(path).unwrap()).unwrap();
+    let kv = key_values(&builder);
     let names: Vec<String> = builder
         .schema()
         .fields()
@@ -217,14 +222,7 @@ fn experiment_tables_as_parquet_match_the_csvs() {
             fs::File::open(pq_dir.join(format!("{name}.parquet"))).unwrap(),
         )
         .unwrap();
-        let kv: HashMap<String, String> = builder
-            .metadata()
-            .file_metadata()
-            .key_value_metadata()
-            .into_iter()
-            .flatten()
-            .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-            .collect();
+        let kv = key_values(&builder);
         assert_eq!(kv.get("sdmg.seed").map(String::as_str), Some("5"));
         // The embedded case study's text.
         assert_eq!(
