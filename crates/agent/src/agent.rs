@@ -559,7 +559,7 @@ impl Agent {
     /// of the set shares the load among itself instead of regulating against it.
     fn secondary_tick(&mut self) -> Option<[f64; 2]> {
         let heard = self.secondary.heard();
-        let cut_off_periods = self.cut_off_periods();
+        let (cut_off_periods, lag_periods) = (self.cut_off_periods(), self.lag_periods());
         if let Control::Vsc(links) = &mut self.control {
             links.unheard = if heard {
                 0
@@ -567,7 +567,14 @@ impl Agent {
                 links.unheard.saturating_add(1)
             };
             let power = links.heard_share.map(|s| s * self.config.v_ref);
-            if links.unheard == cut_off_periods
+            // Silence right after the decision may be a DER still in the channel (it sensed
+            // a request slot otherwise and runs one more repair round and the report): a VSC
+            // that has heard no other since its role began waits for them too.
+            let silence = match power {
+                Some(_) => cut_off_periods,
+                None => cut_off_periods.saturating_add(lag_periods),
+            };
+            if links.unheard == silence
                 && self.dvsss.as_ref().and_then(|d| d.may_step_down(power)) == Some(true)
             {
                 self.symbol_current = 0.0;
@@ -588,6 +595,13 @@ impl Agent {
     fn cut_off_periods(&self) -> u32 {
         let t = self.secondary_period().unwrap_or(1.0);
         ((CUT_OFF_TIME / t).ceil() as u32).max(1)
+    }
+
+    /// [`Dvsss::channel_lag`] in secondary periods (0 without the resilient protocol).
+    fn lag_periods(&self) -> u32 {
+        let t = self.secondary_period().unwrap_or(1.0);
+        let lag = self.dvsss.as_ref().and_then(|d| d.channel_lag());
+        lag.map_or(0, |lag| (lag / t).ceil() as u32)
     }
 
     /// The paper protocol's VSC symbol: the droop reference deviated by the symbol.

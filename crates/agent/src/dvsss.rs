@@ -938,6 +938,15 @@ impl Dvsss {
         chosen.ok().map(|s| s.vsc)
     }
 
+    /// How long after this DER's decision another DER may still be in the channel [s]
+    /// (resilient protocol): one more repair round and the report, `T^rep(U) + T^rp(U)`, which
+    /// a DER runs when it senses a request slot busy that this one sensed idle (a load step
+    /// in the slot can do that).
+    pub fn channel_lag(&self) -> Option<f64> {
+        let (r, layout) = self.resilient.as_ref()?;
+        Some(layout.t_repair(r.ders) + layout.t_report(r.ders))
+    }
+
     /// Whether this VSC may leave the voltage-source set once it is cut off from the wireless
     /// network (resilient protocol; docs/model.md, "A VSC cut off from the network"). `None`
     /// when the rule does not apply: the paper protocol, no complete view, a DER outside the
@@ -974,6 +983,34 @@ impl Dvsss {
             pa.total_cmp(&pb).then(b.cmp(&a))
         });
         if self.config.fixed.contains(&(self.id, Fixed::Vsc)) || anchor == Some(self.id) {
+            return Some(false);
+        }
+        // A jammer's disk can cover members that are not linked to each other (its diameter
+        // may exceed the wireless range). A member not linked to this one but sharing two
+        // neighbours with it, its *shadow*, may be cut off with it: of the two, only the
+        // smaller may leave, counting on the larger to stay (the larger never leaves while it
+        // has a smaller shadow, which may be counting on it).
+        let neighbours_of = |v: u32| -> Vec<u32> {
+            o.edges
+                .iter()
+                .filter_map(|&(a, b)| match (a == v, b == v) {
+                    (true, _) => Some(b),
+                    (_, true) => Some(a),
+                    _ => None,
+                })
+                .collect()
+        };
+        let mine = neighbours_of(self.id);
+        let shadow = |j: u32| {
+            j != self.id
+                && !linked(j)
+                && neighbours_of(j).iter().filter(|k| mine.contains(k)).count() >= 2
+        };
+        let outranks = |a: u32, b: u32| {
+            let (pa, pb) = (capacity_of(a).unwrap_or(0.0), capacity_of(b).unwrap_or(0.0));
+            pa.total_cmp(&pb).then(b.cmp(&a)).is_gt()
+        };
+        if set.iter().any(|&j| shadow(j) && outranks(self.id, j)) {
             return Some(false);
         }
         let rest = |j: u32| j != self.id && set.contains(&j) && !linked(j);
