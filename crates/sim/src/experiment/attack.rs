@@ -1,13 +1,220 @@
-//! `result.json` of the attack experiment (Figs. 7–8, Table III of the paper): the scenario
-//! run three times, the static set without and with the jammer and DVSSS with it, compared
-//! period by period. The runs themselves are three ordinary simulations (the CLI's
-//! `sdmg experiment attack`); [`AttackResult::new`] builds the result from their summaries.
+//! The attack experiment (Figs. 7–8, Table III of the paper): the scenario run three times
+//! ([`RUNS`]: the static set without and with the jammer, and DVSSS with it), compared
+//! period by period. [`run`] simulates the three in parallel, keeping their time series;
+//! [`AttackResult::new`] builds `result.json` from their summaries. The CLI's
+//! `sdmg experiment attack` writes the outputs, the Python package returns them.
 //!
-//! The fields are in alphabetical order, the order of the file's keys.
+//! The fields of the result are in alphabetical order, the order of the file's keys.
 
+use crate::scenario::{Policy, Scenario};
 use crate::summary::{Period, PtchWindow, Summary};
 use crate::table::{Table, Type, id_set};
+use crate::{Options, RunError, recorder};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// One of the three runs of the experiment.
+#[derive(Clone, Copy, Debug)]
+pub struct RunSpec {
+    /// Its subdirectory and name in `result.json`.
+    pub name: &'static str,
+    /// What the figures say it is.
+    pub title: &'static str,
+    /// Its selection policy.
+    pub policy: Policy,
+    /// Whether the scenario's jammers are kept.
+    pub jammer: bool,
+}
+
+/// The three runs, in the order of `result.json`'s `runs`.
+pub const RUNS: [RunSpec; 3] = [
+    RunSpec {
+        name: "static-no-jam",
+        title: "static V, no jammer",
+        policy: Policy::Static,
+        jammer: false,
+    },
+    RunSpec {
+        name: "static-jam",
+        title: "static V, with the jammer",
+        policy: Policy::Static,
+        jammer: true,
+    },
+    RunSpec {
+        name: "dynamic-jam",
+        title: "DVSSS, with the jammer",
+        policy: Policy::Dynamic,
+        jammer: true,
+    },
+];
+
+impl RunSpec {
+    /// The scenario of this run: `base` with its policy, without its jammers if need be.
+    pub fn scenario(&self, base: &Scenario) -> Scenario {
+        let mut s = base.clone();
+        s.selection.policy = self.policy;
+        if !self.jammer {
+            s.events.retain(|e| !e.kind.is_jam());
+        }
+        s
+    }
+
+    /// Its entry in `result.json`.
+    pub fn describe(&self) -> AttackRun {
+        AttackRun {
+            jammer: self.jammer,
+            name: self.name.to_string(),
+            policy: match self.policy {
+                Policy::Static => "static",
+                Policy::Dynamic => "dynamic",
+            }
+            .to_string(),
+            title: self.title.to_string(),
+        }
+    }
+}
+
+/// Why the attack experiment cannot run, or stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum AttackError {
+    /// The scenario has no `[selection] static`.
+    #[error("{origin}: the attack experiment needs [selection] static (the static run's set)")]
+    NoStaticSet {
+        /// The scenario file.
+        origin: String,
+    },
+    /// The scenario has no jammer.
+    #[error("{origin}: the attack experiment needs a jammer ([[event]] with kind = \"jam\")")]
+    NoJammer {
+        /// The scenario file.
+        origin: String,
+    },
+    /// The simulator refuses the scenario (before its first step).
+    #[error("{origin}: {message}")]
+    Setup {
+        /// The scenario file.
+        origin: String,
+        /// The simulator's reason.
+        message: String,
+    },
+    /// A run stopped early (a numerical blow-up, or its rows could not be kept).
+    #[error("the {run} run: {error}")]
+    Run {
+        /// Its name ([`RunSpec::name`]).
+        run: &'static str,
+        /// Why.
+        error: RunError,
+    },
+}
+
+impl AttackError {
+    /// Whether the input is at fault (everything but a run that stopped early).
+    pub fn is_input(&self) -> bool {
+        !matches!(self, AttackError::Run { .. })
+    }
+}
+
+/// One run with its time series.
+#[derive(Clone, Debug)]
+pub struct RecordedRun {
+    /// `summary.json`.
+    pub summary: Summary,
+    /// `timeseries.csv`: the columns of [`recorder::columns`], a row every `record_every`.
+    pub timeseries: Table,
+}
+
+/// Everything the attack experiment gives.
+#[derive(Clone, Debug)]
+pub struct AttackOutput {
+    /// `result.json`.
+    pub result: AttackResult,
+    /// The runs, in the order of [`RUNS`].
+    pub runs: Vec<RecordedRun>,
+}
+
+impl AttackOutput {
+    /// `table` (Table III, [`AttackResult::table`]): the experiment's one table.
+    pub fn tables(&self) -> super::tables::Tables {
+        vec![("table", self.result.table())]
+    }
+}
+
+/// The static set the static runs use; an error unless the scenario has one and a jammer.
+pub fn check(scenario: &Scenario, origin: &str) -> Result<Vec<u32>, AttackError> {
+    let static_set =
+        scenario
+            .selection
+            .static_set
+            .clone()
+            .ok_or_else(|| AttackError::NoStaticSet {
+                origin: origin.to_string(),
+            })?;
+    if !scenario.events.iter().any(|e| e.kind.is_jam()) {
+        return Err(AttackError::NoJammer {
+            origin: origin.to_string(),
+        });
+    }
+    Ok(static_set)
+}
+
+/// Simulates `scenario`, keeping its time series (a row every `record_every` [s]) in memory.
+pub fn record(scenario: &Scenario, record_every: f64) -> Result<(Summary, Table), RunError> {
+    let mut series = recorder::Collect::default();
+    let summary = crate::run_to(
+        scenario,
+        &Options { record_every },
+        &mut series,
+        &mut |_, _| {},
+    )
+    .map_err(|f| f.error)?;
+    // The recorder hands the sink its first chunk (the columns) even without rows.
+    let table = series
+        .table
+        .ok_or_else(|| RunError::Io(std::io::Error::other("the run gave no columns")))?;
+    Ok((summary, table))
+}
+
+/// The experiment on `scenario` (`origin` names it in messages): the three runs of [`RUNS`]
+/// in parallel (in the installed rayon pool), each recorded every `record_every` [s] (at
+/// least one primary period, checked by the caller), and their result. On failure, the
+/// error of the first failing run in [`RUNS`] order.
+pub fn run(
+    scenario: &Scenario,
+    origin: &str,
+    record_every: f64,
+) -> Result<AttackOutput, AttackError> {
+    let static_set = check(scenario, origin)?;
+    let runs: Vec<Result<RecordedRun, AttackError>> = RUNS
+        .par_iter()
+        .map(|spec| {
+            let (summary, timeseries) =
+                record(&spec.scenario(scenario), record_every).map_err(|e| match e {
+                    RunError::Setup(message) => AttackError::Setup {
+                        origin: origin.to_string(),
+                        message,
+                    },
+                    error => AttackError::Run {
+                        run: spec.name,
+                        error,
+                    },
+                })?;
+            Ok(RecordedRun {
+                summary,
+                timeseries,
+            })
+        })
+        .collect();
+    let runs: Vec<RecordedRun> = runs.into_iter().collect::<Result<_, _>>()?;
+    let result = AttackResult::new(
+        &scenario.name,
+        scenario.seed,
+        scenario.run.duration,
+        static_set,
+        RUNS.iter().map(RunSpec::describe).collect(),
+        [&runs[0].summary, &runs[1].summary, &runs[2].summary],
+    );
+    Ok(AttackOutput { result, runs })
+}
 
 /// The `experiment` tag of the attack experiment's result: always `"attack"`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -39,7 +39,7 @@ mod tests;
 
 pub use error::ExperimentError;
 pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
-pub use sweep::{compute, run};
+pub use sweep::{compute, in_pool, run};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};

@@ -11,12 +11,10 @@ use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
 use rayon::prelude::*;
-use sdmg_sim::experiment::attack::{AttackResult, AttackRun};
-use sdmg_sim::recorder;
-use sdmg_sim::scenario::{Policy, Scenario};
+use sdmg_sim::experiment::attack::{self, AttackError, AttackResult, RUNS, RecordedRun, RunSpec};
+use sdmg_sim::scenario::Scenario;
 use sdmg_sim::summary::Summary;
 use sdmg_sim::table::{Column, Table as SimTable, Values};
-use sdmg_sim::{Options, RunError};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -41,36 +39,6 @@ pub struct Args {
     format: Format,
 }
 
-/// One of the three runs.
-struct Spec {
-    /// Its subdirectory and key in result.json.
-    name: &'static str,
-    title: &'static str,
-    policy: Policy,
-    jammer: bool,
-}
-
-const RUNS: [Spec; 3] = [
-    Spec {
-        name: "static-no-jam",
-        title: "static V, no jammer",
-        policy: Policy::Static,
-        jammer: false,
-    },
-    Spec {
-        name: "static-jam",
-        title: "static V, with the jammer",
-        policy: Policy::Static,
-        jammer: true,
-    },
-    Spec {
-        name: "dynamic-jam",
-        title: "DVSSS, with the jammer",
-        policy: Policy::Dynamic,
-        jammer: true,
-    },
-];
-
 pub fn run(args: &Args) -> Result<()> {
     let src = sweep::source(args.scenario.as_deref())?;
     let h = src.scenario.control.primary_period;
@@ -93,7 +61,7 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Runs the three simulations in parallel and writes every output to `dir`; returns
+/// Runs the three simulations ([`attack::run`]) and writes every output to `dir`; returns
 /// `result.json`'s value.
 pub fn execute(
     scenario: &Scenario,
@@ -107,93 +75,49 @@ pub fn execute(
         record_every,
         scenario.control.primary_period,
     )?;
-    let static_set = scenario.selection.static_set.clone().ok_or_else(|| {
-        CliError::input(format!(
-            "{origin}: the attack experiment needs [selection] static (the static run's set)"
-        ))
-    })?;
-    if !scenario.events.iter().any(|e| e.kind.is_jam()) {
-        return Err(CliError::input(format!(
-            "{origin}: the attack experiment needs a jammer ([[event]] with kind = \"jam\")"
-        )));
-    }
+    attack::check(scenario, origin).map_err(attack_error)?;
     files::create_dir(dir)?;
-    let summaries: Vec<Summary> = RUNS
-        .par_iter()
-        .map(|spec| one_run(scenario, origin, spec, dir, record_every, how))
-        .collect::<Result<_>>()?;
-
-    let runs = RUNS
-        .iter()
-        .map(|s| AttackRun {
-            jammer: s.jammer,
-            name: s.name.to_string(),
-            policy: match s.policy {
-                Policy::Static => "static",
-                Policy::Dynamic => "dynamic",
-            }
-            .to_string(),
-            title: s.title.to_string(),
-        })
-        .collect();
-    let result = AttackResult::new(
-        &scenario.name,
-        scenario.seed,
-        scenario.run.duration,
-        static_set,
-        runs,
-        [&summaries[0], &summaries[1], &summaries[2]],
-    );
-    files::write_tables(dir, &[("table", result.table())], how)?;
-    files::write_text(&dir.join("result.json"), &files::json_text(&result)?)?;
-    Ok(result)
+    let out = attack::run(scenario, origin, record_every).map_err(attack_error)?;
+    RUNS.par_iter()
+        .zip(&out.runs)
+        .map(|(spec, run)| write_run(scenario, spec, run, dir, record_every, how))
+        .collect::<Vec<Result<()>>>()
+        .into_iter()
+        .collect::<Result<()>>()?;
+    files::write_tables(dir, &out.tables(), how)?;
+    files::write_text(&dir.join("result.json"), &files::json_text(&out.result)?)?;
+    Ok(out.result)
 }
 
-/// Simulates `scenario`, keeping its time series in memory.
-pub(super) fn record(
-    scenario: &Scenario,
-    record_every: f64,
-) -> std::result::Result<(Summary, SimTable), RunError> {
-    let mut series = recorder::Collect::default();
-    let summary = sdmg_sim::run_to(
-        scenario,
-        &Options { record_every },
-        &mut series,
-        &mut |_, _| {},
-    )
-    .map_err(|f| f.error)?;
-    Ok((summary, series.table.expect("a run gives its columns")))
+/// Bad input (exit 2), or a run that stopped (exit 1).
+fn attack_error(e: AttackError) -> CliError {
+    if e.is_input() {
+        CliError::input(e)
+    } else {
+        CliError::run(e)
+    }
 }
 
-/// Simulates one variant and writes its subdirectory.
-fn one_run(
+/// Writes the subdirectory of one run.
+fn write_run(
     base: &Scenario,
-    origin: &str,
-    spec: &Spec,
+    spec: &RunSpec,
+    run: &RecordedRun,
     dir: &Path,
     record_every: f64,
     how: &TableFormat,
-) -> Result<Summary> {
-    let mut scenario = base.clone();
-    scenario.selection.policy = spec.policy;
-    if !spec.jammer {
-        scenario.events.retain(|e| !e.kind.is_jam());
-    }
-    let (summary, series) = record(&scenario, record_every).map_err(|e| match e {
-        RunError::Setup(m) => CliError::input(format!("{origin}: {m}")),
-        e => CliError::run(format!("the {} run: {e}", spec.name)),
-    })?;
+) -> Result<()> {
+    let scenario = spec.scenario(base);
     let out = dir.join(spec.name);
     files::create_dir(&out)?;
     files::write_tables(
         &out,
-        &[("timeseries", series.clone())],
+        &[("timeseries", run.timeseries.clone())],
         &how.with_record_every(record_every),
     )?;
-    files::write_text(&out.join("summary.json"), &files::json_text(&summary)?)?;
-    let trace = Trace::of(&series).map_err(CliError::run)?;
-    plots(&scenario, spec.title, &summary, &trace, &out, how)?;
-    Ok(summary)
+    files::write_text(&out.join("summary.json"), &files::json_text(&run.summary)?)?;
+    let trace = Trace::of(&run.timeseries).map_err(CliError::run)?;
+    plots(&scenario, spec.title, &run.summary, &trace, &out, how)
 }
 
 /// The columns of `timeseries.csv` that are plotted.

@@ -2,13 +2,14 @@
 //! series of each attack's worst run without a defence and with the strongest, re-simulated
 //! with recording.
 
-use super::super::attack::{Trace, plots, record};
+use super::super::attack::{Trace, plots};
 use super::super::files;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::timeseries::PALETTE;
 use rayon::prelude::*;
 use sdmg_sim::RunError;
+use sdmg_sim::experiment::attack::record;
 use sdmg_sim::experiment::security::matrix::{ATTACKS, DEFENCES};
 use sdmg_sim::experiment::security::result::SecurityOutput;
 use sdmg_sim::experiment::security::{Cell, SecurityMatrix};
