@@ -102,7 +102,7 @@ impl TopologiesOutput {
         ]);
         let mut layouts = Table::new([
             ("graph", Type::U64),
-            ("der", Type::Str),
+            ("der", Type::U64),
             ("x", Type::F64),
             ("y", Type::F64),
         ]);
@@ -139,9 +139,10 @@ impl TopologiesOutput {
                 }
             }
             for (id, xy) in &g.positions.0 {
+                // The keys are the DERs' ids as written by `graph_result` (numbers).
                 layouts.row(vec![
                     g.graph.into(),
-                    id.as_str().into(),
+                    id.parse::<u64>().ok().into(),
                     xy[0].into(),
                     xy[1].into(),
                 ]);
