@@ -10,12 +10,15 @@ use std::path::Path;
 use std::sync::Mutex;
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 use sdmg_sim::columns::{Columns, MODE_NAMES};
 use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError};
 use sdmg_sim::{Options, RunError};
+
+mod experiment;
+mod table;
 
 create_exception!(
     sdmg,
@@ -181,21 +184,43 @@ fn toml_to_json(text: &str) -> PyResult<String> {
 
 /// A validated scenario of sdmg (the TOML format of docs/scenario.md).
 #[pyclass(module = "sdmg", frozen, eq)]
-#[derive(Clone, PartialEq)]
+#[derive(Clone)]
 pub struct Scenario {
     inner: sdmg_sim::scenario::Scenario,
+    /// The TOML text it was read from: an experiment's header carries it (shard files), as
+    /// the CLI's carries the file's text.
+    text: String,
+    /// Names it in messages: the file, `<string>`, `<dict>`, `<embedded case study>`.
+    origin: String,
+}
+
+/// Equal when every validated value is (the text may differ in comments and layout).
+impl PartialEq for Scenario {
+    fn eq(&self, other: &Scenario) -> bool {
+        self.inner == other.inner
+    }
+}
+
+impl Scenario {
+    /// The scenario of `text`, named `origin` in messages.
+    fn parse(py: Python<'_>, text: String, origin: &str) -> PyResult<Scenario> {
+        sdmg_sim::scenario::Scenario::from_toml_str(&text, origin)
+            .map(|inner| Scenario {
+                inner,
+                text,
+                origin: origin.to_owned(),
+            })
+            .map_err(|e| scenario_error(py, &e))
+    }
 }
 
 #[pymethods]
 impl Scenario {
     /// The paper's case study (`sdmg example`).
     #[staticmethod]
-    fn example() -> PyResult<Scenario> {
-        guard(|| {
-            Ok(Scenario {
-                inner: sdmg_sim::scenario::Scenario::case_study(),
-            })
-        })
+    fn example(py: Python<'_>) -> PyResult<Scenario> {
+        // The CLI's `<embedded case study>`: an experiment on it has the CLI's header.
+        guard(|| Scenario::parse(py, CASE_STUDY.to_owned(), "<embedded case study>"))
     }
 
     /// The commented TOML text of the case study, as `sdmg example` prints it.
@@ -226,14 +251,23 @@ impl Scenario {
                 path_or_text.get_type().name()?
             )));
         };
-        guard(|| {
-            let r = match (path, text) {
-                (Some(p), _) => sdmg_sim::scenario::Scenario::from_path(Path::new(&p)),
-                (None, Some(t)) => sdmg_sim::scenario::Scenario::from_toml_str(&t, "<string>"),
-                (None, None) => unreachable!("one of the two"),
-            };
-            r.map(|inner| Scenario { inner })
-                .map_err(|e| scenario_error(py, &e))
+        guard(|| match (path, text) {
+            (Some(p), _) => {
+                // Parsed first, as the CLI does: it reports unreadable files with their name.
+                let inner = sdmg_sim::scenario::Scenario::from_path(Path::new(&p))
+                    .map_err(|e| scenario_error(py, &e))?;
+                let text = std::fs::read_to_string(&p)
+                    .map_err(|e| PyOSError::new_err(format!("{p}: cannot read file: {e}")))?;
+                Ok(Scenario {
+                    inner,
+                    text,
+                    origin: Path::new(&p).display().to_string(),
+                })
+            }
+            (None, Some(t)) => Scenario::parse(py, t, "<string>"),
+            (None, None) => Err(InternalError::new_err(
+                "internal error: neither path nor text",
+            )),
         })
     }
 
@@ -247,9 +281,7 @@ impl Scenario {
             let text = toml::to_string(&table).map_err(|e| {
                 PyValueError::new_err(format!("cannot write the dict as TOML: {e}"))
             })?;
-            sdmg_sim::scenario::Scenario::from_toml_str(&text, "<dict>")
-                .map(|inner| Scenario { inner })
-                .map_err(|e| scenario_error(py, &e))
+            Scenario::parse(py, text, "<dict>")
         })
     }
 
@@ -263,6 +295,19 @@ impl Scenario {
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let json = guard(|| toml_to_json(&self.inner.to_toml()))?;
         json_loads(py, &json)
+    }
+
+    /// The TOML text it was read from (the file's, the case study's commented text, or the
+    /// text written from a dict); the experiments' shard files carry it.
+    #[getter]
+    fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// What names it in messages: the file, `<string>`, `<dict>`, `<embedded case study>`.
+    #[getter]
+    fn origin(&self) -> &str {
+        &self.origin
     }
 
     /// The scenario's name.
@@ -311,10 +356,24 @@ impl Scenario {
         guard(|| {
             let text = toml::to_string(&table)
                 .map_err(|e| InternalError::new_err(format!("internal error: {e}")))?;
-            sdmg_sim::scenario::Scenario::from_toml_str(&text, "<with_duration>")
-                .map(|inner| Scenario { inner })
-                .map_err(|e| scenario_error(py, &e))
+            Scenario::parse(py, text, "<with_duration>")
         })
+    }
+
+    /// The scenario of `text` named `origin` (what pickling a scenario stores).
+    #[staticmethod]
+    fn _from_text(py: Python<'_>, text: String, origin: &str) -> PyResult<Scenario> {
+        guard(|| Scenario::parse(py, text, origin))
+    }
+
+    /// Pickles as its text and origin (Dask and multiprocessing send scenarios to workers
+    /// so): the copy is equal and gives the same experiment headers.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let this = slf.get();
+        Ok((
+            slf.get_type().getattr("_from_text")?,
+            (this.text.clone(), this.origin.clone()),
+        ))
     }
 
     fn __repr__(&self) -> String {
@@ -400,15 +459,15 @@ fn ptch_json(
     })
 }
 
-/// The interval between rows: as the CLI's `--record-every` (1 ms by default, or every
+/// The interval between rows: as the CLI's `--record-every` (`default` [s], or every
 /// primary period when a step is longer).
-fn record_interval(given: Option<f64>, h: f64) -> PyResult<f64> {
+fn record_interval(given: Option<f64>, default: f64, h: f64) -> PyResult<f64> {
     match given {
         Some(x) if x.is_finite() && x >= h => Ok(x),
         Some(x) => Err(PyValueError::new_err(format!(
             "record_every must be a duration of at least one primary period ({h} s), got {x}"
         ))),
-        None => Ok(if 1e-3 >= h { 1e-3 } else { h }),
+        None => Ok(if default >= h { default } else { h }),
     }
 }
 
@@ -471,7 +530,7 @@ fn simulate_raw<'py>(
     record_every: Option<f64>,
 ) -> PyResult<(String, Bound<'py, PyAny>)> {
     let s = &scenario.inner;
-    let record_every = record_interval(record_every, s.control.primary_period)?;
+    let record_every = record_interval(record_every, 1e-3, s.control.primary_period)?;
     let outcome = guard(|| {
         py.detach(|| {
             let sim = sdmg_sim::Simulation::new(s, &Options { record_every });
@@ -533,7 +592,7 @@ impl RawSimulation {
     #[pyo3(signature = (scenario, record_every = None))]
     fn new(py: Python<'_>, scenario: &Scenario, record_every: Option<f64>) -> PyResult<Self> {
         let s = &scenario.inner;
-        let record_every = record_interval(record_every, s.control.primary_period)?;
+        let record_every = record_interval(record_every, 1e-3, s.control.primary_period)?;
         let sim = guard(|| Ok(sdmg_sim::Simulation::new(s, &Options { record_every })))?
             .map_err(|e| run_error(py, &e, None))?;
         let (buses, ids) = sim.columns();
@@ -642,5 +701,6 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    experiment::register(m)?;
     Ok(())
 }
