@@ -1,5 +1,5 @@
 """sdmg from Python: scenarios, the voltage-source selection, the power-talk channel's
-dimensioning and the co-simulation of DC microgrids under cyber attack.
+dimensioning, the co-simulation of DC microgrids under cyber attack, and the experiments.
 
 The Rust core does the work (``sdmg._sdmg``); this module gives it Python types:
 
@@ -10,6 +10,9 @@ The Rust core does the work (``sdmg._sdmg``); this module gives it Python types:
 >>> result = sdmg.simulate(s.with_duration(1.0))
 >>> result.timeseries.num_rows            # a pyarrow.Table, the columns of timeseries.csv
 1001
+>>> r = sdmg.realizations(s, 200)          # sdmg experiment realizations --realizations 200
+>>> r.to_pandas("histogram").columns.tolist()
+['set', 'count', 'frequency']
 
 See docs/python.md.
 """
@@ -21,6 +24,21 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 from . import _sdmg
 from ._sdmg import InternalError, Scenario, ScenarioError, SimulationError
+from ._experiments import (
+    AttackResult,
+    CampaignResult,
+    ExperimentResult,
+    RealizationsResult,
+    SecurityResult,
+    SweepResult,
+    TopologiesResult,
+    attack,
+    campaign,
+    merge,
+    realizations,
+    security,
+    topologies,
+)
 from ._types import (
     DerView,
     Final,
@@ -45,6 +63,19 @@ __all__ = [
     "simulate",
     "Simulation",
     "SimulationResult",
+    "realizations",
+    "topologies",
+    "attack",
+    "campaign",
+    "security",
+    "merge",
+    "ExperimentResult",
+    "SweepResult",
+    "RealizationsResult",
+    "TopologiesResult",
+    "AttackResult",
+    "CampaignResult",
+    "SecurityResult",
     "MODE_NAMES",
     "SelectOutput",
     "PtchOutput",
@@ -148,6 +179,13 @@ class SimulationResult:
         self.summary = json.loads(summary_json)
         self._columns = columns
         self._table: "pyarrow.Table | None" = None
+
+    @classmethod
+    def _of_table(cls, summary_json: str, table: "pyarrow.Table") -> "SimulationResult":
+        """A result whose time series is already a table (the attack experiment's runs)."""
+        r = cls(summary_json, ([], [], [], table.num_rows))
+        r._table = table
+        return r
 
     @property
     def timeseries(self) -> "pyarrow.Table":

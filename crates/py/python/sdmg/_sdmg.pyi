@@ -59,6 +59,12 @@ class Scenario:
     def with_duration(self, duration: float) -> Scenario:
         """A copy whose run lasts ``duration`` [s]."""
     @property
+    def text(self) -> str:
+        """The TOML text it was read from; the experiments' shard files carry it."""
+    @property
+    def origin(self) -> str:
+        """What names it in messages: the file, "<string>", "<dict>", "<embedded case study>"."""
+    @property
     def name(self) -> str: ...
     @property
     def seed(self) -> int: ...
@@ -73,6 +79,10 @@ class Scenario:
     @property
     def bus_ids(self) -> list[str]: ...
     def __eq__(self, other: object) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str]]:
+        """Pickles as its text and origin."""
+    @staticmethod
+    def _from_text(text: str, origin: str) -> Scenario: ...
 
 _Columns = tuple[list[str], list[bytes], list[bytes], int]
 
@@ -110,5 +120,48 @@ class RawSimulation:
     def apply(self, event: dict[str, Any] | str) -> None: ...
     def finish(self) -> tuple[str, _Columns]: ...
 
+#: (name, type, validity, data, offsets): type is "f64", "u64", "i64", "bool", "str" or
+#: "large_str"; validity None without a missing value; offsets None but for strings
+_TableColumn = tuple[str, str, bytes | None, bytes, bytes | None]
+#: (rows, columns)
+_Table = tuple[int, list[_TableColumn]]
+#: (experiment, result.json text, [(table name, table)], [(run, summary JSON, time series)])
+_Output = tuple[str, str, list[tuple[str, _Table]], list[tuple[str, str, _Table]]]
+
+def realizations_raw(
+    scenario: Scenario,
+    realizations: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str:
+    """The output, or with ``shard`` the shard file's text."""
+def topologies_raw(
+    scenario: Scenario,
+    graphs: int,
+    realizations: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def campaign_raw(
+    scenario: Scenario,
+    runs: int,
+    duration: float | None,
+    no_trips: bool,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def security_raw(
+    scenario: Scenario,
+    runs: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def merge_raw(shards: list[tuple[str, str]]) -> _Output:
+    """The shards (name, text) of one sweep merged."""
+def attack_raw(scenario: Scenario, record_every: float | None) -> _Output: ...
 def _panic_for_test(message: str) -> None:
     """Panics in Rust under the guard every entry point runs in: raises InternalError."""

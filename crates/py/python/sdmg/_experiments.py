@@ -1,0 +1,386 @@
+"""The experiments of ``sdmg experiment`` from Python: ``realizations``, ``topologies``,
+``attack``, ``campaign`` and ``security``, their shards and ``merge``.
+
+Each function is the CLI's subcommand of the same name with its flags as keywords (the same
+defaults) and without its files: the Rust core runs the experiment (without the GIL) and
+hands back ``result.json`` (the CLI's bytes, :attr:`ExperimentResult.result_json`) and the
+tables the CLI writes as ``NAME.csv`` (:attr:`ExperimentResult.tables`, ``pyarrow.Table``\\ s
+made from the native buffers). ``shard=(k, n)`` computes only the k-th of n slices and
+returns the text of the shard file ``sdmg experiment X --shard k/n`` writes; :func:`merge`
+combines the shards of one sweep into the result of a single run, byte for byte.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Iterable, Literal, overload
+
+from . import _sdmg
+from ._sdmg import Scenario, SimulationError
+
+if TYPE_CHECKING:
+    import pandas
+    import pyarrow
+
+    from . import SimulationResult
+
+#: One column as the native side hands it over: (name, type, validity, data, offsets).
+_Column = tuple[str, str, "bytes | None", bytes, "bytes | None"]
+#: A table as the native side hands it over: (rows, columns).
+_RawTable = tuple[int, list[_Column]]
+
+
+def _arrow(raw: _RawTable) -> "pyarrow.Table":
+    """The Arrow table of a native table: one buffer per column, no copy per value."""
+    import pyarrow as pa
+
+    types = {
+        "f64": pa.float64(),
+        "u64": pa.uint64(),
+        "i64": pa.int64(),
+        "bool": pa.bool_(),
+        "str": pa.string(),
+        "large_str": pa.large_string(),
+    }
+    rows, columns = raw
+    names = [c[0] for c in columns]
+    arrays = []
+    for _, ty, validity, data, offsets in columns:
+        valid = None if validity is None else pa.py_buffer(validity)
+        buffers = [valid, pa.py_buffer(data)]
+        if offsets is not None:
+            buffers = [valid, pa.py_buffer(offsets), pa.py_buffer(data)]
+        arrays.append(pa.Array.from_buffers(types[ty], rows, buffers))
+    return pa.Table.from_arrays(arrays, names=names)
+
+
+class ExperimentResult:
+    """What an experiment gives, the outputs of ``sdmg experiment X --out DIR`` but the
+    plots: ``result`` (``result.json`` as a dict, from the library's typed result),
+    ``result_json`` (its text, the CLI's bytes) and ``tables`` (name → ``pyarrow.Table``,
+    the columns and values of ``DIR/NAME.csv``)."""
+
+    __slots__ = ("experiment", "result_json", "_raw", "_tables", "_result")
+
+    #: "realizations", "topologies", "attack", "campaign" or "security"
+    experiment: str
+    #: ``result.json``'s text, byte for byte the CLI's
+    result_json: str
+
+    def __init__(self, experiment: str, result_json: str, tables: list[tuple[str, _RawTable]]) -> None:
+        self.experiment = experiment
+        self.result_json = result_json
+        self._raw = tables
+        self._tables: dict[str, "pyarrow.Table"] | None = None
+        self._result: dict[str, Any] | None = None
+
+    @property
+    def result(self) -> dict[str, Any]:
+        """``result.json`` as a dict (the keys of the library's typed result of this
+        experiment, see docs/experiments.md)."""
+        if self._result is None:
+            self._result = json.loads(self.result_json)
+        return self._result
+
+    @property
+    def tables(self) -> dict[str, "pyarrow.Table"]:
+        """Every table by name, in the CLI's file order (``histogram``, ``cdf``…): float64,
+        uint64, bool and string columns; a value the CSV leaves empty is a null."""
+        if self._tables is None:
+            self._tables = {name: _arrow(raw) for name, raw in self._raw}
+        return self._tables
+
+    def to_pandas(self, name: str) -> "pandas.DataFrame":
+        """The table ``name`` as a pandas DataFrame (needs pandas): pyarrow's conversion,
+        so an integer column with a missing value is float64 (NaN) and a bool or string
+        column with one is of object dtype (None)."""
+        try:
+            table = self.tables[name]
+        except KeyError:
+            raise KeyError(
+                f"the {self.experiment} experiment has no table {name!r}; its tables are "
+                f"{', '.join(self.tables)}"
+            ) from None
+        return table.to_pandas()
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(scenario={self.result.get('scenario')!r}, "
+            f"tables={list(self.tables)})"
+        )
+
+
+class RealizationsResult(ExperimentResult):
+    """``sdmg experiment realizations`` (Fig. 9): tables ``histogram``, ``cdf``, ``samples``."""
+
+    __slots__ = ()
+
+
+class TopologiesResult(ExperimentResult):
+    """``sdmg experiment topologies`` (Fig. 10): tables ``boxplots``, ``outliers``,
+    ``layouts``, ``samples``."""
+
+    __slots__ = ()
+
+
+class CampaignResult(ExperimentResult):
+    """``sdmg experiment campaign``: tables ``periods``, ``runs``, ``load_steps``, ``cdf``,
+    ``agreement``."""
+
+    __slots__ = ()
+
+
+class SecurityResult(ExperimentResult):
+    """``sdmg experiment security``: tables ``security``, ``runs``, ``aim`` (the CLI's
+    re-simulated worst runs under ``worst/`` are not part of it)."""
+
+    __slots__ = ()
+
+
+class AttackResult(ExperimentResult):
+    """``sdmg experiment attack`` (Figs. 7–8, Table III): table ``table`` (Table III, one
+    row per period), and ``runs``: the three runs (``static-no-jam``, ``static-jam``,
+    ``dynamic-jam``) with their summary and time series, as the CLI's subdirectories."""
+
+    __slots__ = ("runs",)
+
+    #: run name -> its summary and time series
+    runs: dict[str, "SimulationResult"]
+
+    def __init__(
+        self,
+        experiment: str,
+        result_json: str,
+        tables: list[tuple[str, _RawTable]],
+        runs: dict[str, "SimulationResult"],
+    ) -> None:
+        super().__init__(experiment, result_json, tables)
+        self.runs = runs
+
+
+SweepResult = RealizationsResult | TopologiesResult | CampaignResult | SecurityResult
+
+_CLASSES: dict[str, type[ExperimentResult]] = {
+    "realizations": RealizationsResult,
+    "topologies": TopologiesResult,
+    "campaign": CampaignResult,
+    "security": SecurityResult,
+}
+
+
+def _sweep(raw: Any) -> Any:
+    """The result object of a native output, or the shard file's text."""
+    if isinstance(raw, str):
+        return raw
+    experiment, result_json, tables, _ = raw
+    return _CLASSES[experiment](experiment, result_json, tables)
+
+
+def _scenario(scenario: Scenario | None) -> Scenario:
+    return Scenario.example() if scenario is None else scenario
+
+
+@overload
+def realizations(
+    scenario: Scenario | None = ...,
+    realizations: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: None = ...,
+    threads: int | None = ...,
+) -> RealizationsResult: ...
+@overload
+def realizations(
+    scenario: Scenario | None = ...,
+    realizations: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: tuple[int, int],
+    threads: int | None = ...,
+) -> str: ...
+def realizations(
+    scenario: Scenario | None = None,
+    realizations: int = 1000,
+    *,
+    seed: int | None = None,
+    shard: tuple[int, int] | None = None,
+    threads: int | None = None,
+) -> RealizationsResult | str:
+    """``sdmg experiment realizations`` (Fig. 9): ``realizations`` draws of the capacities
+    P_M on the scenario's wireless graph (by default the case study's), DVSSS against the
+    static set. ``seed`` defaults to the scenario's; ``threads`` (1..256) is the worker
+    count (by default one per core; the result does not depend on it). With
+    ``shard=(k, n)``, only the k-th of n slices: the shard file's text. Raises
+    :class:`ScenarioError` or ValueError with the CLI's message."""
+    return _sweep(
+        _sdmg.realizations_raw(_scenario(scenario), realizations, seed, shard, threads)
+    )
+
+
+@overload
+def topologies(
+    scenario: Scenario | None = ...,
+    graphs: int = ...,
+    realizations: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: None = ...,
+    threads: int | None = ...,
+) -> TopologiesResult: ...
+@overload
+def topologies(
+    scenario: Scenario | None = ...,
+    graphs: int = ...,
+    realizations: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: tuple[int, int],
+    threads: int | None = ...,
+) -> str: ...
+def topologies(
+    scenario: Scenario | None = None,
+    graphs: int = 20,
+    realizations: int = 1000,
+    *,
+    seed: int | None = None,
+    shard: tuple[int, int] | None = None,
+    threads: int | None = None,
+) -> TopologiesResult | str:
+    """``sdmg experiment topologies`` (Fig. 10): ``graphs`` wireless layouts (graph 1 the
+    scenario's) × ``realizations`` draws of P_M and P_d. The other keywords as for
+    :func:`realizations`."""
+    return _sweep(
+        _sdmg.topologies_raw(_scenario(scenario), graphs, realizations, seed, shard, threads)
+    )
+
+
+@overload
+def campaign(
+    scenario: Scenario | None = ...,
+    *,
+    runs: int,
+    duration: float | None = ...,
+    no_trips: bool = ...,
+    seed: int | None = ...,
+    shard: None = ...,
+    threads: int | None = ...,
+) -> CampaignResult: ...
+@overload
+def campaign(
+    scenario: Scenario | None = ...,
+    *,
+    runs: int,
+    duration: float | None = ...,
+    no_trips: bool = ...,
+    seed: int | None = ...,
+    shard: tuple[int, int],
+    threads: int | None = ...,
+) -> str: ...
+def campaign(
+    scenario: Scenario | None = None,
+    *,
+    runs: int,
+    duration: float | None = None,
+    no_trips: bool = False,
+    seed: int | None = None,
+    shard: tuple[int, int] | None = None,
+    threads: int | None = None,
+) -> CampaignResult | str:
+    """``sdmg experiment campaign``: ``runs`` random fault variants of the scenario, each
+    simulated with DVSSS and with the static set. ``duration`` [s] is every run's simulated
+    time, a whole number of tertiary periods (by default the scenario's ``[run]
+    duration``); ``no_trips`` draws no DER trips. The other keywords as for
+    :func:`realizations`."""
+    return _sweep(
+        _sdmg.campaign_raw(
+            _scenario(scenario), runs, duration, no_trips, seed, shard, threads
+        )
+    )
+
+
+@overload
+def security(
+    scenario: Scenario | None = ...,
+    runs: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: None = ...,
+    threads: int | None = ...,
+) -> SecurityResult: ...
+@overload
+def security(
+    scenario: Scenario | None = ...,
+    runs: int = ...,
+    *,
+    seed: int | None = ...,
+    shard: tuple[int, int],
+    threads: int | None = ...,
+) -> str: ...
+def security(
+    scenario: Scenario | None = None,
+    runs: int = 10,
+    *,
+    seed: int | None = None,
+    shard: tuple[int, int] | None = None,
+    threads: int | None = None,
+) -> SecurityResult | str:
+    """``sdmg experiment security``: every attack against every defence on the scenario,
+    ``runs`` runs per cell. The other keywords as for :func:`realizations`."""
+    return _sweep(_sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads))
+
+
+def _shard_texts(shards: Iterable[str | bytes | os.PathLike[str]]) -> list[tuple[str, str]]:
+    """(name, text) of each shard: a ``str`` starting with ``{`` is a shard file's text
+    (``<shard k>`` in messages), ``bytes`` its UTF-8, anything else a path: a file, or a
+    directory whose ``shard-K-of-N.json`` files are taken in name order."""
+    out: list[tuple[str, str]] = []
+    for k, s in enumerate(shards, start=1):
+        if isinstance(s, bytes):
+            out.append((f"<shard {k}>", s.decode("utf-8")))
+        elif isinstance(s, str) and s.lstrip().startswith("{"):
+            out.append((f"<shard {k}>", s))
+        else:
+            path = Path(s)
+            files = sorted(path.glob("shard-*-of-*.json")) if path.is_dir() else [path]
+            if not files:
+                raise ValueError(f"{path} holds no shard-K-of-N.json file")
+            for f in files:
+                out.append((str(f), f.read_text(encoding="utf-8")))
+    return out
+
+
+def merge(shards: Iterable[str | bytes | os.PathLike[str]]) -> SweepResult:
+    """``sdmg experiment merge``: the shards of one sweep (their texts, as the experiments
+    return them with ``shard=(k, n)``, or shard files and directories of them) checked and
+    combined into the result of a single run, ``result_json`` byte for byte. Raises
+    ValueError with the CLI's message when they are not the slices of one sweep covering
+    it once."""
+    result: SweepResult = _sweep(_sdmg.merge_raw(_shard_texts(shards)))
+    return result
+
+
+def attack(scenario: Scenario | None = None, *, record_every: float | None = None) -> AttackResult:
+    """``sdmg experiment attack`` (Figs. 7–8, Table III): the scenario (by default the case
+    study) run with the static set without and with its jammer, and with DVSSS with it.
+    ``record_every`` [s] is the interval of the runs' time series (by default 5 ms, or a
+    primary period when a step is longer). Raises ValueError when the scenario has no
+    static set or no jammer, :class:`SimulationError` when a run cannot start or stops."""
+    from . import SimulationResult
+
+    try:
+        experiment, result_json, tables, runs = _sdmg.attack_raw(_scenario(scenario), record_every)
+    except SimulationError as e:
+        e.summary = None  # type: ignore[attr-defined]
+        e.result = None  # type: ignore[attr-defined]
+        raise
+    return AttackResult(
+        experiment,
+        result_json,
+        tables,
+        {
+            name: SimulationResult._of_table(summary, _arrow(series))
+            for name, summary, series in runs
+        },
+    )

@@ -1,0 +1,387 @@
+//! The experiments from Python: `realizations`, `topologies`, `campaign`, `security` (whole,
+//! or one `--shard K/N` slice as the shard file's text), their `merge`, and `attack`.
+//!
+//! Each is the CLI's `sdmg experiment X` without its files: the same [`Header`], the same
+//! library types ([`Experiment`], the `*Output`s and their `tables()`, [`shard`]), so the
+//! outputs are the CLI's. The Rust work runs without the GIL, under [`guard`]. An output goes
+//! to Python as `(experiment, result_json, tables, runs)`: `result.json`'s text (the CLI's
+//! bytes), the tables of [`crate::table::tables_out`], and the attack experiment's three runs
+//! `(name, summary JSON, time series)` (empty for the others).
+
+use crate::table::{table_out, tables_out};
+use crate::{InternalError, Scenario, SimulationError, guard, record_interval, scenario_error};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyString};
+use sdmg_sim::experiment::attack::{self, AttackError, RUNS};
+use sdmg_sim::experiment::campaign::result::CampaignOutput;
+use sdmg_sim::experiment::campaign::{Campaign, setup};
+use sdmg_sim::experiment::realizations::{Realizations, RealizationsOutput};
+use sdmg_sim::experiment::security::SecurityMatrix;
+use sdmg_sim::experiment::security::result::SecurityOutput;
+use sdmg_sim::experiment::shard::{self, MergeError, Shard, ShardFile};
+use sdmg_sim::experiment::tables::Tables;
+use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
+use sdmg_sim::experiment::{
+    CampaignParams, Experiment, ExperimentError, Header, Kind, compute, in_pool, run,
+};
+use serde::Serialize;
+
+/// The most worker threads `threads` starts (the CLI's `--threads` bound).
+const MAX_THREADS: u64 = 256;
+
+/// Why an experiment gave no output, found without the GIL.
+enum Failure {
+    Experiment(ExperimentError),
+    Merge(MergeError),
+    Attack(AttackError),
+    /// The thread pool did not start.
+    Pool(String),
+    /// A bug: an output that cannot be written as JSON.
+    Internal(String),
+}
+
+impl From<ExperimentError> for Failure {
+    fn from(e: ExperimentError) -> Failure {
+        Failure::Experiment(e)
+    }
+}
+
+impl From<MergeError> for Failure {
+    fn from(e: MergeError) -> Failure {
+        Failure::Merge(e)
+    }
+}
+
+/// The Python exception of a failure, with the CLI's message: `ScenarioError` for the
+/// scenario, `SimulationError` for a run that cannot start or stopped, `RuntimeError` for a
+/// pool that cannot start, `ValueError` for every other bad input (sizes, shards).
+fn py_error(py: Python<'_>, f: Failure) -> PyErr {
+    match f {
+        Failure::Experiment(ExperimentError::Scenario(e)) => scenario_error(py, &e),
+        Failure::Experiment(e) => PyValueError::new_err(e.to_string()),
+        Failure::Merge(e) => PyValueError::new_err(e.to_string()),
+        Failure::Attack(e @ (AttackError::Setup { .. } | AttackError::Run { .. })) => {
+            let err = SimulationError::new_err(e.to_string());
+            let value = err.value(py);
+            let none = || -> PyResult<()> {
+                value.setattr("summary_json", py.None())?;
+                value.setattr("columns", py.None())
+            };
+            match none() {
+                Ok(()) => err,
+                Err(other) => other,
+            }
+        }
+        Failure::Attack(e) => PyValueError::new_err(e.to_string()),
+        Failure::Pool(message) => pyo3::exceptions::PyRuntimeError::new_err(message),
+        Failure::Internal(message) => InternalError::new_err(format!("internal error: {message}")),
+    }
+}
+
+/// `(k, n)` as a slice, with the CLI's message when it is none.
+fn shard_of(shard: Option<(u64, u64)>) -> PyResult<Option<Shard>> {
+    shard
+        .map(|(k, n)| {
+            format!("{k}/{n}")
+                .parse::<Shard>()
+                .map_err(|e| PyValueError::new_err(format!("shard: {e}")))
+        })
+        .transpose()
+}
+
+/// The thread count: 1 ..= 256, or None for rayon's global pool.
+fn threads_of(threads: Option<u64>) -> PyResult<Option<usize>> {
+    match threads {
+        None => Ok(None),
+        Some(t) if (1..=MAX_THREADS).contains(&t) => Ok(Some(t as usize)),
+        Some(t) => Err(PyValueError::new_err(format!(
+            "threads must be between 1 and {MAX_THREADS}, got {t} (the result does not depend \
+             on it)"
+        ))),
+    }
+}
+
+/// `value` as the CLI writes `result.json`: pretty JSON and a final newline.
+fn json_text(value: &impl Serialize) -> PyResult<String> {
+    let mut text = serde_json::to_string_pretty(value)
+        .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))?;
+    text.push('\n');
+    Ok(text)
+}
+
+/// The output of a whole run or a merge.
+enum Output {
+    Realizations(RealizationsOutput),
+    Topologies(TopologiesOutput),
+    Campaign(Box<CampaignOutput>),
+    /// With its matrix, which the tables need (the runs' draws).
+    Security(Box<(SecurityMatrix, SecurityOutput)>),
+}
+
+/// A whole run's output, or one slice's shard file (its text, the CLI's bytes).
+enum Outcome {
+    Whole(Output),
+    Shard(String),
+}
+
+/// Runs `experiment` whole (`wrap` makes its output an [`Output`]) or the slice `shard`.
+fn sweep<E: Experiment>(
+    experiment: E,
+    shard: Option<Shard>,
+    wrap: impl FnOnce(E, E::Output) -> Output,
+) -> Result<Outcome, Failure> {
+    let Some(shard) = shard else {
+        let output = run(&experiment, &|_| {})?;
+        return Ok(Outcome::Whole(wrap(experiment, output)));
+    };
+    let len = experiment.len();
+    let records = compute(&experiment, shard.range(len), &|_| {})?;
+    let file = ShardFile::new(experiment.header().clone(), shard, len, records);
+    let mut text =
+        serde_json::to_string(&file).map_err(|e| Failure::Internal(format!("JSON: {e}")))?;
+    text.push('\n');
+    Ok(Outcome::Shard(text))
+}
+
+/// Sets up the experiment of `header` and runs it (or its slice) without the GIL, in a pool
+/// of `threads`; the scenario's `origin` names it in messages.
+fn execute<'py>(
+    py: Python<'py>,
+    header: Header,
+    origin: &str,
+    shard: Option<Shard>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let outcome = py.detach(|| {
+            in_pool(threads, || -> Result<Outcome, Failure> {
+                match header.experiment {
+                    Kind::Realizations => {
+                        sweep(Realizations::new(header, origin)?, shard, |_, o| {
+                            Output::Realizations(o)
+                        })
+                    }
+                    Kind::Topologies => sweep(Topologies::new(header, origin)?, shard, |_, o| {
+                        Output::Topologies(o)
+                    }),
+                    Kind::Campaign => sweep(Campaign::new(header, origin)?, shard, |_, o| {
+                        Output::Campaign(Box::new(o))
+                    }),
+                    Kind::Security => sweep(SecurityMatrix::new(header, origin)?, shard, |m, o| {
+                        Output::Security(Box::new((m, o)))
+                    }),
+                }
+            })
+            .map_err(|e| Failure::Pool(cannot_start(threads, &e.to_string())))?
+        });
+        match outcome.map_err(|f| py_error(py, f))? {
+            Outcome::Shard(text) => Ok(PyString::new(py, &text).into_any()),
+            Outcome::Whole(output) => output_out(py, &output),
+        }
+    })
+}
+
+fn cannot_start(threads: Option<usize>, why: &str) -> String {
+    format!(
+        "cannot start {} worker threads: {why}; lower threads (the result does not depend on it)",
+        threads.unwrap_or(0)
+    )
+}
+
+/// `(experiment, result_json, tables, [])` of `output`.
+fn output_out<'py>(py: Python<'py>, output: &Output) -> PyResult<Bound<'py, PyAny>> {
+    let (kind, json, tables): (Kind, String, Tables) = match output {
+        Output::Realizations(o) => (Kind::Realizations, json_text(&o.result)?, o.tables()),
+        Output::Topologies(o) => (Kind::Topologies, json_text(&o.result)?, o.tables()),
+        Output::Campaign(o) => (Kind::Campaign, json_text(&o.result)?, o.tables()),
+        Output::Security(b) => {
+            let (m, o) = &**b;
+            (Kind::Security, json_text(&o.result)?, o.tables(m))
+        }
+    };
+    let runs = PyList::empty(py);
+    Ok((kind.name(), json, tables_out(py, &tables)?, runs)
+        .into_pyobject(py)?
+        .into_any())
+}
+
+/// `sdmg experiment realizations`: N draws of P_M; the output, or the shard file's text.
+#[pyfunction]
+#[pyo3(signature = (scenario, realizations, seed, shard, threads))]
+fn realizations_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    realizations: u64,
+    seed: Option<u64>,
+    shard: Option<(u64, u64)>,
+    threads: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let seed = seed.unwrap_or(scenario.inner.seed);
+    let header = Header::new(
+        Kind::Realizations,
+        scenario.text.clone(),
+        seed,
+        realizations,
+        None,
+    );
+    execute(py, header, &scenario.origin, shard, threads)
+}
+
+/// `sdmg experiment topologies`: G layouts × N draws; the output, or the shard file's text.
+#[pyfunction]
+#[pyo3(signature = (scenario, graphs, realizations, seed, shard, threads))]
+fn topologies_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    graphs: u64,
+    realizations: u64,
+    seed: Option<u64>,
+    shard: Option<(u64, u64)>,
+    threads: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let seed = seed.unwrap_or(scenario.inner.seed);
+    let header = Header::new(
+        Kind::Topologies,
+        scenario.text.clone(),
+        seed,
+        realizations,
+        Some(graphs),
+    );
+    execute(py, header, &scenario.origin, shard, threads)
+}
+
+/// `sdmg experiment campaign`: N fault variants under both policies; the output, or the
+/// shard file's text.
+#[pyfunction]
+#[pyo3(signature = (scenario, runs, duration, no_trips, seed, shard, threads))]
+#[allow(clippy::too_many_arguments)]
+fn campaign_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    runs: u64,
+    duration: Option<f64>,
+    no_trips: bool,
+    seed: Option<u64>,
+    shard: Option<(u64, u64)>,
+    threads: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let seed = seed.unwrap_or(scenario.inner.seed);
+    let periods = guard(|| {
+        setup::periods(&scenario.inner, &scenario.origin, duration)
+            .map_err(|e| py_error(py, e.into()))
+    })?;
+    let params = CampaignParams {
+        periods,
+        trips: !no_trips,
+    };
+    let header = Header::campaign(scenario.text.clone(), seed, runs, params);
+    execute(py, header, &scenario.origin, shard, threads)
+}
+
+/// `sdmg experiment security`: the attack × defence matrix, N runs per cell; the output, or
+/// the shard file's text.
+#[pyfunction]
+#[pyo3(signature = (scenario, runs, seed, shard, threads))]
+fn security_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    runs: u64,
+    seed: Option<u64>,
+    shard: Option<(u64, u64)>,
+    threads: Option<u64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let seed = seed.unwrap_or(scenario.inner.seed);
+    let header = Header::new(Kind::Security, scenario.text.clone(), seed, runs, None);
+    execute(py, header, &scenario.origin, shard, threads)
+}
+
+/// `sdmg experiment merge`: the shards `(name, text)` of one sweep, checked and combined,
+/// give the output of a single run. `name` (a path) names a shard in messages.
+#[pyfunction]
+fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let output = py.detach(|| -> Result<Output, Failure> {
+            let mut loaded = shards
+                .iter()
+                .map(|(name, text)| shard::parse(name, text))
+                .collect::<Result<Vec<_>, _>>()?;
+            let header = shard::same_experiment(&loaded)?.clone();
+            // Before the experiment is set up: its size is then bounded by the records read.
+            shard::check_cover(&mut loaded, shard::total(&header))?;
+            let origin = format!("{} (its scenario)", loaded[0].name);
+            fn combine<E: Experiment>(
+                e: &E,
+                loaded: Vec<shard::Loaded>,
+            ) -> Result<E::Output, Failure> {
+                let records = shard::merge(e, loaded)?;
+                Ok(e.finish(&records)?)
+            }
+            Ok(match header.experiment {
+                Kind::Realizations => {
+                    Output::Realizations(combine(&Realizations::new(header, &origin)?, loaded)?)
+                }
+                Kind::Topologies => {
+                    Output::Topologies(combine(&Topologies::new(header, &origin)?, loaded)?)
+                }
+                Kind::Campaign => {
+                    Output::Campaign(Box::new(combine(&Campaign::new(header, &origin)?, loaded)?))
+                }
+                Kind::Security => {
+                    let m = SecurityMatrix::new(header, &origin)?;
+                    let o = combine(&m, loaded)?;
+                    Output::Security(Box::new((m, o)))
+                }
+            })
+        });
+        output_out(py, &output.map_err(|f| py_error(py, f))?)
+    })
+}
+
+/// `sdmg experiment attack`: the three runs, each recorded every `record_every` [s] (5 ms by
+/// default); `(experiment, result_json, tables, runs)` with the runs' `(name, summary
+/// JSON, time series)`.
+#[pyfunction]
+#[pyo3(signature = (scenario, record_every))]
+fn attack_raw<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    record_every: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let s = &scenario.inner;
+    let record_every = record_interval(record_every, 5e-3, s.control.primary_period)?;
+    guard(|| {
+        let out = py
+            .detach(|| attack::run(s, &scenario.origin, record_every))
+            .map_err(|e| py_error(py, Failure::Attack(e)))?;
+        let runs = PyList::empty(py);
+        for (spec, r) in RUNS.iter().zip(&out.runs) {
+            let summary = serde_json::to_string(&r.summary)
+                .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))?;
+            runs.append((spec.name, summary, table_out(py, &r.timeseries)?))?;
+        }
+        Ok((
+            "attack",
+            json_text(&out.result)?,
+            tables_out(py, &out.tables())?,
+            runs,
+        )
+            .into_pyobject(py)?
+            .into_any())
+    })
+}
+
+/// Adds the experiments' functions to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(realizations_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(topologies_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(security_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(attack_raw, m)?)?;
+    Ok(())
+}
