@@ -98,7 +98,8 @@ def select(scenario: Scenario, *, exhaustive: bool = False) -> SelectOutput:
     robust rule, or None when the scenario does not use it). ``exhaustive`` runs the paper's
     exhaustive search instead of the fast exact one (same answer). Raises ValueError when no
     set is admissible."""
-    return json.loads(_sdmg.select_json(scenario, exhaustive))
+    out: SelectOutput = json.loads(_sdmg.select_json(scenario, exhaustive))
+    return out
 
 
 def ptch(
@@ -127,7 +128,7 @@ def ptch(
     ``--guard``) and overrides the scenario's value (or the defaults: the paper's nine DERs
     in a full mesh). Raises ValueError with the CLI's message (which names the flag)."""
     origin = f"<scenario {scenario.name!r}>" if scenario is not None else ""
-    return json.loads(
+    out: PtchOutput = json.loads(
         _sdmg.ptch_json(
             scenario,
             origin,
@@ -148,6 +149,7 @@ def ptch(
             tag_bits,
         )
     )
+    return out
 
 
 def _table(columns: Any) -> "pyarrow.Table":
@@ -223,8 +225,8 @@ def _failed(e: SimulationError) -> SimulationError:
     summary_json = getattr(e, "summary_json", None)
     columns = getattr(e, "columns", None)
     partial = SimulationResult(summary_json, columns) if summary_json else None
-    e.result = partial  # type: ignore[attr-defined]
-    e.summary = partial.summary if partial else None  # type: ignore[attr-defined]
+    e.result = partial
+    e.summary = partial.summary if partial else None
     return e
 
 
@@ -285,11 +287,13 @@ class Simulation:
     def state(self) -> State:
         """The state now: ``time`` [s], ``bus_voltage`` (bus id → V), ``der_current`` (DER
         id → A) and ``der_mode`` (DER id → "vsc", "csc" or "off")."""
-        return json.loads(self._raw.state_json())
+        state: State = json.loads(self._raw.state_json())
+        return state
 
     def periods(self) -> list[Period]:
         """The tertiary periods so far, the last one running."""
-        return json.loads(self._raw.periods_json())
+        periods: list[Period] = json.loads(self._raw.periods_json())
+        return periods
 
     def apply(self, event: Mapping[str, Any] | str) -> None:
         """Applies an event from its time on: a dict or the TOML text of one ``[[event]]``

@@ -25,11 +25,9 @@ if TYPE_CHECKING:
     import pyarrow
 
     from . import SimulationResult
-
-#: One column as the native side hands it over: (name, type, validity, data, offsets).
-_Column = tuple[str, str, "bytes | None", bytes, "bytes | None"]
-#: A table as the native side hands it over: (rows, columns).
-_RawTable = tuple[int, list[_Column]]
+    # A table as the native side hands it over: (rows, [(name, type, validity, data,
+    # offsets)]).
+    from ._sdmg import _Table as _RawTable
 
 
 def _arrow(raw: _RawTable) -> "pyarrow.Table":
@@ -214,9 +212,10 @@ def realizations(
     count (by default one per core; the result does not depend on it). With
     ``shard=(k, n)``, only the k-th of n slices: the shard file's text. Raises
     :class:`ScenarioError` or ValueError with the CLI's message."""
-    return _sweep(
+    out: RealizationsResult | str = _sweep(
         _sdmg.realizations_raw(_scenario(scenario), realizations, seed, shard, threads)
     )
+    return out
 
 
 @overload
@@ -251,9 +250,10 @@ def topologies(
     """``sdmg experiment topologies`` (Fig. 10): ``graphs`` wireless layouts (graph 1 the
     scenario's) × ``realizations`` draws of P_M and P_d. The other keywords as for
     :func:`realizations`."""
-    return _sweep(
+    out: TopologiesResult | str = _sweep(
         _sdmg.topologies_raw(_scenario(scenario), graphs, realizations, seed, shard, threads)
     )
+    return out
 
 
 @overload
@@ -293,11 +293,10 @@ def campaign(
     time, a whole number of tertiary periods (by default the scenario's ``[run]
     duration``); ``no_trips`` draws no DER trips. The other keywords as for
     :func:`realizations`."""
-    return _sweep(
-        _sdmg.campaign_raw(
-            _scenario(scenario), runs, duration, no_trips, seed, shard, threads
-        )
+    out: CampaignResult | str = _sweep(
+        _sdmg.campaign_raw(_scenario(scenario), runs, duration, no_trips, seed, shard, threads)
     )
+    return out
 
 
 @overload
@@ -328,7 +327,10 @@ def security(
 ) -> SecurityResult | str:
     """``sdmg experiment security``: every attack against every defence on the scenario,
     ``runs`` runs per cell. The other keywords as for :func:`realizations`."""
-    return _sweep(_sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads))
+    out: SecurityResult | str = _sweep(
+        _sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads)
+    )
+    return out
 
 
 def _shard_texts(shards: Iterable[str | bytes | os.PathLike[str]]) -> list[tuple[str, str]]:
@@ -372,8 +374,8 @@ def attack(scenario: Scenario | None = None, *, record_every: float | None = Non
     try:
         experiment, result_json, tables, runs = _sdmg.attack_raw(_scenario(scenario), record_every)
     except SimulationError as e:
-        e.summary = None  # type: ignore[attr-defined]
-        e.result = None  # type: ignore[attr-defined]
+        e.summary = None
+        e.result = None
         raise
     return AttackResult(
         experiment,

@@ -1,7 +1,27 @@
 """Stubs of the native module ``sdmg._sdmg`` (crates/py/src/lib.rs)."""
 
 import os
-from typing import Any, Final as _Final
+from typing import Any, Final as _Final, final
+
+__all__ = [
+    "ScenarioError",
+    "SimulationError",
+    "InternalError",
+    "MODE_NAMES",
+    "VERSION",
+    "Scenario",
+    "RawSimulation",
+    "select_json",
+    "ptch_json",
+    "simulate_raw",
+    "_panic_for_test",
+    "realizations_raw",
+    "topologies_raw",
+    "campaign_raw",
+    "security_raw",
+    "merge_raw",
+    "attack_raw",
+]
 
 VERSION: _Final[str]
 MODE_NAMES: _Final[list[str]]
@@ -35,6 +55,7 @@ class SimulationError(RuntimeError):
 class InternalError(RuntimeError):
     """A panic in sdmg's Rust code, with its message: a bug."""
 
+@final
 class Scenario:
     """A validated scenario (docs/scenario.md); compare with ``==``."""
 
@@ -78,7 +99,7 @@ class Scenario:
     def der_ids(self) -> list[int]: ...
     @property
     def bus_ids(self) -> list[str]: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, tuple[str, str]]:
         """Pickles as its text and origin."""
     @staticmethod
@@ -108,8 +129,9 @@ def ptch_json(
 ) -> str: ...
 def simulate_raw(scenario: Scenario, record_every: float | None = None) -> tuple[str, _Columns]: ...
 
+@final
 class RawSimulation:
-    def __init__(self, scenario: Scenario, record_every: float | None = None) -> None: ...
+    def __new__(cls, scenario: Scenario, record_every: float | None = None) -> RawSimulation: ...
     @property
     def time(self) -> float: ...
     @property
