@@ -110,10 +110,10 @@ fn json_text(value: &impl Serialize) -> PyResult<String> {
     Ok(text)
 }
 
-/// The output of a whole run or a merge.
+/// The output of a whole run or a merge (boxed: they are large).
 enum Output {
-    Realizations(RealizationsOutput),
-    Topologies(TopologiesOutput),
+    Realizations(Box<RealizationsOutput>),
+    Topologies(Box<TopologiesOutput>),
     Campaign(Box<CampaignOutput>),
     /// With its matrix, which the tables need (the runs' draws).
     Security(Box<(SecurityMatrix, SecurityOutput)>),
@@ -159,11 +159,11 @@ fn execute<'py>(
                 match header.experiment {
                     Kind::Realizations => {
                         sweep(Realizations::new(header, origin)?, shard, |_, o| {
-                            Output::Realizations(o)
+                            Output::Realizations(Box::new(o))
                         })
                     }
                     Kind::Topologies => sweep(Topologies::new(header, origin)?, shard, |_, o| {
-                        Output::Topologies(o)
+                        Output::Topologies(Box::new(o))
                     }),
                     Kind::Campaign => sweep(Campaign::new(header, origin)?, shard, |_, o| {
                         Output::Campaign(Box::new(o))
@@ -323,10 +323,12 @@ fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bo
             }
             Ok(match header.experiment {
                 Kind::Realizations => {
-                    Output::Realizations(combine(&Realizations::new(header, &origin)?, loaded)?)
+                    let e = Realizations::new(header, &origin)?;
+                    Output::Realizations(Box::new(combine(&e, loaded)?))
                 }
                 Kind::Topologies => {
-                    Output::Topologies(combine(&Topologies::new(header, &origin)?, loaded)?)
+                    let e = Topologies::new(header, &origin)?;
+                    Output::Topologies(Box::new(combine(&e, loaded)?))
                 }
                 Kind::Campaign => {
                     Output::Campaign(Box::new(combine(&Campaign::new(header, &origin)?, loaded)?))
