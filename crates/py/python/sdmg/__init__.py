@@ -1,5 +1,5 @@
 """sdmg from Python: scenarios, the voltage-source selection, the power-talk channel's
-dimensioning and the co-simulation of DC microgrids under cyber attack.
+dimensioning, the co-simulation of DC microgrids under cyber attack, and the experiments.
 
 The Rust core does the work (``sdmg._sdmg``); this module gives it Python types:
 
@@ -10,6 +10,9 @@ The Rust core does the work (``sdmg._sdmg``); this module gives it Python types:
 >>> result = sdmg.simulate(s.with_duration(1.0))
 >>> result.timeseries.num_rows            # a pyarrow.Table, the columns of timeseries.csv
 1001
+>>> r = sdmg.realizations(s, 200)          # sdmg experiment realizations --realizations 200
+>>> r.to_pandas("histogram").columns.tolist()
+['set', 'count', 'frequency']
 
 See docs/python.md.
 """
@@ -21,6 +24,21 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 from . import _sdmg
 from ._sdmg import InternalError, Scenario, ScenarioError, SimulationError
+from ._experiments import (
+    AttackResult,
+    CampaignResult,
+    ExperimentResult,
+    RealizationsResult,
+    SecurityResult,
+    SweepResult,
+    TopologiesResult,
+    attack,
+    campaign,
+    merge,
+    realizations,
+    security,
+    topologies,
+)
 from ._types import (
     DerView,
     Final,
@@ -45,6 +63,19 @@ __all__ = [
     "simulate",
     "Simulation",
     "SimulationResult",
+    "realizations",
+    "topologies",
+    "attack",
+    "campaign",
+    "security",
+    "merge",
+    "ExperimentResult",
+    "SweepResult",
+    "RealizationsResult",
+    "TopologiesResult",
+    "AttackResult",
+    "CampaignResult",
+    "SecurityResult",
     "MODE_NAMES",
     "SelectOutput",
     "PtchOutput",
@@ -67,7 +98,8 @@ def select(scenario: Scenario, *, exhaustive: bool = False) -> SelectOutput:
     robust rule, or None when the scenario does not use it). ``exhaustive`` runs the paper's
     exhaustive search instead of the fast exact one (same answer). Raises ValueError when no
     set is admissible."""
-    return json.loads(_sdmg.select_json(scenario, exhaustive))
+    out: SelectOutput = json.loads(_sdmg.select_json(scenario, exhaustive))
+    return out
 
 
 def ptch(
@@ -96,7 +128,7 @@ def ptch(
     ``--guard``) and overrides the scenario's value (or the defaults: the paper's nine DERs
     in a full mesh). Raises ValueError with the CLI's message (which names the flag)."""
     origin = f"<scenario {scenario.name!r}>" if scenario is not None else ""
-    return json.loads(
+    out: PtchOutput = json.loads(
         _sdmg.ptch_json(
             scenario,
             origin,
@@ -117,6 +149,7 @@ def ptch(
             tag_bits,
         )
     )
+    return out
 
 
 def _table(columns: Any) -> "pyarrow.Table":
@@ -148,6 +181,13 @@ class SimulationResult:
         self.summary = json.loads(summary_json)
         self._columns = columns
         self._table: "pyarrow.Table | None" = None
+
+    @classmethod
+    def _of_table(cls, summary_json: str, table: "pyarrow.Table") -> "SimulationResult":
+        """A result whose time series is already a table (the attack experiment's runs)."""
+        r = cls(summary_json, ([], [], [], table.num_rows))
+        r._table = table
+        return r
 
     @property
     def timeseries(self) -> "pyarrow.Table":
@@ -185,8 +225,8 @@ def _failed(e: SimulationError) -> SimulationError:
     summary_json = getattr(e, "summary_json", None)
     columns = getattr(e, "columns", None)
     partial = SimulationResult(summary_json, columns) if summary_json else None
-    e.result = partial  # type: ignore[attr-defined]
-    e.summary = partial.summary if partial else None  # type: ignore[attr-defined]
+    e.result = partial
+    e.summary = partial.summary if partial else None
     return e
 
 
@@ -247,11 +287,13 @@ class Simulation:
     def state(self) -> State:
         """The state now: ``time`` [s], ``bus_voltage`` (bus id → V), ``der_current`` (DER
         id → A) and ``der_mode`` (DER id → "vsc", "csc" or "off")."""
-        return json.loads(self._raw.state_json())
+        state: State = json.loads(self._raw.state_json())
+        return state
 
     def periods(self) -> list[Period]:
         """The tertiary periods so far, the last one running."""
-        return json.loads(self._raw.periods_json())
+        periods: list[Period] = json.loads(self._raw.periods_json())
+        return periods
 
     def apply(self, event: Mapping[str, Any] | str) -> None:
         """Applies an event from its time on: a dict or the TOML text of one ``[[event]]``

@@ -1,7 +1,27 @@
 """Stubs of the native module ``sdmg._sdmg`` (crates/py/src/lib.rs)."""
 
 import os
-from typing import Any, Final as _Final
+from typing import Any, Final as _Final, final
+
+__all__ = [
+    "ScenarioError",
+    "SimulationError",
+    "InternalError",
+    "MODE_NAMES",
+    "VERSION",
+    "Scenario",
+    "RawSimulation",
+    "select_json",
+    "ptch_json",
+    "simulate_raw",
+    "_panic_for_test",
+    "realizations_raw",
+    "topologies_raw",
+    "campaign_raw",
+    "security_raw",
+    "merge_raw",
+    "attack_raw",
+]
 
 VERSION: _Final[str]
 MODE_NAMES: _Final[list[str]]
@@ -35,6 +55,7 @@ class SimulationError(RuntimeError):
 class InternalError(RuntimeError):
     """A panic in sdmg's Rust code, with its message: a bug."""
 
+@final
 class Scenario:
     """A validated scenario (docs/scenario.md); compare with ``==``."""
 
@@ -59,6 +80,12 @@ class Scenario:
     def with_duration(self, duration: float) -> Scenario:
         """A copy whose run lasts ``duration`` [s]."""
     @property
+    def text(self) -> str:
+        """The TOML text it was read from; the experiments' shard files carry it."""
+    @property
+    def origin(self) -> str:
+        """What names it in messages: the file, "<string>", "<dict>", "<embedded case study>"."""
+    @property
     def name(self) -> str: ...
     @property
     def seed(self) -> int: ...
@@ -72,7 +99,11 @@ class Scenario:
     def der_ids(self) -> list[int]: ...
     @property
     def bus_ids(self) -> list[str]: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str]]:
+        """Pickles as its text and origin."""
+    @staticmethod
+    def _from_text(text: str, origin: str) -> Scenario: ...
 
 _Columns = tuple[list[str], list[bytes], list[bytes], int]
 
@@ -98,8 +129,9 @@ def ptch_json(
 ) -> str: ...
 def simulate_raw(scenario: Scenario, record_every: float | None = None) -> tuple[str, _Columns]: ...
 
+@final
 class RawSimulation:
-    def __init__(self, scenario: Scenario, record_every: float | None = None) -> None: ...
+    def __new__(cls, scenario: Scenario, record_every: float | None = None) -> RawSimulation: ...
     @property
     def time(self) -> float: ...
     @property
@@ -110,5 +142,48 @@ class RawSimulation:
     def apply(self, event: dict[str, Any] | str) -> None: ...
     def finish(self) -> tuple[str, _Columns]: ...
 
+#: (name, type, validity, data, offsets): type is "f64", "u64", "i64", "bool", "str" or
+#: "large_str"; validity None without a missing value; offsets None but for strings
+_TableColumn = tuple[str, str, bytes | None, bytes, bytes | None]
+#: (rows, columns)
+_Table = tuple[int, list[_TableColumn]]
+#: (experiment, result.json text, [(table name, table)], [(run, summary JSON, time series)])
+_Output = tuple[str, str, list[tuple[str, _Table]], list[tuple[str, str, _Table]]]
+
+def realizations_raw(
+    scenario: Scenario,
+    realizations: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str:
+    """The output, or with ``shard`` the shard file's text."""
+def topologies_raw(
+    scenario: Scenario,
+    graphs: int,
+    realizations: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def campaign_raw(
+    scenario: Scenario,
+    runs: int,
+    duration: float | None,
+    no_trips: bool,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def security_raw(
+    scenario: Scenario,
+    runs: int,
+    seed: int | None,
+    shard: tuple[int, int] | None,
+    threads: int | None,
+) -> _Output | str: ...
+def merge_raw(shards: list[tuple[str, str]]) -> _Output:
+    """The shards (name, text) of one sweep merged."""
+def attack_raw(scenario: Scenario, record_every: float | None) -> _Output: ...
 def _panic_for_test(message: str) -> None:
     """Panics in Rust under the guard every entry point runs in: raises InternalError."""
