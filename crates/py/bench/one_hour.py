@@ -5,12 +5,18 @@
 - ``simulate(s, record_every=R)``: the simulation with its columns built as Arrow arrays;
 - ``.to_pandas()`` of that result.
 
+pandas and pyarrow are imported before the timings (a notebook has them loaded).
+
 Usage: ``python3 crates/py/bench/one_hour.py [--record-every 1e-3] [--repeat 3]``
 """
 
 import argparse
 import statistics
 import time
+
+import pandas  # noqa: F401  (imported up front, as in a notebook: not part of the timings)
+import pyarrow  # noqa: F401
+import pyarrow.compute  # noqa: F401
 
 import sdmg
 
