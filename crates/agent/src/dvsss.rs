@@ -978,10 +978,12 @@ impl Dvsss {
         // The anchor, the member of largest capacity (the lowest id among equals), never
         // leaves: whatever the jammer covers, the set keeps a voltage source.
         let capacity_of = |j: u32| o.roster.iter().find(|(id, _)| *id == j).map(|r| r.1);
-        let anchor = set.iter().copied().max_by(|&a, &b| {
+        // Members by capacity, the lower id first among equals.
+        let rank = |a: u32, b: u32| {
             let (pa, pb) = (capacity_of(a).unwrap_or(0.0), capacity_of(b).unwrap_or(0.0));
             pa.total_cmp(&pb).then(b.cmp(&a))
-        });
+        };
+        let anchor = set.iter().copied().max_by(|&a, &b| rank(a, b));
         if self.config.fixed.contains(&(self.id, Fixed::Vsc)) || anchor == Some(self.id) {
             return Some(false);
         }
@@ -1006,11 +1008,7 @@ impl Dvsss {
                 && !linked(j)
                 && neighbours_of(j).iter().filter(|k| mine.contains(k)).count() >= 2
         };
-        let outranks = |a: u32, b: u32| {
-            let (pa, pb) = (capacity_of(a).unwrap_or(0.0), capacity_of(b).unwrap_or(0.0));
-            pa.total_cmp(&pb).then(b.cmp(&a)).is_gt()
-        };
-        if set.iter().any(|&j| shadow(j) && outranks(self.id, j)) {
+        if set.iter().any(|&j| shadow(j) && rank(self.id, j).is_gt()) {
             return Some(false);
         }
         let rest = |j: u32| j != self.id && set.contains(&j) && !linked(j);
