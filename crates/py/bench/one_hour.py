@@ -1,11 +1,14 @@
 """How long a one-hour run's time series takes to reach pandas beyond the simulation itself
 (docs/performance.md, "From Python"). Prints the medians of N repetitions of
 
-- the simulation alone: ``Simulation(s, record_every=3600).run_until(3600)``, two rows kept;
+- the simulation alone: ``simulate(s, record_every=3600)``, the same call keeping two rows;
 - ``simulate(s, record_every=R)``: the simulation with its columns built as Arrow arrays;
 - ``.to_pandas()`` of that result.
 
-pandas and pyarrow are imported before the timings (a notebook has them loaded).
+pandas and pyarrow are imported before the timings (a notebook has them loaded). Each
+repetition runs the two simulations (in turn first) and the conversion; the figures are
+medians of wall-clock time and of the process's CPU time (less moved by other work on a
+shared machine).
 
 Usage: ``python3 crates/py/bench/one_hour.py [--record-every 1e-3] [--repeat 3]``
 """
@@ -27,29 +30,34 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=3)
     a = p.parse_args()
     s = sdmg.Scenario.example().with_duration(3600.0)
-    alone, sim, pandas = [], [], []
+    wall: dict[str, list[float]] = {"alone": [], "sim": [], "pandas": []}
+    cpu: dict[str, list[float]] = {"alone": [], "sim": [], "pandas": []}
     rows = 0
-    for _ in range(a.repeat):
-        t0 = time.perf_counter()
-        run = sdmg.Simulation(s, record_every=3600.0)
-        run.run_until(3600.0)
-        run.finish()
-        t1 = time.perf_counter()
-        r = sdmg.simulate(s, record_every=a.record_every)
-        t2 = time.perf_counter()
-        df = r.to_pandas()
-        t3 = time.perf_counter()
+    for k in range(a.repeat):
+        runs: dict[str, sdmg.SimulationResult] = {}
+        for key in ("alone", "sim") if k % 2 == 0 else ("sim", "alone"):
+            every = 3600.0 if key == "alone" else a.record_every
+            w, c = time.perf_counter(), time.process_time()
+            runs[key] = sdmg.simulate(s, record_every=every)
+            wall[key].append(time.perf_counter() - w)
+            cpu[key].append(time.process_time() - c)
+        w, c = time.perf_counter(), time.process_time()
+        df = runs["sim"].to_pandas()
+        wall["pandas"].append(time.perf_counter() - w)
+        cpu["pandas"].append(time.process_time() - c)
         rows = len(df)
-        alone.append(t1 - t0)
-        sim.append(t2 - t1)
-        pandas.append(t3 - t2)
-        del df, r
+        del df, runs
     m = statistics.median
     print(f"rows {rows}, columns of the time series recorded every {a.record_every} s")
-    print(f"simulation alone        {m(alone):8.3f} s")
-    print(f"simulate() (Arrow)      {m(sim):8.3f} s")
-    print(f".to_pandas()            {m(pandas):8.3f} s")
-    print(f"beyond the simulation   {m(sim) - m(alone) + m(pandas):8.3f} s")
+    print(f"{'':24}{'wall':>9}{'cpu':>9}")
+    for label, key in (
+        ("simulation alone", "alone"),
+        ("simulate() (Arrow)", "sim"),
+        (".to_pandas()", "pandas"),
+    ):
+        print(f"{label:24}{m(wall[key]):8.3f}s{m(cpu[key]):8.3f}s")
+    beyond = [m(t["sim"]) - m(t["alone"]) + m(t["pandas"]) for t in (wall, cpu)]
+    print(f"{'beyond the simulation':24}{beyond[0]:8.3f}s{beyond[1]:8.3f}s")
 
 
 if __name__ == "__main__":

@@ -12,13 +12,16 @@ use std::sync::Mutex;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList, PyString};
 use sdmg_sim::columns::{Columns, MODE_NAMES};
 use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError};
 use sdmg_sim::{Options, RunError};
 
+mod buffer;
 mod experiment;
 mod table;
+
+use buffer::Buffer;
 
 create_exception!(
     sdmg,
@@ -471,34 +474,33 @@ fn record_interval(given: Option<f64>, default: f64, h: f64) -> PyResult<f64> {
     }
 }
 
-/// The columns as Python objects: (names, f64 columns as bytes, mode columns as bytes of
-/// codes into MODE_NAMES). One copy per column, none per value.
+/// The columns as Python objects: (names, f64 columns, mode columns as codes into
+/// MODE_NAMES, rows). Each column is a [`buffer::Buffer`] that owns the recorded vector:
+/// no copy at all.
 fn columns_out<'py>(
     py: Python<'py>,
     buses: &[String],
     ids: &[u32],
-    cols: &Columns,
+    mut cols: Columns,
 ) -> PyResult<Bound<'py, PyAny>> {
+    cols.unstage();
+    let rows = cols.len();
     let mut names = vec!["time".to_owned()];
     names.extend(buses.iter().map(|b| format!("v_{b}")));
     names.extend(ids.iter().map(|d| format!("i_{d}")));
     names.extend(ids.iter().map(|d| format!("mode_{d}")));
-    let f64_bytes = |col: &[f64]| -> Bound<'py, PyBytes> {
-        let bytes: Vec<u8> = col.iter().flat_map(|x| x.to_le_bytes()).collect();
-        PyBytes::new(py, &bytes)
-    };
     let floats = PyList::empty(py);
-    floats.append(f64_bytes(&cols.time))?;
-    for c in cols.voltage.iter().chain(&cols.current) {
-        floats.append(f64_bytes(c))?;
+    for c in std::iter::once(cols.time)
+        .chain(cols.voltage)
+        .chain(cols.current)
+    {
+        floats.append(Buffer::f64(c))?;
     }
     let modes = PyList::empty(py);
-    for c in &cols.modes {
-        modes.append(PyBytes::new(py, c))?;
+    for c in cols.modes {
+        modes.append(Buffer::u8(c))?;
     }
-    Ok((names, floats, modes, cols.len())
-        .into_pyobject(py)?
-        .into_any())
+    Ok((names, floats, modes, rows).into_pyobject(py)?.into_any())
 }
 
 /// A run: the summary as JSON text, the columns, and the failure's message (None when the
@@ -537,6 +539,7 @@ fn simulate_raw<'py>(
             Ok(sim.map(|sim| {
                 let (buses, ids) = sim.columns();
                 let mut cols = Columns::new(buses.len(), ids.len());
+                cols.reserve(sim.rows_left());
                 let r = sim.finish(&mut cols, &mut |_: u64, _: u64| {});
                 (buses, ids, cols, r)
             }))
@@ -545,11 +548,11 @@ fn simulate_raw<'py>(
     match outcome {
         Err(e) => Err(run_error(py, &e, None)),
         Ok((buses, ids, cols, Ok(summary))) => {
-            Ok((to_json(&summary)?, columns_out(py, &buses, &ids, &cols)?))
+            Ok((to_json(&summary)?, columns_out(py, &buses, &ids, cols)?))
         }
         Ok((buses, ids, cols, Err(failure))) => {
             let partial = match &failure.partial {
-                Some(summary) => Some((to_json(summary)?, columns_out(py, &buses, &ids, &cols)?)),
+                Some(summary) => Some((to_json(summary)?, columns_out(py, &buses, &ids, cols)?)),
                 None => None,
             };
             Err(run_error(py, &failure.error, partial))
@@ -596,9 +599,11 @@ impl RawSimulation {
         let sim = guard(|| Ok(sdmg_sim::Simulation::new(s, &Options { record_every })))?
             .map_err(|e| run_error(py, &e, None))?;
         let (buses, ids) = sim.columns();
+        let mut cols = Columns::new(buses.len(), ids.len());
+        cols.reserve(sim.rows_left());
         Ok(RawSimulation {
             inner: Mutex::new(Stepping {
-                cols: Columns::new(buses.len(), ids.len()),
+                cols,
                 sim: Some(sim),
                 buses,
                 ids,
@@ -665,7 +670,7 @@ impl RawSimulation {
             let sim = s.sim.take().ok_or_else(finished)?;
             let cols = &mut s.cols;
             let r = py.detach(|| sim.finish(cols, &mut |_: u64, _: u64| {}));
-            let out = columns_out(py, &s.buses, &s.ids, &s.cols)?;
+            let out = columns_out(py, &s.buses, &s.ids, s.cols.take())?;
             match r {
                 Ok(summary) => Ok((to_json(&summary)?, out)),
                 Err(failure) => {
@@ -697,9 +702,11 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<Scenario>()?;
     m.add_class::<RawSimulation>()?;
+    m.add_class::<Buffer>()?;
     m.add_function(wrap_pyfunction!(select_json, m)?)?;
     m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(buffer::mode_strings_raw, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     experiment::register(m)?;
     Ok(())

@@ -6,6 +6,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyList};
 use sdmg_sim::table::{Table, Values};
+use std::borrow::Cow;
 
 /// Arrow's validity bitmap of `present` (bit k of byte k/8, least significant first), or
 /// `None` when every value is present (Arrow's "no nulls").
@@ -49,8 +50,8 @@ fn bits(values: &[Option<bool>]) -> Vec<u8> {
 /// Arrow's string layout: the UTF-8 bytes one after the other and the offsets of their
 /// starts and of the end (a missing string is empty), as `i32`, or `i64` when the bytes do
 /// not fit `i32` (`large_str`).
-fn strings(values: &[Option<String>]) -> (&'static str, Vec<u8>, Vec<u8>) {
-    let total: usize = values.iter().flatten().map(String::len).sum();
+fn strings(values: &[Option<Cow<'static, str>>]) -> (&'static str, Vec<u8>, Vec<u8>) {
+    let total: usize = values.iter().flatten().map(|s| s.len()).sum();
     let large = i32::try_from(total).is_err();
     let width = if large { 8 } else { 4 };
     let mut data = Vec::with_capacity(total);

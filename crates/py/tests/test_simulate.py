@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import pickle
 
 import pyarrow as pa
 import pyarrow.csv as pacsv
@@ -69,13 +70,30 @@ def test_record_every(root, tmp_path, cli):
 
 
 def test_the_table_shares_the_buffers():
-    """One buffer per column, no per-value copies: the array's data buffer is the bytes
-    object the native side made."""
+    """One buffer per column, no copy at all: the array's data buffer is the memory the run
+    recorded into, exported read-only by the native side."""
     r = sdmg.simulate(short().with_duration(0.1))
     col = r.timeseries.column("v_bus").chunk(0)
     assert col.buffers()[0] is None  # no validity bitmap
     assert col.buffers()[1].size == 8 * len(col)
     assert r.timeseries.column("time").to_pylist()[:3] == [0.0, 0.001, 0.002]
+    names, floats, _, rows = r._columns
+    native = floats[names.index("v_bus")]
+    assert isinstance(native, sdmg._sdmg.Buffer) and len(native) == 8 * rows
+    # the same memory, not a copy of it
+    assert col.buffers()[1].address == pa.py_buffer(native).address
+    view = memoryview(native)
+    assert view.readonly and view.nbytes == len(native)
+    with pytest.raises(TypeError, match="read-only"):
+        view[0] = 0
+
+
+def test_a_result_pickles_with_its_time_series():
+    """A result crosses processes (Dask, multiprocessing): its columns pickle as bytes."""
+    r = sdmg.simulate(short().with_duration(0.5))
+    back = pickle.loads(pickle.dumps(r))
+    assert back.timeseries.equals(r.timeseries)
+    assert back.summary == r.summary
 
 
 def test_stepping_reaches_the_state_of_one_simulate_call():
@@ -196,3 +214,17 @@ def test_a_blow_up_raises_with_the_partial_result(tmp_path, cli):
     with pytest.raises(sdmg.SimulationError) as info:
         sim.finish()
     assert info.value.result.timeseries.equals(rows)
+
+
+def test_mode_names_are_laid_out_natively():
+    """The mode columns' strings: a name per code, from a native column or its bytes; a code
+    that names no mode is refused."""
+    offsets, data, large = sdmg._sdmg.mode_strings_raw(bytes([2, 0, 1, 2]))
+    assert not large
+    a = pa.Array.from_buffers(
+        pa.string(), 4, [None, pa.py_buffer(offsets), pa.py_buffer(data)]
+    )
+    a.validate(full=True)
+    assert a.to_pylist() == ["vsc", "off", "csc", "vsc"]
+    with pytest.raises(ValueError, match="mode code 3 is not one of 0..3"):
+        sdmg._sdmg.mode_strings_raw(bytes([0, 3]))

@@ -7,6 +7,8 @@
 //! strings.
 
 use crate::table::{Table, Type, Values};
+use crate::world::DerMode;
+use std::borrow::Cow;
 use std::io::{self, Write};
 
 /// The most rows a chunk holds before it goes to the sink.
@@ -117,6 +119,13 @@ impl Sink for Collect {
     }
 }
 
+/// `time` [s] rounded to the nanosecond, so that k·h prints as the decimal it stands for:
+/// the time column of every sink ([`Recorder`], [`crate::columns::Columns`]).
+#[inline]
+pub fn round_ns(time: f64) -> f64 {
+    (time * 1e9).round() / 1e9
+}
+
 /// Gathers the rows of a run and passes them to its sink chunk by chunk.
 pub struct Recorder<'a> {
     sink: &'a mut dyn Sink,
@@ -145,9 +154,8 @@ impl<'a> Recorder<'a> {
     }
 
     /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
-    pub fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[&str]) -> io::Result<()> {
-        // Rounded to the nanosecond so that k·h prints as the decimal it stands for.
-        let t = (time * 1e9).round() / 1e9;
+    pub fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> io::Result<()> {
+        let t = round_ns(time);
         let columns = self.chunk.columns_mut();
         assert_eq!(
             columns.len(),
@@ -166,7 +174,8 @@ impl<'a> Recorder<'a> {
         }
         for (c, m) in strings.iter_mut().zip(modes) {
             match &mut c.values {
-                Values::Str(values) => values.push(Some((*m).to_string())),
+                // the name itself, not a copy: no allocation per row
+                Values::Str(values) => values.push(Some(Cow::Borrowed(m.as_str()))),
                 _ => unreachable!("the recorder's mode columns are strings"),
             }
         }
@@ -207,7 +216,7 @@ mod tests {
                     0.1 + 0.2 + k as f64,
                     &[380.0],
                     &[1.5, -2.0],
-                    &["vsc", "csc"],
+                    &[DerMode::Vsc, DerMode::Csc],
                 )
                 .unwrap();
             }
@@ -239,7 +248,7 @@ mod tests {
         {
             let mut r = Recorder::new(&mut c, &["bus".into()], &[1]);
             for k in 0..n {
-                r.row(k as f64, &[1.0], &[2.0], &["off"]).unwrap();
+                r.row(k as f64, &[1.0], &[2.0], &[DerMode::Off]).unwrap();
             }
             r.finish().unwrap();
         }

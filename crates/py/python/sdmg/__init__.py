@@ -155,16 +155,18 @@ def ptch(
 def _table(columns: Any) -> "pyarrow.Table":
     """The Arrow table of the native columns: one buffer per column, no copy per value."""
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     names, floats, modes, n = columns
     arrays: list[pa.Array] = [
         pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(b)]) for b in floats
     ]
-    mode_names = pa.array(MODE_NAMES, type=pa.string())
     for b in modes:
-        codes = pa.Array.from_buffers(pa.uint8(), n, [None, pa.py_buffer(b)])
-        arrays.append(pc.take(mode_names, codes))
+        # the names of the codes, laid out natively in one pass (faster than pc.take)
+        offsets, data, large = _sdmg.mode_strings_raw(b)
+        ty = pa.large_string() if large else pa.string()
+        arrays.append(
+            pa.Array.from_buffers(ty, n, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
+        )
     return pa.Table.from_arrays(arrays, names=names)
 
 

@@ -11,9 +11,11 @@ __all__ = [
     "VERSION",
     "Scenario",
     "RawSimulation",
+    "Buffer",
     "select_json",
     "ptch_json",
     "simulate_raw",
+    "mode_strings_raw",
     "_panic_for_test",
     "realizations_raw",
     "topologies_raw",
@@ -105,7 +107,19 @@ class Scenario:
     @staticmethod
     def _from_text(text: str, origin: str) -> Scenario: ...
 
-_Columns = tuple[list[str], list[bytes], list[bytes], int]
+@final
+class Buffer:
+    """One column of a time series, read-only through the buffer protocol (the vector the
+    run recorded into, not a copy): ``float64`` or, for the modes, ``uint8`` codes into
+    ``MODE_NAMES``. Pickles as ``bytes``."""
+
+    def __len__(self) -> int:
+        """The length in bytes."""
+    def __reduce__(self) -> tuple[type[bytes], tuple[bytes]]: ...
+
+#: (names, float64 columns, mode-code columns, rows); a column is a ``Buffer``, or the
+#: ``bytes`` it unpickles as
+_Columns = tuple[list[str], list[Buffer | bytes], list[Buffer | bytes], int]
 
 def select_json(scenario: Scenario, exhaustive: bool = False) -> str: ...
 def ptch_json(
@@ -128,6 +142,8 @@ def ptch_json(
     tag_bits: int | None,
 ) -> str: ...
 def simulate_raw(scenario: Scenario, record_every: float | None = None) -> tuple[str, _Columns]: ...
+def mode_strings_raw(codes: Buffer | bytes) -> tuple[Buffer, Buffer, bool]:
+    """The names of mode codes in Arrow's string layout: (offsets, data, large)."""
 
 @final
 class RawSimulation:

@@ -22,6 +22,7 @@
 pub mod parquet;
 
 use sha2::{Digest, Sha256};
+use std::borrow::Cow;
 use std::io::{self, Write};
 
 /// The type of a column's values.
@@ -42,7 +43,9 @@ pub enum Values {
     U64(Vec<Option<u64>>),
     I64(Vec<Option<i64>>),
     Bool(Vec<Option<bool>>),
-    Str(Vec<Option<String>>),
+    /// Owned text, or a name the code holds (`Cow::Borrowed`: the recorder's DER modes,
+    /// no allocation per row).
+    Str(Vec<Option<Cow<'static, str>>>),
 }
 
 impl Values {
@@ -91,7 +94,7 @@ impl Values {
             Values::U64(v) => Cell::U64(v[k]),
             Values::I64(v) => Cell::I64(v[k]),
             Values::Bool(v) => Cell::Bool(v[k]),
-            Values::Str(v) => Cell::Str(v[k].clone()),
+            Values::Str(v) => Cell::Str(v[k].as_ref().map(|s| s.to_string())),
         }
     }
 
@@ -102,7 +105,7 @@ impl Values {
             (Values::U64(v), Cell::U64(x)) => v.push(x),
             (Values::I64(v), Cell::I64(x)) => v.push(x),
             (Values::Bool(v), Cell::Bool(x)) => v.push(x),
-            (Values::Str(v), Cell::Str(x)) => v.push(x),
+            (Values::Str(v), Cell::Str(x)) => v.push(x.map(Cow::Owned)),
             (_, cell) => return Err(cell),
         }
         Ok(())
@@ -392,8 +395,10 @@ impl Table {
 }
 
 /// A CSV field: quoted when it holds a comma, a quote or a line break.
+#[inline]
 fn push_text(line: &mut Vec<u8>, s: &str) {
-    if s.contains([',', '"', '\n']) {
+    // bytes, not chars: these are ASCII, and the scan of a short name stays a few compares
+    if s.bytes().any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r')) {
         line.push(b'"');
         line.extend_from_slice(s.replace('"', "\"\"").as_bytes());
         line.push(b'"');

@@ -45,6 +45,12 @@ fn csv_text_of_every_type() {
     assert_eq!(t.to_csv(), "v\n1.0\nNaN\ninf\n-0.0\n");
     // A header cell is quoted like any other.
     assert_eq!(Table::new([("a,b", Type::Str)]).to_csv(), "\"a,b\"\n");
+    // Either line break is quoted; other text is not.
+    let mut t = Table::new([("s", Type::Str)]);
+    for s in ["a\nb", "a\rb", "a;b c"] {
+        t.row(vec![s.into()]);
+    }
+    assert_eq!(t.to_csv(), "s\n\"a\nb\"\n\"a\rb\"\na;b c\n");
 }
 
 #[test]

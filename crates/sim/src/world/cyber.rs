@@ -22,13 +22,19 @@ pub enum DerMode {
 }
 
 impl DerMode {
-    /// 0 off, 1 CSC, 2 VSC (the FMU's integer output).
+    /// 0 off, 1 CSC, 2 VSC (the FMU's integer output, the index into
+    /// [`crate::columns::MODE_NAMES`]).
     pub fn code(self) -> i32 {
         match self {
             DerMode::Off => 0,
             DerMode::Csc => 1,
             DerMode::Vsc => 2,
         }
+    }
+
+    /// `off`, `csc` or `vsc`: the name in the time series' `mode_<der>` columns.
+    pub fn as_str(self) -> &'static str {
+        crate::columns::MODE_NAMES[self.code() as usize]
     }
 }
 
@@ -217,11 +223,7 @@ impl CyberLayer {
     }
 
     pub fn mode(&self, u: usize) -> DerMode {
-        match (self.world.online(u), self.world.agents[u].mode()) {
-            (false, _) => DerMode::Off,
-            (true, Mode::Csc) => DerMode::Csc,
-            (true, Mode::Vsc) => DerMode::Vsc,
-        }
+        self.world.der_mode(u)
     }
 
     /// DER `u`'s capacity P_{u,M} in the running period [W].

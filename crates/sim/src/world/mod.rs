@@ -128,8 +128,8 @@ struct World {
     next_action: usize,
     periods: Vec<Period>,
     outbox: Vec<(usize, Packet)>,
-    /// Reused row of mode names for the recorder.
-    mode_names: Vec<&'static str>,
+    /// Reused row of DER modes for the recorder.
+    mode_row: Vec<DerMode>,
     /// The agents select their own roles (DVSSS over power talk).
     dynamic: bool,
     /// The period whose power-talk decisions are still coming in.
@@ -162,6 +162,15 @@ struct World {
 impl World {
     fn online(&self, u: usize) -> bool {
         self.presence[u] == Presence::Online
+    }
+
+    /// DER `u`'s converter mode: off the bus, or its agent's role.
+    fn der_mode(&self, u: usize) -> DerMode {
+        match (self.online(u), self.agents[u].mode()) {
+            (false, _) => DerMode::Off,
+            (true, Mode::Csc) => DerMode::Csc,
+            (true, Mode::Vsc) => DerMode::Vsc,
+        }
     }
 
     /// The voltages the agents see: the buses' of the grid simulated here, or the DERs'

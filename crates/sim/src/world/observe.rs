@@ -46,20 +46,20 @@ impl World {
     }
 
     pub(super) fn record(&mut self, recorder: &mut dyn RowSink, t: f64) -> std::io::Result<()> {
-        for (u, slot) in self.mode_names.iter_mut().enumerate() {
-            *slot = mode_name(self.presence[u], self.agents[u].mode());
+        for u in 0..self.mode_row.len() {
+            self.mode_row[u] = self.der_mode(u);
         }
         recorder.row(
             t,
             self.grid.bus_voltages(),
             &self.injections,
-            &self.mode_names,
+            &self.mode_row,
         )
     }
 
     pub(super) fn modes(&self) -> Vec<&'static str> {
         (0..self.agents.len())
-            .map(|u| mode_name(self.presence[u], self.agents[u].mode()))
+            .map(|u| self.der_mode(u).as_str())
             .collect()
     }
 
@@ -120,12 +120,5 @@ impl World {
         }
         let refused = c.malformed + c.unknown_sender + c.bad_tag + c.replayed;
         (c.injected > 0 || refused > 0).then_some(c)
-    }
-}
-
-fn mode_name(presence: Presence, mode: Mode) -> &'static str {
-    match presence {
-        Presence::Offline => "off",
-        Presence::Online => mode.as_str(),
     }
 }

@@ -142,7 +142,7 @@ impl World {
             next_action: 0,
             periods: Vec::new(),
             outbox: Vec::with_capacity(2 * n),
-            mode_names: vec!["csc"; n],
+            mode_row: vec![DerMode::Csc; n],
             dynamic,
             awaiting: None,
             members: vec![false; n],

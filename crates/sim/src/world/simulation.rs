@@ -12,7 +12,7 @@ use crate::summary::Final;
 /// memory ([`crate::columns::Columns`], the Python package's arrays).
 pub trait RowSink {
     /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
-    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[&str]) -> std::io::Result<()>;
+    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> std::io::Result<()>;
     /// Called once after the last row: completes the output.
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
@@ -20,7 +20,7 @@ pub trait RowSink {
 }
 
 impl RowSink for Recorder<'_> {
-    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[&str]) -> std::io::Result<()> {
+    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> std::io::Result<()> {
         Recorder::row(self, time, v, i, modes)
     }
 
@@ -80,6 +80,15 @@ impl Simulation {
     /// Steps of the whole run.
     pub fn total_steps(&self) -> u64 {
         self.total
+    }
+
+    /// The rows a sink gets from here to the end of a run that completes: one every
+    /// `record_every` and the last one (what [`Columns::reserve`] makes room for).
+    ///
+    /// [`Columns::reserve`]: crate::columns::Columns::reserve
+    pub fn rows_left(&self) -> u64 {
+        let multiples = |n: u64| n.div_ceil(self.record);
+        multiples(self.total) - multiples(self.n.min(self.total)) + 1
     }
 
     /// The time reached [s]: `steps · T^pc`.
@@ -310,6 +319,28 @@ mod tests {
         let mut out = Vec::new();
         let summary = run(s, &Options { record_every: 1e-3 }, &mut out, &mut |_, _| {}).unwrap();
         (String::from_utf8(out).unwrap(), summary)
+    }
+
+    /// `rows_left` counts the rows still to come, whatever the interval and the step reached.
+    #[test]
+    fn rows_left_are_the_rows_that_come() {
+        let s = short("");
+        for record_every in [1e-4, 1e-3, 0.0137, 0.3, 1.0] {
+            for stop in [0.0, 0.0001, 0.05, 0.1234, 0.3] {
+                let mut sim = Simulation::new(&s, &Options { record_every }).unwrap();
+                let (buses, ids) = sim.columns();
+                let mut cols = Columns::new(buses.len(), ids.len());
+                sim.run_until(stop, &mut cols);
+                let left = sim.rows_left();
+                let before = cols.len();
+                sim.finish(&mut cols, &mut |_, _| {}).unwrap();
+                assert_eq!(
+                    (cols.len() - before) as u64,
+                    left,
+                    "record_every {record_every}, from {stop} s"
+                );
+            }
+        }
     }
 
     #[test]
