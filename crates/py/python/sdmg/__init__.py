@@ -153,7 +153,8 @@ def ptch(
 
 
 def _table(columns: Any) -> "pyarrow.Table":
-    """The Arrow table of the native columns: one buffer per column, no copy per value."""
+    """The Arrow table of the native columns: each array wraps the vector the run recorded
+    into (no copy); the mode strings are laid out natively."""
     import pyarrow as pa
 
     names, floats, modes, n = columns
