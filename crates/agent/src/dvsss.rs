@@ -967,11 +967,18 @@ impl Dvsss {
         if !o.complete || !o.vsc || !set.contains(&self.id) {
             return None;
         }
-        let linked = |j: u32| {
+        let neighbours_of = |v: u32| -> Vec<u32> {
             o.edges
                 .iter()
-                .any(|&(a, b)| (a == self.id && b == j) || (b == self.id && a == j))
+                .filter_map(|&(a, b)| match (a == v, b == v) {
+                    (true, _) => Some(b),
+                    (_, true) => Some(a),
+                    _ => None,
+                })
+                .collect()
         };
+        let mine = neighbours_of(self.id);
+        let linked = |j: u32| mine.contains(&j);
         if !set.iter().any(|&j| linked(j)) {
             return None;
         }
@@ -992,17 +999,6 @@ impl Dvsss {
         // neighbours with it, its *shadow*, may be cut off with it: of the two, only the
         // smaller may leave, counting on the larger to stay (the larger never leaves while it
         // has a smaller shadow, which may be counting on it).
-        let neighbours_of = |v: u32| -> Vec<u32> {
-            o.edges
-                .iter()
-                .filter_map(|&(a, b)| match (a == v, b == v) {
-                    (true, _) => Some(b),
-                    (_, true) => Some(a),
-                    _ => None,
-                })
-                .collect()
-        };
-        let mine = neighbours_of(self.id);
         let shadow = |j: u32| {
             j != self.id
                 && !linked(j)
