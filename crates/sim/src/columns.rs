@@ -47,9 +47,14 @@ impl Columns {
         }
     }
 
+    /// The numbers of a row: time, the voltages, the currents.
+    fn width(&self) -> usize {
+        1 + self.voltage.len() + self.current.len()
+    }
+
     /// Moves the staged rows into the fields ([`RowSink::flush`] does it too).
     pub fn unstage(&mut self) {
-        let width = 1 + self.voltage.len() + self.current.len();
+        let width = self.width();
         let columns = std::iter::once(&mut self.time)
             .chain(&mut self.voltage)
             .chain(&mut self.current);
@@ -83,8 +88,7 @@ impl Columns {
 
     /// Rows so far, staged ones included.
     pub fn len(&self) -> usize {
-        let width = 1 + self.voltage.len() + self.current.len();
-        self.time.len() + self.staged.len() / width
+        self.time.len() + self.staged.len() / self.width()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -112,7 +116,7 @@ impl RowSink for Columns {
         self.staged.extend_from_slice(i);
         self.staged_modes
             .extend(modes.iter().map(|m| m.code() as u8));
-        if self.staged.len() >= STAGED_ROWS * (1 + v.len() + i.len()) {
+        if self.staged.len() >= STAGED_ROWS * self.width() {
             self.unstage();
         }
         Ok(())
