@@ -230,13 +230,13 @@ fn the_docs_examples_validate() {
         assert_accepted("a ```toml block of docs/scenario.md", text);
     }
     // the README's events are added to the case study
-    let readme = include_str!("../../../../../README.md");
+    let readme = include_str!("../../../../../docs/cli.md");
     let blocks = toml_blocks(readme);
-    assert!(!blocks.is_empty(), "the README shows events");
+    assert!(!blocks.is_empty(), "docs/cli.md shows events");
     for block in blocks {
         let text = format!("{CASE_STUDY}\n{block}");
         assert!(parse(&text).is_ok(), "{text}");
-        assert_accepted("the case study with a ```toml block of README.md", &text);
+        assert_accepted("the case study with a ```toml block of docs/cli.md", &text);
     }
 }
 
