@@ -353,7 +353,7 @@ const CASE: Res = Res {
     discovery: 10.0,
 };
 
-/// K, claims a recovery round has room for (sdmg_sim::dvsss::RECOVERY_FRAMES).
+/// K, claims a recovery round has room for (sdmg_sim::scenario::powertalk::RECOVERY_FRAMES).
 const K: usize = 2;
 
 /// Checks `sdmg ptch --json`'s `resilient` object against the module doc's formulas.

@@ -8,7 +8,7 @@ use std::ffi::c_int;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyType};
 use pyo3::{PyTypeInfo, ffi};
-use sdmg_sim::columns::MODE_NAMES;
+use sdmg_sim::series::MODE_NAMES;
 
 enum Data {
     F64(Vec<f64>),

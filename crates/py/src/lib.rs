@@ -13,8 +13,9 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sdmg_sim::columns::{Columns, MODE_NAMES};
 use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError};
+use sdmg_sim::series::columns::Columns;
+use sdmg_sim::series::{MODE_NAMES, Schema};
 use sdmg_sim::{Options, RunError};
 
 mod buffer;
@@ -485,10 +486,7 @@ fn columns_out<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     cols.unstage();
     let rows = cols.len();
-    let mut names = vec!["time".to_owned()];
-    names.extend(buses.iter().map(|b| format!("v_{b}")));
-    names.extend(ids.iter().map(|d| format!("i_{d}")));
-    names.extend(ids.iter().map(|d| format!("mode_{d}")));
+    let names = Schema { buses, ders: ids }.names();
     let floats = PyList::empty(py);
     for c in std::iter::once(cols.time)
         .chain(cols.voltage)

@@ -5,8 +5,8 @@
 
 use sdmg_sim::DerMode;
 use sdmg_sim::RowSink;
-use sdmg_sim::columns::Columns;
-use sdmg_sim::recorder::{Csv, Recorder};
+use sdmg_sim::series::columns::Columns;
+use sdmg_sim::series::recorder::{Csv, Recorder};
 
 fn main() {
     divan::main();

@@ -3,7 +3,7 @@
 //! (eqs. pc, cf), from a scenario's values or the defaults with overrides ([`Request`]).
 //! One typed output ([`Output`]) for the CLI and the Python package.
 
-use crate::dvsss::{self, MAX_CAPACITY, MAX_ID};
+use crate::scenario::powertalk::{self, MAX_CAPACITY, MAX_ID};
 use crate::scenario::{Control, PowerTalk, Protocol, Scenario};
 use sdmg_agent::powertalk::capacity::{
     WIDE_CAPACITY_BITS, WIDE_MAX_WATTS, WIDE_MIN_WATTS, WIDE_RESOLUTION,
@@ -515,8 +515,8 @@ impl Resilient {
         ders: usize,
         tag: Option<usize>,
     ) -> Result<Resilient, DimensionError> {
-        let settings = dvsss::settings(pt, control, ders);
-        let layout = dvsss::layout(pt, &settings)?;
+        let settings = powertalk::settings(pt, control, ders);
+        let layout = powertalk::layout(pt, &settings)?;
         let mut r = Resilient::new(&layout, pt, control);
         r.tag = tag.map(|bits| TagCost::new(&layout, bits, pt, control));
         Ok(r)
@@ -550,8 +550,8 @@ impl Resilient {
             })
             .collect();
         let budget = control.tertiary_period - pt.discovery;
-        let needed = dvsss::channel_time(l, u, tpc);
-        let around = dvsss::ChannelOverhead::of(l, tpc);
+        let needed = powertalk::channel_time(l, u, tpc);
+        let around = powertalk::ChannelOverhead::of(l, tpc);
         let miss = l.miss();
         let extra_symbols = WIDE_CAPACITY_BITS - CAPACITY_BITS;
         Resilient {
@@ -620,7 +620,7 @@ impl TagCost {
         let u = l.ders;
         let t = l.with_tag(bits);
         let tpc = control.primary_period;
-        let needed = dvsss::channel_time(&t, u, tpc);
+        let needed = powertalk::channel_time(&t, u, tpc);
         let budget = control.tertiary_period - pt.discovery;
         TagCost {
             bits,

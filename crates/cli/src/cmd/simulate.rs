@@ -5,7 +5,7 @@ use super::{load_scenario, print_json, record_interval};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use indicatif::{ProgressBar, ProgressStyle};
-use sdmg_sim::recorder::{self, Sink};
+use sdmg_sim::series::recorder::{self, Sink};
 use sdmg_sim::summary::{Blackout, Summary};
 use sdmg_sim::{Options, RunError, run_to};
 use std::fs;

@@ -1,7 +1,7 @@
 //! The bias that a forger ([`super::forge`]) or an insider ([`super::insider`]) adds to a
 //! consensus state: `v_bias` [V] and `i_bias` [A], grown in from zero over `ramp` [s].
 
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::Gossip;
 
 /// Biases on a gossiped state.
@@ -18,7 +18,7 @@ pub struct Bias {
 impl Bias {
     /// `v_bias`, `i_bias` (not both zero) and `ramp`; `event` names the event in messages
     /// ("a forge event").
-    pub(crate) fn parse(f: &Fields<'_>, event: &str) -> Result<Bias, ScenarioError> {
+    pub(crate) fn parse(f: &dyn Keys, event: &str) -> Result<Bias, ScenarioError> {
         Bias::parse_optional(f)?.ok_or_else(|| {
             f.missing(
                 "v_bias",
@@ -29,7 +29,7 @@ impl Bias {
 
     /// `v_bias`, `i_bias` and `ramp`, or `None` when both biases are absent or zero (a
     /// `ramp` then has nothing to ramp and is refused).
-    pub(crate) fn parse_optional(f: &Fields<'_>) -> Result<Option<Bias>, ScenarioError> {
+    pub(crate) fn parse_optional(f: &dyn Keys) -> Result<Option<Bias>, ScenarioError> {
         let v = f.finite("v_bias", "V")?.unwrap_or(0.0);
         let i = f.finite("i_bias", "A")?.unwrap_or(0.0);
         let ramp = f.non_negative("ramp", "s")?;

@@ -12,7 +12,7 @@
 
 use super::bias::Bias;
 use super::{Attack, Env, Injection, in_range};
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::auth::TAG_LEN;
 use sdmg_agent::{Gossip, Instant, Packet};
 
@@ -34,7 +34,7 @@ pub struct Forge {
 }
 
 impl Forge {
-    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Forge, ScenarioError> {
+    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Forge, ScenarioError> {
         let der = f.req_der(
             "der",
             "a forge event needs the id of the DER it impersonates",

@@ -17,7 +17,7 @@
 
 use super::bias::Bias;
 use super::{Attack, Env};
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::Packet;
 use sdmg_agent::dvsss::claims::Lie;
 
@@ -48,7 +48,7 @@ pub struct Insider {
 }
 
 impl Insider {
-    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Insider, ScenarioError> {
+    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Insider, ScenarioError> {
         let der = f.req_der(
             "der",
             "an insider event needs the id of the compromised DER",

@@ -25,8 +25,8 @@
 //! protocol, whose timing differs) `collide` and `imitate` stay idle.
 
 use super::{Attack, ChannelTiming, Env};
+use crate::keys::{Keys, ScenarioError};
 use crate::rng::{Purpose, stream};
-use crate::scenario::{Fields, ScenarioError};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use sdmg_agent::powertalk::bits::Bits;
@@ -59,7 +59,7 @@ pub struct Interference {
 pub(crate) const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
 
 impl Interference {
-    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Interference, ScenarioError> {
+    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Interference, ScenarioError> {
         let bus = f.req_bus(
             "bus",
             "an interference event needs the id of the bus its device is connected to",

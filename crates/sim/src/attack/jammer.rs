@@ -8,7 +8,7 @@
 //! [`MOBILE_STEP`]). Several jammers are several events.
 
 use super::{Attack, Env};
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 use crate::wireless::in_disk;
 
 /// How often a mobile jammer's position is updated [s].
@@ -55,7 +55,7 @@ impl Jam {
         }
     }
 
-    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Jam, ScenarioError> {
+    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Jam, ScenarioError> {
         let center = f.req_point(
             "center",
             "a jam event needs the centre [x, y] in m of the jammed disk",

@@ -20,7 +20,7 @@ pub mod replay;
 
 pub use jammer::Jammer;
 
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::dvsss::claims::Lie;
 use std::fmt::Debug;
 
@@ -45,11 +45,7 @@ pub const KINDS: [&str; 5] = ["jam", "forge", "replay", "insider", "interference
 impl Spec {
     /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when `kind` is
     /// no attack.
-    pub(crate) fn parse(
-        kind: &str,
-        at: f64,
-        f: &Fields<'_>,
-    ) -> Option<Result<Spec, ScenarioError>> {
+    pub(crate) fn parse(kind: &str, at: f64, f: &dyn Keys) -> Option<Result<Spec, ScenarioError>> {
         Some(match kind {
             "jam" => jammer::Jam::parse(at, f).map(Spec::Jam),
             "forge" => forge::Forge::parse(at, f).map(Spec::Forge),

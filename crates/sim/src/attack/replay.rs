@@ -8,7 +8,7 @@
 //! an authenticated data plane the counters were seen already, so every DER refuses them.
 
 use super::{Attack, Env, Injection, in_range};
-use crate::scenario::{Fields, ScenarioError};
+use crate::keys::{Keys, ScenarioError};
 
 /// A validated `kind = "replay"` event.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,7 +26,7 @@ pub struct Replay {
 }
 
 impl Replay {
-    pub(crate) fn parse(at: f64, f: &Fields<'_>) -> Result<Replay, ScenarioError> {
+    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Replay, ScenarioError> {
         let record_until = f.later_than("record_until", "at", at)?.ok_or_else(|| {
             f.missing(
                 "record_until",

@@ -7,9 +7,10 @@
 //! The fields of the result are in alphabetical order, the order of the file's keys.
 
 use crate::scenario::{Policy, Scenario};
+use crate::series::recorder;
 use crate::summary::{Period, PtchWindow, Summary};
 use crate::table::{Table, Type, id_set};
-use crate::{Options, RunError, recorder};
+use crate::{Options, RunError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

@@ -9,10 +9,10 @@ use std::ops::Range;
 
 use toml::{Spanned, Value};
 
-use super::error::ScenarioError;
 use super::validate::{Cx, Rule, list_ids, unknown_bus, unknown_der};
 use super::{Bus, Der, Event, EventKind, Load};
 use crate::attack;
+use crate::keys::{Keys, ScenarioError};
 
 type Result<T> = std::result::Result<T, ScenarioError>;
 
@@ -47,18 +47,6 @@ impl<'a> Fields<'a> {
         self.table.get(key)
     }
 
-    /// An error at `key`'s value, or at the table when it is absent.
-    pub(crate) fn err(&self, key: &'static str, message: String) -> ScenarioError {
-        let span = self.table.get(key).map_or(self.span.clone(), |v| v.span());
-        self.cx.err(&span, &Self::key(key), message)
-    }
-
-    /// A missing `key`; `what` says what to write.
-    pub(crate) fn missing(&self, key: &'static str, what: &str) -> ScenarioError {
-        self.cx
-            .err(&self.span, &Self::key(key), format!("missing; {what}"))
-    }
-
     fn type_error(&self, key: &'static str, v: &Spanned<Value>, expected: &str) -> ScenarioError {
         self.cx.err(
             &v.span(),
@@ -90,71 +78,6 @@ impl<'a> Fields<'a> {
         }
     }
 
-    /// An optional finite number [`unit`].
-    pub(crate) fn finite(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
-        self.checked(key, unit, Rule::Finite)
-    }
-
-    /// An optional number > 0 [`unit`].
-    pub(crate) fn positive(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
-        self.checked(key, unit, Rule::Positive)
-    }
-
-    /// An optional number >= 0 [`unit`].
-    pub(crate) fn non_negative(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
-        self.checked(key, unit, Rule::NonNegative)
-    }
-
-    /// An optional share in (0, 1].
-    pub(crate) fn unit_fraction(&self, key: &'static str) -> Result<Option<f64>> {
-        let Some(v) = self.number(key)? else {
-            return Ok(None);
-        };
-        let x = self.cx.checked(&v, &Self::key(key), "", Rule::Positive)?;
-        if x > 1.0 {
-            return Err(self.err(
-                key,
-                format!("must be in (0, 1], got {}", self.cx.quote_num(&v)),
-            ));
-        }
-        Ok(Some(x))
-    }
-
-    /// A required number > 0 [`unit`]; `what` explains it when missing.
-    pub(crate) fn req_positive(&self, key: &'static str, unit: &str, what: &str) -> Result<f64> {
-        self.positive(key, unit)?
-            .ok_or_else(|| self.missing(key, what))
-    }
-
-    /// A required finite number [`unit`]; `what` explains it when missing.
-    pub(crate) fn req_finite(&self, key: &'static str, unit: &str, what: &str) -> Result<f64> {
-        self.finite(key, unit)?
-            .ok_or_else(|| self.missing(key, what))
-    }
-
-    /// An optional time [s] later than `after`, the time named `name` (the event's `at`).
-    pub(crate) fn later_than(
-        &self,
-        key: &'static str,
-        name: &str,
-        after: f64,
-    ) -> Result<Option<f64>> {
-        let Some(v) = self.number(key)? else {
-            return Ok(None);
-        };
-        let x = self.cx.checked(&v, &Self::key(key), "s", Rule::Finite)?;
-        if x <= after {
-            return Err(self.err(
-                key,
-                format!(
-                    "must be later than {name} = {after} s, got {}",
-                    self.cx.quote_num(&v)
-                ),
-            ));
-        }
-        Ok(Some(x))
-    }
-
     fn numbers(&self, key: &'static str, v: &Spanned<Value>, expected: &str) -> Result<Vec<f64>> {
         let Value::Array(items) = v.get_ref() else {
             return Err(self.type_error(key, v, expected));
@@ -167,128 +90,6 @@ impl<'a> Fields<'a> {
                 _ => Err(self.type_error(key, v, expected)),
             })
             .collect()
-    }
-
-    /// An optional point `[x, y]` [m].
-    pub(crate) fn point(&self, key: &'static str) -> Result<Option<[f64; 2]>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
-        let xy = self.numbers(key, v, "a point [x, y]")?;
-        self.cx
-            .point(&Spanned::new(v.span(), xy), &Self::key(key))
-            .map(Some)
-    }
-
-    /// A required point `[x, y]` [m]; `what` explains it when missing.
-    pub(crate) fn req_point(&self, key: &'static str, what: &str) -> Result<[f64; 2]> {
-        self.point(key)?.ok_or_else(|| self.missing(key, what))
-    }
-
-    /// An optional non-empty list of points `[[x, y], …]` [m].
-    pub(crate) fn points(&self, key: &'static str) -> Result<Option<Vec<[f64; 2]>>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
-        let expected = "a list of points [[x, y], …]";
-        let Value::Array(items) = v.get_ref() else {
-            return Err(self.type_error(key, v, expected));
-        };
-        if items.is_empty() {
-            return Err(self.err(key, "must list at least one point [x, y]".to_owned()));
-        }
-        let mut out = Vec::with_capacity(items.len());
-        for item in items {
-            let xy = self.numbers(key, &Spanned::new(v.span(), item.clone()), expected)?;
-            out.push(
-                self.cx
-                    .point(&Spanned::new(v.span(), xy), &Self::key(key))?,
-            );
-        }
-        Ok(Some(out))
-    }
-
-    /// An optional string among `options`.
-    pub(crate) fn choice(
-        &self,
-        key: &'static str,
-        options: &[&'static str],
-    ) -> Result<Option<&'static str>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
-        let Value::String(s) = v.get_ref() else {
-            return Err(self.type_error(key, v, "a string"));
-        };
-        options
-            .iter()
-            .find(|o| *o == s)
-            .copied()
-            .map(Some)
-            .ok_or_else(|| {
-                self.err(
-                    key,
-                    format!("unknown value \"{s}\", expected one of {}", quoted(options)),
-                )
-            })
-    }
-
-    /// A required bus id, as its index in the grid; `what` explains it when missing.
-    pub(crate) fn req_bus(&self, key: &'static str, what: &str) -> Result<usize> {
-        let Some(v) = self.get(key) else {
-            return Err(self.missing(key, what));
-        };
-        let Value::String(id) = v.get_ref() else {
-            return Err(self.type_error(key, v, "a bus id (a string)"));
-        };
-        self.buses
-            .iter()
-            .position(|b| &b.id == id)
-            .ok_or_else(|| self.err(key, unknown_bus(id, self.buses, self.bus_listed)))
-    }
-
-    /// An optional non-empty list of distinct DER ids, as their indices in the scenario (in
-    /// the order written).
-    pub(crate) fn ders(&self, key: &'static str) -> Result<Option<Vec<usize>>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
-        let expected = "a list of DER ids [1, 2, …]";
-        let Value::Array(items) = v.get_ref() else {
-            return Err(self.type_error(key, v, expected));
-        };
-        if items.is_empty() {
-            return Err(self.err(key, "must list at least one DER id".to_owned()));
-        }
-        let mut out = Vec::with_capacity(items.len());
-        for item in items {
-            let Value::Integer(i) = item else {
-                return Err(self.type_error(key, v, expected));
-            };
-            let id = self
-                .cx
-                .der_id(&Spanned::new(v.span(), *i), &Self::key(key))?;
-            let Ok(der) = self.ders.binary_search_by_key(&id, |d| d.id) else {
-                return Err(self
-                    .cx
-                    .err(&v.span(), &Self::key(key), unknown_der(id, self.ders)));
-            };
-            if out.contains(&der) {
-                return Err(self.err(key, format!("lists DER {id} twice")));
-            }
-            out.push(der);
-        }
-        Ok(Some(out))
-    }
-
-    /// The id of the DER at index `der`.
-    pub(crate) fn der_id(&self, der: usize) -> u32 {
-        self.ders[der].id
-    }
-
-    /// A required DER id, as its index in the scenario; `what` explains it when missing.
-    pub(crate) fn req_der(&self, key: &'static str, what: &str) -> Result<usize> {
-        Ok(self.der(key, what)?.0)
     }
 
     fn der(&self, key: &'static str, what: &str) -> Result<(usize, Range<usize>)> {
@@ -329,6 +130,166 @@ impl<'a> Fields<'a> {
             ));
         }
         Ok(())
+    }
+}
+
+impl Keys for Fields<'_> {
+    fn err(&self, key: &'static str, message: String) -> ScenarioError {
+        let span = self.table.get(key).map_or(self.span.clone(), |v| v.span());
+        self.cx.err(&span, &Self::key(key), message)
+    }
+
+    fn missing(&self, key: &'static str, what: &str) -> ScenarioError {
+        self.cx
+            .err(&self.span, &Self::key(key), format!("missing; {what}"))
+    }
+
+    fn finite(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
+        self.checked(key, unit, Rule::Finite)
+    }
+
+    fn positive(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
+        self.checked(key, unit, Rule::Positive)
+    }
+
+    fn non_negative(&self, key: &'static str, unit: &str) -> Result<Option<f64>> {
+        self.checked(key, unit, Rule::NonNegative)
+    }
+
+    fn unit_fraction(&self, key: &'static str) -> Result<Option<f64>> {
+        let Some(v) = self.number(key)? else {
+            return Ok(None);
+        };
+        let x = self.cx.checked(&v, &Self::key(key), "", Rule::Positive)?;
+        if x > 1.0 {
+            return Err(self.err(
+                key,
+                format!("must be in (0, 1], got {}", self.cx.quote_num(&v)),
+            ));
+        }
+        Ok(Some(x))
+    }
+
+    fn later_than(&self, key: &'static str, name: &str, after: f64) -> Result<Option<f64>> {
+        let Some(v) = self.number(key)? else {
+            return Ok(None);
+        };
+        let x = self.cx.checked(&v, &Self::key(key), "s", Rule::Finite)?;
+        if x <= after {
+            return Err(self.err(
+                key,
+                format!(
+                    "must be later than {name} = {after} s, got {}",
+                    self.cx.quote_num(&v)
+                ),
+            ));
+        }
+        Ok(Some(x))
+    }
+
+    fn point(&self, key: &'static str) -> Result<Option<[f64; 2]>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let xy = self.numbers(key, v, "a point [x, y]")?;
+        self.cx
+            .point(&Spanned::new(v.span(), xy), &Self::key(key))
+            .map(Some)
+    }
+
+    fn points(&self, key: &'static str) -> Result<Option<Vec<[f64; 2]>>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let expected = "a list of points [[x, y], …]";
+        let Value::Array(items) = v.get_ref() else {
+            return Err(self.type_error(key, v, expected));
+        };
+        if items.is_empty() {
+            return Err(self.err(key, "must list at least one point [x, y]".to_owned()));
+        }
+        let mut out = Vec::with_capacity(items.len());
+        for item in items {
+            let xy = self.numbers(key, &Spanned::new(v.span(), item.clone()), expected)?;
+            out.push(
+                self.cx
+                    .point(&Spanned::new(v.span(), xy), &Self::key(key))?,
+            );
+        }
+        Ok(Some(out))
+    }
+
+    fn choice(&self, key: &'static str, options: &[&'static str]) -> Result<Option<&'static str>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let Value::String(s) = v.get_ref() else {
+            return Err(self.type_error(key, v, "a string"));
+        };
+        options
+            .iter()
+            .find(|o| *o == s)
+            .copied()
+            .map(Some)
+            .ok_or_else(|| {
+                self.err(
+                    key,
+                    format!("unknown value \"{s}\", expected one of {}", quoted(options)),
+                )
+            })
+    }
+
+    fn req_bus(&self, key: &'static str, what: &str) -> Result<usize> {
+        let Some(v) = self.get(key) else {
+            return Err(self.missing(key, what));
+        };
+        let Value::String(id) = v.get_ref() else {
+            return Err(self.type_error(key, v, "a bus id (a string)"));
+        };
+        self.buses
+            .iter()
+            .position(|b| &b.id == id)
+            .ok_or_else(|| self.err(key, unknown_bus(id, self.buses, self.bus_listed)))
+    }
+
+    fn ders(&self, key: &'static str) -> Result<Option<Vec<usize>>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let expected = "a list of DER ids [1, 2, …]";
+        let Value::Array(items) = v.get_ref() else {
+            return Err(self.type_error(key, v, expected));
+        };
+        if items.is_empty() {
+            return Err(self.err(key, "must list at least one DER id".to_owned()));
+        }
+        let mut out = Vec::with_capacity(items.len());
+        for item in items {
+            let Value::Integer(i) = item else {
+                return Err(self.type_error(key, v, expected));
+            };
+            let id = self
+                .cx
+                .der_id(&Spanned::new(v.span(), *i), &Self::key(key))?;
+            let Ok(der) = self.ders.binary_search_by_key(&id, |d| d.id) else {
+                return Err(self
+                    .cx
+                    .err(&v.span(), &Self::key(key), unknown_der(id, self.ders)));
+            };
+            if out.contains(&der) {
+                return Err(self.err(key, format!("lists DER {id} twice")));
+            }
+            out.push(der);
+        }
+        Ok(Some(out))
+    }
+
+    fn der_id(&self, der: usize) -> u32 {
+        self.ders[der].id
+    }
+
+    fn req_der(&self, key: &'static str, what: &str) -> Result<usize> {
+        Ok(self.der(key, what)?.0)
     }
 }
 

@@ -11,8 +11,8 @@
 // Units are written `[s]`, `[V]`, … in doc comments, which rustdoc would take for links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
-mod error;
 mod events;
+pub mod powertalk;
 mod raw;
 mod schema;
 mod validate;
@@ -23,8 +23,7 @@ mod tests;
 
 use std::path::Path;
 
-pub use error::{ErrorKind, ScenarioError};
-pub(crate) use events::Fields;
+pub use crate::keys::{ErrorKind, ScenarioError};
 pub use schema::json_schema;
 /// The form of the secondary control's equations: the controller's own type.
 pub use sdmg_agent::secondary::SecondaryForm;

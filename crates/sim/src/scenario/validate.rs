@@ -7,7 +7,6 @@ use std::ops::Range;
 
 use toml::Spanned;
 
-use super::error::{ErrorKind, ScenarioError};
 use super::raw::{
     Opt, RawControl, RawDer, RawGrid, RawLoad, RawMode, RawPolicy, RawPowerTalk, RawProtocol,
     RawScenario, RawSelection,
@@ -16,6 +15,7 @@ use super::{
     Bus, Control, Demand, Der, Generation, Grid, Line, Load, Mode, Policy, PowerTalk, Protocol,
     Run, Scenario, Security, Selection, Wireless,
 };
+use crate::keys::{ErrorKind, ScenarioError};
 
 type Result<T> = std::result::Result<T, ScenarioError>;
 
@@ -795,7 +795,7 @@ fn whole_multiple(
 /// of more `[[der]]` entries is refused before any of them is read: such a file used to take
 /// seconds to validate before the power-talk channel refused it.
 fn der_count(cx: &Cx<'_>, raw: &RawScenario) -> Result<()> {
-    let limit = crate::dvsss::MAX_ID as usize;
+    let limit = super::powertalk::MAX_ID as usize;
     let ders = raw.der.as_deref().unwrap_or_default();
     let policy = raw
         .selection
@@ -1284,11 +1284,12 @@ fn channel_fits(
         Protocol::Resilient => {
             // Dimensioned once for every commissioned DER: one announcement slot each.
             let u = ders.len();
-            let config = crate::dvsss::tagged(crate::dvsss::settings(p, control, u), security);
+            let config =
+                super::powertalk::tagged(super::powertalk::settings(p, control, u), security);
             let layout =
-                crate::dvsss::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
+                super::powertalk::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
             (
-                crate::dvsss::channel_time(&layout, u, control.primary_period),
+                super::powertalk::channel_time(&layout, u, control.primary_period),
                 format!(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
@@ -1312,9 +1313,9 @@ fn channel_fits(
             // Dimensioned each period for the DERs heard: at least the online ones at t = 0.
             let u = ders.iter().filter(|d| d.online).count().max(1);
             let layout =
-                crate::dvsss::paper_layout(p, u).map_err(|e| dimension_error(e.to_string()))?;
+                super::powertalk::paper_layout(p, u).map_err(|e| dimension_error(e.to_string()))?;
             (
-                crate::dvsss::paper_channel_time(p, &layout),
+                super::powertalk::paper_channel_time(p, &layout),
                 format!(
                     "the paper's power-talk channel of {u} DERs lasts {{needed}} s (settling, \
                      baseline, contention {:.3} s over B = {} slots, token phase {:.3} s)",

@@ -10,34 +10,6 @@
 
 use super::*;
 
-/// What a DER's converter is to be now.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DerMode {
-    /// Off the bus (tripped, or not yet joined): inject nothing.
-    Off,
-    /// A current source.
-    Csc,
-    /// A voltage source.
-    Vsc,
-}
-
-impl DerMode {
-    /// 0 off, 1 CSC, 2 VSC (the FMU's integer output, the index into
-    /// [`crate::columns::MODE_NAMES`]).
-    pub fn code(self) -> i32 {
-        match self {
-            DerMode::Off => 0,
-            DerMode::Csc => 1,
-            DerMode::Vsc => 2,
-        }
-    }
-
-    /// `off`, `csc` or `vsc`: the name in the time series' `mode_<der>` columns.
-    pub fn as_str(self) -> &'static str {
-        crate::columns::MODE_NAMES[self.code() as usize]
-    }
-}
-
 /// Bad measurements handed to [`CyberLayer`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CyberError {

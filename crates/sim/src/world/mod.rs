@@ -18,15 +18,16 @@
 
 use crate::attack;
 use crate::channel::Channel;
-use crate::dvsss;
 use crate::generation::capacities;
 use crate::metrics::{alphas, ideal_currents, j_sc};
 use crate::network;
 use crate::noise::Noise;
-use crate::recorder::{self, Recorder, Sink};
 use crate::rng::{Purpose, stream};
+use crate::scenario::powertalk;
 use crate::scenario::{EventKind, Mode as ScenarioMode, Policy, Scenario};
 use crate::selection::problem;
+use crate::series::recorder::{self, Recorder, Sink};
+use crate::series::{DerMode, RowSink};
 use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, SecurityCounts, Summary};
 use rand::Rng;
 use sdmg_agent::auth::SecureLink;
@@ -45,9 +46,10 @@ mod setup;
 mod simulation;
 mod step;
 mod tertiary;
+mod views;
 
-pub use cyber::{CyberError, CyberLayer, DerMode};
-pub use simulation::{RowSink, Simulation};
+pub use cyber::{CyberError, CyberLayer};
+pub use simulation::Simulation;
 
 /// Bus voltages beyond this multiple of v_ref stop a run as diverged.
 pub const DIVERGED: f64 = 10.0;
@@ -224,7 +226,7 @@ pub fn run_partial<W: Write>(
 }
 
 /// Like [`run_partial`], with the time series going to `sink` in [`crate::table::Table`]
-/// chunks (see [`crate::recorder`]): CSV, Parquet, or memory ([`recorder::Collect`]).
+/// chunks (see [`crate::series::recorder`]): CSV, Parquet, or memory ([`recorder::Collect`]).
 /// The sink is completed ([`Sink::finish`]) also when the run fails, so it holds the rows
 /// up to then.
 pub fn run_to(

@@ -91,12 +91,12 @@ impl World {
             let (problem, _) = crate::selection::nominal_problem(scenario);
             select(&problem)
                 .map_err(|e| RunError::Setup(format!("no voltage-source set is possible: {e}")))?;
-            dvsss::check(scenario).map_err(RunError::Setup)?;
+            powertalk::check(scenario).map_err(RunError::Setup)?;
         }
         let n = scenario.ders.len();
         let mut agents = agents;
         if dynamic {
-            let config = dvsss::config(scenario);
+            let config = powertalk::config(scenario);
             let online = scenario.ders.iter().filter(|d| d.online).count();
             let initial_vsc = match &scenario.selection.static_set {
                 Some(ids) => ids.len(),
@@ -222,7 +222,7 @@ pub(super) fn attack_env<'a>(
         range: scenario.wireless.range,
         authenticated: scenario.security.authentication,
         symbol: scenario.powertalk.symbol,
-        ptch: dvsss::channel_timing(scenario),
+        ptch: powertalk::channel_timing(scenario),
         seed: scenario.seed,
         index,
     }

@@ -7,28 +7,6 @@ use super::*;
 use crate::scenario::{Event, ScenarioError};
 use crate::summary::Final;
 
-/// Where the rows of the time series go, one at a time: a [`Recorder`] (which hands them on
-/// in [`crate::table::Table`] chunks to a CSV, Parquet or in-memory [`Sink`]), or columns in
-/// memory ([`crate::columns::Columns`], the Python package's arrays).
-pub trait RowSink {
-    /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
-    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> std::io::Result<()>;
-    /// Called once after the last row: completes the output.
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-impl RowSink for Recorder<'_> {
-    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> std::io::Result<()> {
-        Recorder::row(self, time, v, i, modes)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        Recorder::finish(self)
-    }
-}
-
 /// A run in progress (see the module doc). Steps are numbered from 0; step `n` goes from
 /// `n·T^pc` to `(n + 1)·T^pc`, and the run ends after `round(duration / T^pc)` of them.
 pub struct Simulation {
@@ -85,7 +63,7 @@ impl Simulation {
     /// The rows a sink gets from here to the end of a run that completes: one every
     /// `record_every` and the last one (what [`Columns::reserve`] makes room for).
     ///
-    /// [`Columns::reserve`]: crate::columns::Columns::reserve
+    /// [`Columns::reserve`]: crate::series::columns::Columns::reserve
     pub fn rows_left(&self) -> u64 {
         let multiples = |n: u64| n.div_ceil(self.record);
         multiples(self.total) - multiples(self.n.min(self.total)) + 1
@@ -305,7 +283,7 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::columns::Columns;
+    use crate::series::columns::Columns;
 
     fn short(extra: &str) -> Scenario {
         let text = format!(
@@ -409,7 +387,7 @@ mod tests {
             for (d, col) in cols.modes.iter().enumerate() {
                 assert_eq!(
                     fields[2 + n + d],
-                    crate::columns::MODE_NAMES[col[k] as usize]
+                    crate::series::MODE_NAMES[col[k] as usize]
                 );
             }
         }

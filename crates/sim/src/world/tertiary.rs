@@ -168,13 +168,13 @@ impl World {
         let views = OrderedMap(
             outcomes
                 .iter()
-                .map(|(u, o)| (self.scenario.ders[*u].id.to_string(), dvsss::der_view(o)))
+                .map(|(u, o)| (self.scenario.ders[*u].id.to_string(), views::der_view(o)))
                 .collect(),
         );
         let (window, collisions, agreed) = (
-            dvsss::window(&all),
-            dvsss::collisions(&all),
-            dvsss::agreed(&all),
+            views::window(&all),
+            views::collisions(&all),
+            views::agreed(&all),
         );
         // The DERs that decided and that some of them did not decode into its roster.
         let missing = outcomes

@@ -13,6 +13,7 @@ use crate::table::Table;
 use rayon::prelude::*;
 use sdmg_sim::experiment::attack::{self, AttackError, AttackResult, RUNS, RecordedRun, RunSpec};
 use sdmg_sim::scenario::Scenario;
+use sdmg_sim::series::Quantity;
 use sdmg_sim::summary::Summary;
 use sdmg_sim::table::{Column, Table as SimTable, Values};
 use std::path::{Path, PathBuf};
@@ -130,7 +131,7 @@ pub(super) struct Trace {
 }
 
 impl Trace {
-    /// The plotted columns of a time series ([`sdmg_sim::recorder`]'s columns).
+    /// The plotted columns of a time series ([`sdmg_sim::series::Schema`]'s columns).
     pub(super) fn of(table: &SimTable) -> std::result::Result<Trace, String> {
         let numbers = |c: &Column| match &c.values {
             Values::F64(v) => Ok(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
@@ -140,21 +141,25 @@ impl Trace {
             )),
         };
         let columns = table.columns();
-        let time = columns
-            .first()
-            .filter(|c| c.name == "time")
+        let of = |q: Quantity| {
+            columns
+                .iter()
+                .filter_map(move |c| match Quantity::of(&c.name) {
+                    Some((k, owner)) if k == q => Some((owner, c)),
+                    _ => None,
+                })
+        };
+        let (_, time) = of(Quantity::Time)
+            .next()
             .ok_or("no time in the time series")?;
-        let v = columns
-            .iter()
-            .find(|c| c.name.starts_with("v_"))
+        let (bus, v) = of(Quantity::Voltage)
+            .next()
             .ok_or("no bus voltage in the time series")?;
         Ok(Trace {
             time: numbers(time)?,
-            pcc: (v.name[2..].to_string(), numbers(v)?),
-            currents: columns
-                .iter()
-                .filter(|c| c.name.starts_with("i_"))
-                .map(|c| Ok((c.name[2..].to_string(), numbers(c)?)))
+            pcc: (bus.to_string(), numbers(v)?),
+            currents: of(Quantity::Current)
+                .map(|(der, c)| Ok((der.to_string(), numbers(c)?)))
                 .collect::<std::result::Result<_, String>>()?,
         })
     }
@@ -217,8 +222,8 @@ pub(super) fn plots(
         Column::new(name, Values::F64(x.iter().copied().map(Some).collect()))
     };
     let voltage = SimTable::from_columns(vec![
-        column("time".into(), &t.time),
-        column(format!("v_{}", t.pcc.0), &t.pcc.1),
+        column(Quantity::Time.column(""), &t.time),
+        column(Quantity::Voltage.column(&t.pcc.0), &t.pcc.1),
     ])
     .map_err(CliError::run)?;
     files::write_tables(dir, &[("voltage", voltage)], how)?;
@@ -231,7 +236,7 @@ pub(super) fn plots(
         x_range: x_range.clone(),
         y_range: padded_range(t.pcc.1.iter().copied(), 2.0),
         series: vec![Series {
-            label: format!("v_{}", t.pcc.0),
+            label: Quantity::Voltage.column(&t.pcc.0),
             color: PALETTE[0],
             points: points(&t.pcc.1),
         }],
@@ -241,11 +246,11 @@ pub(super) fn plots(
     plot::save(&voltage, dir, "voltage").map_err(CliError::run)?;
 
     let currents = SimTable::from_columns(
-        std::iter::once(column("time".into(), &t.time))
+        std::iter::once(column(Quantity::Time.column(""), &t.time))
             .chain(
                 t.currents
                     .iter()
-                    .map(|(id, i)| column(format!("i_{id}"), i)),
+                    .map(|(id, i)| column(Quantity::Current.column(id), i)),
             )
             .collect(),
     )

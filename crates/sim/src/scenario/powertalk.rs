@@ -1,10 +1,10 @@
-//! The DVSSS as the simulation sets it up: the agents' shared configuration from the scenario,
-//! the limits of the power-talk frames, and the record of each power-talk channel.
+//! The power-talk channel a scenario commissions: the agents' shared DVSSS configuration, the
+//! limits of the power-talk frames, and the channel's dimensioning and timing, which
+//! validation checks against the tertiary period and the attacks on the bus can work out.
 
-use crate::scenario::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario, Security};
-use crate::summary::{DerView, OrderedMap, PtchWindow};
+use super::{Control, Mode, PowerTalk, Protocol as ScenarioProtocol, Scenario, Security};
 use sdmg_agent::dvsss::claims::ClaimChecks;
-use sdmg_agent::dvsss::{DvsssConfig, Outcome, Protocol, ResilientSettings};
+use sdmg_agent::dvsss::{DvsssConfig, Protocol, ResilientSettings};
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
 use sdmg_agent::powertalk::dimensioning::{
     DimensionError, LayoutPtch, PtchParams, dimension_layout,
@@ -125,7 +125,7 @@ pub fn paper_channel_time(pt: &PowerTalk, layout: &LayoutPtch) -> f64 {
 /// the public protocol and the scenario: `None` under the static policy, the paper protocol,
 /// or a channel that cannot be dimensioned (the run refuses it anyway).
 pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
-    use crate::scenario::Policy;
+    use super::Policy;
     if s.selection.policy != Policy::Dynamic || s.powertalk.protocol != ScenarioProtocol::Resilient
     {
         return None;
@@ -220,55 +220,4 @@ pub fn check(s: &Scenario) -> Result<(), String> {
         ));
     }
     Ok(())
-}
-
-/// The summary's record of one DER's view.
-pub fn der_view(o: &Outcome) -> DerView {
-    DerView {
-        roster: OrderedMap(
-            o.roster
-                .iter()
-                .map(|(id, p)| (id.to_string(), *p))
-                .collect(),
-        ),
-        edges: o.edges.iter().map(|&(a, b)| [a, b]).collect(),
-        neighbours: o.neighbours.clone(),
-        complete: o.complete,
-        doubt: o.doubt.clone(),
-        cut_off: o.cut_off.clone(),
-        excluded: o.excluded.clone(),
-        digest: o.digest,
-        selected: o.selected.clone(),
-        mode: if o.vsc { "vsc" } else { "csc" }.to_string(),
-    }
-}
-
-/// The PTCh window over all DERs' outcomes: earliest start to latest end.
-pub fn window(outcomes: &[&Outcome]) -> Option<PtchWindow> {
-    let start = outcomes.iter().map(|o| o.ptch_start).reduce(f64::min)?;
-    let end = outcomes.iter().map(|o| o.ptch_end).reduce(f64::max)?;
-    Some(PtchWindow {
-        start,
-        duration: end - start,
-    })
-}
-
-/// DERs whose contention frame started in the same slot as another's (a collision: none of
-/// them is heard), counted from the transmitters' own record.
-pub fn collisions(outcomes: &[&Outcome]) -> u32 {
-    let starts: Vec<f64> = outcomes.iter().filter_map(|o| o.sent_at).collect();
-    starts
-        .iter()
-        .filter(|&&a| starts.iter().filter(|&&b| (a - b).abs() < 1e-9).count() > 1)
-        .count() as u32
-}
-
-/// All views complete, identical and with someone in the roster.
-pub fn agreed(outcomes: &[&Outcome]) -> bool {
-    let Some(first) = outcomes.first().filter(|o| !o.roster.is_empty()) else {
-        return false;
-    };
-    outcomes
-        .iter()
-        .all(|o| o.complete && o.roster == first.roster && o.edges == first.edges)
 }

@@ -2,12 +2,10 @@
 //! and handed to a [`Sink`] (a CSV file, a Parquet file, memory): memory stays flat whatever
 //! the duration.
 //!
-//! The columns are `time` [s], `v_<bus>` [V] for every bus, `i_<der>` [A] for every DER
-//! (its current into the grid), all `f64`, then `mode_<der>` (`vsc`, `csc` or `off`),
-//! strings.
+//! The columns are those of [`Schema`].
 
-use crate::table::{Table, Type, Values};
-use crate::world::DerMode;
+use super::{DerMode, RowSink, Schema, round_ns};
+use crate::table::{Table, Values};
 use std::borrow::Cow;
 use std::io::{self, Write};
 
@@ -119,13 +117,6 @@ impl Sink for Collect {
     }
 }
 
-/// `time` [s] rounded to the nanosecond, so that k·h prints as the decimal it stands for:
-/// the time column of every sink ([`Recorder`], [`crate::columns::Columns`]).
-#[inline]
-pub fn round_ns(time: f64) -> f64 {
-    (time * 1e9).round() / 1e9
-}
-
 /// Gathers the rows of a run and passes them to its sink chunk by chunk.
 pub struct Recorder<'a> {
     sink: &'a mut dyn Sink,
@@ -136,11 +127,23 @@ pub struct Recorder<'a> {
 
 /// The columns of the time series of `buses` and `ders`, with no rows.
 pub fn columns(buses: &[String], ders: &[u32]) -> Table {
-    let mut schema = vec![("time".to_string(), Type::F64)];
-    schema.extend(buses.iter().map(|b| (format!("v_{b}"), Type::F64)));
-    schema.extend(ders.iter().map(|d| (format!("i_{d}"), Type::F64)));
-    schema.extend(ders.iter().map(|d| (format!("mode_{d}"), Type::Str)));
-    Table::new(schema)
+    let schema = Schema { buses, ders };
+    Table::new(
+        schema
+            .columns()
+            .into_iter()
+            .map(|(name, q)| (name, q.kind())),
+    )
+}
+
+impl RowSink for Recorder<'_> {
+    fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> io::Result<()> {
+        Recorder::row(self, time, v, i, modes)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Recorder::finish(self)
+    }
 }
 
 impl<'a> Recorder<'a> {

@@ -1,13 +1,8 @@
 //! The time series in memory, one column per quantity: what `sdmg simulate` writes to
-//! `timeseries.csv` ([`crate::recorder::Recorder`]), the same values, for a caller that wants
+//! `timeseries.csv` ([`super::recorder::Recorder`]), the same values, for a caller that wants
 //! arrays (the Python package's Arrow table) rather than text.
 
-use crate::recorder::round_ns;
-use crate::world::{DerMode, RowSink};
-
-/// A DER's mode in a row: the names in the CSV, indexed by [`DerMode::code`] (the codes of
-/// [`Columns::modes`]).
-pub const MODE_NAMES: [&str; 3] = ["off", "csc", "vsc"];
+use super::{DerMode, RowSink, round_ns};
 
 /// Rows kept row by row before they go into the columns together.
 const STAGED_ROWS: usize = 256;
@@ -26,7 +21,7 @@ pub struct Columns {
     pub voltage: Vec<Vec<f64>>,
     /// By DER, its current [A].
     pub current: Vec<Vec<f64>>,
-    /// By DER, its mode as an index into [`MODE_NAMES`].
+    /// By DER, its mode as an index into [`super::MODE_NAMES`].
     pub modes: Vec<Vec<u8>>,
     /// Rows not yet in the columns: their numbers (time, voltages, currents) row after row.
     staged: Vec<f64>,
