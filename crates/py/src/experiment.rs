@@ -13,16 +13,16 @@ use crate::{InternalError, Scenario, SimulationError, guard, record_interval, sc
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString};
-use sdmg_sim::experiment::attack::{self, AttackError, RUNS};
-use sdmg_sim::experiment::campaign::result::CampaignOutput;
-use sdmg_sim::experiment::campaign::{Campaign, setup};
-use sdmg_sim::experiment::realizations::{Realizations, RealizationsOutput};
-use sdmg_sim::experiment::security::SecurityMatrix;
-use sdmg_sim::experiment::security::result::SecurityOutput;
-use sdmg_sim::experiment::shard::{self, MergeError, Shard, ShardFile};
-use sdmg_sim::experiment::tables::Tables;
-use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
-use sdmg_sim::experiment::{
+use sdmg_experiments::attack::{self, AttackError, RUNS};
+use sdmg_experiments::campaign::result::CampaignOutput;
+use sdmg_experiments::campaign::{Campaign, setup};
+use sdmg_experiments::realizations::{Realizations, RealizationsOutput};
+use sdmg_experiments::security::SecurityMatrix;
+use sdmg_experiments::security::result::SecurityOutput;
+use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
+use sdmg_experiments::tables::Tables;
+use sdmg_experiments::topologies::{Topologies, TopologiesOutput};
+use sdmg_experiments::{
     CampaignParams, Experiment, ExperimentError, Header, Kind, compute, in_pool, run,
 };
 use serde::Serialize;

@@ -10,7 +10,6 @@
 
 pub mod attack;
 pub mod channel;
-pub mod experiment;
 pub mod generation;
 pub mod keys;
 pub mod metrics;

@@ -458,39 +458,3 @@ fn a_tripped_sole_vsc_is_replaced_at_once() {
         "droop holds the bus: {v} V"
     );
 }
-
-/// Run 156 of the 14-DER campaign (`sdmg experiment campaign --runs 200 --scenario
-/// examples/fourteen-ders.toml`), period 3: a load step at 82.31 s, in the repair's request
-/// slot, is sensed busy by eight DERs and idle by six. The six decide at 82.45 s, the eight
-/// run one more repair round and the report and decide at 83.53 s, on the same view. Two of
-/// the six are VSCs of the agreed set {2, 3, 7, 8, 12, 13}; they heard no other VSC for
-/// T^cut while the eight were still in the channel and used to leave the set (J^sc 2.79 A at
-/// the period's end). A VSC that has heard no other since its role began now waits
-/// `Dvsss::channel_lag` longer.
-#[test]
-fn a_vsc_that_leaves_the_channel_first_waits_for_the_others() {
-    use sdmg_sim::experiment::campaign::Campaign;
-    use sdmg_sim::experiment::{CampaignParams, Header};
-    let text = include_str!("../../../examples/fourteen-ders.toml").to_string();
-    let params = CampaignParams {
-        periods: 3,
-        trips: true,
-    };
-    let c = Campaign::new(Header::campaign(text, 1, 200, params), "fourteen-ders").unwrap();
-    let v = c.variant(156);
-    let s = v.scenario(c.scenario(), Policy::Dynamic, c.duration());
-    let load_steps: Vec<f64> = s
-        .events
-        .iter()
-        .filter(|e| matches!(e.kind, sdmg_sim::scenario::EventKind::Load { .. }))
-        .map(|e| e.at)
-        .collect();
-    assert!(load_steps.iter().any(|&t| (82.3..82.31).contains(&t)));
-    let (summary, _) = simulate(&s);
-    let p = &summary.periods[2];
-    assert_eq!(p.agreed, Some(true));
-    assert_eq!(p.decision.as_ref().unwrap().vsc, [2, 3, 7, 8, 12, 13]);
-    assert!(p.stepped_down.is_empty(), "{:?}", p.stepped_down);
-    assert_eq!(p.vsc, [2, 3, 7, 8, 12, 13]);
-    assert!(p.j_sc.unwrap() < 0.1, "J^sc = {:?}", p.j_sc);
-}

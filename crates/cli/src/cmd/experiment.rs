@@ -3,7 +3,7 @@
 //! a directory as
 //! `result.json`, CSV tables and PNG/SVG plots.
 //!
-//! The computation lives in `sdmg_sim::experiment`; here are the flags, the thread pool,
+//! The computation lives in `sdmg_experiments`; here are the flags, the thread pool,
 //! the progress bar, shard files and the output files.
 
 pub mod attack;

@@ -4,13 +4,13 @@
 //! opens anywhere, offline, with no external reference.
 
 use crate::error::{CliError, Result};
-use sdmg_sim::experiment::attack::AttackResult;
-use sdmg_sim::experiment::campaign::result::CampaignResult;
-use sdmg_sim::experiment::realizations::RealizationsResult;
-use sdmg_sim::experiment::result::ExperimentResult;
-use sdmg_sim::experiment::security::result::{SecurityResult, Spread};
-use sdmg_sim::experiment::stats::Share;
-use sdmg_sim::experiment::topologies::TopologiesResult;
+use sdmg_experiments::attack::AttackResult;
+use sdmg_experiments::campaign::result::CampaignResult;
+use sdmg_experiments::realizations::RealizationsResult;
+use sdmg_experiments::result::ExperimentResult;
+use sdmg_experiments::security::result::{SecurityResult, Spread};
+use sdmg_experiments::stats::Share;
+use sdmg_experiments::topologies::TopologiesResult;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::fs;
@@ -263,7 +263,7 @@ fn topologies(dir: &Path, name: &str, r: &TopologiesResult) -> String {
         &r.scenario,
         r.seed,
     );
-    let median = |p: &sdmg_sim::experiment::topologies::PolicyResult| {
+    let median = |p: &sdmg_experiments::topologies::PolicyResult| {
         p.j_cq.map_or("-".into(), |b| e2(b.median))
     };
     let rows: Vec<Vec<String>> = r
@@ -650,14 +650,14 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
     use scraper::{Html, Selector};
-    use sdmg_sim::experiment::attack::{
+    use sdmg_experiments::attack::{
         AttackPeriod, AttackRun, AttackTag, DynamicPeriod, PtchOut, StaticPeriod,
     };
-    use sdmg_sim::experiment::campaign::Campaign;
-    use sdmg_sim::experiment::realizations::Realizations;
-    use sdmg_sim::experiment::security::SecurityMatrix;
-    use sdmg_sim::experiment::topologies::Topologies;
-    use sdmg_sim::experiment::{CampaignParams, Header, Kind, run};
+    use sdmg_experiments::campaign::Campaign;
+    use sdmg_experiments::realizations::Realizations;
+    use sdmg_experiments::security::SecurityMatrix;
+    use sdmg_experiments::topologies::Topologies;
+    use sdmg_experiments::{CampaignParams, Header, Kind, run};
     use sdmg_sim::scenario::CASE_STUDY;
     use serde_json::{Value, json};
     use std::sync::OnceLock;

@@ -11,7 +11,7 @@ use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
 use rayon::prelude::*;
-use sdmg_sim::experiment::attack::{self, AttackError, AttackResult, RUNS, RecordedRun, RunSpec};
+use sdmg_experiments::attack::{self, AttackError, AttackResult, RUNS, RecordedRun, RunSpec};
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::series::Quantity;
 use sdmg_sim::summary::Summary;

@@ -68,7 +68,7 @@ pub struct TableFormat {
 impl TableFormat {
     /// `format`, with the provenance of the experiment of `header`: its seed and the SHA-256
     /// of its scenario text (the file's bytes, or the embedded case study's).
-    pub fn of(format: Format, header: &sdmg_sim::experiment::Header) -> TableFormat {
+    pub fn of(format: Format, header: &sdmg_experiments::Header) -> TableFormat {
         TableFormat {
             format,
             metadata: sdmg_sim::table::provenance(header.seed, header.scenario.as_bytes(), None),

@@ -3,12 +3,12 @@
 
 use super::{campaign, files, realizations, security, topologies};
 use crate::error::{CliError, Result};
-use sdmg_sim::experiment::campaign::Campaign;
-use sdmg_sim::experiment::realizations::Realizations;
-use sdmg_sim::experiment::security::SecurityMatrix;
-use sdmg_sim::experiment::shard::{self, Loaded, MergeError};
-use sdmg_sim::experiment::topologies::Topologies;
-use sdmg_sim::experiment::{Experiment, Kind};
+use sdmg_experiments::campaign::Campaign;
+use sdmg_experiments::realizations::Realizations;
+use sdmg_experiments::security::SecurityMatrix;
+use sdmg_experiments::shard::{self, Loaded, MergeError};
+use sdmg_experiments::topologies::Topologies;
+use sdmg_experiments::{Experiment, Kind};
 use std::fs;
 use std::path::{Path, PathBuf};
 

@@ -9,8 +9,8 @@ use crate::plot::lines::{LinePlot, Marker, Series};
 use crate::plot::{self, style};
 use crate::table::Table;
 use plotters::prelude::SeriesLabelPosition;
-use sdmg_sim::experiment::realizations::{Realizations, RealizationsOutput};
-use sdmg_sim::experiment::{Experiment, Header, Kind};
+use sdmg_experiments::realizations::{Realizations, RealizationsOutput};
+use sdmg_experiments::{Experiment, Header, Kind};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]

@@ -7,9 +7,9 @@ use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
 use crate::table::Table;
-use sdmg_sim::experiment::stats::BoxStats;
-use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
-use sdmg_sim::experiment::{Experiment, Header, Kind, MAX_INDEX};
+use sdmg_experiments::stats::BoxStats;
+use sdmg_experiments::topologies::{Topologies, TopologiesOutput};
+use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -140,7 +140,7 @@ fn describe(out: &TopologiesOutput) -> String {
         "median J static",
         "DVSSS",
     ]);
-    let median = |p: &sdmg_sim::experiment::topologies::PolicyResult| {
+    let median = |p: &sdmg_experiments::topologies::PolicyResult| {
         p.j_cq.map_or("-".into(), |b| format!("{:.2e}", b.median))
     };
     for g in &r.per_graph {

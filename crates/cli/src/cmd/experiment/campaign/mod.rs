@@ -9,10 +9,10 @@ use super::files;
 use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot;
-use sdmg_sim::experiment::campaign::Campaign;
-use sdmg_sim::experiment::campaign::result::{CampaignOutput, Share};
-use sdmg_sim::experiment::campaign::setup;
-use sdmg_sim::experiment::{CampaignParams, Experiment, Header, MAX_INDEX};
+use sdmg_experiments::campaign::Campaign;
+use sdmg_experiments::campaign::result::{CampaignOutput, Share};
+use sdmg_experiments::campaign::setup;
+use sdmg_experiments::{CampaignParams, Experiment, Header, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]

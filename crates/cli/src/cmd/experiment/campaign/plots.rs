@@ -4,7 +4,7 @@ use crate::cmd::experiment::files::set_label;
 use crate::plot::lines::{LinePlot, Marker, Series};
 use crate::plot::style;
 use plotters::prelude::SeriesLabelPosition;
-use sdmg_sim::experiment::campaign::result::CampaignOutput;
+use sdmg_experiments::campaign::result::CampaignOutput;
 
 /// P(J^sc < x) of DVSSS and of the static set, on a log x axis.
 pub fn cdf(out: &CampaignOutput) -> LinePlot {

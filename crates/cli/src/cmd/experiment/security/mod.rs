@@ -12,9 +12,9 @@ use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::Table;
-use sdmg_sim::experiment::security::SecurityMatrix;
-use sdmg_sim::experiment::security::result::{SecurityOutput, Share, Spread};
-use sdmg_sim::experiment::{Experiment, Header, Kind, MAX_INDEX};
+use sdmg_experiments::security::SecurityMatrix;
+use sdmg_experiments::security::result::{SecurityOutput, Share, Spread};
+use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
 use std::path::Path;
 
 /// Interval between the recorded samples of the worst runs' time series [s].

@@ -8,11 +8,11 @@ use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::timeseries::PALETTE;
 use rayon::prelude::*;
+use sdmg_experiments::attack::record;
+use sdmg_experiments::security::matrix::{ATTACKS, DEFENCES};
+use sdmg_experiments::security::result::SecurityOutput;
+use sdmg_experiments::security::{Cell, SecurityMatrix};
 use sdmg_sim::RunError;
-use sdmg_sim::experiment::attack::record;
-use sdmg_sim::experiment::security::matrix::{ATTACKS, DEFENCES};
-use sdmg_sim::experiment::security::result::SecurityOutput;
-use sdmg_sim::experiment::security::{Cell, SecurityMatrix};
 use std::path::Path;
 
 /// The strongest defence, the matrix's last column.

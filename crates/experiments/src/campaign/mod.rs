@@ -1,0 +1,230 @@
+//! The fault campaign (issue 8): does DVSSS keep the grid controlled when things go wrong?
+//!
+//! Run `i` draws a variant of the scenario ([`variant`]: run seed, jammer, packet loss, load
+//! steps, a trip) and simulates it twice with the co-simulation loop ([`sdmg_sim::run`], the
+//! time series discarded): with `policy = "dynamic"` (DVSSS over power talk) and with
+//! `policy = "static"` (the scenario's `[selection] static`). Each tertiary period of both
+//! runs is reduced to a [`measure::PeriodMeasure`]; [`result`] reduces all of them.
+//!
+//! A run is a function of the header (scenario text, seed, runs, periods, trips) and `i`, so
+//! the campaign shards and parallelizes like the other experiments without changing a byte.
+
+pub mod measure;
+pub mod result;
+pub mod setup;
+pub mod variant;
+
+#[cfg(test)]
+mod tests;
+
+use super::header::size;
+use super::sweep::check_complete;
+use super::{CampaignParams, Experiment, ExperimentError, Header};
+use measure::PolicyRun;
+use result::CampaignOutput;
+use sdmg_sim::scenario::{Policy, Scenario};
+use sdmg_sim::{Options, RunError, run_partial};
+use serde::{Deserialize, Serialize};
+use variant::{Space, Variant};
+
+/// The campaign, validated and ready to run.
+#[derive(Debug)]
+pub struct Campaign {
+    header: Header,
+    origin: String,
+    scenario: Scenario,
+    params: CampaignParams,
+    /// D = periods · T^tc [s]
+    duration: f64,
+    /// The static runs' set, ascending ids.
+    static_set: Vec<u32>,
+    space: Space,
+}
+
+/// What run `index` gives: both policies' periods.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRecord {
+    /// i, the run.
+    pub index: u64,
+    /// DVSSS.
+    pub dynamic: PolicyRun,
+    /// The static set.
+    #[serde(rename = "static")]
+    pub static_policy: PolicyRun,
+}
+
+impl Campaign {
+    /// Validates the header: the scenario parses and has a static set that can run, the
+    /// header has the campaign's parameters with at least one period, `1 <= runs <= 2^32`.
+    /// `origin` names the scenario in messages.
+    pub fn new(header: Header, origin: &str) -> Result<Campaign, ExperimentError> {
+        let scenario = header.scenario(origin)?;
+        size("--runs", header.realizations)?;
+        let params = header.campaign.ok_or_else(|| ExperimentError::Header {
+            origin: origin.to_string(),
+            detail: "a campaign header needs `campaign` (periods and trips)".to_string(),
+        })?;
+        if !(1..=setup::MAX_PERIODS).contains(&params.periods) {
+            return Err(ExperimentError::Header {
+                origin: origin.to_string(),
+                detail: format!(
+                    "a campaign needs 1 to {} tertiary periods per run, got {}",
+                    setup::MAX_PERIODS,
+                    params.periods
+                ),
+            });
+        }
+        let static_set = setup::static_set(&scenario, origin)?;
+        let duration = params.periods as f64 * scenario.control.tertiary_period;
+        let space = Space::new(&scenario, params.periods, params.trips);
+        Ok(Campaign {
+            header,
+            origin: origin.to_string(),
+            scenario,
+            params,
+            duration,
+            static_set,
+            space,
+        })
+    }
+
+    /// The validated scenario (before any variant).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// D [s], the duration of every run.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The periods per run and whether trips are drawn.
+    pub fn params(&self) -> CampaignParams {
+        self.params
+    }
+
+    /// What the variants are drawn from.
+    pub fn space(&self) -> &Space {
+        &self.space
+    }
+
+    /// Variant `i`.
+    pub fn variant(&self, i: u64) -> Variant {
+        self.space.draw(self.header.seed, i)
+    }
+
+    /// Simulates variant `v` under `policy`. A numerical blow-up ends the run early and is
+    /// recorded in it; a scenario the simulator refuses is an error.
+    pub fn simulate(&self, v: &Variant, policy: Policy) -> Result<PolicyRun, ExperimentError> {
+        let s = v.scenario(&self.scenario, policy, self.duration);
+        // One row at the start and one at the end, into nothing: the summary is what counts.
+        let options = Options {
+            record_every: self.duration,
+        };
+        match run_partial(&s, &options, std::io::sink(), &mut |_, _| {}) {
+            Ok(summary) => Ok(PolicyRun::of(&summary)),
+            Err(failure) => match (failure.error, failure.partial) {
+                (RunError::Setup(message), _) => Err(ExperimentError::Setup {
+                    origin: self.origin.clone(),
+                    policy: match policy {
+                        Policy::Dynamic => "dynamic",
+                        Policy::Static => "static",
+                    },
+                    message,
+                }),
+                (_, Some(summary)) => Ok(PolicyRun::of(&summary)),
+                (error, None) => Ok(PolicyRun {
+                    periods: Vec::new(),
+                    error: Some(error.to_string()),
+                }),
+            },
+        }
+    }
+}
+
+impl Experiment for Campaign {
+    type Record = RunRecord;
+    type Output = CampaignOutput;
+
+    /// A run takes a tenth of a second or more: one at a time, so two runs use two cores.
+    const BATCH: usize = 1;
+
+    fn header(&self) -> &Header {
+        &self.header
+    }
+
+    fn len(&self) -> u64 {
+        self.header.realizations
+    }
+
+    fn record(&self, i: u64) -> Result<RunRecord, ExperimentError> {
+        let v = self.variant(i);
+        Ok(RunRecord {
+            index: i,
+            dynamic: self.simulate(&v, Policy::Dynamic)?,
+            static_policy: self.simulate(&v, Policy::Static)?,
+        })
+    }
+
+    fn index_of(record: &RunRecord) -> u64 {
+        record.index
+    }
+
+    fn check(&self, record: &RunRecord) -> Result<(), String> {
+        let ids: Vec<u32> = self.scenario.ders.iter().map(|d| d.id).collect();
+        for (policy, run) in [
+            ("dynamic", &record.dynamic),
+            ("static", &record.static_policy),
+        ] {
+            if run.periods.len() as u64 > self.params.periods {
+                return Err(format!(
+                    "its {policy} run has {} periods, more than the campaign's {}",
+                    run.periods.len(),
+                    self.params.periods
+                ));
+            }
+            for (k, p) in run.periods.iter().enumerate() {
+                let at = |what: &str| format!("its {policy} run's period {k} {what}");
+                if p.index != k as u64 {
+                    return Err(format!("{} is numbered {}", at(""), p.index));
+                }
+                super::check_ids(&at("`vsc`"), &p.vsc, &ids)?;
+                super::check_probability(&at("`j_cq`"), p.j_cq)?;
+                let non_negative = [("`j_sc`", p.j_sc), ("`load`", p.load)];
+                if let Some((what, x)) = non_negative
+                    .into_iter()
+                    .find_map(|(what, x)| x.filter(|x| x.is_nan() || *x < 0.0).map(|x| (what, x)))
+                {
+                    return Err(format!("{} = {x:e} is not a number >= 0", at(what)));
+                }
+                if p.v_band[0]
+                    .partial_cmp(&p.v_band[1])
+                    .is_none_or(|o| o.is_gt())
+                {
+                    return Err(format!(
+                        "{} {:?} is not a [min, max] band",
+                        at("`v_band`"),
+                        p.v_band
+                    ));
+                }
+                if let Some(c) = p.collisions.filter(|&c| c as usize > ids.len()) {
+                    return Err(format!(
+                        "{} = {c}, more than the {} DERs",
+                        at("`collisions`"),
+                        ids.len()
+                    ));
+                }
+                if let Some(missing) = &p.missing {
+                    super::check_ids(&at("`missing`"), missing, &ids)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(&self, records: &[RunRecord]) -> Result<CampaignOutput, ExperimentError> {
+        check_complete::<Self>(records, self.len())?;
+        Ok(result::reduce(self, records))
+    }
+}

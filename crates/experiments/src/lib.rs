@@ -1,0 +1,182 @@
+//! sdmg-experiments: the experiments of sdmg, each a pure function of its header, computed by
+//! one runner ([`run`], [`compute`]) that the CLI and the Python package both call.
+//!
+//! The paper's Monte-Carlo experiments on the voltage-source-set selection (Results,
+//! "DVSSS and control quality improvement"), as sweeps that shard and parallelize without
+//! changing their result.
+//!
+//! - [`realizations`] (Fig. 9): N draws of the capacities `P_M` on the scenario's wireless
+//!   graph; DVSSS against the scenario's static set;
+//! - [`topologies`] (Fig. 10): G wireless layouts, N draws of `P_M` and `P_d` on each;
+//! - [`campaign`]: N random fault variants of the scenario (jammer, losses, load steps,
+//!   trips), each simulated under DVSSS and under the static set;
+//! - [`security`]: the attack × defence matrix, N runs per cell;
+//! - [`attack`]: the result of the attack experiment (three simulations, run by the CLI);
+//! - [`result`]: every experiment's `result.json` as one typed value;
+//! - [`shard`]: `--shard K/N` slices, shard files and their merge;
+//! - [`stats`]: quartiles, boxplot statistics, empirical CDFs; [`draw`]: the random draws.
+//!
+//! An experiment is a pure function of its [`Header`] (scenario text, seed, sizes): record
+//! `i` of the index range depends on the seed and `i` only (its own random stream, see
+//! [`sdmg_sim::rng`]), records are collected in index order whatever the thread count, and
+//! every statistic is reduced from the full record list in index order. So one run, any
+//! thread count, and any set of shards merged give the same bytes.
+
+mod error;
+mod header;
+mod sweep;
+
+pub mod attack;
+pub mod campaign;
+pub mod draw;
+pub mod realizations;
+pub mod result;
+pub mod security;
+pub mod shard;
+pub mod stats;
+pub mod tables;
+pub mod topologies;
+
+#[cfg(test)]
+mod tests;
+
+pub use error::ExperimentError;
+pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
+pub use sweep::{compute, in_pool, run};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// An experiment as an index range `0..len()` of independent records and a reduction of
+/// all of them into the result.
+pub trait Experiment: Sync {
+    /// What one index produces; shard files hold these.
+    type Record: Serialize + DeserializeOwned + Send;
+    /// The reduced result.
+    type Output: Send;
+
+    /// The fewest records a worker takes at once: batches keep the scheduling overhead of
+    /// records that take microseconds small; records that take long want 1.
+    const BATCH: usize = 16;
+
+    /// What the experiment is; shards of one experiment have equal headers.
+    fn header(&self) -> &Header;
+
+    /// Number of indices.
+    fn len(&self) -> u64;
+
+    /// Whether the index range is empty (never, for a validated experiment).
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The record of index `i` (`i < len()`); a function of the header and `i` only.
+    fn record(&self, i: u64) -> Result<Self::Record, ExperimentError>;
+
+    /// The index a record was computed for.
+    fn index_of(record: &Self::Record) -> u64;
+
+    /// Why `record` (of index [`Experiment::index_of`], `< len()`) cannot be one of this
+    /// experiment's: `sdmg experiment merge` reads records from shard files, which may have
+    /// been edited, so every id must be one of the scenario's and every number in its range
+    /// (or equal to what the header and index give, where that is cheap to recompute).
+    fn check(&self, record: &Self::Record) -> Result<(), String>;
+
+    /// The result from every record, in index order (`records[i]` is index `i`).
+    fn finish(&self, records: &[Self::Record]) -> Result<Self::Output, ExperimentError>;
+}
+
+/// Checks that `ids` (`what` in messages) are strictly ascending DER ids of `known`
+/// (ascending).
+pub(crate) fn check_ids(what: &str, ids: &[u32], known: &[u32]) -> Result<(), String> {
+    if let Some(w) = ids.windows(2).find(|w| w[0] >= w[1]) {
+        return Err(format!(
+            "{what} lists DER {} after DER {}: ids must be strictly ascending",
+            w[1], w[0]
+        ));
+    }
+    match ids.iter().find(|id| known.binary_search(id).is_err()) {
+        Some(id) => Err(format!(
+            "{what} has DER {id}, which is not one of the experiment's DERs {known:?}"
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Checks that `x` (`what` in messages) is a probability: a finite number in [0, 1].
+pub(crate) fn check_probability(what: &str, x: f64) -> Result<(), String> {
+    if (0.0..=1.0).contains(&x) {
+        Ok(())
+    } else {
+        Err(format!("{what} = {x:e} is not a probability in [0, 1]"))
+    }
+}
+
+/// Checks that `record`'s `J^cq` (`what`) of `set` is the one the problem gives, bit for bit
+/// (records hold `j_cq` as computed, and JSON round-trips every f64).
+pub(crate) fn check_j_cq(
+    what: &str,
+    recorded: f64,
+    problem: &sdmg_agent::selection::Problem,
+    set: &[u32],
+) -> Result<(), String> {
+    check_probability(what, recorded)?;
+    let j = sdmg_agent::selection::j_cq(problem, |i| set.contains(&problem.ids[i]));
+    if recorded.to_bits() == j.to_bits() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} = {recorded:e}, but the draws of this index give J^cq = {j:e} for that set"
+        ))
+    }
+}
+
+/// Checks that a DVSSS set `vsc` of `problem` is not empty, has only its DERs, ascending,
+/// and respects their fixed modes.
+pub(crate) fn check_vsc(
+    vsc: &[u32],
+    problem: &sdmg_agent::selection::Problem,
+) -> Result<(), String> {
+    use sdmg_agent::selection::Fixed;
+    if vsc.is_empty() {
+        return Err("its DVSSS set `vsc` is empty: a selection has at least one VSC".to_string());
+    }
+    check_ids("its DVSSS set `vsc`", vsc, &problem.ids)?;
+    for (id, fixed) in problem.ids.iter().zip(&problem.fixed) {
+        let listed = vsc.contains(id);
+        match fixed {
+            Fixed::Vsc if !listed => {
+                return Err(format!(
+                    "its DVSSS set `vsc` lacks DER {id}, which has mode = \"vsc\""
+                ));
+            }
+            Fixed::Csc if listed => {
+                return Err(format!(
+                    "its DVSSS set `vsc` has DER {id}, which has mode = \"csc\""
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// `[min, max]` [W] of the capacity draws, as reported.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GenerationOut {
+    /// p_min [W]
+    pub min: f64,
+    /// p_max [W]
+    pub max: f64,
+}
+
+/// `P_d ~ N(μ, σ²)` [W], as reported.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemandOut {
+    /// μ [W]
+    pub mean: f64,
+    /// σ [W]
+    pub std: f64,
+}
