@@ -14,6 +14,7 @@
 pub mod matrix;
 pub mod measure;
 pub mod result;
+pub mod worst;
 
 #[cfg(test)]
 mod tests;

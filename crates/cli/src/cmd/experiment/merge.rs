@@ -70,7 +70,8 @@ pub fn run(args: &Args) -> Result<()> {
             let experiment =
                 SecurityMatrix::new(header, &origin).map_err(super::sweep::experiment_error)?;
             let output = combine(&experiment, shards)?;
-            security::write(&experiment, &output, &args.out, args.json, &how)
+            let worst = security::simulate_worst(&experiment, &output)?;
+            security::write(&experiment, &output, &worst, &args.out, args.json, &how)
         }
     }
 }

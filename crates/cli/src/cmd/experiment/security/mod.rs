@@ -7,6 +7,8 @@
 
 mod plots;
 
+pub use plots::simulate_worst;
+
 use super::files;
 use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
@@ -14,11 +16,9 @@ use crate::plot;
 use crate::table::Table;
 use sdmg_experiments::security::SecurityMatrix;
 use sdmg_experiments::security::result::{SecurityOutput, Share, Spread};
+use sdmg_experiments::security::worst::WorstRun;
 use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
 use std::path::Path;
-
-/// Interval between the recorded samples of the worst runs' time series [s].
-const RECORD_EVERY: f64 = 5e-3;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -38,13 +38,17 @@ pub fn run(args: &Args) -> Result<()> {
     let header = Header::new(Kind::Security, src.text, seed, args.runs, None);
     let matrix = SecurityMatrix::new(header, &src.origin).map_err(sweep::experiment_error)?;
     let how = files::TableFormat::of(a.format, matrix.header());
-    sweep::execute(&matrix, a, |out| write(&matrix, out, &a.out, a.json, &how))
+    sweep::execute(&matrix, a, |out| {
+        let worst = plots::simulate_worst(&matrix, out)?;
+        write(&matrix, out, &worst, &a.out, a.json, &how)
+    })
 }
 
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
 pub fn write(
     m: &SecurityMatrix,
     out: &SecurityOutput,
+    worst: &[WorstRun],
     dir: &Path,
     json: bool,
     how: &files::TableFormat,
@@ -53,7 +57,7 @@ pub fn write(
     files::write_text(&dir.join("result.json"), &result_json)?;
     files::write_tables(dir, &out.tables(m), how)?;
     plot::save(&plots::aim(out), dir, "aim").map_err(CliError::run)?;
-    plots::worst_runs(m, out, dir, RECORD_EVERY, how)?;
+    plots::worst_runs(worst, dir, how)?;
     if json {
         print!("{result_json}");
     } else {
@@ -63,7 +67,7 @@ pub fn write(
              worst/ATTACK/{{none,{}}}/ with summary.json, voltage.{{csv,png,svg}}, \
              currents.{{csv,png,svg}}",
             dir.display(),
-            plots::strongest()
+            SecurityMatrix::strongest()
         );
     }
     Ok(())

@@ -1,24 +1,20 @@
 //! The matrix's plots: how often each attack reached its aim per defence (bars), and the time
-//! series of each attack's worst run without a defence and with the strongest, re-simulated
-//! with recording.
+//! series of each attack's worst run without a defence and with the strongest (simulated
+//! again with recording by the experiment, [`SecurityMatrix::worst_runs`]).
 
 use super::super::attack::{Trace, plots};
 use super::super::files;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::timeseries::PALETTE;
-use rayon::prelude::*;
-use sdmg_experiments::attack::record;
-use sdmg_experiments::security::matrix::{ATTACKS, DEFENCES};
+use sdmg_experiments::security::SecurityMatrix;
 use sdmg_experiments::security::result::SecurityOutput;
-use sdmg_experiments::security::{Cell, SecurityMatrix};
+use sdmg_experiments::security::worst::{WorstRun, WorstRunError};
 use sdmg_sim::RunError;
 use std::path::Path;
 
-/// The strongest defence, the matrix's last column.
-pub fn strongest() -> &'static str {
-    DEFENCES[DEFENCES.len() - 1].name
-}
+/// Interval between the recorded samples of the worst runs' time series [s].
+const RECORD_EVERY: f64 = 5e-3;
 
 /// `aim.{png,svg}`: the share of runs in which each attack reached its aim, per defence.
 pub fn aim(out: &SecurityOutput) -> BarChart {
@@ -56,63 +52,31 @@ pub fn aim(out: &SecurityOutput) -> BarChart {
     }
 }
 
-/// For every attack, its worst run of the undefended cell (`worst_run`) simulated again
-/// with recording, without a defence and with the strongest, into
-/// `dir/worst/ATTACK/DEFENCE/`.
-pub fn worst_runs(
-    m: &SecurityMatrix,
-    out: &SecurityOutput,
-    dir: &Path,
-    record_every: f64,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let mut jobs = Vec::new();
-    for (a, row) in ATTACKS.iter().enumerate().skip(1) {
-        let Some(run) = out
-            .result
-            .cell(row.name, DEFENCES[0].name)
-            .and_then(|c| c.worst_run)
-        else {
-            continue;
-        };
-        for d in [0, DEFENCES.len() - 1] {
-            jobs.push(Cell {
-                attack: a,
-                defence: d,
-                run,
-            });
-        }
+/// The worst runs' summaries, time series and plots, each into `dir/worst/ATTACK/DEFENCE/`.
+pub fn worst_runs(runs: &[WorstRun], dir: &Path, how: &files::TableFormat) -> Result<()> {
+    for w in runs {
+        let out = dir.join("worst").join(w.attack).join(w.defence);
+        files::create_dir(&out)?;
+        files::write_text(&out.join("summary.json"), &files::json_text(&w.summary)?)?;
+        let trace = Trace::of(&w.series).map_err(CliError::run)?;
+        let title = format!(
+            "{} (target DER {}), defence {}, run {}",
+            w.attack, w.target, w.defence, w.run
+        );
+        plots(&w.scenario, &title, &w.summary, &trace, &out, how)?;
     }
-    jobs.par_iter()
-        .map(|&cell| one(m, cell, dir, record_every, how))
-        .collect::<Result<Vec<()>>>()?;
     Ok(())
 }
 
-fn one(
-    m: &SecurityMatrix,
-    cell: Cell,
-    dir: &Path,
-    record_every: f64,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let (a, d) = (ATTACKS[cell.attack].name, DEFENCES[cell.defence].name);
-    let scenario = m
-        .scenario_of(cell)
-        .map_err(super::sweep::experiment_error)?;
-    let record_every = record_every.max(scenario.control.primary_period);
-    let (summary, series) = record(&scenario, record_every).map_err(|e| match e {
-        RunError::Setup(msg) => CliError::input(msg),
-        e => CliError::run(format!("the worst {a} run under {d}: {e}")),
-    })?;
-    let out = dir.join("worst").join(a).join(d);
-    files::create_dir(&out)?;
-    files::write_text(&out.join("summary.json"), &files::json_text(&summary)?)?;
-    let trace = Trace::of(&series).map_err(CliError::run)?;
-    let title = format!(
-        "{a} (target DER {}), defence {d}, run {}",
-        m.draw(cell.run).target,
-        cell.run
-    );
-    plots(&scenario, &title, &summary, &trace, &out, how)
+/// The worst runs of `out`, simulated again with recording (see
+/// [`SecurityMatrix::worst_runs`]).
+pub fn simulate_worst(m: &SecurityMatrix, out: &SecurityOutput) -> Result<Vec<WorstRun>> {
+    m.worst_runs(out, RECORD_EVERY).map_err(|e| match e {
+        WorstRunError::Experiment(e) => super::super::sweep::experiment_error(e),
+        WorstRunError::Run {
+            source: RunError::Setup(msg),
+            ..
+        } => CliError::input(msg),
+        e => CliError::run(e.to_string()),
+    })
 }
