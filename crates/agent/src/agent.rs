@@ -14,9 +14,9 @@
 //!    [`Output::SteppedDown`];
 //! 2. every packet the wireless network delivers: [`Input::Packet`] (it takes effect in the
 //!    running secondary period);
-//! 3. at each tertiary period's start [`Input::PeriodStart`]; under the static policy (or to
-//!    commission a dynamic one) the tertiary level's [`Input::Role`]; after a trip the DER's
-//!    return [`Input::Join`];
+//! 3. at each tertiary period's start [`Input::PeriodStart`]; under the static policy the
+//!    tertiary level's [`Input::Role`]; after a trip the DER's return [`Input::Join`]; in an
+//!    attack study, a compromised firmware's claims [`Input::Compromise`];
 //! 4. before the first sample, if the converter is already running, [`Input::Steady`] with
 //!    its operating point;
 //! 5. between samples, at [`Agent::poll_timeout`], [`Agent::handle_timeout`], then
@@ -25,6 +25,12 @@
 //!    timers due at its time itself, after taking its measurement, so a caller that samples
 //!    every T^pc (the simulator, the FMU) never needs it; one that wakes the agent only
 //!    when it must, between samples, does. Power talk itself reads the bus at every sample.
+//!    [`crate::host::drive`] is this loop for one instant, and every host (the simulator's
+//!    world, and through it the FMU) calls it.
+//!
+//! An agent is built in one step from one [`AgentConfig`] ([`Agent::new`]); with
+//! [`AgentConfig::dvsss`] it selects its own mode at the end of every power-talk channel, its
+//! DVSSS state machine internal to it.
 //!
 //! Time is an [`Instant`], integer nanoseconds on the caller's clock: the secondary ticks at
 //! k·T^sc compare exactly with samples at n·T^pc, and so do discovery, the hello beacons
@@ -41,10 +47,12 @@ use std::collections::VecDeque;
 
 use crate::time::{Instant, period};
 
-use crate::dvsss::{Dvsss, InForce, Outcome, Step};
+use crate::dvsss::claims::Lie;
+use crate::dvsss::{Dvsss, DvsssConfig, InForce, Outcome, SetupError, Step};
 use crate::packet::{Gossip, Hello, Packet};
 use crate::primary::Primary;
 use crate::secondary::{Secondary, SecondaryGains};
+use std::sync::Arc;
 
 use crate::watchdog::Watchdog;
 pub use crate::watchdog::{
@@ -83,6 +91,10 @@ pub enum Input<'a> {
     /// loops start there with zero secondary corrections, so that the next commands continue
     /// the present current (a run's start, an FMU's initialization).
     Steady { v: f64, i: f64 },
+    /// Attack modelling only: a compromised firmware's power-talk claims from now on
+    /// (`Some`), or the honest firmware again (`None`). The simulator's `insider` event sends
+    /// it before a period starts; an honest controller is never handed one.
+    Compromise(Option<&'a Lie>),
 }
 
 /// What an agent asks of the caller, one at a time from [`Agent::poll`].
@@ -145,8 +157,19 @@ pub struct Role {
     pub vsc_count: usize,
 }
 
+/// The tertiary level of an agent that selects its own mode (dynamic policy).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Commissioning {
+    /// What every DER shares (one allocation for all of them).
+    pub config: Arc<DvsssConfig>,
+    /// U, the DERs online before the first period.
+    pub ders: usize,
+    /// V, the voltage sources before the first period.
+    pub vsc_count: usize,
+}
+
 /// Fixed parameters of one DER's controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AgentConfig {
     /// DER id.
     pub id: u32,
@@ -167,6 +190,9 @@ pub struct AgentConfig {
     /// The mode fixed by the scenario (`mode = "vsc"` / `"csc"`), `None` when the selection
     /// decides. The watchdog never turns a fixed CSC into a VSC.
     pub fixed: Option<Mode>,
+    /// DVSSS, when the agent selects its own mode at the end of every power-talk channel;
+    /// `None` when the tertiary level assigns every role ([`Input::Role`]).
+    pub dvsss: Option<Commissioning>,
 }
 
 /// One DER's controller.
@@ -226,8 +252,18 @@ struct Links {
 
 impl Agent {
     /// A controller that starts at time `now` in `role`, assuming output voltage v_ref and
-    /// zero current until the first sample.
-    pub fn new(config: AgentConfig, role: Role, now: Instant) -> Agent {
+    /// zero current until the first sample. Fails when the DVSSS cannot be commissioned (an
+    /// id a frame cannot carry, a resilient channel that cannot be dimensioned).
+    pub fn new(config: AgentConfig, role: Role, now: Instant) -> Result<Agent, SetupError> {
+        let dvsss = match &config.dvsss {
+            Some(c) => Some(Box::new(Dvsss::new(
+                DvsssConfig::clone(&c.config),
+                config.id,
+                c.ders,
+                c.vsc_count,
+            )?)),
+            None => None,
+        };
         let limit = rating(&config, role.capacity);
         let gains = config.secondary.unwrap_or(SecondaryGains {
             kp_v: 0.0,
@@ -259,7 +295,7 @@ impl Agent {
             next_tick: 0,
             secondary_nanos: config.secondary.map(|g| period(g.period).as_nanos() as u64),
             suspended: false,
-            dvsss: None,
+            dvsss,
             control: match role.mode {
                 Mode::Vsc => Control::Vsc(Links::default()),
                 Mode::Csc => Control::Csc(Watchdog::new(config.primary_period)),
@@ -270,9 +306,9 @@ impl Agent {
         agent.next_tick = agent.first_tick_after(now);
         if role.mode == Mode::Vsc {
             agent.secondary.set_share(role.alpha, role.vsc_count);
-            agent.secondary.start(config.v_ref, 0.0, 0.0, 0.0);
+            agent.secondary.start(agent.config.v_ref, 0.0, 0.0, 0.0);
         }
-        agent
+        Ok(agent)
     }
 
     /// [`Input::Steady`].
@@ -310,12 +346,6 @@ impl Agent {
         &self.config
     }
 
-    /// Hands the agent its tertiary timeline: from then on it selects its own mode at the
-    /// end of every power-talk channel (dynamic policy).
-    pub fn enable_dvsss(&mut self, dvsss: Dvsss) {
-        self.dvsss = Some(Box::new(dvsss));
-    }
-
     /// Starts tertiary period `period` at `now` with this DER's capacity P_{u,M} [W] and,
     /// for the DVSSS back-off counter, a uniform draw in [0, 1) from the caller.
     fn start_period(&mut self, now: Instant, period: u64, capacity: f64, draw: f64) {
@@ -342,12 +372,10 @@ impl Agent {
         self.set_role(now, role);
     }
 
-    /// Installs (or removes) a compromised firmware's power-talk claims
-    /// ([`crate::dvsss::Dvsss::compromise`]): attack modelling for the simulator's `insider`
-    /// event only; an honest controller never has one.
-    pub fn compromise(&mut self, lie: Option<crate::dvsss::claims::Lie>) {
+    /// [`Input::Compromise`].
+    fn compromise(&mut self, lie: Option<&Lie>) {
         if let Some(d) = self.dvsss.as_mut() {
-            d.compromise(lie);
+            d.compromise(lie.cloned());
         }
     }
 
@@ -412,6 +440,7 @@ impl Agent {
             Input::Role(role) => self.set_role(now, role),
             Input::Join(role) => self.join(now, role),
             Input::Steady { v, i } => self.prime(v, i),
+            Input::Compromise(lie) => self.compromise(lie),
         }
     }
 
@@ -816,7 +845,7 @@ fn rating(config: &AgentConfig, capacity: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::testing::{
-        Probe, agent_config as config, command, csc_role, transmits, vsc_role as vsc,
+        Probe, agent_config as config, command, csc_role, transmits, vsc_role as vsc, with_dvsss,
     };
 
     #[test]
@@ -909,9 +938,7 @@ mod tests {
 
     #[test]
     fn discovery_s_timers_fire_without_samples() {
-        let mut a = Probe::new(config(3, true), csc_role(2000.0));
-        let dvsss = crate::dvsss::Dvsss::new(crate::testing::dvsss_config(), 3, 4, 2).unwrap();
-        a.agent.enable_dvsss(dvsss);
+        let mut a = Probe::new(with_dvsss(config(3, true)), csc_role(2000.0));
         assert_eq!(a.poll_timeout(), None, "idle before the first period");
         a.input(Input::PeriodStart {
             period: 0,
@@ -946,9 +973,7 @@ mod tests {
         assert!(a.in_ptch());
         assert_eq!(a.timers()[2], (Timer::Discovery, None));
         // Samples every T^pc fire the same timers at the same times.
-        let mut b = Probe::new(config(3, true), csc_role(2000.0));
-        let dvsss = crate::dvsss::Dvsss::new(crate::testing::dvsss_config(), 3, 4, 2).unwrap();
-        b.agent.enable_dvsss(dvsss);
+        let mut b = Probe::new(with_dvsss(config(3, true)), csc_role(2000.0));
         b.input(Input::PeriodStart {
             period: 0,
             capacity: 2000.0,
@@ -1011,8 +1036,8 @@ mod tests {
         use crate::testing::OneBus;
         let run = |secondary: bool| {
             let agents = vec![
-                Agent::new(config(1, secondary), vsc(3000.0, 0.75, 2), Instant::ZERO),
-                Agent::new(config(2, secondary), vsc(1000.0, 0.25, 2), Instant::ZERO),
+                Agent::new(config(1, secondary), vsc(3000.0, 0.75, 2), Instant::ZERO).unwrap(),
+                Agent::new(config(2, secondary), vsc(1000.0, 0.25, 2), Instant::ZERO).unwrap(),
             ];
             let mut bus = OneBus::new(agents, 2.2e-3, 380.0 * 380.0 / 3800.0, 380.0, 1e-4);
             bus.run(20_000);

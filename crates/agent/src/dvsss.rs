@@ -263,9 +263,9 @@ struct View {
     complete: bool,
 }
 
-/// One DER's DVSSS state machine.
+/// One DER's DVSSS state machine, internal to its [`crate::Agent`].
 #[derive(Clone, Debug)]
-pub struct Dvsss {
+pub(crate) struct Dvsss {
     config: DvsssConfig,
     id: u32,
     phase: Phase,

@@ -18,6 +18,7 @@ pub mod agent;
 pub mod auth;
 pub mod dvsss;
 pub mod fuzz;
+pub mod host;
 pub mod packet;
 pub mod pi;
 pub mod powertalk;
@@ -29,6 +30,6 @@ mod testing;
 pub mod time;
 pub mod watchdog;
 
-pub use agent::{Agent, AgentConfig, Input, Mode, Output, Role, Timer};
+pub use agent::{Agent, AgentConfig, Commissioning, Input, Mode, Output, Role, Timer};
 pub use packet::{Gossip, Hello, Packet};
 pub use time::Instant;

@@ -440,6 +440,19 @@ pub(crate) fn agent_config(id: u32, secondary: bool) -> crate::AgentConfig {
             plausibility: 0.0,
         }),
         fixed: None,
+        dvsss: None,
+    }
+}
+
+/// `config` with the DVSSS of [`dvsss_config`], commissioned with U = 4 and V = 2.
+pub(crate) fn with_dvsss(config: crate::AgentConfig) -> crate::AgentConfig {
+    crate::AgentConfig {
+        dvsss: Some(crate::Commissioning {
+            config: std::sync::Arc::new(dvsss_config()),
+            ders: 4,
+            vsc_count: 2,
+        }),
+        ..config
     }
 }
 
@@ -477,7 +490,7 @@ impl Probe {
     pub(crate) fn new(config: crate::AgentConfig, role: crate::Role) -> Probe {
         let period = crate::time::period(config.primary_period).as_nanos() as u64;
         Probe {
-            agent: crate::Agent::new(config, role, Instant::ZERO),
+            agent: crate::Agent::new(config, role, Instant::ZERO).expect("a valid test agent"),
             n: 0,
             period,
         }

@@ -27,28 +27,6 @@ impl World {
             alpha: 0.0,
             vsc_count: 0,
         };
-        let agents: Vec<Agent> = scenario
-            .ders
-            .iter()
-            .map(|d| {
-                let config = AgentConfig {
-                    id: d.id,
-                    v_ref,
-                    droop: d.droop,
-                    primary_period: c.primary_period,
-                    kp_primary: c.kp_primary,
-                    ki_primary: c.ki_primary,
-                    current_filter: c.current_filter,
-                    secondary,
-                    fixed: match d.mode {
-                        ScenarioMode::Auto => None,
-                        ScenarioMode::Vsc => Some(Mode::Vsc),
-                        ScenarioMode::Csc => Some(Mode::Csc),
-                    },
-                };
-                Agent::new(config, csc(d.capacity), Instant::ZERO)
-            })
-            .collect();
         let mut channel = Channel::new(
             scenario.positions(),
             scenario.wireless.range,
@@ -94,24 +72,43 @@ impl World {
             powertalk::check(scenario).map_err(RunError::Setup)?;
         }
         let n = scenario.ders.len();
-        let mut agents = agents;
-        if dynamic {
-            let config = powertalk::config(scenario);
-            let online = scenario.ders.iter().filter(|d| d.online).count();
-            let initial_vsc = match &scenario.selection.static_set {
+        // The DVSSS every agent commissions, under the dynamic policy.
+        let dvsss = dynamic.then(|| Commissioning {
+            config: Arc::new(powertalk::config(scenario)),
+            ders: scenario.ders.iter().filter(|d| d.online).count(),
+            vsc_count: match &scenario.selection.static_set {
                 Some(ids) => ids.len(),
                 None => scenario
                     .ders
                     .iter()
                     .filter(|d| d.mode != ScenarioMode::Csc)
                     .count(),
-            };
-            for (agent, d) in agents.iter_mut().zip(&scenario.ders) {
-                let dvsss = Dvsss::new(config.clone(), d.id, online, initial_vsc)
-                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))?;
-                agent.enable_dvsss(dvsss);
-            }
-        }
+            },
+        });
+        let agents = scenario
+            .ders
+            .iter()
+            .map(|d| {
+                let config = AgentConfig {
+                    id: d.id,
+                    v_ref,
+                    droop: d.droop,
+                    primary_period: c.primary_period,
+                    kp_primary: c.kp_primary,
+                    ki_primary: c.ki_primary,
+                    current_filter: c.current_filter,
+                    secondary,
+                    fixed: match d.mode {
+                        ScenarioMode::Auto => None,
+                        ScenarioMode::Vsc => Some(Mode::Vsc),
+                        ScenarioMode::Csc => Some(Mode::Csc),
+                    },
+                    dvsss: dvsss.clone(),
+                };
+                Agent::new(config, csc(d.capacity), Instant::ZERO)
+                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))
+            })
+            .collect::<Result<Vec<Agent>, RunError>>()?;
         Ok(World {
             scenario: Arc::clone(&shared),
             grid,

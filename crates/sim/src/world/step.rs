@@ -2,6 +2,7 @@
 //! commands its converter; the packets it sends cross the wireless channel.
 
 use super::*;
+use sdmg_agent::host::drive;
 
 impl World {
     /// Every online agent samples and commands; packets cross the wireless channel.
@@ -27,39 +28,34 @@ impl World {
                 None => grid[self.scenario.ders[u].bus],
             };
             let measured = v + noise;
-            agent.handle(
-                now,
-                Input::Sample {
-                    v: measured,
-                    i: self.injections[u],
-                },
-            );
             let id = self.scenario.ders[u].id;
-            while let Some(out) = agent.poll() {
-                match out {
-                    Output::Command(i) => self.injections[u] = i,
-                    Output::Transmit(p) => self.outbox.push((u, p)),
-                    Output::Decision(outcome) => {
-                        self.outcomes[u] = Some(outcome);
-                        self.decisions += 1;
-                    }
-                    Output::TookOver => {
-                        if let Some(p) = self.periods.last_mut() {
-                            insert_sorted(&mut p.takeovers, id);
-                        }
-                    }
-                    Output::SteppedDown => {
-                        if let Some(p) = self.periods.last_mut() {
-                            insert_sorted(&mut p.stepped_down, id);
-                        }
-                    }
-                    Output::Flagged(sender) => {
-                        if let Some(p) = self.periods.last_mut() {
-                            insert_sorted(&mut p.flagged, sender);
-                        }
+            let sample = Input::Sample {
+                v: measured,
+                i: self.injections[u],
+            };
+            drive(agent, now, sample, |_, out| match out {
+                Output::Command(i) => self.injections[u] = i,
+                Output::Transmit(p) => self.outbox.push((u, p)),
+                Output::Decision(outcome) => {
+                    self.outcomes[u] = Some(outcome);
+                    self.decisions += 1;
+                }
+                Output::TookOver => {
+                    if let Some(p) = self.periods.last_mut() {
+                        insert_sorted(&mut p.takeovers, id);
                     }
                 }
-            }
+                Output::SteppedDown => {
+                    if let Some(p) = self.periods.last_mut() {
+                        insert_sorted(&mut p.stepped_down, id);
+                    }
+                }
+                Output::Flagged(sender) => {
+                    if let Some(p) = self.periods.last_mut() {
+                        insert_sorted(&mut p.flagged, sender);
+                    }
+                }
+            });
         }
         if self.decisions > 0 && self.awaiting.is_some() {
             self.collect_decisions();

@@ -35,7 +35,8 @@ impl World {
                 self.members[u] = self.presence[u] == Presence::Online;
                 if self.members[u] {
                     // A compromised DER's power-talk claims for this period's channel.
-                    agent.compromise(self.channel.power_talk(t, u, self.capacity[u]));
+                    let lie = self.channel.power_talk(t, u, self.capacity[u]);
+                    agent.handle(Instant::from_secs(t), Input::Compromise(lie.as_ref()));
                     agent.handle(
                         Instant::from_secs(t),
                         Input::PeriodStart {
