@@ -2,13 +2,48 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
+
+BUILD = "cargo build --release -p sdmg"
+
+
+def find_sdmg() -> Path:
+    """The `sdmg` binary the tests compare with: $SDMG_BIN, else `release/sdmg` in cargo's
+    target directory (`cargo metadata`'s `target_directory`, which follows
+    CARGO_TARGET_DIR and .cargo/config). Never built here: a missing binary is an error
+    that says how to build it."""
+    given = os.environ.get("SDMG_BIN")
+    if given:
+        path = Path(given)
+        if not path.is_file():
+            pytest.fail(f"SDMG_BIN={given} is not a file; build sdmg with `{BUILD}`", False)
+        return path
+    p = subprocess.run(
+        ["cargo", "metadata", "--format-version", "1", "--no-deps",
+         "--manifest-path", str(ROOT / "Cargo.toml")],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    if p.returncode != 0:
+        pytest.fail(
+            f"`cargo metadata` failed, so the sdmg binary cannot be found; set SDMG_BIN to "
+            f"it (built with `{BUILD}`):\n{p.stderr}",
+            False,
+        )
+    path = Path(json.loads(p.stdout)["target_directory"]) / "release" / "sdmg"
+    if not path.is_file():
+        pytest.fail(
+            f"no sdmg binary at {path}: build it with `{BUILD}` (or set SDMG_BIN to one)",
+            False,
+        )
+    return path
 
 
 @pytest.fixture(scope="session")
@@ -18,14 +53,8 @@ def root() -> Path:
 
 @pytest.fixture(scope="session")
 def sdmg_bin() -> Path:
-    """`target/release/sdmg` (SDMG_BIN overrides), built when it is missing."""
-    path = Path(os.environ.get("SDMG_BIN", ROOT / "target" / "release" / "sdmg"))
-    if not path.exists():
-        subprocess.run(
-            ["cargo", "build", "--release", "-q", "-p", "sdmg"], cwd=ROOT, check=True
-        )
-    assert path.exists(), f"no sdmg binary at {path}"
-    return path
+    """The release `sdmg`: $SDMG_BIN, or cargo's target directory's (see find_sdmg)."""
+    return find_sdmg()
 
 
 @pytest.fixture(scope="session")
@@ -39,3 +68,33 @@ def cli(sdmg_bin: Path):
         return p.returncode, p.stdout, p.stderr
 
     return run
+
+
+def _der_keyed(summary: dict[str, Any]) -> dict[str, Any]:
+    """summary.json's value as the package gives it: the DER ids that JSON writes as string
+    keys (final's der_current and der_mode, each period's capacity, views and their roster)
+    as ints. Written out here, apart from the package's own conversion."""
+    final = summary["final"]
+    out = dict(summary)
+    out["final"] = dict(
+        final,
+        der_current={int(k): v for k, v in final["der_current"].items()},
+        der_mode={int(k): v for k, v in final["der_mode"].items()},
+    )
+    periods = []
+    for p in summary["periods"]:
+        p = dict(p, capacity={int(k): v for k, v in p["capacity"].items()})
+        if "views" in p:
+            p["views"] = {
+                int(k): dict(v, roster={int(d): c for d, c in v["roster"].items()})
+                for k, v in p["views"].items()
+            }
+        periods.append(p)
+    out["periods"] = periods
+    return out
+
+
+@pytest.fixture(scope="session")
+def der_keyed():
+    """summary.json's value (the CLI's) with its DER ids as int keys, as sdmg gives it."""
+    return _der_keyed

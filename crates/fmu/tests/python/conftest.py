@@ -1,28 +1,92 @@
-"""Shared fixtures of the FMU's Python tests: the `sdmg` binary, scenarios cut from the
-embedded case study, their FMUs (written by `sdmg fmu`) and their `sdmg simulate` runs."""
+"""Shared fixtures of the FMU's Python tests: the `sdmg` binary and the FMU's library (found,
+never built), scenarios cut from the embedded case study, their FMUs (written by `sdmg fmu`)
+and their `sdmg simulate` runs."""
 
 import json
 import os
 import pathlib
 import subprocess
+import sys
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[4]
 
+BUILD = "cargo build --release -p sdmg -p sdmg-fmu"
+
+
+def library_name():
+    """The FMU's binary as cargo names it on this platform."""
+    if sys.platform == "darwin":
+        return "libsdmg_fmu.dylib"
+    if sys.platform == "win32":
+        return "sdmg_fmu.dll"
+    return "libsdmg_fmu.so"
+
+
+def target_directory():
+    """cargo's target directory (`cargo metadata`'s, which follows CARGO_TARGET_DIR)."""
+    p = subprocess.run(
+        ["cargo", "metadata", "--format-version", "1", "--no-deps",
+         "--manifest-path", str(ROOT / "Cargo.toml")],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    if p.returncode != 0:
+        pytest.fail(
+            f"`cargo metadata` failed, so the sdmg binary cannot be found; set SDMG_BIN to "
+            f"it (built with `{BUILD}`):\n{p.stderr}",
+            False,
+        )
+    return pathlib.Path(json.loads(p.stdout)["target_directory"])
+
+
+def find_binaries():
+    """(sdmg, the FMU's library): $SDMG_BIN, else `release/sdmg` of cargo's target
+    directory; the library beside that sdmg (where `sdmg fmu` looks for it), else in the
+    target directory's `release/`. Never built here: a missing one is an error that says how
+    to build it."""
+    given = os.environ.get("SDMG_BIN")
+    if given:
+        exe = pathlib.Path(given)
+        if not exe.is_file():
+            pytest.fail(f"SDMG_BIN={given} is not a file; build it with `{BUILD}`", False)
+    else:
+        exe = target_directory() / "release" / "sdmg"
+        if not exe.is_file():
+            pytest.fail(
+                f"no sdmg binary at {exe}: build it with `{BUILD}` (or set SDMG_BIN to one)",
+                False,
+            )
+    beside = exe.parent / library_name()
+    if beside.is_file():
+        return exe, beside
+    built = target_directory() / "release" / library_name()
+    if built.is_file():
+        return exe, built
+    pytest.fail(
+        f"the FMU's binary {library_name()} is neither beside {exe} nor at {built}: "
+        f"build it with `{BUILD}`",
+        False,
+    )
+
 
 @pytest.fixture(scope="session")
-def sdmg():
-    """The release `sdmg` (built with the FMU's binary beside it), or $SDMG_BIN."""
-    exe = os.environ.get("SDMG_BIN")
-    if exe is None:
-        subprocess.run(
-            ["cargo", "build", "--release", "-q", "-p", "sdmg", "-p", "sdmg-fmu"],
-            cwd=ROOT,
-            check=True,
-        )
-        exe = str(ROOT / "target" / "release" / "sdmg")
-    return exe
+def binaries():
+    """(sdmg, the FMU's library) the tests use (see find_binaries)."""
+    exe, library = find_binaries()
+    return str(exe), str(library)
+
+
+@pytest.fixture(scope="session")
+def sdmg(binaries):
+    """The release `sdmg`: $SDMG_BIN, or cargo's target directory's."""
+    return binaries[0]
+
+
+@pytest.fixture(scope="session")
+def fmu_library(binaries):
+    """The FMU's binary `sdmg fmu` packages (passed as --library)."""
+    return binaries[1]
 
 
 def case_study(sdmg, duration, policy):
@@ -35,14 +99,14 @@ def case_study(sdmg, duration, policy):
 class Built:
     """A scenario, its FMU and its `sdmg simulate` run."""
 
-    def __init__(self, sdmg, directory, name, text, record_every):
+    def __init__(self, sdmg, library, directory, name, text, record_every):
         directory.mkdir()
         self.text = text
         self.scenario = directory / f"{name}.toml"
         self.scenario.write_text(text)
         self.fmu = directory / f"{name}.fmu"
         subprocess.run(
-            [sdmg, "fmu", str(self.scenario), "--out", str(self.fmu)],
+            [sdmg, "fmu", str(self.scenario), "--out", str(self.fmu), "--library", library],
             check=True,
             capture_output=True,
         )
@@ -59,15 +123,17 @@ class Built:
 
 
 @pytest.fixture(scope="session")
-def static_case(sdmg, tmp_path_factory):
+def static_case(sdmg, fmu_library, tmp_path_factory):
     """12 s of the case study under the static set: the jammer at 5 s, a load step at 10 s."""
     d = tmp_path_factory.mktemp("static")
-    return Built(sdmg, d / "run", "static", case_study(sdmg, 12.0, "static"), 1e-3)
+    return Built(sdmg, fmu_library, d / "run", "static", case_study(sdmg, 12.0, "static"), 1e-3)
 
 
 @pytest.fixture(scope="session")
-def dynamic_case(sdmg, tmp_path_factory):
+def dynamic_case(sdmg, fmu_library, tmp_path_factory):
     """The first tertiary period of the case study under DVSSS: discovery, the power-talk
     channel from 10 s, the decision at 16.07 s."""
     d = tmp_path_factory.mktemp("dynamic")
-    return Built(sdmg, d / "run", "dynamic", case_study(sdmg, 20.0, "dynamic"), 1e-3)
+    return Built(
+        sdmg, fmu_library, d / "run", "dynamic", case_study(sdmg, 20.0, "dynamic"), 1e-3
+    )
