@@ -30,6 +30,11 @@ def amps(x: float) -> str:
     return "-" if math.isnan(x) else f"{x:.3f}"
 
 
+def id_set(ids: "list[int]") -> str:
+    """A set of DER ids (a list column of the table) as the CLI prints it: {1, 2, 4, 5}."""
+    return "{" + ", ".join(str(i) for i in ids) + "}"
+
+
 def render(header: list[str], rows: list[list[str]]) -> str:
     """Right-aligned columns, two spaces apart and before the first (the CLI's tables)."""
     width = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
@@ -49,7 +54,7 @@ def table3(result: sdmg.AttackResult) -> str:
             amps(p.static_no_jam_j_sc),
             sci(p.static_jam_j_cq),
             amps(p.static_jam_j_sc),
-            str(p.dynamic_vsc),
+            id_set(p.dynamic_vsc),
             sci(p.dynamic_j_cq),
             amps(p.dynamic_j_sc),
             "-" if pd.isna(p.agreed) else ("yes" if p.agreed else "no"),

@@ -9,7 +9,9 @@
 //! `(name, summary JSON, time series)` (empty for the others).
 
 use crate::table::{table_out, tables_out};
-use crate::{InternalError, Scenario, SimulationError, guard, record_interval, scenario_error};
+use crate::{
+    InternalError, Scenario, SimulationError, guard, keywords, record_interval, scenario_error,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString};
@@ -23,9 +25,11 @@ use sdmg_sim::experiment::shard::{self, MergeError, Shard, ShardFile};
 use sdmg_sim::experiment::tables::Tables;
 use sdmg_sim::experiment::topologies::{Topologies, TopologiesOutput};
 use sdmg_sim::experiment::{
-    CampaignParams, Experiment, ExperimentError, Header, Kind, compute, in_pool, run,
+    CampaignParams, Experiment, ExperimentError, Header, Kind, compute, in_pool,
 };
 use serde::Serialize;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The most worker threads `threads` starts (the CLI's `--threads` bound).
 const MAX_THREADS: u64 = 256;
@@ -39,6 +43,8 @@ enum Failure {
     Pool(String),
     /// A bug: an output that cannot be written as JSON.
     Internal(String),
+    /// The exception the progress callback raised.
+    Callback(PyErr),
 }
 
 impl From<ExperimentError> for Failure {
@@ -53,14 +59,16 @@ impl From<MergeError> for Failure {
     }
 }
 
-/// The Python exception of a failure, with the CLI's message: `ScenarioError` for the
-/// scenario, `SimulationError` for a run that cannot start or stopped, `RuntimeError` for a
-/// pool that cannot start, `ValueError` for every other bad input (sizes, shards).
+/// The Python exception of a failure, with the CLI's message but for the flags it names,
+/// which are the keywords ([`keywords`]: `runs must be ...`, not `--runs must be ...`):
+/// `ScenarioError` for the scenario, `SimulationError` for a run that cannot start or
+/// stopped, `RuntimeError` for a pool that cannot start, `ValueError` for every other bad
+/// input (sizes, shards), and the progress callback's own exception.
 fn py_error(py: Python<'_>, f: Failure) -> PyErr {
     match f {
         Failure::Experiment(ExperimentError::Scenario(e)) => scenario_error(py, &e),
-        Failure::Experiment(e) => PyValueError::new_err(e.to_string()),
-        Failure::Merge(e) => PyValueError::new_err(e.to_string()),
+        Failure::Experiment(e) => PyValueError::new_err(keywords(&e.to_string())),
+        Failure::Merge(e) => PyValueError::new_err(keywords(&e.to_string())),
         Failure::Attack(e @ (AttackError::Setup { .. } | AttackError::Run { .. })) => {
             let err = SimulationError::new_err(e.to_string());
             let value = err.value(py);
@@ -73,9 +81,66 @@ fn py_error(py: Python<'_>, f: Failure) -> PyErr {
                 Err(other) => other,
             }
         }
-        Failure::Attack(e) => PyValueError::new_err(e.to_string()),
+        Failure::Attack(e) => PyValueError::new_err(keywords(&e.to_string())),
         Failure::Pool(message) => pyo3::exceptions::PyRuntimeError::new_err(message),
         Failure::Internal(message) => InternalError::new_err(format!("internal error: {message}")),
+        Failure::Callback(e) => e,
+    }
+}
+
+/// The most calls of a progress callback in one experiment (and one more at the end).
+const PROGRESS_CALLS: u64 = 1000;
+
+/// The progress callback `progress(done, total)` of an experiment, called from the worker
+/// threads with the GIL, with `done` increasing and ending at `total`, at most
+/// [`PROGRESS_CALLS`] times. After it raises it is not called again, and the experiment
+/// raises its exception when its work is done.
+struct Progress {
+    callback: Option<Py<PyAny>>,
+    total: u64,
+    done: AtomicU64,
+    /// The last `done` reported, and the callback's exception. Locked before the GIL is
+    /// taken, never while holding it: a callback that waits (releasing the GIL) for another
+    /// Python thread lets that thread run.
+    state: Mutex<(u64, Option<PyErr>)>,
+}
+
+impl Progress {
+    fn new(callback: Option<Py<PyAny>>, total: u64) -> Progress {
+        Progress {
+            callback,
+            total,
+            done: AtomicU64::new(0),
+            state: Mutex::new((0, None)),
+        }
+    }
+
+    /// `n` more records done.
+    fn tick(&self, n: u64) {
+        let Some(callback) = &self.callback else {
+            return;
+        };
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        let step = (self.total / PROGRESS_CALLS).max(1);
+        if done / step == (done - n) / step && done < self.total {
+            return;
+        }
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        let now = self.done.load(Ordering::Relaxed);
+        if state.1.is_some() || now <= state.0 {
+            return;
+        }
+        state.0 = now;
+        Python::attach(|py| {
+            if let Err(e) = callback.call1(py, (now, self.total)) {
+                state.1 = Some(e);
+            }
+        });
+    }
+
+    /// The callback's exception, if it raised one.
+    fn error(self) -> Option<PyErr> {
+        self.state.into_inner().unwrap_or_else(|e| e.into_inner()).1
     }
 }
 
@@ -125,18 +190,26 @@ enum Outcome {
     Shard(String),
 }
 
-/// Runs `experiment` whole (`wrap` makes its output an [`Output`]) or the slice `shard`.
+/// Runs `experiment` whole (`wrap` makes its output an [`Output`]) or the slice `shard`,
+/// calling `progress` (see [`Progress`]) as records are done.
 fn sweep<E: Experiment>(
     experiment: E,
     shard: Option<Shard>,
+    progress: Option<Py<PyAny>>,
     wrap: impl FnOnce(E, E::Output) -> Output,
 ) -> Result<Outcome, Failure> {
+    let len = experiment.len();
+    let range = shard.as_ref().map_or(0..len, |s| s.range(len));
+    let ticks = Progress::new(progress, range.end - range.start);
+    let records = compute(&experiment, range, &|n| ticks.tick(n));
+    if let Some(e) = ticks.error() {
+        return Err(Failure::Callback(e));
+    }
+    let records = records?;
     let Some(shard) = shard else {
-        let output = run(&experiment, &|_| {})?;
+        let output = experiment.finish(&records)?;
         return Ok(Outcome::Whole(wrap(experiment, output)));
     };
-    let len = experiment.len();
-    let records = compute(&experiment, shard.range(len), &|_| {})?;
     let file = ShardFile::new(experiment.header().clone(), shard, len, records);
     let mut text =
         serde_json::to_string(&file).map_err(|e| Failure::Internal(format!("JSON: {e}")))?;
@@ -144,42 +217,70 @@ fn sweep<E: Experiment>(
     Ok(Outcome::Shard(text))
 }
 
+/// The key-value metadata of an experiment's tables: that of the CLI's Parquet files, the
+/// provenance of the experiment of `header` (its seed, its scenario text).
+fn header_metadata(header: &Header) -> Vec<(String, String)> {
+    sdmg_sim::table::provenance(header.seed, header.scenario.as_bytes(), None)
+}
+
 /// Sets up the experiment of `header` and runs it (or its slice) without the GIL, in a pool
-/// of `threads`; the scenario's `origin` names it in messages.
+/// of `threads`, calling `progress`; the scenario's `origin` names it in messages.
 fn execute<'py>(
     py: Python<'py>,
     header: Header,
     origin: &str,
     shard: Option<Shard>,
     threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let metadata = header_metadata(&header);
     guard(|| {
         let outcome = py.detach(|| {
             in_pool(threads, || -> Result<Outcome, Failure> {
                 match header.experiment {
-                    Kind::Realizations => {
-                        sweep(Realizations::new(header, origin)?, shard, |_, o| {
-                            Output::Realizations(Box::new(o))
+                    Kind::Realizations => sweep(
+                        Realizations::new(header, origin)?,
+                        shard,
+                        progress,
+                        |_, o| Output::Realizations(Box::new(o)),
+                    ),
+                    Kind::Topologies => {
+                        sweep(Topologies::new(header, origin)?, shard, progress, |_, o| {
+                            Output::Topologies(Box::new(o))
                         })
                     }
-                    Kind::Topologies => sweep(Topologies::new(header, origin)?, shard, |_, o| {
-                        Output::Topologies(Box::new(o))
-                    }),
-                    Kind::Campaign => sweep(Campaign::new(header, origin)?, shard, |_, o| {
-                        Output::Campaign(Box::new(o))
-                    }),
-                    Kind::Security => sweep(SecurityMatrix::new(header, origin)?, shard, |m, o| {
-                        Output::Security(Box::new((m, o)))
-                    }),
+                    Kind::Campaign => {
+                        sweep(Campaign::new(header, origin)?, shard, progress, |_, o| {
+                            Output::Campaign(Box::new(o))
+                        })
+                    }
+                    Kind::Security => sweep(
+                        SecurityMatrix::new(header, origin)?,
+                        shard,
+                        progress,
+                        |m, o| Output::Security(Box::new((m, o))),
+                    ),
                 }
             })
             .map_err(|e| Failure::Pool(cannot_start(threads, &e.to_string())))?
         });
         match outcome.map_err(|f| py_error(py, f))? {
             Outcome::Shard(text) => Ok(PyString::new(py, &text).into_any()),
-            Outcome::Whole(output) => output_out(py, &output),
+            Outcome::Whole(output) => output_out(py, &output, &metadata),
         }
     })
+}
+
+/// `progress` if it is None or callable, else the TypeError.
+fn callback(progress: Option<Bound<'_, PyAny>>) -> PyResult<Option<Py<PyAny>>> {
+    match progress {
+        None => Ok(None),
+        Some(f) if f.is_callable() => Ok(Some(f.unbind())),
+        Some(f) => Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "progress must be a callable progress(done, total) or None, got {}",
+            f.get_type().name()?
+        ))),
+    }
 }
 
 fn cannot_start(threads: Option<usize>, why: &str) -> String {
@@ -189,8 +290,12 @@ fn cannot_start(threads: Option<usize>, why: &str) -> String {
     )
 }
 
-/// `(experiment, result_json, tables, [])` of `output`.
-fn output_out<'py>(py: Python<'py>, output: &Output) -> PyResult<Bound<'py, PyAny>> {
+/// `(experiment, result_json, tables, [])` of `output`, the tables with `metadata`.
+fn output_out<'py>(
+    py: Python<'py>,
+    output: &Output,
+    metadata: &[(String, String)],
+) -> PyResult<Bound<'py, PyAny>> {
     let (kind, json, tables): (Kind, String, Tables) = match output {
         Output::Realizations(o) => (Kind::Realizations, json_text(&o.result)?, o.tables()),
         Output::Topologies(o) => (Kind::Topologies, json_text(&o.result)?, o.tables()),
@@ -201,14 +306,19 @@ fn output_out<'py>(py: Python<'py>, output: &Output) -> PyResult<Bound<'py, PyAn
         }
     };
     let runs = PyList::empty(py);
-    Ok((kind.name(), json, tables_out(py, &tables)?, runs)
+    Ok((
+        kind.name(),
+        json,
+        tables_out(py, kind.name(), &tables, metadata)?,
+        runs,
+    )
         .into_pyobject(py)?
         .into_any())
 }
 
 /// `sdmg experiment realizations`: N draws of P_M; the output, or the shard file's text.
 #[pyfunction]
-#[pyo3(signature = (scenario, realizations, seed, shard, threads))]
+#[pyo3(signature = (scenario, realizations, seed, shard, threads, progress = None))]
 fn realizations_raw<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -216,8 +326,9 @@ fn realizations_raw<'py>(
     seed: Option<u64>,
     shard: Option<(u64, u64)>,
     threads: Option<u64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
     let seed = seed.unwrap_or(scenario.inner.seed);
     let header = Header::new(
         Kind::Realizations,
@@ -226,12 +337,13 @@ fn realizations_raw<'py>(
         realizations,
         None,
     );
-    execute(py, header, &scenario.origin, shard, threads)
+    execute(py, header, &scenario.origin, shard, threads, progress)
 }
 
 /// `sdmg experiment topologies`: G layouts × N draws; the output, or the shard file's text.
 #[pyfunction]
-#[pyo3(signature = (scenario, graphs, realizations, seed, shard, threads))]
+#[pyo3(signature = (scenario, graphs, realizations, seed, shard, threads, progress = None))]
+#[allow(clippy::too_many_arguments)]
 fn topologies_raw<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -240,8 +352,9 @@ fn topologies_raw<'py>(
     seed: Option<u64>,
     shard: Option<(u64, u64)>,
     threads: Option<u64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
     let seed = seed.unwrap_or(scenario.inner.seed);
     let header = Header::new(
         Kind::Topologies,
@@ -250,13 +363,13 @@ fn topologies_raw<'py>(
         realizations,
         Some(graphs),
     );
-    execute(py, header, &scenario.origin, shard, threads)
+    execute(py, header, &scenario.origin, shard, threads, progress)
 }
 
 /// `sdmg experiment campaign`: N fault variants under both policies; the output, or the
 /// shard file's text.
 #[pyfunction]
-#[pyo3(signature = (scenario, runs, duration, no_trips, seed, shard, threads))]
+#[pyo3(signature = (scenario, runs, duration, no_trips, seed, shard, threads, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn campaign_raw<'py>(
     py: Python<'py>,
@@ -267,8 +380,9 @@ fn campaign_raw<'py>(
     seed: Option<u64>,
     shard: Option<(u64, u64)>,
     threads: Option<u64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
     let seed = seed.unwrap_or(scenario.inner.seed);
     let periods = guard(|| {
         setup::periods(&scenario.inner, &scenario.origin, duration)
@@ -279,13 +393,13 @@ fn campaign_raw<'py>(
         trips: !no_trips,
     };
     let header = Header::campaign(scenario.text.clone(), seed, runs, params);
-    execute(py, header, &scenario.origin, shard, threads)
+    execute(py, header, &scenario.origin, shard, threads, progress)
 }
 
 /// `sdmg experiment security`: the attack × defence matrix, N runs per cell; the output, or
 /// the shard file's text.
 #[pyfunction]
-#[pyo3(signature = (scenario, runs, seed, shard, threads))]
+#[pyo3(signature = (scenario, runs, seed, shard, threads, progress = None))]
 fn security_raw<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -293,11 +407,12 @@ fn security_raw<'py>(
     seed: Option<u64>,
     shard: Option<(u64, u64)>,
     threads: Option<u64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads) = (shard_of(shard)?, threads_of(threads)?);
+    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
     let seed = seed.unwrap_or(scenario.inner.seed);
     let header = Header::new(Kind::Security, scenario.text.clone(), seed, runs, None);
-    execute(py, header, &scenario.origin, shard, threads)
+    execute(py, header, &scenario.origin, shard, threads, progress)
 }
 
 /// `sdmg experiment merge`: the shards `(name, text)` of one sweep, checked and combined,
@@ -305,12 +420,13 @@ fn security_raw<'py>(
 #[pyfunction]
 fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bound<'py, PyAny>> {
     guard(|| {
-        let output = py.detach(|| -> Result<Output, Failure> {
+        let output = py.detach(|| -> Result<(Output, Vec<(String, String)>), Failure> {
             let mut loaded = shards
                 .iter()
                 .map(|(name, text)| shard::parse(name, text))
                 .collect::<Result<Vec<_>, _>>()?;
             let header = shard::same_experiment(&loaded)?.clone();
+            let metadata = header_metadata(&header);
             // Before the experiment is set up: its size is then bounded by the records read.
             shard::check_cover(&mut loaded, shard::total(&header))?;
             let origin = format!("{} (its scenario)", loaded[0].name);
@@ -321,7 +437,7 @@ fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bo
                 let records = shard::merge(e, loaded)?;
                 Ok(e.finish(&records)?)
             }
-            Ok(match header.experiment {
+            let output = match header.experiment {
                 Kind::Realizations => {
                     let e = Realizations::new(header, &origin)?;
                     Output::Realizations(Box::new(combine(&e, loaded)?))
@@ -338,9 +454,11 @@ fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bo
                     let o = combine(&m, loaded)?;
                     Output::Security(Box::new((m, o)))
                 }
-            })
+            };
+            Ok((output, metadata))
         });
-        output_out(py, &output.map_err(|f| py_error(py, f))?)
+        let (output, metadata) = output.map_err(|f| py_error(py, f))?;
+        output_out(py, &output, &metadata)
     })
 }
 
@@ -356,6 +474,9 @@ fn attack_raw<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = &scenario.inner;
     let record_every = record_interval(record_every, 5e-3, s.control.primary_period)?;
+    // The CLI's: the scenario's seed and text, and the runs' interval for their time series.
+    let metadata = sdmg_sim::table::provenance(s.seed, scenario.text.as_bytes(), None);
+    let series = sdmg_sim::table::provenance(s.seed, scenario.text.as_bytes(), Some(record_every));
     guard(|| {
         let out = py
             .detach(|| attack::run(s, &scenario.origin, record_every))
@@ -364,12 +485,16 @@ fn attack_raw<'py>(
         for (spec, r) in RUNS.iter().zip(&out.runs) {
             let summary = serde_json::to_string(&r.summary)
                 .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))?;
-            runs.append((spec.name, summary, table_out(py, &r.timeseries)?))?;
+            runs.append((
+                spec.name,
+                summary,
+                table_out(py, &r.timeseries, &[], &series)?,
+            ))?;
         }
         Ok((
             "attack",
             json_text(&out.result)?,
-            tables_out(py, &out.tables())?,
+            tables_out(py, "attack", &out.tables(), &metadata)?,
             runs,
         )
             .into_pyobject(py)?

@@ -102,10 +102,36 @@ fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// `json.dumps(value)`, with numpy's values taken as the Python values they hold: an object
+/// that `json` cannot write but that has `tolist()` (a numpy array or scalar) or `item()` is
+/// written as what that returns. numpy itself is never imported.
 fn json_dumps(py: Python<'_>, value: &Bound<'_, PyAny>) -> PyResult<String> {
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("default", wrap_pyfunction!(json_default, py)?)?;
     py.import("json")?
-        .call_method1("dumps", (value,))?
+        .call_method("dumps", (value,), Some(&kwargs))?
         .extract::<String>()
+}
+
+/// The `default=` of [`json_dumps`]: `o.tolist()` or `o.item()` (numpy arrays, numpy ints,
+/// floats and bools), else json's own TypeError.
+#[pyfunction]
+fn json_default<'py>(o: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    for method in ["tolist", "item"] {
+        if let Ok(f) = o.getattr(method)
+            && f.is_callable()
+        {
+            let v = f.call0()?;
+            // A value that converts to itself would recurse for ever.
+            if !v.is(o) {
+                return Ok(v);
+            }
+        }
+    }
+    Err(PyTypeError::new_err(format!(
+        "Object of type {} is not JSON serializable",
+        o.get_type().name()?
+    )))
 }
 
 fn to_json<T: serde::Serialize>(value: &T) -> PyResult<String> {
@@ -204,7 +230,31 @@ impl PartialEq for Scenario {
     }
 }
 
+/// Whether a `str` given where a path or TOML text is accepted is a path: one line (no
+/// newline) that names an existing file, ends in `.toml`, or has no `=` (every scenario's
+/// TOML text has a key). A mistyped path is then reported as a file that cannot be read,
+/// naming it, rather than as TOML that does not parse.
+fn looks_like_path(s: &str) -> bool {
+    !s.contains('\n')
+        && !s.trim().is_empty()
+        && (s.ends_with(".toml") || !s.contains('=') || Path::new(s).is_file())
+}
+
 impl Scenario {
+    /// The scenario of the file `p`, named by its path in messages.
+    fn read(py: Python<'_>, p: &str) -> PyResult<Scenario> {
+        // Parsed first, as the CLI does: it reports unreadable files with their name.
+        let inner = sdmg_sim::scenario::Scenario::from_path(Path::new(p))
+            .map_err(|e| scenario_error(py, &e))?;
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| PyOSError::new_err(format!("{p}: cannot read file: {e}")))?;
+        Ok(Scenario {
+            inner,
+            text,
+            origin: Path::new(p).display().to_string(),
+        })
+    }
+
     /// The scenario of `text`, named `origin` in messages.
     fn parse(py: Python<'_>, text: String, origin: &str) -> PyResult<Scenario> {
         sdmg_sim::scenario::Scenario::from_toml_str(&text, origin)
@@ -232,46 +282,47 @@ impl Scenario {
         CASE_STUDY
     }
 
-    /// A scenario from a file (a path: `str` without a newline naming an existing file, or
-    /// `os.PathLike`) or from TOML text. Raises `ScenarioError`.
+    /// A scenario from a file (an `os.PathLike`, or a `str` that looks like a path: see
+    /// [`looks_like_path`]) or from TOML text. Raises `ScenarioError`; a path that names no
+    /// readable file is one of kind "io" naming the path, never a TOML syntax error.
     #[staticmethod]
     fn from_toml(py: Python<'_>, path_or_text: &Bound<'_, PyAny>) -> PyResult<Scenario> {
         let os = py.import("os")?;
-        let is_pathlike = path_or_text.is_instance(&os.getattr("PathLike")?)?;
-        let (path, text) = if is_pathlike {
-            let p: String = os.call_method1("fspath", (path_or_text,))?.extract()?;
-            (Some(p), None)
-        } else if let Ok(s) = path_or_text.cast::<PyString>() {
-            let s = s.to_str()?.to_owned();
-            if !s.contains('\n') && !s.trim().is_empty() && Path::new(&s).is_file() {
-                (Some(s), None)
-            } else {
-                (None, Some(s))
-            }
-        } else {
+        if path_or_text.is_instance(&os.getattr("PathLike")?)? {
+            return Scenario::from_file(py, path_or_text);
+        }
+        let Ok(s) = path_or_text.cast::<PyString>() else {
             return Err(PyTypeError::new_err(format!(
                 "from_toml takes a path or TOML text, got {}",
                 path_or_text.get_type().name()?
             )));
         };
-        guard(|| match (path, text) {
-            (Some(p), _) => {
-                // Parsed first, as the CLI does: it reports unreadable files with their name.
-                let inner = sdmg_sim::scenario::Scenario::from_path(Path::new(&p))
-                    .map_err(|e| scenario_error(py, &e))?;
-                let text = std::fs::read_to_string(&p)
-                    .map_err(|e| PyOSError::new_err(format!("{p}: cannot read file: {e}")))?;
-                Ok(Scenario {
-                    inner,
-                    text,
-                    origin: Path::new(&p).display().to_string(),
-                })
-            }
-            (None, Some(t)) => Scenario::parse(py, t, "<string>"),
-            (None, None) => Err(InternalError::new_err(
-                "internal error: neither path nor text",
-            )),
-        })
+        let s = s.to_str()?.to_owned();
+        if looks_like_path(&s) {
+            guard(|| Scenario::read(py, &s))
+        } else {
+            guard(|| Scenario::parse(py, s, "<string>"))
+        }
+    }
+
+    /// A scenario from the TOML file at `path` (a `str` or `os.PathLike`), as the CLI reads
+    /// its `--scenario`: messages name the file. Raises `ScenarioError`.
+    #[staticmethod]
+    fn from_file(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+        let p = py
+            .import("os")?
+            .call_method1("fspath", (path,))
+            .map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "from_file takes a path (str or os.PathLike), got {}",
+                    path.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })?
+            .extract::<String>()?;
+        guard(|| Scenario::read(py, &p))
     }
 
     /// A scenario from a dict of the TOML's tables and keys (as `to_dict` gives; tables are
@@ -390,6 +441,74 @@ impl Scenario {
     }
 }
 
+/// A message of the library, which names the CLI's flags (`--runs must be ...`), as Python
+/// says it: each flag as the keyword argument of the same name (`runs must be ...`,
+/// `--tag-bits` as `tag_bits`, `--protocol paper` as `protocol="paper"`, `--shard K/N` as
+/// `shard=(k, n)`). The CLI keeps its flags; only what Python raises is rewritten.
+pub(crate) fn keywords(message: &str) -> String {
+    let mut out = message
+        .replace("--protocol paper", "protocol=\"paper\"")
+        .replace("--protocol resilient", "protocol=\"resilient\"")
+        .replace("--shard K/N", "shard=(k, n)")
+        .replace(
+            "pass --duration to override it",
+            "pass duration= to override it",
+        );
+    // Longest first: `--recovery-rounds` before a shorter flag it starts with.
+    let mut flags = [
+        "realizations",
+        "graphs",
+        "runs",
+        "duration",
+        "no-trips",
+        "seed",
+        "shard",
+        "threads",
+        "record-every",
+        "protocol",
+        "ders",
+        "edges",
+        "target-pc",
+        "slot",
+        "bits",
+        "symbol",
+        "guard",
+        "recovery-rounds",
+        "recovery-window",
+        "noise",
+        "sample-period",
+        "tertiary-period",
+        "discovery",
+        "tag-bits",
+    ];
+    flags.sort_by_key(|f| std::cmp::Reverse(f.len()));
+    for flag in flags {
+        out = replace_flag(&out, flag);
+    }
+    out
+}
+
+/// `--flag` replaced by its keyword wherever it stands as a whole flag (not followed by
+/// another letter, digit or `-`).
+fn replace_flag(text: &str, flag: &str) -> String {
+    let pattern = format!("--{flag}");
+    let keyword = flag.replace('-', "_");
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(&pattern) {
+        let after = &rest[at + pattern.len()..];
+        let whole = !after
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        out.push_str(&rest[..at]);
+        out.push_str(if whole { &keyword } else { &pattern });
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
 /// `sdmg select --json` as JSON text.
 #[pyfunction]
 #[pyo3(signature = (scenario, exhaustive = false))]
@@ -456,8 +575,8 @@ fn ptch_json(
     };
     guard(|| {
         let with = scenario.map(|s| (&s.inner, scenario_origin));
-        let (_, _, out) =
-            sdmg_sim::ptch::dimension_request(&req, with).map_err(PyValueError::new_err)?;
+        let (_, _, out) = sdmg_sim::ptch::dimension_request(&req, with)
+            .map_err(|e| PyValueError::new_err(keywords(&e)))?;
         to_json(&out)
     })
 }
@@ -474,14 +593,26 @@ fn record_interval(given: Option<f64>, default: f64, h: f64) -> PyResult<f64> {
     }
 }
 
+/// The key-value metadata of a time series of `scenario` recorded every `record_every` [s]:
+/// that of the CLI's `timeseries.parquet` ([`sdmg_sim::table::provenance`] of the seed and
+/// of the scenario's text, the file's for a scenario read from one).
+fn series_metadata(scenario: &Scenario, record_every: f64) -> Vec<(String, String)> {
+    sdmg_sim::table::provenance(
+        scenario.inner.seed,
+        scenario.text.as_bytes(),
+        Some(record_every),
+    )
+}
+
 /// The columns as Python objects: (names, f64 columns, mode columns as codes into
-/// MODE_NAMES, rows). Each column is a [`buffer::Buffer`] that owns the recorded vector:
-/// no copy at all.
+/// MODE_NAMES, rows, metadata). Each column is a [`buffer::Buffer`] that owns the recorded
+/// vector: no copy at all.
 fn columns_out<'py>(
     py: Python<'py>,
     buses: &[String],
     ids: &[u32],
     mut cols: Columns,
+    metadata: &[(String, String)],
 ) -> PyResult<Bound<'py, PyAny>> {
     cols.unstage();
     let rows = cols.len();
@@ -500,7 +631,9 @@ fn columns_out<'py>(
     for c in cols.modes {
         modes.append(Buffer::u8(c))?;
     }
-    Ok((names, floats, modes, rows).into_pyobject(py)?.into_any())
+    Ok((names, floats, modes, rows, metadata.to_vec())
+        .into_pyobject(py)?
+        .into_any())
 }
 
 /// A run: the summary as JSON text, the columns, and the failure's message (None when the
@@ -533,6 +666,7 @@ fn simulate_raw<'py>(
 ) -> PyResult<(String, Bound<'py, PyAny>)> {
     let s = &scenario.inner;
     let record_every = record_interval(record_every, 1e-3, s.control.primary_period)?;
+    let metadata = series_metadata(scenario, record_every);
     let outcome = guard(|| {
         py.detach(|| {
             let sim = sdmg_sim::Simulation::new(s, &Options { record_every });
@@ -547,12 +681,16 @@ fn simulate_raw<'py>(
     })?;
     match outcome {
         Err(e) => Err(run_error(py, &e, None)),
-        Ok((buses, ids, cols, Ok(summary))) => {
-            Ok((to_json(&summary)?, columns_out(py, &buses, &ids, cols)?))
-        }
+        Ok((buses, ids, cols, Ok(summary))) => Ok((
+            to_json(&summary)?,
+            columns_out(py, &buses, &ids, cols, &metadata)?,
+        )),
         Ok((buses, ids, cols, Err(failure))) => {
             let partial = match &failure.partial {
-                Some(summary) => Some((to_json(summary)?, columns_out(py, &buses, &ids, cols)?)),
+                Some(summary) => Some((
+                    to_json(summary)?,
+                    columns_out(py, &buses, &ids, cols, &metadata)?,
+                )),
                 None => None,
             };
             Err(run_error(py, &failure.error, partial))
@@ -572,6 +710,8 @@ struct Stepping {
     cols: Columns,
     buses: Vec<String>,
     ids: Vec<u32>,
+    /// The time series' metadata ([`series_metadata`]).
+    metadata: Vec<(String, String)>,
 }
 
 fn finished() -> PyErr {
@@ -607,7 +747,25 @@ impl RawSimulation {
                 sim: Some(sim),
                 buses,
                 ids,
+                metadata: series_metadata(scenario, record_every),
             }),
+        })
+    }
+
+    /// Whether `finish()` was called (the run is then gone).
+    #[getter]
+    fn finished(&self) -> PyResult<bool> {
+        self.with(|s| Ok(s.sim.is_none()))
+    }
+
+    /// Why the run stopped early (a numerical blow-up), None while it goes on or once
+    /// finished.
+    #[getter]
+    fn failure(&self) -> PyResult<Option<String>> {
+        self.with(|s| {
+            Ok(s.sim
+                .as_ref()
+                .and_then(|sim| sim.failure().map(|e| e.to_string())))
         })
     }
 
@@ -670,7 +828,7 @@ impl RawSimulation {
             let sim = s.sim.take().ok_or_else(finished)?;
             let cols = &mut s.cols;
             let r = py.detach(|| sim.finish(cols, &mut |_: u64, _: u64| {}));
-            let out = columns_out(py, &s.buses, &s.ids, s.cols.take())?;
+            let out = columns_out(py, &s.buses, &s.ids, s.cols.take(), &s.metadata)?;
             match r {
                 Ok(summary) => Ok((to_json(&summary)?, out)),
                 Err(failure) => {

@@ -6,12 +6,13 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 import threading
-import time
 
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
 import pytest
 
 import sdmg
@@ -20,10 +21,21 @@ import sdmg
 SHORT = "crates/py/tests/small.toml"
 
 
+SETS = pa.list_(pa.int64())
+
+
+def set_text(ids: list[int] | None) -> str | None:
+    """A set of DER ids as the CSV files write it: `{1, 2, 4}`."""
+    return None if ids is None else "{" + ", ".join(map(str, ids)) + "}"
+
+
 def csv_view(t: pa.Table) -> pa.Table:
-    """`t` as its CSV file can show it: an empty string is an empty cell, read as missing."""
+    """`t` as its CSV file can show it: a set of DER ids as its text, and an empty string
+    as an empty cell, read as missing."""
     columns = []
     for c in t.columns:
+        if c.type == SETS:
+            c = pa.array([set_text(x) for x in c.to_pylist()], pa.string())
         if pa.types.is_string(c.type):
             c = pc.if_else(pc.equal(c, ""), pa.scalar(None, pa.string()), c)
         columns.append(c)
@@ -37,7 +49,19 @@ INFERRED = {
     pa.uint64(): {pa.int64(), pa.null()},
     pa.bool_(): {pa.bool_(), pa.null()},
     pa.string(): {pa.string(), pa.null()},
+    SETS: {pa.string(), pa.null()},
 }
+
+
+def read_typed(path: pathlib.Path, t: pa.Table) -> pa.Table:
+    """The CSV file read with the types of `t`, a set column as its text."""
+    schema = pa.schema(
+        [pa.field(f.name, pa.string()) if f.type == SETS else f for f in t.schema]
+    )
+    return pacsv.read_csv(
+        path,
+        convert_options=pacsv.ConvertOptions(column_types=schema, strings_can_be_null=True),
+    )
 
 
 def assert_table_is_csv(t: pa.Table, path: pathlib.Path) -> None:
@@ -50,12 +74,7 @@ def assert_table_is_csv(t: pa.Table, path: pathlib.Path) -> None:
             field,
             inferred.schema.field(field.name),
         )
-    typed = pacsv.read_csv(
-        path,
-        convert_options=pacsv.ConvertOptions(
-            column_types=t.schema, strings_can_be_null=True
-        ),
-    )
+    typed = read_typed(path, t)
     assert typed.num_rows == t.num_rows > 0, path.name
     assert csv_view(t).equals(typed), path.name
 
@@ -137,14 +156,8 @@ def test_campaign_flags(tmp_path, cli, root, short):
     r = sdmg.campaign(short, runs=2, duration=6.0, no_trips=True, seed=3)
     assert r.result["periods_per_run"] == 1 and r.result["trips"] is False
     assert r.result_json == (tmp_path / "result.json").read_text()
-    assert r.tables["periods"].equals(
-        pacsv.read_csv(
-            tmp_path / "periods.csv",
-            convert_options=pacsv.ConvertOptions(
-                column_types=r.tables["periods"].schema, strings_can_be_null=True
-            ),
-        )
-    )
+    periods = r.tables["periods"]
+    assert csv_view(periods).equals(read_typed(tmp_path / "periods.csv", periods))
 
 
 @pytest.fixture(scope="module")
@@ -161,15 +174,24 @@ def test_security_is_the_cli_outputs(tmp_path, cli, root, security_run):
     assert len(cells) == len(r.result["attacks"]) * len(r.result["defences"])
 
 
-def test_attack_is_the_cli_outputs(tmp_path, cli):
+def test_attack_is_the_cli_outputs(tmp_path, cli, der_keyed):
     run_cli(cli, "attack", "--out", tmp_path)
     r = sdmg.attack()
     assert isinstance(r, sdmg.AttackResult)
     assert_is_cli_output(r, tmp_path, ["table"])
     assert list(r.runs) == ["static-no-jam", "static-jam", "dynamic-jam"]
     for name, run in r.runs.items():
-        assert run.summary == json.loads((tmp_path / name / "summary.json").read_text())
-        assert run.timeseries.equals(pacsv.read_csv(tmp_path / name / "timeseries.csv"))
+        assert run.summary == der_keyed(json.loads((tmp_path / name / "summary.json").read_text()))
+        series = run.timeseries
+        modes = [c for c in series.column_names if c.startswith("mode_")]
+        assert modes
+        for m in modes:
+            assert series.schema.field(m).type == pa.dictionary(pa.int8(), pa.string())
+        as_csv = series.cast(
+            pa.schema([pa.field(f.name, pa.string()) if f.name in modes else f
+                       for f in series.schema])
+        )
+        assert as_csv.equals(pacsv.read_csv(tmp_path / name / "timeseries.csv"))
     # 5 ms rows by default, as the CLI
     assert r.runs["static-jam"].timeseries.column("time").to_pylist()[:2] == [0.0, 0.005]
 
@@ -230,7 +252,9 @@ def test_merge_refuses_what_the_cli_refuses(tmp_path, cli):
     assert code == 2
     with pytest.raises(ValueError, match=r"covers indices 6\.\.13") as info:
         sdmg.merge([tmp_path])  # a directory, as the CLI takes it
-    assert str(info.value) in err
+    # the CLI's message, naming shard=(k, n) for --shard K/N
+    assert "run the missing shard=(k, n) slice(s)" in str(info.value)
+    assert err == f"sdmg: error: {info.value}\n".replace("shard=(k, n)", "--shard K/N")
     other = sdmg.realizations(realizations=20, seed=9, shard=(2, 3))
     with pytest.raises(ValueError, match="seed 9 rather than"):
         sdmg.merge([a, other, c])
@@ -257,13 +281,17 @@ def test_a_bad_scenario_in_a_shard_is_a_scenario_error(tmp_path, cli):
     assert str(e) in err
 
 
-def test_bad_arguments_have_the_cli_messages(tmp_path, cli):
+def test_bad_arguments_have_the_cli_messages_with_the_keywords(tmp_path, cli):
+    """The CLI's messages, but each names the keyword where the CLI names its flag."""
     code, _, err = cli("experiment", "topologies", "--graphs", 0, "--out", tmp_path)
     assert code == 2 and "--graphs" in err
-    with pytest.raises(ValueError, match="--graphs must be between 1 and"):
+    with pytest.raises(ValueError, match="^graphs must be between 1 and"):
         sdmg.topologies(graphs=0)
-    with pytest.raises(ValueError, match="--realizations must be between 1 and"):
+    with pytest.raises(ValueError, match="^realizations must be between 1 and"):
         sdmg.realizations(realizations=0)
+    for call in (lambda: sdmg.campaign(runs=0), lambda: sdmg.security(runs=0)):
+        with pytest.raises(ValueError, match="^runs must be between 1 and 4294967296, got 0$"):
+            call()
     with pytest.raises(ValueError, match="K = 3 is not one of the 2 slices"):
         sdmg.realizations(realizations=10, shard=(3, 2))
     with pytest.raises(ValueError, match="threads must be between 1 and 256"):
@@ -282,9 +310,21 @@ def test_bad_arguments_have_the_cli_messages(tmp_path, cli):
         "experiment", "campaign", "--runs", 1, "--duration", 15, "--out", tmp_path / "c"
     )
     assert code == 2
-    with pytest.raises(ValueError, match="--duration must be a positive whole number") as info:
+    with pytest.raises(ValueError, match="^duration must be a positive whole number") as info:
         sdmg.campaign(runs=1, duration=15.0)
-    assert str(info.value) in err
+    assert err == f"sdmg: error: --{info.value}\n"
+    # the scenario's own duration: the message says how to override it from Python
+    d = sdmg.Scenario.example().to_dict()
+    d["run"]["duration"] = 15.0
+    with pytest.raises(ValueError, match=r"\(pass duration= to override it\)") as info:
+        sdmg.campaign(sdmg.Scenario.from_dict(d), runs=1)
+    assert "--" not in str(info.value)
+    # and merge's
+    a = sdmg.realizations(realizations=20, shard=(1, 2))
+    b = sdmg.realizations(realizations=30, shard=(2, 2))
+    with pytest.raises(ValueError) as info:
+        sdmg.merge([a, b])
+    assert "--" not in str(info.value) and "realizations" in str(info.value)
 
 
 def test_the_thread_count_does_not_change_the_result(short):
@@ -295,28 +335,148 @@ def test_the_thread_count_does_not_change_the_result(short):
 
 
 def test_the_gil_is_released_during_an_experiment(short):
-    """Another Python thread runs while the experiment computes in Rust."""
-    ticks: list[float] = []
-    span: list[float] = []
-    stop = threading.Event()
+    """Python runs on other threads while an experiment computes in Rust, shown by a
+    handshake, not by timing: the experiment's worker calls `progress` from its own thread,
+    which takes the GIL, so it can only run because the calling thread released it; and the
+    worker then waits for the main thread, which can only signal it by running Python while
+    the experiment's call has not returned (the record, and so the call, cannot finish
+    before the callback does). (Were the GIL held, the worker could never take it: the test
+    would hang rather than fail.)"""
+    signal = threading.Event()  # the callback is running, or the call ended
+    inside = threading.Event()  # set by the callback: the worker is in Python
+    resume = threading.Event()  # set by the main thread: lets the worker go on
+    callers: list[int] = []
+    out: list[sdmg.CampaignResult] = []
+    errors: list[BaseException] = []
+
+    def progress(done: int, total: int) -> None:
+        callers.append(threading.get_ident())
+        if done == 1:
+            inside.set()
+            signal.set()
+            resume.wait()
 
     def experiment() -> None:
-        span.append(time.perf_counter())
-        sdmg.campaign(short, runs=6, threads=1)
-        span.append(time.perf_counter())
-        stop.set()
+        try:
+            out.append(sdmg.campaign(short, runs=3, threads=1, progress=progress))
+        except BaseException as e:  # noqa: BLE001 - reported by the main thread
+            errors.append(e)
+        finally:
+            signal.set()
 
-    def ticker() -> None:
-        while not stop.is_set():
-            ticks.append(time.perf_counter())
-            time.sleep(0.005)
-
-    t = threading.Thread(target=ticker)
+    t = threading.Thread(target=experiment)
     t.start()
-    experiment()
-    t.join()
-    start, end = span
-    during = [x for x in ticks if start + 0.05 < x < end - 0.05]
-    # the call takes a few tenths of a second; with the GIL held, no tick would fall in it
-    assert end - start > 0.2
-    assert len(during) > 5, (len(during), end - start)
+    signal.wait()
+    try:
+        assert not errors, errors
+        assert inside.is_set()
+        # The main thread runs Python here while the experiment thread is inside its call.
+        assert t.is_alive() and not out
+        assert callers and callers[0] not in (t.ident, threading.get_ident())
+    finally:
+        resume.set()
+        t.join()
+    assert not errors, errors
+    assert len(out) == 1 and out[0].result["runs"] == 3
+
+
+def test_progress_is_called_up_to_the_total(short):
+    calls: list[tuple[int, int]] = []
+    whole = sdmg.campaign(short, runs=5, threads=2, progress=lambda d, n: calls.append((d, n)))
+    assert calls[-1] == (5, 5)
+    assert all(n == 5 for _, n in calls)
+    done = [d for d, _ in calls]
+    assert done == sorted(set(done)) and 1 <= len(done) <= 5
+    # the result does not depend on it
+    assert whole.result_json == sdmg.campaign(short, runs=5).result_json
+    # a shard counts its own records
+    calls.clear()
+    sdmg.realizations(realizations=10, shard=(2, 3), progress=lambda d, n: calls.append((d, n)))
+    assert calls[-1] == (3, 3)
+    # at most about a thousand calls, however many records
+    calls.clear()
+    sdmg.realizations(realizations=20000, threads=1, progress=lambda d, n: calls.append((d, n)))
+    assert calls[-1] == (20000, 20000) and len(calls) <= 1001
+    assert [d for d, _ in calls] == list(range(20, 20001, 20))
+
+
+def test_an_exception_in_progress_is_raised(short):
+    calls: list[int] = []
+
+    def progress(done: int, total: int) -> None:
+        calls.append(done)
+        raise KeyError("stop here")
+
+    with pytest.raises(KeyError, match="stop here"):
+        sdmg.security(short, 1, threads=1, progress=progress)
+    assert len(calls) == 1  # not called again after it raised
+    with pytest.raises(TypeError, match="progress must be a callable"):
+        sdmg.realizations(realizations=10, progress=3)  # type: ignore[arg-type]
+
+
+# A set of DER ids as the CSV files write it.
+SET_TEXT = re.compile(r"^\{(\d+(, \d+)*)?\}$")
+
+
+def all_tables(short: sdmg.Scenario, security_run: sdmg.SecurityResult):
+    """(experiment, name, table) of every experiment's tables, at small sizes."""
+    results = [
+        sdmg.realizations(realizations=30),
+        sdmg.topologies(graphs=2, realizations=10),
+        sdmg.campaign(short, runs=2),
+        security_run,
+        sdmg.attack(),
+    ]
+    return [(r.experiment, name, t) for r in results for name, t in r.tables.items()]
+
+
+def test_sets_of_der_ids_are_lists(short, security_run):
+    """Every column of DER-id sets is a list<int64> column; no string column is left whose
+    values are all sets written as text (so none was missed)."""
+    tables = all_tables(short, security_run)
+    lists = {
+        (e, name, f.name) for e, name, t in tables for f in t.schema if f.type == SETS
+    }
+    assert lists == {
+        ("realizations", "histogram", "set"),
+        ("realizations", "samples", "vsc"),
+        ("topologies", "boxplots", "static_set"),
+        ("topologies", "samples", "vsc"),
+        ("campaign", "periods", "missing"),
+        ("campaign", "periods", "dynamic_vsc"),
+        ("campaign", "periods", "static_vsc"),
+        ("security", "runs", "final_v"),
+        ("security", "runs", "flagged"),
+        ("attack", "table", "dynamic_vsc"),
+    }
+    for e, name, t in tables:
+        for f in t.schema:
+            if pa.types.is_string(f.type):
+                values = [v for v in t.column(f.name).to_pylist() if v is not None]
+                assert not (values and all(SET_TEXT.match(v) for v in values)), (e, name, f)
+    histogram = sdmg.realizations(realizations=200).tables["histogram"]
+    for ids in histogram.column("set").to_pylist():
+        assert ids == sorted(set(ids)) and ids and set(ids) <= set(range(1, 10))
+    attack = sdmg.attack()
+    vsc = attack.tables["table"].column("dynamic_vsc").to_pylist()
+    assert vsc == [p["dynamic"]["vsc"] for p in attack.result["periods"]]
+    assert attack.to_pandas("table")["dynamic_vsc"].map(list).tolist() == vsc
+
+
+def test_tables_have_the_metadata_of_the_cli_parquet(tmp_path, cli, root, short):
+    """Each table's schema metadata is that of the CLI's `--format parquet` file of the same
+    experiment (the sdmg version, the seed, the scenario's SHA-256)."""
+    run_cli(cli, "realizations", "--realizations", 40, "--seed", 5, "--format", "parquet",
+            "--out", tmp_path / "r")
+    run_cli(cli, "campaign", "--scenario", root / SHORT, "--runs", 2, "--format", "parquet",
+            "--out", tmp_path / "c")
+    for r, out in [(sdmg.realizations(realizations=40, seed=5), tmp_path / "r"),
+                   (sdmg.campaign(short, runs=2), tmp_path / "c"),
+                   (sdmg.merge([sdmg.campaign(short, runs=2, shard=(k, 2)) for k in (1, 2)]),
+                    tmp_path / "c")]:
+        for name, t in r.tables.items():
+            parquet = pq.read_table(out / f"{name}.parquet")
+            meta = {k: v for k, v in parquet.schema.metadata.items() if k.startswith(b"sdmg.")}
+            assert set(meta) == {b"sdmg.version", b"sdmg.seed", b"sdmg.scenario_sha256"}
+            assert t.schema.metadata == meta, name
+            assert csv_view(t).equals(csv_view(parquet)), name

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import pathlib
+import subprocess
+import sys
 
 import pytest
 
@@ -138,11 +141,11 @@ def test_from_dict_errors_name_the_key():
         sdmg.Scenario.from_dict([1, 2])  # type: ignore[arg-type]
 
 
-def test_select_is_the_cli_json(root, cli):
+def test_select_is_the_cli_json(root, cli, tmp_path):
     for path in [None, *scenario_files(root)]:
         if path is None:
             s = sdmg.Scenario.example()
-            path = root / "target" / "case-study.toml"
+            path = tmp_path / "case-study.toml"
             path.write_text(sdmg.Scenario.example_toml())
         else:
             s = sdmg.Scenario.from_toml(path)
@@ -171,22 +174,161 @@ def test_ptch_is_the_cli_json(root, cli):
         assert sdmg.ptch(**kwargs) == json.loads(out), flags
     assert "resilient" in sdmg.ptch()
     assert "resilient" not in sdmg.ptch(protocol="paper")
-    # the same messages
+    # the same messages, naming the keywords where the CLI names its flags
     code, _, err = cli("ptch", "--protocol", "paper", "--noise", "0.1")
-    assert code == 2
+    assert code == 2 and "--noise" in err
     with pytest.raises(ValueError) as info:
         sdmg.ptch(protocol="paper", noise=0.1)
-    assert err == f"sdmg: error: {info.value}\n"
+    assert str(info.value) == (
+        'noise only applies to the resilient protocol, and protocol="paper" was chosen: '
+        'pass protocol="resilient", or leave them out'
+    )
+    assert err == "sdmg: error: " + (
+        "--noise only applies to the resilient protocol, and --protocol paper was chosen: "
+        "pass --protocol resilient, or leave them out\n"
+    )
     code, _, err = cli("ptch", "--guard=-1")
-    assert code == 2
+    assert code == 2 and err.startswith("sdmg: error: --guard: ")
     with pytest.raises(ValueError) as info:
         sdmg.ptch(guard=-1.0)
-    assert err == f"sdmg: error: {info.value}\n"
-    with pytest.raises(ValueError, match="recovery-rounds"):
+    assert err == f"sdmg: error: --{info.value}\n" and str(info.value).startswith("guard: ")
+    with pytest.raises(ValueError, match="^recovery_rounds: 9 is not in 0..=8$"):
         sdmg.ptch(recovery_rounds=9)
+    with pytest.raises(ValueError, match="^tag_bits: 0 is not in 1..=256$"):
+        sdmg.ptch(tag_bits=0)
 
 
 def test_a_panic_becomes_an_internal_error():
     with pytest.raises(sdmg.InternalError, match="internal error: boom 42") as info:
         sdmg._sdmg._panic_for_test("boom 42")
     assert isinstance(info.value, RuntimeError)
+
+
+def test_from_dict_takes_numpy_values():
+    """numpy scalars (ints, floats, bools) and arrays where lists go, as a DataFrame or an
+    array computation gives them, in a scenario dict and in an event."""
+    np = pytest.importorskip("numpy")
+    s = sdmg.Scenario.example()
+    d = s.to_dict()
+    d["seed"] = np.int64(s.seed)
+    d["der"][0]["capacity"] = np.float32(3000.0)
+    d["der"][1]["id"] = np.uint32(2)
+    d["der"][2]["position"] = np.array(d["der"][2]["position"])
+    d["grid"]["v_ref"] = np.float64(380.0)
+    d["selection"]["static"] = np.array(d["selection"]["static"], dtype=np.int64)
+    d["selection"]["robust"] = np.bool_(d["selection"]["robust"])
+    d["event"][3]["center"] = np.array(d["event"][3]["center"])
+    assert sdmg.Scenario.from_dict(d) == s
+    # a changed value is taken, not dropped
+    d["seed"] = np.int64(s.seed + 1)
+    assert sdmg.Scenario.from_dict(d).seed == s.seed + 1
+    # and a 2-D array of positions, one row per DER
+    positions = np.array([der["position"] for der in s.to_dict()["der"]])
+    d = s.to_dict()
+    for der, xy in zip(d["der"], positions):
+        der["position"] = xy
+    assert sdmg.Scenario.from_dict(d) == s
+    sim = sdmg.Simulation(s.with_duration(1.0))
+    sim.run_until(0.2)
+    sim.apply({"kind": "trip", "der": np.int64(3), "at": np.float64(0.5)})
+    sim.run_until(0.6)
+    assert sim.state()["der_mode"][3] == "off"
+    # what has no JSON form still says so
+    with pytest.raises(TypeError, match="Object of type object is not JSON serializable"):
+        sdmg.Scenario.from_dict({"name": object()})
+
+
+def test_importing_sdmg_does_not_import_numpy():
+    code = (
+        "import sys, sdmg\n"
+        "sdmg.Scenario.from_dict(sdmg.Scenario.example().to_dict())\n"
+        "assert 'numpy' not in sys.modules, 'numpy imported'\n"
+        "print('ok')\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout == "ok\n", p.stderr
+
+
+def test_a_mistyped_path_is_a_missing_file_not_toml(tmp_path, cli):
+    """A str that looks like a path (ends in .toml, or one line without `=`) is read as a
+    file: a missing one is an io ScenarioError naming it, not a TOML syntax error."""
+    typos = ["exampels/fourteen-ders.toml", str(tmp_path / "missing"), "case_study"]
+    for typo in typos:
+        with pytest.raises(sdmg.ScenarioError) as info:
+            sdmg.Scenario.from_toml(typo)
+        e = info.value
+        assert (e.kind, e.file, e.line) == ("io", typo, None), typo
+        assert str(e).startswith(f"{typo}: cannot read file: ")
+    for typo in typos:
+        for read in (sdmg.Scenario.from_file, sdmg.simulate):
+            with pytest.raises(sdmg.ScenarioError) as info:
+                read(typo)
+            e = info.value
+            assert (e.kind, e.file, e.line) == ("io", typo, None), (typo, read)
+            assert str(e).startswith(f"{typo}: cannot read file: ")
+    # with the CLI's message for the same path
+    missing = str(tmp_path / "missing")
+    with pytest.raises(sdmg.ScenarioError) as info:
+        sdmg.Scenario.from_toml(missing)
+    code, _, err = cli("select", missing)
+    assert code == 2 and err == f"sdmg: error: {info.value}\n"
+    # one line of TOML text is still text, and an existing file a file
+    with pytest.raises(sdmg.ScenarioError) as info:
+        sdmg.Scenario.from_toml("name = 'x'")
+    assert (info.value.kind, info.value.file) == ("invalid", "<string>")
+    odd = tmp_path / "a=b"
+    odd.write_text(sdmg.Scenario.example_toml())
+    assert sdmg.Scenario.from_toml(str(odd)) == sdmg.Scenario.example()
+    assert sdmg.Scenario.from_file(odd).origin == str(odd)
+    # from_file never takes text
+    with pytest.raises(sdmg.ScenarioError, match="cannot read file"):
+        sdmg.Scenario.from_file(sdmg.Scenario.example_toml()[:40])
+
+
+def test_a_path_is_a_scenario_everywhere(root, tmp_path):
+    """simulate, Simulation, select, ptch and the experiments take a path (str or PathLike)
+    to a TOML file where they take a Scenario, read as Scenario.from_toml reads it."""
+    small = root / "crates/py/tests/small.toml"
+    s = sdmg.Scenario.from_toml(small)
+    short = tmp_path / "short.toml"
+    short.write_text(s.with_duration(0.5).to_toml())
+    for path in (short, str(short)):
+        r = sdmg.simulate(path)
+        assert r.summary == sdmg.simulate(sdmg.Scenario.from_toml(short)).summary
+        sim = sdmg.Simulation(path)
+        assert sim.scenario == sdmg.Scenario.from_toml(short)
+        assert sim.scenario.origin == str(short)
+    for path in (small, str(small)):
+        assert sdmg.select(path) == sdmg.select(s)
+        assert sdmg.ptch(path) == sdmg.ptch(s)
+        assert sdmg.realizations(path, 20).result_json == sdmg.realizations(s, 20).result_json
+        assert (sdmg.topologies(path, 2, 10).result_json
+                == sdmg.topologies(s, 2, 10).result_json)
+        assert sdmg.campaign(path, runs=1).result_json == sdmg.campaign(s, runs=1).result_json
+        assert sdmg.campaign(path, runs=1, shard=(1, 1)) == sdmg.campaign(s, runs=1, shard=(1, 1))
+    assert sdmg.security(small, 1).result_json == sdmg.security(s, 1).result_json
+    # errors name the file
+    missing = tmp_path / "nope.toml"
+    for call in (sdmg.simulate, sdmg.Simulation, sdmg.select, sdmg.ptch, sdmg.realizations,
+                 sdmg.topologies, sdmg.security, sdmg.attack,
+                 lambda p: sdmg.campaign(p, runs=1)):
+        with pytest.raises(sdmg.ScenarioError) as info:
+            call(missing)
+        assert (info.value.kind, info.value.file) == ("io", str(missing))
+    with pytest.raises(TypeError, match="expected a Scenario or a path"):
+        sdmg.simulate(42)  # type: ignore[arg-type]
+
+
+def test_under_generation_the_listed_capacities_are_not_a_run_s():
+    """With [generation] every period's capacities are drawn, the first one's at t = 0
+    included: a listed capacity changes select (the listed capacities' selection) and not a
+    run (docs/python.md says so); without [generation] the run has the listed ones."""
+    s = sdmg.Scenario.example().with_duration(20.0)
+    d = s.to_dict()
+    d["der"][0]["capacity"] = 500.0
+    edited = sdmg.Scenario.from_dict(d)
+    assert sdmg.select(edited) != sdmg.select(s)
+    assert sdmg.simulate(edited).summary == sdmg.simulate(s).summary
+    del d["generation"]
+    listed = sdmg.simulate(sdmg.Scenario.from_dict(d)).periods[0]["capacity"]
+    assert listed[1] == 500.0

@@ -6,13 +6,30 @@ import json
 import pathlib
 import pickle
 
+import pandas as pd
 import pyarrow as pa
 import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
 import pytest
 
 import sdmg
 
 DURATION = 22.0
+
+MODE_TYPE = pa.dictionary(pa.int8(), pa.string())
+
+
+def decoded(t: pa.Table) -> pa.Table:
+    """`t` with its dictionary-encoded mode columns as plain strings: what a CSV file of it
+    reads back as."""
+    return t.cast(
+        pa.schema(
+            [
+                pa.field(f.name, pa.string()) if pa.types.is_dictionary(f.type) else f
+                for f in t.schema
+            ]
+        )
+    )
 
 
 def short(root: pathlib.Path | None = None, name: str | None = None) -> sdmg.Scenario:
@@ -39,30 +56,34 @@ def cli_run(cli, tmp_path: pathlib.Path, s: sdmg.Scenario, *flags: str):
 
 
 @pytest.mark.parametrize("name", [None, "fourteen-ders.toml"])
-def test_timeseries_and_summary_are_the_cli_outputs(name, root, tmp_path, cli):
+def test_timeseries_and_summary_are_the_cli_outputs(name, root, tmp_path, cli, der_keyed):
     s = short(root, name)
     csv, summary = cli_run(cli, tmp_path, s)
     r = sdmg.simulate(s)
     t = r.timeseries
     assert isinstance(t, pa.Table)
     assert t.column_names == csv.column_names
-    assert t.schema == csv.schema
+    modes = [c for c in t.column_names if c.startswith("mode_")]
+    assert modes and all(t.schema.field(m).type == MODE_TYPE for m in modes)
+    assert decoded(t).schema == csv.schema
     assert t.num_rows == csv.num_rows == round(DURATION / 1e-3) + 1
-    assert t.equals(csv)
-    assert r.summary == summary
-    assert r.final == summary["final"] and r.periods == summary["periods"]
+    assert decoded(t).equals(csv)
+    assert r.summary == der_keyed(summary)
+    assert r.final == der_keyed(summary)["final"] and r.periods == der_keyed(summary)["periods"]
     df = r.to_pandas()
     assert list(df.columns) == csv.column_names
-    assert df.equals(csv.to_pandas())
-    modes = set(t.column("mode_1").to_pylist())
-    assert modes <= set(sdmg.MODE_NAMES) and modes
+    assert all(isinstance(df[m].dtype, pd.CategoricalDtype) for m in modes)
+    expected = csv.to_pandas()
+    assert df.astype({m: expected[m].dtype for m in modes}).equals(expected)
+    used = set(t.column("mode_1").to_pylist())
+    assert used <= set(sdmg.MODE_NAMES) and used
 
 
 def test_record_every(root, tmp_path, cli):
     s = short()
     csv, _ = cli_run(cli, tmp_path, s, "--record-every", "0.0137")
     t = sdmg.simulate(s, record_every=0.0137).timeseries
-    assert t.equals(csv)
+    assert decoded(t).equals(csv)
     assert t.num_rows == round(DURATION / 0.0137) + 1
     for bad in (1e-5, float("nan")):
         with pytest.raises(ValueError, match="at least one primary period"):
@@ -77,11 +98,16 @@ def test_the_table_shares_the_buffers():
     assert col.buffers()[0] is None  # no validity bitmap
     assert col.buffers()[1].size == 8 * len(col)
     assert r.timeseries.column("time").to_pylist()[:3] == [0.0, 0.001, 0.002]
-    names, floats, _, rows = r._columns
+    names, floats, modes, rows, _ = r._columns
     native = floats[names.index("v_bus")]
     assert isinstance(native, sdmg._sdmg.Buffer) and len(native) == 8 * rows
     # the same memory, not a copy of it
     assert col.buffers()[1].address == pa.py_buffer(native).address
+    # a mode column's indices are the run's codes, one byte per row, not a copy either
+    mode = r.timeseries.column("mode_1").chunk(0)
+    codes = modes[[n for n in names if n.startswith("mode_")].index("mode_1")]
+    assert len(codes) == rows
+    assert mode.indices.buffers()[1].address == pa.py_buffer(codes).address
     view = memoryview(native)
     assert view.readonly and view.nbytes == len(native)
     with pytest.raises(TypeError, match="read-only"):
@@ -109,6 +135,7 @@ def test_stepping_reaches_the_state_of_one_simulate_call():
     state = sim.state()
     assert set(state) == {"time", "bus_voltage", "der_current", "der_mode"}
     assert set(state["der_mode"].values()) <= {"vsc", "csc", "off"}
+    assert list(state["bus_voltage"]) == s.bus_ids
     assert len(sim.periods()) == 1
     stepped = sim.finish()
     assert stepped.summary == whole.summary
@@ -143,7 +170,7 @@ def test_an_applied_event_is_one_of_the_scenario():
     whole = sdmg.simulate(sdmg.Scenario.from_dict(d))
     assert stepped.summary == whole.summary
     assert stepped.timeseries.equals(whole.timeseries)
-    assert whole.final["der_mode"]["3"] == "off"
+    assert whole.final["der_mode"][3] == "off"
     # and it changed the run
     assert not stepped.timeseries.equals(sdmg.simulate(base).timeseries)
 
@@ -191,7 +218,7 @@ static = [1]
 """
 
 
-def test_a_blow_up_raises_with_the_partial_result(tmp_path, cli):
+def test_a_blow_up_raises_with_the_partial_result(tmp_path, cli, der_keyed):
     s = sdmg.Scenario.from_toml(BLOW_UP)
     with pytest.raises(sdmg.SimulationError) as info:
         sdmg.simulate(s)
@@ -205,8 +232,9 @@ def test_a_blow_up_raises_with_the_partial_result(tmp_path, cli):
     path.write_text(BLOW_UP)
     code, _, err = cli("simulate", path, "--out", tmp_path / "out")
     assert code == 1 and str(e) in err
-    assert rows.equals(pacsv.read_csv(tmp_path / "out" / "timeseries.partial.csv"))
-    assert e.summary == json.loads((tmp_path / "out" / "summary.partial.json").read_text())
+    assert decoded(rows).equals(pacsv.read_csv(tmp_path / "out" / "timeseries.partial.csv"))
+    partial = json.loads((tmp_path / "out" / "summary.partial.json").read_text())
+    assert e.summary == der_keyed(partial)
     # and stepping stops there too
     sim = sdmg.Simulation(s)
     with pytest.raises(sdmg.SimulationError, match="numerical blow-up"):
@@ -228,3 +256,73 @@ def test_mode_names_are_laid_out_natively():
     assert a.to_pylist() == ["vsc", "off", "csc", "vsc"]
     with pytest.raises(ValueError, match="mode code 3 is not one of 0..3"):
         sdmg._sdmg.mode_strings_raw(bytes([0, 3]))
+
+
+def test_der_ids_are_int_keys_as_in_the_scenario():
+    """state(), periods() and the summary key DERs by the ints of Scenario.der_ids (JSON
+    writes them as strings); buses stay keyed by their string ids."""
+    s = short()
+    sim = sdmg.Simulation(s)
+    sim.run_until(0.4)
+    state = sim.state()
+    for key in ("der_current", "der_mode"):
+        assert list(state[key]) == s.der_ids, key
+    assert list(state["bus_voltage"]) == s.bus_ids
+    (period,) = sim.periods()
+    assert list(period["capacity"]) == s.der_ids
+    r = sim.finish()
+    assert list(r.final["der_current"]) == list(r.final["der_mode"]) == s.der_ids
+    assert state["der_mode"][s.der_ids[0]] in sdmg.MODE_NAMES
+    for p in r.periods:
+        assert list(p["capacity"]) == s.der_ids
+    # the dynamic policy's views of the first period: by DER, each with its roster by DER
+    views = r.periods[0]["views"]
+    assert views and set(views) <= set(s.der_ids)
+    for view in views.values():
+        assert view["roster"] and set(view["roster"]) <= set(s.der_ids)
+
+
+def test_a_simulation_has_a_repr_in_every_state():
+    sim = sdmg.Simulation(short().with_duration(0.5))
+    assert repr(sim) == "Simulation('case-study', t=0.0 s, step 0/5000)"
+    sim.run_until(0.25)
+    assert repr(sim) == "Simulation('case-study', t=0.25 s, step 2500/5000)"
+    sim.finish()
+    assert repr(sim) == "Simulation('case-study', finished)"
+    assert sim.finished and not sdmg.Simulation(short()).finished
+    # a run that stopped early, then finished
+    blow = sdmg.Simulation(sdmg.Scenario.from_toml(BLOW_UP))
+    with pytest.raises(sdmg.SimulationError):
+        blow.run_until(1.0)
+    text = repr(blow)
+    assert text.startswith("Simulation('unnamed', t=") and "stopped: " in text
+    assert "numerical blow-up" in text
+    with pytest.raises(sdmg.SimulationError):
+        blow.finish()
+    assert repr(blow) == "Simulation('unnamed', finished)"
+
+
+def test_the_time_series_has_the_metadata_of_the_cli_parquet(tmp_path, cli):
+    """The schema's metadata is that of `sdmg simulate --format parquet` of the same file,
+    and the modes are categoricals in pandas."""
+    path = tmp_path / "scenario.toml"
+    path.write_text(short().to_toml())
+    code, _, err = cli("simulate", path, "--out", tmp_path / "out", "--format", "parquet",
+                       "--record-every", "0.01")
+    assert code == 0, err
+    parquet = pq.read_table(tmp_path / "out" / "timeseries.parquet")
+    t = sdmg.simulate(sdmg.Scenario.from_toml(path), record_every=0.01).timeseries
+    meta = {k: v for k, v in parquet.schema.metadata.items() if k.startswith(b"sdmg.")}
+    assert set(meta) == {b"sdmg.version", b"sdmg.seed", b"sdmg.scenario_sha256",
+                         b"sdmg.record_every"}
+    assert t.schema.metadata == meta
+    assert decoded(t).equals(parquet)
+    # the stepped run's table too
+    sim = sdmg.Simulation(path, record_every=0.01)
+    assert sim.finish().timeseries.schema.metadata == meta
+    df = t.to_pandas()
+    assert isinstance(df["mode_1"].dtype, pd.CategoricalDtype)
+    assert list(df["mode_1"].cat.categories) == list(sdmg.MODE_NAMES)
+    # a pickled result keeps it
+    r = pickle.loads(pickle.dumps(sdmg.simulate(path, record_every=0.01)))
+    assert r.timeseries.schema.metadata == meta

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 from . import _sdmg
 from ._sdmg import InternalError, Scenario, ScenarioError, SimulationError
+from ._convert import ScenarioLike, as_scenario, der_keys, state_keys, summary_keys
 from ._experiments import (
     AttackResult,
     CampaignResult,
@@ -55,6 +56,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Scenario",
+    "ScenarioLike",
     "ScenarioError",
     "SimulationError",
     "InternalError",
@@ -92,18 +94,18 @@ __version__: str = _sdmg.VERSION
 MODE_NAMES: tuple[str, ...] = tuple(_sdmg.MODE_NAMES)
 
 
-def select(scenario: Scenario, *, exhaustive: bool = False) -> SelectOutput:
-    """The voltage-source set of ``scenario`` (Alg. 1 with J^cq), as ``sdmg select --json``
-    prints it: ``vsc``, ``j_cq``, ``feasible``, ``links`` and ``robust`` (the set of DVSSS's
-    robust rule, or None when the scenario does not use it). ``exhaustive`` runs the paper's
-    exhaustive search instead of the fast exact one (same answer). Raises ValueError when no
-    set is admissible."""
-    out: SelectOutput = json.loads(_sdmg.select_json(scenario, exhaustive))
+def select(scenario: ScenarioLike, *, exhaustive: bool = False) -> SelectOutput:
+    """The voltage-source set of ``scenario`` (a :class:`Scenario`, or a path to its TOML
+    file) (Alg. 1 with J^cq), as ``sdmg select --json`` prints it: ``vsc``, ``j_cq``,
+    ``feasible``, ``links`` and ``robust`` (the set of DVSSS's robust rule, or None when the
+    scenario does not use it). ``exhaustive`` runs the paper's exhaustive search instead of
+    the fast exact one (same answer). Raises ValueError when no set is admissible."""
+    out: SelectOutput = json.loads(_sdmg.select_json(as_scenario(scenario), exhaustive))
     return out
 
 
 def ptch(
-    scenario: Scenario | None = None,
+    scenario: ScenarioLike | None = None,
     *,
     protocol: Literal["resilient", "paper"] | None = None,
     ders: int | None = None,
@@ -126,7 +128,11 @@ def ptch(
     ``t_contention_free``, ``t_ptch``) always, and ``resilient`` when the protocol is the
     resilient one. Each keyword is the CLI's flag of the same name (``guard`` is
     ``--guard``) and overrides the scenario's value (or the defaults: the paper's nine DERs
-    in a full mesh). Raises ValueError with the CLI's message (which names the flag)."""
+    in a full mesh). ``scenario`` is a :class:`Scenario` or a path to its TOML file. Raises
+    ValueError with the CLI's message, naming the keyword where the CLI names its flag
+    (``tag_bits``, not ``--tag-bits``)."""
+    if scenario is not None:
+        scenario = as_scenario(scenario)
     origin = f"<scenario {scenario.name!r}>" if scenario is not None else ""
     out: PtchOutput = json.loads(
         _sdmg.ptch_json(
@@ -154,21 +160,22 @@ def ptch(
 
 def _table(columns: Any) -> "pyarrow.Table":
     """The Arrow table of the native columns: each array wraps the vector the run recorded
-    into (no copy); the mode strings are laid out natively."""
+    into (no copy). A mode column is dictionary-encoded: its indices are the run's codes
+    (one byte per row, no copy either) into :data:`MODE_NAMES`, so pandas makes it a
+    categorical. The schema carries the metadata of the CLI's ``timeseries.parquet``."""
     import pyarrow as pa
 
-    names, floats, modes, n = columns
+    from ._experiments import _mode_names
+
+    names, floats, modes, n, metadata = columns
     arrays: list[pa.Array] = [
         pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(b)]) for b in floats
     ]
+    dictionary = _mode_names()
     for b in modes:
-        # the names of the codes, laid out natively in one pass (faster than pc.take)
-        offsets, data, large = _sdmg.mode_strings_raw(b)
-        ty = pa.large_string() if large else pa.string()
-        arrays.append(
-            pa.Array.from_buffers(ty, n, [None, pa.py_buffer(offsets), pa.py_buffer(data)])
-        )
-    return pa.Table.from_arrays(arrays, names=names)
+        codes = pa.Array.from_buffers(pa.int8(), n, [None, pa.py_buffer(b)])
+        arrays.append(pa.DictionaryArray.from_arrays(codes, dictionary))
+    return pa.Table.from_arrays(arrays, names=names, metadata=dict(metadata))
 
 
 class SimulationResult:
@@ -181,27 +188,31 @@ class SimulationResult:
     summary: Summary
 
     def __init__(self, summary_json: str, columns: Any) -> None:
-        self.summary = json.loads(summary_json)
+        self.summary = summary_keys(json.loads(summary_json))
         self._columns = columns
         self._table: "pyarrow.Table | None" = None
 
     @classmethod
     def _of_table(cls, summary_json: str, table: "pyarrow.Table") -> "SimulationResult":
         """A result whose time series is already a table (the attack experiment's runs)."""
-        r = cls(summary_json, ([], [], [], table.num_rows))
+        r = cls(summary_json, ([], [], [], table.num_rows, []))
         r._table = table
         return r
 
     @property
     def timeseries(self) -> "pyarrow.Table":
-        """``time``, ``v_<bus>``…, ``i_<der>``… (float64) and ``mode_<der>``… (string:
-        "vsc", "csc" or "off"), one row every ``record_every``."""
+        """``time``, ``v_<bus>``…, ``i_<der>``… (float64) and ``mode_<der>``… ("vsc",
+        "csc" or "off", dictionary-encoded strings: categoricals in pandas), one row every
+        ``record_every``; the schema's metadata is that of the CLI's
+        ``timeseries.parquet`` (``sdmg.version``, ``sdmg.seed``, ``sdmg.scenario_sha256``,
+        ``sdmg.record_every``)."""
         if self._table is None:
             self._table = _table(self._columns)
         return self._table
 
     def to_pandas(self) -> "pandas.DataFrame":
-        """The time series as a pandas DataFrame (needs pandas)."""
+        """The time series as a pandas DataFrame (needs pandas); the modes are categoricals
+        of the categories :data:`MODE_NAMES`."""
         return self.timeseries.to_pandas()
 
     @property
@@ -233,14 +244,16 @@ def _failed(e: SimulationError) -> SimulationError:
     return e
 
 
-def simulate(scenario: Scenario, record_every: float | None = None) -> SimulationResult:
-    """Simulates ``scenario`` in time, as ``sdmg simulate`` does (same rows, same summary).
+def simulate(scenario: ScenarioLike, record_every: float | None = None) -> SimulationResult:
+    """Simulates ``scenario`` (a :class:`Scenario`, or a path to its TOML file, read as
+    :meth:`Scenario.from_toml` reads it) in time, as ``sdmg simulate`` does (same rows, same
+    summary; the summary's DER ids are ``int`` keys).
 
     ``record_every`` [s] is the interval between rows (``--record-every``): by default 1 ms,
     or every primary period when a step is longer. Raises :class:`SimulationError` when the
     run cannot start or stops early (``e.result`` then holds what was completed)."""
     try:
-        summary_json, columns = _sdmg.simulate_raw(scenario, record_every)
+        summary_json, columns = _sdmg.simulate_raw(as_scenario(scenario), record_every)
     except SimulationError as e:
         raise _failed(e) from None
     return SimulationResult(summary_json, columns)
@@ -262,10 +275,12 @@ class Simulation:
 
     __slots__ = ("_raw", "scenario")
 
-    def __init__(self, scenario: Scenario, record_every: float | None = None) -> None:
-        self.scenario = scenario
+    scenario: Scenario
+
+    def __init__(self, scenario: ScenarioLike, record_every: float | None = None) -> None:
+        self.scenario = as_scenario(scenario)
         try:
-            self._raw = _sdmg.RawSimulation(scenario, record_every)
+            self._raw = _sdmg.RawSimulation(self.scenario, record_every)
         except SimulationError as e:
             raise _failed(e) from None
 
@@ -289,13 +304,14 @@ class Simulation:
 
     def state(self) -> State:
         """The state now: ``time`` [s], ``bus_voltage`` (bus id → V), ``der_current`` (DER
-        id → A) and ``der_mode`` (DER id → "vsc", "csc" or "off")."""
-        state: State = json.loads(self._raw.state_json())
+        id → A) and ``der_mode`` (DER id → "vsc", "csc" or "off"); DER ids are ``int``, as
+        in :attr:`Scenario.der_ids`."""
+        state: State = state_keys(json.loads(self._raw.state_json()))
         return state
 
     def periods(self) -> list[Period]:
-        """The tertiary periods so far, the last one running."""
-        periods: list[Period] = json.loads(self._raw.periods_json())
+        """The tertiary periods so far, the last one running (DER ids as ``int`` keys)."""
+        periods: list[Period] = [der_keys(p) for p in json.loads(self._raw.periods_json())]
         return periods
 
     def apply(self, event: Mapping[str, Any] | str) -> None:
@@ -317,6 +333,19 @@ class Simulation:
             raise _failed(e) from None
         return SimulationResult(summary_json, columns)
 
+    @property
+    def finished(self) -> bool:
+        """Whether :meth:`finish` was called (the run's state is then gone)."""
+        return self._raw.finished
+
     def __repr__(self) -> str:
-        done, total = self.steps
-        return f"Simulation({self.scenario.name!r}, t={self.time} s, step {done}/{total})"
+        name = self.scenario.name
+        try:
+            if self._raw.finished:
+                return f"Simulation({name!r}, finished)"
+            done, total = self._raw.steps
+            failure = self._raw.failure
+            stopped = "" if failure is None else f", stopped: {failure}"
+            return f"Simulation({name!r}, t={self._raw.time} s, step {done}/{total}{stopped})"
+        except Exception as e:  # a poisoned run (a panic inside): still a repr
+            return f"Simulation({name!r}, unavailable: {e})"

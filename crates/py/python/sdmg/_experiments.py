@@ -8,6 +8,10 @@ tables the CLI writes as ``NAME.csv`` (:attr:`ExperimentResult.tables`, ``pyarro
 made from the native buffers). ``shard=(k, n)`` computes only the k-th of n slices and
 returns the text of the shard file ``sdmg experiment X --shard k/n`` writes; :func:`merge`
 combines the shards of one sweep into the result of a single run, byte for byte.
+
+Errors name the keywords where the CLI names its flags (``runs must be between 1 and …``,
+where the CLI says ``--runs``). ``progress=`` takes a callable ``progress(done, total)``,
+called as the sweep's records are done.
 """
 
 from __future__ import annotations
@@ -15,9 +19,10 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, overload
+from typing import TYPE_CHECKING, Any, Callable, Iterable, overload
 
 from . import _sdmg
+from ._convert import ScenarioLike, as_scenario
 from ._sdmg import Scenario, SimulationError
 
 if TYPE_CHECKING:
@@ -30,9 +35,24 @@ if TYPE_CHECKING:
     from ._sdmg import _Table as _RawTable
 
 
-def _arrow(raw: _RawTable) -> "pyarrow.Table":
-    """The Arrow table of a native table: one buffer per column, no copy per value."""
+#: A progress callback: ``progress(done, total)``.
+Progress = Callable[[int, int], object]
+
+
+def _mode_names() -> "pyarrow.Array":
+    """The dictionary of the mode columns: ``MODE_NAMES``, the codes' order."""
     import pyarrow as pa
+
+    return pa.array(_sdmg.MODE_NAMES, pa.string())
+
+
+def _arrow(raw: _RawTable, *, modes: bool = False) -> "pyarrow.Table":
+    """The Arrow table of a native table: one buffer per column, no copy per value; a set
+    of DER ids is a ``list<int64>``. With ``modes`` (a time series), the ``mode_<der>``
+    columns are dictionary-encoded as those of :func:`sdmg.simulate`. The schema carries the
+    metadata of the CLI's Parquet file."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
 
     types = {
         "f64": pa.float64(),
@@ -42,16 +62,30 @@ def _arrow(raw: _RawTable) -> "pyarrow.Table":
         "str": pa.string(),
         "large_str": pa.large_string(),
     }
-    rows, columns = raw
+    rows, columns, metadata = raw
     names = [c[0] for c in columns]
     arrays = []
-    for _, ty, validity, data, offsets in columns:
+    for name, ty, validity, data, offsets in columns:
         valid = None if validity is None else pa.py_buffer(validity)
+        if ty == "list_i64":
+            assert offsets is not None
+            ids = pa.Array.from_buffers(pa.int64(), len(data) // 8, [None, pa.py_buffer(data)])
+            arrays.append(
+                pa.Array.from_buffers(
+                    pa.list_(pa.int64()), rows, [valid, pa.py_buffer(offsets)], children=[ids]
+                )
+            )
+            continue
         buffers = [valid, pa.py_buffer(data)]
         if offsets is not None:
             buffers = [valid, pa.py_buffer(offsets), pa.py_buffer(data)]
-        arrays.append(pa.Array.from_buffers(types[ty], rows, buffers))
-    return pa.Table.from_arrays(arrays, names=names)
+        array = pa.Array.from_buffers(types[ty], rows, buffers)
+        if modes and name.startswith("mode_"):
+            dictionary = _mode_names()
+            codes = pc.index_in(array, value_set=dictionary).cast(pa.int8())
+            array = pa.DictionaryArray.from_arrays(codes, dictionary)
+        arrays.append(array)
+    return pa.Table.from_arrays(arrays, names=names, metadata=dict(metadata))
 
 
 class ExperimentResult:
@@ -85,7 +119,10 @@ class ExperimentResult:
     @property
     def tables(self) -> dict[str, "pyarrow.Table"]:
         """Every table by name, in the CLI's file order (``histogram``, ``cdf``…): float64,
-        uint64, bool and string columns; a value the CSV leaves empty is a null."""
+        uint64, bool and string columns, and ``list<int64>`` for a set of DER ids (the CSV's
+        ``{1, 2, 4}``); a value the CSV leaves empty is a null. Each schema carries the
+        metadata of the CLI's Parquet file (``sdmg.version``, ``sdmg.seed``,
+        ``sdmg.scenario_sha256``)."""
         if self._tables is None:
             self._tables = {name: _arrow(raw) for name, raw in self._raw}
         return self._tables
@@ -176,89 +213,104 @@ def _sweep(raw: Any) -> Any:
     return _CLASSES[experiment](experiment, result_json, tables)
 
 
-def _scenario(scenario: Scenario | None) -> Scenario:
-    return Scenario.example() if scenario is None else scenario
+def _scenario(scenario: ScenarioLike | None) -> Scenario:
+    return Scenario.example() if scenario is None else as_scenario(scenario)
 
 
 @overload
 def realizations(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     realizations: int = ...,
     *,
     seed: int | None = ...,
     shard: None = ...,
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> RealizationsResult: ...
 @overload
 def realizations(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     realizations: int = ...,
     *,
     seed: int | None = ...,
     shard: tuple[int, int],
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> str: ...
 def realizations(
-    scenario: Scenario | None = None,
+    scenario: ScenarioLike | None = None,
     realizations: int = 1000,
     *,
     seed: int | None = None,
     shard: tuple[int, int] | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> RealizationsResult | str:
     """``sdmg experiment realizations`` (Fig. 9): ``realizations`` draws of the capacities
     P_M on the scenario's wireless graph (by default the case study's), DVSSS against the
     static set. ``seed`` defaults to the scenario's; ``threads`` (1..256) is the worker
     count (by default one per core; the result does not depend on it). With
-    ``shard=(k, n)``, only the k-th of n slices: the shard file's text. Raises
-    :class:`ScenarioError` or ValueError with the CLI's message."""
+    ``shard=(k, n)``, only the k-th of n slices: the shard file's text. ``scenario`` is a
+    :class:`Scenario` or a path to its TOML file. ``progress``, a callable, is called as
+    ``progress(done, total)`` while the records are computed (from a worker thread, with
+    ``done`` increasing to ``total``, at most about a thousand times); if it raises, it is
+    not called again and its exception is raised once the work is done. Raises
+    :class:`ScenarioError`, or ValueError with the CLI's message naming the keyword
+    (``realizations must be between 1 and …``)."""
     out: RealizationsResult | str = _sweep(
-        _sdmg.realizations_raw(_scenario(scenario), realizations, seed, shard, threads)
+        _sdmg.realizations_raw(
+            _scenario(scenario), realizations, seed, shard, threads, progress
+        )
     )
     return out
 
 
 @overload
 def topologies(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     graphs: int = ...,
     realizations: int = ...,
     *,
     seed: int | None = ...,
     shard: None = ...,
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> TopologiesResult: ...
 @overload
 def topologies(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     graphs: int = ...,
     realizations: int = ...,
     *,
     seed: int | None = ...,
     shard: tuple[int, int],
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> str: ...
 def topologies(
-    scenario: Scenario | None = None,
+    scenario: ScenarioLike | None = None,
     graphs: int = 20,
     realizations: int = 1000,
     *,
     seed: int | None = None,
     shard: tuple[int, int] | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> TopologiesResult | str:
     """``sdmg experiment topologies`` (Fig. 10): ``graphs`` wireless layouts (graph 1 the
     scenario's) × ``realizations`` draws of P_M and P_d. The other keywords as for
     :func:`realizations`."""
     out: TopologiesResult | str = _sweep(
-        _sdmg.topologies_raw(_scenario(scenario), graphs, realizations, seed, shard, threads)
+        _sdmg.topologies_raw(
+            _scenario(scenario), graphs, realizations, seed, shard, threads, progress
+        )
     )
     return out
 
 
 @overload
 def campaign(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     *,
     runs: int,
     duration: float | None = ...,
@@ -266,10 +318,11 @@ def campaign(
     seed: int | None = ...,
     shard: None = ...,
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> CampaignResult: ...
 @overload
 def campaign(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     *,
     runs: int,
     duration: float | None = ...,
@@ -277,9 +330,10 @@ def campaign(
     seed: int | None = ...,
     shard: tuple[int, int],
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> str: ...
 def campaign(
-    scenario: Scenario | None = None,
+    scenario: ScenarioLike | None = None,
     *,
     runs: int,
     duration: float | None = None,
@@ -287,6 +341,7 @@ def campaign(
     seed: int | None = None,
     shard: tuple[int, int] | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> CampaignResult | str:
     """``sdmg experiment campaign``: ``runs`` random fault variants of the scenario, each
     simulated with DVSSS and with the static set. ``duration`` [s] is every run's simulated
@@ -294,41 +349,46 @@ def campaign(
     duration``); ``no_trips`` draws no DER trips. The other keywords as for
     :func:`realizations`."""
     out: CampaignResult | str = _sweep(
-        _sdmg.campaign_raw(_scenario(scenario), runs, duration, no_trips, seed, shard, threads)
+        _sdmg.campaign_raw(
+            _scenario(scenario), runs, duration, no_trips, seed, shard, threads, progress
+        )
     )
     return out
 
 
 @overload
 def security(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     runs: int = ...,
     *,
     seed: int | None = ...,
     shard: None = ...,
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> SecurityResult: ...
 @overload
 def security(
-    scenario: Scenario | None = ...,
+    scenario: ScenarioLike | None = ...,
     runs: int = ...,
     *,
     seed: int | None = ...,
     shard: tuple[int, int],
     threads: int | None = ...,
+    progress: Progress | None = ...,
 ) -> str: ...
 def security(
-    scenario: Scenario | None = None,
+    scenario: ScenarioLike | None = None,
     runs: int = 10,
     *,
     seed: int | None = None,
     shard: tuple[int, int] | None = None,
     threads: int | None = None,
+    progress: Progress | None = None,
 ) -> SecurityResult | str:
     """``sdmg experiment security``: every attack against every defence on the scenario,
     ``runs`` runs per cell. The other keywords as for :func:`realizations`."""
     out: SecurityResult | str = _sweep(
-        _sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads)
+        _sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads, progress)
     )
     return out
 
@@ -363,7 +423,9 @@ def merge(shards: Iterable[str | bytes | os.PathLike[str]]) -> SweepResult:
     return result
 
 
-def attack(scenario: Scenario | None = None, *, record_every: float | None = None) -> AttackResult:
+def attack(
+    scenario: ScenarioLike | None = None, *, record_every: float | None = None
+) -> AttackResult:
     """``sdmg experiment attack`` (Figs. 7–8, Table III): the scenario (by default the case
     study) run with the static set without and with its jammer, and with DVSSS with it.
     ``record_every`` [s] is the interval of the runs' time series (by default 5 ms, or a
@@ -382,7 +444,7 @@ def attack(scenario: Scenario | None = None, *, record_every: float | None = Non
         result_json,
         tables,
         {
-            name: SimulationResult._of_table(summary, _arrow(series))
+            name: SimulationResult._of_table(summary, _arrow(series, modes=True))
             for name, summary, series in runs
         },
     )

@@ -1,7 +1,7 @@
 """Stubs of the native module ``sdmg._sdmg`` (crates/py/src/lib.rs)."""
 
 import os
-from typing import Any, Final as _Final, final
+from typing import Any, Callable, Final as _Final, final
 
 __all__ = [
     "ScenarioError",
@@ -69,8 +69,13 @@ class Scenario:
         """The commented TOML of the case study."""
     @staticmethod
     def from_toml(path_or_text: str | os.PathLike[str]) -> Scenario:
-        """From a file (an ``os.PathLike``, or a ``str`` without newline naming an existing
-        file) or from TOML text. Raises ScenarioError."""
+        """From a file (an ``os.PathLike``, or a ``str`` that looks like a path: one line
+        naming an existing file, ending in ``.toml`` or without ``=``) or from TOML text.
+        Raises ScenarioError (kind "io", naming the path, for a file that cannot be read)."""
+    @staticmethod
+    def from_file(path: str | os.PathLike[str]) -> Scenario:
+        """From the TOML file at ``path``, as the CLI reads ``--scenario``. Raises
+        ScenarioError."""
     @staticmethod
     def from_dict(d: dict[str, Any]) -> Scenario:
         """From a dict of the TOML's tables and keys (as ``to_dict`` gives). Raises
@@ -117,9 +122,11 @@ class Buffer:
         """The length in bytes."""
     def __reduce__(self) -> tuple[type[bytes], tuple[bytes]]: ...
 
-#: (names, float64 columns, mode-code columns, rows); a column is a ``Buffer``, or the
-#: ``bytes`` it unpickles as
-_Columns = tuple[list[str], list[Buffer | bytes], list[Buffer | bytes], int]
+#: (names, float64 columns, mode-code columns, rows, the Parquet file's key-value
+#: metadata); a column is a ``Buffer``, or the ``bytes`` it unpickles as
+_Columns = tuple[
+    list[str], list[Buffer | bytes], list[Buffer | bytes], int, list[tuple[str, str]]
+]
 
 def select_json(scenario: Scenario, exhaustive: bool = False) -> str: ...
 def ptch_json(
@@ -152,17 +159,24 @@ class RawSimulation:
     def time(self) -> float: ...
     @property
     def steps(self) -> tuple[int, int]: ...
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def failure(self) -> str | None: ...
     def run_until(self, t: float) -> str | None: ...
     def state_json(self) -> str: ...
     def periods_json(self) -> str: ...
     def apply(self, event: dict[str, Any] | str) -> None: ...
     def finish(self) -> tuple[str, _Columns]: ...
 
-#: (name, type, validity, data, offsets): type is "f64", "u64", "i64", "bool", "str" or
-#: "large_str"; validity None without a missing value; offsets None but for strings
+#: (name, type, validity, data, offsets): type is "f64", "u64", "i64", "bool", "str",
+#: "large_str" or "list_i64" (a set of DER ids: data the ids, offsets where each set starts);
+#: validity None without a missing value; offsets None but for strings and lists
 _TableColumn = tuple[str, str, bytes | None, bytes, bytes | None]
-#: (rows, columns)
-_Table = tuple[int, list[_TableColumn]]
+#: (rows, columns, the Parquet file's key-value metadata)
+_Table = tuple[int, list[_TableColumn], list[tuple[str, str]]]
+#: ``progress(done, total)``
+_Progress = Callable[[int, int], object]
 #: (experiment, result.json text, [(table name, table)], [(run, summary JSON, time series)])
 _Output = tuple[str, str, list[tuple[str, _Table]], list[tuple[str, str, _Table]]]
 
@@ -172,6 +186,7 @@ def realizations_raw(
     seed: int | None,
     shard: tuple[int, int] | None,
     threads: int | None,
+    progress: _Progress | None = None,
 ) -> _Output | str:
     """The output, or with ``shard`` the shard file's text."""
 def topologies_raw(
@@ -181,6 +196,7 @@ def topologies_raw(
     seed: int | None,
     shard: tuple[int, int] | None,
     threads: int | None,
+    progress: _Progress | None = None,
 ) -> _Output | str: ...
 def campaign_raw(
     scenario: Scenario,
@@ -190,6 +206,7 @@ def campaign_raw(
     seed: int | None,
     shard: tuple[int, int] | None,
     threads: int | None,
+    progress: _Progress | None = None,
 ) -> _Output | str: ...
 def security_raw(
     scenario: Scenario,
@@ -197,6 +214,7 @@ def security_raw(
     seed: int | None,
     shard: tuple[int, int] | None,
     threads: int | None,
+    progress: _Progress | None = None,
 ) -> _Output | str: ...
 def merge_raw(shards: list[tuple[str, str]]) -> _Output:
     """The shards (name, text) of one sweep merged."""

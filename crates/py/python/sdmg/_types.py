@@ -1,7 +1,9 @@
 """The typed dicts of sdmg's JSON outputs: ``summary.json`` (:class:`Summary`),
 ``sdmg select --json`` (:class:`SelectOutput`) and ``sdmg ptch --json``
 (:class:`PtchOutput`). Keys and meanings are those of the Rust types (crates/sim/src/
-summary.rs, selection.rs, ptch.rs); units are SI (s, V, A, W)."""
+summary.rs, selection.rs, ptch.rs); units are SI (s, V, A, W). A DER id is an ``int``,
+as in :attr:`sdmg.Scenario.der_ids`, also as a key (JSON writes it as a string: the package
+turns such keys back into ``int``); a bus id is a ``str``."""
 
 from __future__ import annotations
 
@@ -15,9 +17,9 @@ class Final(TypedDict):
     #: bus id -> voltage [V]
     bus_voltage: dict[str, float]
     #: DER id -> output current [A], positive when injecting
-    der_current: dict[str, float]
+    der_current: dict[int, float]
     #: DER id -> "vsc", "csc" or "off"
-    der_mode: dict[str, str]
+    der_mode: dict[int, str]
 
 
 #: The state of a :class:`sdmg.Simulation` now: the same keys as :class:`Final`.
@@ -37,7 +39,8 @@ class PtchWindow(TypedDict):
 class DerView(TypedDict):
     """What one DER decoded in a power-talk channel, and what it decided."""
 
-    roster: dict[str, float]
+    #: DER id -> the capacity P_{u,M} [W] its claim carried
+    roster: dict[int, float]
     edges: list[list[int]]
     neighbours: list[int]
     complete: bool
@@ -66,7 +69,7 @@ class Period(TypedDict):
     #: J^sc [A] at the period's end (None if the run stopped before)
     j_sc: float | None
     #: DER id -> P_{u,M} [W]
-    capacity: dict[str, float]
+    capacity: dict[int, float]
     #: [min, max] bus voltage over the period [V]
     v_band: list[float]
     load: float | None
@@ -77,7 +80,7 @@ class Period(TypedDict):
     agreed: NotRequired[bool]
     missing: NotRequired[list[int]]
     #: DER id -> its view (dynamic policy)
-    views: NotRequired[dict[str, DerView]]
+    views: NotRequired[dict[int, DerView]]
 
 
 class Blackout(TypedDict):
