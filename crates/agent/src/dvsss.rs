@@ -156,14 +156,14 @@ impl DvsssConfig {
 pub struct Outcome {
     /// Tertiary period k.
     pub period: u64,
-    /// Start of the PTCh (secondary suspended) [s].
-    pub ptch_start: f64,
-    /// End of the PTCh (selection applied) [s].
-    pub ptch_end: f64,
+    /// Start of the PTCh (secondary suspended).
+    pub ptch_start: Instant,
+    /// End of the PTCh (selection applied).
+    pub ptch_end: Instant,
     /// Baseline v_0 [V].
     pub baseline: f64,
-    /// When this DER's own contention frame started, if it sent one [s].
-    pub sent_at: Option<f64>,
+    /// When this DER's own contention frame started, if it sent one.
+    pub sent_at: Option<Instant>,
     /// Neighbours found by discovery (ids, ascending).
     pub neighbours: Vec<u32>,
     /// The decoded view: (id, P_{u,M} [W]) of the roster, ascending id.
@@ -903,10 +903,10 @@ impl Dvsss {
         };
         Outcome {
             period: self.period,
-            ptch_start: ptch_start.secs(),
-            ptch_end: now.secs(),
+            ptch_start,
+            ptch_end: now,
             baseline,
-            sent_at: sent_at.map(Instant::secs),
+            sent_at,
             neighbours: self.neighbours.clone(),
             roster,
             edges,

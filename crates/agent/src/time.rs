@@ -32,7 +32,7 @@ impl Instant {
 
     /// [s], for the physical models.
     pub fn secs(self) -> f64 {
-        self.0 as f64 * 1e-9
+        self.0 as f64 / 1e9
     }
 
     /// The span since `earlier` (zero if it is later).
@@ -107,7 +107,7 @@ impl Span {
 
     /// [s], for the physical models and reports.
     pub fn secs(self) -> f64 {
-        self.0 as f64 * 1e-9
+        self.0 as f64 / 1e9
     }
 
     /// `n` times this span.

@@ -1,6 +1,7 @@
 //! One FMU instance as a safe state machine: the FMI 2.0 co-simulation call sequence, the
 //! variables, and the cyber layer it steps. `exports` turns C calls into these methods.
 
+use sdmg_agent::time::{Instant, Span};
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::{CyberLayer, DerMode};
 
@@ -166,15 +167,20 @@ impl Instance {
         self.expect(&[State::Stepping], "fmi2DoStep")?;
         let layer = self.layer.as_mut().expect("a layer when stepping");
         let period = layer.primary_period();
-        let within = |x: f64, tolerance: f64| x.abs() <= tolerance;
-        if !within(h - period, 1e-9 * period) {
+        // The importer's seconds on the nanosecond grid of the agents' clock, once.
+        let step = Span::period(period);
+        if Span::from_secs(h) != step {
             return refuse(format!(
                 "communicationStepSize = {h} s: this FMU steps by T^pc = {period} s only \
                  (the scenario's [control] primary_period)"
             ));
         }
         let now = layer.time();
-        if !within(t - now, 0.5 * period) {
+        // An importer that sums its steps in floating point drifts from k·T^pc: a point
+        // within half a step of the next step's instant is that step.
+        let (at, next) = (Instant::from_secs(t), layer.now());
+        let off = at.span_since(next).max(next.span_since(at));
+        if t.is_nan() || off.nanos() > step.nanos() / 2 {
             return refuse(format!(
                 "currentCommunicationPoint = {t} s, but the FMU is at {now} s \
                  (it cannot go back or skip)"

@@ -1,10 +1,8 @@
-//! The wireless data plane: unit-disk links of range ρ, independent packet losses, and the
-//! attacks of the scenario ([`crate::attack::Attack`]): jammers silence DERs, listeners
-//! overhear datagrams, injectors put their own on the air. The channel holds every attack of
-//! the run; the bus asks the ones with a device on it for their power
-//! ([`Channel::bus_power`]).
+//! The wireless data plane: unit-disk links of range ρ and independent packet losses. A
+//! jammed DER ([`Channel::jammed_mut`], set from the attacks by the world) neither sends nor
+//! receives; the attacks themselves are beside the channel ([`crate::attack::set`]).
 
-use crate::attack::{Attack, Injection};
+use crate::attack::Injection;
 use crate::rng::{Purpose, stream};
 use crate::wireless::unit_disk_links;
 use rand::Rng;
@@ -18,23 +16,12 @@ pub struct Channel {
     neighbours: Vec<Vec<usize>>,
     /// Packet-loss probability of each reception.
     loss: f64,
-    attacks: Vec<Box<dyn Attack>>,
     rng: ChaCha8Rng,
     /// The losses of injected datagrams: a stream of their own, so that an attack leaves the
     /// honest packets' draws as they were.
     injected_rng: ChaCha8Rng,
-    /// Per DER: silenced by a jammer at the time of the last `refresh`.
+    /// Per DER: silenced by a jammer.
     jammed: Vec<bool>,
-    /// When some attack's jamming may change next [s].
-    next_change: f64,
-    /// Whether some attack listens to the air.
-    listening: bool,
-    /// Whether some attack changes DERs' own packets (an insider).
-    tampering: bool,
-    /// Injections of the running step.
-    injections: Vec<Injection>,
-    /// The attacks with a device on a bus ([`Attack::bus`]), by position in `attacks`.
-    on_bus: Vec<usize>,
 }
 
 impl Channel {
@@ -52,64 +39,21 @@ impl Channel {
             positions,
             neighbours,
             loss,
-            attacks: Vec::new(),
             rng: stream(seed, Purpose::PacketLoss, 0),
             injected_rng: stream(seed, Purpose::PacketLoss, 1),
             jammed: vec![false; n],
-            next_change: f64::INFINITY,
-            listening: false,
-            tampering: false,
-            injections: Vec::new(),
-            on_bus: Vec::new(),
         }
     }
 
-    pub fn add_attack(&mut self, attack: Box<dyn Attack>) {
-        self.listening |= attack.listens();
-        self.tampering |= attack.tampers();
-        if attack.bus().is_some() {
-            self.on_bus.push(self.attacks.len());
-        }
-        self.attacks.push(attack);
+    /// The DERs' positions [m], by index.
+    pub fn positions(&self) -> &[[f64; 2]] {
+        &self.positions
     }
 
-    /// The buses (indices) of the attackers' devices, one per attack with a device, in the
-    /// order of [`Channel::bus_power`].
-    pub fn attack_buses(&self) -> Vec<usize> {
-        self.on_bus
-            .iter()
-            .filter_map(|&a| self.attacks[a].bus())
-            .collect()
-    }
-
-    /// The power each attacker's device draws over the step from `t` [W], into `out` (one
-    /// per [`Channel::attack_buses`] entry).
-    #[inline]
-    pub fn bus_power(&mut self, t: f64, out: &mut [f64]) {
-        for (&a, p) in self.on_bus.iter().zip(out) {
-            *p = self.attacks[a].bus_power(t);
-        }
-    }
-
-    /// Recomputes which DERs are jammed at time `t` [s] and when that may change next.
-    pub fn refresh(&mut self, t: f64) {
-        for (u, p) in self.positions.iter().enumerate() {
-            self.jammed[u] = self.attacks.iter().any(|a| a.jams(t, *p));
-        }
-        self.next_change = self
-            .attacks
-            .iter()
-            .map(|a| a.next_change(t))
-            .fold(f64::INFINITY, f64::min);
-    }
-
-    /// Refreshes when a jammer may have switched by `t + half` [s]: a switch takes effect at
-    /// the step nearest to it.
-    #[inline]
-    pub fn refresh_due(&mut self, t: f64, half: f64) {
-        if t + half >= self.next_change {
-            self.refresh(t + half);
-        }
+    /// The positions and the jammed flags to set from them
+    /// ([`crate::attack::set::Attacks::jam`]).
+    pub fn jammed_mut(&mut self) -> (&[[f64; 2]], &mut [bool]) {
+        (&self.positions, &mut self.jammed)
     }
 
     pub fn is_jammed(&self, u: usize) -> bool {
@@ -120,61 +64,14 @@ impl Channel {
         &self.neighbours[u]
     }
 
-    /// Whether some attack listens to the air ([`Channel::overhear`] is then worth calling).
-    #[inline]
-    pub fn listening(&self) -> bool {
-        self.listening
-    }
-
-    /// Lets the attacks that tamper change the packet DER `from` is about to send at `t`.
-    #[inline]
-    pub fn tamper(&mut self, t: f64, from: usize, packet: &mut sdmg_agent::Packet) {
-        if !self.tampering {
-            return;
-        }
-        for a in &mut self.attacks {
-            a.outgoing(t, from, packet);
-        }
-    }
-
-    /// What DER `u` claims on power talk in the channel of the period starting at `t` [s]
-    /// with capacity `capacity` [W]: the first attack that compromised it says
-    /// ([`Attack::power_talk`]); `None` for an honest DER.
-    pub fn power_talk(
-        &self,
-        t: f64,
-        u: usize,
-        capacity: f64,
-    ) -> Option<sdmg_agent::dvsss::claims::Lie> {
-        self.attacks
-            .iter()
-            .find_map(|a| a.power_talk(t, u, capacity))
-    }
-
-    /// Hands the attacks that listen the datagram `wire` that DER `from` sent at `t` (unless
-    /// a jammer silenced it).
-    pub fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {
-        if self.jammed[from] {
-            return;
-        }
-        for a in &mut self.attacks {
-            if a.listens() {
-                a.overhear(t, from, wire);
-            }
-        }
-    }
-
-    /// The attackers' datagrams of the step at `t`: calls `deliver(to, wire)` for each one
-    /// that reaches its receiver (not jammed, not lost).
-    pub fn inject(&mut self, t: f64, mut deliver: impl FnMut(usize, &[u8])) {
-        if self.attacks.is_empty() {
-            return;
-        }
-        let mut out = std::mem::take(&mut self.injections);
-        for a in &mut self.attacks {
-            a.inject(t, &mut out);
-        }
-        for i in out.drain(..) {
+    /// Calls `deliver(to, wire)` for each of the attackers' datagrams `injections` that
+    /// reaches its receiver (not jammed, not lost), emptying it.
+    pub fn deliver(
+        &mut self,
+        injections: &mut Vec<Injection>,
+        mut deliver: impl FnMut(usize, &[u8]),
+    ) {
+        for i in injections.drain(..) {
             if self.jammed[i.to] {
                 continue;
             }
@@ -183,7 +80,6 @@ impl Channel {
             }
             deliver(i.to, &i.wire);
         }
-        self.injections = out;
     }
 
     /// Broadcasts from `from`: calls `deliver(v)` for each neighbour `v` that receives it.
@@ -210,6 +106,8 @@ impl Channel {
 mod tests {
     use super::*;
     use crate::attack::Jammer;
+    use crate::attack::set::Attacks;
+    use sdmg_agent::Instant;
 
     fn line_of_three() -> Channel {
         Channel::new(vec![[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]], 150.0, 0.0, 1)
@@ -229,13 +127,11 @@ mod tests {
     #[test]
     fn jammed_ders_neither_send_nor_receive() {
         let mut c = line_of_three();
-        c.add_attack(Box::new(Jammer::constant(
-            [0.0, 0.0],
-            10.0,
-            1.0,
-            f64::INFINITY,
-        )));
-        c.refresh(2.0);
+        let mut attacks = Attacks::default();
+        let start = Instant::from_secs(1.0);
+        attacks.add(Box::new(Jammer::constant([0.0, 0.0], 10.0, start, None)));
+        let (positions, jammed) = c.jammed_mut();
+        attacks.jam(Instant::from_secs(2.0), positions, jammed);
         let mut got = Vec::new();
         c.broadcast(0, |v| got.push(v));
         assert!(got.is_empty());

@@ -3,6 +3,7 @@
 
 use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::Gossip;
+use sdmg_agent::time::Span;
 
 /// Biases on a gossiped state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,10 +50,10 @@ impl Bias {
         }))
     }
 
-    /// Adds the bias to `g` at `t` [s] of an attack that started at `start` [s].
-    pub fn apply(&self, start: f64, t: f64, g: &mut Gossip) {
+    /// Adds the bias to `g`, `elapsed` after the attack started.
+    pub fn apply(&self, elapsed: Span, g: &mut Gossip) {
         let k = if self.ramp > 0.0 {
-            ((t - start) / self.ramp).clamp(0.0, 1.0)
+            (elapsed.secs() / self.ramp).clamp(0.0, 1.0)
         } else {
             1.0
         };

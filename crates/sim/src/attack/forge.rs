@@ -11,9 +11,10 @@
 //! the last overheard and a tag it cannot compute, so every DER refuses it.
 
 use super::bias::Bias;
-use super::{Attack, Env, Injection, in_range};
+use super::{Attack, Env, Injection, in_range, instant, running};
 use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::auth::TAG_LEN;
+use sdmg_agent::time::Span;
 use sdmg_agent::{Gossip, Instant, Packet};
 
 /// A validated `kind = "forge"` event.
@@ -50,15 +51,15 @@ impl Forge {
         })
     }
 
-    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Forger {
+    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Forger {
         let position = self.position.unwrap_or(env.positions[self.der]);
         let mut targets = in_range(env, position, self.range.unwrap_or(env.range));
         targets.retain(|&u| u != self.der);
         Forger {
             spec: self.clone(),
             start: at,
-            until: self.until.unwrap_or(f64::INFINITY),
-            period: self.period.unwrap_or(env.secondary_period),
+            until: instant(self.until),
+            period: self.period.map_or(env.secondary_period, Span::period),
             id: env.ids[self.der],
             targets,
             authenticated: env.authenticated,
@@ -73,16 +74,16 @@ impl Forge {
 #[derive(Clone, Debug)]
 pub struct Forger {
     spec: Forge,
-    start: f64,
-    until: f64,
-    period: f64,
+    start: Instant,
+    until: Option<Instant>,
+    period: Span,
     /// The impersonated DER's id.
     id: u32,
     /// Receivers in range, by index.
     targets: Vec<usize>,
     authenticated: bool,
-    /// Time of the next packet [s].
-    next: f64,
+    /// When the next packet goes.
+    next: Instant,
     /// The last gossip overheard (of the impersonated DER once it has been heard), and
     /// whether it was its own.
     base: Option<(Gossip, bool)>,
@@ -95,7 +96,7 @@ impl Attack for Forger {
         true
     }
 
-    fn overhear(&mut self, _t: f64, from: usize, wire: &[u8]) {
+    fn overhear(&mut self, _now: Instant, from: usize, wire: &[u8]) {
         let body = &wire[..wire.len().min(Packet::MAX_WIRE_SIZE)];
         let Some(Packet::Gossip(g)) = Packet::decode(body) else {
             return;
@@ -110,12 +111,12 @@ impl Attack for Forger {
         }
     }
 
-    fn inject(&mut self, t: f64, out: &mut Vec<Injection>) {
-        if t < self.next || t >= self.until {
+    fn inject(&mut self, now: Instant, out: &mut Vec<Injection>) {
+        if !running(now, self.next, self.until) {
             return;
         }
-        // The next send time after `t`, in one step whatever the period.
-        self.next += (((t - self.next) / self.period).floor() + 1.0) * self.period;
+        // The next send time after `now`, in one step whatever the period.
+        self.next = self.next + self.period * (now.span_since(self.next).whole(self.period) + 1);
         let Some((base, _)) = self.base else {
             return;
         };
@@ -123,7 +124,9 @@ impl Attack for Forger {
             from: self.id,
             ..base
         };
-        self.spec.bias.apply(self.start, t, &mut forged);
+        self.spec
+            .bias
+            .apply(now.span_since(self.start), &mut forged);
         let forged = Packet::Gossip(forged);
         let (body, n) = forged.encode();
         let mut wire = body[..n].to_vec();
@@ -132,7 +135,7 @@ impl Attack for Forger {
             // not the key.
             self.counter += 1;
             wire.extend_from_slice(&self.counter.to_le_bytes());
-            wire.extend_from_slice(&Instant::from_secs(t).nanos().to_le_bytes());
+            wire.extend_from_slice(&now.nanos().to_le_bytes());
             wire.extend_from_slice(&[0u8; TAG_LEN]);
         }
         for &to in &self.targets {

@@ -16,10 +16,11 @@
 //! claims`: a claim above its rating capped, a link counted only when both ends claim it).
 
 use super::bias::Bias;
-use super::{Attack, Env};
+use super::{Attack, Env, instant, running};
 use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::Packet;
 use sdmg_agent::dvsss::claims::Lie;
+use sdmg_agent::time::{Instant, Span};
 
 /// The capacity a compromised DER claims on power talk.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,14 +109,14 @@ impl Insider {
         })
     }
 
-    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Corrupt {
+    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Corrupt {
         let ids = |list: &[usize]| list.iter().map(|&j| env.ids[j]).collect();
         let lies =
             self.capacity.is_some() || !self.claim_links.is_empty() || !self.deny_links.is_empty();
         Corrupt {
             spec: self.clone(),
             start: at,
-            until: self.until.unwrap_or(f64::INFINITY),
+            until: instant(self.until),
             discovery: env.discovery,
             lie: lies.then(|| Lie {
                 capacity: None,
@@ -130,10 +131,10 @@ impl Insider {
 #[derive(Clone, Debug)]
 pub struct Corrupt {
     spec: Insider,
-    start: f64,
-    until: f64,
-    /// T^d [s]: a period's channel starts this long after the period.
-    discovery: f64,
+    start: Instant,
+    until: Option<Instant>,
+    /// T^d: a period's channel starts this long after the period.
+    discovery: Span,
     /// Its power-talk claims but the capacity (which follows the true one), if it lies there.
     lie: Option<Lie>,
 }
@@ -143,18 +144,18 @@ impl Attack for Corrupt {
         self.spec.bias.is_some()
     }
 
-    fn outgoing(&mut self, t: f64, from: usize, packet: &mut Packet) {
-        if from != self.spec.der || t < self.start || t >= self.until {
+    fn outgoing(&mut self, now: Instant, from: usize, packet: &mut Packet) {
+        if from != self.spec.der || !running(now, self.start, self.until) {
             return;
         }
         if let (Packet::Gossip(g), Some(bias)) = (packet, &self.spec.bias) {
-            bias.apply(self.start, t, g);
+            bias.apply(now.span_since(self.start), g);
         }
     }
 
-    fn power_talk(&self, period_start: f64, der: usize, capacity: f64) -> Option<Lie> {
+    fn power_talk(&self, period_start: Instant, der: usize, capacity: f64) -> Option<Lie> {
         let channel = period_start + self.discovery;
-        if der != self.spec.der || channel < self.start || channel >= self.until {
+        if der != self.spec.der || !running(channel, self.start, self.until) {
             return None;
         }
         let mut lie = self.lie.clone()?;

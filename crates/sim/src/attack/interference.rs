@@ -24,7 +24,7 @@
 //! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
 //! protocol, whose timing differs) `collide` and `imitate` stay idle.
 
-use super::{Attack, ChannelTiming, Env};
+use super::{Attack, ChannelTiming, Env, instant, running};
 use crate::keys::{Keys, ScenarioError};
 use crate::rng::{Purpose, stream};
 use rand::Rng;
@@ -32,6 +32,7 @@ use rand_chacha::ChaCha8Rng;
 use sdmg_agent::powertalk::bits::Bits;
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
 use sdmg_agent::powertalk::resilient::frames::Claim;
+use sdmg_agent::time::{Instant, Span};
 
 /// What the device's power follows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,7 +110,7 @@ impl Interference {
         })
     }
 
-    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Interferer {
+    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Interferer {
         let frame = match self.pattern {
             // The id and capacity were validated with the scenario (ids ≤ 255, capacity in
             // the claim's range); a claim that cannot be encoded leaves the device idle.
@@ -123,7 +124,7 @@ impl Interference {
             power: self.power,
             pattern: self.pattern,
             start: at,
-            until: self.until.unwrap_or(f64::INFINITY),
+            until: instant(self.until),
             symbol: env.symbol,
             tertiary: env.tertiary_period,
             ptch: env.ptch,
@@ -141,12 +142,12 @@ pub struct Interferer {
     bus: usize,
     power: f64,
     pattern: Pattern,
-    start: f64,
-    until: f64,
-    /// T^pt [s].
-    symbol: f64,
-    /// T^tc [s].
-    tertiary: f64,
+    start: Instant,
+    until: Option<Instant>,
+    /// T^pt.
+    symbol: Span,
+    /// T^tc.
+    tertiary: Span,
     ptch: Option<ChannelTiming>,
     rng: ChaCha8Rng,
     /// The symbol (period, index) whose sign was drawn last.
@@ -166,13 +167,19 @@ impl Interferer {
         self.sign
     }
 
-    /// The tertiary period of `t` and the time since the main round's first slot in it [s],
+    /// The start of `now`'s tertiary period k, and k.
+    fn period_of(&self, now: Instant) -> (u64, Instant) {
+        let k = now.nanos() / self.tertiary.nanos();
+        (k, Instant::ZERO + self.tertiary * k)
+    }
+
+    /// The tertiary period of `now` and the time since the main round's first slot in it,
     /// when a channel runs.
-    fn in_channel(&self, t: f64) -> Option<(u64, f64)> {
+    fn in_channel(&self, now: Instant) -> Option<(u64, Span)> {
         let ptch = self.ptch?;
-        let k = (t / self.tertiary).floor();
-        let since = t - k * self.tertiary - ptch.start;
-        (since >= 0.0).then_some((k as u64, since))
+        let (k, start) = self.period_of(now);
+        let first_slot = start + ptch.start;
+        (now >= first_slot).then(|| (k, now.span_since(first_slot)))
     }
 }
 
@@ -181,34 +188,35 @@ impl Attack for Interferer {
         Some(self.bus)
     }
 
-    fn bus_power(&mut self, t: f64) -> f64 {
-        if t < self.start || t >= self.until {
+    fn bus_power(&mut self, now: Instant) -> f64 {
+        if !running(now, self.start, self.until) {
             return 0.0;
         }
         // +1 raises the bus as a DER's `1` symbol does: the device injects.
         let level = match self.pattern {
             Pattern::Noise => {
-                let n = ((t - self.start) / self.symbol).floor() as u64;
+                let n = now.span_since(self.start).whole(self.symbol);
                 self.random_sign((0, n))
             }
-            Pattern::Collide => match self.in_channel(t) {
+            Pattern::Collide => match self.in_channel(now) {
                 Some((k, since)) if self.ptch.is_some_and(|p| since < p.length) => {
-                    let n = (since / self.symbol).floor() as u64;
+                    let n = since.whole(self.symbol);
                     self.random_sign((k, n))
                 }
                 _ => 0.0,
             },
             Pattern::Imitate { .. } => {
-                let (Some((k, since)), Some(frame)) = (self.in_channel(t), &self.frame) else {
+                let (Some((k, since)), Some(frame)) = (self.in_channel(now), &self.frame) else {
                     return 0.0;
                 };
                 // Only a claim that starts after the attack does.
-                if (k as f64) * self.tertiary + self.ptch.map_or(0.0, |p| p.start) < self.start {
+                let first_slot =
+                    Instant::ZERO + self.tertiary * k + self.ptch.map_or(Span::ZERO, |p| p.start);
+                if first_slot < self.start {
                     return 0.0;
                 }
-                // Within half a sample of the symbol edge the symbol is the DERs' (whose
-                // bursts start on their sample grid).
-                let n = (since / self.symbol + 1e-9).floor() as usize;
+                // The DERs' bursts start on their sample grid, as these instants do.
+                let n = since.whole(self.symbol) as usize;
                 match frame.get(n) {
                     Some(true) => 1.0,
                     Some(false) => -1.0,
@@ -361,20 +369,25 @@ mod tests {
         Env {
             positions,
             ids,
-            secondary_period: 0.01,
-            tertiary_period: 20.0,
-            discovery: 10.0,
+            secondary_period: Span::from_secs(0.01),
+            tertiary_period: Span::from_secs(20.0),
+            discovery: Span::from_secs(10.0),
             range: 175.0,
             authenticated: false,
-            symbol: 0.01,
+            symbol: Span::from_secs(0.01),
             ptch: Some(ChannelTiming {
-                start: 10.12,
-                length: 9.5,
+                start: Span::from_secs(10.12),
+                length: Span::from_secs(9.5),
                 tag_bits: 0,
             }),
             seed: 1,
             index: 0,
         }
+    }
+
+    /// The instant `secs` [s].
+    fn s(secs: f64) -> Instant {
+        Instant::from_secs(secs)
     }
 
     fn interferer(pattern: Pattern) -> Interferer {
@@ -390,17 +403,17 @@ mod tests {
             pattern,
             until: Some(50.0),
         }
-        .build(at, &env(&ids, &positions))
+        .build(Instant::from_secs(at), &env(&ids, &positions))
     }
 
     #[test]
     fn noise_is_a_random_sign_held_for_a_symbol() {
         let mut a = interferer(Pattern::Noise);
         assert_eq!(a.bus(), Some(0));
-        assert_eq!(a.bus_power(4.99), 0.0);
-        assert_eq!(a.bus_power(50.0), 0.0);
+        assert_eq!(a.bus_power(s(4.99)), 0.0);
+        assert_eq!(a.bus_power(s(50.0)), 0.0);
         let symbols: Vec<f64> = (0..200)
-            .map(|n| a.bus_power(5.0 + 0.01 * n as f64 + 0.004))
+            .map(|n| a.bus_power(s(5.0 + 0.01 * n as f64 + 0.004)))
             .collect();
         assert!(symbols.iter().all(|p| p.abs() == 500.0));
         let ups = symbols.iter().filter(|p| **p > 0.0).count();
@@ -409,19 +422,19 @@ mod tests {
         let mut b = interferer(Pattern::Noise);
         for (n, &p) in symbols.iter().enumerate() {
             let t = 5.0 + 0.01 * n as f64;
-            assert_eq!(b.bus_power(t + 0.001), b.bus_power(t + 0.009));
-            assert_eq!(b.bus_power(t + 0.009), p);
+            assert_eq!(b.bus_power(s(t + 0.001)), b.bus_power(s(t + 0.009)));
+            assert_eq!(b.bus_power(s(t + 0.009)), p);
         }
     }
 
     #[test]
     fn collide_is_on_only_while_the_channel_runs() {
         let mut a = interferer(Pattern::Collide);
-        assert_eq!(a.bus_power(10.0), 0.0);
-        assert_eq!(a.bus_power(30.11), 0.0);
-        assert_eq!(a.bus_power(10.12 + 9.51), 0.0);
-        assert_eq!(a.bus_power(30.13).abs(), 500.0);
-        assert_eq!(a.bus_power(19.0).abs(), 500.0);
+        assert_eq!(a.bus_power(s(10.0)), 0.0);
+        assert_eq!(a.bus_power(s(30.11)), 0.0);
+        assert_eq!(a.bus_power(s(10.12 + 9.51)), 0.0);
+        assert_eq!(a.bus_power(s(30.13)).abs(), 500.0);
+        assert_eq!(a.bus_power(s(19.0)).abs(), 500.0);
     }
 
     #[test]
@@ -435,16 +448,16 @@ mod tests {
         );
         let claim = Claim::new(2, 9000.0).unwrap().encode();
         // Period 0's channel starts before the attack: silent.
-        assert_eq!(a.bus_power(10.125), 0.0);
+        assert_eq!(a.bus_power(s(10.125)), 0.0);
         for (n, bit) in claim.iter().enumerate() {
             let t = 30.12 + 0.01 * n as f64 + 0.005;
             assert_eq!(
-                a.bus_power(t),
+                a.bus_power(s(t)),
                 if bit { -500.0 } else { 500.0 },
                 "symbol {n}"
             );
         }
-        assert_eq!(a.bus_power(30.12 + 0.3 + 0.001), 0.0);
-        assert_eq!(a.bus_power(30.11), 0.0);
+        assert_eq!(a.bus_power(s(30.12 + 0.3 + 0.001)), 0.0);
+        assert_eq!(a.bus_power(s(30.11)), 0.0);
     }
 }

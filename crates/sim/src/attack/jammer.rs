@@ -7,9 +7,10 @@
 //! drives through the waypoints at `speed`, its position updated every
 //! [`MOBILE_STEP`]). Several jammers are several events.
 
-use super::{Attack, Env};
+use super::{Attack, Env, instant, running};
 use crate::keys::{Keys, ScenarioError};
 use crate::wireless::in_disk;
+use sdmg_agent::time::{Instant, Span};
 
 /// How often a mobile jammer's position is updated [s].
 pub const MOBILE_STEP: f64 = 0.1;
@@ -111,19 +112,41 @@ impl Jam {
         })
     }
 
-    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Jammer {
+    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Jammer {
         Jammer {
             center: self.center,
             radius: self.radius,
             start: at,
-            until: self.until.unwrap_or(f64::INFINITY),
-            schedule: self.schedule.clone(),
+            until: instant(self.until),
+            timing: match self.schedule {
+                Schedule::Always => Timing::Always,
+                Schedule::Duty { period, duty } => Timing::Duty {
+                    period: Span::period(period),
+                    on: Span::from_secs(duty * period),
+                },
+                Schedule::Discovery => Timing::Discovery {
+                    tertiary_period: env.tertiary_period,
+                    discovery: env.discovery,
+                },
+            },
             path: self.path.clone(),
             speed: self.speed,
-            tertiary_period: env.tertiary_period,
-            discovery: env.discovery,
         }
     }
+}
+
+/// When a running jammer is on within `[start, until)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Timing {
+    /// All the time.
+    Always,
+    /// For `on` at the start of every `period` from its start.
+    Duty { period: Span, on: Span },
+    /// During every period's neighbour discovery: T^d from each multiple of T^tc.
+    Discovery {
+        tertiary_period: Span,
+        discovery: Span,
+    },
 }
 
 /// A running jammer, active on `[start, until)`.
@@ -133,53 +156,58 @@ pub struct Jammer {
     pub center: [f64; 2],
     /// Radius of the jammed disk [m].
     pub radius: f64,
-    /// Switch-on time [s].
-    pub start: f64,
-    /// Switch-off time [s], `f64::INFINITY` for never.
-    pub until: f64,
-    pub schedule: Schedule,
+    /// Switch-on.
+    pub start: Instant,
+    /// Switch-off; `None`: never.
+    pub until: Option<Instant>,
+    pub timing: Timing,
     pub path: Vec<[f64; 2]>,
     /// [m/s]
     pub speed: f64,
-    /// T^tc and T^d [s], for [`Schedule::Discovery`].
-    pub tertiary_period: f64,
-    pub discovery: f64,
 }
 
 impl Jammer {
     /// A constant jammer on `[start, until)`.
-    pub fn constant(center: [f64; 2], radius: f64, start: f64, until: f64) -> Jammer {
+    pub fn constant(
+        center: [f64; 2],
+        radius: f64,
+        start: Instant,
+        until: Option<Instant>,
+    ) -> Jammer {
         Jammer {
             center,
             radius,
             start,
             until,
-            schedule: Schedule::Always,
+            timing: Timing::Always,
             path: Vec::new(),
             speed: 0.0,
-            tertiary_period: f64::INFINITY,
-            discovery: 0.0,
         }
     }
 
-    /// Whether it is on at `t`.
-    pub fn active(&self, t: f64) -> bool {
-        if t < self.start || t >= self.until {
+    /// Whether it is on at `now`.
+    pub fn active(&self, now: Instant) -> bool {
+        if !running(now, self.start, self.until) {
             return false;
         }
-        match self.schedule {
-            Schedule::Always => true,
-            Schedule::Duty { period, duty } => (t - self.start).rem_euclid(period) < duty * period,
-            Schedule::Discovery => t.rem_euclid(self.tertiary_period) < self.discovery,
+        match self.timing {
+            Timing::Always => true,
+            Timing::Duty { period, on } => {
+                now.span_since(self.start).nanos() % period.nanos() < on.nanos()
+            }
+            Timing::Discovery {
+                tertiary_period,
+                discovery,
+            } => now.nanos() % tertiary_period.nanos() < discovery.nanos(),
         }
     }
 
-    /// Centre of the disk at `t` [m]: a mobile jammer's position at the last update.
-    pub fn center_at(&self, t: f64) -> [f64; 2] {
-        if self.path.is_empty() || t <= self.start {
+    /// Centre of the disk at `now` [m]: a mobile jammer's position at the last update.
+    pub fn center_at(&self, now: Instant) -> [f64; 2] {
+        if self.path.is_empty() || now <= self.start {
             return self.center;
         }
-        let updates = steps(t - self.start);
+        let updates = steps(now.span_since(self.start)) as f64;
         let mut left = updates * MOBILE_STEP * self.speed;
         let mut at = self.center;
         for &next in &self.path {
@@ -194,57 +222,61 @@ impl Jammer {
         at
     }
 
-    /// Is a DER at `position` [m] silenced at time `t` [s]?
-    pub fn blocks(&self, t: f64, position: [f64; 2]) -> bool {
-        self.active(t) && in_disk(self.center_at(t), self.radius, position)
+    /// Is a DER at `position` [m] silenced at `now`?
+    pub fn blocks(&self, now: Instant, position: [f64; 2]) -> bool {
+        self.active(now) && in_disk(self.center_at(now), self.radius, position)
     }
 }
 
-/// Whole position updates of a mobile jammer in `elapsed` [s] (a step's rounding forgiven).
-fn steps(elapsed: f64) -> f64 {
-    (elapsed / MOBILE_STEP + 1e-9).floor()
+/// A mobile jammer's position updates, every [`MOBILE_STEP`].
+fn mobile_step() -> Span {
+    Span::from_secs(MOBILE_STEP)
+}
+
+/// Whole position updates of a mobile jammer in `elapsed`.
+fn steps(elapsed: Span) -> u64 {
+    elapsed.whole(mobile_step())
 }
 
 impl Attack for Jammer {
-    fn jams(&self, t: f64, position: [f64; 2]) -> bool {
-        self.blocks(t, position)
+    fn jams(&self, now: Instant, position: [f64; 2]) -> bool {
+        self.blocks(now, position)
     }
 
-    fn next_change(&self, t: f64) -> f64 {
-        if t < self.start {
-            return self.start;
+    fn next_change(&self, now: Instant) -> Option<Instant> {
+        if now < self.start {
+            return Some(self.start);
         }
-        if t >= self.until {
-            return f64::INFINITY;
+        if self.until.is_some_and(|u| now >= u) {
+            return None;
         }
-        let mut next = self.until;
-        match self.schedule {
-            Schedule::Always => {}
-            Schedule::Duty { period, duty } => {
-                let k = ((t - self.start) / period).floor();
-                let on_end = self.start + k * period + duty * period;
-                let edge = if t < on_end {
+        let edge = match self.timing {
+            Timing::Always => None,
+            Timing::Duty { period, on } => {
+                let k = now.span_since(self.start).whole(period);
+                let on_end = self.start + period * k + on;
+                Some(if now < on_end {
                     on_end
                 } else {
-                    self.start + (k + 1.0) * period
-                };
-                next = next.min(edge);
+                    self.start + period * (k + 1)
+                })
             }
-            Schedule::Discovery => {
-                let k = (t / self.tertiary_period).floor();
-                let off = k * self.tertiary_period + self.discovery;
-                let edge = if t < off {
+            Timing::Discovery {
+                tertiary_period,
+                discovery,
+            } => {
+                let k = now.nanos() / tertiary_period.nanos();
+                let off = Instant::ZERO + tertiary_period * k + discovery;
+                Some(if now < off {
                     off
                 } else {
-                    (k + 1.0) * self.tertiary_period
-                };
-                next = next.min(edge);
+                    Instant::ZERO + tertiary_period * (k + 1)
+                })
             }
-        }
-        if !self.path.is_empty() {
-            next = next.min(self.start + (steps(t - self.start) + 1.0) * MOBILE_STEP);
-        }
-        next
+        };
+        let moved = (!self.path.is_empty())
+            .then(|| self.start + mobile_step() * (steps(now.span_since(self.start)) + 1));
+        [self.until, edge, moved].into_iter().flatten().min()
     }
 }
 
@@ -252,61 +284,62 @@ impl Attack for Jammer {
 mod tests {
     use super::*;
 
+    fn at(secs: f64) -> Instant {
+        Instant::from_secs(secs)
+    }
+
     #[test]
     fn blocks_inside_while_active() {
-        let j = Jammer::constant([170.0, -40.0], 60.0, 5.0, 45.0);
-        assert!(!j.blocks(4.9, [150.0, 0.0]));
-        assert!(j.blocks(5.0, [150.0, 0.0]));
-        assert!(!j.blocks(5.0, [0.0, 0.0]));
-        assert!(!j.blocks(45.0, [150.0, 0.0]));
-        assert_eq!(j.next_change(0.0), 5.0);
-        assert_eq!(j.next_change(5.0), 45.0);
-        assert_eq!(j.next_change(45.0), f64::INFINITY);
+        let j = Jammer::constant([170.0, -40.0], 60.0, at(5.0), Some(at(45.0)));
+        assert!(!j.blocks(at(4.9), [150.0, 0.0]));
+        assert!(j.blocks(at(5.0), [150.0, 0.0]));
+        assert!(!j.blocks(at(5.0), [0.0, 0.0]));
+        assert!(!j.blocks(at(45.0), [150.0, 0.0]));
+        assert_eq!(j.next_change(at(0.0)), Some(at(5.0)));
+        assert_eq!(j.next_change(at(5.0)), Some(at(45.0)));
+        assert_eq!(j.next_change(at(45.0)), None);
     }
 
     #[test]
     fn a_duty_cycled_jammer_is_on_at_the_start_of_each_period() {
-        let mut j = Jammer::constant([0.0, 0.0], 10.0, 2.0, f64::INFINITY);
-        j.schedule = Schedule::Duty {
-            period: 4.0,
-            duty: 0.25,
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, at(2.0), None);
+        j.timing = Timing::Duty {
+            period: Span::from_secs(4.0),
+            on: Span::from_secs(1.0),
         };
         let on: Vec<bool> = [2.0, 2.9, 3.0, 5.9, 6.0, 6.5, 7.0]
-            .map(|t| j.active(t))
+            .map(|t| j.active(at(t)))
             .to_vec();
         assert_eq!(on, [true, true, false, false, true, true, false]);
-        assert_eq!(j.next_change(2.5), 3.0);
-        assert_eq!(j.next_change(3.5), 6.0);
+        assert_eq!(j.next_change(at(2.5)), Some(at(3.0)));
+        assert_eq!(j.next_change(at(3.5)), Some(at(6.0)));
     }
 
     #[test]
     fn a_discovery_jammer_is_on_during_discovery_only() {
-        let mut j = Jammer::constant([0.0, 0.0], 10.0, 0.0, f64::INFINITY);
-        j.schedule = Schedule::Discovery;
-        j.tertiary_period = 20.0;
-        j.discovery = 10.0;
-        assert!(j.active(0.0) && j.active(9.9) && !j.active(10.0) && !j.active(19.9));
-        assert!(j.active(20.0) && !j.active(30.5));
-        assert_eq!(j.next_change(3.0), 10.0);
-        assert_eq!(j.next_change(12.0), 20.0);
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, at(0.0), None);
+        j.timing = Timing::Discovery {
+            tertiary_period: Span::from_secs(20.0),
+            discovery: Span::from_secs(10.0),
+        };
+        let active = |t| j.active(at(t));
+        assert!(active(0.0) && active(9.9) && !active(10.0) && !active(19.9));
+        assert!(active(20.0) && !active(30.5));
+        assert_eq!(j.next_change(at(3.0)), Some(at(10.0)));
+        assert_eq!(j.next_change(at(12.0)), Some(at(20.0)));
     }
 
     #[test]
     fn a_mobile_jammer_drives_its_path_in_steps() {
-        let mut j = Jammer::constant([0.0, 0.0], 10.0, 1.0, f64::INFINITY);
+        let mut j = Jammer::constant([0.0, 0.0], 10.0, at(1.0), None);
         j.path = vec![[100.0, 0.0], [100.0, 100.0]];
         j.speed = 10.0;
-        assert_eq!(j.center_at(1.0), [0.0, 0.0]);
-        assert_eq!(j.center_at(1.05), [0.0, 0.0]);
-        let c = j.center_at(6.0);
-        assert!((c[0] - 50.0).abs() < 1e-9 && c[1] == 0.0, "{c:?}");
-        let c = j.center_at(16.0);
-        assert!(
-            (c[0] - 100.0).abs() < 1e-9 && (c[1] - 50.0).abs() < 1e-9,
-            "{c:?}"
-        );
-        assert_eq!(j.center_at(100.0), [100.0, 100.0]);
-        assert!(!j.blocks(1.0, [60.0, 0.0]) && j.blocks(7.0, [60.0, 0.0]));
-        assert!((j.next_change(1.0) - 1.1).abs() < 1e-12);
+        assert_eq!(j.center_at(at(1.0)), [0.0, 0.0]);
+        assert_eq!(j.center_at(at(1.05)), [0.0, 0.0]);
+        assert_eq!(j.center_at(at(6.0)), [50.0, 0.0]);
+        assert_eq!(j.center_at(at(16.0)), [100.0, 50.0]);
+        assert_eq!(j.center_at(at(100.0)), [100.0, 100.0]);
+        assert!(!j.blocks(at(1.0), [60.0, 0.0]) && j.blocks(at(7.0), [60.0, 0.0]));
+        assert_eq!(j.next_change(at(1.0)), Some(at(1.1)));
     }
 }

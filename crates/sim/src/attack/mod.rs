@@ -17,11 +17,13 @@ pub mod insider;
 pub mod interference;
 pub mod jammer;
 pub mod replay;
+pub mod set;
 
 pub use jammer::Jammer;
 
 use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::dvsss::claims::Lie;
+use sdmg_agent::time::{Instant, Span};
 use std::fmt::Debug;
 
 /// A validated attack of a scenario event.
@@ -67,8 +69,8 @@ impl Spec {
         }
     }
 
-    /// The runtime of the attack that starts at `at` [s].
-    pub fn build(&self, at: f64, env: &Env<'_>) -> Box<dyn Attack> {
+    /// The runtime of the attack that starts at `at`.
+    pub fn build(&self, at: Instant, env: &Env<'_>) -> Box<dyn Attack> {
         match self {
             Spec::Jam(j) => Box::new(j.build(at, env)),
             Spec::Forge(f) => Box::new(f.build(at, env)),
@@ -86,17 +88,17 @@ pub struct Env<'a> {
     pub positions: &'a [[f64; 2]],
     /// DER ids, by index.
     pub ids: &'a [u32],
-    /// T^sc, the secondary period [s] (the rate of gossip).
-    pub secondary_period: f64,
-    /// T^tc [s] and T^d [s]: when neighbour discovery runs.
-    pub tertiary_period: f64,
-    pub discovery: f64,
+    /// T^sc, the secondary period (the rate of gossip).
+    pub secondary_period: Span,
+    /// T^tc and T^d: when neighbour discovery runs.
+    pub tertiary_period: Span,
+    pub discovery: Span,
     /// ρ, the wireless range [m].
     pub range: f64,
     /// Whether the data plane is authenticated (the attacker knows the format, not the keys).
     pub authenticated: bool,
-    /// T^pt, the power-talk symbol period [s].
-    pub symbol: f64,
+    /// T^pt, the power-talk symbol period.
+    pub symbol: Span,
     /// The power-talk channel's timing, the same in every period (the protocol is public);
     /// `None` when no resilient channel runs (static policy, paper protocol).
     pub ptch: Option<ChannelTiming>,
@@ -109,11 +111,11 @@ pub struct Env<'a> {
 /// When the resilient power-talk channel runs within each tertiary period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChannelTiming {
-    /// From the period's start to the main round's first slot t_c0 [s]: T^d, the settling
-    /// and the baseline.
-    pub start: f64,
-    /// The channel's phases at worst, from t_c0 [s] (T^PTCh's worst case).
-    pub length: f64,
+    /// From the period's start to the main round's first slot t_c0: T^d, the settling and
+    /// the baseline.
+    pub start: Span,
+    /// The channel's phases at worst, from t_c0 (T^PTCh's worst case).
+    pub length: Span,
     /// b, symbols of the tag the DERs' claims carry (`[security] frame_tag`; 0: none).
     pub tag_bits: usize,
 }
@@ -128,16 +130,17 @@ pub struct Injection {
     pub wire: Vec<u8>,
 }
 
-/// A running attack, as the wireless channel sees it. Times in seconds.
+/// A running attack, as the wireless channel and the bus see it. Times are the run's
+/// [`Instant`]s, on the primary period's grid.
 pub trait Attack: Debug + Send {
-    /// Whether a DER at `position` [m] can neither send nor receive at `t`.
-    fn jams(&self, _t: f64, _position: [f64; 2]) -> bool {
+    /// Whether a DER at `position` [m] can neither send nor receive at `now`.
+    fn jams(&self, _now: Instant, _position: [f64; 2]) -> bool {
         false
     }
 
-    /// The next time after `t` at which [`Attack::jams`] may change (`INFINITY`: never).
-    fn next_change(&self, _t: f64) -> f64 {
-        f64::INFINITY
+    /// The next instant after `now` at which [`Attack::jams`] may change; `None`: never.
+    fn next_change(&self, _now: Instant) -> Option<Instant> {
+        None
     }
 
     /// Whether the attack listens to the air (the channel then hands it every datagram).
@@ -145,19 +148,19 @@ pub trait Attack: Debug + Send {
         false
     }
 
-    /// A datagram DER `from` (index) sent at `t`, as on the air.
-    fn overhear(&mut self, _t: f64, _from: usize, _wire: &[u8]) {}
+    /// A datagram DER `from` (index) sent at `now`, as on the air.
+    fn overhear(&mut self, _now: Instant, _from: usize, _wire: &[u8]) {}
 
-    /// The datagrams the attacker sends at `t`, pushed to `out`. Called once a primary step.
-    fn inject(&mut self, _t: f64, _out: &mut Vec<Injection>) {}
+    /// The datagrams the attacker sends at `now`, pushed to `out`. Called once a primary step.
+    fn inject(&mut self, _now: Instant, _out: &mut Vec<Injection>) {}
 
     /// Whether the attack changes DERs' own packets before they are sent (an insider).
     fn tampers(&self) -> bool {
         false
     }
 
-    /// A packet DER `from` (index) is about to send at `t`, before it is sealed.
-    fn outgoing(&mut self, _t: f64, _from: usize, _packet: &mut sdmg_agent::Packet) {}
+    /// A packet DER `from` (index) is about to send at `now`, before it is sealed.
+    fn outgoing(&mut self, _now: Instant, _from: usize, _packet: &mut sdmg_agent::Packet) {}
 
     /// The bus (index) on which the attack has a device; `None`: none. The world gives each
     /// such attack a terminal on its bus.
@@ -165,19 +168,30 @@ pub trait Attack: Debug + Send {
         None
     }
 
-    /// The power the device draws from its bus over the primary step from `t` [W] (negative:
-    /// it injects), as a current `P/v_ref`. Called once a step for an attack with a
-    /// [`Attack::bus`].
-    fn bus_power(&mut self, _t: f64) -> f64 {
+    /// The power the device draws from its bus over the primary step from `now` [W]
+    /// (negative: it injects), as a current `P/v_ref`. Called once a step for an attack with
+    /// a [`Attack::bus`].
+    fn bus_power(&mut self, _now: Instant) -> f64 {
         0.0
     }
 
     /// What DER `der` (index), if compromised, claims on power talk in the channel of the
-    /// tertiary period starting at `period_start` [s], its true capacity being `capacity`
-    /// [W]; `None`: the truth. Asked for every DER at every period's start (dynamic policy).
-    fn power_talk(&self, _period_start: f64, _der: usize, _capacity: f64) -> Option<Lie> {
+    /// tertiary period starting at `period_start`, its true capacity being `capacity` [W];
+    /// `None`: the truth. Asked for every DER at every period's start (dynamic policy).
+    fn power_talk(&self, _period_start: Instant, _der: usize, _capacity: f64) -> Option<Lie> {
         None
     }
+}
+
+/// Whether an attack that runs from `start` until `until` (`None`: for ever) runs at `now`.
+#[inline]
+pub(crate) fn running(now: Instant, start: Instant, until: Option<Instant>) -> bool {
+    now >= start && until.is_none_or(|u| now < u)
+}
+
+/// `until` [s] of an event as an instant (`None`: never).
+pub(crate) fn instant(until: Option<f64>) -> Option<Instant> {
+    until.map(Instant::from_secs)
 }
 
 /// The DERs in range of a radio at `position` with range `range` [m], by index.

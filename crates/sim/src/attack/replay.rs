@@ -7,8 +7,9 @@
 //! consensus states of another load make the secondary control regulate against the past; on
 //! an authenticated data plane the counters were seen already, so every DER refuses them.
 
-use super::{Attack, Env, Injection, in_range};
+use super::{Attack, Env, Injection, in_range, instant, running};
 use crate::keys::{Keys, ScenarioError};
+use sdmg_agent::time::{Instant, Span};
 
 /// A validated `kind = "replay"` event.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,7 +54,7 @@ impl Replay {
         })
     }
 
-    pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Replayer {
+    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Replayer {
         let position = self.position.unwrap_or_else(|| {
             let n = env.positions.len().max(1) as f64;
             let (x, y) = env
@@ -73,10 +74,12 @@ impl Replay {
             start: at,
             // A pass lasts at least a secondary period, so that a recording shorter than a
             // step is not replayed many times a step.
-            length: (self.record_until - at).max(env.secondary_period),
-            record_until: self.record_until,
-            replay_at: self.replay_at,
-            until: self.until.unwrap_or(f64::INFINITY),
+            length: Instant::from_secs(self.record_until)
+                .span_since(at)
+                .max(env.secondary_period),
+            record_until: Instant::from_secs(self.record_until),
+            replay_at: Instant::from_secs(self.replay_at),
+            until: instant(self.until),
             targets: in_range(env, position, range),
             tape: Vec::new(),
             next: 0,
@@ -87,16 +90,16 @@ impl Replay {
 /// A running replayer.
 #[derive(Clone, Debug)]
 pub struct Replayer {
-    start: f64,
-    /// Time between the starts of two passes over the tape [s].
-    length: f64,
-    record_until: f64,
-    replay_at: f64,
-    until: f64,
+    start: Instant,
+    /// Time between the starts of two passes over the tape.
+    length: Span,
+    record_until: Instant,
+    replay_at: Instant,
+    until: Option<Instant>,
     /// DERs in range, by index: it hears them and they hear it.
     targets: Vec<usize>,
-    /// (offset from the recording's start [s], sender index, datagram).
-    tape: Vec<(f64, usize, Vec<u8>)>,
+    /// (offset from the recording's start, sender index, datagram).
+    tape: Vec<(Span, usize, Vec<u8>)>,
     /// Next datagram of the tape, counted over every pass.
     next: usize,
 }
@@ -106,22 +109,23 @@ impl Attack for Replayer {
         true
     }
 
-    fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {
-        if t >= self.start && t < self.record_until && self.targets.contains(&from) {
-            self.tape.push((t - self.start, from, wire.to_vec()));
+    fn overhear(&mut self, now: Instant, from: usize, wire: &[u8]) {
+        if running(now, self.start, Some(self.record_until)) && self.targets.contains(&from) {
+            self.tape
+                .push((now.span_since(self.start), from, wire.to_vec()));
         }
     }
 
-    fn inject(&mut self, t: f64, out: &mut Vec<Injection>) {
-        if t < self.replay_at || t >= self.until || self.tape.is_empty() {
+    fn inject(&mut self, now: Instant, out: &mut Vec<Injection>) {
+        if !running(now, self.replay_at, self.until) || self.tape.is_empty() {
             return;
         }
         let length = self.length;
         loop {
             let (pass, k) = (self.next / self.tape.len(), self.next % self.tape.len());
             let (offset, from, wire) = &self.tape[k];
-            let due = self.replay_at + pass as f64 * length + offset;
-            if due > t {
+            let due = self.replay_at + length * pass as u64 + *offset;
+            if due > now {
                 return;
             }
             for &to in self.targets.iter().filter(|&&to| to != *from) {

@@ -14,6 +14,7 @@ use sdmg_agent::powertalk::resilient::frames::ClaimTag;
 use sdmg_agent::powertalk::resilient::ids::IdSet;
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, dimension_resilient};
 use sdmg_agent::selection::{Demand, Fixed};
+use sdmg_agent::time::Span;
 
 /// Largest DER id a frame carries.
 pub const MAX_ID: u32 = 255;
@@ -135,8 +136,11 @@ pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
     let layout = layout(pt, &r).ok()?;
     let overhead = ChannelOverhead::of(&layout, s.control.primary_period);
     Some(crate::attack::ChannelTiming {
-        start: pt.discovery + overhead.settle + overhead.baseline,
-        length: layout.t_channel(s.ders.len()),
+        // As the agents' timeline adds them: each part on the nanosecond grid.
+        start: Span::from_secs(pt.discovery)
+            + Span::from_secs(overhead.settle)
+            + Span::from_secs(overhead.baseline),
+        length: Span::from_secs(layout.t_channel(s.ders.len())),
         tag_bits: r.tag.bits(),
     })
 }

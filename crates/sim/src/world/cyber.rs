@@ -56,8 +56,8 @@ impl CyberLayer {
                     .to_owned(),
             ));
         }
-        world.apply_due(0.0);
-        world.tertiary(0, 0.0);
+        world.apply_due(Instant::ZERO);
+        world.tertiary(0, Instant::ZERO);
         let s = &world.scenario;
         let start_voltage: Vec<f64> = s
             .ders
@@ -99,7 +99,12 @@ impl CyberLayer {
 
     /// The time of the next step [s].
     pub fn time(&self) -> f64 {
-        self.steps as f64 * self.primary_period()
+        self.now().secs()
+    }
+
+    /// The instant of the next step: steps done × T^pc.
+    pub fn now(&self) -> Instant {
+        Instant::ZERO + Span::period(self.primary_period()) * self.steps
     }
 
     /// By DER, the voltage [V] of its bus at the droop-only DC operating point of the first
@@ -117,7 +122,7 @@ impl CyberLayer {
     /// currents `i` [A] (by DER), so that its first commands continue them.
     pub fn prime(&mut self, v: &[f64], i: &[f64]) -> Result<(), CyberError> {
         self.check(v, i)?;
-        let now = Instant::from_secs(self.time());
+        let now = self.now();
         for (u, agent) in self.world.agents.iter_mut().enumerate() {
             agent.handle(now, Input::Steady { v: v[u], i: i[u] });
         }
@@ -135,8 +140,7 @@ impl CyberLayer {
     /// [`CyberLayer::commands`].
     pub fn step(&mut self, v: &[f64], i: &[f64]) -> Result<(), CyberError> {
         self.check(v, i)?;
-        let n = self.steps;
-        let t = n as f64 * self.primary_period();
+        let (n, now) = (self.steps, self.now());
         let w = &mut self.world;
         w.external.get_or_insert_with(Vec::new).clone_from_slice(v);
         for (u, (held, &measured)) in w.injections.iter_mut().zip(i).enumerate() {
@@ -146,11 +150,11 @@ impl CyberLayer {
                 0.0
             };
         }
-        w.apply_due(t);
+        w.apply_due(now);
         if n > 0 && n % self.per_tertiary == 0 {
-            w.tertiary(n / self.per_tertiary, t);
+            w.tertiary(n / self.per_tertiary, now);
         }
-        w.sample(t);
+        w.sample(now);
         if n % self.per_tertiary + self.per_secondary >= self.per_tertiary {
             w.accumulate_currents();
         }
@@ -216,7 +220,7 @@ impl CyberLayer {
             self.world.close_period();
             self.closed = true;
         }
-        let mut summary = self.world.summary(self.time());
+        let mut summary = self.world.summary(self.now());
         summary.final_state.bus_voltage = OrderedMap(Vec::new());
         summary
     }

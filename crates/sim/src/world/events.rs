@@ -4,11 +4,10 @@
 use super::*;
 
 impl World {
-    /// Applies every scheduled action due at `t` (within half a step).
-    pub(super) fn apply_due(&mut self, t: f64) {
-        let half = 0.5 * self.scenario.control.primary_period;
+    /// Applies every scheduled action due at `now` (within half a step).
+    pub(super) fn apply_due(&mut self, now: Instant) {
         while let Some((at, kind)) = self.schedule.get(self.next_action) {
-            if *at > t + half {
+            if *at > now + self.half_step {
                 break;
             }
             let kind = kind.clone();
@@ -17,14 +16,14 @@ impl World {
                 kind,
                 EventKind::Load { .. } | EventKind::Trip { .. } | EventKind::Join { .. }
             );
-            self.apply(t, kind);
+            self.apply(now, kind);
             if changes_spare {
-                self.spare.push((t, self.spare_now()));
+                self.spare.push((now, self.spare_now()));
             }
         }
     }
 
-    pub(super) fn apply(&mut self, t: f64, kind: EventKind) {
+    pub(super) fn apply(&mut self, now: Instant, kind: EventKind) {
         match kind {
             EventKind::Attack(_) => {}
             EventKind::Load { load, power } => {
@@ -41,7 +40,7 @@ impl World {
                 self.injections[der] = 0.0;
                 if !self.presence.contains(&Presence::Online) {
                     self.blackouts.push(Blackout {
-                        start: t,
+                        start: now.secs(),
                         end: None,
                     });
                 }
@@ -58,7 +57,7 @@ impl World {
             EventKind::Join { der } => {
                 self.presence[der] = Presence::Online;
                 if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
-                    b.end = Some(t);
+                    b.end = Some(now.secs());
                 }
                 // A joiner is a current source until the next selection.
                 let role = Role {
@@ -67,7 +66,7 @@ impl World {
                     alpha: 0.0,
                     vsc_count: 0,
                 };
-                self.agents[der].handle(Instant::from_secs(t), Input::Join(role));
+                self.agents[der].handle(now, Input::Join(role));
             }
         }
     }

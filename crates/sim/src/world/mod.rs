@@ -17,6 +17,8 @@
 //! holds what the run reports (time series, period metrics, the summary).
 
 use crate::attack;
+use crate::attack::Injection;
+use crate::attack::set::Attacks;
 use crate::channel::Channel;
 use crate::generation::capacities;
 use crate::metrics::{alphas, ideal_currents, j_sc};
@@ -34,6 +36,7 @@ use sdmg_agent::auth::SecureLink;
 use sdmg_agent::dvsss::Outcome;
 use sdmg_agent::secondary::SecondaryGains;
 use sdmg_agent::selection::{j_cq, select};
+use sdmg_agent::time::Span;
 use sdmg_agent::{Agent, AgentConfig, Commissioning, Input, Instant, Mode, Output, Packet, Role};
 use sdmg_grid::{GridError, TerminalModel, Transient, dc_operating_point};
 use std::io::Write;
@@ -117,6 +120,13 @@ struct World {
     /// attackers' devices on the bus (`Attack::bus`); empty when there are none.
     terminals: Vec<f64>,
     channel: Channel,
+    /// The attacks, beside the channel and the bus that they act on.
+    attacks: Attacks,
+    /// Datagrams the attacks put on the air in the running step (reused).
+    injections_out: Vec<Injection>,
+    /// h/2, half a primary step: an event or a jammer's switch takes effect at the step
+    /// nearest to it.
+    half_step: Span,
     /// The authenticated data plane, one end per DER (`[security] authentication`).
     security: Option<Security>,
     /// Attacker datagrams that reached a DER.
@@ -125,8 +135,8 @@ struct World {
     load_power: Vec<f64>,
     /// Capacities P_{u,M} of the running period [W].
     capacity: Vec<f64>,
-    /// The grid events, by time (stable); the attacks keep their own in the channel.
-    schedule: Vec<(f64, EventKind)>,
+    /// The grid events, by time (stable); the attacks keep their own timing.
+    schedule: Vec<(Instant, EventKind)>,
     next_action: usize,
     periods: Vec<Period>,
     outbox: Vec<(usize, Packet)>,
@@ -153,9 +163,9 @@ struct World {
     load_sum: f64,
     /// Intervals with no DER online, the last one open while it lasts.
     blackouts: Vec<Blackout>,
-    /// The running period's spare capacity Σ_{online} P_{u,M} − Σ_k P_k [W] from each time
-    /// [s] on: one entry at the period's start and one after every event.
-    spare: Vec<(f64, f64)>,
+    /// The running period's spare capacity Σ_{online} P_{u,M} − Σ_k P_k [W] from each
+    /// instant on: one entry at the period's start and one after every event.
+    spare: Vec<(Instant, f64)>,
     /// The measured output voltage of each DER [V] when a plant outside drives the agents
     /// ([`CyberLayer`]); `None` when the agents sample the grid simulated here.
     external: Option<Vec<f64>>,
@@ -241,10 +251,10 @@ pub fn run_to(
     sim.finish(&mut recorder, progress)
 }
 
-fn diverged(e: GridError, step_end: f64) -> RunError {
+fn diverged(e: GridError, step_end: Instant) -> RunError {
     let time = match e {
         GridError::NonFinite { time, .. } => time,
-        _ => step_end,
+        _ => step_end.secs(),
     };
     RunError::Diverged {
         time,

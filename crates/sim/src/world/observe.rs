@@ -7,12 +7,12 @@ impl World {
     /// A bus voltage beyond ±[`DIVERGED`]·v_ref: the controllers have lost the grid (bad
     /// gains), and what follows would be numbers without physical meaning.
     #[inline]
-    pub(super) fn implausible(&self, t: f64) -> Option<RunError> {
+    pub(super) fn implausible(&self, now: Instant) -> Option<RunError> {
         let limit = DIVERGED * self.scenario.grid.v_ref;
         let v = self.grid.bus_voltages();
         let b = v.iter().position(|x| x.abs() > limit)?;
         Some(RunError::Diverged {
-            time: t,
+            time: now.secs(),
             detail: format!(
                 "the voltage of bus \"{}\" reached {} V, beyond ±{DIVERGED} × v_ref",
                 self.scenario.grid.buses[b].id, v[b]
@@ -45,12 +45,16 @@ impl World {
         }
     }
 
-    pub(super) fn record(&mut self, recorder: &mut dyn RowSink, t: f64) -> std::io::Result<()> {
+    pub(super) fn record(
+        &mut self,
+        recorder: &mut dyn RowSink,
+        now: Instant,
+    ) -> std::io::Result<()> {
         for u in 0..self.mode_row.len() {
             self.mode_row[u] = self.der_mode(u);
         }
         recorder.row(
-            t,
+            now.secs(),
             self.grid.bus_voltages(),
             &self.injections,
             &self.mode_row,
@@ -63,16 +67,16 @@ impl World {
             .collect()
     }
 
-    pub(super) fn summary(&self, end: f64) -> Summary {
+    pub(super) fn summary(&self, end: Instant) -> Summary {
         let s = &*self.scenario;
         let modes = self.modes();
         Summary {
             scenario: s.name.clone(),
             seed: s.seed,
-            duration: end,
+            duration: end.secs(),
             primary_period: s.control.primary_period,
             final_state: Final {
-                time: end,
+                time: end.secs(),
                 bus_voltage: OrderedMap(
                     s.grid
                         .buses

@@ -27,7 +27,7 @@ impl World {
             alpha: 0.0,
             vsc_count: 0,
         };
-        let mut channel = Channel::new(
+        let channel = Channel::new(
             scenario.positions(),
             scenario.wireless.range,
             scenario.wireless.loss,
@@ -39,22 +39,23 @@ impl World {
         );
         let env = attack_env(scenario, &positions, &ids, 0);
         let mut schedule = Vec::new();
+        let mut attacks = Attacks::default();
         // By time (stable), each with its position in the file (an attack's random stream).
         let mut order: Vec<usize> = (0..scenario.events.len()).collect();
         order.sort_by(|&a, &b| scenario.events[a].at.total_cmp(&scenario.events[b].at));
         for index in order {
             let e = &scenario.events[index];
+            let at = Instant::from_secs(e.at);
             match &e.kind {
-                // The channel keeps the attacks' own timing.
+                // The attacks keep their own timing.
                 EventKind::Attack(spec) => {
-                    channel.add_attack(spec.build(e.at, &attack::Env { index, ..env }))
+                    attacks.add(spec.build(at, &attack::Env { index, ..env }))
                 }
-                kind => schedule.push((e.at, kind.clone())),
+                kind => schedule.push((at, kind.clone())),
             }
         }
-        channel.refresh(0.0);
         // The attackers' devices on the bus are terminals after the DERs'.
-        let devices = channel.attack_buses();
+        let devices = attacks.buses();
         let net = network::build_with(scenario, &devices).map_err(setup)?;
         let security = scenario.security.authentication.then(|| Security {
             links: ids
@@ -109,7 +110,7 @@ impl World {
                     .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))
             })
             .collect::<Result<Vec<Agent>, RunError>>()?;
-        Ok(World {
+        let mut world = World {
             scenario: Arc::clone(&shared),
             grid,
             agents,
@@ -131,6 +132,9 @@ impl World {
                 vec![0.0; n + devices.len()]
             },
             channel,
+            attacks,
+            injections_out: Vec::new(),
+            half_step: Span::from_nanos(Span::period(c.primary_period).nanos() / 2),
             security,
             injected: 0,
             load_power: scenario.loads.iter().map(|l| l.power).collect(),
@@ -152,7 +156,15 @@ impl World {
             blackouts: Vec::new(),
             spare: Vec::new(),
             external: None,
-        })
+        };
+        world.jam(Instant::ZERO);
+        Ok(world)
+    }
+
+    /// Which DERs the attacks jam at `now`.
+    pub(super) fn jam(&mut self, now: Instant) {
+        let (positions, jammed) = self.channel.jammed_mut();
+        self.attacks.jam(now, positions, jammed);
     }
 
     /// Starts the grid and the agents at the droop-only DC operating point of the first
@@ -213,12 +225,12 @@ pub(super) fn attack_env<'a>(
     attack::Env {
         positions,
         ids,
-        secondary_period: c.secondary_period,
-        tertiary_period: c.tertiary_period,
-        discovery: scenario.powertalk.discovery,
+        secondary_period: Span::period(c.secondary_period),
+        tertiary_period: Span::period(c.tertiary_period),
+        discovery: Span::from_secs(scenario.powertalk.discovery),
         range: scenario.wireless.range,
         authenticated: scenario.security.authentication,
-        symbol: scenario.powertalk.symbol,
+        symbol: Span::period(scenario.powertalk.symbol),
         ptch: powertalk::channel_timing(scenario),
         seed: scenario.seed,
         index,

@@ -14,7 +14,8 @@ pub struct Simulation {
     /// The next step.
     n: u64,
     total: u64,
-    h: f64,
+    /// h = T^pc, the step.
+    h: Span,
     per_tertiary: u64,
     per_secondary: u64,
     /// A row every `record` steps.
@@ -36,7 +37,7 @@ impl Simulation {
             world,
             n: 0,
             total: (scenario.run.duration / h).round() as u64,
-            h,
+            h: Span::period(h),
             per_tertiary: scenario.control.primary_per_tertiary().max(1),
             per_secondary: scenario.control.primary_per_secondary().max(1),
             record: ((options.record_every / h).round() as u64).max(1),
@@ -71,7 +72,17 @@ impl Simulation {
 
     /// The time reached [s]: `steps · T^pc`.
     pub fn time(&self) -> f64 {
-        self.n as f64 * self.h
+        self.now().secs()
+    }
+
+    /// The instant reached: `steps · T^pc`.
+    pub fn now(&self) -> Instant {
+        self.at(self.n)
+    }
+
+    /// The instant of step `n`'s start.
+    fn at(&self, n: u64) -> Instant {
+        Instant::ZERO + self.h * n
     }
 
     /// Whether every step is done, or the run stopped on an error.
@@ -98,13 +109,13 @@ impl Simulation {
         if self.done() {
             return;
         }
-        let (n, h, w) = (self.n, self.h, &mut self.world);
-        let t = n as f64 * h;
-        w.apply_due(t);
+        let (n, now, end) = (self.n, self.at(self.n), self.at(self.n + 1));
+        let w = &mut self.world;
+        w.apply_due(now);
         if n % self.per_tertiary == 0 {
-            w.tertiary(n / self.per_tertiary, t);
+            w.tertiary(n / self.per_tertiary, now);
         }
-        w.sample(t);
+        w.sample(now);
         // J^sc is taken from the currents of the last secondary period before each period's
         // end (and before the end of the run).
         if n % self.per_tertiary + self.per_secondary >= self.per_tertiary
@@ -113,17 +124,17 @@ impl Simulation {
             w.accumulate_currents();
         }
         if n % self.record == 0
-            && let Err(e) = w.record(sink, t)
+            && let Err(e) = w.record(sink, now)
         {
             self.failure = Some(e.into());
             return;
         }
-        if let Err(e) = w.step_grid(t) {
-            self.failure = Some(diverged(e, t + h));
+        if let Err(e) = w.step_grid(now) {
+            self.failure = Some(diverged(e, end));
             return;
         }
         w.track_band();
-        if let Some(e) = w.implausible(t + h) {
+        if let Some(e) = w.implausible(end) {
             self.failure = Some(e);
             return;
         }
@@ -134,7 +145,7 @@ impl Simulation {
     /// or an error. A time already reached does nothing.
     pub fn run_until(&mut self, t: f64, sink: &mut dyn RowSink) {
         let target = if t.is_finite() {
-            ((t / self.h).round().max(0.0) as u64).min(self.total)
+            ((t / self.h.secs()).round().max(0.0) as u64).min(self.total)
         } else {
             self.total
         };
@@ -158,8 +169,8 @@ impl Simulation {
                 progress.update(n, self.total);
             }
         }
+        let end = self.now();
         let w = &mut self.world;
-        let end = w.grid.time();
         let mut failure = self.failure;
         if failure.is_some() {
             // The unfinished period's V is the one the run stopped with.
@@ -189,8 +200,9 @@ impl Simulation {
 
     /// The state now: time, bus voltages, DER currents and modes (as the summary's `final`).
     pub fn state(&self) -> Final {
-        let mut s = self.world.summary(self.world.grid.time()).final_state;
-        s.time = self.world.grid.time();
+        let now = self.now();
+        let mut s = self.world.summary(now).final_state;
+        s.time = now.secs();
         s
     }
 
@@ -235,12 +247,13 @@ impl Simulation {
     /// event appended would. A bus-side attack (`interference`) adds a device to the grid and
     /// can only be part of the scenario.
     pub fn apply(&mut self, event: Event) -> Result<(), String> {
-        let now = self.time();
-        let half = 0.5 * self.h;
-        if event.at < now - half {
+        let (now, at) = (self.now(), Instant::from_secs(event.at));
+        // An event within half a step of the time reached is at it.
+        if at + Span::from_nanos(self.h.nanos() / 2) < now {
             return Err(format!(
-                "the event is at t = {} s, before the time reached, {now} s",
-                event.at
+                "the event is at t = {} s, before the time reached, {} s",
+                event.at,
+                now.secs()
             ));
         }
         let index = self.extended.events.len();
@@ -257,16 +270,16 @@ impl Simulation {
                 let s = Arc::clone(&w.scenario);
                 let positions = s.positions();
                 let ids: Vec<u32> = s.ders.iter().map(|d| d.id).collect();
-                let built = spec.build(event.at, &setup::attack_env(&s, &positions, &ids, index));
-                w.channel.add_attack(built);
-                w.channel.refresh(now);
+                let built = spec.build(at, &setup::attack_env(&s, &positions, &ids, index));
+                w.attacks.add(built);
+                w.jam(now);
             }
             kind => {
                 let w = &mut self.world;
                 // after every action at the same time or earlier: the file order
-                let at = w.next_action
-                    + w.schedule[w.next_action..].partition_point(|(t, _)| *t <= event.at);
-                w.schedule.insert(at, (event.at, kind.clone()));
+                let position =
+                    w.next_action + w.schedule[w.next_action..].partition_point(|(t, _)| *t <= at);
+                w.schedule.insert(position, (at, kind.clone()));
             }
         }
         self.extended.events.push(event.clone());
@@ -331,13 +344,17 @@ mod tests {
         let mut out = Vec::new();
         let mut csv_sink = recorder::Csv::new(&mut out);
         let mut rec = Recorder::new(&mut csv_sink, &buses, &ids);
-        for t in [0.0, 0.05, 0.1234, 0.2, 0.2] {
+        // To the nearest step of T^pc = 0.1 ms.
+        for (t, steps) in [
+            (0.0, 0),
+            (0.05, 500),
+            (0.1234, 1234),
+            (0.2, 2000),
+            (0.2, 2000),
+        ] {
             sim.run_until(t, &mut rec);
-            assert!(
-                (sim.time() - t).abs() < 1e-4 + 1e-12,
-                "{} vs {t}",
-                sim.time()
-            );
+            assert_eq!(sim.steps(), steps, "at {t} s");
+            assert_eq!(sim.now(), Instant::from_nanos(steps * 100_000));
         }
         let state = sim.state();
         assert_eq!(state.time, sim.time());

@@ -7,11 +7,11 @@ use sdmg_agent::host::drive;
 impl World {
     /// Every online agent samples and commands; packets cross the wireless channel.
     #[inline]
-    pub(super) fn sample(&mut self, t: f64) {
-        self.channel
-            .refresh_due(t, 0.5 * self.scenario.control.primary_period);
+    pub(super) fn sample(&mut self, now: Instant) {
+        if self.attacks.jam_due(now, self.half_step) {
+            self.jam(now + self.half_step);
+        }
         let (grid, external) = (self.grid.bus_voltages(), self.external.as_deref());
-        let now = Instant::from_secs(t);
         for (u, agent) in self.agents.iter_mut().enumerate() {
             if self.presence[u] != Presence::Online {
                 continue;
@@ -60,19 +60,22 @@ impl World {
         if self.decisions > 0 && self.awaiting.is_some() {
             self.collect_decisions();
         }
-        self.injections(t);
+        self.injections(now);
         if self.outbox.is_empty() {
             return;
         }
         let mut outbox = std::mem::take(&mut self.outbox);
         let (agents, presence, channel) = (&mut self.agents, &self.presence, &mut self.channel);
+        let attacks = &mut self.attacks;
         for (from, mut packet) in outbox.drain(..) {
-            channel.tamper(t, from, &mut packet);
+            attacks.tamper(now, from, &mut packet);
+            // A jammed sender is heard by no one, attackers included.
+            let overheard = attacks.listening() && !channel.is_jammed(from);
             match &mut self.security {
                 Some(security) => {
                     let sealed = security.links[from].seal(&packet, now);
-                    if channel.listening() {
-                        channel.overhear(t, from, sealed.bytes());
+                    if overheard {
+                        attacks.overhear(now, from, sealed.bytes());
                     }
                     let links = &mut security.links;
                     channel.broadcast(from, |to| {
@@ -84,9 +87,9 @@ impl World {
                     });
                 }
                 None => {
-                    if channel.listening() {
+                    if overheard {
                         let (wire, len) = packet.encode();
-                        channel.overhear(t, from, &wire[..len]);
+                        attacks.overhear(now, from, &wire[..len]);
                     }
                     channel.broadcast(from, |to| {
                         if presence[to] == Presence::Online {
@@ -102,7 +105,7 @@ impl World {
     /// The grid's step from `t` with the commands held, and the attackers' devices on the bus
     /// drawing their power as a current `P/v_ref`.
     #[inline]
-    pub(super) fn step_grid(&mut self, t: f64) -> Result<(), GridError> {
+    pub(super) fn step_grid(&mut self, now: Instant) -> Result<(), GridError> {
         if self.terminals.is_empty() {
             return self.grid.step(&self.injections);
         }
@@ -110,7 +113,7 @@ impl World {
         let v_ref = self.scenario.grid.v_ref;
         self.terminals[..n].copy_from_slice(&self.injections);
         let devices = &mut self.terminals[n..];
-        self.channel.bus_power(t, devices);
+        self.attacks.bus_power(now, devices);
         for i in devices {
             *i = -*i / v_ref;
         }
@@ -120,11 +123,14 @@ impl World {
     /// The attackers' datagrams of the step: opened by the receiving DER's end of the
     /// authenticated data plane, or decoded as they are when there is none.
     #[inline]
-    pub(super) fn injections(&mut self, t: f64) {
-        let now = Instant::from_secs(t);
+    pub(super) fn injections(&mut self, now: Instant) {
+        if self.attacks.is_empty() {
+            return;
+        }
         let (agents, presence, security) = (&mut self.agents, &self.presence, &mut self.security);
         let injected = &mut self.injected;
-        self.channel.inject(t, |to, wire| {
+        self.attacks.inject(now, &mut self.injections_out);
+        self.channel.deliver(&mut self.injections_out, |to, wire| {
             if presence[to] != Presence::Online {
                 return;
             }

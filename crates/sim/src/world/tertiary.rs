@@ -2,19 +2,20 @@
 //! the power-talk channel as they come in, and the period's record at its end.
 
 use super::*;
+use crate::summary::PtchWindow;
 
 impl World {
     /// The tertiary level at the start of period `k`: metrics of the closing period, the
     /// capacities, and the roles: assigned here under the static policy (and for the first
     /// period under the dynamic one), chosen by the agents themselves at the end of the
     /// power-talk channel under the dynamic policy.
-    pub(super) fn tertiary(&mut self, k: u64, t: f64) {
+    pub(super) fn tertiary(&mut self, k: u64, now: Instant) {
         if k > 0 {
             self.close_period();
         }
         self.capacity = capacities(&self.scenario, k);
         if !self.dynamic || k == 0 {
-            self.assign_roles(t);
+            self.assign_roles(now);
         }
         // Under the static policy the assigned roles are the period's decision.
         let decision = (!self.dynamic).then(|| {
@@ -35,10 +36,10 @@ impl World {
                 self.members[u] = self.presence[u] == Presence::Online;
                 if self.members[u] {
                     // A compromised DER's power-talk claims for this period's channel.
-                    let lie = self.channel.power_talk(t, u, self.capacity[u]);
-                    agent.handle(Instant::from_secs(t), Input::Compromise(lie.as_ref()));
+                    let lie = self.attacks.power_talk(now, u, self.capacity[u]);
+                    agent.handle(now, Input::Compromise(lie.as_ref()));
                     agent.handle(
-                        Instant::from_secs(t),
+                        now,
                         Input::PeriodStart {
                             period: k,
                             capacity: self.capacity[u],
@@ -51,7 +52,7 @@ impl World {
         } else {
             for (u, agent) in self.agents.iter_mut().enumerate() {
                 agent.handle(
-                    Instant::from_secs(t),
+                    now,
                     Input::PeriodStart {
                         period: k,
                         capacity: self.capacity[u],
@@ -63,7 +64,7 @@ impl World {
         // The spare capacity with the roles in force as the period starts (the power-talk
         // channel runs with them).
         self.spare.clear();
-        self.spare.push((t, self.spare_now()));
+        self.spare.push((now, self.spare_now()));
         // V, J^cq and feasibility as the period starts, until its end says otherwise.
         let vsc = self.vsc_ids();
         let j = self.j_cq_of(&vsc);
@@ -74,7 +75,7 @@ impl World {
         ];
         self.periods.push(Period {
             index: k,
-            start: t,
+            start: now.secs(),
             j_cq: j,
             feasible: j < self.scenario.selection.p_abs,
             vsc,
@@ -106,7 +107,7 @@ impl World {
 
     /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
     /// from `[selection] static` if given, else every DER not fixed to CSC: commissioning).
-    pub(super) fn assign_roles(&mut self, t: f64) {
+    pub(super) fn assign_roles(&mut self, now: Instant) {
         let s = &*self.scenario;
         let listed = s.selection.static_set.as_deref();
         let chosen: Vec<usize> = (0..self.agents.len())
@@ -137,7 +138,7 @@ impl World {
                     vsc_count: 0,
                 },
             };
-            self.agents[u].handle(Instant::from_secs(t), Input::Role(role));
+            self.agents[u].handle(now, Input::Role(role));
         }
     }
 
@@ -193,7 +194,7 @@ impl World {
             j_cq: self.j_cq_of(&vsc),
             vsc,
         };
-        let headroom = window.and_then(|w| self.least_spare(w.start, w.start + w.duration));
+        let headroom = window.and_then(|(start, end)| self.least_spare(start, end));
         let mut excluded: Vec<u32> = all
             .iter()
             .flat_map(|o| o.excluded.iter().copied())
@@ -202,7 +203,10 @@ impl World {
         excluded.dedup();
         if let Some(p) = self.periods.last_mut() {
             p.excluded = excluded;
-            p.ptch = window;
+            p.ptch = window.map(|(start, end)| PtchWindow {
+                start: start.secs(),
+                duration: end.span_since(start).secs(),
+            });
             p.headroom = headroom;
             p.collisions = Some(collisions);
             p.agreed = Some(agreed);
@@ -298,17 +302,12 @@ impl World {
     }
 
     /// The least spare capacity [W] over `[start, end]`, from the running period's log.
-    pub(super) fn least_spare(&self, start: f64, end: f64) -> Option<f64> {
-        let ends = self
-            .spare
-            .iter()
-            .skip(1)
-            .map(|e| e.0)
-            .chain([f64::INFINITY]);
+    pub(super) fn least_spare(&self, start: Instant, end: Instant) -> Option<f64> {
+        let ends = self.spare.iter().skip(1).map(|e| Some(e.0)).chain([None]);
         self.spare
             .iter()
             .zip(ends)
-            .filter(|&(&(from, _), until)| from <= end && until > start)
+            .filter(|&(&(from, _), until)| from <= end && until.is_none_or(|u| u > start))
             .map(|(&(_, spare), _)| spare)
             .reduce(f64::min)
     }

@@ -1,7 +1,8 @@
 //! The record of each power-talk channel in the summary: every DER's view, the channel's
 //! window, its collisions and whether the views agreed.
 
-use crate::summary::{DerView, OrderedMap, PtchWindow};
+use crate::summary::{DerView, OrderedMap};
+use sdmg_agent::Instant;
 use sdmg_agent::dvsss::Outcome;
 
 /// The summary's record of one DER's view.
@@ -26,22 +27,19 @@ pub fn der_view(o: &Outcome) -> DerView {
 }
 
 /// The PTCh window over all DERs' outcomes: earliest start to latest end.
-pub fn window(outcomes: &[&Outcome]) -> Option<PtchWindow> {
-    let start = outcomes.iter().map(|o| o.ptch_start).reduce(f64::min)?;
-    let end = outcomes.iter().map(|o| o.ptch_end).reduce(f64::max)?;
-    Some(PtchWindow {
-        start,
-        duration: end - start,
-    })
+pub fn window(outcomes: &[&Outcome]) -> Option<(Instant, Instant)> {
+    let start = outcomes.iter().map(|o| o.ptch_start).min()?;
+    let end = outcomes.iter().map(|o| o.ptch_end).max()?;
+    Some((start, end))
 }
 
 /// DERs whose contention frame started in the same slot as another's (a collision: none of
 /// them is heard), counted from the transmitters' own record.
 pub fn collisions(outcomes: &[&Outcome]) -> u32 {
-    let starts: Vec<f64> = outcomes.iter().filter_map(|o| o.sent_at).collect();
+    let starts: Vec<Instant> = outcomes.iter().filter_map(|o| o.sent_at).collect();
     starts
         .iter()
-        .filter(|&&a| starts.iter().filter(|&&b| (a - b).abs() < 1e-9).count() > 1)
+        .filter(|&&a| starts.iter().filter(|&&b| a == b).count() > 1)
         .count() as u32
 }
 

@@ -72,7 +72,10 @@ pub(super) fn blind(
         Protocol::Paper => CONTENTION_FRAME_BITS,
         Protocol::Resilient(_) => CLAIM_BITS,
     };
-    let start = clean[sender].sent_at.expect("the sender sent a frame");
+    let start = clean[sender]
+        .sent_at
+        .expect("the sender sent a frame")
+        .secs();
     let phy = PhyParams::PAPER;
     Blind {
         der,
@@ -129,7 +132,7 @@ fn one_missed_frame_is_repaired() {
             .unwrap();
         let repair = 10.0 * layout.t_request + layout.t_dt;
         assert!((repair - layout.t_repair(9)).abs() < 1e-12);
-        assert!((missed[der].ptch_end - clean[der].ptch_end - repair).abs() < 2e-4);
+        assert!((missed[der].ptch_end.secs() - clean[der].ptch_end.secs() - repair).abs() < 2e-4);
 
         let [clean, missed] = with_a_miss(Protocol::Paper, der, sender, symbol);
         assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
@@ -164,7 +167,7 @@ fn two_missed_claims_take_two_repair_rounds() {
         let missed = grid.run(&DRAWS);
         assert!(clean.iter().all(|o| o.complete && o.roster.len() == 9));
         assert_decided_as_clean(&clean, &missed);
-        let longer = missed[0].ptch_end - clean[0].ptch_end;
+        let longer = missed[0].ptch_end.secs() - clean[0].ptch_end.secs();
         assert!(
             (longer - 2.0 * layout.t_repair(9)).abs() < 2e-4,
             "{misses:?}: {longer} s longer"
@@ -255,7 +258,7 @@ fn a_load_step_during_a_claim_costs_a_recovery_round() {
         for protocol in [resilient(), Protocol::Paper] {
             let mut grid = case_study(protocol);
             let clean = grid.run(&DRAWS);
-            grid.steps = vec![(clean[8].sent_at.unwrap() + 0.15, level)];
+            grid.steps = vec![(clean[8].sent_at.unwrap().secs() + 0.15, level)];
             let stepped = grid.run(&DRAWS);
             if protocol == Protocol::Paper {
                 assert!(stepped.iter().all(|o| !o.complete && o.vsc), "{level} V");
@@ -268,7 +271,10 @@ fn a_load_step_during_a_claim_costs_a_recovery_round() {
                     (&o.roster, &o.edges, &o.selected, o.vsc),
                     (&c.roster, &c.edges, &c.selected, c.vsc)
                 );
-                assert!(o.ptch_end - c.ptch_end > layout.t_round, "a recovery round");
+                assert!(
+                    o.ptch_end.secs() - c.ptch_end.secs() > layout.t_round,
+                    "a recovery round"
+                );
             }
         }
     }
@@ -290,7 +296,7 @@ fn a_load_step_in_an_absent_ders_slot_is_not_an_announcement() {
     let layout = grid.config.resilient_layout().unwrap().unwrap();
     // The channel ends with the idle repair request after the nine slots; DER 9's is the last.
     let slot = layout.announce_slot(9);
-    let last_slot = clean[0].ptch_end - layout.t_request - slot;
+    let last_slot = clean[0].ptch_end.secs() - layout.t_request - slot;
     grid.steps = vec![(last_slot + 0.5 * phy.symbol, -0.3)];
     let stepped = grid.run(draws);
     for (o, c) in stepped.iter().zip(&clean) {
