@@ -18,9 +18,6 @@ mod schema;
 mod validate;
 mod write;
 
-#[cfg(test)]
-mod tests;
-
 use std::path::Path;
 
 pub use crate::keys::{ErrorKind, ScenarioError};

@@ -1,15 +1,13 @@
-//! Fuzz targets of the scenario parser: random bytes, random text, and valid scenarios (the
-//! case study and every `examples/*.toml`) with values, keys and lines mutated. Whatever the
-//! input, parsing never panics and gives a scenario or a [`ScenarioError`] that names the
-//! file; a validation error ([`ErrorKind::Invalid`]) names the line and the key too. Cases per
-//! target: `sdmg_agent::fuzz::cases()` (`SDMG_FUZZ_CASES`, default 256).
+//! Mutations of valid scenarios for the parser's fuzz and schema tests: the case study and
+//! every `examples/*.toml` as bases, and values, keys, lines and characters to put in them.
+#![allow(dead_code)]
 
-use super::*;
 use proptest::prelude::*;
+use sdmg_sim::scenario::{CASE_STUDY, Scenario};
 use std::sync::OnceLock;
 
 /// The valid scenarios the mutations start from: the case study and `examples/*.toml`.
-pub(super) fn bases() -> &'static [(String, String)] {
+pub fn bases() -> &'static [(String, String)] {
     static BASES: OnceLock<Vec<(String, String)>> = OnceLock::new();
     BASES.get_or_init(|| {
         let mut bases = vec![("case_study.toml".to_owned(), CASE_STUDY.to_owned())];
@@ -169,7 +167,7 @@ const LINES: &[&str] = &[
 ];
 
 #[derive(Clone, Debug)]
-pub(super) enum Mutation {
+pub enum Mutation {
     /// Replace the value of the `key = value` line at (index mod lines).
     Value(usize, &'static str),
     /// Replace the key of that line.
@@ -183,7 +181,7 @@ pub(super) enum Mutation {
     Char(usize, char),
 }
 
-pub(super) fn mutation() -> impl Strategy<Value = Mutation> {
+pub fn mutation() -> impl Strategy<Value = Mutation> {
     let any_of = |pool: &'static [&'static str]| proptest::sample::select(pool);
     prop_oneof![
         6 => (any::<usize>(), any_of(VALUES)).prop_map(|(i, v)| Mutation::Value(i, v)),
@@ -197,7 +195,7 @@ pub(super) fn mutation() -> impl Strategy<Value = Mutation> {
 }
 
 /// `text` with the mutations applied in order.
-pub(super) fn mutate(text: &str, mutations: &[Mutation]) -> String {
+pub fn mutate(text: &str, mutations: &[Mutation]) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
     for m in mutations {
         let n = lines.len().max(1);
@@ -245,69 +243,4 @@ pub(super) fn mutate(text: &str, mutations: &[Mutation]) -> String {
     let mut out = lines.join("\n");
     out.push('\n');
     out
-}
-
-/// The properties of any outcome of parsing `input` named `origin`.
-fn check(
-    origin: &str,
-    input: &str,
-    outcome: Result<Scenario, ScenarioError>,
-) -> Result<(), TestCaseError> {
-    let Err(e) = outcome else {
-        return Ok(());
-    };
-    let shown = e.to_string();
-    prop_assert!(
-        shown.starts_with(origin),
-        "`{shown}` does not name {origin}"
-    );
-    prop_assert_eq!(e.origin(), origin);
-    prop_assert!(!shown.contains('\n'), "not one line: {}", shown);
-    // Only what the whole file lacks, a `[[der]]`, has no line to point at.
-    let whole_file = e.message().starts_with("no [[der]] entry");
-    if e.kind() == ErrorKind::Invalid && !whole_file {
-        prop_assert!(
-            e.line().is_some() && e.key().is_some(),
-            "a validation error without its line or key: `{}`\n--- input:\n{}",
-            shown,
-            input
-        );
-        prop_assert!(e.snippet().is_some());
-    }
-    prop_assert!(
-        e.key().is_some() || e.kind() != ErrorKind::Invalid,
-        "no key: {}",
-        shown
-    );
-    Ok(())
-}
-
-fn config() -> ProptestConfig {
-    ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
-}
-
-proptest! {
-    #![proptest_config(config())]
-
-    #[test]
-    fn fuzz_scenario_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
-        let shown = String::from_utf8_lossy(&bytes).into_owned();
-        let outcome = Scenario::from_bytes(bytes, "bytes.toml");
-        check("bytes.toml", &shown, outcome)?;
-    }
-
-    #[test]
-    fn fuzz_scenario_text(text in "\\PC{0,300}") {
-        check("text.toml", &text, Scenario::from_toml_str(&text, "text.toml"))?;
-    }
-
-    #[test]
-    fn fuzz_scenario_mutated(
-        base in any::<proptest::sample::Index>(),
-        mutations in proptest::collection::vec(mutation(), 1..5),
-    ) {
-        let (name, text) = base.get(bases());
-        let mutated = mutate(text, &mutations);
-        check(name, &mutated, Scenario::from_toml_str(&mutated, name))?;
-    }
 }

@@ -1,57 +1,25 @@
 //! Tests of the JSON Schema ([`json_schema`]): it is the committed `docs/scenario.schema.json`,
 //! a valid draft-07 schema, it accepts every scenario of the repo and every scenario these
-//! tests accept (the `parse` helper of `tests.rs` checks each one it validates), it rejects
-//! mutated ones naming the key by its path, and its `[[event]]` kinds have exactly the keys of
-//! the kinds' parsers.
+//! tests accept (the `parse` helper of `common/scenario.rs` checks each one it validates), it
+//! rejects mutated ones naming the key by its path, and its `[[event]]` kinds have exactly the
+//! keys of the kinds' parsers.
 
-use super::*;
-use jsonschema::Validator;
+mod common;
+#[path = "common/mutation.rs"]
+mod mutation;
+#[path = "common/scenario.rs"]
+mod scenario_common;
 use proptest::prelude::*;
+use scenario_common::{DER1, assert_accepted, ok, parse, schema_errors, to_json};
+use sdmg_sim::scenario::{CASE_STUDY, Scenario, json_schema};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 const COMMITTED: &str = "docs/scenario.schema.json";
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn validator() -> &'static Validator {
-    static VALIDATOR: OnceLock<Validator> = OnceLock::new();
-    VALIDATOR.get_or_init(|| match jsonschema::validator_for(&json_schema()) {
-        Ok(v) => v,
-        Err(e) => panic!("the generated schema does not compile: {e}"),
-    })
-}
-
-/// The TOML document `text` as the JSON value a TOML editor validates.
-fn to_json(text: &str) -> Value {
-    let table: toml::Table = match toml::from_str(text) {
-        Ok(t) => t,
-        Err(e) => panic!("not TOML: {e}\n--- text:\n{text}"),
-    };
-    serde_json::to_value(table).expect("a TOML table is a JSON object")
-}
-
-/// The schema's errors on `text`, as (instance path, message).
-fn schema_errors(text: &str) -> Vec<(String, String)> {
-    let json = to_json(text);
-    validator()
-        .iter_errors(&json)
-        .map(|e| (e.instance_path().to_string(), e.to_string()))
-        .collect()
-}
-
-/// Panics unless the schema accepts `text` (`origin` names it).
-#[track_caller]
-pub(super) fn assert_accepted(origin: &str, text: &str) {
-    let errors = schema_errors(text);
-    assert!(
-        errors.is_empty(),
-        "the schema rejects {origin}, which sdmg accepts: {errors:?}\n--- text:\n{text}"
-    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -222,7 +190,7 @@ fn taplo_config_covers_every_scenario_file() {
 
 #[test]
 fn the_docs_examples_validate() {
-    let scenario_md = include_str!("../../../../../docs/scenario.md");
+    let scenario_md = include_str!("../../../docs/scenario.md");
     let blocks = toml_blocks(scenario_md);
     assert!(blocks.len() >= 2, "docs/scenario.md has its examples");
     for text in blocks {
@@ -230,7 +198,7 @@ fn the_docs_examples_validate() {
         assert_accepted("a ```toml block of docs/scenario.md", text);
     }
     // the README's events are added to the case study
-    let readme = include_str!("../../../../../docs/cli.md");
+    let readme = include_str!("../../../docs/cli.md");
     let blocks = toml_blocks(readme);
     assert!(!blocks.is_empty(), "docs/cli.md shows events");
     for block in blocks {
@@ -239,10 +207,6 @@ fn the_docs_examples_validate() {
         assert_accepted("the case study with a ```toml block of docs/cli.md", &text);
     }
 }
-
-/// The scenarios shared by the integration tests.
-#[path = "../../../tests/common/mod.rs"]
-mod common;
 
 #[test]
 fn the_shared_test_scenarios_validate() {
@@ -304,8 +268,8 @@ fn the_edges_sdmg_accepts_validate() {
 /// A scenario that sdmg accepts is accepted by the schema, also at the edges of the checks:
 /// the fuzz mutations of the case study and the examples.
 mod accepted {
-    use super::super::fuzz::{bases, mutate, mutation};
     use super::*;
+    use mutation::{bases, mutate, mutation};
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(sdmg_agent::fuzz::cases()))]
