@@ -453,6 +453,3 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .map(|b| format!("{b:02x}"))
         .collect()
 }
-
-#[cfg(test)]
-mod tests;

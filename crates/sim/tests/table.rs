@@ -1,4 +1,7 @@
-use super::*;
+//! Tests of the typed tables: CSV text of every type, columns and rows that must agree, the
+//! provenance metadata, and a Parquet file that reads back as the same table.
+
+use sdmg_sim::table::{Cell, Column, Table, TableError, Type, Values, provenance};
 
 fn sample() -> Table {
     let mut t = Table::new([
@@ -132,7 +135,7 @@ mod parquet_files {
     /// and metadata.
     #[test]
     fn round_trip() {
-        let mut w = super::parquet::Writer::new(Vec::new(), provenance(9, b"x", None));
+        let mut w = sdmg_sim::table::parquet::Writer::new(Vec::new(), provenance(9, b"x", None));
         w.write(&sample()).unwrap();
         w.write(&sample()).unwrap();
         // A chunk of other columns is refused.
