@@ -37,9 +37,6 @@ pub mod stats;
 pub mod tables;
 pub mod topologies;
 
-#[cfg(test)]
-mod tests;
-
 pub use error::ExperimentError;
 pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
 pub use sweep::{compute, in_pool, run};

@@ -14,9 +14,6 @@ pub mod result;
 pub mod setup;
 pub mod variant;
 
-#[cfg(test)]
-mod tests;
-
 use super::header::size;
 use super::sweep::check_complete;
 use super::{CampaignParams, Experiment, ExperimentError, Header};

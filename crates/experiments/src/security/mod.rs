@@ -16,9 +16,6 @@ pub mod measure;
 pub mod result;
 pub mod worst;
 
-#[cfg(test)]
-mod tests;
-
 use super::header::size;
 use super::sweep::check_complete;
 use super::{Experiment, ExperimentError, Header};

@@ -1,11 +1,12 @@
 //! The variants: pure, in their ranges, in the documented order; and what a campaign refuses.
 
-use super::{SHORT, campaign};
-use crate::campaign::Campaign;
-use crate::campaign::setup::periods;
-use crate::campaign::variant::{Space, Variant};
-use crate::{CampaignParams, ExperimentError, Header};
+mod common;
+use common::{SHORT, campaign};
 use rand::{Rng, RngCore};
+use sdmg_experiments::campaign::Campaign;
+use sdmg_experiments::campaign::setup::periods;
+use sdmg_experiments::campaign::variant::{Space, Variant};
+use sdmg_experiments::{CampaignParams, ExperimentError, Header};
 use sdmg_sim::rng::{Purpose, stream};
 use sdmg_sim::scenario::{CASE_STUDY, EventKind, Policy, Scenario};
 

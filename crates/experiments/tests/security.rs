@@ -1,17 +1,15 @@
 //! Tests of the security matrix: the draws, the cells' scenarios, a small matrix simulated end
 //! to end, and that neither threads nor shards change it.
 
-use super::matrix::{ATTACKS, CELLS, DEFENCES, START};
-use super::{Cell, RunRecord, SecurityMatrix};
-use crate::shard::{self, Shard, ShardFile};
-use crate::{Experiment, Header, Kind, compute, run};
+mod common;
+use common::SHORT;
 use rand::{Rng, RngCore};
+use sdmg_experiments::security::matrix::{ATTACKS, CELLS, DEFENCES, START};
+use sdmg_experiments::security::{Cell, RunRecord, SecurityMatrix};
+use sdmg_experiments::shard::{self, Shard, ShardFile};
+use sdmg_experiments::{Experiment, Header, Kind, compute, run};
 use sdmg_sim::rng::{Purpose, stream};
 use sdmg_sim::scenario::{CASE_STUDY, EventKind};
-
-/// The case study shortened to two 10 s tertiary periods (`tests/fixtures`, shared with the
-/// campaign's tests and the cli's).
-const SHORT: &str = include_str!("../../../sim/tests/fixtures/short-campaign.toml");
 
 fn matrix(text: &str, seed: u64, runs: u64) -> SecurityMatrix {
     SecurityMatrix::new(
@@ -185,7 +183,8 @@ fn the_matrix_on_the_case_study() {
     assert_eq!(fa[0].runs.count, 0);
     // The result reads back from its JSON.
     let text = serde_json::to_string(r).unwrap();
-    let back: super::result::SecurityResult = serde_json::from_str(&text).unwrap();
+    let back: sdmg_experiments::security::result::SecurityResult =
+        serde_json::from_str(&text).unwrap();
     assert_eq!(&back, r);
 }
 
@@ -228,8 +227,8 @@ fn edited_records_are_refused() {
         attack: "jam".into(),
         defence: "auth".into(),
         run: 0,
-        figures: super::measure::CellRun {
-            periods: vec![super::measure::PeriodFigures {
+        figures: sdmg_experiments::security::measure::CellRun {
+            periods: vec![sdmg_experiments::security::measure::PeriodFigures {
                 index: 0,
                 vsc: vec![1, 2],
                 j_sc: Some(0.1),

@@ -2,12 +2,13 @@
 //! documented definition, the paper's exhaustive Alg. 1 instead of the branch and bound,
 //! our own graph, Φ, counting, mode and quartiles.
 
-use super::{realizations_header, topologies_header};
-use crate::realizations::Realizations;
-use crate::topologies::Topologies;
-use crate::{ExperimentError, Header, Kind, run};
+mod common;
+use common::{realizations_header, topologies_header};
 use rand::{Rng, RngCore};
 use sdmg_agent::selection::{Demand, Fixed, Problem, select_exhaustive};
+use sdmg_experiments::realizations::Realizations;
+use sdmg_experiments::topologies::Topologies;
+use sdmg_experiments::{ExperimentError, Header, Kind, run};
 use sdmg_sim::rng::{Purpose, stream};
 use sdmg_sim::scenario::{CASE_STUDY, Scenario};
 use std::collections::HashMap;

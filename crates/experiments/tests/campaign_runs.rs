@@ -1,11 +1,12 @@
 //! A tiny campaign simulated end to end: its records are the simulator's summaries, and
 //! neither the thread count nor sharding changes them.
 
-use super::{SHORT, campaign};
-use crate::campaign::RunRecord;
-use crate::campaign::measure::PolicyRun;
-use crate::shard::{self, Shard, ShardFile};
-use crate::{Experiment, compute, run};
+mod common;
+use common::{SHORT, campaign};
+use sdmg_experiments::campaign::RunRecord;
+use sdmg_experiments::campaign::measure::PolicyRun;
+use sdmg_experiments::shard::{self, Shard, ShardFile};
+use sdmg_experiments::{Experiment, compute, run};
 use sdmg_sim::scenario::Policy;
 use sdmg_sim::{Options, run as simulate};
 
@@ -94,7 +95,7 @@ fn threads_and_shards_change_nothing() {
 fn shards_of_other_campaign_parameters_do_not_merge() {
     let a = campaign(SHORT, 7, 2, 2);
     let b = campaign(SHORT, 7, 2, 1);
-    let file = |c: &crate::campaign::Campaign, k| {
+    let file = |c: &sdmg_experiments::campaign::Campaign, k| {
         let s = Shard { k, n: 2 };
         // Empty slices (of 0 indices) with no records: only the headers differ.
         let f = ShardFile::<RunRecord>::new(c.header().clone(), s, 0, Vec::new());

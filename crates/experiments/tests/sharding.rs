@@ -1,10 +1,11 @@
 //! Sharded and merged sweeps give the bytes of one run; thread counts change nothing.
 
-use super::{realizations_header, topologies_header};
-use crate::realizations::Realizations;
-use crate::shard::{self, MergeError, Shard, ShardFile};
-use crate::topologies::Topologies;
-use crate::{Experiment, compute, run};
+mod common;
+use common::{realizations_header, topologies_header};
+use sdmg_experiments::realizations::Realizations;
+use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
+use sdmg_experiments::topologies::Topologies;
+use sdmg_experiments::{Experiment, compute, run};
 use serde::Serialize;
 
 /// The shard files of `K/N` for K = 1..=N, as their JSON text.

@@ -1,10 +1,11 @@
 //! The measures of a period and the reduction, on hand-made periods and records.
 
-use super::{SHORT, campaign};
-use crate::campaign::RunRecord;
-use crate::campaign::measure::{PeriodMeasure, PolicyRun, all_vsc, carriable};
-use crate::campaign::result::Share;
-use crate::{Experiment, ExperimentError};
+mod common;
+use common::{SHORT, campaign};
+use sdmg_experiments::campaign::RunRecord;
+use sdmg_experiments::campaign::measure::{PeriodMeasure, PolicyRun, all_vsc, carriable};
+use sdmg_experiments::campaign::result::Share;
+use sdmg_experiments::{Experiment, ExperimentError};
 use sdmg_sim::summary::{OrderedMap, Period};
 
 /// A period with capacities 3000, 2000, 1000 W for DERs 1, 2, 3 (4 has none).

@@ -4,12 +4,13 @@
 //! never a panic, and every error names a shard file. Cases per target:
 //! `sdmg_agent::fuzz::cases()` (`SDMG_FUZZ_CASES`, default 256).
 
-use super::{realizations_header, topologies_header};
-use crate::realizations::Realizations;
-use crate::shard::{self, Shard, ShardFile};
-use crate::topologies::Topologies;
-use crate::{Experiment, Header, Kind, compute};
+mod common;
+use common::{realizations_header, topologies_header};
 use proptest::prelude::*;
+use sdmg_experiments::realizations::Realizations;
+use sdmg_experiments::shard::{self, Shard, ShardFile};
+use sdmg_experiments::topologies::Topologies;
+use sdmg_experiments::{Experiment, Header, Kind, compute};
 use serde_json::{Value, json};
 use std::sync::OnceLock;
 
@@ -66,7 +67,8 @@ fn merge_texts(texts: &[(String, String)]) -> Result<(), String> {
         Kind::Campaign => Ok(()),
         // Reducing needs no simulation: tampered records go through the whole merge.
         Kind::Security => finish(
-            &crate::security::SecurityMatrix::new(header, &origin).map_err(|e| e.to_string())?,
+            &sdmg_experiments::security::SecurityMatrix::new(header, &origin)
+                .map_err(|e| e.to_string())?,
             shards,
         ),
     }
