@@ -229,6 +229,3 @@ impl TokenMessage {
         Ok(TokenMessage { links, digest })
     }
 }
-
-#[cfg(test)]
-mod tests;

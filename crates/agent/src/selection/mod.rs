@@ -27,8 +27,6 @@ mod search;
 
 #[cfg(test)]
 mod proptests;
-#[cfg(test)]
-mod tests;
 
 pub use quality::{j_cq, phi};
 pub use robust::{ROBUST_BUDGET, select_robust};

@@ -82,3 +82,22 @@ impl JBound {
         if p < TINY { 0.0 } else { p * (1.0 - MARGIN) }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phi_is_exactly_one_from_the_saturation_point() {
+        // JBound relies on this to prune ties at J^cq = 1.
+        let mut x = X_SATURATED;
+        while x < 60.0 {
+            assert_eq!(phi(x), 1.0, "phi({x})");
+            x += 1.0 / 64.0;
+        }
+        for x in [1e3, 1e300, f64::MAX, f64::INFINITY] {
+            assert_eq!(phi(x), 1.0);
+        }
+        assert_eq!(phi(f64::NEG_INFINITY), 0.0);
+    }
+}

@@ -1,6 +1,8 @@
 //! Oracle cases with hand-computed answers; every case runs both searches.
 
-use super::*;
+use sdmg_agent::selection::{
+    Demand, Fixed, Problem, Selection, SelectionError, j_cq, phi, select, select_exhaustive,
+};
 
 /// Runs both searches, checks they agree bit for bit and that the reported `J^cq` is the
 /// canonical one of the reported set.
@@ -110,20 +112,6 @@ fn phi_matches_reference_values() {
     // Far out, Phi's condition number (about x^2) turns the rounding of x / sqrt(2) alone
     // into a few 1e-14.
     assert_rel(phi(-20.0), 2.7536241186062337e-89, 1e-13);
-}
-
-#[test]
-fn phi_is_exactly_one_from_the_saturation_point() {
-    // JBound relies on this to prune ties at J^cq = 1.
-    let mut x = quality::X_SATURATED;
-    while x < 60.0 {
-        assert_eq!(phi(x), 1.0, "phi({x})");
-        x += 1.0 / 64.0;
-    }
-    for x in [1e3, 1e300, f64::MAX, f64::INFINITY] {
-        assert_eq!(phi(x), 1.0);
-    }
-    assert_eq!(phi(f64::NEG_INFINITY), 0.0);
 }
 
 #[test]

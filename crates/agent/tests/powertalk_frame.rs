@@ -1,6 +1,14 @@
-use super::*;
+//! Tests of the power-talk frames: the layouts and the capacity code, round trips of every
+//! field, and the CRC-8 catching low-weight errors, bursts, random corruption and a token
+//! message heard in the wrong sender's slot.
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sdmg_agent::powertalk::bits::Bits;
+use sdmg_agent::powertalk::frame::{
+    CONTENTION_FRAME_BITS, Capacity, ContentionFrame, FrameError, PREAMBLE, TOKEN_OVERHEAD_BITS,
+    TokenMessage, token_message_bits, token_phase_bits, token_row_bits,
+};
 
 /// Bits protected by the contention frame's CRC: everything after the preamble.
 const PROTECTED: std::ops::Range<usize> = PREAMBLE.len()..CONTENTION_FRAME_BITS;
@@ -73,7 +81,7 @@ fn layout_lengths() {
     assert_eq!(token_phase_bits(9), 180);
     assert_eq!(token_phase_bits(0), 0);
     // The longest message of 256 DERs fits a Bits.
-    assert!(token_message_bits(0, 256) <= crate::powertalk::bits::MAX_BITS);
+    assert!(token_message_bits(0, 256) <= sdmg_agent::powertalk::bits::MAX_BITS);
 }
 
 #[test]
