@@ -1,11 +1,13 @@
 //! Measured bit error rate and carrier-sense error rates against the analytical ones.
 
-use super::*;
-use crate::powertalk::phy::{
+mod common;
+use common::{Normal, TPC, assert_binomial, rng};
+use rand::Rng;
+use sdmg_agent::powertalk::phy::{
     CarrierSense, Demodulator, Detector, PhyParams, bit_error_rate, level, samples_in_window,
     sense_error_rates,
 };
-use crate::time::{Instant, Span};
+use sdmg_agent::time::{Instant, Span};
 
 /// Q^{-1} of 1e-1, 1e-2, 1e-3.
 const TARGETS: [(f64, f64); 3] = [

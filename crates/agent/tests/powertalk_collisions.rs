@@ -1,13 +1,16 @@
 //! Forced collisions with superposed waveforms, noise included: a collided frame must be
 //! dropped (by the symbol rule or the CRC), never accepted as a frame nobody sent.
 
-use super::*;
-use crate::powertalk::frame::{CONTENTION_FRAME_BITS, Capacity, ContentionFrame};
-use crate::powertalk::mac::{Interval, Outcome};
-use crate::powertalk::phy::{Burst, Detector, PhyParams};
-use crate::powertalk::rx::{Amplitude, Check, FrameRx};
-use crate::powertalk::station::{ContentionStation, Dropped};
-use crate::time::{Instant, Span};
+mod common;
+use common::{Bus, TPC, assert_binomial, rng};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use sdmg_agent::powertalk::frame::{CONTENTION_FRAME_BITS, Capacity, ContentionFrame};
+use sdmg_agent::powertalk::mac::{Interval, Outcome};
+use sdmg_agent::powertalk::phy::{Burst, Detector, PhyParams};
+use sdmg_agent::powertalk::rx::{Amplitude, Check, FrameRx};
+use sdmg_agent::powertalk::station::{ContentionStation, Dropped};
+use sdmg_agent::time::{Instant, Span};
 
 fn random_frame(r: &mut ChaCha8Rng) -> ContentionFrame {
     ContentionFrame {
@@ -116,7 +119,7 @@ fn forced_collisions_through_the_stations() {
     let (u, b) = (4usize, 12u64);
     let t_dt = phy.symbol.times(CONTENTION_FRAME_BITS) + phy.guard;
     let slot = Span::from_secs(0.003);
-    let params = crate::powertalk::mac::ContentionTiming {
+    let params = sdmg_agent::powertalk::mac::ContentionTiming {
         slot,
         transmission: t_dt,
         duration: t_dt.times(u) + slot * b,

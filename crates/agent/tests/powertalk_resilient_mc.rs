@@ -2,18 +2,21 @@
 //! with Table II's noise: σ = 0.01 V, T^pc = 1e-4 s, a^pt = 0.5 V, every DER a voltage source
 //! (gain 1/U, the weakest transmitter this bus gives).
 
-use super::*;
-use crate::dvsss::COLLISION_BAND;
-use crate::powertalk::phy::{Detector, PhyParams, WindowMean};
-use crate::powertalk::resilient::channel::{ChannelView, ResilientChannel};
-use crate::powertalk::resilient::frames::{Claim, ClaimTag};
-use crate::powertalk::resilient::ids::IdSet;
-use crate::powertalk::resilient::layout::{
+mod common;
+use common::{Bus, TPC, assert_binomial, rng};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use sdmg_agent::dvsss::COLLISION_BAND;
+use sdmg_agent::powertalk::phy::{Detector, PhyParams, WindowMean};
+use sdmg_agent::powertalk::resilient::channel::{ChannelView, ResilientChannel};
+use sdmg_agent::powertalk::resilient::frames::{Claim, ClaimTag};
+use sdmg_agent::powertalk::resilient::ids::IdSet;
+use sdmg_agent::powertalk::resilient::layout::{
     ResilientLayout, ResilientParams, dimension_resilient, unresolved_probability,
 };
 
-use crate::testing::V0;
-use crate::time::{Instant, Span};
+use common::V0;
+use sdmg_agent::time::{Instant, Span};
 
 const SIGMA: f64 = 0.01;
 /// The channel must be over this long after its start (T^tc − T^d of the case study).

@@ -1,10 +1,12 @@
 //! The CSMA state machines of U DERs on an ideal shared channel: busy = some DER transmits
 //! in the slot, collision = two DERs start in the same slot.
 
-use super::*;
-use crate::powertalk::dimensioning::{PtchParams, backoff_window, collision_free_probability};
-use crate::powertalk::mac::{Contention, ContentionTiming, Interval, Outcome};
-use crate::time::{Instant, Span};
+mod common;
+use common::{assert_binomial, rng};
+use rand::Rng;
+use sdmg_agent::powertalk::dimensioning::{PtchParams, backoff_window, collision_free_probability};
+use sdmg_agent::powertalk::mac::{Contention, ContentionTiming, Interval, Outcome};
+use sdmg_agent::time::{Instant, Span};
 
 /// Runs one contention phase from t = 0; returns (collision happened, transmit starts).
 fn run_phase(p: ContentionTiming, counters: &[u64]) -> (bool, Vec<Instant>) {

@@ -1,14 +1,16 @@
 //! Both phases of the PTCh for the paper's case study (U = 9, e = 9) through the stations
 //! and the bus model: rosters, views and digests agree, collided DERs are left out.
 
-use super::*;
-use crate::powertalk::dimensioning::{PtchParams, dimension_layout};
-use crate::powertalk::frame::ContentionFrame;
-use crate::powertalk::phy::{Detector, PhyParams};
-use crate::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
-use crate::powertalk::view::{Roster, View};
-use crate::testing::{CASE_CAPACITIES, CASE_LINKS, V0};
-use crate::time::{Instant, Span};
+mod common;
+use common::{Bus, CASE_CAPACITIES, CASE_LINKS, TPC, V0, rng};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension_layout};
+use sdmg_agent::powertalk::frame::ContentionFrame;
+use sdmg_agent::powertalk::phy::{Detector, PhyParams};
+use sdmg_agent::powertalk::station::{ContentionStation, Dropped, Heard, TokenStation};
+use sdmg_agent::powertalk::view::{Roster, View};
+use sdmg_agent::time::{Instant, Span};
 
 fn linked(a: u8, b: u8) -> bool {
     CASE_LINKS.contains(&(a.min(b), a.max(b)))
