@@ -488,8 +488,8 @@ fn merge_refuses_what_does_not_belong_together() {
     assert_input_error(&r, &["not an sdmg experiment shard file"]);
 }
 
-/// `merge` exited 0 on edited shards (a DER that does not exist, an empty set, a J^cq of -1
-/// or 1e308) and aborted on a header claiming 2^32 realizations: now exit 2, naming the file.
+/// `merge` refuses edited shards (a DER that does not exist, an empty set, a J^cq of -1 or
+/// 1e308) and a header claiming 2^32 realizations: exit 2, naming the file.
 #[test]
 fn merge_refuses_tampered_shards() {
     let tmp = tempfile::tempdir().unwrap();

@@ -726,7 +726,7 @@ fn bad_resilient_flags_are_input_errors() {
         ),
         (&["--ders=256"], &["--ders", "255"]),
         (&["--ders=0"], &["U"]),
-        // Refused before the search for B, which took minutes.
+        // Refused before the search for B, which would take minutes.
         (
             &["--ders=4294967296"],
             &["U = 4294967296", "at most 256 DERs"],

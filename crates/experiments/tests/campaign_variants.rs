@@ -1,4 +1,4 @@
-//! Single runs of the fault campaign whose variant once exposed a failure class of DVSSS:
+//! Single runs of the fault campaign whose variant meets a failure class of DVSSS:
 //! the variant is drawn as the campaign draws it, then simulated and checked on its own.
 
 use sdmg_experiments::campaign::Campaign;

@@ -207,8 +207,8 @@ fn tampered_realizations(edit: impl Fn(&mut serde_json::Value)) -> String {
     e
 }
 
-/// `merge` accepted shards whose records were edited (exit 0): each record is now checked
-/// against the scenario and recomputed where that is cheap.
+/// `merge` refuses shards whose records are edited: each record is checked against the
+/// scenario and recomputed where that is cheap.
 #[test]
 fn tampered_records_are_refused() {
     // The untouched shard merges.
@@ -252,8 +252,8 @@ fn tampered_records_are_refused() {
     assert!(e.contains("topo.json: ") && e.contains("has DER 77"), "{e}");
 }
 
-/// A header claiming 2^32 realizations aborted `merge` on an allocation of that many
-/// records; sizes are now checked against the records the shards hold first.
+/// A header claiming 2^32 realizations does not make `merge` allocate that many records:
+/// sizes are checked against the records the shards hold first.
 #[test]
 fn claimed_sizes_are_bounded_by_the_records_present() {
     let r = Realizations::new(realizations_header(3, 3), "c.toml").unwrap();

@@ -3,8 +3,8 @@
 use sdmg_experiments::topologies::Topologies;
 use sdmg_experiments::{ExperimentError, Header, Kind};
 
-/// DER positions near ±1.7e308 m are finite but their span is not: `sdmg experiment
-/// topologies` panicked in the layout draw; now the experiment is refused, naming the key.
+/// DER positions near ±1.7e308 m are finite but their span is not: the experiment is
+/// refused, naming the key, before the layout draw could overflow.
 #[test]
 fn topologies_refuse_positions_whose_span_overflows() {
     let der =

@@ -44,8 +44,8 @@ const REPLAY: &str =
     "[[event]]\nat = 5.0\nkind = \"replay\"\nrecord_until = 9.0\nreplay_at = 31.0\n";
 
 /// A jammer whose start falls between two steps (T^pc = 0.1 ms) is on from the step nearest
-/// to it, like one starting on a step. (It used to be switched on only when its start fell
-/// on or after a step's time, so that about half of the campaign's jammers never jammed.)
+/// to it, like one starting on a step. (Were it switched on only when its start fell on or
+/// after a step's time, about half of the campaign's jammers would never jam.)
 #[test]
 fn a_jammer_starting_between_two_steps_jams() {
     let on_step = simulate(&Scenario::case_study()).0;
@@ -170,7 +170,7 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let clean = simulate(&case_study(ON, ""));
     let (attacked, _) = simulate(&case_study(ON, insider));
     let v_end = final_bus(&attacked);
-    // The aim of issue 10: more than 2 % of v_ref.
+    // The attack succeeds: the bus more than 2 % below v_ref.
     assert!(v_end < 0.98 * 380.0, "bus at {v_end} V");
     assert!(attacked.periods.iter().all(|p| p.flagged.is_empty()));
 

@@ -1,6 +1,7 @@
-//! Failure classes 2, 4 and 5 of issue 8 on the simulated case study, each run under both
-//! power-talk protocols: the resilient protocol agrees, the paper protocol (the original
-//! main's) shows the failure. Classes 1 and 3: `crates/agent/src/dvsss/tests/classes.rs`.
+//! Failure classes 2, 4 and 5 of the paper's power-talk channel (docs/powertalk.md, "Why the
+//! paper's channel fails") on the simulated case study, each run under both power-talk
+//! protocols: the resilient protocol agrees, the paper protocol shows the failure. Classes 1
+//! and 3: `crates/agent/src/dvsss/tests/classes.rs`.
 //!
 //! The power-talk channel of period k starts at k·20 + 10 s (after discovery) and lasts
 //! about 5 s (paper) or 6 s (resilient).

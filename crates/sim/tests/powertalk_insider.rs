@@ -98,7 +98,7 @@ fn a_capacity_claim_above_the_rating_does_not_change_the_selection() {
 
 /// DER 1 claims a link to DER 8, 575 m away in the other subgraph. Unchecked, every view
 /// has it: the sets of periods 1 and 3 take DER 8 in (it then hears no other VSC and steps
-/// down, so J^sc stays low; with the plain rule period 2 took {1, 4, 8}, J^sc 1.8 A, where
+/// down, so J^sc stays low; with the plain rule period 2 would take {1, 4, 8}, J^sc 1.8 A, where
 /// the robust rule prefers the triangle {1, 4, 7}). With the both-ends rule no view counts
 /// the link (DER 8 does not claim it): the attack-free sets.
 #[test]

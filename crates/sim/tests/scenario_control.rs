@@ -210,8 +210,8 @@ fn discovery_must_fit_a_tertiary_period() {
 }
 
 /// A power-talk symbol the bus can carry: a^pt at most 5 % of v_ref, τ shorter than T^pt.
-/// (An amplitude of 1e308 V ran into infinite currents; a guard of 1e300 s into channels of
-/// 1e302 s.)
+/// (An amplitude of 1e308 V would run into infinite currents; a guard of 1e300 s into
+/// channels of 1e302 s.)
 #[test]
 fn symbols_the_bus_cannot_carry() {
     let line = DER1.lines().count() + 2;
@@ -251,8 +251,8 @@ fn symbols_the_bus_cannot_carry() {
 }
 
 /// A symbol check that fails on a default value names the power-talk key and points at the
-/// `[powertalk]` table, or without one at the value it is compared with (these errors had
-/// no line).
+/// `[powertalk]` table, or without one at the value it is compared with, so that these
+/// errors have a line too.
 #[test]
 fn symbol_checks_on_defaults_name_a_line() {
     // a^pt = 0.5 V (default) on a 5 V bus: at grid.v_ref.
@@ -285,9 +285,9 @@ fn symbol_checks_on_defaults_name_a_line() {
     );
 }
 
-/// Under the dynamic policy more than 255 DERs are refused before any `[[der]]` is read:
-/// 10 000 DERs took seconds to be refused (by the channel's length). The first DER here is
-/// invalid, and the limit is reported, not that.
+/// Under the dynamic policy more than 255 DERs are refused before any `[[der]]` is read, not
+/// after seconds of validating 10 000 of them until the channel's length refuses them. The
+/// first DER here is invalid, and the limit is reported, not that.
 #[test]
 fn too_many_ders_are_refused_before_they_are_read() {
     let der = |id: u32| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = -1\n");
@@ -311,9 +311,9 @@ fn too_many_ders_are_refused_before_they_are_read() {
     assert_eq!(ok(&format!("{many}{fixed}")).ders.len(), 300);
 }
 
-/// A channel too long for the default periods named control.tertiary_period but no line
-/// (found by fuzz_scenario_mutated: fourteen-ders.toml without its tertiary_period and
-/// discovery); it now points at [control], else [powertalk], else the last [[der]].
+/// A channel too long for the default periods names control.tertiary_period and a line
+/// (fourteen-ders.toml without its tertiary_period and discovery, a case of
+/// fuzz_scenario_mutated): it points at [control], else [powertalk], else the last [[der]].
 #[test]
 fn a_channel_too_long_for_default_periods_names_a_line() {
     let ders: String = (1..=14)

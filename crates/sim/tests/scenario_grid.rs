@@ -8,7 +8,7 @@ use scenario_common::{DER1, fails};
 const TWO_BUSES: &str = "[[grid.bus]]\nid = \"a\"\n[[grid.bus]]\nid = \"b\"\n";
 
 /// Ids name CSV columns (`v_<bus>`) and cells (`load_steps.csv`): a comma, quote or line
-/// break in one is refused with the key, not written into a CSV whose rows no longer match
+/// break in one is refused with the key, not written into a CSV whose rows would not match
 /// its header.
 #[test]
 fn ids_that_would_break_a_csv() {

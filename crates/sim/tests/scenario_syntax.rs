@@ -245,7 +245,7 @@ fn columns_count_characters_not_bytes() {
 }
 
 /// Line numbers in messages stay right in a file of many entries (they come from a line
-/// table, no longer from counting the newlines before each entry).
+/// table, not from counting the newlines before each entry).
 #[test]
 fn lines_are_right_in_a_long_file() {
     let loads: String = (1..=5000)

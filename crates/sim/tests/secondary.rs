@@ -213,14 +213,14 @@ fn case_study_with_the_jammer_breaks_sharing_after_each_load_step() {
     let summary = case_study(true);
     // The jammer isolates DER 2 from 5 s on; a load step comes in the middle of every period.
     // Not sharing: J^sc ≥ 0.1 A, the campaign's threshold (0.97, 1.89 and 0.18 A; the last
-    // was 0.90 A before the cascaded anti-windup, docs/model.md).
+    // would be 0.90 A without the cascaded anti-windup, docs/model.md).
     for p in &summary.periods {
         let j = p.j_sc.unwrap();
         assert!(j >= 0.1, "period {}: J^sc = {j} A", p.index + 1);
     }
 }
 
-/// Issue 10: the paper's printed equations give a much larger J^sc under the jammer than the
+/// The paper's printed equations give a much larger J^sc under the jammer than the
 /// consistent form (Table III(b) prints 9.28, 9.60 and 4.80 A; the consistent form gives
 /// about 1 A). Measured: 24.1, 25.5 and 30.0 A against 0.97, 1.89 and 0.18 A. The printed
 /// current error `ĩ_u − α_u·V·ī_u` fed to a PI that adds to v*_u is positive feedback: the

@@ -72,8 +72,8 @@ fn band_load_and_online_at_the_end_of_each_period() {
     assert!(summary.periods.iter().all(|p| p.missing.is_none()));
 }
 
-/// Re-derived from the views of the case study (whose third channel has, with today's
-/// protocol, two collided DERs that nobody decodes).
+/// Re-derived from the views of the case study (whose third channel has, with the default
+/// resilient protocol, two collided DERs that nobody decodes).
 #[test]
 fn missing_ders_are_those_absent_from_some_decoded_roster() {
     let (summary, _) = simulate(&Scenario::case_study());
@@ -142,8 +142,8 @@ fn vsc_is_the_set_at_the_end_of_the_period_takeovers_included() {
 /// A load step on a period's boundary belongs to the next period: with T^tc = 30 s the case
 /// study's step from 17.3 to 12.5 kW at 30.0 s falls on the first period's end. J^sc compares
 /// the currents averaged over the last secondary period with the load they carried then;
-/// it used to take the 12.5 kW switched in at that very step, and reported 12.6 A (the
-/// 4.8 kW difference over v_ref) for a period that shared to within 0.01 A.
+/// the 12.5 kW switched in at that very step would give 12.6 A (the 4.8 kW difference over
+/// v_ref) for a period that shares to within 0.01 A.
 #[test]
 fn a_load_step_on_the_boundary_counts_in_the_next_period() {
     let text = edit(

@@ -1,4 +1,4 @@
-//! The fault campaign (issue 8): does DVSSS keep the grid controlled when things go wrong?
+//! The fault campaign: does DVSSS keep the grid controlled when things go wrong?
 //!
 //! Run `i` draws a variant of the scenario ([`variant`]: run seed, jammer, packet loss, load
 //! steps, a trip) and simulates it twice with the co-simulation loop ([`sdmg_sim::run`], the

@@ -1,4 +1,4 @@
-//! The attack × defence matrix (issue 10): every attack of [`matrix::ATTACKS`] against every
+//! The attack × defence matrix: every attack of [`matrix::ATTACKS`] against every
 //! defence of [`matrix::DEFENCES`] on the scenario, N runs per cell.
 //!
 //! Cell (a, d) of run r is the scenario without its own attack events (its grid events, such

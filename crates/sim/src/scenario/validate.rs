@@ -792,8 +792,8 @@ fn whole_multiple(
 }
 
 /// Under the dynamic policy power talk names every DER by an 8-bit id (1 ..= 255), so a file
-/// of more `[[der]]` entries is refused before any of them is read: such a file used to take
-/// seconds to validate before the power-talk channel refused it.
+/// of more `[[der]]` entries is refused before any of them is read, not after seconds of
+/// validating them until the power-talk channel's length refuses the file.
 fn der_count(cx: &Cx<'_>, raw: &RawScenario) -> Result<()> {
     let limit = super::powertalk::MAX_ID as usize;
     let ders = raw.der.as_deref().unwrap_or_default();
