@@ -4,36 +4,15 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{SHORT_CAMPAIGN, Table, assert_input_error, json, sdmg, write};
+use common::{
+    SHORT_CAMPAIGN, assert_input_error, experiment_on_short, json, read, sdmg, table, write,
+};
 use std::fs;
 use std::path::Path;
 
-fn read(dir: &Path, name: &str) -> Vec<u8> {
-    fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
-}
-
-fn table(dir: &Path, name: &str) -> Table {
-    Table::parse(&String::from_utf8(read(dir, name)).unwrap())
-}
-
 /// `sdmg experiment campaign --scenario SHORT --runs N --out DIR` and `more` flags.
 fn campaign(dir: &Path, runs: &str, more: &[&str]) -> common::Run {
-    let out = dir.display().to_string();
-    let args = [
-        &[
-            "experiment",
-            "campaign",
-            "--scenario",
-            SHORT_CAMPAIGN,
-            "--runs",
-            runs,
-            "--out",
-            &out,
-        ][..],
-        more,
-    ]
-    .concat();
-    sdmg(&args)
+    experiment_on_short("campaign", dir, runs, more)
 }
 
 /// The data files of a campaign's directory (the plots are drawn from them).

@@ -23,17 +23,22 @@ fn key_values(builder: &ParquetRecordBatchReaderBuilder<fs::File>) -> HashMap<St
         .collect()
 }
 
+/// The file's column names, in order.
+fn column_names(builder: &ParquetRecordBatchReaderBuilder<fs::File>) -> Vec<String> {
+    builder
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect()
+}
+
 /// The columns of a Parquet time series as text cells, the CSV's way (ryu for the numbers),
 /// and the file's key-value metadata.
 fn read_parquet(path: &Path) -> (Vec<String>, Vec<Vec<String>>, HashMap<String, String>) {
     let builder = ParquetRecordBatchReaderBuilder::try_new(fs::File::open(path).unwrap()).unwrap();
     let kv = key_values(&builder);
-    let names: Vec<String> = builder
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| f.name().clone())
-        .collect();
+    let names = column_names(&builder);
     let mut columns = vec![Vec::new(); names.len()];
     for batch in builder.build().unwrap() {
         let batch = batch.unwrap();
@@ -154,13 +159,7 @@ fn parquet_holds_the_csv_columns_and_the_provenance() {
 #[test]
 fn a_failed_run_leaves_a_readable_partial_parquet() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = write(
-        dir.path(),
-        "blow.toml",
-        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 1e300\n\n\
-         [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n\n\
-         [selection]\npolicy = \"static\"\nstatic = [1]\n",
-    );
+    let scenario = write(dir.path(), "blow.toml", BLOW_UP);
     let out = dir.path().join("out");
     fs::create_dir_all(&out).unwrap();
     fs::write(out.join("timeseries.parquet"), "earlier").unwrap();
@@ -233,12 +232,7 @@ fn experiment_tables_as_parquet_match_the_csvs() {
         );
         // Every cell as CSV text: numbers by ryu, integers and strings as they are.
         let mut cells: Vec<Vec<String>> = Vec::new();
-        let names: Vec<String> = builder
-            .schema()
-            .fields()
-            .iter()
-            .map(|f| f.name().clone())
-            .collect();
+        let names = column_names(&builder);
         for batch in builder.build().unwrap() {
             let batch = batch.unwrap();
             for r in 0..batch.num_rows() {

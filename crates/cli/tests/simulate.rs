@@ -117,13 +117,7 @@ fn same_scenario_and_seed_give_identical_files() {
 #[test]
 fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = write(
-        dir.path(),
-        "blow.toml",
-        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 1e300\n\n\
-         [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n\n\
-         [selection]\npolicy = \"static\"\nstatic = [1]\n",
-    );
+    let scenario = write(dir.path(), "blow.toml", BLOW_UP);
     let out = dir.path().join("out");
     // An earlier good run's outputs in the same directory are kept.
     fs::create_dir_all(&out).unwrap();
@@ -241,66 +235,50 @@ fn bad_input_is_exit_2_and_touches_nothing() {
         &["--record-every"],
     );
     assert_input_error(&sdmg(&["simulate", s]), &["--out"]);
-    let floating = write(
-        dir.path(),
+    // `text` written to `name` is an input error whose message has every needle.
+    let refused = |name: &str, text: &str, needles: &[&str]| {
+        let path = write(dir.path(), name, text);
+        assert_input_error(
+            &sdmg(&["simulate", path.to_str().unwrap(), "--out", o]),
+            needles,
+        );
+    };
+    refused(
         "floating.toml",
         "[[grid.bus]]\nid = \"a\"\n[[grid.bus]]\nid = \"b\"\n\n\
          [[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"a\"\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", floating.to_str().unwrap(), "--out", o]),
         &["floating.toml", "\"b\""],
     );
-    let unknown = write(
-        dir.path(),
+    refused(
         "unknown.toml",
         "[[grid.bus]]\nid = \"a\"\n\n[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"z\"\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", unknown.to_str().unwrap(), "--out", o]),
         &["unknown.toml", "\"z\""],
     );
-    let no_vsc = write(
-        dir.path(),
+    refused(
         "no_vsc.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nmode = \"csc\"\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", no_vsc.to_str().unwrap(), "--out", o]),
         &["no_vsc.toml", "voltage source"],
     );
-    let apart = write(
-        dir.path(),
+    refused(
         "apart.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 9000\nmode = \"vsc\"\n\n\
          [[der]]\nid = 2\nposition = [900, 0]\ncapacity = 9000\nmode = \"vsc\"\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", apart.to_str().unwrap(), "--out", o]),
         &["apart.toml", "no voltage-source set is possible"],
     );
     // A commissioning set that makes a fixed CSC a voltage source, under the default policy.
-    let against = write(
-        dir.path(),
+    refused(
         "against.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 9000\n\n\
          [[der]]\nid = 2\nposition = [10, 0]\ncapacity = 9000\nmode = \"csc\"\n\n\
          [selection]\nstatic = [1, 2]\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", against.to_str().unwrap(), "--out", o]),
         &[
             "against.toml:13:14: selection.static",
             "der 2 has mode = \"csc\" (line 6)",
         ],
     );
-    let big_id = write(
-        dir.path(),
+    refused(
         "big_id.toml",
         "[[der]]\nid = 300\nposition = [0, 0]\ncapacity = 9000\n",
-    );
-    assert_input_error(
-        &sdmg(&["simulate", big_id.to_str().unwrap(), "--out", o]),
         &["big_id.toml", "DER id 300", "power-talk frame"],
     );
     // The earlier output is intact.

@@ -52,6 +52,42 @@ pub fn assert_input_error(run: &Run, needles: &[&str]) {
     }
 }
 
+/// The bytes of `dir/name`, panicking with the path.
+pub fn read(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
+}
+
+/// The CSV file `dir/name`.
+pub fn table(dir: &Path, name: &str) -> Table {
+    Table::parse(&String::from_utf8(read(dir, name)).unwrap())
+}
+
+/// `sdmg experiment EXPERIMENT --scenario SHORT_CAMPAIGN --runs N --out DIR` and `more` flags.
+pub fn experiment_on_short(experiment: &str, dir: &Path, runs: &str, more: &[&str]) -> Run {
+    let out = dir.display().to_string();
+    let args = [
+        &[
+            "experiment",
+            experiment,
+            "--scenario",
+            SHORT_CAMPAIGN,
+            "--runs",
+            runs,
+            "--out",
+            &out,
+        ][..],
+        more,
+    ]
+    .concat();
+    sdmg(&args)
+}
+
+/// One DER of 1e300 W under a primary gain of 1e6, the static set: the run blows up within
+/// its one second.
+pub const BLOW_UP: &str = "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 1e300\n\n\
+     [[load]]\npower = 10000\n\n[control]\nkp_primary = 1e6\n\n[run]\nduration = 1.0\n\n\
+     [selection]\npolicy = \"static\"\nstatic = [1]\n";
+
 /// The short case study of the campaign tests (two 10 s tertiary periods), shared with the
 /// sim crate's tests.
 pub const SHORT_CAMPAIGN: &str = concat!(
