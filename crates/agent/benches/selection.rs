@@ -3,6 +3,10 @@
 //! `U = 9` is the paper's case study. `U = 16` is a random geometric graph from a fixed
 //! seed (see [`random_geometric`]), so every run times the same problem.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{CASE_CAPACITIES, CASE_POSITIONS};
 use divan::{Bencher, black_box};
 use sdmg_agent::selection::{Demand, Fixed, Problem, select, select_exhaustive};
 
@@ -15,25 +19,11 @@ const RHO: f64 = 175.0;
 
 /// The paper's case study: DERs 1..=9, `mu` = 14.44 kW, `sigma` = 1.2 kW, `p_abs` = 0.01.
 fn case_study() -> Problem {
-    let pos = [
-        (0.0, 0.0),
-        (150.0, 0.0),
-        (500.0, 0.0),
-        (0.0, 150.0),
-        (150.0, 150.0),
-        (650.0, 0.0),
-        (-150.0, 75.0),
-        (575.0, 130.0),
-        (300.0, 400.0),
-    ];
-    let capacity = vec![
-        3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
-    ];
-    problem(&pos, capacity, 14440.0, 1200.0)
+    problem(&CASE_POSITIONS, CASE_CAPACITIES.to_vec(), 14440.0, 1200.0)
 }
 
-/// SplitMix64 (Steele et al.): a tiny deterministic generator, so the bench needs no
-/// `rand` and its problem never changes.
+/// SplitMix64 (Steele et al.): a tiny deterministic generator, so the bench's problem never
+/// changes with a version of `rand`.
 struct SplitMix64(u64);
 
 impl SplitMix64 {

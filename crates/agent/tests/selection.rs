@@ -1,5 +1,7 @@
 //! Oracle cases with hand-computed answers; every case runs both searches.
 
+mod common;
+use common::{CASE_CAPACITIES, CASE_POSITIONS};
 use sdmg_agent::selection::{
     Demand, Fixed, Problem, Selection, SelectionError, j_cq, phi, select, select_exhaustive,
 };
@@ -44,19 +46,6 @@ fn problem(ids: &[u32], capacity: &[f64], links: &[(u32, u32)], mean: f64, std: 
     }
 }
 
-/// DER positions of the paper's case study [m], DERs 1..=9.
-const POSITIONS: [(f64, f64); 9] = [
-    (0.0, 0.0),
-    (150.0, 0.0),
-    (500.0, 0.0),
-    (0.0, 150.0),
-    (150.0, 150.0),
-    (650.0, 0.0),
-    (-150.0, 75.0),
-    (575.0, 130.0),
-    (300.0, 400.0),
-];
-
 /// `rho`, the wireless range of the case study [m].
 const RHO: f64 = 175.0;
 
@@ -75,12 +64,9 @@ const CASE_LINKS: [(u32, u32); 9] = [
 /// The case study: `P_{u,M}` [W] of DERs 1..=9, `mu` = 14.44 kW, `sigma` = 1.2 kW,
 /// `p_abs` = 0.01.
 fn case_study() -> Problem {
-    let capacity = [
-        3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
-    ];
     problem(
         &[1, 2, 3, 4, 5, 6, 7, 8, 9],
-        &capacity,
+        &CASE_CAPACITIES,
         &CASE_LINKS,
         14440.0,
         1200.0,
@@ -127,8 +113,8 @@ fn j_cq_sums_the_csc_capacities() {
 #[test]
 fn case_study_links_follow_from_the_positions() {
     let mut links = Vec::new();
-    for (a, &(xa, ya)) in (1..).zip(&POSITIONS) {
-        for (b, &(xb, yb)) in (1..).zip(&POSITIONS).skip(a as usize) {
+    for (a, &(xa, ya)) in (1..).zip(&CASE_POSITIONS) {
+        for (b, &(xb, yb)) in (1..).zip(&CASE_POSITIONS).skip(a as usize) {
             if (xa - xb).hypot(ya - yb) <= RHO {
                 links.push((a, b));
             }

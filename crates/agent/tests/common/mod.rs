@@ -124,6 +124,18 @@ pub const V0: f64 = 380.0;
 pub const CASE_CAPACITIES: [f64; 9] = [
     3000.0, 3200.0, 2000.0, 2900.0, 3100.0, 2200.0, 1500.0, 1800.0, 2500.0,
 ];
+/// The case study: the positions [m] of DERs 1..=9.
+pub const CASE_POSITIONS: [(f64, f64); 9] = [
+    (0.0, 0.0),
+    (150.0, 0.0),
+    (500.0, 0.0),
+    (0.0, 150.0),
+    (150.0, 150.0),
+    (650.0, 0.0),
+    (-150.0, 75.0),
+    (575.0, 130.0),
+    (300.0, 400.0),
+];
 /// The case study's wireless links within ρ = 175 m (e = 9), (a, b) with a < b.
 pub const CASE_LINKS: [(u8, u8); 9] = [
     (1, 2),
