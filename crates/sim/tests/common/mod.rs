@@ -1,4 +1,6 @@
-//! Scenarios shared by the simulation tests.
+//! Scenarios shared by the simulation tests. The scenario parser's tests also include, by
+//! path, `common/scenario.rs` (parsing with the schema check, the checks of an error) and
+//! `common/mutation.rs` (the fuzz mutations of valid scenarios).
 #![allow(dead_code)]
 
 /// Four buses in a mesh (two of the five lines purely resistive), droop control only: VSCs 1
