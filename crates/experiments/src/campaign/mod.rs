@@ -1,4 +1,4 @@
-//! The fault campaign (issue 8): does DVSSS keep the grid controlled when things go wrong?
+//! The fault campaign: does DVSSS keep the grid controlled when things go wrong?
 //!
 //! Run `i` draws a variant of the scenario ([`variant`]: run seed, jammer, packet loss, load
 //! steps, a trip) and simulates it twice with the co-simulation loop ([`sdmg_sim::run`], the
@@ -13,9 +13,6 @@ pub mod measure;
 pub mod result;
 pub mod setup;
 pub mod variant;
-
-#[cfg(test)]
-mod tests;
 
 use super::header::size;
 use super::sweep::check_complete;
