@@ -511,6 +511,12 @@ fn replace_flag(text: &str, flag: &str) -> String {
 }
 
 /// `sdmg select --json` as JSON text.
+/// The JSON Schema of `summary.json`, derived from the Rust types that write it.
+#[pyfunction]
+fn summary_schema_json() -> String {
+    sdmg_sim::summary::json_schema().to_string()
+}
+
 #[pyfunction]
 #[pyo3(signature = (scenario, exhaustive = false))]
 fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
@@ -860,6 +866,7 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RawSimulation>()?;
     m.add_class::<Buffer>()?;
     m.add_function(wrap_pyfunction!(select_json, m)?)?;
+    m.add_function(wrap_pyfunction!(summary_schema_json, m)?)?;
     m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
     m.add_function(wrap_pyfunction!(buffer::mode_strings_raw, m)?)?;

@@ -1,5 +1,6 @@
 //! What a run reports: the final state and one record per tertiary period (`summary.json`).
 
+use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
@@ -45,6 +46,27 @@ impl<'de, T: serde::Deserialize<'de>> serde::Deserialize<'de> for OrderedMap<T> 
     }
 }
 
+/// A JSON object whose values are `T`s (its keys are ids).
+impl<T: JsonSchema> JsonSchema for OrderedMap<T> {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        format!("Map_of_{}", T::schema_name()).into()
+    }
+
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        json_schema!({ "type": "object", "additionalProperties": generator.subschema_for::<T>() })
+    }
+}
+
+/// The JSON Schema of `summary.json` ([`Summary`]) as serde writes it: a key that serde
+/// leaves out when empty is not required. The Python package's typed dicts are checked
+/// against it (crates/py/tests/test_types.py).
+pub fn json_schema() -> serde_json::Value {
+    let generator = schemars::generate::SchemaSettings::draft2020_12()
+        .for_serialize()
+        .into_generator();
+    serde_json::to_value(generator.into_root_schema_for::<Summary>()).unwrap_or_default()
+}
+
 impl<T> OrderedMap<T> {
     pub fn get(&self, key: &str) -> Option<&T> {
         self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
@@ -52,7 +74,7 @@ impl<T> OrderedMap<T> {
 }
 
 /// The state at the end of the run.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, JsonSchema)]
 pub struct Final {
     /// Time [s].
     pub time: f64,
@@ -65,7 +87,7 @@ pub struct Final {
 }
 
 /// One tertiary period.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct Period {
     /// k, counted from 0.
     pub index: u64,
@@ -147,7 +169,7 @@ pub struct Period {
 }
 
 /// The VSC set decided for a tertiary period.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct Decision {
     /// Sorted ids. Dynamic policy: the DERs that chose VSC at the end of the power-talk
     /// channel (the union of their own decisions; with differing views it need not be any
@@ -161,7 +183,7 @@ pub struct Decision {
 }
 
 /// A power-talk channel: from the suspension of the secondary control to the last decision.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct PtchWindow {
     /// [s]
     pub start: f64,
@@ -170,7 +192,7 @@ pub struct PtchWindow {
 }
 
 /// What one DER decoded in a power-talk channel, and what it decided.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct DerView {
     /// DER id → P_{u,M} [W], as carried by the contention frames (the paper protocol's 10 W
     /// steps, or the resilient protocol's 12-bit log scale, ±0.169 %).
@@ -202,7 +224,7 @@ pub struct DerView {
 }
 
 /// `summary.json`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct Summary {
     /// The scenario's name.
     pub scenario: String,
@@ -228,7 +250,7 @@ pub struct Summary {
 }
 
 /// The wireless datagrams attackers put on the air and what the DERs refused, over the run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, JsonSchema)]
 pub struct SecurityCounts {
     /// Attacker datagrams that reached an online DER.
     pub injected: u64,
@@ -246,7 +268,7 @@ pub struct SecurityCounts {
 }
 
 /// An interval in which no DER was online.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct Blackout {
     /// When the last online DER tripped [s].
     pub start: f64,

@@ -1,5 +1,6 @@
 //! The DVSSS timeline on the ideal bus of [`crate::testing::Microgrid`]: views, selection and
-//! the safe rule, and (in [`classes`]) failure classes of issue 8 under both protocols.
+//! the safe rule, and (in [`classes`]) the failure classes of docs/powertalk.md ("Resilient
+//! protocol") under both protocols.
 
 mod classes;
 mod plausibility;

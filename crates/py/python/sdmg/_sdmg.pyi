@@ -129,6 +129,8 @@ _Columns = tuple[
 ]
 
 def select_json(scenario: Scenario, exhaustive: bool = False) -> str: ...
+def summary_schema_json() -> str:
+    """The JSON Schema of ``summary.json``, derived from the Rust types that write it."""
 def ptch_json(
     scenario: Scenario | None,
     scenario_origin: str,

@@ -1,6 +1,6 @@
-//! Failure classes 1, 3 and 4 of issue 8 on the ideal bus, each in one situation run under
-//! both protocols: the resilient protocol gets it right, the paper protocol (the original
-//! main's) shows the failure. Classes 2, 4 and 5 on the simulated grid:
+//! Failure classes 1, 3 and 4 of docs/powertalk.md ("Resilient protocol") on the ideal bus,
+//! each in one situation run under both protocols: the resilient protocol gets it right, the
+//! paper protocol shows the failure. Classes 2, 4 and 5 on the simulated grid:
 //! `crates/sim/tests/failure_classes.rs`.
 
 use super::*;
@@ -283,8 +283,8 @@ fn a_load_step_during_a_claim_costs_a_recovery_round() {
 /// DER 9 is commissioned but off the bus, so its announcement slot (the last) stays empty;
 /// a load step of −0.3 V inside that slot's first symbol reads as `1 0 0 … 0`. That is
 /// energy without a frame's shape, not the announcement of a DER whose claim was missed:
-/// every DER decides as without the step. (Taken for one, it left every DER in doubt: "DER 9
-/// announced itself but its claim was missed".)
+/// every DER decides as without the step. (Taken for one, it would leave every DER in doubt:
+/// "DER 9 announced itself but its claim was missed".)
 #[test]
 fn a_load_step_in_an_absent_ders_slot_is_not_an_announcement() {
     let mut grid = case_study(resilient());
