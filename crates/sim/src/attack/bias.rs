@@ -1,7 +1,6 @@
 //! The bias that a forger ([`super::forge`]) or an insider ([`super::insider`]) adds to a
 //! consensus state: `v_bias` [V] and `i_bias` [A], grown in from zero over `ramp` [s].
 
-use crate::keys::{Keys, ScenarioError};
 use sdmg_agent::Gossip;
 
 /// Biases on a gossiped state.
@@ -16,29 +15,19 @@ pub struct Bias {
 }
 
 impl Bias {
-    /// `v_bias`, `i_bias` (not both zero) and `ramp`; `event` names the event in messages
-    /// ("a forge event").
-    pub(crate) fn parse(f: &dyn Keys, event: &str) -> Result<Bias, ScenarioError> {
-        Bias::parse_optional(f)?.ok_or_else(|| {
-            f.missing(
-                "v_bias",
-                &format!("{event} needs a non-zero `v_bias` [V] and/or `i_bias` [A]"),
-            )
-        })
-    }
-
-    /// `v_bias`, `i_bias` and `ramp`, or `None` when both biases are absent or zero (a
-    /// `ramp` then has nothing to ramp and is refused).
-    pub(crate) fn parse_optional(f: &dyn Keys) -> Result<Option<Bias>, ScenarioError> {
-        let v = f.finite("v_bias", "V")?.unwrap_or(0.0);
-        let i = f.finite("i_bias", "A")?.unwrap_or(0.0);
-        let ramp = f.non_negative("ramp", "s")?;
+    /// The bias of `v_bias`, `i_bias` and `ramp` as read, or `None` when both biases are
+    /// absent or zero; `Err` when a `ramp` then has nothing to ramp (the message, at `ramp`).
+    pub(crate) fn from_keys(
+        v: Option<f64>,
+        i: Option<f64>,
+        ramp: Option<f64>,
+    ) -> Result<Option<Bias>, String> {
+        let (v, i) = (v.unwrap_or(0.0), i.unwrap_or(0.0));
         if v == 0.0 && i == 0.0 {
             if ramp.is_some() {
-                return Err(f.err(
-                    "ramp",
+                return Err(
                     "ramps a bias in: give a non-zero `v_bias` [V] and/or `i_bias` [A]".to_owned(),
-                ));
+                );
             }
             return Ok(None);
         }

@@ -11,8 +11,8 @@
 //! the last overheard and a tag it cannot compute, so every DER refuses it.
 
 use super::bias::Bias;
-use super::{Attack, Env, Injection, in_range};
-use crate::keys::{Keys, ScenarioError};
+use super::{Attack, AttackKind, Env, Injection, in_range};
+use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::auth::TAG_LEN;
 use sdmg_agent::{Gossip, Instant, Packet};
 
@@ -33,23 +33,78 @@ pub struct Forge {
     pub range: Option<f64>,
 }
 
-impl Forge {
-    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Forge, ScenarioError> {
-        let der = f.req_der(
-            "der",
-            "a forge event needs the id of the DER it impersonates",
-        )?;
-        let bias = Bias::parse(f, "a forge event")?;
+keys! {
+    /// False data injection: forged gossip in another DER's name.
+    pub(crate) struct ForgeKeys {
+        /// Time the attack starts [s].
+        at;
+        /// The DER the forged packets claim to come from.
+        der: der = "a forge event needs the id of the DER it impersonates",
+        /// Added to the voltage estimate v̄ of the copied gossip [V]. `v_bias` or `i_bias` ≠ 0.
+        v_bias: finite("V"),
+        /// Added to the per-unit current estimate ī/α of the copied gossip [A].
+        i_bias: finite("A"),
+        /// The bias grows linearly from zero over this time [s]; needs a bias.
+        ramp: non_negative("s"),
+        /// When it stops [s], later than `at`. Default the end of the run.
+        until: later(at),
+        /// Interval between forged packets [s]. Default T^sc.
+        period: positive("s"),
+        /// Where the attacker's radio is [x, y] [m]. Default the impersonated DER's position.
+        position: point,
+        /// The attacker's radio range [m]. Default ρ.
+        range: positive("m"),
+    }
+}
+
+impl AttackKind for Forge {
+    const KIND: &'static str = "forge";
+    const EXAMPLES: &'static [&'static str] = &[
+        "der = 2\nv_bias = 2",
+        "der = 2\ni_bias = -1\nramp = 4\nuntil = 9\nperiod = 0.02\nposition = [5, 5]\nrange = 50",
+    ];
+    type Keys = ForgeKeys;
+    type Runtime = Forger;
+
+    fn parse(k: &Read<'_, ForgeKeys>) -> Result<Forge, ScenarioError> {
+        let der = k.der()?;
+        let bias = Bias::from_keys(k.v_bias()?, k.i_bias()?, k.ramp()?)
+            .map_err(|m| k.err("ramp", m))?
+            .ok_or_else(|| {
+                k.missing(
+                    "v_bias",
+                    "a forge event needs a non-zero `v_bias` [V] and/or `i_bias` [A]",
+                )
+            })?;
         Ok(Forge {
             der,
             bias,
-            until: f.later_than("until", "at", at)?,
-            period: f.positive("period", "s")?,
-            position: f.point("position")?,
-            range: f.positive("range", "m")?,
+            until: k.until()?,
+            period: k.period()?,
+            position: k.position()?,
+            range: k.range()?,
         })
     }
 
+    fn keys(&self) -> ForgeKeys {
+        ForgeKeys {
+            der: self.der,
+            v_bias: Some(self.bias.v),
+            i_bias: Some(self.bias.i),
+            ramp: Some(self.bias.ramp),
+            until: self.until,
+            period: self.period,
+            position: self.position,
+            range: self.range,
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Forger {
+        Forge::build(self, at, env)
+    }
+}
+
+impl Forge {
     pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Forger {
         let position = self.position.unwrap_or(env.positions[self.der]);
         let mut targets = in_range(env, position, self.range.unwrap_or(env.range));

@@ -16,8 +16,8 @@
 //! claims`: a claim above its rating capped, a link counted only when both ends claim it).
 
 use super::bias::Bias;
-use super::{Attack, Env};
-use crate::keys::{Keys, ScenarioError};
+use super::{Attack, AttackKind, Env};
+use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::Packet;
 use sdmg_agent::dvsss::claims::Lie;
 
@@ -47,51 +47,84 @@ pub struct Insider {
     pub until: Option<f64>,
 }
 
-impl Insider {
-    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Insider, ScenarioError> {
-        let der = f.req_der(
-            "der",
-            "an insider event needs the id of the compromised DER",
-        )?;
-        let bias = Bias::parse_optional(f)?;
-        let factor = f.non_negative("capacity_factor", "")?;
-        let watts = f.non_negative("capacity", "W")?;
+keys! {
+    /// A compromised DER biasing its own gossip and/or lying on power talk (at least one lie).
+    pub(crate) struct InsiderKeys {
+        /// Time the attack starts [s].
+        at;
+        /// The compromised DER.
+        der: der = "an insider event needs the id of the compromised DER",
+        /// Added to its own voltage estimate v̄ on its gossip [V].
+        v_bias: finite("V"),
+        /// Added to its own per-unit current estimate ī/α on its gossip [A].
+        i_bias: finite("A"),
+        /// The bias grows linearly from zero over this time [s]; needs a bias.
+        ramp: non_negative("s"),
+        /// On power talk it claims this multiple of its capacity P_{u,M}; not with `capacity`.
+        capacity_factor: non_negative(""),
+        /// On power talk it claims this capacity [W]; not with `capacity_factor`.
+        capacity: non_negative("W"),
+        /// DER ids it claims wireless links to on power talk (not itself, no repeats).
+        claim_links: ders,
+        /// DER ids it claims no link to on power talk (not itself, none in claim_links).
+        deny_links: ders,
+        /// When it stops [s], later than `at`. Default the end of the run.
+        until: later(at),
+    }
+}
+
+impl AttackKind for Insider {
+    const KIND: &'static str = "insider";
+    const EXAMPLES: &'static [&'static str] = &[
+        "der = 1\nv_bias = 25",
+        "der = 1\ni_bias = 1\nramp = 2\ncapacity_factor = 2\nclaim_links = [2]\nuntil = 30",
+        "der = 2\ncapacity = 9000\ndeny_links = [1]",
+    ];
+    type Keys = InsiderKeys;
+    type Runtime = Corrupt;
+
+    fn parse(k: &Read<'_, InsiderKeys>) -> Result<Insider, ScenarioError> {
+        let der = k.der()?;
+        let bias =
+            Bias::from_keys(k.v_bias()?, k.i_bias()?, k.ramp()?).map_err(|m| k.err("ramp", m))?;
+        let factor = k.capacity_factor()?;
+        let watts = k.capacity()?;
         let capacity = match (factor, watts) {
             (Some(_), Some(_)) => {
-                return Err(f.err(
+                return Err(k.err(
                     "capacity",
                     "give either `capacity_factor` (a multiple of its capacity) or `capacity` \
                      [W], not both"
                         .to_owned(),
                 ));
             }
-            (Some(k), None) => Some(Claimed::Factor(k)),
+            (Some(x), None) => Some(Claimed::Factor(x)),
             (None, Some(w)) => Some(Claimed::Watts(w)),
             (None, None) => None,
         };
-        let links = |key: &'static str| -> Result<Vec<usize>, ScenarioError> {
-            let list = f.ders(key)?.unwrap_or_default();
+        let links = |key: &'static str, list: Option<Vec<usize>>| {
+            let list = list.unwrap_or_default();
             if list.contains(&der) {
-                return Err(f.err(
+                return Err(k.err(
                     key,
-                    format!("lists the insider, DER {}, itself", f.der_id(der)),
+                    format!("lists the insider, DER {}, itself", k.der_id(der)),
                 ));
             }
             Ok(list)
         };
-        let claim_links = links("claim_links")?;
-        let deny_links = links("deny_links")?;
+        let claim_links = links("claim_links", k.claim_links()?)?;
+        let deny_links = links("deny_links", k.deny_links()?)?;
         if let Some(&both) = claim_links.iter().find(|j| deny_links.contains(j)) {
-            return Err(f.err(
+            return Err(k.err(
                 "deny_links",
                 format!(
                     "DER {} is in both claim_links and deny_links",
-                    f.der_id(both)
+                    k.der_id(both)
                 ),
             ));
         }
         if bias.is_none() && capacity.is_none() && claim_links.is_empty() && deny_links.is_empty() {
-            return Err(f.missing(
+            return Err(k.missing(
                 "v_bias",
                 "an insider event needs a lie: a non-zero `v_bias` [V] and/or `i_bias` [A] on \
                  its gossip, or on power talk `capacity_factor`, `capacity` [W], \
@@ -104,10 +137,36 @@ impl Insider {
             capacity,
             claim_links,
             deny_links,
-            until: f.later_than("until", "at", at)?,
+            until: k.until()?,
         })
     }
 
+    fn keys(&self) -> InsiderKeys {
+        let (capacity_factor, capacity) = match self.capacity {
+            None => (None, None),
+            Some(Claimed::Factor(k)) => (Some(k), None),
+            Some(Claimed::Watts(w)) => (None, Some(w)),
+        };
+        let list = |l: &[usize]| (!l.is_empty()).then(|| l.to_vec());
+        InsiderKeys {
+            der: self.der,
+            v_bias: self.bias.map(|b| b.v),
+            i_bias: self.bias.map(|b| b.i),
+            ramp: self.bias.map(|b| b.ramp),
+            capacity_factor,
+            capacity,
+            claim_links: list(&self.claim_links),
+            deny_links: list(&self.deny_links),
+            until: self.until,
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Corrupt {
+        Insider::build(self, at, env)
+    }
+}
+
+impl Insider {
     pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Corrupt {
         let ids = |list: &[usize]| list.iter().map(|&j| env.ids[j]).collect();
         let lies =

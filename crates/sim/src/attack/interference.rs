@@ -24,14 +24,16 @@
 //! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
 //! protocol, whose timing differs) `collide` and `imitate` stay idle.
 
-use super::{Attack, ChannelTiming, Env};
-use crate::keys::{Keys, ScenarioError};
+use super::{Attack, AttackKind, ChannelTiming, Env};
+use crate::keys::{Choice, Read, ScenarioError, choice_schema, keys};
 use crate::rng::{Purpose, stream};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use sdmg_agent::powertalk::bits::Bits;
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
 use sdmg_agent::powertalk::resilient::frames::Claim;
+use schemars::{JsonSchema, Schema, SchemaGenerator};
+use std::borrow::Cow;
 
 /// What the device's power follows.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,39 +60,86 @@ pub struct Interference {
 
 pub(crate) const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
 
-impl Interference {
-    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Interference, ScenarioError> {
-        let bus = f.req_bus(
-            "bus",
-            "an interference event needs the id of the bus its device is connected to",
-        )?;
-        let power = f.req_positive(
-            "power",
-            "W",
-            "an interference event needs its modulation amplitude `power` in W \
-             (a power-talk symbol is about v_ref·a^pt/r_d, 494 W in the case study)",
-        )?;
-        let Some(pattern) = f.choice("pattern", &PATTERNS)? else {
-            return Err(f.missing(
-                "pattern",
-                "an interference event needs a `pattern`: \"noise\", \"collide\" or \"imitate\"",
-            ));
-        };
-        let pattern = match pattern {
+/// The `pattern` values.
+pub(crate) struct Patterns;
+
+impl Choice for Patterns {
+    const OPTIONS: &'static [&'static str] = &PATTERNS;
+}
+
+impl JsonSchema for Patterns {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> Cow<'static, str> {
+        "Patterns".into()
+    }
+
+    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
+        choice_schema(Self::OPTIONS, None)
+    }
+}
+
+keys! {
+    /// A device on a bus modulating its power against power talk.
+    pub(crate) struct InterferenceKeys {
+        /// Time the device starts [s].
+        at;
+        /// The bus the attacker's device is connected to ("bus" for the implicit single bus).
+        bus: bus = "an interference event needs the id of the bus its device is connected to",
+        /// Modulation amplitude [W]: the device draws +power or −power as a current
+        /// power/v_ref.
+        power: positive("W") = "an interference event needs its modulation amplitude `power` \
+             in W (a power-talk symbol is about v_ref·a^pt/r_d, 494 W in the case study)",
+        /// "noise": a random sign every symbol period; "collide": the same, only while a
+        /// power-talk channel runs; "imitate": a forged claim frame in the name of `der` with
+        /// `capacity`.
+        pattern: choice(Patterns) = "an interference event needs a `pattern`: \"noise\", \
+             \"collide\" or \"imitate\"",
+        /// pattern = "imitate": the DER in whose name the forged claim is sent.
+        der: der,
+        /// pattern = "imitate": the capacity the forged claim carries [W], at most 1e6.
+        #[schemars(range(max = WIDE_MAX_WATTS))]
+        capacity: positive("W"),
+        /// When it stops [s], later than `at`. Default the end of the run.
+        until: later(at),
+    }
+}
+
+impl AttackKind for Interference {
+    const KIND: &'static str = "interference";
+    const EXAMPLES: &'static [&'static str] = &[
+        "bus = \"bus\"\npower = 400\npattern = \"noise\"",
+        "bus = \"bus\"\npower = 400\npattern = \"collide\"\nuntil = 5",
+        "bus = \"bus\"\npower = 400\npattern = \"imitate\"\nder = 2\ncapacity = 3500\nuntil = 5",
+    ];
+    type Keys = InterferenceKeys;
+    type Runtime = Interferer;
+
+    fn parse(k: &Read<'_, InterferenceKeys>) -> Result<Interference, ScenarioError> {
+        let bus = k.bus()?;
+        let power = k.power()?;
+        let pattern = match k.pattern()? {
             "noise" => Pattern::Noise,
             "collide" => Pattern::Collide,
             _ => {
-                let der = f.req_der(
-                    "der",
-                    "an imitating interference needs the id of the DER whose claim it forges",
-                )?;
-                let capacity = f.req_positive(
-                    "capacity",
-                    "W",
-                    "an imitating interference needs the capacity in W its forged claim carries",
-                )?;
+                // `der` and `capacity` belong to an imitating device only: read (and so
+                // taken) only then.
+                let der = k.der()?.ok_or_else(|| {
+                    k.missing(
+                        "der",
+                        "an imitating interference needs the id of the DER whose claim it forges",
+                    )
+                })?;
+                let capacity = k.capacity()?.ok_or_else(|| {
+                    k.missing(
+                        "capacity",
+                        "an imitating interference needs the capacity in W its forged claim carries",
+                    )
+                })?;
                 if capacity > WIDE_MAX_WATTS {
-                    return Err(f.err(
+                    return Err(k.err(
                         "capacity",
                         format!(
                             "a claim carries at most {WIDE_MAX_WATTS} W (12-bit log scale), \
@@ -105,10 +154,32 @@ impl Interference {
             bus,
             power,
             pattern,
-            until: f.later_than("until", "at", at)?,
+            until: k.until()?,
         })
     }
 
+    fn keys(&self) -> InterferenceKeys {
+        let (pattern, der, capacity) = match self.pattern {
+            Pattern::Noise => ("noise", None, None),
+            Pattern::Collide => ("collide", None, None),
+            Pattern::Imitate { der, capacity } => ("imitate", Some(der), Some(capacity)),
+        };
+        InterferenceKeys {
+            bus: self.bus,
+            power: self.power,
+            pattern,
+            der,
+            capacity,
+            until: self.until,
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Interferer {
+        Interference::build(self, at, env)
+    }
+}
+
+impl Interference {
     pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Interferer {
         let frame = match self.pattern {
             // The id and capacity were validated with the scenario (ids ≤ 255, capacity in

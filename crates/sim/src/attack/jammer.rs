@@ -7,9 +7,11 @@
 //! drives through the waypoints at `speed`, its position updated every
 //! [`MOBILE_STEP`]). Several jammers are several events.
 
-use super::{Attack, Env};
-use crate::keys::{Keys, ScenarioError};
+use super::{Attack, AttackKind, Env};
+use crate::keys::{Choice, Read, ScenarioError, choice_schema, keys};
 use crate::wireless::in_disk;
+use schemars::{JsonSchema, Schema, SchemaGenerator};
+use std::borrow::Cow;
 
 /// How often a mobile jammer's position is updated [s].
 pub const MOBILE_STEP: f64 = 0.1;
@@ -42,6 +44,135 @@ pub struct Jam {
     pub speed: f64,
 }
 
+keys! {
+    /// Denial of service: a disk where no DER sends or receives; duty-cycled (period, duty),
+    /// during discovery only, or mobile (path, speed).
+    pub(crate) struct JamKeys {
+        /// Time the jammer starts [s].
+        at;
+        /// Centre [x, y] of the jammed disk [m].
+        center: point = "a jam event needs the centre [x, y] in m of the jammed disk",
+        /// Radius of the jammed disk [m]: every packet sent or received inside is blocked.
+        radius: positive("m") = "a jam event needs the radius in m of the jammed disk",
+        /// When it stops [s], later than `at`. Default the end of the run.
+        until: later(at),
+        /// A duty-cycled jammer's cycle [s], with `duty`.
+        period: positive("s"),
+        /// Share of each `period` it is on, from the period's start, in (0, 1].
+        duty: fraction,
+        /// "discovery": on only during neighbour discovery (the first T^d of every tertiary
+        /// period); not with period/duty.
+        during: choice(During),
+        /// A mobile jammer's waypoints [[x, y], …] [m], driven from `center` at `speed`.
+        path: points,
+        /// A mobile jammer's speed [m/s]; needs `path`.
+        speed: positive("m/s"),
+    }
+}
+
+/// When a jammer is on, besides always or duty-cycled (`during`).
+pub(crate) struct During;
+
+impl Choice for During {
+    const OPTIONS: &'static [&'static str] = &["discovery"];
+}
+
+impl JsonSchema for During {
+    fn schema_name() -> Cow<'static, str> {
+        "During".into()
+    }
+
+    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
+        choice_schema(
+            Self::OPTIONS,
+            Some("When a jammer is on, besides always or duty-cycled."),
+        )
+    }
+}
+
+impl AttackKind for Jam {
+    const KIND: &'static str = "jam";
+    const EXAMPLES: &'static [&'static str] = &[
+        "center = [0.5, -1.25]\nradius = 10",
+        "center = [0, 0]\nradius = 10\nuntil = 3\nperiod = 0.5\nduty = 0.25\npath = [[10, 0], [20, 5]]\nspeed = 3",
+        "center = [0, 0]\nradius = 10\nduring = \"discovery\"",
+    ];
+    type Keys = JamKeys;
+    type Runtime = Jammer;
+
+    fn parse(k: &Read<'_, JamKeys>) -> Result<Jam, ScenarioError> {
+        let center = k.center()?;
+        let radius = k.radius()?;
+        let until = k.until()?;
+        let period = k.period()?;
+        let duty = k.duty()?;
+        let during = k.during()?;
+        let schedule = match (period, duty, during) {
+            (None, None, None) => Schedule::Always,
+            (Some(period), Some(duty), None) => Schedule::Duty { period, duty },
+            (None, None, Some(_)) => Schedule::Discovery,
+            (Some(_), None, None) => {
+                return Err(k.missing(
+                    "duty",
+                    "a duty-cycled jammer needs `duty`, the share of each `period` it is on",
+                ));
+            }
+            (None, Some(_), None) => {
+                return Err(k.missing("period", "a duty-cycled jammer needs `period` in s"));
+            }
+            (_, _, Some(_)) => {
+                return Err(k.err(
+                    "during",
+                    "`during` and `period`/`duty` cannot be combined".to_owned(),
+                ));
+            }
+        };
+        let path = k.path()?.unwrap_or_default();
+        let speed = k.speed()?;
+        let speed = match (path.is_empty(), speed) {
+            (true, None) => 0.0,
+            (false, Some(s)) => s,
+            (false, None) => {
+                return Err(k.missing("speed", "a mobile jammer (`path`) needs its `speed` in m/s"));
+            }
+            (true, Some(_)) => {
+                return Err(k.err("speed", "`speed` needs a `path` of waypoints".to_owned()));
+            }
+        };
+        Ok(Jam {
+            center,
+            radius,
+            until,
+            schedule,
+            path,
+            speed,
+        })
+    }
+
+    fn keys(&self) -> JamKeys {
+        let (period, duty, during) = match self.schedule {
+            Schedule::Always => (None, None, None),
+            Schedule::Duty { period, duty } => (Some(period), Some(duty), None),
+            Schedule::Discovery => (None, None, Some("discovery")),
+        };
+        let mobile = !self.path.is_empty();
+        JamKeys {
+            center: self.center,
+            radius: self.radius,
+            until: self.until,
+            period,
+            duty,
+            during,
+            path: mobile.then(|| self.path.clone()),
+            speed: mobile.then_some(self.speed),
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Jammer {
+        Jam::build(self, at, env)
+    }
+}
+
 impl Jam {
     /// A constant jammer.
     pub fn constant(center: [f64; 2], radius: f64, until: Option<f64>) -> Jam {
@@ -53,62 +184,6 @@ impl Jam {
             path: Vec::new(),
             speed: 0.0,
         }
-    }
-
-    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Jam, ScenarioError> {
-        let center = f.req_point(
-            "center",
-            "a jam event needs the centre [x, y] in m of the jammed disk",
-        )?;
-        let radius = f.req_positive(
-            "radius",
-            "m",
-            "a jam event needs the radius in m of the jammed disk",
-        )?;
-        let until = f.later_than("until", "at", at)?;
-        let period = f.positive("period", "s")?;
-        let duty = f.unit_fraction("duty")?;
-        let during = f.choice("during", &["discovery"])?;
-        let schedule = match (period, duty, during) {
-            (None, None, None) => Schedule::Always,
-            (Some(period), Some(duty), None) => Schedule::Duty { period, duty },
-            (None, None, Some(_)) => Schedule::Discovery,
-            (Some(_), None, None) => {
-                return Err(f.missing(
-                    "duty",
-                    "a duty-cycled jammer needs `duty`, the share of each `period` it is on",
-                ));
-            }
-            (None, Some(_), None) => {
-                return Err(f.missing("period", "a duty-cycled jammer needs `period` in s"));
-            }
-            (_, _, Some(_)) => {
-                return Err(f.err(
-                    "during",
-                    "`during` and `period`/`duty` cannot be combined".to_owned(),
-                ));
-            }
-        };
-        let path = f.points("path")?.unwrap_or_default();
-        let speed = f.positive("speed", "m/s")?;
-        let speed = match (path.is_empty(), speed) {
-            (true, None) => 0.0,
-            (false, Some(s)) => s,
-            (false, None) => {
-                return Err(f.missing("speed", "a mobile jammer (`path`) needs its `speed` in m/s"));
-            }
-            (true, Some(_)) => {
-                return Err(f.err("speed", "`speed` needs a `path` of waypoints".to_owned()));
-            }
-        };
-        Ok(Jam {
-            center,
-            radius,
-            until,
-            schedule,
-            path,
-            speed,
-        })
     }
 
     pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Jammer {

@@ -1,82 +1,145 @@
 //! Attacks on the microgrid's cyber layer, an open set: one file per kind, each a scenario
 //! event (`[[event]] kind = "…"`) documented in docs/scenario.md and docs/security.md.
 //!
-//! A kind is a validated description ([`Spec`], parsed by its own module from the event's
-//! keys) and a runtime ([`Attack`]) built from it when the run starts. The wireless channel
-//! and the DER roles consult the runtimes only through the [`Attack`] trait: whether a DER is
-//! jammed, what the attacker overhears and what it injects, what a compromised DER sends on
-//! the wireless network and what it claims on power talk; the bus, through the same trait,
-//! asks what power an attacker's device draws from it. A new attack is
-//! one new file plus, here, a variant of [`Spec`], its `kind` in [`KINDS`] and its arm in
-//! [`Spec::parse`], [`Spec::kind`] and [`Spec::build`]; the scenario parser, the validator,
-//! the simulation loop and the channel do not change.
+//! A kind is a validated description (an [`AttackKind`], a variant of [`Spec`]) parsed from
+//! the event's keys, and a runtime ([`Attack`]) built from it when the run starts. Its file
+//! declares its keys once ([`crate::keys::keys!`]: names, rules, units, docs), from which
+//! come its readers, its part of the canonical TOML (`scenario/write.rs`) and its JSON Schema
+//! (`scenario/schema.rs`); its parser reads them in order and checks what relates them. The
+//! wireless channel and the DER roles consult the runtimes only through the [`Attack`] trait:
+//! whether a DER is jammed, what the attacker overhears and what it injects, what a
+//! compromised DER sends on the wireless network and what it claims on power talk; the bus,
+//! through the same trait, asks what power an attacker's device draws from it.
+//!
+//! A new attack is one new file (its declaration, an [`AttackKind`] and its runtime) plus one
+//! line in the registry below ([`attacks!`]), which declares its module and gives [`Spec`]'s
+//! variant, [`KINDS`], [`Spec::parse`], [`Spec::kind`], [`Spec::build`], the writer's and the
+//! schema's dispatch; the scenario parser, the validator, the simulation loop and the channel
+//! do not change.
 
 pub mod bias;
-pub mod forge;
-pub mod insider;
-pub mod interference;
-pub mod jammer;
-pub mod replay;
 
 pub use jammer::Jammer;
 
-use crate::keys::{Keys, ScenarioError};
+use crate::keys::{Key, KeySet, KeyWriter, Keys, Read, ScenarioError};
+use schemars::{Schema, SchemaGenerator};
 use sdmg_agent::dvsss::claims::Lie;
 use std::fmt::Debug;
 
-/// A validated attack of a scenario event.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Spec {
-    /// Denial of service: a disk where no DER sends or receives ([`jammer`]).
-    Jam(jammer::Jam),
-    /// False data injection: forged gossip in another DER's name ([`forge`]).
-    Forge(forge::Forge),
-    /// Recorded packets sent again later ([`replay`]).
-    Replay(replay::Replay),
-    /// A compromised DER biasing its own gossip ([`insider`]).
-    Insider(insider::Insider),
-    /// A device on a bus modulating its power against power talk ([`interference`]).
-    Interference(interference::Interference),
+/// One kind of attack: its validated event (the implementor), the keys it declares, its
+/// parser and its runtime. Registered in [`attacks!`].
+pub(crate) trait AttackKind: Clone + Debug + PartialEq + Sized {
+    /// The event's `kind`.
+    const KIND: &'static str;
+    /// Events of the kind as TOML keys (without `at` and `kind`) that together use every
+    /// declared key, each valid at `at = 1` in a scenario with DERs 1 and 2 and the single
+    /// bus `"bus"`: the tests parse, write and schema-check each one.
+    const EXAMPLES: &'static [&'static str];
+    /// Its keys, declared once.
+    type Keys: KeySet;
+    /// What runs.
+    type Runtime: Attack + 'static;
+
+    /// The event from its keys, read in declaration order through `k`.
+    fn parse(k: &Read<'_, Self::Keys>) -> Result<Self, ScenarioError>;
+    /// Its keys as the canonical TOML writes them (`parse` of them gives `self` back).
+    fn keys(&self) -> Self::Keys;
+    /// The runtime of the attack that starts at `at` [s].
+    fn build(&self, at: f64, env: &Env<'_>) -> Self::Runtime;
 }
 
-/// The `kind` values of the attacks, in the order of [`Spec`].
-pub const KINDS: [&str; 5] = ["jam", "forge", "replay", "insider", "interference"];
+/// A registered kind, as the tests and the schema see it.
+pub(crate) struct Registered {
+    pub kind: &'static str,
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub keys: &'static [Key],
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub examples: &'static [&'static str],
+    /// The schema of an event of the kind, without its `kind` tag.
+    pub schema: fn(&mut SchemaGenerator) -> Schema,
+}
 
-impl Spec {
-    /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when `kind` is
-    /// no attack.
-    pub(crate) fn parse(kind: &str, at: f64, f: &dyn Keys) -> Option<Result<Spec, ScenarioError>> {
-        Some(match kind {
-            "jam" => jammer::Jam::parse(at, f).map(Spec::Jam),
-            "forge" => forge::Forge::parse(at, f).map(Spec::Forge),
-            "replay" => replay::Replay::parse(at, f).map(Spec::Replay),
-            "insider" => insider::Insider::parse(at, f).map(Spec::Insider),
-            "interference" => interference::Interference::parse(at, f).map(Spec::Interference),
-            _ => return None,
-        })
-    }
-
-    /// The event's `kind`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            Spec::Jam(_) => "jam",
-            Spec::Forge(_) => "forge",
-            Spec::Replay(_) => "replay",
-            Spec::Insider(_) => "insider",
-            Spec::Interference(_) => "interference",
+impl Registered {
+    fn of<A: AttackKind>() -> Registered {
+        Registered {
+            kind: A::KIND,
+            keys: A::Keys::KEYS,
+            examples: A::EXAMPLES,
+            schema: A::Keys::schema,
         }
     }
+}
 
-    /// The runtime of the attack that starts at `at` [s].
-    pub fn build(&self, at: f64, env: &Env<'_>) -> Box<dyn Attack> {
-        match self {
-            Spec::Jam(j) => Box::new(j.build(at, env)),
-            Spec::Forge(f) => Box::new(f.build(at, env)),
-            Spec::Replay(r) => Box::new(r.build(at, env)),
-            Spec::Insider(i) => Box::new(i.build(at, env)),
-            Spec::Interference(i) => Box::new(i.build(at, env)),
+/// The registry: one line per kind, `module::Type`, with the doc of its [`Spec`] variant.
+/// Declares the modules and generates [`Spec`], [`KINDS`], [`registry`] and the dispatch.
+macro_rules! attacks {
+    ($($(#[doc = $doc:tt])* $module:ident :: $kind:ident,)*) => {
+        $(pub mod $module;)*
+
+        /// A validated attack of a scenario event.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum Spec {
+            $($(#[doc = $doc])* $kind($module::$kind),)*
         }
-    }
+
+        /// The `kind` values of the attacks, in the order of [`Spec`].
+        pub const KINDS: &[&str] = &[$(<$module::$kind as AttackKind>::KIND,)*];
+
+        /// Every registered kind, in the order of [`Spec`].
+        pub(crate) fn registry() -> Vec<Registered> {
+            vec![$(Registered::of::<$module::$kind>(),)*]
+        }
+
+        impl Spec {
+            /// Parses the attack `kind` of an event at `at` [s] from its keys; `None` when
+            /// `kind` is no attack.
+            pub(crate) fn parse(
+                kind: &str,
+                at: f64,
+                f: &dyn Keys,
+            ) -> Option<Result<Spec, ScenarioError>> {
+                $(if kind == <$module::$kind as AttackKind>::KIND {
+                    let k = Read::new(f, at);
+                    return Some(<$module::$kind as AttackKind>::parse(&k).map(Spec::$kind));
+                })*
+                None
+            }
+
+            /// The event's `kind`.
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $(Spec::$kind(_) => <$module::$kind as AttackKind>::KIND,)*
+                }
+            }
+
+            /// The runtime of the attack that starts at `at` [s].
+            pub fn build(&self, at: f64, env: &Env<'_>) -> Box<dyn Attack> {
+                match self {
+                    $(Spec::$kind(a) => Box::new(<$module::$kind as AttackKind>::build(a, at, env)),)*
+                }
+            }
+
+            /// Writes the event's keys but `at` and `kind`, in declaration order.
+            pub(crate) fn write_keys(&self, w: &mut dyn KeyWriter) {
+                match self {
+                    $(Spec::$kind(a) => AttackKind::keys(a).write(w),)*
+                }
+            }
+        }
+    };
+}
+
+attacks! {
+    /// Denial of service: a disk where no DER sends or receives ([`jammer`]).
+    jammer::Jam,
+    /// False data injection: forged gossip in another DER's name ([`forge`]).
+    forge::Forge,
+    /// Recorded packets sent again later ([`replay`]).
+    replay::Replay,
+    /// A compromised DER biasing its own gossip ([`insider`]).
+    insider::Insider,
+    /// A device on a bus modulating its power against power talk ([`interference`]).
+    interference::Interference,
 }
 
 /// What an attack may know of the grid when it is built.

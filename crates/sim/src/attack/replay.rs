@@ -7,8 +7,8 @@
 //! consensus states of another load make the secondary control regulate against the past; on
 //! an authenticated data plane the counters were seen already, so every DER refuses them.
 
-use super::{Attack, Env, Injection, in_range};
-use crate::keys::{Keys, ScenarioError};
+use super::{Attack, AttackKind, Env, Injection, in_range};
+use crate::keys::{Read, ScenarioError, keys};
 
 /// A validated `kind = "replay"` event.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,21 +25,39 @@ pub struct Replay {
     pub range: Option<f64>,
 }
 
-impl Replay {
-    pub(crate) fn parse(at: f64, f: &dyn Keys) -> Result<Replay, ScenarioError> {
-        let record_until = f.later_than("record_until", "at", at)?.ok_or_else(|| {
-            f.missing(
-                "record_until",
-                "a replay event needs `record_until` in s, the end of its recording",
-            )
-        })?;
-        let replay_at = f.req_finite(
-            "replay_at",
-            "s",
-            "a replay event needs `replay_at` in s, when it starts sending",
-        )?;
+keys! {
+    /// Recorded packets sent again later, with their spacing, over and over.
+    pub(crate) struct ReplayKeys {
+        /// Time the recording starts [s].
+        at;
+        /// It records every datagram it hears on [at, record_until) [s]; later than `at`.
+        record_until: later(at) =
+            "a replay event needs `record_until` in s, the end of its recording",
+        /// It sends the recording again from then on [s]; >= record_until.
+        replay_at: finite("s") = "a replay event needs `replay_at` in s, when it starts sending",
+        /// When it stops [s], later than `replay_at`. Default the end of the run.
+        until: later(replay_at),
+        /// Where the attacker's radio is [x, y] [m]. Default the DERs' centroid.
+        position: point,
+        /// The attacker's radio range [m]. Default to the farthest DER.
+        range: positive("m"),
+    }
+}
+
+impl AttackKind for Replay {
+    const KIND: &'static str = "replay";
+    const EXAMPLES: &'static [&'static str] = &[
+        "record_until = 2\nreplay_at = 3",
+        "record_until = 2\nreplay_at = 3\nuntil = 8\nposition = [1, 2]\nrange = 300",
+    ];
+    type Keys = ReplayKeys;
+    type Runtime = Replayer;
+
+    fn parse(k: &Read<'_, ReplayKeys>) -> Result<Replay, ScenarioError> {
+        let record_until = k.record_until()?;
+        let replay_at = k.replay_at()?;
         if replay_at < record_until {
-            return Err(f.err(
+            return Err(k.err(
                 "replay_at",
                 format!("must be >= record_until = {record_until} s, got {replay_at}"),
             ));
@@ -47,12 +65,28 @@ impl Replay {
         Ok(Replay {
             record_until,
             replay_at,
-            until: f.later_than("until", "replay_at", replay_at)?,
-            position: f.point("position")?,
-            range: f.positive("range", "m")?,
+            until: k.until(replay_at)?,
+            position: k.position()?,
+            range: k.range()?,
         })
     }
 
+    fn keys(&self) -> ReplayKeys {
+        ReplayKeys {
+            record_until: self.record_until,
+            replay_at: self.replay_at,
+            until: self.until,
+            position: self.position,
+            range: self.range,
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Replayer {
+        Replay::build(self, at, env)
+    }
+}
+
+impl Replay {
     pub(crate) fn build(&self, at: f64, env: &Env<'_>) -> Replayer {
         let position = self.position.unwrap_or_else(|| {
             let n = env.positions.len().max(1) as f64;

@@ -5,10 +5,15 @@
 //! - [`Keys`]: the keys of one `[[event]]` table, as its kind reads them (a number with its
 //!   unit and range, a point, a DER or bus id, a choice), each read remembered so that a key
 //!   nobody read is refused. The scenario implements it over its parsed TOML; an attack's
-//!   parser (`crate::attack`) sees only this trait, so attacks do not depend on the scenario.
+//!   parser (`crate::attack`) sees only this trait, so attacks do not depend on the scenario;
+//! - [`keys!`]: an attack's keys declared once, from which its readers (over [`Keys`]), its
+//!   writer ([`KeySet::write`]) and its JSON Schema ([`KeySet::schema`]) derive.
 
+mod declare;
 mod error;
 
+pub use declare::Key;
+pub(crate) use declare::{Choice, KeySet, KeyWriter, Read, choice_schema, key_rule, keys, schema};
 pub use error::{ErrorKind, ScenarioError};
 
 type Result<T> = std::result::Result<T, ScenarioError>;
@@ -37,13 +42,13 @@ pub(crate) trait Keys {
     fn points(&self, key: &'static str) -> Result<Option<Vec<[f64; 2]>>>;
     /// An optional string among `options`.
     fn choice(&self, key: &'static str, options: &[&'static str]) -> Result<Option<&'static str>>;
-    /// A required bus id, as its index in the grid; `what` explains it when missing.
-    fn req_bus(&self, key: &'static str, what: &str) -> Result<usize>;
+    /// An optional bus id, as its index in the grid.
+    fn bus(&self, key: &'static str) -> Result<Option<usize>>;
     /// An optional non-empty list of distinct DER ids, as their indices in the scenario (in
     /// the order written).
     fn ders(&self, key: &'static str) -> Result<Option<Vec<usize>>>;
-    /// A required DER id, as its index in the scenario; `what` explains it when missing.
-    fn req_der(&self, key: &'static str, what: &str) -> Result<usize>;
+    /// An optional DER id, as its index in the scenario.
+    fn der(&self, key: &'static str) -> Result<Option<usize>>;
     /// The id of the DER at index `der`.
     fn der_id(&self, der: usize) -> u32;
 
@@ -51,16 +56,5 @@ pub(crate) trait Keys {
     fn req_positive(&self, key: &'static str, unit: &str, what: &str) -> Result<f64> {
         self.positive(key, unit)?
             .ok_or_else(|| self.missing(key, what))
-    }
-
-    /// A required finite number [`unit`]; `what` explains it when missing.
-    fn req_finite(&self, key: &'static str, unit: &str, what: &str) -> Result<f64> {
-        self.finite(key, unit)?
-            .ok_or_else(|| self.missing(key, what))
-    }
-
-    /// A required point `[x, y]` [m]; `what` explains it when missing.
-    fn req_point(&self, key: &'static str, what: &str) -> Result<[f64; 2]> {
-        self.point(key)?.ok_or_else(|| self.missing(key, what))
     }
 }

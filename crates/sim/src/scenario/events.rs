@@ -96,6 +96,11 @@ impl<'a> Fields<'a> {
         let Some(v) = self.get(key) else {
             return Err(self.missing(key, what));
         };
+        self.der_value(key, v)
+    }
+
+    /// The DER (index) that `v`, the value of `key`, names, and its span.
+    fn der_value(&self, key: &'static str, v: &Spanned<Value>) -> Result<(usize, Range<usize>)> {
         let Value::Integer(i) = v.get_ref() else {
             return Err(self.type_error(key, v, "an integer DER id"));
         };
@@ -239,9 +244,9 @@ impl Keys for Fields<'_> {
             })
     }
 
-    fn req_bus(&self, key: &'static str, what: &str) -> Result<usize> {
+    fn bus(&self, key: &'static str) -> Result<Option<usize>> {
         let Some(v) = self.get(key) else {
-            return Err(self.missing(key, what));
+            return Ok(None);
         };
         let Value::String(id) = v.get_ref() else {
             return Err(self.type_error(key, v, "a bus id (a string)"));
@@ -249,6 +254,7 @@ impl Keys for Fields<'_> {
         self.buses
             .iter()
             .position(|b| &b.id == id)
+            .map(Some)
             .ok_or_else(|| self.err(key, unknown_bus(id, self.buses, self.bus_listed)))
     }
 
@@ -288,8 +294,11 @@ impl Keys for Fields<'_> {
         self.ders[der].id
     }
 
-    fn req_der(&self, key: &'static str, what: &str) -> Result<usize> {
-        Ok(self.der(key, what)?.0)
+    fn der(&self, key: &'static str) -> Result<Option<usize>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        Ok(Some(self.der_value(key, v)?.0))
     }
 }
 
@@ -313,7 +322,7 @@ pub(super) fn events(
     let mut out = Vec::with_capacity(raw.len());
     // (der index, span of the `der` value) of trip/join events, in file order
     let mut der_refs: Vec<Option<(usize, Range<usize>)>> = Vec::with_capacity(raw.len());
-    let kinds: Vec<&str> = GRID_KINDS.iter().chain(&attack::KINDS).copied().collect();
+    let kinds: Vec<&str> = GRID_KINDS.iter().chain(attack::KINDS).copied().collect();
     for e in raw {
         let table = e.get_ref();
         let span = e.span();

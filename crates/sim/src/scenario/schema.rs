@@ -1,13 +1,15 @@
 //! The JSON Schema of the scenario format ([`json_schema`], `sdmg schema`), generated from the
 //! serde types of `raw.rs` and, for `[[event]]` (read key by key by the kinds' parsers), from
-//! [`Event`] below, which tests hold to the parsers' keys. JSON Schema draft-07, the dialect
+//! [`Event`] below: the grid's kinds ([`GridEvent`], which tests hold to the parsers' keys),
+//! then each registered attack's declared keys (`crate::attack::registry`). JSON Schema draft-07, the dialect
 //! TOML editors (taplo, Even Better TOML) read; it checks each key alone (type, range, spelling),
 //! the cross-key rules stay in `validate.rs`. It accepts every file `sdmg` accepts.
 
 use schemars::generate::SchemaSettings;
 use schemars::transform::{Transform, transform_subschemas};
-use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
+use schemars::{JsonSchema, Schema, SchemaGenerator};
 use serde_json::Value;
+use std::borrow::Cow;
 
 use super::raw::RawScenario;
 
@@ -61,17 +63,54 @@ impl Transform for NoNull {
 
 /// `[[event]]`: one event at time `at`; the other keys depend on `kind` (docs/scenario.md,
 /// docs/security.md).
-// Schema only: the parsers of `events.rs` and `crate::attack` read the event; the tests of the
-// schema check that each kind here has exactly the keys its parser takes.
+pub(crate) struct Event;
+
+impl JsonSchema for Event {
+    fn schema_name() -> Cow<'static, str> {
+        "Event".into()
+    }
+
+    /// The grid's kinds, then each attack's: one object per kind, tagged with its `kind` (as
+    /// `#[schemars(tag = "kind")]` tags a variant), turned into `if kind = K then …` rules.
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        let mut schema = GridEvent::json_schema(generator);
+        let Some(Value::Array(variants)) = schema.get_mut("oneOf") else {
+            unreachable!("the grid's kinds are a oneOf");
+        };
+        for attack in crate::attack::registry() {
+            let mut variant = (attack.schema)(generator);
+            let obj = variant.ensure_object();
+            let mut properties = serde_json::Map::new();
+            properties.insert(
+                "kind".to_owned(),
+                serde_json::json!({ "type": "string", "const": attack.kind }),
+            );
+            if let Some(Value::Object(keys)) = obj.remove("properties") {
+                properties.extend(keys);
+            }
+            obj.insert("properties".to_owned(), Value::Object(properties));
+            match obj.get_mut("required") {
+                Some(Value::Array(required)) => required.insert(0, "kind".into()),
+                _ => {
+                    obj.insert("required".to_owned(), serde_json::json!(["kind"]));
+                }
+            }
+            variants.push(variant.to_value());
+        }
+        by_kind(&mut schema);
+        schema
+    }
+}
+
+/// `[[event]]`: one event at time `at`; the other keys depend on `kind` (docs/scenario.md,
+/// docs/security.md).
+// Schema only: the parser of `events.rs` reads the grid's events; the tests of the schema check
+// that each kind here has exactly the keys its parser takes. The attacks' kinds follow in
+// [`Event`].
 #[derive(JsonSchema)]
-#[schemars(
-    tag = "kind",
-    rename_all = "lowercase",
-    deny_unknown_fields,
-    transform = by_kind
-)]
+#[schemars(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 #[allow(dead_code)]
-pub(crate) enum Event {
+pub(crate) enum GridEvent {
     /// A load's power changes.
     Load {
         /// Time of the event [s].
@@ -98,133 +137,6 @@ pub(crate) enum Event {
         at: f64,
         /// The DER that plugs in.
         der: DerId,
-    },
-    /// Denial of service: a disk where no DER sends or receives; duty-cycled (period, duty),
-    /// during discovery only, or mobile (path, speed).
-    Jam {
-        /// Time the jammer starts [s].
-        #[schemars(range(min = 0))]
-        at: f64,
-        /// Centre [x, y] of the jammed disk [m].
-        center: Point,
-        /// Radius of the jammed disk [m]: every packet sent or received inside is blocked.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        radius: f64,
-        /// When it stops [s], later than `at`. Default the end of the run.
-        until: Option<f64>,
-        /// A duty-cycled jammer's cycle [s], with `duty`.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        period: Option<f64>,
-        /// Share of each `period` it is on, from the period's start, in (0, 1].
-        #[schemars(extend("exclusiveMinimum" = 0), range(max = 1))]
-        duty: Option<f64>,
-        /// "discovery": on only during neighbour discovery (the first T^d of every tertiary
-        /// period); not with period/duty.
-        during: Option<During>,
-        /// A mobile jammer's waypoints [[x, y], …] [m], driven from `center` at `speed`.
-        #[schemars(length(min = 1))]
-        path: Option<Vec<Point>>,
-        /// A mobile jammer's speed [m/s]; needs `path`.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        speed: Option<f64>,
-    },
-    /// False data injection: forged gossip in another DER's name.
-    Forge {
-        /// Time the attack starts [s].
-        #[schemars(range(min = 0))]
-        at: f64,
-        /// The DER the forged packets claim to come from.
-        der: DerId,
-        /// Added to the voltage estimate v̄ of the copied gossip [V]. `v_bias` or `i_bias` ≠ 0.
-        v_bias: Option<f64>,
-        /// Added to the per-unit current estimate ī/α of the copied gossip [A].
-        i_bias: Option<f64>,
-        /// The bias grows linearly from zero over this time [s]; needs a bias.
-        #[schemars(range(min = 0))]
-        ramp: Option<f64>,
-        /// When it stops [s], later than `at`. Default the end of the run.
-        until: Option<f64>,
-        /// Interval between forged packets [s]. Default T^sc.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        period: Option<f64>,
-        /// Where the attacker's radio is [x, y] [m]. Default the impersonated DER's position.
-        position: Option<Point>,
-        /// The attacker's radio range [m]. Default ρ.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        range: Option<f64>,
-    },
-    /// Recorded packets sent again later, with their spacing, over and over.
-    Replay {
-        /// Time the recording starts [s].
-        #[schemars(range(min = 0))]
-        at: f64,
-        /// It records every datagram it hears on [at, record_until) [s]; later than `at`.
-        record_until: f64,
-        /// It sends the recording again from then on [s]; >= record_until.
-        replay_at: f64,
-        /// When it stops [s], later than `replay_at`. Default the end of the run.
-        until: Option<f64>,
-        /// Where the attacker's radio is [x, y] [m]. Default the DERs' centroid.
-        position: Option<Point>,
-        /// The attacker's radio range [m]. Default to the farthest DER.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        range: Option<f64>,
-    },
-    /// A compromised DER biasing its own gossip and/or lying on power talk (at least one lie).
-    Insider {
-        /// Time the attack starts [s].
-        #[schemars(range(min = 0))]
-        at: f64,
-        /// The compromised DER.
-        der: DerId,
-        /// Added to its own voltage estimate v̄ on its gossip [V].
-        v_bias: Option<f64>,
-        /// Added to its own per-unit current estimate ī/α on its gossip [A].
-        i_bias: Option<f64>,
-        /// The bias grows linearly from zero over this time [s]; needs a bias.
-        #[schemars(range(min = 0))]
-        ramp: Option<f64>,
-        /// On power talk it claims this multiple of its capacity P_{u,M}; not with `capacity`.
-        #[schemars(range(min = 0))]
-        capacity_factor: Option<f64>,
-        /// On power talk it claims this capacity [W]; not with `capacity_factor`.
-        #[schemars(range(min = 0))]
-        capacity: Option<f64>,
-        /// DER ids it claims wireless links to on power talk (not itself, no repeats).
-        #[schemars(length(min = 1), extend("uniqueItems" = true))]
-        claim_links: Option<Vec<DerId>>,
-        /// DER ids it claims no link to on power talk (not itself, none in claim_links).
-        #[schemars(length(min = 1), extend("uniqueItems" = true))]
-        deny_links: Option<Vec<DerId>>,
-        /// When it stops [s], later than `at`. Default the end of the run.
-        until: Option<f64>,
-    },
-    /// A device on a bus modulating its power against power talk.
-    Interference {
-        /// Time the device starts [s].
-        #[schemars(range(min = 0))]
-        at: f64,
-        /// The bus the attacker's device is connected to ("bus" for the implicit single bus).
-        bus: String,
-        /// Modulation amplitude [W]: the device draws +power or −power as a current
-        /// power/v_ref.
-        #[schemars(extend("exclusiveMinimum" = 0))]
-        power: f64,
-        /// "noise": a random sign every symbol period; "collide": the same, only while a
-        /// power-talk channel runs; "imitate": a forged claim frame in the name of `der` with
-        /// `capacity`.
-        #[schemars(schema_with = "patterns")]
-        pattern: String,
-        /// pattern = "imitate": the DER in whose name the forged claim is sent.
-        der: Option<DerId>,
-        /// pattern = "imitate": the capacity the forged claim carries [W], at most 1e6.
-        #[schemars(
-            extend("exclusiveMinimum" = 0),
-            range(max = sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS)
-        )]
-        capacity: Option<f64>,
-        /// When it stops [s], later than `at`. Default the end of the run.
-        until: Option<f64>,
     },
 }
 
@@ -269,26 +181,4 @@ fn by_kind(schema: &mut Schema) {
     schema.insert("allOf".to_owned(), Value::Array(rules));
 }
 
-/// A DER id as written, 1 ..= 4294967295.
-#[derive(JsonSchema)]
-#[schemars(transparent)]
-#[allow(dead_code)]
-pub(crate) struct DerId(#[schemars(range(min = 1, max = 4294967295_i64))] i64);
-
-/// A point [x, y] [m].
-#[derive(JsonSchema)]
-#[schemars(transparent)]
-#[allow(dead_code)]
-pub(crate) struct Point(#[schemars(length(equal = 2))] Vec<f64>);
-
-/// When a jammer is on, besides always or duty-cycled.
-#[derive(JsonSchema)]
-#[schemars(rename_all = "lowercase")]
-#[allow(dead_code)]
-pub(crate) enum During {
-    Discovery,
-}
-
-fn patterns(_: &mut SchemaGenerator) -> Schema {
-    json_schema!({ "type": "string", "enum": crate::attack::interference::PATTERNS })
-}
+pub(crate) use crate::keys::schema::DerId;

@@ -8,11 +8,7 @@
 use std::fmt::Write;
 
 use super::{EventKind, Mode, Policy, Scenario, SecondaryForm};
-use crate::attack::Spec;
-use crate::attack::bias::Bias;
-use crate::attack::insider::Claimed;
-use crate::attack::interference::Pattern;
-use crate::attack::jammer::Schedule;
+use crate::keys::KeyWriter;
 
 /// A TOML value in its canonical spelling.
 fn value(x: impl Into<toml::Value>) -> String {
@@ -60,17 +56,43 @@ impl Out {
     fn str(&mut self, key: &str, x: &str) {
         self.raw(key, &value(x));
     }
+}
 
-    fn opt_num(&mut self, key: &str, x: Option<f64>) {
-        if let Some(x) = x {
-            self.num(key, x);
-        }
+/// An attack event's keys, as its declaration writes them ([`crate::keys::KeySet::write`]):
+/// DERs and buses by id.
+struct EventKeys<'a> {
+    o: &'a mut Out,
+    scenario: &'a Scenario,
+}
+
+impl KeyWriter for EventKeys<'_> {
+    fn num(&mut self, key: &str, x: f64) {
+        self.o.num(key, x);
     }
 
-    fn bias(&mut self, b: &Bias) {
-        self.num("v_bias", b.v);
-        self.num("i_bias", b.i);
-        self.num("ramp", b.ramp);
+    fn point(&mut self, key: &str, p: [f64; 2]) {
+        self.o.raw(key, &point(p));
+    }
+
+    fn points(&mut self, key: &str, ps: &[[f64; 2]]) {
+        self.o.raw(key, &points(ps));
+    }
+
+    fn str(&mut self, key: &str, s: &str) {
+        self.o.str(key, s);
+    }
+
+    fn der(&mut self, key: &str, der: usize) {
+        self.o.int(key, self.scenario.ders[der].id.into());
+    }
+
+    fn ders(&mut self, key: &str, ders: &[usize]) {
+        let list = ids(ders.iter().map(|&u| self.scenario.ders[u].id));
+        self.o.raw(key, &list);
+    }
+
+    fn bus(&mut self, key: &str, bus: usize) {
+        self.o.str(key, &self.scenario.grid.buses[bus].id);
     }
 }
 
@@ -212,7 +234,6 @@ impl Scenario {
     /// One `[[event]]` table's keys.
     fn write_event(&self, o: &mut Out, at: f64, kind: &EventKind) {
         let der = |u: usize| u64::from(self.ders[u].id);
-        let der_ids = |list: &[usize]| ids(list.iter().map(|&u| self.ders[u].id));
         o.num("at", at);
         match kind {
             EventKind::Load { load, power } => {
@@ -230,76 +251,7 @@ impl Scenario {
             }
             EventKind::Attack(spec) => {
                 o.str("kind", spec.kind());
-                match spec {
-                    Spec::Jam(j) => {
-                        o.raw("center", &point(j.center));
-                        o.num("radius", j.radius);
-                        o.opt_num("until", j.until);
-                        match j.schedule {
-                            Schedule::Always => {}
-                            Schedule::Duty { period, duty } => {
-                                o.num("period", period);
-                                o.num("duty", duty);
-                            }
-                            Schedule::Discovery => o.str("during", "discovery"),
-                        }
-                        if !j.path.is_empty() {
-                            o.raw("path", &points(&j.path));
-                            o.num("speed", j.speed);
-                        }
-                    }
-                    Spec::Forge(f) => {
-                        o.int("der", der(f.der));
-                        o.bias(&f.bias);
-                        o.opt_num("until", f.until);
-                        o.opt_num("period", f.period);
-                        if let Some(p) = f.position {
-                            o.raw("position", &point(p));
-                        }
-                        o.opt_num("range", f.range);
-                    }
-                    Spec::Replay(r) => {
-                        o.num("record_until", r.record_until);
-                        o.num("replay_at", r.replay_at);
-                        o.opt_num("until", r.until);
-                        if let Some(p) = r.position {
-                            o.raw("position", &point(p));
-                        }
-                        o.opt_num("range", r.range);
-                    }
-                    Spec::Insider(i) => {
-                        o.int("der", der(i.der));
-                        if let Some(b) = &i.bias {
-                            o.bias(b);
-                        }
-                        match i.capacity {
-                            None => {}
-                            Some(Claimed::Factor(k)) => o.num("capacity_factor", k),
-                            Some(Claimed::Watts(w)) => o.num("capacity", w),
-                        }
-                        if !i.claim_links.is_empty() {
-                            o.raw("claim_links", &der_ids(&i.claim_links));
-                        }
-                        if !i.deny_links.is_empty() {
-                            o.raw("deny_links", &der_ids(&i.deny_links));
-                        }
-                        o.opt_num("until", i.until);
-                    }
-                    Spec::Interference(i) => {
-                        o.str("bus", &self.grid.buses[i.bus].id);
-                        o.num("power", i.power);
-                        match i.pattern {
-                            Pattern::Noise => o.str("pattern", "noise"),
-                            Pattern::Collide => o.str("pattern", "collide"),
-                            Pattern::Imitate { der: u, capacity } => {
-                                o.str("pattern", "imitate");
-                                o.int("der", der(u));
-                                o.num("capacity", capacity);
-                            }
-                        }
-                        o.opt_num("until", i.until);
-                    }
-                }
+                spec.write_keys(&mut EventKeys { o, scenario: self });
             }
         }
     }

@@ -419,18 +419,29 @@ fn mutated_scenarios_are_rejected_at_the_key() {
 // ---------------------------------------------------------------------------------------------
 // `[[event]]`: the kinds and their keys are the parsers'
 
-/// A valid event of every kind, and of every branch that reads keys of its own.
+/// A valid event of every grid kind; the attacks' are their registered examples
+/// ([`attack_events`]).
 const EVENTS: &[&str] = &[
     "at = 1\nkind = \"load\"\nload = \"load1\"\npower = 10",
     "at = 1\nkind = \"trip\"\nder = 1",
     "at = 1\nkind = \"join\"\nder = 2",
-    "at = 1\nkind = \"jam\"\ncenter = [0, 0]\nradius = 5",
-    "at = 1\nkind = \"forge\"\nder = 1\nv_bias = 1",
-    "at = 1\nkind = \"replay\"\nrecord_until = 2\nreplay_at = 3",
-    "at = 1\nkind = \"insider\"\nder = 1\nv_bias = 1",
-    "at = 1\nkind = \"interference\"\nbus = \"bus\"\npower = 10\npattern = \"noise\"",
-    "at = 1\nkind = \"interference\"\nbus = \"bus\"\npower = 10\npattern = \"imitate\"\nder = 1\ncapacity = 5",
 ];
+
+/// Every registered attack's examples (`AttackKind::EXAMPLES`, together every key and every
+/// branch that reads keys of its own) as events at 1 s, with the attack.
+fn attack_events() -> Vec<(crate::attack::Registered, Vec<String>)> {
+    crate::attack::registry()
+        .into_iter()
+        .map(|a| {
+            let events = a
+                .examples
+                .iter()
+                .map(|keys| format!("at = 1\nkind = \"{}\"\n{keys}", a.kind))
+                .collect();
+            (a, events)
+        })
+        .collect()
+}
 
 /// DERs 1 (online) and 2 (offline, for `join`), a load, then `event`.
 fn with_event(event: &str) -> String {
@@ -481,7 +492,12 @@ fn schema_keys() -> BTreeMap<String, BTreeSet<String>> {
 #[test]
 fn each_kind_has_the_keys_of_its_parser() {
     let mut parsers: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for event in EVENTS {
+    let attacks: Vec<String> = attack_events().into_iter().flat_map(|(_, e)| e).collect();
+    for event in EVENTS
+        .iter()
+        .copied()
+        .chain(attacks.iter().map(String::as_str))
+    {
         let text = with_event(event);
         if let Err(e) = parse(&text) {
             panic!("the sample event is invalid: {e}\n{text}");
@@ -514,4 +530,116 @@ fn the_kinds_are_the_parsers() {
         .map(|k| k.as_str().expect("a string").to_owned())
         .collect();
     assert_eq!(enumerated, parser);
+}
+
+/// Per kind, its `then` schema.
+fn schema_of(kind: &str) -> Value {
+    let schema = json_schema();
+    let rules = schema["definitions"]["Event"]["allOf"]
+        .as_array()
+        .expect("one rule per kind");
+    rules
+        .iter()
+        .find(|r| r["if"]["properties"]["kind"]["const"] == kind)
+        .unwrap_or_else(|| panic!("no rule for kind {kind}"))["then"]
+        .clone()
+}
+
+/// Every registered attack: its schema has exactly its declared keys, required as declared,
+/// each described with its declared unit; its parser takes exactly them (over its examples);
+/// its examples use them all, pass the schema and round-trip through the canonical TOML, which
+/// writes no other key.
+#[test]
+fn every_registered_attack_agrees_with_its_declaration() {
+    let registered = attack_events();
+    assert_eq!(
+        registered.iter().map(|(a, _)| a.kind).collect::<Vec<_>>(),
+        crate::attack::KINDS,
+    );
+    for (attack, events) in &registered {
+        let kind = attack.kind;
+        let declared: Vec<&str> = attack.keys.iter().map(|k| k.name).collect();
+        let mut all: BTreeSet<String> = ["at", "kind"].map(str::to_owned).into();
+        all.extend(declared.iter().map(|k| k.to_string()));
+
+        let then = schema_of(kind);
+        let properties = then["properties"].as_object().expect("properties");
+        let in_schema: BTreeSet<String> = properties.keys().cloned().collect();
+        assert_eq!(in_schema, all, "{kind}: the schema's keys");
+        let mut required = vec!["kind", "at"];
+        required.extend(attack.keys.iter().filter(|k| k.required).map(|k| k.name));
+        assert_eq!(then["required"], serde_json::json!(required), "{kind}");
+        for key in attack.keys.iter().filter(|k| !k.unit.is_empty()) {
+            let description = properties[key.name]["description"].as_str().unwrap();
+            assert!(
+                description.contains(&format!("[{}]", key.unit)),
+                "{kind}.{}: the doc `{description}` does not give the unit [{}]",
+                key.name,
+                key.unit
+            );
+        }
+
+        let mut taken = BTreeSet::new();
+        let mut used = BTreeSet::new();
+        for event in events {
+            let text = with_event(event);
+            let s = match parse(&text) {
+                Ok(s) => s,
+                Err(e) => panic!("{kind}: the example is invalid: {e}\n{text}"),
+            };
+            let (parsed_kind, keys) = parser_keys(event);
+            assert_eq!(parsed_kind, kind);
+            taken.extend(keys);
+            used.extend(
+                to_json(&text)["event"][0]
+                    .as_object()
+                    .unwrap()
+                    .keys()
+                    .cloned(),
+            );
+            // write → parse gives the event back, and writes only declared keys
+            let written = s.to_toml();
+            let back = Scenario::from_toml_str(&written, "written.toml")
+                .unwrap_or_else(|e| panic!("{kind}: the written TOML does not parse: {e}"));
+            assert_eq!(back, s, "{kind}: the round trip changed\n{written}");
+            let json = to_json(&written);
+            let event = json["event"].as_array().unwrap().last().unwrap();
+            for key in event.as_object().unwrap().keys() {
+                assert!(all.contains(key), "{kind}: `{key}` written, not declared");
+            }
+            assert_accepted("a written example", &written);
+        }
+        assert_eq!(taken, all, "{kind}: the keys its parser takes");
+        assert_eq!(used, all, "{kind}: its examples use every key");
+    }
+}
+
+/// Every registered attack is documented: a row of the attacks table of docs/security.md,
+/// and each of its keys in the `[[event]]` table of docs/scenario.md with the kind among the
+/// row's kinds.
+#[test]
+fn every_registered_attack_is_documented() {
+    let security = include_str!("../../../../../docs/security.md");
+    let scenario = include_str!("../../../../../docs/scenario.md");
+    let events = &scenario[scenario.find("### `[[event]]`").expect("the event section")..];
+    let events = &events[..events.find("\n## ").unwrap_or(events.len())];
+    for attack in crate::attack::registry() {
+        let kind = attack.kind;
+        assert!(
+            security.contains(&format!("\n| `{kind}` |")),
+            "docs/security.md's attacks table has no row for `{kind}`"
+        );
+        for key in attack.keys {
+            let documented = events.lines().any(|l| {
+                let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+                cells.get(1) == Some(&format!("`{}`", key.name).as_str())
+                    && cells.get(5).is_some_and(|kinds| kinds.contains(kind))
+            });
+            assert!(
+                documented,
+                "docs/scenario.md's [[event]] table has no row for `{}` listing `{kind}`",
+                key.name
+            );
+        }
+    }
 }
