@@ -189,7 +189,9 @@ impl Channel {
     /// Broadcasts from `from`: calls `deliver(v)` for each neighbour `v` that receives it.
     /// A jammed sender reaches nobody, a jammed receiver hears nothing, and each remaining
     /// reception is lost independently with the loss probability (one draw per reception, in
-    /// ascending receiver order, so runs are reproducible).
+    /// ascending receiver order, so runs are reproducible); a reception that an attack
+    /// suppresses ([`Attack::suppresses`], of the datagram last handed to
+    /// [`Channel::overhear`]) is not delivered either.
     pub fn broadcast(&mut self, from: usize, mut deliver: impl FnMut(usize)) {
         if self.jammed[from] {
             return;
@@ -199,6 +201,10 @@ impl Channel {
                 continue;
             }
             if self.loss > 0.0 && self.rng.random::<f64>() < self.loss {
+                continue;
+            }
+            // After the draw, so that the honest receptions' draws stay as they were.
+            if self.listening && self.attacks.iter().any(|a| a.suppresses(from, v)) {
                 continue;
             }
             deliver(v);

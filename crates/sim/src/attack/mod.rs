@@ -7,9 +7,10 @@
 //! come its readers, its part of the canonical TOML (`scenario/write.rs`) and its JSON Schema
 //! (`scenario/schema.rs`); its parser reads them in order and checks what relates them. The
 //! wireless channel and the DER roles consult the runtimes only through the [`Attack`] trait:
-//! whether a DER is jammed, what the attacker overhears and what it injects, what a
-//! compromised DER sends on the wireless network and what it claims on power talk; the bus,
-//! through the same trait, asks what power an attacker's device draws from it.
+//! whether a DER is jammed, what the attacker overhears, which receptions of it the attacker
+//! suppresses and what it injects, what a compromised DER sends on the wireless network and
+//! what it claims on power talk; the bus, through the same trait, asks what power an
+//! attacker's device draws from it.
 //!
 //! A new attack is one new file (its declaration, an [`AttackKind`] and its runtime) plus one
 //! line in the registry below ([`attacks!`]), which declares its module and gives [`Spec`]'s
@@ -210,6 +211,14 @@ pub trait Attack: Debug + Send {
 
     /// A datagram DER `from` (index) sent at `t`, as on the air.
     fn overhear(&mut self, _t: f64, _from: usize, _wire: &[u8]) {}
+
+    /// Whether DER `to` (index) is kept from receiving the datagram of DER `from` that
+    /// [`Attack::overhear`] was handed last: a selective jam of what the attacker captured, to
+    /// send it itself. Asked for each reception of that datagram (after its loss draw) of an
+    /// attack that [`Attack::listens`].
+    fn suppresses(&self, _from: usize, _to: usize) -> bool {
+        false
+    }
 
     /// The datagrams the attacker sends at `t`, pushed to `out`. Called once a primary step.
     fn inject(&mut self, _t: f64, _out: &mut Vec<Injection>) {}
