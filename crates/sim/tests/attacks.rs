@@ -250,3 +250,119 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
     let flagged: Vec<&[u32]> = attacked.periods.iter().map(|p| &p.flagged[..]).collect();
     assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
 }
+
+/// The delay attack on the channel: DERs 0, 1, 2 on a line 100 m apart (ρ = 150 m), the
+/// attacker's radio covering DERs 0 and 1. What DER 1 sends reaches DER 2 (out of the radio's
+/// range) at once and DER 0 (in range) only `delay` later, byte for byte; what DER 2 sends is
+/// not captured; after `until` nothing is.
+#[test]
+fn delayed_gossip_arrives_delay_later_and_the_originals_are_suppressed_in_range() {
+    use sdmg_sim::attack::delay::Delay;
+    use sdmg_sim::attack::{Env, Spec};
+    use sdmg_sim::channel::Channel;
+
+    let positions = vec![[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]];
+    let ids = [1, 2, 3];
+    let env = Env {
+        positions: &positions,
+        ids: &ids,
+        secondary_period: 1e-2,
+        tertiary_period: 20.0,
+        discovery: 10.0,
+        range: 150.0,
+        authenticated: false,
+        symbol: 1e-2,
+        ptch: None,
+        seed: 1,
+        index: 0,
+    };
+    let spec = Spec::Delay(Delay {
+        delay: 0.25,
+        until: Some(3.0),
+        position: Some([50.0, 0.0]),
+        range: Some(60.0),
+    });
+    assert_eq!(spec.kind(), "delay");
+    let mut channel = Channel::new(positions.clone(), 150.0, 0.0, 1);
+    channel.add_attack(spec.build(1.0, &env));
+    channel.refresh(0.0);
+    assert!(channel.listening());
+
+    // (time [s], sender, datagram) sent, and (time, receiver, datagram) received, over 4 s of
+    // primary steps of 0.1 ms.
+    let sent: [(f64, usize, &[u8]); 4] = [
+        (0.5, 1, b"before"),
+        (1.5, 1, b"gossip of 1"),
+        (1.75, 2, b"gossip of 2"),
+        (3.5, 0, b"after"),
+    ];
+    let mut received: Vec<(f64, usize, Vec<u8>)> = Vec::new();
+    for k in 0..=40_000 {
+        let t = k as f64 * 1e-4;
+        channel.inject(t, |to, wire| received.push((t, to, wire.to_vec())));
+        for &(at, from, wire) in &sent {
+            if (t - at).abs() < 0.5e-4 {
+                channel.overhear(t, from, wire);
+                channel.broadcast(from, |to| received.push((t, to, wire.to_vec())));
+            }
+        }
+    }
+    let got: Vec<(String, usize, &[u8])> = received
+        .iter()
+        .map(|(t, to, w)| (format!("{t:.4}"), *to, &w[..]))
+        .collect();
+    let expected: Vec<(String, usize, &[u8])> = vec![
+        // before `at`: as without the attack
+        ("0.5000".into(), 0, b"before"),
+        ("0.5000".into(), 2, b"before"),
+        // DER 2, out of the radio's range, hears the original; DER 0 a copy 0.25 s later
+        ("1.5000".into(), 2, b"gossip of 1"),
+        ("1.7500".into(), 0, b"gossip of 1"),
+        // a sender out of range is not captured
+        ("1.7500".into(), 1, b"gossip of 2"),
+        // after `until`: as without the attack
+        ("3.5000".into(), 1, b"after"),
+    ];
+    assert_eq!(got, expected);
+}
+
+/// A radio over the case study delaying every datagram from 25 s (`delay` as given).
+fn delay(seconds: f64) -> String {
+    format!("[[event]]\nat = 25.0\nkind = \"delay\"\ndelay = {seconds}\n")
+}
+
+/// Delayed gossip is authentic and its counters fresh (the originals were suppressed): within
+/// the 1 s freshness bound the authenticated data plane accepts every delayed datagram and
+/// the run is the unauthenticated one, bit for bit, with the sharing broken (stale consensus
+/// states); beyond it every delayed datagram is refused as stale, which leaves a denial of
+/// service.
+#[test]
+fn delayed_gossip_breaks_sharing_within_the_freshness_bound_and_is_refused_beyond_it() {
+    let clean = simulate(&case_study(ON, "")).0;
+    assert!(j_sc(&clean).iter().all(|&j| j < 0.05), "{:?}", j_sc(&clean));
+
+    let (off, csv_off) = simulate(&case_study(OFF, &delay(0.9)));
+    let (on, csv_on) = simulate(&case_study(ON, &delay(0.9)));
+    assert_eq!(
+        csv_on, csv_off,
+        "authentication does not see a delay under 1 s"
+    );
+    assert!(j_sc(&on)[2] > 1.0, "{:?}", j_sc(&on));
+    let c = on.security.unwrap();
+    assert!(c.injected > 10_000, "{c:?}");
+    assert_eq!(
+        c.replayed + c.bad_tag + c.malformed + c.unknown_sender,
+        0,
+        "{c:?}"
+    );
+    assert_eq!(off.security.unwrap().injected, c.injected);
+
+    let (late, _) = simulate(&case_study(ON, &delay(2.0)));
+    let c = late.security.unwrap();
+    assert!(c.injected > 10_000, "{c:?}");
+    assert_eq!(
+        c.replayed, c.injected,
+        "every delayed datagram refused: {c:?}"
+    );
+    assert_eq!(c.bad_tag + c.malformed + c.unknown_sender, 0, "{c:?}");
+}

@@ -141,6 +141,8 @@ attacks! {
     insider::Insider,
     /// A device on a bus modulating its power against power talk ([`interference`]).
     interference::Interference,
+    /// Captured datagrams delivered late ([`delay`]).
+    delay::Delay,
 }
 
 /// What an attack may know of the grid when it is built.

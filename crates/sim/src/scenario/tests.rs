@@ -1275,6 +1275,66 @@ fn event_missing_or_foreign_keys() {
     );
 }
 
+/// A delay event: `delay` required and > 0, its keys named when a foreign one is given.
+#[test]
+fn delay_event_keys() {
+    let s = ok(&format!(
+        "{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 0.25\nuntil = 9\nrange = 40\n"
+    ));
+    let EventKind::Attack(Spec::Delay(d)) = &s.events[0].kind else {
+        panic!("{:?}", s.events[0].kind);
+    };
+    assert_eq!(
+        *d,
+        crate::attack::delay::Delay {
+            delay: 0.25,
+            until: Some(9.0),
+            position: None,
+            range: Some(40.0),
+        }
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\nuntil = 9\n"),
+        8,
+        1,
+        Some("event.delay"),
+        &["missing; a delay event needs `delay` in s, how late it delivers what it captures"],
+    );
+    for (bad, got) in [("0", "got 0"), ("-0.5", "got -0.5")] {
+        fails(
+            &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = {bad}\n"),
+            11,
+            9,
+            Some("event.delay"),
+            &["must be > 0 s", got],
+        );
+    }
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = \"long\"\n"),
+        11,
+        9,
+        Some("event.delay"),
+        &["invalid type: string `\"long\"`, expected a number"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 1\nuntil = 1.5\n"),
+        12,
+        9,
+        Some("event.until"),
+        &["must be later than at = 2 s, got 1.5"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 1\nrecord_until = 3\n"),
+        12,
+        16,
+        Some("event.record_until"),
+        &[
+            "`record_until` does not belong to a kind = \"delay\" event \
+             (it takes at, kind, delay, until, position, range)",
+        ],
+    );
+}
+
 #[test]
 fn event_bad_values() {
     fails(

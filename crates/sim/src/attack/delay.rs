@@ -1,0 +1,271 @@
+//! Delay: an outsider's radio captures the datagrams of the DERs in its range and delivers
+//! them late, byte for byte: a selective jam of each original plus its re-injection.
+//!
+//! `[[event]] kind = "delay"` with `delay` [s] (how late), optionally `until` [s] (it captures
+//! on `[at, until)`; what it captured is still delivered), `position` [m] (the centre of the
+//! DERs by default) and `range` [m] of its radio (by default, reaching every DER), as
+//! `replay`'s. A datagram that a DER in range sends while it captures reaches none of that
+//! DER's neighbours in range when it is sent ([`Attack::suppresses`]); each of them receives
+//! it `delay` later instead (at the first primary step from then on), with a loss draw of its
+//! own. Neighbours out of the radio's range hear the original as usual; nobody hears a copy
+//! who would not have heard the original.
+//!
+//! Stale consensus states make the secondary control regulate against the past. The
+//! authenticated data plane accepts them: the tag is the sender's and, the original having
+//! been suppressed, the counter is fresh. Only its freshness bound (`sdmg_agent::auth::MAX_AGE`,
+//! 1 s) refuses a datagram delayed longer than that.
+
+use std::collections::VecDeque;
+
+use super::{Attack, AttackKind, Env, Injection, in_range};
+use crate::keys::{Read, ScenarioError, keys};
+use crate::wireless::unit_disk_links;
+
+keys! {
+    /// Every datagram of the DERs in range captured and delivered `delay` late.
+    pub(crate) struct DelayKeys {
+        /// Time it starts capturing [s].
+        at;
+        /// How late it delivers what it captured [s].
+        delay: positive("s") = "a delay event needs `delay` in s, how late it delivers what it \
+                                captures",
+        /// When it stops capturing [s], later than `at`; what it captured is still delivered.
+        /// Default the end of the run.
+        until: later(at),
+        /// Where the attacker's radio is [x, y] [m]. Default the DERs' centroid.
+        position: point,
+        /// The attacker's radio range [m]. Default to the farthest DER.
+        range: positive("m"),
+    }
+}
+
+/// A validated `kind = "delay"` event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Delay {
+    /// How late each captured datagram is delivered [s].
+    pub delay: f64,
+    /// When it stops capturing [s]; `None`: never.
+    pub until: Option<f64>,
+    /// Position of the radio [m]; `None`: the DERs' centroid.
+    pub position: Option<[f64; 2]>,
+    /// Range of the radio [m]; `None`: as far as the farthest DER.
+    pub range: Option<f64>,
+}
+
+impl AttackKind for Delay {
+    const KIND: &'static str = "delay";
+    const EXAMPLES: &'static [&'static str] = &[
+        "delay = 0.5",
+        "delay = 2\nuntil = 30\nposition = [5, 5]\nrange = 50",
+    ];
+    type Keys = DelayKeys;
+    type Runtime = Delayer;
+
+    fn parse(k: &Read<'_, DelayKeys>) -> Result<Delay, ScenarioError> {
+        Ok(Delay {
+            delay: k.delay()?,
+            until: k.until()?,
+            position: k.position()?,
+            range: k.range()?,
+        })
+    }
+
+    fn keys(&self) -> DelayKeys {
+        DelayKeys {
+            delay: self.delay,
+            until: self.until,
+            position: self.position,
+            range: self.range,
+        }
+    }
+
+    fn build(&self, at: f64, env: &Env<'_>) -> Delayer {
+        let position = self.position.unwrap_or_else(|| {
+            let n = env.positions.len().max(1) as f64;
+            let (x, y) = env
+                .positions
+                .iter()
+                .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+            [x / n, y / n]
+        });
+        // By default a radio that reaches every DER (a mast over the grid).
+        let range = self.range.unwrap_or_else(|| {
+            env.positions
+                .iter()
+                .map(|p| ((p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2)).sqrt())
+                .fold(0.0, f64::max)
+        });
+        let n = env.positions.len();
+        let mut covers = vec![false; n];
+        for u in in_range(env, position, range) {
+            covers[u] = true;
+        }
+        // The receivers of each sender's originals that it suppresses: its neighbours (the
+        // channel's unit disk of range ρ) in the radio's range.
+        let mut receivers = vec![Vec::new(); n];
+        for (a, b) in unit_disk_links(env.positions, env.range) {
+            if covers[a] && covers[b] {
+                receivers[a].push(b);
+                receivers[b].push(a);
+            }
+        }
+        for list in &mut receivers {
+            list.sort_unstable();
+        }
+        Delayer {
+            start: at,
+            until: self.until.unwrap_or(f64::INFINITY),
+            delay: self.delay,
+            covers,
+            receivers,
+            queue: VecDeque::new(),
+            captured: None,
+        }
+    }
+}
+
+/// A datagram is due when its time is reached within this much [s] (a primary step's time is
+/// a sum of floats; the agents' clocks count nanoseconds).
+const DUE_SLACK: f64 = 1e-9;
+
+/// A running delayer.
+#[derive(Clone, Debug)]
+pub struct Delayer {
+    start: f64,
+    until: f64,
+    delay: f64,
+    /// Per DER: in the radio's range.
+    covers: Vec<bool>,
+    /// Per sender in range: its neighbours in range, ascending.
+    receivers: Vec<Vec<usize>>,
+    /// Captured datagrams by due time: (due [s], sender, datagram).
+    queue: VecDeque<(f64, usize, Vec<u8>)>,
+    /// The sender of the datagram overheard last, if it was captured.
+    captured: Option<usize>,
+}
+
+impl Attack for Delayer {
+    fn listens(&self) -> bool {
+        true
+    }
+
+    fn overhear(&mut self, t: f64, from: usize, wire: &[u8]) {
+        let capture = t >= self.start && t < self.until && self.covers[from];
+        self.captured = capture.then_some(from);
+        if capture && !self.receivers[from].is_empty() {
+            self.queue.push_back((t + self.delay, from, wire.to_vec()));
+        }
+    }
+
+    fn suppresses(&self, from: usize, to: usize) -> bool {
+        self.captured == Some(from) && self.covers[to]
+    }
+
+    fn inject(&mut self, t: f64, out: &mut Vec<Injection>) {
+        while let Some((due, from, _)) = self.queue.front() {
+            if *due > t + DUE_SLACK {
+                return;
+            }
+            let from = *from;
+            let (_, _, wire) = self.queue.pop_front().expect("a front");
+            let receivers = &self.receivers[from];
+            if let Some((&last, rest)) = receivers.split_last() {
+                for &to in rest {
+                    out.push(Injection {
+                        to,
+                        wire: wire.clone(),
+                    });
+                }
+                out.push(Injection { to: last, wire });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attack::ChannelTiming;
+
+    /// DERs 0 and 1 in range of each other and of the radio, 2 in range of 1 but out of the
+    /// radio's, 3 alone.
+    const POSITIONS: [[f64; 2]; 4] = [[0.0, 0.0], [100.0, 0.0], [200.0, 0.0], [1000.0, 0.0]];
+
+    fn env<'a>(ids: &'a [u32]) -> Env<'a> {
+        Env {
+            positions: &POSITIONS,
+            ids,
+            secondary_period: 0.01,
+            tertiary_period: 20.0,
+            discovery: 10.0,
+            range: 150.0,
+            authenticated: false,
+            symbol: 0.01,
+            ptch: None::<ChannelTiming>,
+            seed: 1,
+            index: 0,
+        }
+    }
+
+    fn delayer(until: Option<f64>) -> Delayer {
+        let ids = [1, 2, 3, 4];
+        Delay {
+            delay: 0.5,
+            until,
+            position: Some([50.0, 0.0]),
+            range: Some(60.0),
+        }
+        .build(2.0, &env(&ids))
+    }
+
+    #[test]
+    fn captures_in_range_and_delivers_late_to_the_neighbours_in_range() {
+        let mut d = delayer(Some(5.0));
+        let mut out = Vec::new();
+        // Before `at`: nothing captured, nothing suppressed.
+        d.overhear(1.0, 0, b"early");
+        assert!(!d.suppresses(0, 1));
+        d.overhear(2.0, 1, b"one");
+        assert!(d.suppresses(1, 0), "its neighbour in range hears it late");
+        assert!(!d.suppresses(1, 2), "out of the radio's range: the original");
+        d.overhear(2.25, 2, b"out");
+        assert!(!d.suppresses(2, 1), "a sender out of range is not captured");
+        d.inject(2.4999, &mut out);
+        assert!(out.is_empty());
+        d.inject(2.5, &mut out);
+        assert_eq!(
+            out,
+            [Injection {
+                to: 0,
+                wire: b"one".to_vec()
+            }]
+        );
+        out.clear();
+        // Captured before `until`, delivered after it; nothing captured from `until` on.
+        d.overhear(4.9, 0, b"last");
+        d.overhear(5.0, 0, b"free");
+        assert!(!d.suppresses(0, 1));
+        d.inject(6.0, &mut out);
+        assert_eq!(
+            out,
+            [Injection {
+                to: 1,
+                wire: b"last".to_vec()
+            }]
+        );
+    }
+
+    #[test]
+    fn by_default_it_reaches_every_der() {
+        let ids = [1, 2, 3, 4];
+        let d = Delay {
+            delay: 1.0,
+            until: None,
+            position: None,
+            range: None,
+        }
+        .build(0.0, &env(&ids));
+        assert_eq!(d.covers, [true; 4]);
+        assert_eq!(d.receivers, [vec![1], vec![0, 2], vec![1], vec![]]);
+    }
+}
