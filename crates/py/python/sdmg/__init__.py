@@ -301,8 +301,8 @@ class Simulation:
     def apply(self, event: Mapping[str, Any] | str) -> None:
         """Applies an event from its time on: a dict or the TOML text of one ``[[event]]``
         table's keys, any kind of docs/scenario.md (``load``, ``trip``, ``join``, ``jam``,
-        ``forge``, ``replay``, ``insider``; ``interference`` only in the scenario). ``at``
-        defaults to the time reached (in a dict) and may not be earlier. It is validated
+        ``forge``, ``replay``, ``insider``, ``delay``; ``interference`` only in the scenario).
+        ``at`` defaults to the time reached (in a dict) and may not be earlier. It is validated
         with the scenario and the events applied before: a bad one raises
         :class:`ScenarioError` (file ``<event>``), one in the past ValueError."""
         if not isinstance(event, str):
