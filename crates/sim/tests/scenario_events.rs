@@ -4,7 +4,9 @@
 
 #[path = "common/scenario.rs"]
 mod scenario_common;
-use scenario_common::{DER1, EV, fails};
+use scenario_common::{DER1, EV, fails, ok};
+use sdmg_sim::attack::Spec;
+use sdmg_sim::scenario::EventKind;
 
 #[test]
 fn event_unknown_load() {
@@ -102,6 +104,66 @@ fn event_missing_or_foreign_keys() {
         10,
         Some("event.radius"),
         &["does not belong to a kind = \"load\" event"],
+    );
+}
+
+/// A delay event: `delay` required and > 0, its keys named when a foreign one is given.
+#[test]
+fn delay_event_keys() {
+    let s = ok(&format!(
+        "{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 0.25\nuntil = 9\nrange = 40\n"
+    ));
+    let EventKind::Attack(Spec::Delay(d)) = &s.events[0].kind else {
+        panic!("{:?}", s.events[0].kind);
+    };
+    assert_eq!(
+        *d,
+        sdmg_sim::attack::delay::Delay {
+            delay: 0.25,
+            until: Some(9.0),
+            position: None,
+            range: Some(40.0),
+        }
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\nuntil = 9\n"),
+        8,
+        1,
+        Some("event.delay"),
+        &["missing; a delay event needs `delay` in s, how late it delivers what it captures"],
+    );
+    for (bad, got) in [("0", "got 0"), ("-0.5", "got -0.5")] {
+        fails(
+            &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = {bad}\n"),
+            11,
+            9,
+            Some("event.delay"),
+            &["must be > 0 s", got],
+        );
+    }
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = \"long\"\n"),
+        11,
+        9,
+        Some("event.delay"),
+        &["invalid type: string `\"long\"`, expected a number"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 1\nuntil = 1.5\n"),
+        12,
+        9,
+        Some("event.until"),
+        &["must be later than at = 2 s, got 1.5"],
+    );
+    fails(
+        &format!("{DER1}{EV}at = 2\nkind = \"delay\"\ndelay = 1\nrecord_until = 3\n"),
+        12,
+        16,
+        Some("event.record_until"),
+        &[
+            "`record_until` does not belong to a kind = \"delay\" event \
+             (it takes at, kind, delay, until, position, range)",
+        ],
     );
 }
 

@@ -107,6 +107,15 @@ impl Attacks {
         }
     }
 
+    /// Whether an attack keeps DER `to` from receiving the datagram of DER `from` last handed
+    /// to [`Attacks::overhear`] ([`Attack::suppresses`]). Asked of each reception that the
+    /// channel delivers, after its loss draw, so that the honest receptions' draws stay as
+    /// they are.
+    #[inline]
+    pub fn suppresses(&self, from: usize, to: usize) -> bool {
+        self.listening && self.list.iter().any(|a| a.suppresses(from, to))
+    }
+
     /// The attackers' datagrams of the step at `now`, pushed to `out`.
     pub fn inject(&mut self, now: Instant, out: &mut Vec<Injection>) {
         for a in &mut self.list {

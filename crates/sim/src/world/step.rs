@@ -80,6 +80,7 @@ impl World {
                     let links = &mut security.links;
                     channel.broadcast(from, |to| {
                         if presence[to] == Presence::Online
+                            && !attacks.suppresses(from, to)
                             && let Ok(p) = links[to].open(sealed.bytes(), now)
                         {
                             agents[to].handle(now, Input::Packet(&p));
@@ -92,7 +93,7 @@ impl World {
                         attacks.overhear(now, from, &wire[..len]);
                     }
                     channel.broadcast(from, |to| {
-                        if presence[to] == Presence::Online {
+                        if presence[to] == Presence::Online && !attacks.suppresses(from, to) {
                             agents[to].handle(now, Input::Packet(&packet));
                         }
                     });
