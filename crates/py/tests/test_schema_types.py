@@ -42,6 +42,11 @@ def json_kinds(schema: dict[str, Any], root: dict[str, Any]) -> set[str]:
     return {a.get("type", "object") for a in alternatives(schema, root)}
 
 
+def is_optional(hint: Any) -> bool:
+    """Whether `hint` is `T | None`."""
+    return get_origin(hint) in (Union, types.UnionType) and type(None) in get_args(hint)
+
+
 def check(hint: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -> None:
     """Asserts that values of the Python type `hint` are those of the JSON `schema`."""
     origin, args = get_origin(hint), get_args(hint)
@@ -56,7 +61,9 @@ def check(hint: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -
             check(inner, non_null[0], root, where)
             return
         raise AssertionError(f"{where}: a union other than Optional: {hint}")
-    (schema,) = [a for a in alternatives(schema, root)] or [schema]
+    branches = alternatives(schema, root)
+    assert len(branches) == 1, f"{where}: Python {hint}, Rust one of {branches}"
+    (schema,) = branches
     kind = schema.get("type", "object")
     assert kind != "null", f"{where}: Rust allows only null, Python has {hint}"
     if hint in JSON_TYPE:
@@ -102,7 +109,14 @@ def check_typed_dict(td: Any, schema: dict[str, Any], root: dict[str, Any], wher
             f"{where}.{key}: {'NotRequired' if optional else 'required'} in Python, "
             f"{'required' if key in required else 'left out when empty'} in Rust"
         )
-        check(hint, properties[key], root, f"{where}.{key}")
+        prop = properties[key]
+        if optional and not is_optional(hint):
+            # An `Option` that serde leaves out when `None` (`skip_serializing_if`): the key
+            # is absent, never null, which is what `NotRequired[T]` says.
+            branches = [b for b in alternatives(prop, root) if b.get("type") != "null"]
+            assert len(branches) == 1, f"{where}.{key}: {branches}"
+            prop = branches[0]
+        check(hint, prop, root, f"{where}.{key}")
 
 
 @pytest.fixture(scope="module")

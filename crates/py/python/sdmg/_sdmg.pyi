@@ -13,6 +13,7 @@ __all__ = [
     "RawSimulation",
     "Buffer",
     "select_json",
+    "summary_schema_json",
     "ptch_json",
     "simulate_raw",
     "mode_strings_raw",
