@@ -222,6 +222,9 @@ pub struct Agent {
     dvsss: Option<Box<Dvsss>>,
     /// What the converter does now (`role` is what the tertiary level assigned).
     control: Control,
+    /// The earliest deadline of the timer table as of the last input: every input and
+    /// timeout ends by setting it, so that [`Agent::poll_timeout`] costs a host nothing.
+    deadline: Option<Instant>,
 }
 
 /// What the converter does, with the state that only that holds.
@@ -302,12 +305,14 @@ impl Agent {
             },
             role,
             config,
+            deadline: None,
         };
         agent.next_tick = agent.first_tick_after(now);
         if role.mode == Mode::Vsc {
             agent.secondary.set_share(role.alpha, role.vsc_count);
             agent.secondary.start(agent.config.v_ref, 0.0, 0.0, 0.0);
         }
+        agent.deadline = agent.earliest();
         Ok(agent)
     }
 
@@ -442,6 +447,7 @@ impl Agent {
             Input::Steady { v, i } => self.prime(v, i),
             Input::Compromise(lie) => self.compromise(lie),
         }
+        self.deadline = self.earliest();
     }
 
     /// The next output, until `None`; call after every [`Agent::handle`] of a sample.
@@ -469,6 +475,7 @@ impl Agent {
     }
 
     /// The timer table: when each deadline falls, if it is set in the present state.
+    #[inline]
     pub fn timers(&self) -> [(Timer, Option<Instant>); 3] {
         let secondary = self
             .secondary_nanos
@@ -484,8 +491,25 @@ impl Agent {
 
     /// The earliest deadline of the timer table ([`Agent::timers`]): call
     /// [`Agent::handle_timeout`] then, unless a sample comes first.
+    #[inline]
     pub fn poll_timeout(&self) -> Option<Instant> {
-        self.timers().iter().filter_map(|(_, at)| *at).min()
+        self.deadline
+    }
+
+    /// The earliest deadline of [`Agent::timers`] (computed after every input: the same
+    /// minimum, in fewer looks at the state).
+    #[inline]
+    fn earliest(&self) -> Option<Instant> {
+        let secondary = match self.secondary_nanos {
+            Some(t) if self.gossiping() => {
+                Some(Instant::from_nanos(self.next_tick.saturating_mul(t)))
+            }
+            _ => None,
+        };
+        match (secondary, self.dvsss.as_deref().and_then(Dvsss::deadline)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 
     /// Fires every timer due at `now` without a sample: the end of discovery (the channel
@@ -505,6 +529,7 @@ impl Agent {
         if self.mode() == Mode::Vsc {
             self.fire_secondary(now);
         }
+        self.deadline = self.earliest();
     }
 
     /// The secondary tick at k·T^sc, if due at `now`: the next tick is set, and a gossiping

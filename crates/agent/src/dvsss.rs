@@ -461,6 +461,19 @@ impl Dvsss {
         self.next_hello.filter(|_| self.beaconing())
     }
 
+    /// The earlier of [`Dvsss::next_hello`] and [`Dvsss::discovery_end`], in one look at the
+    /// phase.
+    #[inline]
+    pub fn deadline(&self) -> Option<Instant> {
+        match self.phase {
+            Phase::Discovery { until } => Some(self.next_hello.map_or(until, |h| h.min(until))),
+            Phase::Baseline { .. } | Phase::Resilient { .. } if self.resilient.is_some() => {
+                self.next_hello
+            }
+            _ => None,
+        }
+    }
+
     /// The end of discovery, while it runs.
     pub fn discovery_end(&self) -> Option<Instant> {
         match self.phase {

@@ -13,7 +13,7 @@ use crate::time::Instant;
 
 /// Fires `agent`'s timers due before `now`, hands it `input` at `now`, and gives every output
 /// to `on` with the instant it came out at, in order.
-#[inline]
+#[inline(always)]
 pub fn drive(
     agent: &mut Agent,
     now: Instant,
@@ -29,8 +29,33 @@ pub fn drive(
 
 /// Fires, each at its deadline, every timer of `agent` due before `now`, and gives their
 /// outputs to `on`.
-#[inline]
+#[inline(always)]
 pub fn timeouts_before(agent: &mut Agent, now: Instant, on: &mut impl FnMut(Instant, Output)) {
+    if agent.poll_timeout().is_some_and(|at| at < now) {
+        fire_before(agent, now, &mut |at, agent: &mut Agent| {
+            while let Some(out) = agent.poll() {
+                on(at, out);
+            }
+        });
+    }
+}
+
+/// Fires, each at its deadline, every timer of `agent` due before `now`, leaving their
+/// outputs queued: for a host that handles every output at its own instant anyway (the
+/// simulator's world, which polls after the sample that follows).
+#[inline(always)]
+pub fn fire_timeouts_before(agent: &mut Agent, now: Instant) {
+    if agent.poll_timeout().is_some_and(|at| at < now) {
+        fire_before(agent, now, &mut |_, _| {});
+    }
+}
+
+/// The loop of [`timeouts_before`], out of the host's hot path (a host that samples every
+/// T^pc finds every deadline on a sample, and never gets here): `after(at, agent)` after each
+/// timer's firing.
+#[cold]
+#[inline(never)]
+fn fire_before(agent: &mut Agent, now: Instant, after: &mut dyn FnMut(Instant, &mut Agent)) {
     let mut last = None;
     while let Some(at) = agent.poll_timeout().filter(|&at| at < now) {
         // Every timer moves its deadline on when it fires; one that did not would fire
@@ -41,9 +66,7 @@ pub fn timeouts_before(agent: &mut Agent, now: Instant, on: &mut impl FnMut(Inst
         }
         last = Some(at);
         agent.handle_timeout(at);
-        while let Some(out) = agent.poll() {
-            on(at, out);
-        }
+        after(at, agent);
     }
 }
 
@@ -112,5 +135,39 @@ mod tests {
             let b: Vec<Output> = std::iter::from_fn(|| sampled.poll()).collect();
             assert_eq!(a, b, "sample {n}");
         }
+    }
+
+    /// The deadline the agent keeps after every input is the minimum of its timer table,
+    /// through discovery, the channel and the decision (a DVSSS agent sampling a bus at
+    /// v_ref).
+    #[test]
+    fn the_kept_deadline_is_the_timer_table_s_minimum() {
+        use crate::testing::with_dvsss;
+        let table = |a: &Agent| a.timers().into_iter().filter_map(|(_, at)| at).min();
+        let mut a = Agent::new(
+            with_dvsss(agent_config(3, true)),
+            vsc_role(2000.0, 0.5, 2),
+            Instant::ZERO,
+        )
+        .unwrap();
+        assert_eq!(a.poll_timeout(), table(&a));
+        a.handle(
+            Instant::ZERO,
+            Input::PeriodStart {
+                period: 0,
+                capacity: 2000.0,
+                draw: 0.5,
+            },
+        );
+        assert_eq!(a.poll_timeout(), table(&a));
+        let mut seen = std::collections::BTreeSet::new();
+        for n in 1..=200_000u64 {
+            let now = Instant::from_nanos(n * 100_000);
+            drive(&mut a, now, Input::Sample { v: 380.0, i: 5.0 }, |_, _| {});
+            assert_eq!(a.poll_timeout(), table(&a), "after the sample at {now:?}");
+            seen.insert(a.timers().map(|(_, at)| at.is_some()));
+        }
+        // The run went through states with different timers set.
+        assert!(seen.len() >= 3, "{seen:?}");
     }
 }

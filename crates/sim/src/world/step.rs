@@ -2,7 +2,7 @@
 //! commands its converter; the packets it sends cross the wireless channel.
 
 use super::*;
-use sdmg_agent::host::drive;
+use sdmg_agent::host::fire_timeouts_before;
 
 impl World {
     /// Every online agent samples and commands; packets cross the wireless channel.
@@ -33,29 +33,35 @@ impl World {
                 v: measured,
                 i: self.injections[u],
             };
-            drive(agent, now, sample, |_, out| match out {
-                Output::Command(i) => self.injections[u] = i,
-                Output::Transmit(p) => self.outbox.push((u, p)),
-                Output::Decision(outcome) => {
-                    self.outcomes[u] = Some(outcome);
-                    self.decisions += 1;
-                }
-                Output::TookOver => {
-                    if let Some(p) = self.periods.last_mut() {
-                        insert_sorted(&mut p.takeovers, id);
+            // The agent's timers due before the sample, through its contract; their outputs
+            // stay queued and come out with the sample's.
+            fire_timeouts_before(agent, now);
+            agent.handle(now, sample);
+            while let Some(out) = agent.poll() {
+                match out {
+                    Output::Command(i) => self.injections[u] = i,
+                    Output::Transmit(p) => self.outbox.push((u, p)),
+                    Output::Decision(outcome) => {
+                        self.outcomes[u] = Some(outcome);
+                        self.decisions += 1;
+                    }
+                    Output::TookOver => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.takeovers, id);
+                        }
+                    }
+                    Output::SteppedDown => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.stepped_down, id);
+                        }
+                    }
+                    Output::Flagged(sender) => {
+                        if let Some(p) = self.periods.last_mut() {
+                            insert_sorted(&mut p.flagged, sender);
+                        }
                     }
                 }
-                Output::SteppedDown => {
-                    if let Some(p) = self.periods.last_mut() {
-                        insert_sorted(&mut p.stepped_down, id);
-                    }
-                }
-                Output::Flagged(sender) => {
-                    if let Some(p) = self.periods.last_mut() {
-                        insert_sorted(&mut p.flagged, sender);
-                    }
-                }
-            });
+            }
         }
         if self.decisions > 0 && self.awaiting.is_some() {
             self.collect_decisions();
