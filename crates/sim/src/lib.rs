@@ -1,12 +1,16 @@
-//! The sdmg co-simulation: scenario format, wireless channel, attackers, events and metrics.
+//! The sdmg co-simulation, in four layers (docs/architecture.md; a module imports from its own
+//! layer or a lower one, `scripts/modgraph crates/sim/src` checks it):
 //!
-//! - [`scenario`]: the TOML format, its defaults (the paper's Table II) and validation;
-//! - [`network`]: the scenario's electrical data as a `sdmg-grid` network;
-//! - [`wireless`], [`channel`], [`attack`]: the data plane's geometry, losses and jammers;
-//! - [`world`]: the co-simulation loop; [`summary`], [`series`], [`metrics`]: its outputs;
-//! - [`table`]: typed tables (time series, experiments' tables) and their CSV and Parquet
-//!   writers;
-//! - [`selection`], [`generation`]: the tertiary level's inputs; [`rng`]: seeded streams.
+//! - base: [`keys`] (what every event parser reads through, and [`keys::ScenarioError`]),
+//!   [`rng`] (seeded streams), [`wireless`] (unit-disk geometry);
+//! - input: [`scenario`] (the TOML format, its defaults, validation, the power-talk channel it
+//!   commissions), [`attack`] (one file per attack: its keys and its behaviour, and the
+//!   registry), [`selection`] and [`generation`] (the tertiary level's inputs), [`ptch`] (the
+//!   dimensioning report);
+//! - output: [`series`] (the time-series schema and its sinks), [`summary`], [`table`] (typed
+//!   tables and their CSV and Parquet writers), [`metrics`];
+//! - runtime: [`world`] (the co-simulation loop), [`channel`] (the wireless data plane),
+//!   [`network`] (the scenario's grid for `sdmg-grid`), [`noise`].
 
 pub mod attack;
 pub mod channel;
