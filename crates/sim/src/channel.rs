@@ -45,11 +45,6 @@ impl Channel {
         }
     }
 
-    /// The DERs' positions [m], by index.
-    pub fn positions(&self) -> &[[f64; 2]] {
-        &self.positions
-    }
-
     /// The positions and the jammed flags to set from them
     /// ([`crate::attack::set::Attacks::jam`]).
     pub fn jammed_mut(&mut self) -> (&[[f64; 2]], &mut [bool]) {

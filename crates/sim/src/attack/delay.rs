@@ -17,7 +17,7 @@
 
 use std::collections::VecDeque;
 
-use super::{Attack, AttackKind, Env, Injection, in_range, instant, running};
+use super::{Attack, AttackKind, Env, Injection, in_range, instant, radio, running};
 use sdmg_agent::time::{Instant, Span};
 use crate::keys::{Read, ScenarioError, keys};
 use crate::wireless::unit_disk_links;
@@ -81,21 +81,7 @@ impl AttackKind for Delay {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Delayer {
-        let position = self.position.unwrap_or_else(|| {
-            let n = env.positions.len().max(1) as f64;
-            let (x, y) = env
-                .positions
-                .iter()
-                .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
-            [x / n, y / n]
-        });
-        // By default a radio that reaches every DER (a mast over the grid).
-        let range = self.range.unwrap_or_else(|| {
-            env.positions
-                .iter()
-                .map(|p| ((p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2)).sqrt())
-                .fold(0.0, f64::max)
-        });
+        let (position, range) = radio(env, self.position, self.range);
         let n = env.positions.len();
         let mut covers = vec![false; n];
         for u in in_range(env, position, range) {

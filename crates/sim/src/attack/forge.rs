@@ -101,12 +101,6 @@ impl AttackKind for Forge {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Forger {
-        Forge::build(self, at, env)
-    }
-}
-
-impl Forge {
-    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Forger {
         let position = self.position.unwrap_or(env.positions[self.der]);
         let mut targets = in_range(env, position, self.range.unwrap_or(env.range));
         targets.retain(|&u| u != self.der);

@@ -163,12 +163,6 @@ impl AttackKind for Insider {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Corrupt {
-        Insider::build(self, at, env)
-    }
-}
-
-impl Insider {
-    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Corrupt {
         let ids = |list: &[usize]| list.iter().map(|&j| env.ids[j]).collect();
         let lies =
             self.capacity.is_some() || !self.claim_links.is_empty() || !self.deny_links.is_empty();

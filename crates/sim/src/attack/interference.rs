@@ -176,12 +176,6 @@ impl AttackKind for Interference {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Interferer {
-        Interference::build(self, at, env)
-    }
-}
-
-impl Interference {
-    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Interferer {
         let frame = match self.pattern {
             // The id and capacity were validated with the scenario (ids ≤ 255, capacity in
             // the claim's range); a claim that cannot be encoded leaves the device idle.

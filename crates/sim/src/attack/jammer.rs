@@ -170,24 +170,6 @@ impl AttackKind for Jam {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Jammer {
-        Jam::build(self, at, env)
-    }
-}
-
-impl Jam {
-    /// A constant jammer.
-    pub fn constant(center: [f64; 2], radius: f64, until: Option<f64>) -> Jam {
-        Jam {
-            center,
-            radius,
-            until,
-            schedule: Schedule::Always,
-            path: Vec::new(),
-            speed: 0.0,
-        }
-    }
-
-    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Jammer {
         Jammer {
             center: self.center,
             radius: self.radius,
@@ -206,6 +188,20 @@ impl Jam {
             },
             path: self.path.clone(),
             speed: self.speed,
+        }
+    }
+}
+
+impl Jam {
+    /// A constant jammer.
+    pub fn constant(center: [f64; 2], radius: f64, until: Option<f64>) -> Jam {
+        Jam {
+            center,
+            radius,
+            until,
+            schedule: Schedule::Always,
+            path: Vec::new(),
+            speed: 0.0,
         }
     }
 }

@@ -271,6 +271,30 @@ pub(crate) fn instant(until: Option<f64>) -> Option<Instant> {
     until.map(Instant::from_secs)
 }
 
+/// A radio's position and range [m]: as the event gives them, or by default at the DERs'
+/// centroid and reaching every DER (a mast over the grid).
+pub(crate) fn radio(
+    env: &Env<'_>,
+    position: Option<[f64; 2]>,
+    range: Option<f64>,
+) -> ([f64; 2], f64) {
+    let position = position.unwrap_or_else(|| {
+        let n = env.positions.len().max(1) as f64;
+        let (x, y) = env
+            .positions
+            .iter()
+            .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+        [x / n, y / n]
+    });
+    let range = range.unwrap_or_else(|| {
+        env.positions
+            .iter()
+            .map(|p| ((p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2)).sqrt())
+            .fold(0.0, f64::max)
+    });
+    (position, range)
+}
+
 /// The DERs in range of a radio at `position` with range `range` [m], by index.
 pub(crate) fn in_range(env: &Env<'_>, position: [f64; 2], range: f64) -> Vec<usize> {
     env.positions

@@ -7,7 +7,7 @@
 //! consensus states of another load make the secondary control regulate against the past; on
 //! an authenticated data plane the counters were seen already, so every DER refuses them.
 
-use super::{Attack, AttackKind, Env, Injection, in_range, instant, running};
+use super::{Attack, AttackKind, Env, Injection, in_range, instant, radio, running};
 use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::time::{Instant, Span};
 
@@ -83,27 +83,7 @@ impl AttackKind for Replay {
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Replayer {
-        Replay::build(self, at, env)
-    }
-}
-
-impl Replay {
-    pub(crate) fn build(&self, at: Instant, env: &Env<'_>) -> Replayer {
-        let position = self.position.unwrap_or_else(|| {
-            let n = env.positions.len().max(1) as f64;
-            let (x, y) = env
-                .positions
-                .iter()
-                .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
-            [x / n, y / n]
-        });
-        // By default a radio that reaches every DER (a mast over the grid).
-        let range = self.range.unwrap_or_else(|| {
-            env.positions
-                .iter()
-                .map(|p| ((p[0] - position[0]).powi(2) + (p[1] - position[1]).powi(2)).sqrt())
-                .fold(0.0, f64::max)
-        });
+        let (position, range) = radio(env, self.position, self.range);
         Replayer {
             start: at,
             // A pass lasts at least a secondary period, so that a recording shorter than a
