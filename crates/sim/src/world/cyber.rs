@@ -84,7 +84,7 @@ impl CyberLayer {
 
     /// Number of DERs, the length of every slice in and out.
     pub fn ders(&self) -> usize {
-        self.world.agents.len()
+        self.world.ders.len()
     }
 
     /// T^pc [s], the one step size.
@@ -123,8 +123,8 @@ impl CyberLayer {
     pub fn prime(&mut self, v: &[f64], i: &[f64]) -> Result<(), CyberError> {
         self.check(v, i)?;
         let now = self.now();
-        for (u, agent) in self.world.agents.iter_mut().enumerate() {
-            agent.handle(now, Input::Steady { v: v[u], i: i[u] });
+        for (u, d) in self.world.ders.iter_mut().enumerate() {
+            d.agent.handle(now, Input::Steady { v: v[u], i: i[u] });
         }
         self.world.injections.copy_from_slice(i);
         self.world
@@ -143,12 +143,8 @@ impl CyberLayer {
         let (n, now) = (self.steps, self.now());
         let w = &mut self.world;
         w.external.get_or_insert_with(Vec::new).clone_from_slice(v);
-        for (u, (held, &measured)) in w.injections.iter_mut().zip(i).enumerate() {
-            *held = if w.presence[u] == Presence::Online {
-                measured
-            } else {
-                0.0
-            };
+        for ((held, &measured), d) in w.injections.iter_mut().zip(i).zip(&w.ders) {
+            *held = if d.online() { measured } else { 0.0 };
         }
         w.apply_due(now);
         if n > 0 && n % self.per_tertiary == 0 {
@@ -194,7 +190,7 @@ impl CyberLayer {
     pub fn voltage_reference(&self, u: usize) -> Option<f64> {
         self.world
             .online(u)
-            .then(|| self.world.agents[u].voltage_reference())
+            .then(|| self.world.ders[u].agent.voltage_reference())
             .flatten()
     }
 
@@ -204,7 +200,7 @@ impl CyberLayer {
 
     /// DER `u`'s capacity P_{u,M} in the running period [W].
     pub fn capacity(&self, u: usize) -> f64 {
-        self.world.capacity[u]
+        self.world.ders[u].capacity
     }
 
     /// The periods so far, the last one running (its `j_sc` comes at its end).

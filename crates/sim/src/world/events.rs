@@ -36,9 +36,9 @@ impl World {
                     .expect("validated load resistance");
             }
             EventKind::Trip { der } => {
-                self.presence[der] = Presence::Offline;
+                self.ders[der].presence = Presence::Offline;
                 self.injections[der] = 0.0;
-                if !self.presence.contains(&Presence::Online) {
+                if !self.ders.iter().any(Der::online) {
                     self.blackouts.push(Blackout {
                         start: now.secs(),
                         end: None,
@@ -47,26 +47,30 @@ impl World {
                 // A DER that trips before deciding is no longer awaited; the others may
                 // all have decided already.
                 if let Some(k) = self.awaiting
-                    && self.members[der]
-                    && self.outcomes[der].as_ref().is_none_or(|o| o.period != k)
+                    && self.ders[der].member
+                    && self.ders[der]
+                        .outcome
+                        .as_ref()
+                        .is_none_or(|o| o.period != k)
                 {
-                    self.members[der] = false;
+                    self.ders[der].member = false;
                     self.collect_decisions();
                 }
             }
             EventKind::Join { der } => {
-                self.presence[der] = Presence::Online;
+                let d = &mut self.ders[der];
+                d.presence = Presence::Online;
                 if let Some(b) = self.blackouts.last_mut().filter(|b| b.end.is_none()) {
                     b.end = Some(now.secs());
                 }
                 // A joiner is a current source until the next selection.
                 let role = Role {
                     mode: Mode::Csc,
-                    capacity: self.capacity[der],
+                    capacity: d.capacity,
                     alpha: 0.0,
                     vsc_count: 0,
                 };
-                self.agents[der].handle(now, Input::Join(role));
+                d.agent.handle(now, Input::Join(role));
             }
         }
     }

@@ -43,6 +43,7 @@ use std::io::Write;
 use std::sync::Arc;
 
 mod cyber;
+mod der;
 mod events;
 mod observe;
 mod setup;
@@ -53,6 +54,8 @@ mod views;
 
 pub use cyber::{CyberError, CyberLayer};
 pub use simulation::Simulation;
+
+use der::{Der, Presence};
 
 /// Bus voltages beyond this multiple of v_ref stop a run as diverged.
 pub const DIVERGED: f64 = 10.0;
@@ -96,25 +99,12 @@ impl<F: FnMut(u64, u64)> Progress for F {
     }
 }
 
-/// Each DER's end of the authenticated data plane.
-#[derive(Debug)]
-struct Security {
-    links: Vec<SecureLink>,
-}
-
-/// Where a DER stands.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Presence {
-    Online,
-    Offline,
-}
-
 struct World {
     scenario: Arc<Scenario>,
     grid: Transient,
-    agents: Vec<Agent>,
-    presence: Vec<Presence>,
-    /// u_j, converter currents into the grid [A], by DER.
+    /// The DERs, in the scenario's order.
+    ders: Vec<Der>,
+    /// u_j, converter currents into the grid [A], by DER: one slice, as the grid takes it.
     injections: Vec<f64>,
     /// Every terminal's current into the grid [A]: the DERs' `injections`, then the
     /// attackers' devices on the bus (`Attack::bus`); empty when there are none.
@@ -127,14 +117,10 @@ struct World {
     /// h/2, half a primary step: an event or a jammer's switch takes effect at the step
     /// nearest to it.
     half_step: Span,
-    /// The authenticated data plane, one end per DER (`[security] authentication`).
-    security: Option<Security>,
     /// Attacker datagrams that reached a DER.
     injected: u64,
     /// Present power of each load at v_ref [W].
     load_power: Vec<f64>,
-    /// Capacities P_{u,M} of the running period [W].
-    capacity: Vec<f64>,
     /// The grid events, by time (stable); the attacks keep their own timing.
     schedule: Vec<(Instant, EventKind)>,
     next_action: usize,
@@ -146,16 +132,10 @@ struct World {
     dynamic: bool,
     /// The period whose power-talk decisions are still coming in.
     awaiting: Option<u64>,
-    /// By DER: it started the awaited period's power-talk channel (it was online at the
-    /// period's start) and has not tripped before deciding. The decisions awaited are theirs.
-    members: Vec<bool>,
     /// Decisions taken since the last look.
     decisions: usize,
-    /// By DER, its last DVSSS decision ([`Output::Decision`]).
-    outcomes: Vec<Option<Box<Outcome>>>,
     noise: Noise,
-    /// Sum and count of the currents over the averaging window before a period's end.
-    current_sum: Vec<f64>,
+    /// Steps in the averaging window before a period's end (each DER's `current_sum`).
     averaged: u64,
     /// Sum of the total load power [W] over the same window: J^sc compares the currents with
     /// the load they were carrying, not with one that a step at the period's boundary has
@@ -173,16 +153,12 @@ struct World {
 
 impl World {
     fn online(&self, u: usize) -> bool {
-        self.presence[u] == Presence::Online
+        self.ders[u].online()
     }
 
     /// DER `u`'s converter mode: off the bus, or its agent's role.
     fn der_mode(&self, u: usize) -> DerMode {
-        match (self.online(u), self.agents[u].mode()) {
-            (false, _) => DerMode::Off,
-            (true, Mode::Csc) => DerMode::Csc,
-            (true, Mode::Vsc) => DerMode::Vsc,
-        }
+        self.ders[u].mode()
     }
 
     /// The voltages the agents see: the buses' of the grid simulated here, or the DERs'

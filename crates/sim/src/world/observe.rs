@@ -23,8 +23,8 @@ impl World {
     /// Adds the currents of this step to the average that J^sc is taken from.
     #[inline]
     pub(super) fn accumulate_currents(&mut self) {
-        for (sum, i) in self.current_sum.iter_mut().zip(&self.injections) {
-            *sum += i;
+        for (d, i) in self.ders.iter_mut().zip(&self.injections) {
+            d.current_sum += i;
         }
         self.load_sum += self.load_power.iter().sum::<f64>();
         self.averaged += 1;
@@ -50,8 +50,8 @@ impl World {
         recorder: &mut dyn RowSink,
         now: Instant,
     ) -> std::io::Result<()> {
-        for u in 0..self.mode_row.len() {
-            self.mode_row[u] = self.der_mode(u);
+        for (m, d) in self.mode_row.iter_mut().zip(&self.ders) {
+            *m = d.mode();
         }
         recorder.row(
             now.secs(),
@@ -62,9 +62,7 @@ impl World {
     }
 
     pub(super) fn modes(&self) -> Vec<&'static str> {
-        (0..self.agents.len())
-            .map(|u| self.der_mode(u).as_str())
-            .collect()
+        self.ders.iter().map(|d| d.mode().as_str()).collect()
     }
 
     pub(super) fn summary(&self, end: Instant) -> Summary {
@@ -114,7 +112,7 @@ impl World {
             injected: self.injected,
             ..SecurityCounts::default()
         };
-        for link in self.security.iter().flat_map(|s| &s.links) {
+        for link in self.ders.iter().filter_map(|d| d.link.as_ref()) {
             let r = link.rejected();
             c.accepted += link.accepted();
             c.malformed += r.malformed;

@@ -57,12 +57,6 @@ impl World {
         // The attackers' devices on the bus are terminals after the DERs'.
         let devices = attacks.buses();
         let net = network::build_with(scenario, &devices).map_err(setup)?;
-        let security = scenario.security.authentication.then(|| Security {
-            links: ids
-                .iter()
-                .map(|&id| SecureLink::new(id, &ids, scenario.security.secret.as_bytes()))
-                .collect(),
-        });
         let grid = Transient::new(&net, c.primary_period).map_err(setup)?;
         let dynamic = scenario.selection.policy == Policy::Dynamic;
         if dynamic {
@@ -86,7 +80,7 @@ impl World {
                     .count(),
             },
         });
-        let agents = scenario
+        let ders = scenario
             .ders
             .iter()
             .map(|d| {
@@ -106,25 +100,32 @@ impl World {
                     },
                     dvsss: dvsss.clone(),
                 };
-                Agent::new(config, csc(d.capacity), Instant::ZERO)
-                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))
-            })
-            .collect::<Result<Vec<Agent>, RunError>>()?;
-        let mut world = World {
-            scenario: Arc::clone(&shared),
-            grid,
-            agents,
-            presence: scenario
-                .ders
-                .iter()
-                .map(|d| {
-                    if d.online {
+                let agent = Agent::new(config, csc(d.capacity), Instant::ZERO)
+                    .map_err(|e| RunError::Setup(format!("DER {}: {e}", d.id)))?;
+                Ok(Der {
+                    id: d.id,
+                    bus: d.bus,
+                    agent,
+                    presence: if d.online {
                         Presence::Online
                     } else {
                         Presence::Offline
-                    }
+                    },
+                    capacity: 0.0,
+                    member: false,
+                    outcome: None,
+                    current_sum: 0.0,
+                    link: scenario
+                        .security
+                        .authentication
+                        .then(|| SecureLink::new(d.id, &ids, scenario.security.secret.as_bytes())),
                 })
-                .collect(),
+            })
+            .collect::<Result<Vec<Der>, RunError>>()?;
+        let mut world = World {
+            scenario: Arc::clone(&shared),
+            grid,
+            ders,
             injections: vec![0.0; n],
             terminals: if devices.is_empty() {
                 Vec::new()
@@ -135,10 +136,8 @@ impl World {
             attacks,
             injections_out: Vec::new(),
             half_step: Span::from_nanos(Span::period(c.primary_period).nanos() / 2),
-            security,
             injected: 0,
             load_power: scenario.loads.iter().map(|l| l.power).collect(),
-            capacity: vec![0.0; n],
             schedule,
             next_action: 0,
             periods: Vec::new(),
@@ -146,11 +145,8 @@ impl World {
             mode_row: vec![DerMode::Csc; n],
             dynamic,
             awaiting: None,
-            members: vec![false; n],
             decisions: 0,
-            outcomes: vec![None; n],
             noise: Noise::new(scenario.seed, n, scenario.powertalk.noise),
-            current_sum: vec![0.0; n],
             averaged: 0,
             load_sum: 0.0,
             blackouts: Vec::new(),
@@ -171,21 +167,16 @@ impl World {
     /// period, so a run does not begin with an artificial start-up transient.
     pub(super) fn start_steady(&mut self) {
         let v_ref = self.scenario.grid.v_ref;
-        let n = self.agents.len();
+        let n = self.ders.len();
         // The attackers' devices start idle.
         let models: Vec<TerminalModel> = (0..self.terminals.len().max(n))
-            .map(|u| {
-                match (
-                    u < n && self.online(u),
-                    u < n && self.agents[u].mode() == Mode::Vsc,
-                ) {
-                    (false, _) => TerminalModel::Current(0.0),
-                    (true, false) => TerminalModel::Current(self.capacity[u] / v_ref),
-                    (true, true) => TerminalModel::Thevenin {
-                        emf: v_ref,
-                        resistance: self.scenario.ders[u].droop,
-                    },
-                }
+            .map(|u| match self.ders.get(u).map(|d| (d, d.mode())) {
+                None | Some((_, DerMode::Off)) => TerminalModel::Current(0.0),
+                Some((d, DerMode::Csc)) => TerminalModel::Current(d.capacity / v_ref),
+                Some((_, DerMode::Vsc)) => TerminalModel::Thevenin {
+                    emf: v_ref,
+                    resistance: self.scenario.ders[u].droop,
+                },
             })
             .collect();
         let loads = self.grid.load_resistances().to_vec();
@@ -198,10 +189,10 @@ impl World {
             let _ = self.grid.set_uniform_voltage(v_ref);
             return;
         }
-        for (u, agent) in self.agents.iter_mut().enumerate() {
-            let v = dc.bus_voltages[self.scenario.ders[u].bus];
+        for (u, der) in self.ders.iter_mut().enumerate() {
+            let v = dc.bus_voltages[der.bus];
             let i = dc.terminal_currents[u];
-            agent.handle(Instant::ZERO, Input::Steady { v, i });
+            der.agent.handle(Instant::ZERO, Input::Steady { v, i });
             self.injections[u] = i;
         }
         if self.terminals.is_empty() {

@@ -12,10 +12,11 @@ impl World {
             self.jam(now + self.half_step);
         }
         let (grid, external) = (self.grid.bus_voltages(), self.external.as_deref());
-        for (u, agent) in self.agents.iter_mut().enumerate() {
-            if self.presence[u] != Presence::Online {
+        for (u, der) in self.ders.iter_mut().enumerate() {
+            if !der.online() {
                 continue;
             }
+            let agent = &mut der.agent;
             // Sensor noise matters where bits are decoded; in the control loops 10 mV on 380 V
             // is immaterial, and drawing it there would cost more than the rest of the step.
             let noise = if agent.in_ptch() {
@@ -25,10 +26,10 @@ impl World {
             };
             let v = match external {
                 Some(v) => v[u],
-                None => grid[self.scenario.ders[u].bus],
+                None => grid[der.bus],
             };
             let measured = v + noise;
-            let id = self.scenario.ders[u].id;
+            let id = der.id;
             let sample = Input::Sample {
                 v: measured,
                 i: self.injections[u],
@@ -42,7 +43,7 @@ impl World {
                     Output::Command(i) => self.injections[u] = i,
                     Output::Transmit(p) => self.outbox.push((u, p)),
                     Output::Decision(outcome) => {
-                        self.outcomes[u] = Some(outcome);
+                        der.outcome = Some(outcome);
                         self.decisions += 1;
                     }
                     Output::TookOver => {
@@ -71,25 +72,24 @@ impl World {
             return;
         }
         let mut outbox = std::mem::take(&mut self.outbox);
-        let (agents, presence, channel) = (&mut self.agents, &self.presence, &mut self.channel);
-        let attacks = &mut self.attacks;
+        let (ders, channel, attacks) = (&mut self.ders, &mut self.channel, &mut self.attacks);
         for (from, mut packet) in outbox.drain(..) {
             attacks.tamper(now, from, &mut packet);
             // A jammed sender is heard by no one, attackers included.
             let overheard = attacks.listening() && !channel.is_jammed(from);
-            match &mut self.security {
-                Some(security) => {
-                    let sealed = security.links[from].seal(&packet, now);
+            match ders[from].link.as_mut().map(|link| link.seal(&packet, now)) {
+                Some(sealed) => {
                     if overheard {
                         attacks.overhear(now, from, sealed.bytes());
                     }
-                    let links = &mut security.links;
                     channel.broadcast(from, |to| {
-                        if presence[to] == Presence::Online
+                        let d = &mut ders[to];
+                        if d.online()
                             && !attacks.suppresses(from, to)
-                            && let Ok(p) = links[to].open(sealed.bytes(), now)
+                            && let Some(link) = &mut d.link
+                            && let Ok(p) = link.open(sealed.bytes(), now)
                         {
-                            agents[to].handle(now, Input::Packet(&p));
+                            d.agent.handle(now, Input::Packet(&p));
                         }
                     });
                 }
@@ -99,8 +99,9 @@ impl World {
                         attacks.overhear(now, from, &wire[..len]);
                     }
                     channel.broadcast(from, |to| {
-                        if presence[to] == Presence::Online && !attacks.suppresses(from, to) {
-                            agents[to].handle(now, Input::Packet(&packet));
+                        let d = &mut ders[to];
+                        if d.online() && !attacks.suppresses(from, to) {
+                            d.agent.handle(now, Input::Packet(&packet));
                         }
                     });
                 }
@@ -134,20 +135,20 @@ impl World {
         if self.attacks.is_empty() {
             return;
         }
-        let (agents, presence, security) = (&mut self.agents, &self.presence, &mut self.security);
-        let injected = &mut self.injected;
+        let (ders, injected) = (&mut self.ders, &mut self.injected);
         self.attacks.inject(now, &mut self.injections_out);
         self.channel.deliver(&mut self.injections_out, |to, wire| {
-            if presence[to] != Presence::Online {
+            let d = &mut ders[to];
+            if !d.online() {
                 return;
             }
             *injected += 1;
-            let packet = match security {
-                Some(s) => s.links[to].open(wire, now).ok(),
+            let packet = match &mut d.link {
+                Some(link) => link.open(wire, now).ok(),
                 None => Packet::decode(wire),
             };
             if let Some(p) = packet {
-                agents[to].handle(now, Input::Packet(&p));
+                d.agent.handle(now, Input::Packet(&p));
             }
         });
     }

@@ -13,7 +13,9 @@ impl World {
         if k > 0 {
             self.close_period();
         }
-        self.capacity = capacities(&self.scenario, k);
+        for (d, p) in self.ders.iter_mut().zip(capacities(&self.scenario, k)) {
+            d.capacity = p;
+        }
         if !self.dynamic || k == 0 {
             self.assign_roles(now);
         }
@@ -30,19 +32,19 @@ impl World {
         }
         if self.dynamic {
             let mut rng = stream(self.scenario.seed, Purpose::Backoff, k);
-            for (u, agent) in self.agents.iter_mut().enumerate() {
+            for (u, d) in self.ders.iter_mut().enumerate() {
                 // One draw per DER, offline or not, so a trip never shifts the others' draws.
                 let draw: f64 = rng.random();
-                self.members[u] = self.presence[u] == Presence::Online;
-                if self.members[u] {
+                d.member = d.online();
+                if d.member {
                     // A compromised DER's power-talk claims for this period's channel.
-                    let lie = self.attacks.power_talk(now, u, self.capacity[u]);
-                    agent.handle(now, Input::Compromise(lie.as_ref()));
-                    agent.handle(
+                    let lie = self.attacks.power_talk(now, u, d.capacity);
+                    d.agent.handle(now, Input::Compromise(lie.as_ref()));
+                    d.agent.handle(
                         now,
                         Input::PeriodStart {
                             period: k,
-                            capacity: self.capacity[u],
+                            capacity: d.capacity,
                             draw,
                         },
                     );
@@ -50,12 +52,12 @@ impl World {
             }
             self.awaiting = Some(k);
         } else {
-            for (u, agent) in self.agents.iter_mut().enumerate() {
-                agent.handle(
+            for d in &mut self.ders {
+                d.agent.handle(
                     now,
                     Input::PeriodStart {
                         period: k,
-                        capacity: self.capacity[u],
+                        capacity: d.capacity,
                         draw: 0.0,
                     },
                 );
@@ -86,11 +88,9 @@ impl World {
             excluded: Vec::new(),
             j_sc: None,
             capacity: OrderedMap(
-                self.scenario
-                    .ders
+                self.ders
                     .iter()
-                    .zip(&self.capacity)
-                    .map(|(d, &p)| (d.id.to_string(), p))
+                    .map(|d| (d.id.to_string(), d.capacity))
                     .collect(),
             ),
             v_band,
@@ -110,10 +110,10 @@ impl World {
     pub(super) fn assign_roles(&mut self, now: Instant) {
         let s = &*self.scenario;
         let listed = s.selection.static_set.as_deref();
-        let chosen: Vec<usize> = (0..self.agents.len())
+        let chosen: Vec<usize> = (0..self.ders.len())
             .filter(|&u| self.online(u))
             .filter(|&u| match listed {
-                Some(ids) => ids.contains(&s.ders[u].id),
+                Some(ids) => ids.contains(&self.ders[u].id),
                 None => s.ders[u].mode != ScenarioMode::Csc,
             })
             .collect();
@@ -122,23 +122,28 @@ impl World {
         if chosen.is_empty() {
             return;
         }
-        let alpha = alphas(&chosen.iter().map(|&u| self.capacity[u]).collect::<Vec<_>>());
-        for u in 0..self.agents.len() {
+        let alpha = alphas(
+            &chosen
+                .iter()
+                .map(|&u| self.ders[u].capacity)
+                .collect::<Vec<_>>(),
+        );
+        for (u, d) in self.ders.iter_mut().enumerate() {
             let role = match chosen.iter().position(|&v| v == u) {
                 Some(pos) => Role {
                     mode: Mode::Vsc,
-                    capacity: self.capacity[u],
+                    capacity: d.capacity,
                     alpha: alpha[pos],
                     vsc_count: chosen.len(),
                 },
                 None => Role {
                     mode: Mode::Csc,
-                    capacity: self.capacity[u],
+                    capacity: d.capacity,
                     alpha: 0.0,
                     vsc_count: 0,
                 },
             };
-            self.agents[u].handle(now, Input::Role(role));
+            d.agent.handle(now, Input::Role(role));
         }
     }
 
@@ -151,12 +156,12 @@ impl World {
             return;
         };
         self.decisions = 0;
-        let mut outcomes = Vec::with_capacity(self.agents.len());
-        for (u, outcome) in self.outcomes.iter().enumerate() {
-            if !self.members[u] {
+        let mut outcomes = Vec::with_capacity(self.ders.len());
+        for (u, d) in self.ders.iter().enumerate() {
+            if !d.member {
                 continue;
             }
-            match outcome.as_deref() {
+            match d.outcome.as_deref() {
                 Some(o) if o.period == k => outcomes.push((u, o)),
                 _ => return,
             }
@@ -170,7 +175,7 @@ impl World {
         let views = OrderedMap(
             outcomes
                 .iter()
-                .map(|(u, o)| (self.scenario.ders[*u].id.to_string(), views::der_view(o)))
+                .map(|(u, o)| (self.ders[*u].id.to_string(), views::der_view(o)))
                 .collect(),
         );
         let (window, collisions, agreed) = (
@@ -181,13 +186,13 @@ impl World {
         // The DERs that decided and that some of them did not decode into its roster.
         let missing = outcomes
             .iter()
-            .map(|(u, _)| self.scenario.ders[*u].id)
+            .map(|(u, _)| self.ders[*u].id)
             .filter(|id| all.iter().any(|o| !o.roster.iter().any(|(r, _)| r == id)))
             .collect();
         let mut vsc: Vec<u32> = outcomes
             .iter()
             .filter(|(_, o)| o.vsc)
-            .map(|(u, _)| self.scenario.ders[*u].id)
+            .map(|(u, _)| self.ders[*u].id)
             .collect();
         vsc.sort_unstable();
         let decision = Decision {
@@ -221,19 +226,19 @@ impl World {
     pub(super) fn close_period(&mut self) {
         self.record_end_state();
         let v_ref = self.scenario.grid.v_ref;
-        let online_vsc: Vec<usize> = (0..self.agents.len())
-            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
+        let online_vsc: Vec<usize> = (0..self.ders.len())
+            .filter(|&u| self.ders[u].online_vsc())
             .collect();
         // The currents averaged over the last secondary period: the steady value, without the
         // sample-to-sample measurement noise.
         let current = |u: usize| match self.averaged {
             0 => self.injections[u],
-            n => self.current_sum[u] / n as f64,
+            n => self.ders[u].current_sum / n as f64,
         };
-        let caps: Vec<f64> = online_vsc.iter().map(|&u| self.capacity[u]).collect();
-        let csc_power: f64 = (0..self.agents.len())
-            .filter(|&u| self.presence[u] == Presence::Online && !online_vsc.contains(&u))
-            .map(|u| self.capacity[u])
+        let caps: Vec<f64> = online_vsc.iter().map(|&u| self.ders[u].capacity).collect();
+        let csc_power: f64 = (0..self.ders.len())
+            .filter(|&u| self.online(u) && !online_vsc.contains(&u))
+            .map(|u| self.ders[u].capacity)
             .sum();
         // The load over the same window as the currents (an event at the boundary step is
         // applied before the period closes).
@@ -244,16 +249,20 @@ impl World {
         let ideal = ideal_currents(&alphas(&caps), load, csc_power, v_ref);
         let actual: Vec<f64> = online_vsc.iter().map(|&u| current(u)).collect();
         let j = j_sc(&actual, &ideal);
-        let online = (0..self.agents.len())
-            .filter(|&u| self.online(u))
-            .map(|u| self.scenario.ders[u].id)
+        let online = self
+            .ders
+            .iter()
+            .filter(|d| d.online())
+            .map(|d| d.id)
             .collect();
         if let Some(period) = self.periods.last_mut() {
             period.j_sc = Some(j);
             period.load = Some(load);
             period.online = Some(online);
         }
-        self.current_sum.fill(0.0);
+        for d in &mut self.ders {
+            d.current_sum = 0.0;
+        }
         self.load_sum = 0.0;
         self.averaged = 0;
     }
@@ -272,16 +281,18 @@ impl World {
 
     /// Sorted ids of the online DERs now in VSC mode.
     pub(super) fn vsc_ids(&self) -> Vec<u32> {
-        (0..self.agents.len())
-            .filter(|&u| self.online(u) && self.agents[u].mode() == Mode::Vsc)
-            .map(|u| self.scenario.ders[u].id)
+        self.ders
+            .iter()
+            .filter(|d| d.online_vsc())
+            .map(|d| d.id)
             .collect()
     }
 
     /// J^cq of a VSC set with the period's true capacities over the online DERs.
     pub(super) fn j_cq_of(&self, vsc: &[u32]) -> f64 {
-        let present: Vec<bool> = (0..self.agents.len()).map(|u| self.online(u)).collect();
-        let (problem, _) = problem(&self.scenario, &self.capacity, &present);
+        let present: Vec<bool> = self.ders.iter().map(Der::online).collect();
+        let capacity: Vec<f64> = self.ders.iter().map(|d| d.capacity).collect();
+        let (problem, _) = problem(&self.scenario, &capacity, &present);
         j_cq(&problem, |i| vsc.contains(&problem.ids[i]))
     }
 
@@ -291,10 +302,11 @@ impl World {
     /// P_{u,M}` (the CSCs alone exceeding the load leave the VSCs absorbing on their limits).
     pub(super) fn spare_now(&self) -> f64 {
         let (mut vsc, mut csc) = (0.0, 0.0);
-        for u in (0..self.agents.len()).filter(|&u| self.online(u)) {
-            match self.agents[u].mode() {
-                Mode::Vsc => vsc += self.capacity[u],
-                Mode::Csc => csc += self.capacity[u],
+        for d in &self.ders {
+            match d.mode() {
+                DerMode::Vsc => vsc += d.capacity,
+                DerMode::Csc => csc += d.capacity,
+                DerMode::Off => {}
             }
         }
         let load: f64 = self.load_power.iter().sum();
