@@ -10,10 +10,15 @@ use std::path::Path;
 use std::sync::Mutex;
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{
+    PyBaseException, PyOSError, PyRuntimeError, PyTypeError, PyUserWarning, PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError};
+use sdmg_sim::scenario::{
+    CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError,
+    ScenarioWarning as RustScenarioWarning, Validated,
+};
 use sdmg_sim::series::columns::Columns;
 use sdmg_sim::series::{MODE_NAMES, Schema};
 use sdmg_sim::{Options, RunError};
@@ -32,6 +37,14 @@ create_exception!(
      CLI (`file:line:column: key: message`, then the offending line with a caret), and \
      `e.file`, `e.line`, `e.column`, `e.key`, `e.kind` (\"io\", \"syntax\", \"schema\", \
      \"invalid\"), `e.message` and `e.snippet` its parts (None when unknown)."
+);
+create_exception!(
+    sdmg,
+    ScenarioWarning,
+    PyUserWarning,
+    "A valid scenario that a run does not follow as written (a `[[der]] capacity` that \
+     `[generation]` never draws): `str(w)` is the CLI's line after `warning: ` \
+     (`file:line: key: message`), and `w.file`, `w.line`, `w.key`, `w.message` its parts."
 );
 create_exception!(
     sdmg,
@@ -97,6 +110,21 @@ fn scenario_error(py: Python<'_>, e: &RustScenarioError) -> PyErr {
         Ok(()) => err,
         Err(other) => other,
     }
+}
+
+/// `sdmg.ScenarioWarning` with its attributes.
+fn scenario_warning<'py>(
+    py: Python<'py>,
+    w: &RustScenarioWarning,
+) -> PyResult<Bound<'py, PyBaseException>> {
+    let value = ScenarioWarning::new_err(w.to_string())
+        .into_value(py)
+        .into_bound(py);
+    value.setattr("file", &w.origin)?;
+    value.setattr("line", w.line)?;
+    value.setattr("key", &w.key)?;
+    value.setattr("message", &w.message)?;
+    Ok(value)
 }
 
 fn json_loads<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -217,6 +245,8 @@ fn toml_to_json(text: &str) -> PyResult<String> {
 #[derive(Clone)]
 pub struct Scenario {
     inner: sdmg_sim::scenario::Scenario,
+    /// What its validation warned of, in file order.
+    warnings: Vec<RustScenarioWarning>,
     /// The TOML text it was read from: an experiment's header carries it (shard files), as
     /// the CLI's carries the file's text.
     text: String,
@@ -245,12 +275,12 @@ impl Scenario {
     /// The scenario of the file `p`, named by its path in messages.
     fn read(py: Python<'_>, p: &str) -> PyResult<Scenario> {
         // Parsed first, as the CLI does: it reports unreadable files with their name.
-        let inner = sdmg_sim::scenario::Scenario::from_path(Path::new(p))
-            .map_err(|e| scenario_error(py, &e))?;
+        let v = Validated::from_path(Path::new(p)).map_err(|e| scenario_error(py, &e))?;
         let text = std::fs::read_to_string(p)
             .map_err(|e| PyOSError::new_err(format!("{p}: cannot read file: {e}")))?;
         Ok(Scenario {
-            inner,
+            inner: v.scenario,
+            warnings: v.warnings,
             text,
             origin: Path::new(p).display().to_string(),
         })
@@ -258,13 +288,24 @@ impl Scenario {
 
     /// The scenario of `text`, named `origin` in messages.
     fn parse(py: Python<'_>, text: String, origin: &str) -> PyResult<Scenario> {
-        sdmg_sim::scenario::Scenario::from_toml_str(&text, origin)
-            .map(|inner| Scenario {
-                inner,
+        Validated::from_toml_str(&text, origin)
+            .map(|v| Scenario {
+                inner: v.scenario,
+                warnings: v.warnings,
                 text,
                 origin: origin.to_owned(),
             })
             .map_err(|e| scenario_error(py, &e))
+    }
+
+    /// The scenario, after `warnings.warn` of each of its warnings: what a user's file, text
+    /// or dict becomes (a copy or an unpickled one is not warned of again).
+    fn warned(self, py: Python<'_>) -> PyResult<Scenario> {
+        let warn = py.import("warnings")?.getattr("warn")?;
+        for w in &self.warnings {
+            warn.call1((scenario_warning(py, w)?,))?;
+        }
+        Ok(self)
     }
 }
 
@@ -300,9 +341,9 @@ impl Scenario {
         };
         let s = s.to_str()?.to_owned();
         if looks_like_path(&s) {
-            guard(|| Scenario::read(py, &s))
+            guard(|| Scenario::read(py, &s))?.warned(py)
         } else {
-            guard(|| Scenario::parse(py, s, "<string>"))
+            guard(|| Scenario::parse(py, s, "<string>"))?.warned(py)
         }
     }
 
@@ -323,7 +364,7 @@ impl Scenario {
                 ))
             })?
             .extract::<String>()?;
-        guard(|| Scenario::read(py, &p))
+        guard(|| Scenario::read(py, &p))?.warned(py)
     }
 
     /// A scenario from a dict of the TOML's tables and keys (as `to_dict` gives; tables are
@@ -337,7 +378,8 @@ impl Scenario {
                 PyValueError::new_err(format!("cannot write the dict as TOML: {e}"))
             })?;
             Scenario::parse(py, text, "<dict>")
-        })
+        })?
+        .warned(py)
     }
 
     /// The canonical TOML: every key explicit, defaults included; `from_toml` of it gives
@@ -357,6 +399,16 @@ impl Scenario {
     #[getter]
     fn text(&self) -> &str {
         &self.text
+    }
+
+    /// What its validation warned of (each also raised through `warnings.warn` when it was
+    /// read), as `ScenarioWarning`s in file order.
+    #[getter]
+    fn warnings<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyBaseException>>> {
+        self.warnings
+            .iter()
+            .map(|w| scenario_warning(py, w))
+            .collect()
     }
 
     /// What names it in messages: the file, `<string>`, `<dict>`, `<embedded case study>`.
@@ -858,6 +910,7 @@ fn _panic_for_test(message: &str) -> PyResult<()> {
 fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("ScenarioWarning", py.get_type::<ScenarioWarning>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     m.add("MODE_NAMES", MODE_NAMES.to_vec())?;

@@ -7,6 +7,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -326,9 +327,48 @@ def test_under_generation_the_listed_capacities_are_not_a_run_s():
     s = sdmg.Scenario.example().with_duration(20.0)
     d = s.to_dict()
     d["der"][0]["capacity"] = 500.0
-    edited = sdmg.Scenario.from_dict(d)
+    with pytest.warns(sdmg.ScenarioWarning, match="a run never uses it"):
+        edited = sdmg.Scenario.from_dict(d)
     assert sdmg.select(edited) != sdmg.select(s)
     assert sdmg.simulate(edited).summary == sdmg.simulate(s).summary
     del d["generation"]
     listed = sdmg.simulate(sdmg.Scenario.from_dict(d)).periods[0]["capacity"]
     assert listed[1] == 500.0
+
+
+def test_a_capacity_under_generation_that_no_draw_gives_is_warned_of(tmp_path, cli):
+    """A [[der]] capacity outside [generation]'s [min, max] is a ScenarioWarning through
+    warnings.warn, with the CLI's line (its stderr says `warning: ` before it), and stays on
+    the scenario as Scenario.warnings; a capacity within the range, or no [generation], is
+    not warned of."""
+    text = sdmg.Scenario.example_toml().replace("capacity = 3200.0", "capacity = 500.0", 1)
+    path = tmp_path / "edited.toml"
+    path.write_text(text)
+    with pytest.warns(sdmg.ScenarioWarning) as record:
+        s = sdmg.Scenario.from_file(path)
+    assert len(record) == 1
+    w = record[0].message
+    assert isinstance(w, sdmg.ScenarioWarning) and isinstance(w, UserWarning)
+    line = text.splitlines().index("capacity = 500.0") + 1
+    assert (w.file, w.line, w.key) == (str(path), line, "der.capacity")
+    assert w.message.startswith("DER 2: capacity = 500.0 W lies outside [generation]'s "
+                                "[1000, 4000] W; every period's capacity is drawn")
+    assert str(w) == f"{path}:{line}: der.capacity: {w.message}"
+    assert [str(x) for x in s.warnings] == [str(w)]
+    code, _, err = cli("select", path)
+    assert code == 0
+    assert err == f"warning: {w}\n"
+    # Text and dict are warned of too, naming their origin; a copy keeps them unwarned.
+    with pytest.warns(sdmg.ScenarioWarning, match="^<string>:"):
+        assert sdmg.Scenario.from_toml(text) == s
+    with pytest.warns(sdmg.ScenarioWarning, match="^<dict>:"):
+        sdmg.Scenario.from_dict(s.to_dict())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(s.with_duration(5.0).warnings) == 1
+        assert sdmg.Scenario.example().warnings == []
+        inside = text.replace("capacity = 500.0", "capacity = 1000.0", 1)
+        assert sdmg.Scenario.from_toml(inside).warnings == []
+        d = s.to_dict()
+        del d["generation"]
+        assert sdmg.Scenario.from_dict(d).warnings == []

@@ -1,11 +1,11 @@
 //! Tests of the scenario format's bad values, one test per class: numbers out of their range,
 //! the DERs' keys, ids and ratings, duplicate ids, each checking the file name, line, column
-//! and key of the message.
+//! and key of the message; and the warnings of valid scenarios.
 
 #[path = "common/scenario.rs"]
 mod scenario_common;
-use scenario_common::{DER1, fails, parse};
-use sdmg_sim::scenario::{ErrorKind, Security};
+use scenario_common::{DER1, FILE, fails, ok, parse};
+use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Scenario, Security, Validated};
 
 #[test]
 fn out_of_range_numbers() {
@@ -354,4 +354,50 @@ fn der_ratings() {
     .unwrap();
     assert!(!s.security.claims && !s.security.exclude_flagged);
     assert!(Security::default().claims && Security::default().exclude_flagged);
+}
+
+/// Under `[generation]` a listed capacity that no draw can give is a warning (file, line,
+/// key): a run draws every period's capacity, so only `sdmg select` would see an edit of it.
+#[test]
+fn a_capacity_outside_the_drawn_range_is_a_warning() {
+    let warned = |text: &str| Validated::from_toml_str(text, FILE).unwrap().warnings;
+    let drawn = "[generation]\nmin = 1000\nmax = 4000\n";
+    let second = "[[der]]\nid = 2\nposition = [9, 0]\ncapacity = 500.0\n";
+    let text = format!("{DER1}{second}{drawn}");
+    let w = warned(&text);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert_eq!((w[0].origin.as_str(), w[0].line), (FILE, 8));
+    assert_eq!(w[0].key, "der.capacity");
+    assert_eq!(
+        w[0].to_string(),
+        "scenario.toml:8: der.capacity: DER 2: capacity = 500.0 W lies outside [generation]'s \
+         [1000, 4000] W; every period's capacity is drawn (the first at t = 0), so a run never \
+         uses it: it sets only `sdmg select`'s capacities"
+    );
+    // The scenario is the one `Scenario::from_toml_str` gives, warnings or not.
+    assert_eq!(
+        Validated::from_toml_str(&text, FILE).unwrap().scenario,
+        ok(&text)
+    );
+    // Above the range too, each DER once, in file order.
+    let both = warned(&format!(
+        "{}{second}{drawn}",
+        DER1.replace("3000", "4000.5")
+    ));
+    assert_eq!(both.iter().map(|w| w.line).collect::<Vec<_>>(), [4, 8]);
+    // Within [min, max] (bounds included), or without [generation], no warning.
+    assert!(warned(&format!("{DER1}{drawn}")).is_empty());
+    assert!(warned(&format!("{}{drawn}", DER1.replace("3000", "4000"))).is_empty());
+    assert!(warned(&format!("{DER1}{second}")).is_empty());
+    assert!(warned(CASE_STUDY).is_empty());
+    let fourteen = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/fourteen-ders.toml"
+    );
+    let example = Validated::from_path(std::path::Path::new(fourteen)).unwrap();
+    assert!(example.warnings.is_empty());
+    assert_eq!(
+        Scenario::from_path(std::path::Path::new(fourteen)),
+        Ok(example.scenario)
+    );
 }

@@ -11,12 +11,17 @@ pub mod select;
 pub mod simulate;
 
 use crate::error::{CliError, Result};
-use sdmg_sim::scenario::Scenario;
+use sdmg_sim::scenario::{Scenario, Validated};
 use std::path::Path;
 
-/// Reads and validates a scenario file; every failure is an input error (exit 2).
+/// Reads and validates a scenario file; every failure is an input error (exit 2). Its
+/// warnings go to stderr, one `warning: file:line: key: message` each.
 pub fn load_scenario(path: &Path) -> Result<Scenario> {
-    Scenario::from_path(path).map_err(CliError::from)
+    let validated = Validated::from_path(path).map_err(CliError::from)?;
+    for w in &validated.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(validated.scenario)
 }
 
 /// Serializes `value` as pretty JSON on stdout.

@@ -23,7 +23,7 @@ import json
 from typing import TYPE_CHECKING, Any, Literal, Mapping
 
 from . import _sdmg
-from ._sdmg import InternalError, Scenario, ScenarioError, SimulationError
+from ._sdmg import InternalError, Scenario, ScenarioError, ScenarioWarning, SimulationError
 from ._convert import ScenarioLike, as_scenario, der_keys, state_keys, summary_keys
 from ._experiments import (
     AttackResult,
@@ -58,6 +58,7 @@ __all__ = [
     "Scenario",
     "ScenarioLike",
     "ScenarioError",
+    "ScenarioWarning",
     "SimulationError",
     "InternalError",
     "select",

@@ -5,6 +5,7 @@ from typing import Any, Callable, Final as _Final, final
 
 __all__ = [
     "ScenarioError",
+    "ScenarioWarning",
     "SimulationError",
     "InternalError",
     "MODE_NAMES",
@@ -46,6 +47,20 @@ class ScenarioError(ValueError):
     message: str
     #: the offending line with a caret under the column, when known
     snippet: str | None
+
+class ScenarioWarning(UserWarning):
+    """A valid scenario that a run does not follow as written (a ``[[der]] capacity`` that
+    ``[generation]`` never draws), raised through ``warnings.warn`` when a scenario is read.
+    ``str(w)`` is the CLI's line after ``warning:``: ``file:line: key: message``."""
+
+    #: the file name, "<string>" (text) or "<dict>"
+    file: str
+    #: 1-based line of the value
+    line: int
+    #: the dotted key (``der.capacity``)
+    key: str
+    #: the message without the file, line and key
+    message: str
 
 class SimulationError(RuntimeError):
     """A run that cannot start or that stopped early."""
@@ -90,6 +105,10 @@ class Scenario:
     @property
     def text(self) -> str:
         """The TOML text it was read from; the experiments' shard files carry it."""
+    @property
+    def warnings(self) -> list[ScenarioWarning]:
+        """What its validation warned of, in file order (each also given to
+        ``warnings.warn`` when it was read)."""
     @property
     def origin(self) -> str:
         """What names it in messages: the file, "<string>", "<dict>", "<embedded case study>"."""

@@ -142,6 +142,20 @@ impl ScenarioError {
         }))
     }
 
+    /// Bytes that are not UTF-8, positioned after their valid prefix.
+    pub(crate) fn not_utf8(origin: &str, bytes: &[u8], err: std::str::Utf8Error) -> Self {
+        let valid = err.valid_up_to();
+        let prefix = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
+        Self::at(
+            origin,
+            prefix,
+            ErrorKind::Io(std::io::ErrorKind::InvalidData),
+            valid,
+            None,
+            format!("the file is not valid UTF-8 (byte {valid})"),
+        )
+    }
+
     /// Translates an error of the `toml` crate (syntax, unknown key, wrong type).
     pub(crate) fn from_toml(origin: &str, text: &str, err: &toml::de::Error) -> Self {
         let syntax = DeTable::parse(text).is_err();

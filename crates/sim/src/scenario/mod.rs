@@ -16,6 +16,7 @@ pub mod powertalk;
 mod raw;
 mod schema;
 mod validate;
+mod warning;
 mod write;
 
 use std::path::Path;
@@ -24,6 +25,7 @@ pub use crate::keys::{ErrorKind, ScenarioError};
 pub use schema::json_schema;
 /// The form of the secondary control's equations: the controller's own type.
 pub use sdmg_agent::secondary::SecondaryForm;
+pub use warning::{ScenarioWarning, Validated};
 
 /// The paper's case study (Results section, Table II) as a commented scenario file;
 /// `sdmg example` prints it.
@@ -502,40 +504,22 @@ impl EventKind {
 }
 
 impl Scenario {
-    /// Reads, parses and validates a scenario file; messages name the file as given.
+    /// Reads, parses and validates a scenario file; messages name the file as given. The
+    /// warnings are dropped: [`Validated::from_path`] keeps them.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
-        let origin = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| ScenarioError::io(&origin, &e))?;
-        Scenario::from_bytes(bytes, &origin)
+        Validated::from_path(path).map(|v| v.scenario)
     }
 
     /// Parses and validates the bytes of a scenario file (UTF-8 checked first); `origin` is
-    /// the file name shown in messages.
+    /// the file name shown in messages. The warnings are dropped ([`Validated::from_bytes`]).
     pub fn from_bytes(bytes: Vec<u8>, origin: &str) -> Result<Scenario, ScenarioError> {
-        match String::from_utf8(bytes) {
-            Ok(text) => Scenario::from_toml_str(&text, origin),
-            Err(e) => {
-                let valid = e.utf8_error().valid_up_to();
-                let bytes = e.as_bytes();
-                // position the error after the valid prefix
-                let prefix = std::str::from_utf8(&bytes[..valid]).unwrap_or_default();
-                Err(ScenarioError::at(
-                    origin,
-                    prefix,
-                    ErrorKind::Io(std::io::ErrorKind::InvalidData),
-                    valid,
-                    None,
-                    format!("the file is not valid UTF-8 (byte {valid})"),
-                ))
-            }
-        }
+        Validated::from_bytes(bytes, origin).map(|v| v.scenario)
     }
 
-    /// Parses and validates scenario text; `origin` is the file name shown in messages.
+    /// Parses and validates scenario text; `origin` is the file name shown in messages. The
+    /// warnings are dropped ([`Validated::from_toml_str`]).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let raw: raw::RawScenario =
-            toml::from_str(text).map_err(|e| ScenarioError::from_toml(origin, text, &e))?;
-        validate::validate(raw, text, origin)
+        Validated::from_toml_str(text, origin).map(|v| v.scenario)
     }
 
     /// The paper's case study ([`CASE_STUDY`]).

@@ -13,7 +13,7 @@ use super::raw::{
 };
 use super::{
     Bus, Control, Demand, Der, Generation, Grid, Line, Load, Mode, Policy, PowerTalk, Protocol,
-    Run, Scenario, Security, Selection, Wireless,
+    Run, Scenario, ScenarioWarning, Security, Selection, Validated, Wireless,
 };
 use crate::keys::{ErrorKind, ScenarioError};
 
@@ -243,7 +243,7 @@ fn list_nums(ids: impl Iterator<Item = u32>) -> String {
     }
 }
 
-pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Scenario> {
+pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Validated> {
     let cx = Cx {
         text,
         origin,
@@ -482,7 +482,8 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         &loads,
     )?;
 
-    Ok(Scenario {
+    let warnings = drawn_capacities(&cx, raw.der.as_deref(), generation.as_ref());
+    let scenario = Scenario {
         name,
         seed,
         grid,
@@ -497,7 +498,8 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Sce
         powertalk,
         run,
         events,
-    })
+    };
+    Ok(Validated { scenario, warnings })
 }
 
 /// The grid, and whether buses were listed explicitly.
@@ -877,8 +879,8 @@ fn ders(
             Rule::NonNegative,
             &span,
             &format!(
-                "der {id} needs its capacity P_u,M in W (with [generation] it is the \
-                 value until the first draw)"
+                "der {id} needs its capacity P_u,M in W (with [generation] only \
+                 `sdmg select` uses it: a run draws every period's)"
             ),
         )?;
         let rating = der_rating(cx, t, id, capacity, generation)?;
@@ -915,6 +917,39 @@ fn ders(
     }
     out.sort_by_key(|(d, _)| d.id);
     Ok(out.into_iter().unzip())
+}
+
+/// A warning for each listed capacity that no draw of `[generation]` can give: every period's
+/// capacity is drawn, the first one's at t = 0 too, so a run never uses it, and an edit of it
+/// would otherwise change `sdmg select` alone, silently.
+fn drawn_capacities(
+    cx: &Cx<'_>,
+    raw: Option<&[Spanned<RawDer>]>,
+    generation: Option<&Generation>,
+) -> Vec<ScenarioWarning> {
+    let Some(g) = generation else {
+        return Vec::new();
+    };
+    let listed = raw.unwrap_or_default().iter().filter_map(|d| {
+        let t = d.get_ref();
+        Some((t.id.as_ref()?.get_ref(), t.capacity.as_ref()?))
+    });
+    listed
+        .filter(|(_, p)| !(g.min..=g.max).contains(p.get_ref()))
+        .map(|(id, p)| ScenarioWarning {
+            origin: cx.origin.to_owned(),
+            line: cx.line(p),
+            key: "der.capacity".to_owned(),
+            message: format!(
+                "DER {id}: capacity = {} W lies outside [generation]'s [{}, {}] W; every \
+                 period's capacity is drawn (the first at t = 0), so a run never uses it: it \
+                 sets only `sdmg select`'s capacities",
+                cx.quote_num(p),
+                g.min,
+                g.max
+            ),
+        })
+        .collect()
 }
 
 /// `[[der]] rating` [W]: by default the capacity, or `[generation] max` when capacities are
