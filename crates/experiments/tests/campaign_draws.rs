@@ -127,38 +127,7 @@ fn without_trips_only_the_trip_goes() {
 
 #[test]
 fn trips_never_take_the_last_source_nor_a_der_with_its_own_events() {
-    let text = r#"
-[[der]]
-id = 1
-position = [0, 0]
-capacity = 3000
-[[der]]
-id = 2
-position = [100, 0]
-capacity = 3000
-mode = "csc"
-[[der]]
-id = 3
-position = [200, 0]
-capacity = 3000
-online = false
-[[der]]
-id = 4
-position = [300, 0]
-capacity = 3000
-[[load]]
-power = 2000
-[selection]
-static = [1]
-[[event]]
-at = 1.0
-kind = "join"
-der = 3
-[[event]]
-at = 2.0
-kind = "trip"
-der = 4
-"#;
+    let text = include_str!("fixtures/trippable.toml");
     let s = Scenario::from_toml_str(text, "t.toml").unwrap();
     // 3 and 4 have events of their own; of 1 and 2 only 1 can be a voltage source, so only
     // the CSC DER 2 may trip.

@@ -3,6 +3,8 @@
 //! study with the static set {1, 2, 4, 5}, with and without the jammer, in sdmg's consistent
 //! form and in the paper's printed form (`[control] secondary_form`).
 
+mod common;
+use common::edit;
 use sdmg_sim::scenario::{Policy, Scenario, SecondaryForm};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
@@ -12,49 +14,10 @@ const V_REF: f64 = 380.0;
 /// Four VSCs of different capacity (16.3 kW) and two CSCs (4.5 kW) on the case study's bus;
 /// a 20 % load step at 5 s (to 17.3 kW); the only tertiary period ends 2 s later.
 fn one_bus(loss: f64) -> String {
-    format!(
-        r#"
-[[der]]
-id = 1
-position = [0, 0]
-capacity = 4000
-[[der]]
-id = 2
-position = [150, 0]
-capacity = 4800
-[[der]]
-id = 4
-position = [0, 150]
-capacity = 3100
-[[der]]
-id = 5
-position = [150, 150]
-capacity = 4400
-[[der]]
-id = 3
-position = [500, 0]
-capacity = 2500
-[[der]]
-id = 6
-position = [650, 0]
-capacity = 2000
-[[load]]
-power = 14440
-[selection]
-policy = "static"
-static = [1, 2, 4, 5]
-[wireless]
-loss = {loss}
-[control]
-tertiary_period = 7.0
-[run]
-duration = 7.0
-[[event]]
-at = 5.0
-kind = "load"
-load = "load1"
-power = 17328
-"#
+    edit(
+        include_str!("fixtures/one-bus-step.toml"),
+        "loss = 0.0",
+        &format!("loss = {loss:?}"),
     )
 }
 
@@ -110,58 +73,7 @@ fn still_converges_with_half_the_packets_lost() {
 
 #[test]
 fn restores_the_mean_vsc_voltage_on_a_meshed_grid() {
-    let text = r#"
-[[grid.bus]]
-id = "a"
-[[grid.bus]]
-id = "b"
-[[grid.bus]]
-id = "c"
-[[grid.line]]
-from = "a"
-to = "b"
-resistance = 0.1
-inductance = 2e-5
-[[grid.line]]
-from = "b"
-to = "c"
-resistance = 0.15
-[[grid.line]]
-from = "c"
-to = "a"
-resistance = 0.12
-inductance = 1e-5
-[[der]]
-id = 1
-position = [0, 0]
-capacity = 6000
-bus = "a"
-[[der]]
-id = 2
-position = [100, 0]
-capacity = 4000
-bus = "c"
-[[der]]
-id = 3
-position = [0, 100]
-capacity = 3000
-bus = "b"
-[[load]]
-bus = "b"
-power = 9000
-[selection]
-policy = "static"
-static = [1, 2]
-[control]
-tertiary_period = 7.0
-[run]
-duration = 7.0
-[[event]]
-at = 5.0
-kind = "load"
-load = "load1"
-power = 10800
-"#;
+    let text = include_str!("fixtures/meshed-step.toml");
     let s = Scenario::from_toml_str(text, "meshed.toml").unwrap();
     let (summary, _) = simulate(&s);
     let v = &summary.final_state.bus_voltage;
