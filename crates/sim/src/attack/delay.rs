@@ -24,7 +24,7 @@ use crate::wireless::unit_disk_links;
 
 keys! {
     /// Every datagram of the DERs in range captured and delivered `delay` late.
-    pub(crate) struct DelayKeys {
+    pub struct Delay for "delay" {
         /// Time it starts capturing [s].
         at;
         /// How late it delivers what it captured [s].
@@ -38,31 +38,17 @@ keys! {
         /// The attacker's radio range [m]. Default to the farthest DER.
         range: positive("m"),
     }
-}
-
-/// A validated `kind = "delay"` event.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Delay {
-    /// How late each captured datagram is delivered [s].
-    pub delay: f64,
-    /// When it stops capturing [s]; `None`: never.
-    pub until: Option<f64>,
-    /// Position of the radio [m]; `None`: the DERs' centroid.
-    pub position: Option<[f64; 2]>,
-    /// Range of the radio [m]; `None`: as far as the farthest DER.
-    pub range: Option<f64>,
+    examples [
+        "delay = 0.5",
+        "delay = 2\nuntil = 30\nposition = [5, 5]\nrange = 50",
+    ]
 }
 
 impl AttackKind for Delay {
-    const KIND: &'static str = "delay";
-    const EXAMPLES: &'static [&'static str] = &[
-        "delay = 0.5",
-        "delay = 2\nuntil = 30\nposition = [5, 5]\nrange = 50",
-    ];
-    type Keys = DelayKeys;
+    type Keys = Delay;
     type Runtime = Delayer;
 
-    fn parse(k: &Read<'_, DelayKeys>) -> Result<Delay, ScenarioError> {
+    fn parse(k: &Read<'_, Delay>) -> Result<Delay, ScenarioError> {
         Ok(Delay {
             delay: k.delay()?,
             until: k.until()?,
@@ -71,13 +57,8 @@ impl AttackKind for Delay {
         })
     }
 
-    fn keys(&self) -> DelayKeys {
-        DelayKeys {
-            delay: self.delay,
-            until: self.until,
-            position: self.position,
-            range: self.range,
-        }
+    fn keys(&self) -> Delay {
+        self.clone()
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Delayer {

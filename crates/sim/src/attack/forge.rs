@@ -36,7 +36,7 @@ pub struct Forge {
 
 keys! {
     /// False data injection: forged gossip in another DER's name.
-    pub(crate) struct ForgeKeys {
+    pub(crate) struct ForgeKeys for "forge" {
         /// Time the attack starts [s].
         at;
         /// The DER the forged packets claim to come from.
@@ -56,14 +56,13 @@ keys! {
         /// The attacker's radio range [m]. Default ρ.
         range: positive("m"),
     }
+    examples [
+        "der = 2\nv_bias = 2",
+        "der = 2\ni_bias = -1\nramp = 4\nuntil = 9\nperiod = 0.02\nposition = [5, 5]\nrange = 50",
+    ]
 }
 
 impl AttackKind for Forge {
-    const KIND: &'static str = "forge";
-    const EXAMPLES: &'static [&'static str] = &[
-        "der = 2\nv_bias = 2",
-        "der = 2\ni_bias = -1\nramp = 4\nuntil = 9\nperiod = 0.02\nposition = [5, 5]\nrange = 50",
-    ];
     type Keys = ForgeKeys;
     type Runtime = Forger;
 

@@ -50,7 +50,7 @@ pub struct Insider {
 
 keys! {
     /// A compromised DER biasing its own gossip and/or lying on power talk (at least one lie).
-    pub(crate) struct InsiderKeys {
+    pub(crate) struct InsiderKeys for "insider" {
         /// Time the attack starts [s].
         at;
         /// The compromised DER.
@@ -72,15 +72,14 @@ keys! {
         /// When it stops [s], later than `at`. Default the end of the run.
         until: later(at),
     }
-}
-
-impl AttackKind for Insider {
-    const KIND: &'static str = "insider";
-    const EXAMPLES: &'static [&'static str] = &[
+    examples [
         "der = 1\nv_bias = 25",
         "der = 1\ni_bias = 1\nramp = 2\ncapacity_factor = 2\nclaim_links = [2]\nuntil = 30",
         "der = 2\ncapacity = 9000\ndeny_links = [1]",
-    ];
+    ]
+}
+
+impl AttackKind for Insider {
     type Keys = InsiderKeys;
     type Runtime = Corrupt;
 

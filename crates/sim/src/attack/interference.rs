@@ -25,15 +25,13 @@
 //! protocol, whose timing differs) `collide` and `imitate` stay idle.
 
 use super::{Attack, AttackKind, ChannelTiming, Env, instant, running};
-use crate::keys::{Choice, Read, ScenarioError, choice_schema, keys};
+use crate::keys::{Read, ScenarioError, choice, keys};
 use crate::rng::{Purpose, stream};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use sdmg_agent::powertalk::bits::Bits;
 use sdmg_agent::powertalk::capacity::WIDE_MAX_WATTS;
 use sdmg_agent::powertalk::resilient::frames::Claim;
-use schemars::{JsonSchema, Schema, SchemaGenerator};
-use std::borrow::Cow;
 use sdmg_agent::time::{Instant, Span};
 
 /// What the device's power follows.
@@ -61,30 +59,15 @@ pub struct Interference {
 
 pub(crate) const PATTERNS: [&str; 3] = ["noise", "collide", "imitate"];
 
-/// The `pattern` values.
-pub(crate) struct Patterns;
-
-impl Choice for Patterns {
-    const OPTIONS: &'static [&'static str] = &PATTERNS;
-}
-
-impl JsonSchema for Patterns {
-    fn inline_schema() -> bool {
-        true
-    }
-
-    fn schema_name() -> Cow<'static, str> {
-        "Patterns".into()
-    }
-
-    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
-        choice_schema(Self::OPTIONS, None)
-    }
-}
+choice!(
+    /// The `pattern` values.
+    pub(crate) Patterns = &PATTERNS,
+    None::<&str>
+);
 
 keys! {
     /// A device on a bus modulating its power against power talk.
-    pub(crate) struct InterferenceKeys {
+    pub(crate) struct InterferenceKeys for "interference" {
         /// Time the device starts [s].
         at;
         /// The bus the attacker's device is connected to ("bus" for the implicit single bus).
@@ -106,15 +89,14 @@ keys! {
         /// When it stops [s], later than `at`. Default the end of the run.
         until: later(at),
     }
-}
-
-impl AttackKind for Interference {
-    const KIND: &'static str = "interference";
-    const EXAMPLES: &'static [&'static str] = &[
+    examples [
         "bus = \"bus\"\npower = 400\npattern = \"noise\"",
         "bus = \"bus\"\npower = 400\npattern = \"collide\"\nuntil = 5",
         "bus = \"bus\"\npower = 400\npattern = \"imitate\"\nder = 2\ncapacity = 3500\nuntil = 5",
-    ];
+    ]
+}
+
+impl AttackKind for Interference {
     type Keys = InterferenceKeys;
     type Runtime = Interferer;
 

@@ -8,10 +8,8 @@
 //! [`MOBILE_STEP`]). Several jammers are several events.
 
 use super::{Attack, AttackKind, Env, instant, running};
-use crate::keys::{Choice, Read, ScenarioError, choice_schema, keys};
+use crate::keys::{Read, ScenarioError, choice, keys};
 use crate::wireless::in_disk;
-use schemars::{JsonSchema, Schema, SchemaGenerator};
-use std::borrow::Cow;
 use sdmg_agent::time::{Instant, Span};
 
 /// How often a mobile jammer's position is updated [s].
@@ -48,7 +46,7 @@ pub struct Jam {
 keys! {
     /// Denial of service: a disk where no DER sends or receives; duty-cycled (period, duty),
     /// during discovery only, or mobile (path, speed).
-    pub(crate) struct JamKeys {
+    pub(crate) struct JamKeys for "jam" {
         /// Time the jammer starts [s].
         at;
         /// Centre [x, y] of the jammed disk [m].
@@ -69,35 +67,20 @@ keys! {
         /// A mobile jammer's speed [m/s]; needs `path`.
         speed: positive("m/s"),
     }
-}
-
-/// When a jammer is on, besides always or duty-cycled (`during`).
-pub(crate) struct During;
-
-impl Choice for During {
-    const OPTIONS: &'static [&'static str] = &["discovery"];
-}
-
-impl JsonSchema for During {
-    fn schema_name() -> Cow<'static, str> {
-        "During".into()
-    }
-
-    fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
-        choice_schema(
-            Self::OPTIONS,
-            Some("When a jammer is on, besides always or duty-cycled."),
-        )
-    }
-}
-
-impl AttackKind for Jam {
-    const KIND: &'static str = "jam";
-    const EXAMPLES: &'static [&'static str] = &[
+    examples [
         "center = [0.5, -1.25]\nradius = 10",
         "center = [0, 0]\nradius = 10\nuntil = 3\nperiod = 0.5\nduty = 0.25\npath = [[10, 0], [20, 5]]\nspeed = 3",
         "center = [0, 0]\nradius = 10\nduring = \"discovery\"",
-    ];
+    ]
+}
+
+choice!(
+    /// When a jammer is on, besides always or duty-cycled (`during`).
+    pub(crate) During = &["discovery"],
+    Some("When a jammer is on, besides always or duty-cycled.")
+);
+
+impl AttackKind for Jam {
     type Keys = JamKeys;
     type Runtime = Jammer;
 

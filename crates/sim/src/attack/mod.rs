@@ -33,13 +33,7 @@ use std::fmt::Debug;
 /// One kind of attack: its validated event (the implementor), the keys it declares, its
 /// parser and its runtime. Registered in [`attacks!`].
 pub(crate) trait AttackKind: Clone + Debug + PartialEq + Sized {
-    /// The event's `kind`.
-    const KIND: &'static str;
-    /// Events of the kind as TOML keys (without `at` and `kind`) that together use every
-    /// declared key, each valid at `at = 1` in a scenario with DERs 1 and 2 and the single
-    /// bus `"bus"`: the tests parse, write and schema-check each one.
-    const EXAMPLES: &'static [&'static str];
-    /// Its keys, declared once.
+    /// Its keys, `kind` and examples, declared once.
     type Keys: KeySet;
     /// What runs.
     type Runtime: Attack + 'static;
@@ -59,7 +53,7 @@ pub struct Registered {
     /// Its keys, as declared.
     pub keys: &'static [Key],
     /// Example events of the kind as TOML keys without `at` and `kind`
-    /// ([`AttackKind::EXAMPLES`]).
+    /// ([`KeySet::EXAMPLES`]).
     pub examples: &'static [&'static str],
     /// The schema of an event of the kind, without its `kind` tag.
     pub schema: fn(&mut SchemaGenerator) -> Schema,
@@ -68,9 +62,9 @@ pub struct Registered {
 impl Registered {
     fn of<A: AttackKind>() -> Registered {
         Registered {
-            kind: A::KIND,
+            kind: A::Keys::KIND,
             keys: A::Keys::KEYS,
-            examples: A::EXAMPLES,
+            examples: A::Keys::EXAMPLES,
             schema: A::Keys::schema,
         }
     }
@@ -89,7 +83,7 @@ macro_rules! attacks {
         }
 
         /// The `kind` values of the attacks, in the order of [`Spec`].
-        pub const KINDS: &[&str] = &[$(<$module::$kind as AttackKind>::KIND,)*];
+        pub const KINDS: &[&str] = &[$(kind_of::<$module::$kind>(),)*];
 
         /// Every registered kind, in the order of [`Spec`].
         pub fn registry() -> Vec<Registered> {
@@ -104,7 +98,7 @@ macro_rules! attacks {
                 at: f64,
                 f: &dyn Keys,
             ) -> Option<Result<Spec, ScenarioError>> {
-                $(if kind == <$module::$kind as AttackKind>::KIND {
+                $(if kind == kind_of::<$module::$kind>() {
                     let k = Read::new(f, at);
                     return Some(<$module::$kind as AttackKind>::parse(&k).map(Spec::$kind));
                 })*
@@ -114,7 +108,7 @@ macro_rules! attacks {
             /// The event's `kind`.
             pub fn kind(&self) -> &'static str {
                 match self {
-                    $(Spec::$kind(_) => <$module::$kind as AttackKind>::KIND,)*
+                    $(Spec::$kind(_) => kind_of::<$module::$kind>(),)*
                 }
             }
 
@@ -148,6 +142,11 @@ attacks! {
     interference::Interference,
     /// Captured datagrams delivered late ([`delay`]).
     delay::Delay,
+}
+
+/// The `kind` of attack `A`.
+const fn kind_of<A: AttackKind>() -> &'static str {
+    A::Keys::KIND
 }
 
 /// What an attack may know of the grid when it is built.

@@ -11,24 +11,9 @@ use super::{Attack, AttackKind, Env, Injection, in_range, instant, radio, runnin
 use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::time::{Instant, Span};
 
-/// A validated `kind = "replay"` event.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Replay {
-    /// End of the recording [s].
-    pub record_until: f64,
-    /// Start of the replay [s].
-    pub replay_at: f64,
-    /// When it stops [s]; `None`: never.
-    pub until: Option<f64>,
-    /// Position of the radio [m]; `None`: the DERs' centroid.
-    pub position: Option<[f64; 2]>,
-    /// Range of the radio [m]; `None`: as far as the farthest DER.
-    pub range: Option<f64>,
-}
-
 keys! {
     /// Recorded packets sent again later, with their spacing, over and over.
-    pub(crate) struct ReplayKeys {
+    pub struct Replay for "replay" {
         /// Time the recording starts [s].
         at;
         /// It records every datagram it hears on [at, record_until) [s]; later than `at`.
@@ -43,18 +28,17 @@ keys! {
         /// The attacker's radio range [m]. Default to the farthest DER.
         range: positive("m"),
     }
+    examples [
+        "record_until = 2\nreplay_at = 3",
+        "record_until = 2\nreplay_at = 3\nuntil = 8\nposition = [1, 2]\nrange = 300",
+    ]
 }
 
 impl AttackKind for Replay {
-    const KIND: &'static str = "replay";
-    const EXAMPLES: &'static [&'static str] = &[
-        "record_until = 2\nreplay_at = 3",
-        "record_until = 2\nreplay_at = 3\nuntil = 8\nposition = [1, 2]\nrange = 300",
-    ];
-    type Keys = ReplayKeys;
+    type Keys = Replay;
     type Runtime = Replayer;
 
-    fn parse(k: &Read<'_, ReplayKeys>) -> Result<Replay, ScenarioError> {
+    fn parse(k: &Read<'_, Replay>) -> Result<Replay, ScenarioError> {
         let record_until = k.record_until()?;
         let replay_at = k.replay_at()?;
         if replay_at < record_until {
@@ -72,14 +56,8 @@ impl AttackKind for Replay {
         })
     }
 
-    fn keys(&self) -> ReplayKeys {
-        ReplayKeys {
-            record_until: self.record_until,
-            replay_at: self.replay_at,
-            until: self.until,
-            position: self.position,
-            range: self.range,
-        }
+    fn keys(&self) -> Replay {
+        self.clone()
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Replayer {

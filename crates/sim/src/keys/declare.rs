@@ -9,7 +9,7 @@
 //! ```text
 //! keys! {
 //!     /// Recorded packets sent again later, with their spacing, over and over.
-//!     pub(crate) struct ReplayKeys {
+//!     pub struct Replay for "replay" {
 //!         /// Time the recording starts [s].
 //!         at;
 //!         /// It records every datagram it hears on [at, record_until) [s]; later than `at`.
@@ -17,10 +17,12 @@
 //!         /// The attacker's radio range [m]. Default to the farthest DER.
 //!         range: positive("m"),
 //!     }
+//!     examples ["record_until = 2\nreplay_at = 3", …]
 //! }
 //! ```
 //!
-//! It generates
+//! with the event's `kind` after `for` and, after `examples`, events of the kind as TOML keys
+//! that together use every key ([`KeySet::EXAMPLES`]). It generates
 //! - the struct itself, one field per key (`f64`, `Option<f64>`, …): the event's keys as
 //!   written, DERs and buses by index;
 //! - one reader per key on [`Read`]`<'_, ReplayKeys>` (`k.record_until()?`), which reads that
@@ -71,6 +73,12 @@ pub struct Key {
 
 /// The keys of one event kind, declared once with [`keys!`].
 pub(crate) trait KeySet: Sized {
+    /// The event's `kind`.
+    const KIND: &'static str;
+    /// Events of the kind as TOML keys (without `at` and `kind`) that together use every
+    /// declared key, each valid at `at = 1` in a scenario with DERs 1 and 2 and the single
+    /// bus `"bus"`: the tests parse, write and schema-check each one.
+    const EXAMPLES: &'static [&'static str];
     /// The keys, in the order they are read, written and listed (`at` and `kind` aside).
     const KEYS: &'static [Key];
 
@@ -163,12 +171,48 @@ pub(crate) fn choice_schema(options: &[&str], description: Option<&str>) -> Sche
     schema
 }
 
+/// Declares the values of a string key (`choice(T)`): the type `T`, its [`Choice::OPTIONS`]
+/// and its schema, a definition of its own with `description` (`Some`), else inlined where
+/// the key is.
+macro_rules! choice {
+    ($(#[doc = $doc:tt])* $vis:vis $name:ident = $options:expr, $description:expr) => {
+        $(#[doc = $doc])*
+        $vis struct $name;
+
+        impl $crate::keys::Choice for $name {
+            const OPTIONS: &'static [&'static str] = $options;
+        }
+
+        impl ::schemars::JsonSchema for $name {
+            fn inline_schema() -> bool {
+                $description.is_none()
+            }
+
+            fn schema_name() -> ::std::borrow::Cow<'static, str> {
+                stringify!($name).into()
+            }
+
+            fn json_schema(_generator: &mut ::schemars::SchemaGenerator) -> ::schemars::Schema {
+                $crate::keys::choice_schema(
+                    <Self as $crate::keys::Choice>::OPTIONS,
+                    $description,
+                )
+            }
+        }
+    };
+}
+
 /// The schema types of the rules (see the module doc), inlined where the key is.
 pub(crate) mod schema {
     use super::*;
 
+    /// A schema type inlined where its key is; `|generator|` names the generator for a schema
+    /// of other types'.
     macro_rules! inline {
         ($(#[doc = $doc:tt])* $name:ident => $schema:tt) => {
+            inline!($(#[doc = $doc])* $name, |_generator| $schema);
+        };
+        ($(#[doc = $doc:tt])* $name:ident, |$generator:ident| $schema:tt) => {
             $(#[doc = $doc])*
             pub(crate) struct $name;
 
@@ -181,7 +225,7 @@ pub(crate) mod schema {
                     stringify!($name).into()
                 }
 
-                fn json_schema(_generator: &mut SchemaGenerator) -> Schema {
+                fn json_schema($generator: &mut SchemaGenerator) -> Schema {
                     json_schema!($schema)
                 }
             }
@@ -221,55 +265,30 @@ pub(crate) mod schema {
     #[allow(dead_code)]
     pub(crate) struct Point(#[schemars(length(equal = 2))] Vec<f64>);
 
-    /// A non-empty list of points.
-    pub(crate) struct Points;
-
-    impl JsonSchema for Points {
-        fn inline_schema() -> bool {
-            true
+    inline!(
+        /// A non-empty list of points.
+        Points, |generator| {
+            "type": "array",
+            "items": generator.subschema_for::<Point>(),
+            "minItems": 1,
         }
-
-        fn schema_name() -> Cow<'static, str> {
-            "Points".into()
+    );
+    inline!(
+        /// A non-empty list of distinct DER ids.
+        Ders, |generator| {
+            "type": "array",
+            "items": generator.subschema_for::<DerId>(),
+            "minItems": 1,
+            "uniqueItems": true,
         }
-
-        fn json_schema(generator: &mut SchemaGenerator) -> Schema {
-            json_schema!({
-                "type": "array",
-                "items": generator.subschema_for::<Point>(),
-                "minItems": 1,
-            })
-        }
-    }
-
-    /// A non-empty list of distinct DER ids.
-    pub(crate) struct Ders;
-
-    impl JsonSchema for Ders {
-        fn inline_schema() -> bool {
-            true
-        }
-
-        fn schema_name() -> Cow<'static, str> {
-            "Ders".into()
-        }
-
-        fn json_schema(generator: &mut SchemaGenerator) -> Schema {
-            json_schema!({
-                "type": "array",
-                "items": generator.subschema_for::<DerId>(),
-                "minItems": 1,
-                "uniqueItems": true,
-            })
-        }
-    }
+    );
 }
 
 /// Declares an event kind's keys once (see the module doc).
 macro_rules! keys {
     (
         $(#[doc = $doc:tt])*
-        $vis:vis struct $name:ident {
+        $vis:vis struct $name:ident for $kind:literal {
             $(#[doc = $at_doc:tt])*
             at;
             $(
@@ -278,6 +297,7 @@ macro_rules! keys {
                 $key:ident : $rule:ident $(( $($arg:tt)* ))? $(= $what:literal)?
             ),* $(,)?
         }
+        examples [$($example:literal),* $(,)?]
     ) => {
         $(#[doc = $doc])*
         #[derive(Clone, Debug, PartialEq)]
@@ -299,6 +319,8 @@ macro_rules! keys {
         }
 
         impl $crate::keys::KeySet for $name {
+            const KIND: &'static str = $kind;
+            const EXAMPLES: &'static [&'static str] = &[$($example),*];
             const KEYS: &'static [$crate::keys::Key] = &[
                 $(
                     $crate::keys::Key {
@@ -452,4 +474,4 @@ macro_rules! key_rule {
     (@put $w:ident, $key:expr, $v:expr, $number:ident) => { $w.num($key, *$v) };
 }
 
-pub(crate) use {key_rule, keys};
+pub(crate) use {choice, key_rule, keys};

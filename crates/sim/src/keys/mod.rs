@@ -13,7 +13,9 @@ mod declare;
 mod error;
 
 pub use declare::Key;
-pub(crate) use declare::{Choice, KeySet, KeyWriter, Read, choice_schema, key_rule, keys, schema};
+pub(crate) use declare::{
+    Choice, KeySet, KeyWriter, Read, choice, choice_schema, key_rule, keys, schema,
+};
 pub use error::{ErrorKind, ScenarioError};
 
 type Result<T> = std::result::Result<T, ScenarioError>;
