@@ -160,14 +160,7 @@ fn a_variant_becomes_a_scenario() {
             jams[0].kind,
             EventKind::jam(v.jammer.center, v.jammer.radius, None)
         );
-        let loads: Vec<(f64, f64)> = s
-            .events
-            .iter()
-            .filter_map(|e| match e.kind {
-                EventKind::Load { load: 0, power } => Some((e.at, power)),
-                _ => None,
-            })
-            .collect();
+        let loads = s.load_steps(0);
         // The case study's three steps, then the drawn ones.
         assert_eq!(loads.len(), 3 + v.load_steps.len());
         assert_eq!(

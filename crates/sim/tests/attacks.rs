@@ -2,9 +2,10 @@
 //! (it reaches its aim) and with it (the authenticated data plane refuses every attacker
 //! datagram and the run is the attack-free one, bit for bit).
 
+mod common;
+use common::{every_j_sc, j_sc, simulate_every};
 use sdmg_sim::scenario::{CASE_STUDY, Scenario};
-use sdmg_sim::summary::Summary;
-use sdmg_sim::{Options, run};
+use sdmg_sim::summary::{SecurityCounts, Summary};
 
 /// The case study with `security` (TOML lines of `[security]`) and `events` (TOML) added.
 fn case_study(security: &str, events: &str) -> Scenario {
@@ -12,11 +13,9 @@ fn case_study(security: &str, events: &str) -> Scenario {
     Scenario::from_toml_str(&text, "case_study.toml").unwrap()
 }
 
-/// The summary and the time series (CSV text) of a run.
+/// The summary and the time series (CSV text) of a run, a row every 10 ms.
 fn simulate(s: &Scenario) -> (Summary, String) {
-    let mut csv = Vec::new();
-    let summary = run(s, &Options { record_every: 1e-2 }, &mut csv, &mut |_, _| {}).unwrap();
-    (summary, String::from_utf8(csv).unwrap())
+    simulate_every(s, 1e-2)
 }
 
 /// The bus voltage at the run's end [V].
@@ -27,8 +26,22 @@ fn final_bus(s: &Summary) -> f64 {
 /// DER 1 compromised from 25 s, adding 25 V to the voltage estimate it gossips.
 const INSIDER: &str = "[[event]]\nat = 25.0\nkind = \"insider\"\nder = 1\nv_bias = 25.0\n";
 
-fn j_sc(s: &Summary) -> Vec<f64> {
-    s.periods.iter().map(|p| p.j_sc.unwrap()).collect()
+/// Asserts that the run `defended` had more than `min` attacker datagrams, refused every one
+/// of them for the one reason `refused` counts, and is the attack-free run `clean` (the time
+/// series to the bit).
+#[track_caller]
+fn all_refused(
+    defended: &(Summary, String),
+    clean: &(Summary, String),
+    min: u64,
+    refused: fn(&SecurityCounts) -> u64,
+) {
+    let c = defended.0.security.unwrap();
+    assert!(c.injected > min, "{c:?}");
+    assert_eq!(refused(&c), c.injected, "every one refused: {c:?}");
+    let any = c.bad_tag + c.replayed + c.malformed + c.unknown_sender;
+    assert_eq!(any, c.injected, "for that reason only: {c:?}");
+    assert_eq!(defended.1, clean.1, "the attack-free time series");
 }
 
 const OFF: &str = "authentication = false";
@@ -101,24 +114,13 @@ fn forged_gossip_moves_the_bus_unless_authenticated() {
     let c = voltage.security.unwrap();
     assert!(c.injected > 1000 && c.bad_tag == 0, "{c:?}");
     let (current, _) = simulate(&case_study(OFF, &forge("i_bias = 5.0")));
-    assert!(
-        j_sc(&current)[1..].iter().all(|&j| j > 1.0),
-        "{:?}",
-        j_sc(&current)
-    );
-    assert!(j_sc(&clean.0).iter().all(|&j| j < 0.1));
+    every_j_sc(&current, 1, |j| j > 1.0);
+    every_j_sc(&clean.0, 0, |j| j < 0.1);
 
     for bias in ["v_bias = 25.0", "i_bias = 5.0"] {
-        let (s, csv) = simulate(&case_study(ON, &forge(bias)));
-        let c = s.security.unwrap();
-        assert!(c.injected > 1000, "{c:?}");
-        assert_eq!(
-            c.bad_tag, c.injected,
-            "{bias}: every forged datagram refused"
-        );
-        assert_eq!(c.replayed + c.malformed + c.unknown_sender, 0, "{c:?}");
-        assert_eq!(csv, clean.1, "{bias}: the attack-free time series");
-        assert_eq!(j_sc(&s), j_sc(&clean.0));
+        let defended = simulate(&case_study(ON, &forge(bias)));
+        all_refused(&defended, &clean, 1000, |c| c.bad_tag);
+        assert_eq!(j_sc(&defended.0), j_sc(&clean.0), "{bias}");
     }
 }
 
@@ -131,20 +133,10 @@ fn forged_gossip_moves_the_bus_unless_authenticated() {
 fn replayed_packets_break_sharing_unless_authenticated() {
     let clean = simulate(&case_study(OFF, ""));
     let (replayed, _) = simulate(&case_study(OFF, REPLAY));
-    assert!(
-        j_sc(&replayed)[1..].iter().all(|&j| j > 1.0),
-        "{:?}",
-        j_sc(&replayed)
-    );
-    let (s, csv) = simulate(&case_study(ON, REPLAY));
-    let c = s.security.unwrap();
-    assert!(c.injected > 10_000, "{c:?}");
-    assert_eq!(
-        c.replayed, c.injected,
-        "every replayed datagram refused: {c:?}"
-    );
-    assert_eq!(c.bad_tag + c.malformed + c.unknown_sender, 0, "{c:?}");
-    assert_eq!(csv, clean.1);
+    every_j_sc(&replayed, 1, |j| j > 1.0);
+    all_refused(&simulate(&case_study(ON, REPLAY)), &clean, 10_000, |c| {
+        c.replayed
+    });
 }
 
 /// Authentication changes nothing in a run without attackers: the default (on) gives the
@@ -180,11 +172,7 @@ fn an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check() {
     let v_end = final_bus(&defended);
     assert!((v_end - 380.0).abs() < 0.1, "bus at {v_end} V");
     // The others share without DER 1's states, not as without the attack.
-    assert!(
-        j_sc(&defended).iter().all(|&j| j < 0.1),
-        "{:?}",
-        j_sc(&defended)
-    );
+    every_j_sc(&defended, 0, |j| j < 0.1);
     let flagged: Vec<&[u32]> = defended.periods.iter().map(|p| &p.flagged[..]).collect();
     assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
 
@@ -214,11 +202,7 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
     let resilient = "trim = 1\nplausibility = 0.05\nexclude_flagged = false";
     let clean = simulate(&case_study(ON, ""));
     let (honest, csv) = simulate(&case_study(resilient, ""));
-    assert!(
-        j_sc(&honest).iter().all(|&j| j < 0.1),
-        "{:?}",
-        j_sc(&honest)
-    );
+    every_j_sc(&honest, 0, |j| j < 0.1);
     for (a, b) in j_sc(&honest).iter().zip(j_sc(&clean.0)) {
         assert!((a - b).abs() < 0.05, "{a} A against {b} A untrimmed");
     }
@@ -242,11 +226,7 @@ fn resilient_consensus_f1_contains_an_insider_without_costing_the_attack_free_ru
             );
         }
     }
-    assert!(
-        j_sc(&attacked).iter().all(|&j| j < 0.5),
-        "{:?}",
-        j_sc(&attacked)
-    );
+    every_j_sc(&attacked, 0, |j| j < 0.5);
     let flagged: Vec<&[u32]> = attacked.periods.iter().map(|p| &p.flagged[..]).collect();
     assert_eq!(flagged, [&[][..], &[1][..], &[1][..]]);
 }
@@ -352,7 +332,7 @@ fn delay(seconds: f64) -> String {
 #[test]
 fn delayed_gossip_breaks_sharing_within_the_freshness_bound_and_is_refused_beyond_it() {
     let clean = simulate(&case_study(ON, "")).0;
-    assert!(j_sc(&clean).iter().all(|&j| j < 0.05), "{:?}", j_sc(&clean));
+    every_j_sc(&clean, 0, |j| j < 0.05);
 
     let (off, csv_off) = simulate(&case_study(OFF, &delay(0.9)));
     let (on, csv_on) = simulate(&case_study(ON, &delay(0.9)));

@@ -2,7 +2,7 @@
 //! over the simulated bus, the selection on each DER's decoded view, and the mode switch.
 
 mod common;
-use common::{SOLE_VSC, edit};
+use common::{SOLE_VSC, edit, simulate_every};
 use sdmg_agent::agent::{WATCHDOG_BAND, WATCHDOG_TIME};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
@@ -10,9 +10,7 @@ use sdmg_sim::wireless::unit_disk_links;
 use sdmg_sim::{Options, run};
 
 fn simulate(s: &Scenario) -> (Summary, String) {
-    let mut csv = Vec::new();
-    let summary = run(s, &Options::default(), &mut csv, &mut |_, _| {}).unwrap();
-    (summary, String::from_utf8(csv).unwrap())
+    simulate_every(s, Options::default().record_every)
 }
 
 /// Is `set` connected in the graph of `links` (id pairs)?

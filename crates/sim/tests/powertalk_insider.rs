@@ -5,6 +5,8 @@
 //! the plausibility check is out of the voltage-source set from the next selection on.
 
 use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+mod common;
+use common::{every_j_sc, j_sc};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
 
@@ -39,10 +41,6 @@ fn decisions(s: &Summary) -> Vec<Vec<u32>> {
         .collect()
 }
 
-fn j_sc(s: &Summary) -> Vec<f64> {
-    s.periods.iter().map(|p| p.j_sc.unwrap()).collect()
-}
-
 fn bus(s: &Summary) -> f64 {
     s.final_state.bus_voltage.get("bus").copied().unwrap()
 }
@@ -56,23 +54,15 @@ fn bus(s: &Summary) -> f64 {
 fn a_capacity_claim_above_the_rating_does_not_change_the_selection() {
     let text = fixed_capacities();
     let clean = simulate(&text);
-    assert!(j_sc(&clean).iter().all(|&j| j < 0.1), "{:?}", j_sc(&clean));
+    every_j_sc(&clean, 0, |j| j < 0.1);
     let off = format!("{text}\n[security]\nclaims = false\n");
 
     let attacked = simulate(&format!("{off}{}", insider(3, "capacity_factor = 4.0")));
     assert_eq!(decisions(&attacked), [[3, 6, 8]; 3]);
-    assert!(
-        j_sc(&attacked).iter().all(|&j| j > 1.0),
-        "{:?}",
-        j_sc(&attacked)
-    );
+    every_j_sc(&attacked, 0, |j| j > 1.0);
     let defended = simulate(&format!("{text}{}", insider(3, "capacity_factor = 4.0")));
     assert_eq!(decisions(&defended), decisions(&clean));
-    assert!(
-        j_sc(&defended).iter().all(|&j| j < 0.1),
-        "{:?}",
-        j_sc(&defended)
-    );
+    every_j_sc(&defended, 0, |j| j < 0.1);
 
     let greedy = simulate(&format!("{off}{}", insider(1, "capacity = 12000.0")));
     assert_eq!(decisions(&greedy), decisions(&clean));
@@ -83,11 +73,7 @@ fn a_capacity_claim_above_the_rating_does_not_change_the_selection() {
     );
     let defended = simulate(&format!("{text}{}", insider(1, "capacity = 12000.0")));
     assert_eq!(decisions(&defended), decisions(&clean));
-    assert!(
-        j_sc(&defended).iter().all(|&j| j < 0.1),
-        "{:?}",
-        j_sc(&defended)
-    );
+    every_j_sc(&defended, 0, |j| j < 0.1);
     for p in &defended.periods {
         for (id, view) in &p.views.as_ref().unwrap().0 {
             let claimed = view.roster.get("1").copied().unwrap();
@@ -118,11 +104,7 @@ fn a_one_sided_link_claim_does_not_change_the_selection() {
             assert!(!view.edges.contains(&[1, 8]));
         }
     }
-    assert!(
-        j_sc(&defended).iter().all(|&j| j < 0.1),
-        "{:?}",
-        j_sc(&defended)
-    );
+    every_j_sc(&defended, 0, |j| j < 0.1);
 }
 
 /// The insider of `an_insider_is_flagged_and_its_bias_refused_by_the_plausibility_check`
@@ -146,7 +128,7 @@ fn a_flagged_insider_is_excluded_from_the_next_selection() {
     );
     assert!(!s.periods[2].vsc.contains(&1));
     assert!((bus(&s) - 380.0).abs() < 0.1, "bus at {} V", bus(&s));
-    assert!(j_sc(&s).iter().all(|&j| j < 0.1), "{:?}", j_sc(&s));
+    every_j_sc(&s, 0, |j| j < 0.1);
     assert!(s.periods.iter().all(|p| p.agreed == Some(true)));
 
     // Switched off, the flags change no claim: DER 1 stays in the sets and is flagged again.

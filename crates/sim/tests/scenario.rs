@@ -57,15 +57,10 @@ fn case_study_parses() {
     // events: three load steps mid-period and a jammer from 5 s
     let by_time: Vec<f64> = s.events_by_time().iter().map(|e| e.at).collect();
     assert_eq!(by_time, [5.0, 10.0, 30.0, 50.0]);
-    let steps: Vec<(f64, f64)> = s
-        .events
-        .iter()
-        .filter_map(|e| match e.kind {
-            EventKind::Load { load: 0, power } => Some((e.at, power)),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(steps, [(10.0, 17300.0), (30.0, 12500.0), (50.0, 15500.0)]);
+    assert_eq!(
+        s.load_steps(0),
+        [(10.0, 17300.0), (30.0, 12500.0), (50.0, 15500.0)]
+    );
 }
 
 #[test]

@@ -3,19 +3,14 @@
 //! and the DERs missing from the decoded rosters.
 
 mod common;
-use common::{SOLE_VSC, edit};
+use common::{SOLE_VSC, edit, simulate_every};
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::summary::Summary;
 use sdmg_sim::{Options, run};
 
 /// The run's summary and its time series, one row per primary step.
 fn simulate(s: &Scenario) -> (Summary, String) {
-    let mut csv = Vec::new();
-    let options = Options {
-        record_every: s.control.primary_period,
-    };
-    let summary = run(s, &options, &mut csv, &mut |_, _| {}).unwrap();
-    (summary, String::from_utf8(csv).unwrap())
+    simulate_every(s, s.control.primary_period)
 }
 
 /// (time, voltage of the first bus) of every row.

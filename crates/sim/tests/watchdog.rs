@@ -2,10 +2,9 @@
 //! the steady offset of a droop-only grid, and never against a fixed `mode = "csc"`.
 
 mod common;
-use common::{MESHED, edit};
+use common::{MESHED, edit, simulate_every};
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::summary::Summary;
-use sdmg_sim::{Options, run};
 
 /// The meshed fixture with droops of 1.8 Ω and 1.4 Ω on its VSCs, so that droop alone leaves
 /// every bus 4.4 % below v_ref, 5.4 % after the load step; DER 3 fixed to CSC, DER 4 a CSC
@@ -21,11 +20,10 @@ fn low_mesh() -> String {
 }
 
 fn simulate(text: &str) -> (Summary, String) {
-    let s = Scenario::from_toml_str(text, "low-mesh.toml").unwrap();
-    let mut csv = Vec::new();
-    let options = Options { record_every: 1e-4 };
-    let summary = run(&s, &options, &mut csv, &mut |_, _| {}).unwrap();
-    (summary, String::from_utf8(csv).unwrap())
+    simulate_every(
+        &Scenario::from_toml_str(text, "low-mesh.toml").unwrap(),
+        1e-4,
+    )
 }
 
 /// The rows of the time series as (time, bus voltages, modes by DER id 1..).

@@ -553,6 +553,17 @@ impl Scenario {
         crate::wireless::unit_disk_links(&self.positions(), self.wireless.range)
     }
 
+    /// (at [s], power [W]) of every `load` event of load `load` (index), in file order.
+    pub fn load_steps(&self, load: usize) -> Vec<(f64, f64)> {
+        self.events
+            .iter()
+            .filter_map(|e| match e.kind {
+                EventKind::Load { load: l, power } if l == load => Some((e.at, power)),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// The events sorted by time; events at the same time keep their file order.
     pub fn events_by_time(&self) -> Vec<&Event> {
         let mut events: Vec<&Event> = self.events.iter().collect();
