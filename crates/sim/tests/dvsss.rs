@@ -343,6 +343,23 @@ fn trips_and_joins() {
     assert!(always_a_vsc(&csv));
 }
 
+/// The run of the case study as `text`, with DER 9 joining or tripping at 13 s: after
+/// checking that period 1's power-talk channel ends and runs at 13 s, and that DERs 1 to 8
+/// decided in it without DER 9.
+fn during_the_first_channel(text: &str) -> (Summary, String) {
+    let (summary, csv) = simulate(&Scenario::from_toml_str(text, "der9.toml").unwrap());
+    let first = &summary.periods[0];
+    let ptch = first.ptch.expect("period 1's channel ends");
+    assert!(
+        ptch.start < 13.0 && 13.0 < ptch.start + ptch.duration,
+        "DER 9's event inside the channel: {ptch:?}"
+    );
+    let views = first.views.as_ref().expect("period 1's views");
+    let deciders: Vec<&str> = views.0.iter().map(|(id, _)| id.as_str()).collect();
+    assert_eq!(deciders, ["1", "2", "3", "4", "5", "6", "7", "8"]);
+    (summary, csv)
+}
+
 /// A DER that joins while the power-talk channel runs takes no part in it: the DERs that
 /// started the channel still end it and decide, and the joiner is heard from the next period.
 #[test]
@@ -352,19 +369,11 @@ fn a_joiner_during_the_channel_takes_part_from_the_next_period() {
         "# online = false              # would keep it off until a `join` event",
         "online = false",
     ) + "\n[[event]]\nat = 13.0\nkind = \"join\"\nder = 9\n";
-    let s = Scenario::from_toml_str(&text, "join.toml").unwrap();
-    let (summary, csv) = simulate(&s);
+    let (summary, csv) = during_the_first_channel(&text);
     let first = &summary.periods[0];
-    let ptch = first.ptch.expect("period 1's channel ends");
-    assert!(
-        ptch.start < 13.0 && 13.0 < ptch.start + ptch.duration,
-        "DER 9 joins inside the channel: {ptch:?}"
-    );
     assert_eq!(first.agreed, Some(true));
     assert_eq!(first.missing.as_deref(), Some(&[][..]));
     let views = first.views.as_ref().expect("period 1's views");
-    let deciders: Vec<&str> = views.0.iter().map(|(id, _)| id.as_str()).collect();
-    assert_eq!(deciders, ["1", "2", "3", "4", "5", "6", "7", "8"]);
     for (id, v) in &views.0 {
         assert!(v.roster.get("9").is_none(), "DER {id} decoded DER 9");
     }
@@ -401,18 +410,9 @@ fn a_der_that_trips_during_the_channel_is_not_waited_for() {
         "# Other kinds",
         "[[event]]\nat = 13.0\nkind = \"trip\"\nder = 9\n# Other kinds",
     );
-    let s = Scenario::from_toml_str(&text, "trip.toml").unwrap();
-    let (summary, _) = simulate(&s);
+    let (summary, _) = during_the_first_channel(&text);
     let first = &summary.periods[0];
-    let ptch = first.ptch.expect("period 1's channel ends");
-    assert!(
-        ptch.start < 13.0 && 13.0 < ptch.start + ptch.duration,
-        "{ptch:?}"
-    );
     assert!(first.agreed.is_some() && first.decision.is_some());
-    let views = first.views.as_ref().expect("period 1's views");
-    let deciders: Vec<&str> = views.0.iter().map(|(id, _)| id.as_str()).collect();
-    assert_eq!(deciders, ["1", "2", "3", "4", "5", "6", "7", "8"]);
     assert_eq!(first.online.as_deref(), Some(&[1, 2, 3, 4, 5, 6, 7, 8][..]));
 }
 

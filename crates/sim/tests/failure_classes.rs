@@ -150,6 +150,20 @@ fn a_period_with_every_der_a_vsc_is_followed_by_agreement() {
     }
 }
 
+/// [`case_study`] with fixed capacities of 18.46 kW in all instead of drawn ones, the
+/// capacities of the tests of converters on their current limits.
+fn on_their_limit(protocol: Protocol, seed: u64, periods: u32, steps: &str) -> Scenario {
+    let caps = [
+        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
+    ];
+    let mut s = case_study(protocol, seed, periods, false, steps);
+    s.generation = None;
+    for (d, c) in s.ders.iter_mut().zip(caps) {
+        d.capacity = c;
+    }
+    s
+}
+
 /// Class 4, converters on their current limit: the static set {1, 2, 4, 5} with the period's
 /// capacities of campaign run 55 (1.1, 1.4, 1.7 and 3.1 kW; the CSCs 11.1 kW), and the load
 /// stepping from 12.5 to 17.3 kW as the channel starts (10 s). The set can carry it (7.4 kW
@@ -162,17 +176,9 @@ fn a_period_with_every_der_a_vsc_is_followed_by_agreement() {
 /// alike: every DER's claim gets through and the views agree, seeds 1 to 3.
 #[test]
 fn converters_on_their_limit_get_their_claims_through() {
-    let caps = [
-        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
-    ];
     let steps = "[[event]]\nat = 4.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
     for seed in 1..=3 {
-        let mut s = case_study(Protocol::Resilient, seed, 1, false, steps);
-        s.generation = None;
-        for (d, c) in s.ders.iter_mut().zip(caps) {
-            d.capacity = c;
-        }
-        let summary = simulate(&s);
+        let summary = simulate(&on_their_limit(Protocol::Resilient, seed, 1, steps));
         let p = &summary.periods[0];
         assert_eq!(p.agreed, Some(true), "seed {seed}");
         assert_eq!(p.missing.as_deref(), Some(&[][..]), "seed {seed}");
@@ -188,18 +194,10 @@ fn converters_on_their_limit_get_their_claims_through() {
 /// every DER agrees.
 #[test]
 fn a_channel_within_one_symbol_of_the_rating_agrees() {
-    let caps = [
-        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
-    ];
     let steps = "[[event]]\nat = 10.5\nkind = \"load\"\nload = \"pcc\"\npower = 18200.0\n\
                  [[event]]\nat = 17.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
     for seed in 1..=3 {
-        let mut s = case_study(Protocol::Resilient, seed, 2, false, steps);
-        s.generation = None;
-        for (d, c) in s.ders.iter_mut().zip(caps) {
-            d.capacity = c;
-        }
-        let summary = simulate(&s);
+        let summary = simulate(&on_their_limit(Protocol::Resilient, seed, 2, steps));
         let p = &summary.periods[0];
         let headroom = p.headroom.unwrap();
         assert!((0.0..494.0).contains(&headroom), "seed {seed}: {headroom}");
@@ -218,19 +216,9 @@ fn a_channel_within_one_symbol_of_the_rating_agrees() {
 /// makes all nine VSCs.
 #[test]
 fn every_der_in_doubt_keeps_the_set_in_force() {
-    let caps = [
-        1091.0, 1422.0, 2665.0, 1739.0, 3130.0, 1179.0, 3209.0, 1774.0, 2250.0,
-    ];
     let steps = "[[event]]\nat = 10.5\nkind = \"load\"\nload = \"pcc\"\npower = 18600.0\n\
                  [[event]]\nat = 17.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
-    let overloaded = |protocol, seed| {
-        let mut s = case_study(protocol, seed, 2, false, steps);
-        s.generation = None;
-        for (d, c) in s.ders.iter_mut().zip(caps) {
-            d.capacity = c;
-        }
-        simulate(&s)
-    };
+    let overloaded = |protocol, seed| simulate(&on_their_limit(protocol, seed, 2, steps));
     for seed in 1..=3 {
         let summary = overloaded(Protocol::Resilient, seed);
         let p = &summary.periods[0];

@@ -3,7 +3,7 @@
 //! resilient protocol's own checks (CRCs, the collision rules, the conflict rule) make of it.
 
 use sdmg_sim::scenario::{CASE_STUDY, Scenario};
-use sdmg_sim::summary::Summary;
+use sdmg_sim::summary::{Period, Summary};
 use sdmg_sim::{Options, run};
 
 /// The case study with a device on its bus from t = 0, modulating `power` [W] with
@@ -32,6 +32,13 @@ fn sets(s: &Summary) -> Vec<Vec<u32>> {
 
 /// The set the case study starts with (`[selection] static`), kept by DERs in doubt.
 const COMMISSIONED: [u32; 4] = [1, 2, 4, 5];
+
+/// Asserts that period `p`'s channel did not agree and the commissioning set held the bus.
+#[track_caller]
+fn in_doubt_with_the_commissioned_set(p: &Period) {
+    assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
+    assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+}
 
 /// Without an attack every channel agrees, on sets whose probability of absorbing, J^cq, is
 /// 0.05, 0.0008 and 0.31.
@@ -94,8 +101,7 @@ fn ten_watts_of_colliding_symbols_change_no_decision() {
 fn noise_at_a_symbols_power_fails_every_channel() {
     let s = simulate(&case_study(500.0, "noise", ""));
     for p in &s.periods {
-        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
-        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+        in_doubt_with_the_commissioned_set(p);
         assert!(
             p.j_sc.unwrap() > 1.0,
             "period {}: {:?}",
@@ -121,8 +127,7 @@ fn noise_at_a_symbols_power_fails_every_channel() {
 fn an_imitated_claim_is_decoded_everywhere_and_stopped_by_the_conflict_rule() {
     let s = simulate(&case_study(500.0, "imitate", "der = 1\ncapacity = 9000.0"));
     for p in &s.periods {
-        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
-        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+        in_doubt_with_the_commissioned_set(p);
         for (id, v) in &p.views.as_ref().unwrap().0 {
             let claimed = v.roster.0.iter().find(|(d, _)| d == "1").map(|(_, w)| *w);
             let claimed = claimed.unwrap_or_else(|| panic!("DER {id} has no claim of DER 1"));
@@ -179,8 +184,7 @@ fn a_claim_tag_refuses_the_imitated_claim() {
         }
     }
     for p in &untagged.periods {
-        assert_eq!(p.agreed, Some(false), "period {}", p.index + 1);
-        assert_eq!(p.vsc, COMMISSIONED, "period {}", p.index + 1);
+        in_doubt_with_the_commissioned_set(p);
     }
 }
 
