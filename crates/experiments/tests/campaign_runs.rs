@@ -2,11 +2,11 @@
 //! neither the thread count nor sharding changes them.
 
 mod common;
-use common::{SHORT, campaign};
+use common::{SHORT, campaign, merged, shard_texts};
 use sdmg_experiments::campaign::RunRecord;
 use sdmg_experiments::campaign::measure::PolicyRun;
 use sdmg_experiments::shard::{self, Shard, ShardFile};
-use sdmg_experiments::{Experiment, compute, run};
+use sdmg_experiments::{Experiment, run};
 use sdmg_sim::scenario::Policy;
 use sdmg_sim::{Options, run as simulate};
 
@@ -75,20 +75,7 @@ fn threads_and_shards_change_nothing() {
     );
 
     // Two shard files, parsed back and merged: the same records, to the bit.
-    let texts: Vec<(String, String)> = (1..=2)
-        .map(|k| {
-            let s = Shard { k, n: 2 };
-            let records = compute(&c, s.range(c.len()), &|_| {}).unwrap();
-            let file = ShardFile::new(c.header().clone(), s, c.len(), records);
-            (s.file_name(), serde_json::to_string(&file).unwrap())
-        })
-        .collect();
-    let loaded: Vec<_> = texts
-        .iter()
-        .map(|(name, text)| shard::parse(name, text).unwrap())
-        .collect();
-    let records: Vec<RunRecord> = shard::merge(&c, loaded).unwrap();
-    assert_eq!(c.finish(&records).unwrap(), one);
+    assert_eq!(merged(&c, &shard_texts(&c, 2)).unwrap(), one);
 }
 
 #[test]

@@ -2,12 +2,12 @@
 //! to end, and that neither threads nor shards change it.
 
 mod common;
-use common::SHORT;
+use common::{SHORT, merged, shard_texts};
 use rand::{Rng, RngCore};
 use sdmg_experiments::security::matrix::{ATTACKS, CELLS, DEFENCES, START};
 use sdmg_experiments::security::{Cell, RunRecord, SecurityMatrix};
-use sdmg_experiments::shard::{self, Shard, ShardFile};
-use sdmg_experiments::{Experiment, Header, Kind, compute, run};
+use sdmg_experiments::shard;
+use sdmg_experiments::{Experiment, Header, Kind, run};
 use sdmg_sim::rng::{Purpose, stream};
 use sdmg_sim::scenario::{CASE_STUDY, EventKind};
 
@@ -200,22 +200,10 @@ fn threads_and_shards_change_nothing() {
     };
     let one = in_pool(1);
     assert_eq!(in_pool(2), one, "1 and 2 threads");
-    let texts: Vec<(String, String)> = (1..=3)
-        .map(|k| {
-            let s = Shard { k, n: 3 };
-            let records = compute(&m, s.range(m.len()), &|_| {}).unwrap();
-            let file = ShardFile::new(m.header().clone(), s, m.len(), records);
-            (s.file_name(), serde_json::to_string(&file).unwrap())
-        })
-        .collect();
-    let loaded: Vec<_> = texts
-        .iter()
-        .rev()
-        .map(|(name, text)| shard::parse(name, text).unwrap())
-        .collect();
+    let mut texts = shard_texts(&m, 3);
+    texts.reverse();
     assert_eq!(shard::total(m.header()), m.len());
-    let records: Vec<RunRecord> = shard::merge(&m, loaded).unwrap();
-    assert_eq!(m.finish(&records).unwrap(), one);
+    assert_eq!(merged(&m, &texts).unwrap(), one);
 }
 
 /// A record edited in a shard is refused, naming what is wrong.

@@ -1,34 +1,12 @@
 //! Sharded and merged sweeps give the bytes of one run; thread counts change nothing.
 
 mod common;
-use common::{realizations_header, topologies_header};
+use common::{merged, realizations_header, shard_texts, topologies_header};
 use sdmg_experiments::realizations::Realizations;
-use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
+use sdmg_experiments::shard::{self, Shard};
 use sdmg_experiments::topologies::Topologies;
 use sdmg_experiments::{Experiment, compute, run};
 use serde::Serialize;
-
-/// The shard files of `K/N` for K = 1..=N, as their JSON text.
-fn shard_texts<E: Experiment>(exp: &E, n: u64) -> Vec<(String, String)> {
-    (1..=n)
-        .map(|k| {
-            let s = Shard { k, n };
-            let records = compute(exp, s.range(exp.len()), &|_| {}).unwrap();
-            let file = ShardFile::new(exp.header().clone(), s, exp.len(), records);
-            (s.file_name(), serde_json::to_string_pretty(&file).unwrap())
-        })
-        .collect()
-}
-
-fn merged<E: Experiment>(exp: &E, texts: &[(String, String)]) -> Result<E::Output, MergeError> {
-    let loaded: Vec<_> = texts
-        .iter()
-        .map(|(name, text)| shard::parse(name, text))
-        .collect::<Result<_, _>>()?;
-    assert_eq!(shard::same_experiment(&loaded)?, exp.header());
-    let records = shard::merge(exp, loaded)?;
-    Ok(exp.finish(&records).unwrap())
-}
 
 fn bytes(v: &impl Serialize) -> String {
     serde_json::to_string_pretty(v).unwrap()

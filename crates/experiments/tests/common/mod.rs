@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use sdmg_experiments::campaign::Campaign;
-use sdmg_experiments::{CampaignParams, Header, Kind};
+use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
+use sdmg_experiments::{CampaignParams, Experiment, Header, Kind, compute};
 use sdmg_sim::scenario::CASE_STUDY;
 
 /// The case study shortened to two 10 s tertiary periods (`crates/sim/tests/fixtures`, shared
@@ -32,4 +33,28 @@ pub fn campaign(text: &str, seed: u64, runs: u64, periods: u64) -> Campaign {
         trips: true,
     };
     Campaign::new(Header::campaign(text.into(), seed, runs, params), "c.toml").unwrap()
+}
+
+/// The shard files of `K/N` for K = 1..=N, as (file name, JSON text).
+pub fn shard_texts<E: Experiment>(exp: &E, n: u64) -> Vec<(String, String)> {
+    (1..=n)
+        .map(|k| {
+            let s = Shard { k, n };
+            let records = compute(exp, s.range(exp.len()), &|_| {}).unwrap();
+            let file = ShardFile::new(exp.header().clone(), s, exp.len(), records);
+            (s.file_name(), serde_json::to_string_pretty(&file).unwrap())
+        })
+        .collect()
+}
+
+/// The output of the shard files `texts` of `exp`, parsed and merged (after checking that
+/// they are of `exp`'s header).
+pub fn merged<E: Experiment>(exp: &E, texts: &[(String, String)]) -> Result<E::Output, MergeError> {
+    let loaded: Vec<_> = texts
+        .iter()
+        .map(|(name, text)| shard::parse(name, text))
+        .collect::<Result<_, _>>()?;
+    assert_eq!(shard::same_experiment(&loaded)?, exp.header());
+    let records = shard::merge(exp, loaded)?;
+    Ok(exp.finish(&records).unwrap())
 }
