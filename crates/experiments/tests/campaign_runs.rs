@@ -2,11 +2,11 @@
 //! neither the thread count nor sharding changes them.
 
 mod common;
-use common::{SHORT, campaign, merged, shard_texts};
+use common::{SHORT, campaign, merged, run_in_pool, shard_texts};
 use sdmg_experiments::campaign::RunRecord;
 use sdmg_experiments::campaign::measure::PolicyRun;
 use sdmg_experiments::shard::{self, Shard, ShardFile};
-use sdmg_experiments::{Experiment, run};
+use sdmg_experiments::Experiment;
 use sdmg_sim::scenario::Policy;
 use sdmg_sim::{Options, run as simulate};
 
@@ -52,15 +52,8 @@ fn records_are_the_summaries_of_the_variants() {
 #[test]
 fn threads_and_shards_change_nothing() {
     let c = campaign(SHORT, 7, 3, 2);
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&c, &|_| {}).unwrap())
-    };
-    let one = in_pool(1);
-    assert_eq!(in_pool(2), one, "1 and 2 threads");
+    let one = run_in_pool(1, &c);
+    assert_eq!(run_in_pool(2, &c), one, "1 and 2 threads");
     assert_eq!(one.runs.len(), 3);
     let r = &one.result;
     let dynamic_periods: usize = one.runs.iter().map(|r| r.dynamic.periods.len()).sum();

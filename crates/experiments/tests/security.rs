@@ -2,7 +2,7 @@
 //! to end, and that neither threads nor shards change it.
 
 mod common;
-use common::{SHORT, merged, shard_texts};
+use common::{SHORT, merged, run_in_pool, shard_texts};
 use rand::{Rng, RngCore};
 use sdmg_experiments::security::matrix::{ATTACKS, CELLS, DEFENCES, START};
 use sdmg_experiments::security::{Cell, RunRecord, SecurityMatrix};
@@ -191,15 +191,8 @@ fn the_matrix_on_the_case_study() {
 #[test]
 fn threads_and_shards_change_nothing() {
     let m = matrix(SHORT, 3, 2);
-    let in_pool = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| run(&m, &|_| {}).unwrap())
-    };
-    let one = in_pool(1);
-    assert_eq!(in_pool(2), one, "1 and 2 threads");
+    let one = run_in_pool(1, &m);
+    assert_eq!(run_in_pool(2, &m), one, "1 and 2 threads");
     let mut texts = shard_texts(&m, 3);
     texts.reverse();
     assert_eq!(shard::total(m.header()), m.len());

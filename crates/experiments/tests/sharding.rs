@@ -1,7 +1,7 @@
 //! Sharded and merged sweeps give the bytes of one run; thread counts change nothing.
 
 mod common;
-use common::{merged, realizations_header, shard_texts, topologies_header};
+use common::{merged, realizations_header, run_in_pool, shard_texts, topologies_header};
 use sdmg_experiments::realizations::Realizations;
 use sdmg_experiments::shard::{self, Shard};
 use sdmg_experiments::topologies::Topologies;
@@ -58,14 +58,8 @@ fn more_slices_than_indices_leave_empty_shards() {
 fn one_and_two_threads_agree() {
     let r = Realizations::new(realizations_header(5, 300), "c.toml").unwrap();
     let t = Topologies::new(topologies_header(5, 3, 100), "c.toml").unwrap();
-    let pool = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-    };
-    let (r1, t1) = pool(1).install(|| (run(&r, &|_| {}).unwrap(), run(&t, &|_| {}).unwrap()));
-    let (r2, t2) = pool(2).install(|| (run(&r, &|_| {}).unwrap(), run(&t, &|_| {}).unwrap()));
+    let (r1, t1) = (run_in_pool(1, &r), run_in_pool(1, &t));
+    let (r2, t2) = (run_in_pool(2, &r), run_in_pool(2, &t));
     assert_eq!(bytes(&r1.result), bytes(&r2.result));
     assert_eq!(bytes(&t1.result), bytes(&t2.result));
     assert_eq!((r1, t1), (r2, t2));

@@ -3,7 +3,7 @@
 
 use sdmg_experiments::campaign::Campaign;
 use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
-use sdmg_experiments::{CampaignParams, Experiment, Header, Kind, compute};
+use sdmg_experiments::{CampaignParams, Experiment, Header, Kind, compute, run};
 use sdmg_sim::scenario::CASE_STUDY;
 
 /// The case study shortened to two 10 s tertiary periods (`crates/sim/tests/fixtures`, shared
@@ -57,4 +57,16 @@ pub fn merged<E: Experiment>(exp: &E, texts: &[(String, String)]) -> Result<E::O
     assert_eq!(shard::same_experiment(&loaded)?, exp.header());
     let records = shard::merge(exp, loaded)?;
     Ok(exp.finish(&records).unwrap())
+}
+
+/// The whole of `exp` run in a pool of `threads` threads (its output must not depend on it).
+pub fn run_in_pool<E: Experiment + Sync>(threads: usize, exp: &E) -> E::Output
+where
+    E::Output: Send,
+{
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run(exp, &|_| {}).unwrap())
 }
