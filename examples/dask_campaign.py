@@ -54,6 +54,7 @@ def main() -> None:
             for k in range(1, args.shards + 1)
         ]
         result = sdmg.merge(client.gather(shards))
+        assert isinstance(result, sdmg.CampaignResult)  # merge gives whichever sweep's
     elapsed = time.perf_counter() - start
 
     args.out.mkdir(parents=True, exist_ok=True)

@@ -7,10 +7,11 @@
 //! The fields of the result are in alphabetical order, the order of the file's keys.
 
 use rayon::prelude::*;
+use schemars::JsonSchema;
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::series::recorder;
 use sdmg_sim::summary::{Period, PtchWindow, Summary};
-use sdmg_sim::table::{Table, Type, id_set};
+use sdmg_sim::table::{Table, id_set};
 use sdmg_sim::{Options, RunError};
 use serde::{Deserialize, Serialize};
 
@@ -218,7 +219,7 @@ pub fn run(
 }
 
 /// The `experiment` tag of the attack experiment's result: always `"attack"`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum AttackTag {
     #[default]
@@ -226,7 +227,7 @@ pub enum AttackTag {
 }
 
 /// `result.json` of the attack experiment.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AttackResult {
     /// The scenario's `[run] duration` [s].
@@ -245,7 +246,7 @@ pub struct AttackResult {
 }
 
 /// One of the three runs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AttackRun {
     /// Whether the scenario's jammers were kept.
@@ -259,7 +260,7 @@ pub struct AttackRun {
 }
 
 /// One tertiary period of the three runs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AttackPeriod {
     /// DVSSS with the jammer.
@@ -275,7 +276,7 @@ pub struct AttackPeriod {
 }
 
 /// A period of a static run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StaticPeriod {
     /// `J^cq` of its set.
@@ -287,7 +288,7 @@ pub struct StaticPeriod {
 }
 
 /// A period of the DVSSS run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DynamicPeriod {
     /// Whether every view agreed (`null` when the power-talk channel did not end in it).
@@ -301,7 +302,7 @@ pub struct DynamicPeriod {
 }
 
 /// A power-talk channel's window [s].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PtchOut {
     pub duration: f64,
@@ -375,18 +376,7 @@ impl AttackResult {
     /// static runs without and with the jammer, then the DVSSS run's `V`, J^cq, J^sc and
     /// whether its views agreed; a missing J^sc or agreement is empty.
     pub fn table(&self) -> Table {
-        let mut t = Table::new([
-            ("period", Type::U64),
-            ("start", Type::F64),
-            ("static_no_jam_j_cq", Type::F64),
-            ("static_no_jam_j_sc", Type::F64),
-            ("static_jam_j_cq", Type::F64),
-            ("static_jam_j_sc", Type::F64),
-            ("dynamic_vsc", Type::Str),
-            ("dynamic_j_cq", Type::F64),
-            ("dynamic_j_sc", Type::F64),
-            ("agreed", Type::Bool),
-        ]);
+        let mut t = crate::schema::empty_table("attack", "table", 0);
         for p in &self.periods {
             t.row(vec![
                 p.period.into(),

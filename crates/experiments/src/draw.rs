@@ -9,6 +9,7 @@
 //! - a random layout: one word for the realizations' seed, then `x` and `y` of every DER.
 
 use rand::Rng;
+use schemars::JsonSchema;
 use sdmg_sim::scenario::Generation;
 
 /// `P_{u,M}` [W] of `ders` DERs, uniform in `[p_min, p_max]`.
@@ -28,7 +29,7 @@ pub fn standard_normal(rng: &mut impl Rng) -> f64 {
 }
 
 /// The axis-aligned bounding box of a set of positions [m].
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Area {
     /// `[x_min, x_max]` [m]

@@ -13,6 +13,7 @@
 //! - [`security`]: the attack × defence matrix, N runs per cell;
 //! - [`attack`]: the result of the attack experiment (three simulations, run by the CLI);
 //! - [`result`]: every experiment's `result.json` as one typed value;
+//! - [`schema`]: the JSON Schema of each `result.json` and the schema of each table;
 //! - [`shard`]: `--shard K/N` slices, shard files and their merge;
 //! - [`stats`]: quartiles, boxplot statistics, empirical CDFs; [`draw`]: the random draws.
 //!
@@ -31,6 +32,7 @@ pub mod campaign;
 pub mod draw;
 pub mod realizations;
 pub mod result;
+pub mod schema;
 pub mod security;
 pub mod shard;
 pub mod stats;
@@ -41,6 +43,7 @@ pub use error::ExperimentError;
 pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
 pub use sweep::{compute, in_pool, run};
 
+use schemars::JsonSchema;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -83,6 +86,103 @@ pub trait Experiment: Sync {
     fn finish(&self, records: &[Self::Record]) -> Result<Self::Output, ExperimentError>;
 }
 
+/// What both draw sweeps (realizations, topologies) start from: the header's scenario with
+/// its `[generation]`, `1 <= N <= 2^32` checked, and the selection problem of its online
+/// DERs at their listed capacities.
+#[derive(Debug)]
+pub(crate) struct DrawBase {
+    pub scenario: sdmg_sim::scenario::Scenario,
+    pub generation: sdmg_sim::scenario::Generation,
+    /// The problem of the online DERs.
+    pub problem: sdmg_agent::selection::Problem,
+    /// Indices into `scenario.ders` of the problem's DERs.
+    pub members: Vec<usize>,
+}
+
+impl DrawBase {
+    /// The base of `kind`'s sweep of `header`; `origin` names the scenario in messages.
+    pub(crate) fn new(header: &Header, origin: &str, kind: Kind) -> Result<Self, ExperimentError> {
+        let scenario = header.scenario(origin)?;
+        let generation = header::generation(&scenario, origin, kind)?;
+        header::size("--realizations", header.realizations)?;
+        let capacity: Vec<f64> = scenario.ders.iter().map(|d| d.capacity).collect();
+        let online: Vec<bool> = scenario.ders.iter().map(|d| d.online).collect();
+        let (problem, members) = sdmg_sim::selection::problem(&scenario, &capacity, &online);
+        Ok(DrawBase {
+            scenario,
+            generation,
+            problem,
+            members,
+        })
+    }
+
+    /// The capacities `P_{u,M}` [W] of the problem's DERs from one draw of every DER's
+    /// ([`draw::capacities`]) from `rng`.
+    pub(crate) fn capacities(&self, rng: &mut impl rand::Rng) -> Vec<f64> {
+        let drawn = draw::capacities(rng, self.scenario.ders.len(), self.generation);
+        self.members.iter().map(|&u| drawn[u]).collect()
+    }
+}
+
+/// What one index of a draw sweep selects: the DVSSS set of its problem and that set's
+/// `J^cq` (a record of the topologies experiment; the realizations experiment's adds the
+/// static set's).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Selected {
+    /// The index: r (realizations), or the flattened `(g − 1)·N + r` (topologies).
+    pub index: u64,
+    /// The DVSSS set `V`, ascending ids.
+    pub vsc: Vec<u32>,
+    /// `J^cq` of the DVSSS set.
+    pub j_dynamic: f64,
+}
+
+impl Selected {
+    /// DVSSS on `p`, the problem of index `index`; `origin` and `place` (`realization 3`)
+    /// name it in the error when no set is admissible.
+    pub(crate) fn select(
+        p: &sdmg_agent::selection::Problem,
+        index: u64,
+        origin: &str,
+        place: impl FnOnce() -> String,
+    ) -> Result<Selected, ExperimentError> {
+        let chosen =
+            sdmg_agent::selection::select(p).map_err(|source| ExperimentError::Selection {
+                origin: origin.to_string(),
+                place: place(),
+                source,
+            })?;
+        Ok(Selected {
+            index,
+            vsc: chosen.vsc,
+            j_dynamic: chosen.j_cq,
+        })
+    }
+
+    /// Why this record, read from a shard, is not what DVSSS selects on `p`, its problem.
+    pub(crate) fn check(&self, p: &sdmg_agent::selection::Problem) -> Result<(), String> {
+        check_vsc(&self.vsc, p)?;
+        check_j_cq("its `j_dynamic`", self.j_dynamic, p, &self.vsc)
+    }
+}
+
+/// The scenario's `[selection] static` set, which `experiment` needs.
+pub(crate) fn listed_static_set(
+    scenario: &sdmg_sim::scenario::Scenario,
+    origin: &str,
+    experiment: &'static str,
+) -> Result<Vec<u32>, ExperimentError> {
+    scenario
+        .selection
+        .static_set
+        .clone()
+        .ok_or_else(|| ExperimentError::NoStaticSet {
+            origin: origin.to_string(),
+            experiment,
+        })
+}
+
 /// Checks that `ids` (`what` in messages) are strictly ascending DER ids of `known`
 /// (ascending).
 pub(crate) fn check_ids(what: &str, ids: &[u32], known: &[u32]) -> Result<(), String> {
@@ -107,6 +207,66 @@ pub(crate) fn check_probability(what: &str, x: f64) -> Result<(), String> {
     } else {
         Err(format!("{what} = {x:e} is not a probability in [0, 1]"))
     }
+}
+
+/// What every tertiary period of a simulated run holds in a shard record (a campaign's
+/// [`campaign::measure::PeriodMeasure`], a security run's
+/// [`security::measure::PeriodFigures`]): k (from 0), V (the DERs in VSC mode at its end),
+/// `[min, max]` of every bus voltage over it [V], and its figures that are numbers >= 0
+/// where present, by their names (`` `j_sc` ``, …).
+pub(crate) type PeriodCore<'a> = (u64, &'a [u32], [f64; 2], Vec<(&'static str, Option<f64>)>);
+
+/// How messages name a run of a record and what bounds its periods.
+pub(crate) struct RunOf<'a> {
+    /// The run as a subject: `its dynamic run`, or `it` for a record of one run.
+    pub run: &'a str,
+    /// Its possessive: `its dynamic run's`, or `its`.
+    pub runs: &'a str,
+    /// What fixes the most periods, and that number: `the campaign's`, 3.
+    pub most: (&'a str, u64),
+}
+
+/// Checks the periods of a run read from a shard: at most `of.most` of them, numbered from
+/// 0, each with V of the DERs `ids`, its figures >= 0 and a `[min, max]` band (`core` gives
+/// them); then `more`, what else its kind of period holds, given `at(what)`, the period's
+/// name in messages.
+pub(crate) fn check_periods<P>(
+    of: &RunOf<'_>,
+    periods: &[P],
+    ids: &[u32],
+    core: fn(&P) -> PeriodCore<'_>,
+    more: impl Fn(&P, &dyn Fn(&str) -> String) -> Result<(), String>,
+) -> Result<(), String> {
+    let (whose, most) = of.most;
+    if periods.len() as u64 > most {
+        return Err(format!(
+            "{} has {} periods, more than {whose} {most}",
+            of.run,
+            periods.len()
+        ));
+    }
+    for (k, p) in periods.iter().enumerate() {
+        let at = |what: &str| format!("{} period {k} {what}", of.runs);
+        let (index, vsc, band, non_negative) = core(p);
+        if index != k as u64 {
+            return Err(format!("{} is numbered {index}", at("")));
+        }
+        check_ids(&at("`vsc`"), vsc, ids)?;
+        if let Some((what, x)) = non_negative
+            .into_iter()
+            .find_map(|(what, x)| x.filter(|x| x.is_nan() || *x < 0.0).map(|x| (what, x)))
+        {
+            return Err(format!("{} = {x:e} is not a number >= 0", at(what)));
+        }
+        if band[0].partial_cmp(&band[1]).is_none_or(|o| o.is_gt()) {
+            return Err(format!(
+                "{} {band:?} is not a [min, max] band",
+                at("`v_band`")
+            ));
+        }
+        more(p, &at)?;
+    }
+    Ok(())
 }
 
 /// Checks that `record`'s `J^cq` (`what`) of `set` is the one the problem gives, bit for bit
@@ -159,7 +319,7 @@ pub(crate) fn check_vsc(
 }
 
 /// `[min, max]` [W] of the capacity draws, as reported.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GenerationOut {
     /// p_min [W]
@@ -169,7 +329,7 @@ pub struct GenerationOut {
 }
 
 /// `P_d ~ N(μ, σ²)` [W], as reported.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DemandOut {
     /// μ [W]

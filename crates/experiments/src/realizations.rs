@@ -7,15 +7,16 @@
 //! ([`sdmg_sim::selection::problem`]). The DVSSS set is [`select`]'s; the static set
 //! `[selection] static` is evaluated with the same `J^cq` (its offline DERs are absent).
 
-use super::header::{generation, size};
 use super::stats::{BoxStats, Cdf, SetCount, box_stats, log_grid, set_histogram};
 use super::stats::{set_key, sorted};
 use super::sweep::check_complete;
-use super::{DemandOut, Experiment, ExperimentError, GenerationOut, Header, Kind, draw};
-use sdmg_agent::selection::{Problem, j_cq, select};
+use super::{
+    DemandOut, DrawBase, Experiment, ExperimentError, GenerationOut, Header, Kind, Selected,
+};
+use schemars::JsonSchema;
+use sdmg_agent::selection::{Problem, j_cq};
 use sdmg_sim::rng::{Purpose, stream};
-use sdmg_sim::scenario::{Generation, Scenario};
-use sdmg_sim::selection::problem;
+use sdmg_sim::scenario::Scenario;
 use sdmg_sim::summary::OrderedMap;
 use sdmg_sim::wireless::components;
 use serde::{Deserialize, Serialize};
@@ -25,34 +26,27 @@ use serde::{Deserialize, Serialize};
 pub struct Realizations {
     header: Header,
     origin: String,
-    scenario: Scenario,
-    generation: Generation,
-    /// The problem of the online DERs; its capacities are replaced at every draw.
-    base: Problem,
-    /// Indices into `scenario.ders` of the problem's DERs.
-    members: Vec<usize>,
+    /// The scenario and the problem whose capacities are replaced at every draw.
+    base: DrawBase,
     /// The static set's ids, ascending.
     static_set: Vec<u32>,
     /// For each DER of the problem, whether it is in the static set.
     in_static: Vec<bool>,
 }
 
-/// What realization `index` gives.
+/// What realization r gives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sample {
-    /// r, the realization.
-    pub index: u64,
-    /// The DVSSS set `V`, ascending ids.
-    pub vsc: Vec<u32>,
-    /// `J^cq` of the DVSSS set.
-    pub j_dynamic: f64,
+    /// r, the DVSSS set and its `J^cq`.
+    #[serde(flatten)]
+    pub selected: Selected,
     /// `J^cq` of the static set.
     pub j_static: f64,
 }
 
 /// One policy's statistics over the draws.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyResult {
     /// The static set (static policy only).
@@ -67,7 +61,7 @@ pub struct PolicyResult {
 }
 
 /// `result.json` of the realizations experiment.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RealizationsResult {
     /// `"realizations"`.
@@ -117,29 +111,15 @@ impl Realizations {
     /// Validates the header: the scenario parses, has `[generation]` and a static set, and
     /// `1 <= N <= 2^32`. `origin` names the scenario in messages.
     pub fn new(header: Header, origin: &str) -> Result<Realizations, ExperimentError> {
-        let scenario = header.scenario(origin)?;
-        let generation = generation(&scenario, origin, Kind::Realizations)?;
-        size("--realizations", header.realizations)?;
-        let static_set =
-            scenario
-                .selection
-                .static_set
-                .clone()
-                .ok_or_else(|| ExperimentError::NoStaticSet {
-                    origin: origin.to_string(),
-                    experiment: Kind::Realizations.name(),
-                })?;
-        let capacity: Vec<f64> = scenario.ders.iter().map(|d| d.capacity).collect();
-        let online: Vec<bool> = scenario.ders.iter().map(|d| d.online).collect();
-        let (base, members) = problem(&scenario, &capacity, &online);
-        let in_static = base.ids.iter().map(|id| static_set.contains(id)).collect();
+        let base = DrawBase::new(&header, origin, Kind::Realizations)?;
+        let static_set = super::listed_static_set(&base.scenario, origin, "realizations")?;
+        let in_static = (base.problem.ids.iter())
+            .map(|id| static_set.contains(id))
+            .collect();
         Ok(Realizations {
             header,
             origin: origin.to_string(),
-            scenario,
-            generation,
             base,
-            members,
             static_set,
             in_static,
         })
@@ -147,15 +127,14 @@ impl Realizations {
 
     /// The validated scenario.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.base.scenario
     }
 
     /// The problem of realization `r`: the base problem with its drawn capacities.
     pub fn problem(&self, r: u64) -> Problem {
         let mut rng = stream(self.header.seed, Purpose::Experiment, r);
-        let drawn = draw::capacities(&mut rng, self.scenario.ders.len(), self.generation);
-        let mut p = self.base.clone();
-        p.capacity = self.members.iter().map(|&u| drawn[u]).collect();
+        let mut p = self.base.problem.clone();
+        p.capacity = self.base.capacities(&mut rng);
         p
     }
 }
@@ -174,27 +153,19 @@ impl Experiment for Realizations {
 
     fn record(&self, r: u64) -> Result<Sample, ExperimentError> {
         let p = self.problem(r);
-        let chosen = select(&p).map_err(|source| ExperimentError::Selection {
-            origin: self.origin.clone(),
-            place: format!("realization {r}"),
-            source,
-        })?;
         Ok(Sample {
-            index: r,
-            vsc: chosen.vsc,
-            j_dynamic: chosen.j_cq,
+            selected: Selected::select(&p, r, &self.origin, || format!("realization {r}"))?,
             j_static: j_cq(&p, |i| self.in_static[i]),
         })
     }
 
     fn index_of(record: &Sample) -> u64 {
-        record.index
+        record.selected.index
     }
 
     fn check(&self, record: &Sample) -> Result<(), String> {
-        let p = self.problem(record.index);
-        super::check_vsc(&record.vsc, &p)?;
-        super::check_j_cq("its `j_dynamic`", record.j_dynamic, &p, &record.vsc)?;
+        let p = self.problem(record.selected.index);
+        record.selected.check(&p)?;
         let fixed: Vec<u32> = (0..p.ids.len())
             .filter(|&i| self.in_static[i])
             .map(|i| p.ids[i])
@@ -204,10 +175,10 @@ impl Experiment for Realizations {
 
     fn finish(&self, records: &[Sample]) -> Result<RealizationsOutput, ExperimentError> {
         check_complete::<Self>(records, self.len())?;
-        let p_abs = self.scenario.selection.p_abs;
-        let dynamic: Vec<f64> = records.iter().map(|s| s.j_dynamic).collect();
+        let p_abs = self.base.scenario.selection.p_abs;
+        let dynamic: Vec<f64> = records.iter().map(|s| s.selected.j_dynamic).collect();
         let fixed: Vec<f64> = records.iter().map(|s| s.j_static).collect();
-        let histogram = set_histogram(records.iter().map(|s| s.vsc.as_slice()));
+        let histogram = set_histogram(records.iter().map(|s| s.selected.vsc.as_slice()));
         let policy = |sample: &[f64], set: Option<Vec<u32>>| {
             let below = sample.iter().filter(|&&j| j < p_abs).count() as u64;
             PolicyResult {
@@ -219,26 +190,29 @@ impl Experiment for Realizations {
         };
         let result = RealizationsResult {
             experiment: Kind::Realizations,
-            scenario: self.scenario.name.clone(),
+            scenario: self.base.scenario.name.clone(),
             seed: self.header.seed,
             realizations: self.len(),
             p_abs,
             demand: DemandOut {
-                mean: self.base.demand.mean,
-                std: self.base.demand.std,
+                mean: self.base.problem.demand.mean,
+                std: self.base.problem.demand.std,
             },
             generation: GenerationOut {
-                min: self.generation.min,
-                max: self.generation.max,
+                min: self.base.generation.min,
+                max: self.base.generation.max,
             },
-            ders: self.base.ids.clone(),
-            subgraphs: components(self.base.ids.len(), &self.base.links)
+            ders: self.base.problem.ids.clone(),
+            subgraphs: components(self.base.problem.ids.len(), &self.base.problem.links)
                 .into_iter()
-                .map(|c| c.into_iter().map(|i| self.base.ids[i]).collect())
+                .map(|c| c.into_iter().map(|i| self.base.problem.ids[i]).collect())
                 .collect(),
             dynamic: policy(&dynamic, None),
             static_policy: policy(&fixed, Some(self.static_set.clone())),
-            static_better: records.iter().filter(|s| s.j_static < s.j_dynamic).count() as u64,
+            static_better: records
+                .iter()
+                .filter(|s| s.j_static < s.selected.j_dynamic)
+                .count() as u64,
             distinct_sets: histogram.len(),
             sets: OrderedMap(
                 histogram
@@ -256,5 +230,26 @@ impl Experiment for Realizations {
             cdf,
             samples: records.to_vec(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sample_is_its_selection_and_j_static_in_one_object() {
+        let text = r#"{"index":3,"vsc":[1,4],"j_dynamic":0.25,"j_static":0.5}"#;
+        let s: Sample = serde_json::from_str(text).expect("a record");
+        assert_eq!((s.selected.index, s.j_static), (3, 0.5));
+        assert_eq!(serde_json::to_string(&s).expect("serializes"), text);
+        for bad in [
+            r#"{"index":3,"vsc":[1,4],"j_dynamic":0.25,"j_static":0.5,"extra":1}"#,
+            r#"{"index":3,"vsc":[1,4],"j_static":0.5}"#,
+        ] {
+            assert!(serde_json::from_str::<Sample>(bad).is_err(), "{bad}");
+        }
+        let extra = r#"{"index":3,"vsc":[1,4],"j_dynamic":0.25,"extra":1}"#;
+        assert!(serde_json::from_str::<crate::topologies::Sample>(extra).is_err());
     }
 }

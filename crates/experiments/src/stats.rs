@@ -1,11 +1,12 @@
 //! Statistics of samples of `J^cq` (and of `J^sc`): quartiles, Tukey boxplots, empirical CDFs
 //! on a log grid.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// A count and its fraction of a total (the campaign's periods or runs, the security
 /// matrix's runs or periods).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Share {
     /// What was counted in.
@@ -39,7 +40,7 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// The statistics of a sample drawn as a boxplot, and its extremes and mean.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoxStats {
     /// Smallest value.

@@ -9,11 +9,13 @@
 use super::campaign::measure::{PeriodMeasure, PolicyRun};
 use super::campaign::result::CampaignOutput;
 use super::realizations::RealizationsOutput;
+use super::schema::empty_table;
 use super::security::SecurityMatrix;
 use super::security::matrix::ATTACKS;
 use super::security::result::{SecurityOutput, Spread, reached};
+use super::stats::Cdf;
 use super::topologies::TopologiesOutput;
-use sdmg_sim::table::{Cell, Table, Type, id_set};
+use sdmg_sim::table::{Cell, Table, id_set};
 
 /// A list of named tables, in file order.
 pub type Tables = Vec<(&'static str, Table)>;
@@ -23,11 +25,7 @@ impl RealizationsOutput {
     /// P(J^cq < x)) and `samples` (`realization,vsc,j_cq_dynamic,j_cq_static`).
     pub fn tables(&self) -> Tables {
         let n = self.result.realizations as f64;
-        let mut histogram = Table::new([
-            ("set", Type::Str),
-            ("count", Type::U64),
-            ("frequency", Type::F64),
-        ]);
+        let mut histogram = empty_table("realizations", "histogram", 0);
         for c in &self.histogram {
             histogram.row(vec![
                 id_set(&c.set).into(),
@@ -35,40 +33,34 @@ impl RealizationsOutput {
                 (c.count as f64 / n).into(),
             ]);
         }
-        let mut samples = Table::new([
-            ("realization", Type::U64),
-            ("vsc", Type::Str),
-            ("j_cq_dynamic", Type::F64),
-            ("j_cq_static", Type::F64),
-        ]);
+        let mut samples = empty_table("realizations", "samples", 0);
         for s in &self.samples {
+            let d = &s.selected;
             samples.row(vec![
-                s.index.into(),
-                id_set(&s.vsc).into(),
-                s.j_dynamic.into(),
+                d.index.into(),
+                id_set(&d.vsc).into(),
+                d.j_dynamic.into(),
                 s.j_static.into(),
             ]);
         }
         vec![
             ("histogram", histogram),
-            (
-                "cdf",
-                cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy),
-            ),
+            ("cdf", cdf("realizations", &self.cdf)),
             ("samples", samples),
         ]
     }
 }
 
-/// `x,dynamic,static`: an empirical CDF of both policies on a grid.
-fn cdf(x: &[f64], dynamic: &[f64], static_policy: &[f64]) -> Table {
-    let mut t = Table::new([
-        ("x", Type::F64),
-        ("dynamic", Type::F64),
-        ("static", Type::F64),
-    ]);
-    for (k, &x) in x.iter().enumerate() {
-        t.row(vec![x.into(), dynamic[k].into(), static_policy[k].into()]);
+/// `x,dynamic,static`: the empirical CDF of both policies on a grid, the `cdf` table of
+/// `experiment`.
+fn cdf(experiment: &str, c: &Cdf) -> Table {
+    let mut t = empty_table(experiment, "cdf", 0);
+    for (k, &x) in c.x.iter().enumerate() {
+        t.row(vec![
+            x.into(),
+            c.dynamic[k].into(),
+            c.static_policy[k].into(),
+        ]);
     }
     t
 }
@@ -79,33 +71,9 @@ impl TopologiesOutput {
     /// `samples` (`graph,realization,p_d,vsc,j_cq_dynamic,j_cq_static`).
     pub fn tables(&self) -> Tables {
         let r = &self.result;
-        let mut boxes = Table::new([
-            ("graph", Type::U64),
-            ("subgraphs", Type::U64),
-            ("policy", Type::Str),
-            ("static_set", Type::Str),
-            ("p_below_p_abs", Type::F64),
-            ("min", Type::F64),
-            ("whisker_low", Type::F64),
-            ("q1", Type::F64),
-            ("median", Type::F64),
-            ("q3", Type::F64),
-            ("whisker_high", Type::F64),
-            ("max", Type::F64),
-            ("mean", Type::F64),
-            ("outliers", Type::U64),
-        ]);
-        let mut outliers = Table::new([
-            ("graph", Type::U64),
-            ("policy", Type::Str),
-            ("j_cq", Type::F64),
-        ]);
-        let mut layouts = Table::new([
-            ("graph", Type::U64),
-            ("der", Type::U64),
-            ("x", Type::F64),
-            ("y", Type::F64),
-        ]);
+        let mut boxes = empty_table("topologies", "boxplots", 0);
+        let mut outliers = empty_table("topologies", "outliers", 0);
+        let mut layouts = empty_table("topologies", "layouts", 0);
         for (g, o) in r.per_graph.iter().zip(&self.outliers) {
             for (policy, p, extreme) in [
                 ("static", &g.static_policy, &o.static_policy),
@@ -148,14 +116,7 @@ impl TopologiesOutput {
                 ]);
             }
         }
-        let mut samples = Table::new([
-            ("graph", Type::U64),
-            ("realization", Type::U64),
-            ("p_d", Type::F64),
-            ("vsc", Type::Str),
-            ("j_cq_dynamic", Type::F64),
-            ("j_cq_static", Type::F64),
-        ]);
+        let mut samples = empty_table("topologies", "samples", 0);
         for s in &self.rows {
             samples.row(vec![
                 s.graph.into(),
@@ -175,18 +136,8 @@ impl TopologiesOutput {
     }
 }
 
-/// The columns of one policy's period in `periods`, prefixed `dynamic_` or `static_`.
-const POLICY_COLUMNS: [(&str, Type); 8] = [
-    ("vsc", Type::Str),
-    ("j_cq", Type::F64),
-    ("j_sc", Type::F64),
-    ("v_min", Type::F64),
-    ("v_max", Type::F64),
-    ("load", Type::F64),
-    ("carriable", Type::Bool),
-    ("all_vsc", Type::Bool),
-];
-
+/// The `{policy}_` cells of one policy's period in `periods` (all missing for a period the
+/// run did not reach).
 fn policy_cells(p: Option<&PeriodMeasure>) -> Vec<Cell> {
     match p {
         None => vec![
@@ -228,22 +179,7 @@ impl CampaignOutput {
     /// (`run,at,load,power`), `cdf` (`x,dynamic,static`, P(J^sc < x)) and `agreement`
     /// (`period,runs,agreed,fraction`).
     pub fn tables(&self) -> Tables {
-        let mut schema = vec![
-            ("run".to_string(), Type::U64),
-            ("period".into(), Type::U64),
-            ("agreed".into(), Type::Bool),
-            ("collisions".into(), Type::U64),
-            ("missing".into(), Type::Str),
-            ("headroom".into(), Type::F64),
-        ];
-        for policy in ["dynamic", "static"] {
-            schema.extend(
-                POLICY_COLUMNS
-                    .iter()
-                    .map(|(c, ty)| (format!("{policy}_{c}"), *ty)),
-            );
-        }
-        let mut periods = Table::new(schema);
+        let mut periods = empty_table("campaign", "periods", self.result.periods_per_run);
         for r in &self.runs {
             for k in 0..self.result.periods_per_run {
                 let d = period(&r.dynamic, k);
@@ -261,24 +197,7 @@ impl CampaignOutput {
             }
         }
 
-        let mut runs = Table::new([
-            ("run", Type::U64),
-            ("seed", Type::U64),
-            ("loss", Type::F64),
-            ("jam_x", Type::F64),
-            ("jam_y", Type::F64),
-            ("jam_radius", Type::F64),
-            ("jam_start", Type::F64),
-            ("load_steps", Type::U64),
-            ("trip_der", Type::U64),
-            ("trip_at", Type::F64),
-            ("rejoin_at", Type::F64),
-            ("agreed_periods", Type::U64),
-            ("dynamic_max_j_sc", Type::F64),
-            ("static_max_j_sc", Type::F64),
-            ("dynamic_error", Type::Str),
-            ("static_error", Type::Str),
-        ]);
+        let mut runs = empty_table("campaign", "runs", 0);
         for (v, r) in self.variants.iter().zip(&self.runs) {
             let trip = v.trip.as_ref();
             let agreed = r
@@ -307,12 +226,7 @@ impl CampaignOutput {
             ]);
         }
 
-        let mut steps = Table::new([
-            ("run", Type::U64),
-            ("at", Type::F64),
-            ("load", Type::Str),
-            ("power", Type::F64),
-        ]);
+        let mut steps = empty_table("campaign", "load_steps", 0);
         for v in &self.variants {
             for s in &v.load_steps {
                 steps.row(vec![
@@ -324,12 +238,7 @@ impl CampaignOutput {
             }
         }
 
-        let mut agreement = Table::new([
-            ("period", Type::U64),
-            ("runs", Type::U64),
-            ("agreed", Type::U64),
-            ("fraction", Type::F64),
-        ]);
+        let mut agreement = empty_table("campaign", "agreement", 0);
         for p in &self.result.agreement.by_period {
             agreement.row(vec![
                 p.period.into(),
@@ -342,10 +251,7 @@ impl CampaignOutput {
             ("periods", periods),
             ("runs", runs),
             ("load_steps", steps),
-            (
-                "cdf",
-                cdf(&self.cdf.x, &self.cdf.dynamic, &self.cdf.static_policy),
-            ),
+            ("cdf", cdf("campaign", &self.cdf)),
             ("agreement", agreement),
         ]
     }
@@ -359,47 +265,9 @@ impl SecurityOutput {
     /// attacks: the plot). `m` is the matrix this is the output of (its draws).
     pub fn tables(&self, m: &SecurityMatrix) -> Tables {
         let r = &self.result;
-        let mut schema: Vec<(String, Type)> = [
-            ("attack", Type::Str),
-            ("defence", Type::Str),
-            ("runs", Type::U64),
-            ("failed_runs", Type::U64),
-            ("aim_reached", Type::U64),
-            ("aim_runs", Type::U64),
-            ("aim_fraction", Type::F64),
-            ("voltage_moved", Type::U64),
-            ("sharing_broken", Type::U64),
-            ("max_deviation_mean", Type::F64),
-            ("max_deviation_max", Type::F64),
-            ("end_deviation_mean", Type::F64),
-            ("end_deviation_max", Type::F64),
-        ]
-        .iter()
-        .map(|(n, t)| (n.to_string(), *t))
-        .collect();
-        for k in 1..=r.periods_per_run {
-            schema.push((format!("j_sc_mean_{k}"), Type::F64));
-            schema.push((format!("j_sc_max_{k}"), Type::F64));
-        }
-        schema.extend(
-            [
-                ("injected", Type::U64),
-                ("bad_tag", Type::U64),
-                ("replayed", Type::U64),
-                ("malformed", Type::U64),
-                ("unknown_sender", Type::U64),
-                ("flagged_runs", Type::U64),
-                ("flagged_periods", Type::U64),
-                ("target_flagged", Type::U64),
-                ("flagged", Type::Str),
-                ("worst_run", Type::U64),
-            ]
-            .iter()
-            .map(|(n, t)| (n.to_string(), *t)),
-        );
         let mean = |s: &Option<Spread>| Cell::from(s.map(|s| s.mean));
         let max = |s: &Option<Spread>| Cell::from(s.map(|s| s.max));
-        let mut cells = Table::new(schema);
+        let mut cells = empty_table("security", "security", r.periods_per_run);
         for c in &r.cells {
             let mut row: Vec<Cell> = vec![
                 c.attack.as_str().into(),
@@ -441,13 +309,7 @@ impl SecurityOutput {
             cells.row(row);
         }
 
-        let mut aim = Table::new([
-            ("attack", Type::Str),
-            ("defence", Type::Str),
-            ("reached", Type::U64),
-            ("runs", Type::U64),
-            ("fraction", Type::F64),
-        ]);
+        let mut aim = empty_table("security", "aim", 0);
         for c in &r.cells {
             if let Some(a) = c.aim {
                 aim.row(vec![
@@ -461,24 +323,7 @@ impl SecurityOutput {
         }
 
         let v_ref = r.v_ref;
-        let mut runs = Table::new([
-            ("attack", Type::Str),
-            ("defence", Type::Str),
-            ("run", Type::U64),
-            ("seed", Type::U64),
-            ("target", Type::U64),
-            ("start", Type::F64),
-            ("final_v", Type::Str),
-            ("target_vsc_at_end", Type::Bool),
-            ("aim_reached", Type::Bool),
-            ("max_deviation", Type::F64),
-            ("end_deviation", Type::F64),
-            ("max_j_sc", Type::F64),
-            ("injected", Type::U64),
-            ("refused", Type::U64),
-            ("flagged", Type::Str),
-            ("error", Type::Str),
-        ]);
+        let mut runs = empty_table("security", "runs", 0);
         for run in &self.runs {
             let d = m.draw(run.run);
             let f = &run.figures;

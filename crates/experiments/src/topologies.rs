@@ -16,15 +16,15 @@
 //! Indices are flattened: index `i` is graph `g = ⌊i / N⌋ + 1`, realization `r = i mod N`.
 
 use super::draw::{self, Area};
-use super::header::{generation, size};
+use super::header::size;
 use super::stats::{BoxStats, box_stats, set_histogram};
 use super::sweep::check_complete;
-use super::{DemandOut, Experiment, ExperimentError, GenerationOut, Header, Kind};
+use super::{DemandOut, DrawBase, Experiment, ExperimentError, GenerationOut, Header, Kind};
 use rayon::prelude::*;
-use sdmg_agent::selection::{Problem, j_cq, select};
+use schemars::JsonSchema;
+use sdmg_agent::selection::{Problem, j_cq};
 use sdmg_sim::rng::{Purpose, stream};
-use sdmg_sim::scenario::{Generation, Scenario};
-use sdmg_sim::selection::problem;
+use sdmg_sim::scenario::Scenario;
 use sdmg_sim::summary::OrderedMap;
 use sdmg_sim::wireless::{components, unit_disk_links};
 use serde::{Deserialize, Serialize};
@@ -52,28 +52,17 @@ pub struct Layout {
 pub struct Topologies {
     header: Header,
     origin: String,
-    scenario: Scenario,
-    generation: Generation,
+    /// The scenario and the problem of its online DERs on its own layout.
+    base: DrawBase,
     area: Area,
-    /// Indices into `scenario.ders` of the problem's DERs (the online ones).
-    members: Vec<usize>,
     layouts: Vec<Layout>,
 }
 
 /// What index `index` gives: the DVSSS set of one realization on one layout.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Sample {
-    /// The flattened index `(g − 1)·N + r`.
-    pub index: u64,
-    /// The DVSSS set `V`, ascending ids.
-    pub vsc: Vec<u32>,
-    /// `J^cq` of the DVSSS set.
-    pub j_dynamic: f64,
-}
+pub type Sample = crate::Selected;
 
 /// One policy on one graph (or over all graphs).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyResult {
     /// Draws with `J^cq < p_abs`.
@@ -86,7 +75,7 @@ pub struct PolicyResult {
 }
 
 /// One graph of `result.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GraphResult {
     /// g, counted from 1 (1: the scenario's layout).
@@ -115,7 +104,7 @@ pub struct GraphResult {
 }
 
 /// Both policies over all graphs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Overall {
     /// DVSSS.
@@ -128,7 +117,7 @@ pub struct Overall {
 }
 
 /// `result.json` of the topologies experiment.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TopologiesResult {
     /// `"topologies"`.
@@ -199,9 +188,8 @@ impl Topologies {
     /// Validates the header (scenario with `[generation]`, `1 <= G, N <= 2^32`) and draws
     /// the layouts.
     pub fn new(header: Header, origin: &str) -> Result<Topologies, ExperimentError> {
-        let scenario = header.scenario(origin)?;
-        let generation = generation(&scenario, origin, Kind::Topologies)?;
-        size("--realizations", header.realizations)?;
+        let base = DrawBase::new(&header, origin, Kind::Topologies)?;
+        let (scenario, members) = (&base.scenario, &base.members);
         let graphs = size("--graphs", header.graphs.unwrap_or(0))?;
         if graphs.saturating_mul(header.realizations) > MAX_RECORDS {
             return Err(ExperimentError::BadSize {
@@ -210,9 +198,6 @@ impl Topologies {
                 max: MAX_RECORDS,
             });
         }
-        let capacity: Vec<f64> = scenario.ders.iter().map(|d| d.capacity).collect();
-        let online: Vec<bool> = scenario.ders.iter().map(|d| d.online).collect();
-        let (base, members) = problem(&scenario, &capacity, &online);
         let own = scenario.positions();
         let area = Area::around(&own);
         // The layouts draw x and y uniformly between the extremes, which needs their
@@ -238,7 +223,7 @@ impl Topologies {
                     members.iter().map(|&u| positions[u]).collect();
                 let problem = Problem {
                     links: unit_disk_links(&member_positions, scenario.wireless.range),
-                    ..base.clone()
+                    ..base.problem.clone()
                 };
                 Layout {
                     graph: g,
@@ -251,10 +236,8 @@ impl Topologies {
         Ok(Topologies {
             header,
             origin: origin.to_string(),
-            scenario,
-            generation,
+            base,
             area,
-            members,
             layouts,
         })
     }
@@ -266,7 +249,7 @@ impl Topologies {
 
     /// The validated scenario.
     pub fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.base.scenario
     }
 
     /// The problem of flattened index `i` and its graph (0-based) and realization.
@@ -275,11 +258,11 @@ impl Topologies {
         let (g, r) = ((i / n) as usize, i % n);
         let layout = &self.layouts[g];
         let mut rng = stream(layout.seed, Purpose::Experiment, r);
-        let drawn = draw::capacities(&mut rng, self.scenario.ders.len(), self.generation);
+        let capacity = self.base.capacities(&mut rng);
         let demand = &layout.problem.demand;
         let p_d = demand.mean + demand.std * draw::standard_normal(&mut rng);
         let mut p = layout.problem.clone();
-        p.capacity = self.members.iter().map(|&u| drawn[u]).collect();
+        p.capacity = capacity;
         p.demand.mean = p_d;
         (p, g, r)
     }
@@ -304,7 +287,8 @@ impl Topologies {
                 .collect(),
             links: p.links.len(),
             positions: OrderedMap(
-                self.scenario
+                self.base
+                    .scenario
                     .ders
                     .iter()
                     .zip(&layout.positions)
@@ -350,15 +334,8 @@ impl Experiment for Topologies {
 
     fn record(&self, i: u64) -> Result<Sample, ExperimentError> {
         let (p, g, r) = self.problem(i);
-        let chosen = select(&p).map_err(|source| ExperimentError::Selection {
-            origin: self.origin.clone(),
-            place: format!("graph {}, realization {r}", g + 1),
-            source,
-        })?;
-        Ok(Sample {
-            index: i,
-            vsc: chosen.vsc,
-            j_dynamic: chosen.j_cq,
+        Sample::select(&p, i, &self.origin, || {
+            format!("graph {}, realization {r}", g + 1)
         })
     }
 
@@ -367,9 +344,7 @@ impl Experiment for Topologies {
     }
 
     fn check(&self, record: &Sample) -> Result<(), String> {
-        let (p, _, _) = self.problem(record.index);
-        super::check_vsc(&record.vsc, &p)?;
-        super::check_j_cq("its `j_dynamic`", record.j_dynamic, &p, &record.vsc)
+        record.check(&self.problem(record.index).0)
     }
 
     fn finish(&self, records: &[Sample]) -> Result<TopologiesOutput, ExperimentError> {
@@ -404,7 +379,7 @@ impl Experiment for Topologies {
                 static_policy: box_stats(fixed).1,
             });
         }
-        let p_abs = self.scenario.selection.p_abs;
+        let p_abs = self.base.scenario.selection.p_abs;
         let all_dynamic: Vec<f64> = records.iter().map(|s| s.j_dynamic).collect();
         let overall = Overall {
             dynamic: below(&all_dynamic, p_abs),
@@ -425,20 +400,20 @@ impl Experiment for Topologies {
             .collect();
         let result = TopologiesResult {
             experiment: Kind::Topologies,
-            scenario: self.scenario.name.clone(),
+            scenario: self.base.scenario.name.clone(),
             seed: self.header.seed,
             graphs: self.layouts.len() as u64,
             realizations: self.header.realizations,
             p_abs,
             demand: DemandOut {
-                mean: self.scenario.demand.mean,
-                std: self.scenario.demand.std,
+                mean: self.base.scenario.demand.mean,
+                std: self.base.scenario.demand.std,
             },
             generation: GenerationOut {
-                min: self.generation.min,
-                max: self.generation.max,
+                min: self.base.generation.min,
+                max: self.base.generation.max,
             },
-            range: self.scenario.wireless.range,
+            range: self.base.scenario.wireless.range,
             area: self.area,
             ders: self.layouts[0].problem.ids.clone(),
             per_graph,

@@ -485,11 +485,7 @@ fn attack_raw<'py>(
         for (spec, r) in RUNS.iter().zip(&out.runs) {
             let summary = serde_json::to_string(&r.summary)
                 .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))?;
-            runs.append((
-                spec.name,
-                summary,
-                table_out(py, &r.timeseries, &[], &series)?,
-            ))?;
+            runs.append((spec.name, summary, table_out(py, &r.timeseries, &series)?))?;
         }
         Ok((
             "attack",

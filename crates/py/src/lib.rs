@@ -517,6 +517,32 @@ fn summary_schema_json() -> String {
     sdmg_sim::summary::json_schema().to_string()
 }
 
+/// The JSON Schema of `experiment`'s `result.json` (derived from its Rust type) as JSON text.
+#[pyfunction]
+fn result_schema_json(experiment: &str) -> PyResult<String> {
+    sdmg_experiments::schema::result_schema(experiment)
+        .map(|s| s.to_string())
+        .ok_or_else(|| no_experiment(experiment))
+}
+
+/// The schemas of `experiment`'s tables, in file order, as JSON text: a list of
+/// `{experiment, name, about, columns: [{name, type, unit, meaning}]}`.
+#[pyfunction]
+fn table_schemas_json(experiment: &str) -> PyResult<String> {
+    let tables: Vec<_> = sdmg_experiments::schema::tables_of(experiment).collect();
+    if tables.is_empty() {
+        return Err(no_experiment(experiment));
+    }
+    to_json(&tables)
+}
+
+fn no_experiment(name: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "no experiment {name:?}: the experiments are {}",
+        sdmg_experiments::schema::EXPERIMENTS.join(", ")
+    ))
+}
+
 #[pyfunction]
 #[pyo3(signature = (scenario, exhaustive = false))]
 fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
@@ -611,9 +637,9 @@ fn series_metadata(scenario: &Scenario, record_every: f64) -> Vec<(String, Strin
     )
 }
 
-/// The columns as Python objects: (names, f64 columns, mode columns as codes into
-/// MODE_NAMES, rows, metadata). Each column is a [`buffer::Buffer`] that owns the recorded
-/// vector: no copy at all.
+/// The columns as Python objects: (names, units (`s`, `V`, `A`, empty for a mode), f64
+/// columns, mode columns as codes into MODE_NAMES, rows, metadata). Each column is a
+/// [`buffer::Buffer`] that owns the recorded vector: no copy at all.
 fn columns_out<'py>(
     py: Python<'py>,
     buses: &[String],
@@ -623,7 +649,11 @@ fn columns_out<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     cols.unstage();
     let rows = cols.len();
-    let names = Schema { buses, ders: ids }.names();
+    let (names, units): (Vec<String>, Vec<&str>) = Schema { buses, ders: ids }
+        .columns()
+        .into_iter()
+        .map(|(name, q)| (name, q.unit()))
+        .unzip();
     let floats = PyList::empty(py);
     for c in std::iter::once(cols.time)
         .chain(cols.voltage)
@@ -635,7 +665,7 @@ fn columns_out<'py>(
     for c in cols.modes {
         modes.append(Buffer::u8(c))?;
     }
-    Ok((names, floats, modes, rows, metadata.to_vec())
+    Ok((names, units, floats, modes, rows, metadata.to_vec())
         .into_pyobject(py)?
         .into_any())
 }
@@ -867,6 +897,8 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Buffer>()?;
     m.add_function(wrap_pyfunction!(select_json, m)?)?;
     m.add_function(wrap_pyfunction!(summary_schema_json, m)?)?;
+    m.add_function(wrap_pyfunction!(result_schema_json, m)?)?;
+    m.add_function(wrap_pyfunction!(table_schemas_json, m)?)?;
     m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
     m.add_function(wrap_pyfunction!(buffer::mode_strings_raw, m)?)?;

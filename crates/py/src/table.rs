@@ -4,12 +4,17 @@
 //! each a `pyarrow.Array` with `Array.from_buffers`: no CSV, no Python object per value.
 //!
 //! The library writes a set of DER ids as a string (`{1, 2, 4}`, [`sdmg_sim::table::id_set`]),
-//! the CSV's notation; the columns of [`SET_COLUMNS`] go to Python as lists of ids instead
-//! (Arrow `list<int64>`). Each table carries the key-value metadata of the CLI's Parquet file.
+//! the CSV's notation; the columns whose schema says `ids`
+//! ([`sdmg_experiments::schema::ColumnType::Ids`]) go to Python as lists of ids instead
+//! (Arrow `list<int64>`). Each table carries the key-value metadata of the CLI's Parquet
+//! file, and each column its unit (from the table's schema, or the time series'
+//! [`Quantity`]), which `sdmg._experiments` puts in the Arrow field's metadata.
 
 use crate::InternalError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyList};
+use sdmg_experiments::schema::{ColumnType, table_schema};
+use sdmg_sim::series::Quantity;
 use sdmg_sim::table::{Table, Values};
 use std::borrow::Cow;
 
@@ -79,31 +84,6 @@ fn strings(values: &[Option<Cow<'static, str>>]) -> (&'static str, Vec<u8>, Vec<
     (if large { "large_str" } else { "str" }, data, offsets)
 }
 
-/// The columns that hold sets of DER ids, by experiment and table: every string column
-/// whose values are [`sdmg_sim::table::id_set`]'s. (The tests check that no other column
-/// of an experiment's tables holds only sets.)
-pub const SET_COLUMNS: &[(&str, &str, &[&str])] = &[
-    ("realizations", "histogram", &["set"]),
-    ("realizations", "samples", &["vsc"]),
-    ("topologies", "boxplots", &["static_set"]),
-    ("topologies", "samples", &["vsc"]),
-    (
-        "campaign",
-        "periods",
-        &["missing", "dynamic_vsc", "static_vsc"],
-    ),
-    ("security", "runs", &["final_v", "flagged"]),
-    ("attack", "table", &["dynamic_vsc"]),
-];
-
-/// The set columns of the table `table` of the experiment `experiment`.
-pub fn set_columns(experiment: &str, table: &str) -> &'static [&'static str] {
-    SET_COLUMNS
-        .iter()
-        .find(|(e, t, _)| *e == experiment && *t == table)
-        .map_or(&[], |(_, _, columns)| columns)
-}
-
 /// The ids of a set as the tables write it (`{1, 2, 4}`, `{}`), or None when `s` is not one.
 fn parse_set(s: &str) -> Option<Vec<i64>> {
     let inner = s.strip_prefix('{')?.strip_suffix('}')?;
@@ -140,78 +120,91 @@ fn sets(column: &str, values: &[Option<Cow<'static, str>>]) -> PyResult<(Vec<u8>
     Ok((ids, offsets))
 }
 
-/// `table` as `(rows, [(name, type, validity, data, offsets), ...], metadata)`: `type` is
-/// one of `f64`, `u64`, `i64`, `bool`, `str`, `large_str`, `list_i64` (the columns named in
-/// `set_columns`: `data` the ids, `offsets` where each set starts); `validity` is None
-/// without a missing value; `offsets` is None but for strings and lists; `metadata` the
-/// table's key-value pairs. One copy of each buffer, none per value.
-pub fn table_out<'py>(
+/// Whether a column's values go to Python as lists of DER ids, and their unit.
+struct Described<'a> {
+    ids: bool,
+    unit: &'a str,
+}
+
+/// One column as `(name, type, validity, data, offsets, unit)`: `type` is one of `f64`,
+/// `u64`, `i64`, `bool`, `str`, `large_str`, `list_i64` (a column of sets of DER ids:
+/// `data` the ids, `offsets` where each set starts); `validity` is None without a missing
+/// value; `offsets` is None but for strings and lists; `unit` the values' SI unit, empty
+/// without one. One copy of each buffer, none per value.
+fn column_out<'py>(
+    py: Python<'py>,
+    name: &str,
+    values: &Values,
+    how: Described<'_>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let valid = match values {
+        Values::F64(v) => validity(v.iter().map(Option::is_some)),
+        Values::U64(v) => validity(v.iter().map(Option::is_some)),
+        Values::I64(v) => validity(v.iter().map(Option::is_some)),
+        Values::Bool(v) => validity(v.iter().map(Option::is_some)),
+        Values::Str(v) => validity(v.iter().map(Option::is_some)),
+    };
+    let (ty, data, offsets) = match values {
+        Values::Str(v) if how.ids => {
+            let (ids, offsets) = sets(name, v)?;
+            ("list_i64", ids, Some(offsets))
+        }
+        Values::F64(v) => ("f64", fixed(v, f64::to_le_bytes), None),
+        Values::U64(v) => ("u64", fixed(v, u64::to_le_bytes), None),
+        Values::I64(v) => ("i64", fixed(v, i64::to_le_bytes), None),
+        Values::Bool(v) => ("bool", bits(v), None),
+        Values::Str(v) => {
+            let (ty, data, offsets) = strings(v);
+            (ty, data, Some(offsets))
+        }
+    };
+    Ok((
+        name,
+        ty,
+        valid.map(|b| PyBytes::new(py, &b)),
+        PyBytes::new(py, &data),
+        offsets.map(|b| PyBytes::new(py, &b)),
+        how.unit,
+    )
+        .into_pyobject(py)?
+        .into_any())
+}
+
+/// `table` as `(rows, [column_out, ...], metadata)`, `metadata` the table's key-value
+/// pairs; `describe` says what each column (by name) is.
+fn table_with<'py, 'a>(
     py: Python<'py>,
     table: &Table,
-    set_columns: &[&str],
+    describe: impl Fn(&str) -> Described<'a>,
     metadata: &[(String, String)],
 ) -> PyResult<Bound<'py, PyAny>> {
     let columns = PyList::empty(py);
     for c in table.columns() {
-        let (ty, valid, data, offsets) = match &c.values {
-            Values::Str(v) if set_columns.contains(&c.name.as_str()) => {
-                let (ids, offsets) = sets(&c.name, v)?;
-                (
-                    "list_i64",
-                    validity(v.iter().map(Option::is_some)),
-                    ids,
-                    Some(offsets),
-                )
-            }
-            Values::F64(v) => (
-                "f64",
-                validity(v.iter().map(Option::is_some)),
-                fixed(v, f64::to_le_bytes),
-                None,
-            ),
-            Values::U64(v) => (
-                "u64",
-                validity(v.iter().map(Option::is_some)),
-                fixed(v, u64::to_le_bytes),
-                None,
-            ),
-            Values::I64(v) => (
-                "i64",
-                validity(v.iter().map(Option::is_some)),
-                fixed(v, i64::to_le_bytes),
-                None,
-            ),
-            Values::Bool(v) => (
-                "bool",
-                validity(v.iter().map(Option::is_some)),
-                bits(v),
-                None,
-            ),
-            Values::Str(v) => {
-                let (ty, data, offsets) = strings(v);
-                (
-                    ty,
-                    validity(v.iter().map(Option::is_some)),
-                    data,
-                    Some(offsets),
-                )
-            }
-        };
-        columns.append((
-            c.name.as_str(),
-            ty,
-            valid.map(|b| PyBytes::new(py, &b)),
-            PyBytes::new(py, &data),
-            offsets.map(|b| PyBytes::new(py, &b)),
-        ))?;
+        columns.append(column_out(py, &c.name, &c.values, describe(&c.name))?)?;
     }
     Ok((table.num_rows(), columns, metadata.to_vec())
         .into_pyobject(py)?
         .into_any())
 }
 
+/// A run's time series as [`table_with`] gives it, each column with the unit of its
+/// [`Quantity`] (`s`, `V`, `A`; none for a mode).
+pub fn table_out<'py>(
+    py: Python<'py>,
+    table: &Table,
+    metadata: &[(String, String)],
+) -> PyResult<Bound<'py, PyAny>> {
+    let describe = |name: &str| Described {
+        ids: false,
+        unit: Quantity::of(name).map_or("", |(q, _)| q.unit()),
+    };
+    table_with(py, table, describe, metadata)
+}
+
 /// The tables (`(name, table)` pairs, in file order) of the experiment `experiment` as a
-/// list of `(name, table_out)`, each with `metadata`.
+/// list of `(name, table)` as [`table_with`] gives them, each with `metadata`: the sets of
+/// DER ids and the units are those of the table's schema
+/// ([`sdmg_experiments::schema::table_schema`]).
 pub fn tables_out<'py>(
     py: Python<'py>,
     experiment: &str,
@@ -220,10 +213,24 @@ pub fn tables_out<'py>(
 ) -> PyResult<Bound<'py, PyList>> {
     let out = PyList::empty(py);
     for (name, t) in tables {
-        out.append((
-            *name,
-            table_out(py, t, set_columns(experiment, name), metadata)?,
-        ))?;
+        let schema = table_schema(experiment, name).ok_or_else(|| {
+            InternalError::new_err(format!(
+                "internal error: the {experiment} experiment has no schema of table {name}"
+            ))
+        })?;
+        let describe = |column: &str| {
+            schema.column(column).map_or(
+                Described {
+                    ids: false,
+                    unit: "",
+                },
+                |c| Described {
+                    ids: c.ty == ColumnType::Ids,
+                    unit: &c.unit,
+                },
+            )
+        };
+        out.append((*name, table_with(py, t, describe, metadata)?))?;
     }
     Ok(out)
 }

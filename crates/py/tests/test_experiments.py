@@ -463,6 +463,103 @@ def test_sets_of_der_ids_are_lists(short, security_run):
     assert attack.to_pandas("table")["dynamic_vsc"].map(list).tolist() == vsc
 
 
+#: The Arrow type of each column type of the tables' schema.
+ARROW = {"f64": pa.float64(), "u64": pa.uint64(), "bool": pa.bool_(), "str": pa.string(),
+         "ids": SETS}
+
+
+def schema_fields(schema: dict, periods: int) -> list[pa.Field]:
+    """The fields the Rust schema of a table declares for runs of `periods` periods,
+    expanded here as tables.toml says (apart from the Rust expansion): a run of columns
+    with `{policy}` once for `dynamic` and once for `static`, one with `{period}` once per
+    period; each field with its unit as `sdmg.unit` metadata."""
+    def placeholder(column: dict) -> str | None:
+        return next((p for p in ("{policy}", "{period}") if p in column["name"]), None)
+
+    values = {None: [None], "{policy}": ["dynamic", "static"],
+              "{period}": [str(k) for k in range(1, periods + 1)]}
+    fields, columns = [], schema["columns"]
+    while columns:
+        p = placeholder(columns[0])
+        n = next((k for k, c in enumerate(columns) if placeholder(c) != p), len(columns))
+        for v in values[p]:
+            for c in columns[:n]:
+                unit = {"sdmg.unit": c["unit"]} if c["unit"] else None
+                name = c["name"] if p is None else c["name"].replace(p, v)
+                fields.append(pa.field(name, ARROW[c["type"]], metadata=unit))
+        columns = columns[n:]
+    return fields
+
+
+def disagreements(t: pa.Table, schema: dict, periods: int) -> list[str]:
+    """Where the fields of `t` are not those of its schema (names, order, types, units)."""
+    expected = schema_fields(schema, periods)
+    if t.column_names != [f.name for f in expected]:
+        return [f"columns {t.column_names}, schema {[f.name for f in expected]}"]
+    return [
+        f"{f.name}: {f.type} {f.metadata}, schema {e.type} {e.metadata}"
+        for f, e in zip(t.schema, expected)
+        if f.type != e.type or f.metadata != e.metadata
+    ]
+
+
+def test_tables_are_their_rust_schemas(short, security_run):
+    """Every table of every experiment has the columns of its schema in tables.toml (as
+    `_sdmg.table_schemas_json` gives it), in order, of its types, each field with its unit;
+    and the tables are the schema's, in its order. A schema that says otherwise fails."""
+    results = [
+        sdmg.realizations(realizations=30),
+        sdmg.topologies(graphs=2, realizations=10),
+        sdmg.attack(),
+        sdmg.campaign(short, runs=2),
+        security_run,
+    ]
+    assert [r.experiment for r in results] == [
+        "realizations", "topologies", "attack", "campaign", "security"
+    ]
+    for r in results:
+        schemas = json.loads(sdmg._sdmg.table_schemas_json(r.experiment))
+        assert list(r.tables) == [s["name"] for s in schemas], r.experiment
+        periods = r.result.get("periods_per_run", 0)
+        assert isinstance(periods, int)
+        for s in schemas:
+            assert disagreements(r.tables[s["name"]], s, periods) == [], (r.experiment, s)
+    # the comparison is not vacuous: a column's type, a unit or a name changed is caught
+    periods = json.loads(sdmg._sdmg.table_schemas_json("campaign"))[0]
+    table = results[3].tables["periods"]
+    for column, key, value in [(0, "type", "f64"), (5, "unit", "kW"), (6, "name", "vsc")]:
+        changed = json.loads(json.dumps(periods))
+        changed["columns"][column][key] = value
+        assert disagreements(table, changed, 2) != [], (column, key)
+    with pytest.raises(ValueError, match="no experiment"):
+        sdmg._sdmg.table_schemas_json("simulate")
+
+
+def test_tables_carry_units_in_their_field_metadata(short):
+    """Each field of a table Python returns has its SI unit as the field metadata
+    `sdmg.unit`, from the Rust schema; a column without a unit has none. The time series
+    carry the units of their quantities."""
+    c = sdmg.campaign(short, runs=2)
+    periods = c.tables["periods"].schema
+    assert periods.field("headroom").metadata == {b"sdmg.unit": b"W"}
+    assert periods.field("static_v_min").metadata == {b"sdmg.unit": b"V"}
+    assert periods.field("dynamic_j_sc").metadata == {b"sdmg.unit": b"A"}
+    assert periods.field("run").metadata is None
+    assert c.tables["load_steps"].schema.field("at").metadata == {b"sdmg.unit": b"s"}
+    assert c.tables["cdf"].schema.field("x").metadata == {b"sdmg.unit": b"A"}
+    r = sdmg.realizations(realizations=30)
+    assert r.tables["cdf"].schema.field("x").metadata is None  # J^cq, a probability
+    layouts = sdmg.topologies(graphs=2, realizations=10).tables["layouts"].schema
+    assert layouts.field("x").metadata == {b"sdmg.unit": b"m"}
+    simulated = sdmg.simulate(sdmg.Scenario.example().with_duration(0.01)).timeseries.schema
+    attacked = sdmg.attack().runs["static-jam"].timeseries.schema
+    for schema in (simulated, attacked):
+        units = {f.name: (f.metadata or {}).get(b"sdmg.unit") for f in schema}
+        assert units["time"] == b"s" and units["v_bus"] == b"V" and units["i_1"] == b"A"
+        assert units["mode_1"] is None
+        assert {u for n, u in units.items() if n.startswith("i_")} == {b"A"}
+
+
 def test_tables_have_the_metadata_of_the_cli_parquet(tmp_path, cli, root, short):
     """Each table's schema metadata is that of the CLI's `--format parquet` file of the same
     experiment (the sdmg version, the seed, the scenario's SHA-256)."""

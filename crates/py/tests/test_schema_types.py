@@ -1,6 +1,7 @@
-"""Python's typed dicts against the Rust types: ``sdmg._types.Summary`` and every dict under
-it must have the keys, the optionality and the JSON types of the JSON Schema that the Rust
-types of ``summary.json`` derive (``sdmg._sdmg.summary_schema_json``). A field added,
+"""Python's typed dicts against the Rust types: ``sdmg._types.Summary``, each experiment's
+``result.json`` dict (``sdmg.RealizationsJson``…) and every dict under them must have the
+keys, the optionality and the JSON types of the JSON Schema that the Rust types derive
+(``sdmg._sdmg.summary_schema_json``, ``sdmg._sdmg.result_schema_json``). A field added,
 removed, renamed or retyped on one side and not the other fails here."""
 
 from __future__ import annotations
@@ -91,6 +92,46 @@ def check(hint: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -
     raise AssertionError(f"{where}: no rule for {hint}")
 
 
+def conforms(value: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -> None:
+    """Asserts that the JSON `value` is one the `schema` allows (the keywords schemars
+    writes: types, properties and required keys, items, enums, alternatives)."""
+    errors = []
+    for branch in alternatives(schema, root):
+        try:
+            conforms_to_one(value, branch, root, where)
+            return
+        except AssertionError as e:
+            errors.append(str(e))
+    raise AssertionError(f"{where}: {value!r:.80} matches no alternative: {errors}")
+
+
+def conforms_to_one(value: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -> None:
+    kind = schema.get("type", "object")
+    python = {"null": type(None), "boolean": bool, "string": str, "array": list, "object": dict}
+    if kind in ("integer", "number"):
+        assert isinstance(value, int if kind == "integer" else (int, float)), where
+        assert not isinstance(value, bool), where
+    else:
+        assert isinstance(value, python[kind]), f"{where}: {kind}, got {value!r:.80}"
+    if "enum" in schema:
+        assert value in schema["enum"], f"{where}: {value!r} not in {schema['enum']}"
+    if kind == "array":
+        prefix = schema.get("prefixItems")
+        if prefix is not None:
+            assert len(value) == len(prefix), where
+        for i, v in enumerate(value):
+            item = prefix[i] if prefix is not None else schema.get("items", {})
+            conforms(v, item, root, f"{where}[{i}]")
+    if kind == "object":
+        properties = schema.get("properties", {})
+        missing = set(schema.get("required", [])) - set(value)
+        assert not missing, f"{where}: lacks {sorted(missing)}"
+        for k, v in value.items():
+            sub = properties.get(k, schema.get("additionalProperties"))
+            assert isinstance(sub, dict), f"{where}: key {k!r} is not in the schema"
+            conforms(v, sub, root, f"{where}.{k}")
+
+
 def check_typed_dict(td: Any, schema: dict[str, Any], root: dict[str, Any], where: str) -> None:
     schema = resolve(schema, root)
     assert schema.get("type") == "object", f"{where}: Rust {schema.get('type')}"
@@ -160,3 +201,114 @@ def test_a_real_summary_has_the_schema_s_required_keys(schema):
     for p in summary["periods"]:
         assert set(period["required"]) <= set(p)
         assert set(p) <= set(period["properties"])
+
+
+#: Each experiment's typed dict of its result.json.
+RESULTS = {
+    "realizations": _types.RealizationsJson,
+    "topologies": _types.TopologiesJson,
+    "attack": _types.AttackJson,
+    "campaign": _types.CampaignJson,
+    "security": _types.SecurityJson,
+}
+
+
+def result_schema(experiment: str) -> dict[str, Any]:
+    schema: dict[str, Any] = json.loads(_sdmg.result_schema_json(experiment))
+    return schema
+
+
+@pytest.mark.parametrize("experiment", list(RESULTS))
+def test_each_result_typed_dict_is_the_rust_type(experiment):
+    schema = result_schema(experiment)
+    check_typed_dict(RESULTS[experiment], schema, schema, experiment)
+
+
+def test_every_experiment_has_a_result_typed_dict_that_its_result_object_returns():
+    """The result objects' `result` is typed by these dicts, and every experiment of the
+    library has one (an experiment without a typed dict is no name `result_schema_json`
+    knows)."""
+    classes = {
+        "realizations": sdmg.RealizationsResult,
+        "topologies": sdmg.TopologiesResult,
+        "attack": sdmg.AttackResult,
+        "campaign": sdmg.CampaignResult,
+        "security": sdmg.SecurityResult,
+    }
+    assert set(classes) == set(RESULTS)
+    for experiment, cls in classes.items():
+        (base,) = cls.__orig_bases__  # type: ignore[attr-defined]
+        assert get_args(base) == (RESULTS[experiment],), experiment
+    with pytest.raises(ValueError, match="no experiment \"summary\": the experiments are "
+                       "realizations, topologies, attack, campaign, security"):
+        _sdmg.result_schema_json("summary")
+
+
+def test_a_result_disagreement_is_caught():
+    """A result's typed dict with a key missing, a key too many, a wrong JSON type or a
+    wrong optionality fails the check."""
+    campaign = result_schema("campaign")
+    topologies = result_schema("topologies")
+
+    class ShareNotNull(typing.TypedDict):
+        of: int
+        count: int
+        fraction: float
+
+    class OverallWithoutCount(typing.TypedDict):
+        dynamic: _types.TopologiesPolicy
+        static: _types.TopologiesPolicy
+
+    class CollisionsMaxOptional(typing.TypedDict):
+        total: int
+        periods: int
+        max: NotRequired[int]
+
+    class BoxStatsCounted(_types.BoxStats):
+        outliers_above: int
+
+    class AreaOfText(typing.TypedDict):
+        x: list[str]
+        y: list[float]
+
+    cases = [
+        (ShareNotNull, campaign, "Share", "fraction"),
+        (OverallWithoutCount, topologies, "Overall", "only in Rust"),
+        (CollisionsMaxOptional, campaign, "Collisions", "max"),
+        (BoxStatsCounted, campaign, "BoxStats", "only in Python"),
+        (AreaOfText, topologies, "Area", "str"),
+    ]
+    for td, root, name, match in cases:
+        with pytest.raises(AssertionError, match=match):
+            check_typed_dict(td, root["$defs"][name], root, name)
+        check_typed_dict(getattr(_types, name), root["$defs"][name], root, name)
+
+
+@pytest.fixture(scope="module")
+def results(root) -> list[sdmg.ExperimentResult[Any]]:
+    short = sdmg.Scenario.from_toml(root / "crates/py/tests/small.toml")
+    return [
+        sdmg.realizations(realizations=30),
+        sdmg.topologies(graphs=2, realizations=10),
+        sdmg.attack(),
+        sdmg.campaign(short, runs=2),
+        sdmg.security(short, 1),
+    ]
+
+
+def test_each_result_json_is_what_its_schema_allows(results):
+    """The schema describes what the experiments write: every result.json conforms to it,
+    and the check refuses a value that does not."""
+    for r in results:
+        schema = result_schema(r.experiment)
+        conforms(r.result, schema, schema, r.experiment)
+    realizations = results[0]
+    schema = result_schema("realizations")
+    for bad in (
+        dict(realizations.result, realizations="300"),
+        dict(realizations.result, extra=1),
+        {k: v for k, v in realizations.result.items() if k != "seed"},
+        dict(realizations.result, experiment="summary"),
+    ):
+        with pytest.raises(AssertionError):
+            conforms(bad, schema, schema, "realizations")

@@ -98,7 +98,7 @@ def test_the_table_shares_the_buffers():
     assert col.buffers()[0] is None  # no validity bitmap
     assert col.buffers()[1].size == 8 * len(col)
     assert r.timeseries.column("time").to_pylist()[:3] == [0.0, 0.001, 0.002]
-    names, floats, modes, rows, _ = r._columns
+    names, _, floats, modes, rows, _ = r._columns
     native = floats[names.index("v_bus")]
     assert isinstance(native, sdmg._sdmg.Buffer) and len(native) == 8 * rows
     # the same memory, not a copy of it

@@ -17,7 +17,7 @@ pub mod variant;
 use super::header::size;
 use super::sweep::check_complete;
 use super::{CampaignParams, Experiment, ExperimentError, Header};
-use measure::PolicyRun;
+use measure::{PeriodMeasure, PolicyRun};
 use result::CampaignOutput;
 use sdmg_sim::scenario::{Policy, Scenario};
 use sdmg_sim::{Options, RunError, run_partial};
@@ -174,37 +174,17 @@ impl Experiment for Campaign {
             ("dynamic", &record.dynamic),
             ("static", &record.static_policy),
         ] {
-            if run.periods.len() as u64 > self.params.periods {
-                return Err(format!(
-                    "its {policy} run has {} periods, more than the campaign's {}",
-                    run.periods.len(),
-                    self.params.periods
-                ));
-            }
-            for (k, p) in run.periods.iter().enumerate() {
-                let at = |what: &str| format!("its {policy} run's period {k} {what}");
-                if p.index != k as u64 {
-                    return Err(format!("{} is numbered {}", at(""), p.index));
-                }
-                super::check_ids(&at("`vsc`"), &p.vsc, &ids)?;
+            let of = super::RunOf {
+                run: &format!("its {policy} run"),
+                runs: &format!("its {policy} run's"),
+                most: ("the campaign's", self.params.periods),
+            };
+            let core: fn(&PeriodMeasure) -> super::PeriodCore<'_> = |p| {
+                let figures = vec![("`j_sc`", p.j_sc), ("`load`", p.load)];
+                (p.index, &p.vsc[..], p.v_band, figures)
+            };
+            super::check_periods(&of, &run.periods, &ids, core, |p, at| {
                 super::check_probability(&at("`j_cq`"), p.j_cq)?;
-                let non_negative = [("`j_sc`", p.j_sc), ("`load`", p.load)];
-                if let Some((what, x)) = non_negative
-                    .into_iter()
-                    .find_map(|(what, x)| x.filter(|x| x.is_nan() || *x < 0.0).map(|x| (what, x)))
-                {
-                    return Err(format!("{} = {x:e} is not a number >= 0", at(what)));
-                }
-                if p.v_band[0]
-                    .partial_cmp(&p.v_band[1])
-                    .is_none_or(|o| o.is_gt())
-                {
-                    return Err(format!(
-                        "{} {:?} is not a [min, max] band",
-                        at("`v_band`"),
-                        p.v_band
-                    ));
-                }
                 if let Some(c) = p.collisions.filter(|&c| c as usize > ids.len()) {
                     return Err(format!(
                         "{} = {c}, more than the {} DERs",
@@ -212,10 +192,11 @@ impl Experiment for Campaign {
                         ids.len()
                     ));
                 }
-                if let Some(missing) = &p.missing {
-                    super::check_ids(&at("`missing`"), missing, &ids)?;
+                match &p.missing {
+                    Some(missing) => super::check_ids(&at("`missing`"), missing, &ids),
+                    None => Ok(()),
                 }
-            }
+            })?;
         }
         Ok(())
     }

@@ -13,6 +13,7 @@ use crate::draw::Area;
 pub use crate::stats::Share;
 use crate::stats::{BoxStats, Cdf, box_stats, log_grid_to, sorted};
 use crate::{Experiment, Kind};
+use schemars::JsonSchema;
 use sdmg_sim::summary::OrderedMap;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -26,7 +27,7 @@ pub const GAP: f64 = 0.1;
 const MAX_DECADE: i32 = 6;
 
 /// The thresholds of the counts [A].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Thresholds {
     /// [`J_SC_OK`] [A]
@@ -39,7 +40,7 @@ pub struct Thresholds {
 }
 
 /// How often the DERs agreed (dynamic runs).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Agreement {
     /// Periods agreed, of all periods of the dynamic runs.
@@ -62,7 +63,7 @@ pub struct Agreement {
 }
 
 /// The agreement in period `period` over the runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PeriodAgreement {
     /// The period, from 1 (the summary's `index` + 1).
     pub period: u64,
@@ -72,7 +73,7 @@ pub struct PeriodAgreement {
 }
 
 /// One policy over all periods.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyStats {
     /// Runs whose simulation stopped early (numerical blow-up), by index.
@@ -92,7 +93,7 @@ pub struct PolicyStats {
 }
 
 /// Where DVSSS did worst against the static set.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Gap {
     /// The run.
@@ -109,7 +110,7 @@ pub struct Gap {
 }
 
 /// DVSSS against the static set, period by period.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Comparison {
     /// Periods with J^sc_dyn − J^sc_static > [`GAP`], of the periods with both.
@@ -122,7 +123,7 @@ pub struct Comparison {
 }
 
 /// Collisions in the power-talk channels (dynamic runs).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Collisions {
     /// Σ of the periods' collided DERs.
@@ -134,7 +135,7 @@ pub struct Collisions {
 }
 
 /// Online DERs missing from decoded rosters (dynamic runs).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Missing {
     /// Periods with at least one missing DER.
@@ -146,7 +147,7 @@ pub struct Missing {
 }
 
 /// `result.json` of the campaign.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CampaignResult {
     /// `"campaign"`.

@@ -41,15 +41,7 @@ pub fn periods(
 /// The scenario's static set, checked as `policy = "static"` would check it: no DER with
 /// `mode = "csc"` in it, every DER with `mode = "vsc"` in it, one of its DERs online at t = 0.
 pub fn static_set(scenario: &Scenario, origin: &str) -> Result<Vec<u32>, ExperimentError> {
-    let set =
-        scenario
-            .selection
-            .static_set
-            .clone()
-            .ok_or_else(|| ExperimentError::NoStaticSet {
-                origin: origin.to_string(),
-                experiment: "campaign",
-            })?;
+    let set = crate::listed_static_set(scenario, origin, "campaign")?;
     let bad = |message: String| ExperimentError::StaticSet {
         origin: origin.to_string(),
         message: format!("{message}, so the campaign's static runs cannot use it"),

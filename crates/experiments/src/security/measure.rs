@@ -1,5 +1,6 @@
 //! What the matrix keeps of one simulated cell run, from the run's summary.
 
+use schemars::JsonSchema;
 use sdmg_sim::summary::{Period, Summary};
 use serde::{Deserialize, Serialize};
 
@@ -22,7 +23,7 @@ pub struct PeriodFigures {
 
 /// What the data plane refused over the run (the summary's `security`; all zero when it has
 /// none: no attacker datagram and no refusal).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rejected {
     /// Attacker datagrams that reached an online DER.

@@ -20,7 +20,7 @@ use super::header::size;
 use super::sweep::check_complete;
 use super::{Experiment, ExperimentError, Header};
 use matrix::{ATTACKS, CELLS, DEFENCES, Draw, Setting};
-use measure::CellRun;
+use measure::{CellRun, PeriodFigures};
 use result::SecurityOutput;
 use sdmg_sim::scenario::{EventKind, Scenario};
 use sdmg_sim::{Options, RunError, run_partial};
@@ -306,35 +306,17 @@ impl Experiment for SecurityMatrix {
             ));
         }
         let f = &record.figures;
-        if f.periods.len() as u64 > self.periods {
-            return Err(format!(
-                "it has {} periods, more than the scenario's {}",
-                f.periods.len(),
-                self.periods
-            ));
-        }
         let ids: Vec<u32> = self.base.ders.iter().map(|d| d.id).collect();
-        for (k, p) in f.periods.iter().enumerate() {
-            let at = |what: &str| format!("its period {k} {what}");
-            if p.index != k as u64 {
-                return Err(format!("{} is numbered {}", at(""), p.index));
-            }
-            super::check_ids(&at("`vsc`"), &p.vsc, &ids)?;
-            super::check_ids(&at("`flagged`"), &p.flagged, &ids)?;
-            if let Some(j) = p.j_sc.filter(|j| j.is_nan() || *j < 0.0) {
-                return Err(format!("{} = {j:e} is not a number >= 0", at("`j_sc`")));
-            }
-            if p.v_band[0]
-                .partial_cmp(&p.v_band[1])
-                .is_none_or(|o| o.is_gt())
-            {
-                return Err(format!(
-                    "{} {:?} is not a [min, max] band",
-                    at("`v_band`"),
-                    p.v_band
-                ));
-            }
-        }
+        let of = super::RunOf {
+            run: "it",
+            runs: "its",
+            most: ("the scenario's", self.periods),
+        };
+        let core: fn(&PeriodFigures) -> super::PeriodCore<'_> =
+            |p| (p.index, &p.vsc[..], p.v_band, vec![("`j_sc`", p.j_sc)]);
+        super::check_periods(&of, &f.periods, &ids, core, |p, at| {
+            super::check_ids(&at("`flagged`"), &p.flagged, &ids)
+        })?;
         if let Some(x) = f.end_deviation.filter(|x| x.is_nan() || *x < 0.0) {
             return Err(format!("its `end_deviation` = {x:e} is not a number >= 0"));
         }

@@ -15,11 +15,12 @@ use super::measure::{CellRun, Rejected};
 use super::{RunRecord, SecurityMatrix};
 pub use crate::stats::Share;
 use crate::{Experiment, Kind};
+use schemars::JsonSchema;
 use sdmg_sim::scenario::Policy;
 use serde::{Deserialize, Serialize};
 
 /// The mean and the largest of a figure over runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Spread {
     /// Runs that have the figure.
@@ -47,7 +48,7 @@ impl Spread {
 }
 
 /// J^sc at the end of one period over the runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PeriodJsc {
     /// The period, from 1.
@@ -57,7 +58,7 @@ pub struct PeriodJsc {
 }
 
 /// How often a DER was flagged in a cell.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Flags {
     /// The DER.
@@ -67,7 +68,7 @@ pub struct Flags {
 }
 
 /// One cell: an attack against a defence.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CellResult {
     /// The attack (row).
@@ -109,7 +110,7 @@ pub struct CellResult {
 }
 
 /// A row as run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AttackOut {
     pub name: String,
@@ -122,7 +123,7 @@ pub struct AttackOut {
 }
 
 /// A column as run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DefenceOut {
     pub name: String,
@@ -131,7 +132,7 @@ pub struct DefenceOut {
 }
 
 /// What run r drew.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DrawOut {
     pub run: u64,
@@ -144,7 +145,7 @@ pub struct DrawOut {
 }
 
 /// False alarms of a defence: flags in the attack-free runs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FalseAlarms {
     pub defence: String,
@@ -155,7 +156,7 @@ pub struct FalseAlarms {
 }
 
 /// The aims' thresholds.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Thresholds {
     /// [`VOLTAGE_AIM`]·v_ref [V]
@@ -165,7 +166,7 @@ pub struct Thresholds {
 }
 
 /// `result.json` of the matrix.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SecurityResult {
     /// `"security"`.

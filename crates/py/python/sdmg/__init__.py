@@ -41,13 +41,18 @@ from ._experiments import (
     topologies,
 )
 from ._types import (
+    AttackJson,
+    CampaignJson,
     DerView,
     Final,
     Period,
     PtchOutput,
+    RealizationsJson,
+    SecurityJson,
     SelectOutput,
     State,
     Summary,
+    TopologiesJson,
 )
 
 if TYPE_CHECKING:
@@ -86,6 +91,11 @@ __all__ = [
     "Final",
     "State",
     "DerView",
+    "RealizationsJson",
+    "TopologiesJson",
+    "AttackJson",
+    "CampaignJson",
+    "SecurityJson",
 ]
 
 __version__: str = _sdmg.VERSION
@@ -162,12 +172,13 @@ def _table(columns: Any) -> "pyarrow.Table":
     """The Arrow table of the native columns: each array wraps the vector the run recorded
     into (no copy). A mode column is dictionary-encoded: its indices are the run's codes
     (one byte per row, no copy either) into :data:`MODE_NAMES`, so pandas makes it a
-    categorical. The schema carries the metadata of the CLI's ``timeseries.parquet``."""
+    categorical. The schema carries the metadata of the CLI's ``timeseries.parquet``, each
+    field its unit (``sdmg.unit``: ``s``, ``V``, ``A``)."""
     import pyarrow as pa
 
-    from ._experiments import _mode_names
+    from ._experiments import _mode_names, _with_schema
 
-    names, floats, modes, n, metadata = columns
+    names, units, floats, modes, n, metadata = columns
     arrays: list[pa.Array] = [
         pa.Array.from_buffers(pa.float64(), n, [None, pa.py_buffer(b)]) for b in floats
     ]
@@ -175,7 +186,7 @@ def _table(columns: Any) -> "pyarrow.Table":
     for b in modes:
         codes = pa.Array.from_buffers(pa.int8(), n, [None, pa.py_buffer(b)])
         arrays.append(pa.DictionaryArray.from_arrays(codes, dictionary))
-    return pa.Table.from_arrays(arrays, names=names, metadata=dict(metadata))
+    return _with_schema(arrays, names, units, metadata)
 
 
 class SimulationResult:
@@ -195,7 +206,7 @@ class SimulationResult:
     @classmethod
     def _of_table(cls, summary_json: str, table: "pyarrow.Table") -> "SimulationResult":
         """A result whose time series is already a table (the attack experiment's runs)."""
-        r = cls(summary_json, ([], [], [], table.num_rows, []))
+        r = cls(summary_json, ([], [], [], [], table.num_rows, []))
         r._table = table
         return r
 
@@ -226,7 +237,7 @@ class SimulationResult:
         return self.summary["final"]
 
     def __repr__(self) -> str:
-        rows = self._columns[3]
+        rows = self._columns[4]
         return (
             f"SimulationResult(scenario={self.summary['scenario']!r}, "
             f"duration={self.summary['duration']} s, rows={rows}, "

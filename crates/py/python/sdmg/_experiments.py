@@ -19,11 +19,12 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterable, overload
+from typing import TYPE_CHECKING, Any, Callable, Generic, Iterable, Mapping, TypeVar, overload
 
 from . import _sdmg
 from ._convert import ScenarioLike, as_scenario
 from ._sdmg import Scenario, SimulationError
+from ._types import AttackJson, CampaignJson, RealizationsJson, SecurityJson, TopologiesJson
 
 if TYPE_CHECKING:
     import pandas
@@ -46,11 +47,28 @@ def _mode_names() -> "pyarrow.Array":
     return pa.array(_sdmg.MODE_NAMES, pa.string())
 
 
+def _with_schema(
+    arrays: list["pyarrow.Array"],
+    names: list[str],
+    units: list[str],
+    metadata: list[tuple[str, str]],
+) -> "pyarrow.Table":
+    """The table of ``arrays``: each field named and carrying its unit as the field metadata
+    ``sdmg.unit`` (none without a unit), the schema the key-value ``metadata``."""
+    import pyarrow as pa
+
+    fields = [
+        pa.field(name, a.type, metadata={"sdmg.unit": unit} if unit else None)
+        for name, a, unit in zip(names, arrays, units, strict=True)
+    ]
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=dict(metadata)))
+
+
 def _arrow(raw: _RawTable, *, modes: bool = False) -> "pyarrow.Table":
     """The Arrow table of a native table: one buffer per column, no copy per value; a set
     of DER ids is a ``list<int64>``. With ``modes`` (a time series), the ``mode_<der>``
     columns are dictionary-encoded as those of :func:`sdmg.simulate`. The schema carries the
-    metadata of the CLI's Parquet file."""
+    metadata of the CLI's Parquet file, each field its unit (``sdmg.unit``)."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -63,9 +81,8 @@ def _arrow(raw: _RawTable, *, modes: bool = False) -> "pyarrow.Table":
         "large_str": pa.large_string(),
     }
     rows, columns, metadata = raw
-    names = [c[0] for c in columns]
     arrays = []
-    for name, ty, validity, data, offsets in columns:
+    for name, ty, validity, data, offsets, _ in columns:
         valid = None if validity is None else pa.py_buffer(validity)
         if ty == "list_i64":
             assert offsets is not None
@@ -85,12 +102,16 @@ def _arrow(raw: _RawTable, *, modes: bool = False) -> "pyarrow.Table":
             codes = pc.index_in(array, value_set=dictionary).cast(pa.int8())
             array = pa.DictionaryArray.from_arrays(codes, dictionary)
         arrays.append(array)
-    return pa.Table.from_arrays(arrays, names=names, metadata=dict(metadata))
+    return _with_schema(arrays, [c[0] for c in columns], [c[5] for c in columns], metadata)
 
 
-class ExperimentResult:
+#: The typed dict of an experiment's ``result.json``.
+_Json = TypeVar("_Json", bound=Mapping[str, object])
+
+
+class ExperimentResult(Generic[_Json]):
     """What an experiment gives, the outputs of ``sdmg experiment X --out DIR`` but the
-    plots: ``result`` (``result.json`` as a dict, from the library's typed result),
+    plots: ``result`` (``result.json`` as a typed dict, from the library's typed result),
     ``result_json`` (its text, the CLI's bytes) and ``tables`` (name → ``pyarrow.Table``,
     the columns and values of ``DIR/NAME.csv``)."""
 
@@ -106,12 +127,12 @@ class ExperimentResult:
         self.result_json = result_json
         self._raw = tables
         self._tables: dict[str, "pyarrow.Table"] | None = None
-        self._result: dict[str, Any] | None = None
+        self._result: _Json | None = None
 
     @property
-    def result(self) -> dict[str, Any]:
-        """``result.json`` as a dict (the keys of the library's typed result of this
-        experiment, see docs/experiments.md)."""
+    def result(self) -> _Json:
+        """``result.json`` as a typed dict (``sdmg.RealizationsJson``…: the keys of the
+        library's typed result of this experiment, see docs/experiments.md)."""
         if self._result is None:
             self._result = json.loads(self.result_json)
         return self._result
@@ -147,34 +168,34 @@ class ExperimentResult:
         )
 
 
-class RealizationsResult(ExperimentResult):
+class RealizationsResult(ExperimentResult[RealizationsJson]):
     """``sdmg experiment realizations`` (Fig. 9): tables ``histogram``, ``cdf``, ``samples``."""
 
     __slots__ = ()
 
 
-class TopologiesResult(ExperimentResult):
+class TopologiesResult(ExperimentResult[TopologiesJson]):
     """``sdmg experiment topologies`` (Fig. 10): tables ``boxplots``, ``outliers``,
     ``layouts``, ``samples``."""
 
     __slots__ = ()
 
 
-class CampaignResult(ExperimentResult):
+class CampaignResult(ExperimentResult[CampaignJson]):
     """``sdmg experiment campaign``: tables ``periods``, ``runs``, ``load_steps``, ``cdf``,
     ``agreement``."""
 
     __slots__ = ()
 
 
-class SecurityResult(ExperimentResult):
+class SecurityResult(ExperimentResult[SecurityJson]):
     """``sdmg experiment security``: tables ``security``, ``runs``, ``aim`` (the CLI's
     re-simulated worst runs under ``worst/`` are not part of it)."""
 
     __slots__ = ()
 
 
-class AttackResult(ExperimentResult):
+class AttackResult(ExperimentResult[AttackJson]):
     """``sdmg experiment attack`` (Figs. 7–8, Table III): table ``table`` (Table III, one
     row per period), and ``runs``: the three runs (``static-no-jam``, ``static-jam``,
     ``dynamic-jam``) with their summary and time series, as the CLI's subdirectories."""
@@ -197,7 +218,7 @@ class AttackResult(ExperimentResult):
 
 SweepResult = RealizationsResult | TopologiesResult | CampaignResult | SecurityResult
 
-_CLASSES: dict[str, type[ExperimentResult]] = {
+_CLASSES: dict[str, type[SweepResult]] = {
     "realizations": RealizationsResult,
     "topologies": TopologiesResult,
     "campaign": CampaignResult,

@@ -14,6 +14,8 @@ __all__ = [
     "Buffer",
     "select_json",
     "summary_schema_json",
+    "result_schema_json",
+    "table_schemas_json",
     "ptch_json",
     "simulate_raw",
     "mode_strings_raw",
@@ -123,15 +125,28 @@ class Buffer:
         """The length in bytes."""
     def __reduce__(self) -> tuple[type[bytes], tuple[bytes]]: ...
 
-#: (names, float64 columns, mode-code columns, rows, the Parquet file's key-value
-#: metadata); a column is a ``Buffer``, or the ``bytes`` it unpickles as
+#: (names, units ("s", "V", "A", "" for a mode), float64 columns, mode-code columns, rows,
+#: the Parquet file's key-value metadata); a column is a ``Buffer``, or the ``bytes`` it
+#: unpickles as
 _Columns = tuple[
-    list[str], list[Buffer | bytes], list[Buffer | bytes], int, list[tuple[str, str]]
+    list[str],
+    list[str],
+    list[Buffer | bytes],
+    list[Buffer | bytes],
+    int,
+    list[tuple[str, str]],
 ]
 
 def select_json(scenario: Scenario, exhaustive: bool = False) -> str: ...
 def summary_schema_json() -> str:
     """The JSON Schema of ``summary.json``, derived from the Rust types that write it."""
+def result_schema_json(experiment: str) -> str:
+    """The JSON Schema of the experiment's ``result.json``, derived from its Rust type.
+    Raises ValueError for a name that is no experiment's."""
+def table_schemas_json(experiment: str) -> str:
+    """The schemas of the experiment's tables, in file order: a JSON list of ``{experiment,
+    name, about, columns: [{name, type, unit, meaning}]}`` (crates/experiments/src/
+    tables.toml). Raises ValueError for a name that is no experiment's."""
 def ptch_json(
     scenario: Scenario | None,
     scenario_origin: str,
@@ -172,10 +187,11 @@ class RawSimulation:
     def apply(self, event: dict[str, Any] | str) -> None: ...
     def finish(self) -> tuple[str, _Columns]: ...
 
-#: (name, type, validity, data, offsets): type is "f64", "u64", "i64", "bool", "str",
+#: (name, type, validity, data, offsets, unit): type is "f64", "u64", "i64", "bool", "str",
 #: "large_str" or "list_i64" (a set of DER ids: data the ids, offsets where each set starts);
-#: validity None without a missing value; offsets None but for strings and lists
-_TableColumn = tuple[str, str, bytes | None, bytes, bytes | None]
+#: validity None without a missing value; offsets None but for strings and lists; unit the
+#: values' SI unit, "" without one
+_TableColumn = tuple[str, str, bytes | None, bytes, bytes | None, str]
 #: (rows, columns, the Parquet file's key-value metadata)
 _Table = tuple[int, list[_TableColumn], list[tuple[str, str]]]
 #: ``progress(done, total)``
