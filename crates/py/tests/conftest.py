@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 from pathlib import Path
@@ -10,40 +9,9 @@ from typing import Any
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[3]
+from binaries import ROOT, find_sdmg
 
 BUILD = "cargo build --release -p sdmg"
-
-
-def find_sdmg() -> Path:
-    """The `sdmg` binary the tests compare with: $SDMG_BIN, else `release/sdmg` in cargo's
-    target directory (`cargo metadata`'s `target_directory`, which follows
-    CARGO_TARGET_DIR and .cargo/config). Never built here: a missing binary is an error
-    that says how to build it."""
-    given = os.environ.get("SDMG_BIN")
-    if given:
-        path = Path(given)
-        if not path.is_file():
-            pytest.fail(f"SDMG_BIN={given} is not a file; build sdmg with `{BUILD}`", False)
-        return path
-    p = subprocess.run(
-        ["cargo", "metadata", "--format-version", "1", "--no-deps",
-         "--manifest-path", str(ROOT / "Cargo.toml")],
-        capture_output=True, text=True, cwd=ROOT,
-    )
-    if p.returncode != 0:
-        pytest.fail(
-            f"`cargo metadata` failed, so the sdmg binary cannot be found; set SDMG_BIN to "
-            f"it (built with `{BUILD}`):\n{p.stderr}",
-            False,
-        )
-    path = Path(json.loads(p.stdout)["target_directory"]) / "release" / "sdmg"
-    if not path.is_file():
-        pytest.fail(
-            f"no sdmg binary at {path}: build it with `{BUILD}` (or set SDMG_BIN to one)",
-            False,
-        )
-    return path
 
 
 @pytest.fixture(scope="session")
@@ -53,8 +21,9 @@ def root() -> Path:
 
 @pytest.fixture(scope="session")
 def sdmg_bin() -> Path:
-    """The release `sdmg`: $SDMG_BIN, or cargo's target directory's (see find_sdmg)."""
-    return find_sdmg()
+    """The release `sdmg`: $SDMG_BIN, or cargo's target directory's (see
+    binaries.find_sdmg); never built here."""
+    return find_sdmg(BUILD)
 
 
 @pytest.fixture(scope="session")

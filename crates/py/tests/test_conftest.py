@@ -5,11 +5,10 @@ refuses to build."""
 
 from __future__ import annotations
 
-import os
 import pathlib
-import shutil
 import subprocess
-import sys
+
+import binaries
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -20,33 +19,8 @@ def test_probe(sdmg_bin):
 
 
 def probe(tmp_path: pathlib.Path, **env: str) -> tuple[subprocess.CompletedProcess[str], str]:
-    """Runs a test that asks for the `sdmg_bin` fixture with `env` (SDMG_BIN unset unless
-    given): the pytest run, and the calls of cargo."""
-    real = shutil.which("cargo")
-    assert real, "cargo is not on PATH"
-    bin_dir = tmp_path / "bin"
-    bin_dir.mkdir()
-    log = tmp_path / "cargo.log"
-    log.write_text("")
-    fake = bin_dir / "cargo"
-    fake.write_text(
-        f'#!/bin/sh\necho "$*" >> "{log}"\ncase "$1" in build) exit 1;; esac\n'
-        f'exec "{real}" "$@"\n'
-    )
-    fake.chmod(0o755)
-    tests = tmp_path / "probe"
-    tests.mkdir()
-    (tests / "test_probe.py").write_text(PROBE)
-    full = {k: v for k, v in os.environ.items() if k not in ("SDMG_BIN", "CARGO_TARGET_DIR")}
-    full["PATH"] = f"{bin_dir}{os.pathsep}{full.get('PATH', '')}"
-    full["PYTHONPATH"] = str(HERE)
-    full.update(env)
-    p = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-s", "-p", "conftest", "-p", "no:cacheprovider",
-         str(tests)],
-        capture_output=True, text=True, cwd=tmp_path, env=full,
-    )
-    return p, log.read_text()
+    """Runs a test that asks for the `sdmg_bin` fixture with `env` (binaries.probe)."""
+    return binaries.probe(tmp_path, HERE, PROBE, **env)
 
 
 def test_the_binary_is_in_cargo_s_target_directory(tmp_path):

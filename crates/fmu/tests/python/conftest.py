@@ -3,7 +3,6 @@ never built), scenarios cut from the embedded case study, their FMUs (written by
 and their `sdmg simulate` runs."""
 
 import json
-import os
 import pathlib
 import subprocess
 import sys
@@ -11,6 +10,9 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[4]
+# The search for the binaries, shared with the Python package's tests.
+sys.path.append(str(ROOT / "crates" / "py" / "tests"))
+from binaries import find_sdmg, target_directory  # noqa: E402
 
 BUILD = "cargo build --release -p sdmg -p sdmg-fmu"
 
@@ -24,43 +26,16 @@ def library_name():
     return "libsdmg_fmu.so"
 
 
-def target_directory():
-    """cargo's target directory (`cargo metadata`'s, which follows CARGO_TARGET_DIR)."""
-    p = subprocess.run(
-        ["cargo", "metadata", "--format-version", "1", "--no-deps",
-         "--manifest-path", str(ROOT / "Cargo.toml")],
-        capture_output=True, text=True, cwd=ROOT,
-    )
-    if p.returncode != 0:
-        pytest.fail(
-            f"`cargo metadata` failed, so the sdmg binary cannot be found; set SDMG_BIN to "
-            f"it (built with `{BUILD}`):\n{p.stderr}",
-            False,
-        )
-    return pathlib.Path(json.loads(p.stdout)["target_directory"])
-
-
 def find_binaries():
-    """(sdmg, the FMU's library): $SDMG_BIN, else `release/sdmg` of cargo's target
-    directory; the library beside that sdmg (where `sdmg fmu` looks for it), else in the
-    target directory's `release/`. Never built here: a missing one is an error that says how
-    to build it."""
-    given = os.environ.get("SDMG_BIN")
-    if given:
-        exe = pathlib.Path(given)
-        if not exe.is_file():
-            pytest.fail(f"SDMG_BIN={given} is not a file; build it with `{BUILD}`", False)
-    else:
-        exe = target_directory() / "release" / "sdmg"
-        if not exe.is_file():
-            pytest.fail(
-                f"no sdmg binary at {exe}: build it with `{BUILD}` (or set SDMG_BIN to one)",
-                False,
-            )
+    """(sdmg, the FMU's library): sdmg as binaries.find_sdmg finds it ($SDMG_BIN, else
+    `release/sdmg` of cargo's target directory); the library beside that sdmg (where
+    `sdmg fmu` looks for it), else in the target directory's `release/`. Never built here:
+    a missing one is an error that says how to build it."""
+    exe = find_sdmg(BUILD)
     beside = exe.parent / library_name()
     if beside.is_file():
         return exe, beside
-    built = target_directory() / "release" / library_name()
+    built = target_directory(BUILD) / "release" / library_name()
     if built.is_file():
         return exe, built
     pytest.fail(

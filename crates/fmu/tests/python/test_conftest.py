@@ -3,11 +3,10 @@ cargo's target directory (CARGO_TARGET_DIR moves it), and the FMU's library besi
 case runs this directory's conftest.py in a pytest of its own, with a `cargo` first on PATH
 that logs its calls and refuses to build."""
 
-import os
 import pathlib
-import shutil
-import subprocess
-import sys
+
+import binaries
+from conftest import BUILD, library_name
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -16,46 +15,10 @@ def test_probe(sdmg, fmu_library):
     print("FOUND", sdmg, fmu_library)
 """
 
-BUILD = "cargo build --release -p sdmg -p sdmg-fmu"
-
-
-def library_name():
-    """The FMU's binary as cargo names it here (DLL_PREFIX sdmg_fmu DLL_SUFFIX)."""
-    if sys.platform == "darwin":
-        return "libsdmg_fmu.dylib"
-    if sys.platform == "win32":
-        return "sdmg_fmu.dll"
-    return "libsdmg_fmu.so"
-
 
 def probe(tmp_path, **env):
-    """Runs a test that asks for the binaries with `env` (SDMG_BIN unset unless given): the
-    pytest run, and the calls of cargo."""
-    real = shutil.which("cargo")
-    assert real, "cargo is not on PATH"
-    bin_dir = tmp_path / "bin"
-    bin_dir.mkdir()
-    log = tmp_path / "cargo.log"
-    log.write_text("")
-    fake = bin_dir / "cargo"
-    fake.write_text(
-        f'#!/bin/sh\necho "$*" >> "{log}"\ncase "$1" in build) exit 1;; esac\n'
-        f'exec "{real}" "$@"\n'
-    )
-    fake.chmod(0o755)
-    tests = tmp_path / "probe"
-    tests.mkdir()
-    (tests / "test_probe.py").write_text(PROBE)
-    full = {k: v for k, v in os.environ.items() if k not in ("SDMG_BIN", "CARGO_TARGET_DIR")}
-    full["PATH"] = f"{bin_dir}{os.pathsep}{full.get('PATH', '')}"
-    full["PYTHONPATH"] = str(HERE)
-    full.update(env)
-    p = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-s", "-p", "conftest", "-p", "no:cacheprovider",
-         str(tests)],
-        capture_output=True, text=True, cwd=tmp_path, env=full,
-    )
-    return p, log.read_text()
+    """Runs a test that asks for the binaries with `env` (binaries.probe)."""
+    return binaries.probe(tmp_path, HERE, PROBE, **env)
 
 
 def fake_release(directory, library=True):
