@@ -62,8 +62,11 @@ pub trait Experiment: Sync {
     /// What the experiment is; shards of one experiment have equal headers.
     fn header(&self) -> &Header;
 
-    /// Number of indices.
-    fn len(&self) -> u64;
+    /// Number of indices: by default the header's N (`--realizations`, `--runs`), one
+    /// record per draw or run.
+    fn len(&self) -> u64 {
+        self.header().realizations
+    }
 
     /// Whether the index range is empty (never, for a validated experiment).
     fn is_empty(&self) -> bool {

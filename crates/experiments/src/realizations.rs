@@ -147,10 +147,6 @@ impl Experiment for Realizations {
         &self.header
     }
 
-    fn len(&self) -> u64 {
-        self.header.realizations
-    }
-
     fn record(&self, r: u64) -> Result<Sample, ExperimentError> {
         let p = self.problem(r);
         Ok(Sample {

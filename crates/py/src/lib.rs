@@ -556,9 +556,10 @@ fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
     })
 }
 
-/// `sdmg ptch --json` as JSON text; `scenario_origin` names the scenario in messages.
+/// `sdmg ptch --json` as JSON text; `scenario_origin` names the scenario in messages, and
+/// each keyword is the flag of its name (`guard_time` is `--guard`).
 #[pyfunction]
-#[pyo3(signature = (scenario, scenario_origin, protocol, ders, edges, target_pc, slot, bits, symbol, guard_time, recovery_rounds, recovery_window, noise, sample_period, tertiary_period, discovery, tag_bits))]
+#[pyo3(signature = (scenario, scenario_origin, *, protocol, ders, edges, target_pc, slot, bits, symbol, guard_time, recovery_rounds, recovery_window, noise, sample_period, tertiary_period, discovery, tag_bits))]
 #[allow(clippy::too_many_arguments)]
 fn ptch_json(
     scenario: Option<&Scenario>,

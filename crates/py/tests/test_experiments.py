@@ -412,6 +412,8 @@ def test_an_exception_in_progress_is_raised(short):
     assert len(calls) == 1  # not called again after it raised
     with pytest.raises(TypeError, match="progress must be a callable"):
         sdmg.realizations(realizations=10, progress=3)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="security\\(\\) got an unexpected keyword argument 'seeds'"):
+        sdmg.security(short, 1, seeds=3)  # type: ignore[call-overload]
 
 
 # A set of DER ids as the CSV files write it.

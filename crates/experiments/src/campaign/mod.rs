@@ -151,10 +151,6 @@ impl Experiment for Campaign {
         &self.header
     }
 
-    fn len(&self) -> u64 {
-        self.header.realizations
-    }
-
     fn record(&self, i: u64) -> Result<RunRecord, ExperimentError> {
         let v = self.variant(i);
         Ok(RunRecord {

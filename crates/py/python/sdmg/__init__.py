@@ -141,30 +141,14 @@ def ptch(
     in a full mesh). ``scenario`` is a :class:`Scenario` or a path to its TOML file. Raises
     ValueError with the CLI's message, naming the keyword where the CLI names its flag
     (``tag_bits``, not ``--tag-bits``)."""
+    # Every keyword but the scenario goes to the native function by its name.
+    flags = dict(locals())
+    del flags["scenario"]
+    flags["guard_time"] = flags.pop("guard")
     if scenario is not None:
         scenario = as_scenario(scenario)
     origin = f"<scenario {scenario.name!r}>" if scenario is not None else ""
-    out: PtchOutput = json.loads(
-        _sdmg.ptch_json(
-            scenario,
-            origin,
-            protocol,
-            ders,
-            edges,
-            target_pc,
-            slot,
-            bits,
-            symbol,
-            guard,
-            recovery_rounds,
-            recovery_window,
-            noise,
-            sample_period,
-            tertiary_period,
-            discovery,
-            tag_bits,
-        )
-    )
+    out: PtchOutput = json.loads(_sdmg.ptch_json(scenario, origin, **flags))
     return out
 
 

@@ -19,7 +19,18 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Generic, Iterable, Mapping, TypeVar, overload
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Callable,
+    Generic,
+    Iterable,
+    Mapping,
+    TypedDict,
+    TypeVar,
+    Unpack,
+    overload,
+)
 
 from . import _sdmg
 from ._convert import ScenarioLike, as_scenario
@@ -238,34 +249,49 @@ def _scenario(scenario: ScenarioLike | None) -> Scenario:
     return Scenario.example() if scenario is None else as_scenario(scenario)
 
 
+class SweepOptions(TypedDict, total=False):
+    """The keywords of every sweep besides its sizes and ``shard`` (the CLI's flags of the
+    same names)."""
+
+    #: the experiment's seed (by default the scenario's)
+    seed: int | None
+    #: the worker count, 1..256 (by default one per core; the result does not depend on it)
+    threads: int | None
+    #: ``progress(done, total)``, called while the records are computed
+    progress: Progress | None
+
+
+def _options(function: str, options: SweepOptions) -> tuple[int | None, int | None, Any]:
+    """(seed, threads, progress) of ``options``; another keyword is a TypeError, as for any
+    function's unknown keyword."""
+    for key in options:
+        if key not in SweepOptions.__annotations__:
+            raise TypeError(f"{function}() got an unexpected keyword argument {key!r}")
+    return options.get("seed"), options.get("threads"), options.get("progress")
+
+
 @overload
 def realizations(
     scenario: ScenarioLike | None = ...,
     realizations: int = ...,
     *,
-    seed: int | None = ...,
     shard: None = ...,
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> RealizationsResult: ...
 @overload
 def realizations(
     scenario: ScenarioLike | None = ...,
     realizations: int = ...,
     *,
-    seed: int | None = ...,
     shard: tuple[int, int],
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> str: ...
 def realizations(
     scenario: ScenarioLike | None = None,
     realizations: int = 1000,
     *,
-    seed: int | None = None,
     shard: tuple[int, int] | None = None,
-    threads: int | None = None,
-    progress: Progress | None = None,
+    **options: Unpack[SweepOptions],
 ) -> RealizationsResult | str:
     """``sdmg experiment realizations`` (Fig. 9): ``realizations`` draws of the capacities
     P_M on the scenario's wireless graph (by default the case study's), DVSSS against the
@@ -278,6 +304,7 @@ def realizations(
     not called again and its exception is raised once the work is done. Raises
     :class:`ScenarioError`, or ValueError with the CLI's message naming the keyword
     (``realizations must be between 1 and …``)."""
+    seed, threads, progress = _options("realizations", options)
     out: RealizationsResult | str = _sweep(
         _sdmg.realizations_raw(
             _scenario(scenario), realizations, seed, shard, threads, progress
@@ -292,10 +319,8 @@ def topologies(
     graphs: int = ...,
     realizations: int = ...,
     *,
-    seed: int | None = ...,
     shard: None = ...,
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> TopologiesResult: ...
 @overload
 def topologies(
@@ -303,24 +328,21 @@ def topologies(
     graphs: int = ...,
     realizations: int = ...,
     *,
-    seed: int | None = ...,
     shard: tuple[int, int],
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> str: ...
 def topologies(
     scenario: ScenarioLike | None = None,
     graphs: int = 20,
     realizations: int = 1000,
     *,
-    seed: int | None = None,
     shard: tuple[int, int] | None = None,
-    threads: int | None = None,
-    progress: Progress | None = None,
+    **options: Unpack[SweepOptions],
 ) -> TopologiesResult | str:
     """``sdmg experiment topologies`` (Fig. 10): ``graphs`` wireless layouts (graph 1 the
     scenario's) × ``realizations`` draws of P_M and P_d. The other keywords as for
     :func:`realizations`."""
+    seed, threads, progress = _options("topologies", options)
     out: TopologiesResult | str = _sweep(
         _sdmg.topologies_raw(
             _scenario(scenario), graphs, realizations, seed, shard, threads, progress
@@ -336,10 +358,8 @@ def campaign(
     runs: int,
     duration: float | None = ...,
     no_trips: bool = ...,
-    seed: int | None = ...,
     shard: None = ...,
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> CampaignResult: ...
 @overload
 def campaign(
@@ -348,10 +368,8 @@ def campaign(
     runs: int,
     duration: float | None = ...,
     no_trips: bool = ...,
-    seed: int | None = ...,
     shard: tuple[int, int],
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> str: ...
 def campaign(
     scenario: ScenarioLike | None = None,
@@ -359,16 +377,15 @@ def campaign(
     runs: int,
     duration: float | None = None,
     no_trips: bool = False,
-    seed: int | None = None,
     shard: tuple[int, int] | None = None,
-    threads: int | None = None,
-    progress: Progress | None = None,
+    **options: Unpack[SweepOptions],
 ) -> CampaignResult | str:
     """``sdmg experiment campaign``: ``runs`` random fault variants of the scenario, each
     simulated with DVSSS and with the static set. ``duration`` [s] is every run's simulated
     time, a whole number of tertiary periods (by default the scenario's ``[run]
     duration``); ``no_trips`` draws no DER trips. The other keywords as for
     :func:`realizations`."""
+    seed, threads, progress = _options("campaign", options)
     out: CampaignResult | str = _sweep(
         _sdmg.campaign_raw(
             _scenario(scenario), runs, duration, no_trips, seed, shard, threads, progress
@@ -382,32 +399,27 @@ def security(
     scenario: ScenarioLike | None = ...,
     runs: int = ...,
     *,
-    seed: int | None = ...,
     shard: None = ...,
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> SecurityResult: ...
 @overload
 def security(
     scenario: ScenarioLike | None = ...,
     runs: int = ...,
     *,
-    seed: int | None = ...,
     shard: tuple[int, int],
-    threads: int | None = ...,
-    progress: Progress | None = ...,
+    **options: Unpack[SweepOptions],
 ) -> str: ...
 def security(
     scenario: ScenarioLike | None = None,
     runs: int = 10,
     *,
-    seed: int | None = None,
     shard: tuple[int, int] | None = None,
-    threads: int | None = None,
-    progress: Progress | None = None,
+    **options: Unpack[SweepOptions],
 ) -> SecurityResult | str:
     """``sdmg experiment security``: every attack against every defence on the scenario,
     ``runs`` runs per cell. The other keywords as for :func:`realizations`."""
+    seed, threads, progress = _options("security", options)
     out: SecurityResult | str = _sweep(
         _sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads, progress)
     )

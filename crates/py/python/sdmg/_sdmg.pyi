@@ -150,6 +150,7 @@ def table_schemas_json(experiment: str) -> str:
 def ptch_json(
     scenario: Scenario | None,
     scenario_origin: str,
+    *,
     protocol: str | None,
     ders: int | None,
     edges: int | None,
