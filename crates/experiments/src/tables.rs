@@ -2,9 +2,11 @@
 //! `NAME.parquet`) beside `result.json`, and what the Python package turns into DataFrames.
 //!
 //! Each experiment's output has a `tables` method returning `(NAME, table)` pairs in the
-//! order the files are listed in docs/experiments.md. Sets of DER ids are strings
-//! (`{1, 2, 4}`, [`id_set`]); a value a row does not have (a period a run did not reach, a
-//! J^sc of a period without one) is missing (`None`).
+//! order the files are listed in docs/experiments.md. Every table starts as the empty table
+//! of its schema (`tables.toml`, [`crate::schema::table_schema`]: its columns' names,
+//! types, units and meanings), so the rows here fill in what the schema declares. Sets of
+//! DER ids are strings (`{1, 2, 4}`, [`id_set`]); a value a row does not have (a period a
+//! run did not reach, a J^sc of a period without one) is missing (`None`).
 
 use super::campaign::measure::{PeriodMeasure, PolicyRun};
 use super::campaign::result::CampaignOutput;
