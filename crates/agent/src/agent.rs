@@ -25,8 +25,11 @@
 //!    timers due at its time itself, after taking its measurement, so a caller that samples
 //!    every T^pc (the simulator, the FMU) never needs it; one that wakes the agent only
 //!    when it must, between samples, does. Power talk itself reads the bus at every sample.
-//!    [`crate::host::drive`] is this loop for one instant, and every host (the simulator's
-//!    world, and through it the FMU) calls it.
+//!    [`crate::host::drive`] is this loop for one instant, and [`crate::host::Pair`] the
+//!    loop of every host: agents on a plant, a sample each per step, their packets then
+//!    delivered at the sample's instant. The simulator's world (and through it the FMU) runs
+//!    that step with the grid and the wireless channel, firing the timers through
+//!    [`crate::host::fire_timeouts_before`]; the agent's tests run it on ideal buses.
 //!
 //! An agent is built in one step from one [`AgentConfig`] ([`Agent::new`]); with
 //! [`AgentConfig::dvsss`] it selects its own mode at the end of every power-talk channel, its
@@ -979,19 +982,15 @@ mod tests {
             ]
         );
         let mut hellos = 0;
-        while let Some(at) = a.poll_timeout() {
-            a.agent.handle_timeout(at);
-            while let Some(out) = a.agent.poll() {
-                assert!(
-                    matches!(out, Output::Transmit(Packet::Hello(h)) if h.from == 3),
-                    "{out:?}"
-                );
-                hellos += 1;
-            }
-            if a.timers()[2].1.is_none() {
-                break;
-            }
-        }
+        // Every timer due up to the end of discovery, none after.
+        let past = Instant::from_nanos(50_000_001);
+        crate::host::timeouts_before(&mut a.agent, past, &mut |_, out| {
+            assert!(
+                matches!(out, Output::Transmit(Packet::Hello(h)) if h.from == 3),
+                "{out:?}"
+            );
+            hellos += 1;
+        });
         // At 0, 10, …, 40 ms: at 50 ms discovery ends first, and the paper protocol's channel
         // sends none. The channel has started, without a sample.
         assert_eq!(hellos, 5);
@@ -1052,23 +1051,24 @@ mod tests {
     }
 
     /// Two VSCs of 3 and 1 kW with the secondary control on one ideal bus under a 3.8 kW load,
-    /// through the contract only ([`crate::testing::OneBus`]): after 2 s the bus is back at
+    /// through the contract only ([`crate::testing::one_bus`]): after 2 s the bus is back at
     /// v_ref and the currents share 3 : 1 (the droop alone leaves the bus low and shares
     /// equally, which puts the small one on its limit); then a load step down to 2.85 kW is
     /// shared the same way.
     #[test]
     fn two_vscs_restore_the_voltage_and_share_in_proportion() {
-        use crate::testing::OneBus;
+        use crate::testing::one_bus;
         let run = |secondary: bool| {
             let agents = vec![
                 Agent::new(config(1, secondary), vsc(3000.0, 0.75, 2), Instant::ZERO).unwrap(),
                 Agent::new(config(2, secondary), vsc(1000.0, 0.25, 2), Instant::ZERO).unwrap(),
             ];
-            let mut bus = OneBus::new(agents, 2.2e-3, 380.0 * 380.0 / 3800.0, 380.0, 1e-4);
-            bus.run(20_000);
-            let before = (bus.v, bus.currents.clone());
-            bus.resistance = 380.0 * 380.0 / 2850.0;
-            bus.run(20_000);
+            let mut pair = one_bus(agents, 2.2e-3, 380.0 * 380.0 / 3800.0, 380.0, 1e-4);
+            pair.run(20_000);
+            let before = (pair.plant.v, pair.plant.currents.clone());
+            pair.plant.resistance = 380.0 * 380.0 / 2850.0;
+            pair.run(20_000);
+            let bus = pair.plant;
             assert!(bus.events.is_empty(), "{:?}", bus.events);
             (before, (bus.v, bus.currents))
         };

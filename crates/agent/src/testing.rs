@@ -1,10 +1,15 @@
 //! Shared test fixtures of the unit tests: those of the integration tests
 //! (`tests/common/mod.rs`: seeded random streams, Gaussian noise, binomial checks, the ideal
 //! bus, the case study's DERs), a microgrid of [`Dvsss`] instances on that bus, and
-//! [`OneBus`]: whole agents on one ideal DC bus, driven through their contract.
+//! [`OneBus`]: whole agents on one ideal DC bus. Both run on the hosts' driver,
+//! [`crate::host::Pair`].
+
+use std::collections::VecDeque;
 
 use crate::dvsss::{Dvsss, DvsssConfig, InForce, Outcome, Step};
-use crate::time::Instant;
+use crate::host::{Endpoint, Pair, Plant};
+use crate::time::{Instant, Span};
+use crate::{Agent, Input, Output};
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -82,21 +87,30 @@ impl Microgrid {
     /// Period `k` with the draws `draws[k]`: each period's outcomes, in DER order.
     pub(crate) fn run_periods(&self, draws: &[Vec<f64>]) -> Vec<Vec<Outcome>> {
         let n = self.ders.len();
-        let mut dvsss: Vec<Dvsss> = self
+        let mut ders: Vec<Der> = self
             .ders
             .iter()
-            .map(|&(id, _)| Dvsss::new(self.config.clone(), id, n, self.vscs).unwrap())
+            .map(|&(id, _)| Der {
+                id,
+                dvsss: Dvsss::new(self.config.clone(), id, n, self.vscs).unwrap(),
+                queue: VecDeque::new(),
+            })
             .collect();
         for (u, lie) in &self.lies {
-            dvsss[*u].compromise(Some(lie.clone()));
+            ders[*u].dvsss.compromise(Some(lie.clone()));
         }
         for &(u, id) in &self.distrusts {
-            dvsss[u].distrust(id);
+            ders[u].dvsss.distrust(id);
         }
         let guard = self.config.phy.guard;
-        // One input more than the DERs: the bus offset of the load steps, gain 1.
-        let mut bus = Bus::new(V0, vec![1.0; n + 1], guard, self.sigma);
-        let mut r = rng(self.seed);
+        let plant = Ideal {
+            grid: self,
+            // One input more than the DERs: the bus offset of the load steps, gain 1.
+            bus: Bus::new(V0, vec![1.0; n + 1], guard, self.sigma),
+            rng: rng(self.seed),
+            done: vec![false; n],
+        };
+        let mut pair = Pair::new(ders, plant, Span::period(TPC));
         let mut vscs = self.vscs;
         let mut periods: Vec<Vec<Outcome>> = Vec::with_capacity(draws.len());
         for (k, draws) in draws.iter().enumerate() {
@@ -106,80 +120,154 @@ impl Microgrid {
                 None => vec![1.0 / vscs.max(1) as f64; n],
             };
             gains.push(1.0);
-            bus.set_gains(gains);
-            let start = k as f64 * self.period;
-            for (u, (d, (&(id, capacity), &draw))) in dvsss
+            pair.plant.bus.set_gains(gains);
+            let start = Instant::from_secs(k as f64 * self.period);
+            for (u, (d, (&(id, capacity), &draw))) in pair
+                .endpoints
                 .iter_mut()
                 .zip(self.ders.iter().zip(draws))
                 .enumerate()
             {
-                d.start_period(Instant::from_secs(start), k as u64, capacity, draw);
+                d.dvsss.start_period(start, k as u64, capacity, draw);
                 let vsc = |alpha, vsc_count| InForce::Vsc { alpha, vsc_count };
-                d.set_role_in_force(Some(match (periods.last(), &self.vsc_ids) {
-                    (Some(last), _) if last[u].vsc => vsc(last[u].alpha, last[u].vsc_count),
-                    (Some(_), _) => InForce::Csc,
-                    (None, Some(v)) if !v.contains(&id) => InForce::Csc,
-                    (None, Some(v)) => vsc(1.0 / v.len() as f64, v.len()),
-                    (None, None) => vsc(1.0 / n as f64, n),
-                }));
+                d.dvsss
+                    .set_role_in_force(Some(match (periods.last(), &self.vsc_ids) {
+                        (Some(last), _) if last[u].vsc => vsc(last[u].alpha, last[u].vsc_count),
+                        (Some(_), _) => InForce::Csc,
+                        (None, Some(v)) if !v.contains(&id) => InForce::Csc,
+                        (None, Some(v)) => vsc(1.0 / v.len() as f64, v.len()),
+                        (None, None) => vsc(1.0 / n as f64, n),
+                    }));
             }
-            let mut done = vec![false; n];
-            let mut i = 0u64;
-            while done.iter().any(|d| !d) {
-                let t = start + i as f64 * TPC;
+            pair.plant.done = vec![false; n];
+            pair.now = start;
+            let end = start + Span::from_secs(self.period);
+            while pair.plant.done.iter().any(|d| !d) {
                 assert!(
-                    t < start + self.period,
+                    pair.now < end,
                     "period {k}: the channel did not end within the period"
                 );
-                self.hellos(&mut dvsss, t);
-                let clean = bus.clean();
-                let flat = V0 + bus.y[n];
-                for (u, d) in dvsss.iter_mut().enumerate() {
-                    let blind = self
-                        .blind
-                        .iter()
-                        .any(|b| b.der == u && b.from <= t && t < b.to);
-                    let v = if blind { flat } else { clean } + bus.noise(&mut r);
-                    if d.handle_sample(Instant::from_secs(t), v) == Step::Done {
-                        done[u] = true;
-                    }
-                }
-                let offset = self
-                    .steps
-                    .iter()
-                    .filter(|(at, _)| *at <= t)
-                    .max_by(|a, b| a.0.total_cmp(&b.0))
-                    .map_or(0.0, |s| s.1);
-                let now = Instant::from_secs(t);
-                let deviations: Vec<f64> = dvsss.iter().map(|d| d.deviation(now)).collect();
-                bus.step(deviations.into_iter().chain([offset]));
-                i += 1;
+                pair.step();
             }
-            let outcomes: Vec<Outcome> = dvsss
+            let outcomes: Vec<Outcome> = pair
+                .endpoints
                 .iter()
-                .map(|d| d.outcome().expect("every DER decided").clone())
+                .map(|d| d.dvsss.outcome().expect("every DER decided").clone())
                 .collect();
             vscs = outcomes.iter().filter(|o| o.vsc).count();
             periods.push(outcomes);
         }
         periods
     }
+}
 
-    /// Every hello due at `t` reaches the sender's wireless neighbours.
-    fn hellos(&self, dvsss: &mut [Dvsss], t: f64) {
-        let t = Instant::from_secs(t);
-        for u in 0..dvsss.len() {
-            if !dvsss[u].poll_hello(t) {
-                continue;
-            }
-            let from = self.ders[u].0;
-            for (w, d) in dvsss.iter_mut().enumerate() {
-                let to = self.ders[w].0;
-                if self.links.contains(&(from.min(to), from.max(to))) && w != u {
-                    d.handle_hello(t, from);
-                }
-            }
+/// One DER of a [`Microgrid`] as an [`Endpoint`]: its input is its measured voltage [V], its
+/// packets are its hello beacons (the sender's id).
+struct Der {
+    id: u32,
+    dvsss: Dvsss,
+    queue: VecDeque<DerOutput>,
+}
+
+#[derive(Debug)]
+enum DerOutput {
+    Hello(u32),
+    /// The power-talk channel ended with a decision.
+    Done,
+}
+
+impl Der {
+    /// Queues what the timeline's step at `now` gives: the decision, then a hello if due.
+    fn after(&mut self, now: Instant, step: Step) {
+        if step == Step::Done {
+            self.queue.push_back(DerOutput::Done);
         }
+        if self.dvsss.poll_hello(now) {
+            self.queue.push_back(DerOutput::Hello(self.id));
+        }
+    }
+}
+
+impl Endpoint for Der {
+    type Input<'a> = f64;
+    type Output = DerOutput;
+    type Packet = u32;
+
+    fn handle(&mut self, now: Instant, v: f64) {
+        let step = self.dvsss.handle_sample(now, v);
+        self.after(now, step);
+    }
+
+    fn poll_timeout(&self) -> Option<Instant> {
+        self.dvsss.deadline()
+    }
+
+    fn handle_timeout(&mut self, now: Instant) {
+        let step = self.dvsss.handle_timeout(now);
+        self.after(now, step);
+    }
+
+    fn poll(&mut self) -> Option<DerOutput> {
+        self.queue.pop_front()
+    }
+
+    fn transmit(out: DerOutput) -> Result<u32, DerOutput> {
+        match out {
+            DerOutput::Hello(id) => Ok(id),
+            other => Err(other),
+        }
+    }
+
+    fn receive(&mut self, now: Instant, from: &u32) {
+        self.dvsss.handle_hello(now, *from);
+    }
+}
+
+/// The ideal bus of a [`Microgrid`] as its DERs' [`Plant`]: each DER measures it with its
+/// noise (or a flat bus while blind), hellos cross the microgrid's links, and the bus follows
+/// the DERs' deviations and the load steps through its lag.
+struct Ideal<'a> {
+    grid: &'a Microgrid,
+    bus: Bus,
+    rng: rand_chacha::ChaCha8Rng,
+    /// Which DERs decided in the running period.
+    done: Vec<bool>,
+}
+
+impl Plant<Der> for Ideal<'_> {
+    fn sample(&mut self, u: usize, now: Instant) -> f64 {
+        let blind = self.grid.blind.iter().any(|b| {
+            b.der == u && Instant::from_secs(b.from) <= now && now < Instant::from_secs(b.to)
+        });
+        let v = if blind {
+            V0 + self.bus.y[self.grid.ders.len()]
+        } else {
+            self.bus.clean()
+        };
+        v + self.bus.noise(&mut self.rng)
+    }
+
+    fn output(&mut self, u: usize, _: Instant, out: DerOutput) {
+        if let DerOutput::Done = out {
+            self.done[u] = true;
+        }
+    }
+
+    fn reaches(&self, from: usize, to: usize) -> bool {
+        let (a, b) = (self.grid.ders[from].0, self.grid.ders[to].0);
+        self.grid.links.contains(&(a.min(b), a.max(b)))
+    }
+
+    fn advance(&mut self, ders: &[Der], now: Instant, _: Span) {
+        let offset = self
+            .grid
+            .steps
+            .iter()
+            .filter(|(at, _)| Instant::from_secs(*at) <= now)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(0.0, |s| s.1);
+        let deviations = ders.iter().map(|d| d.dvsss.deviation(now));
+        self.bus.step(deviations.chain([offset]));
     }
 }
 
@@ -203,91 +291,62 @@ fn normal_sampler_moments() {
     );
 }
 
-/// Agents on one ideal DC bus through their contract (like quinn-proto's `Pair`, for
-/// controllers): each converter injects exactly its command, the bus is `C·dv/dt = Σ i_u −
-/// v/R`, and every packet reaches every other agent at the sample it is sent (no loss, no
-/// range). One [`OneBus::step`] is one primary period.
+/// One ideal DC bus under agents, the [`Plant`] of a [`Pair`] ([`one_bus`]): each converter
+/// injects exactly its command, the bus is `C·dv/dt = Σ i_u − v/R` (advanced exactly, an RC
+/// relaxation under the held currents), and every packet reaches every other agent at the
+/// sample it is sent (no loss, no range).
 pub(crate) struct OneBus {
-    pub(crate) agents: Vec<crate::Agent>,
     /// v [V], the bus voltage.
     pub(crate) v: f64,
     /// u_j [A], each converter's current (its last command).
     pub(crate) currents: Vec<f64>,
-    /// C [F] and R [Ω] of the bus.
+    /// C [F] of the bus.
     capacitance: f64,
+    /// R [Ω] of the load.
     pub(crate) resistance: f64,
-    /// n, the steps taken.
-    n: u64,
-    period: u64,
-    /// Every output but the commands, with the agent's index and the step.
-    pub(crate) events: Vec<(u64, usize, crate::Output)>,
+    /// Every output but the commands and packets, with its instant and the agent's index.
+    pub(crate) events: Vec<(Instant, usize, Output)>,
 }
 
-impl OneBus {
-    /// `agents` on a bus of `capacitance` [F] and a load of `resistance` [Ω], at `v` [V] with
-    /// no current, sampled every `primary_period` [s].
-    pub(crate) fn new(
-        agents: Vec<crate::Agent>,
-        capacitance: f64,
-        resistance: f64,
-        v: f64,
-        primary_period: f64,
-    ) -> OneBus {
-        let n = agents.len();
-        OneBus {
-            agents,
-            v,
-            currents: vec![0.0; n],
-            capacitance,
-            resistance,
-            n: 0,
-            period: crate::time::period(primary_period).as_nanos() as u64,
-            events: Vec::new(),
+impl Plant<Agent> for OneBus {
+    fn sample(&mut self, u: usize, _: Instant) -> Input<'static> {
+        Input::Sample {
+            v: self.v,
+            i: self.currents[u],
         }
     }
 
-    /// One primary period: every agent samples the bus and its current, its outputs are
-    /// applied (commands held for the period, packets delivered), then the bus advances
-    /// exactly (an RC relaxation under the held currents).
-    pub(crate) fn step(&mut self) {
-        use crate::{Input, Output};
-        let now = Instant::from_nanos(self.n * self.period);
-        let mut packets = Vec::new();
-        for (u, a) in self.agents.iter_mut().enumerate() {
-            a.handle(
-                now,
-                Input::Sample {
-                    v: self.v,
-                    i: self.currents[u],
-                },
-            );
-            while let Some(out) = a.poll() {
-                match out {
-                    Output::Command(i) => self.currents[u] = i,
-                    Output::Transmit(p) => packets.push((u, p)),
-                    other => self.events.push((self.n, u, other)),
-                }
-            }
+    fn output(&mut self, u: usize, at: Instant, out: Output) {
+        match out {
+            Output::Command(i) => self.currents[u] = i,
+            other => self.events.push((at, u, other)),
         }
-        for (from, p) in packets {
-            for (w, a) in self.agents.iter_mut().enumerate() {
-                if w != from {
-                    a.handle(now, Input::Packet(&p));
-                }
-            }
-        }
-        let h = self.period as f64 * 1e-9;
+    }
+
+    fn advance(&mut self, _: &[Agent], _: Instant, h: Span) {
         let target = self.currents.iter().sum::<f64>() * self.resistance;
-        let decay = (-h / (self.resistance * self.capacitance)).exp();
+        let decay = (-h.secs() / (self.resistance * self.capacitance)).exp();
         self.v = target + (self.v - target) * decay;
-        self.n += 1;
     }
+}
 
-    pub(crate) fn run(&mut self, steps: u64) {
-        for _ in 0..steps {
-            self.step();
-        }
-    }
+/// `agents` on a [`OneBus`] of `capacitance` [F] and a load of `resistance` [Ω], at `v` [V]
+/// with no current, sampled every `primary_period` [s].
+pub(crate) fn one_bus(
+    agents: Vec<Agent>,
+    capacitance: f64,
+    resistance: f64,
+    v: f64,
+    primary_period: f64,
+) -> Pair<Agent, OneBus> {
+    let bus = OneBus {
+        v,
+        currents: vec![0.0; agents.len()],
+        capacitance,
+        resistance,
+        events: Vec::new(),
+    };
+    Pair::new(agents, bus, Span::period(primary_period))
 }
 
 /// The controller parameters of Table II for DER `id` (T^pc = 1e-4 s, T^sc = 1e-2 s), with or
@@ -349,8 +408,8 @@ pub(crate) fn csc_role(capacity: f64) -> crate::Role {
     }
 }
 
-/// One agent sampled every T^pc at the measurements a test chooses, through its contract:
-/// sample `n` at `n·T^pc`, every output collected.
+/// One agent sampled every T^pc at the measurements a test chooses, through its contract
+/// ([`crate::host::drive`]): sample `n` at `n·T^pc`, every output collected.
 pub(crate) struct Probe {
     pub(crate) agent: crate::Agent,
     /// The next sample's index.
@@ -377,9 +436,11 @@ impl Probe {
     /// The next sample at output voltage `v` [V] and current `i` [A]: every output it gave,
     /// in order.
     pub(crate) fn sample(&mut self, v: f64, i: f64) -> Vec<crate::Output> {
-        self.agent.handle(self.now(), crate::Input::Sample { v, i });
+        let mut outputs = Vec::new();
+        let (now, sample) = (self.now(), Input::Sample { v, i });
+        crate::host::drive(&mut self.agent, now, sample, |_, out| outputs.push(out));
         self.n += 1;
-        std::iter::from_fn(|| self.agent.poll()).collect()
+        outputs
     }
 
     /// Another input, at the time of the next sample.
