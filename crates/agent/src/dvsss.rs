@@ -149,6 +149,20 @@ impl DvsssConfig {
                 .map(|l| l.with_tag(r.tag.bits())),
         )
     }
+
+    /// The paper protocol's power-talk parameters for U = `ders` (one bit a link, no edge
+    /// dimensioned in advance).
+    pub fn paper_params(&self, ders: usize) -> PtchParams {
+        PtchParams {
+            ders,
+            edges: 0,
+            target_pc: self.target_pc,
+            slot: self.slot,
+            bits: 1,
+            symbol: self.phy.symbol,
+            guard: self.phy.guard,
+        }
+    }
 }
 
 /// What one DER decided at the end of a PTCh, and what it saw.
@@ -669,21 +683,12 @@ impl Dvsss {
         if let Some((settings, layout)) = self.resilient {
             return self.begin_resilient(settings, layout, ptch_start, start, baseline);
         }
-        let c = &self.config;
-        let params = PtchParams {
-            ders: self.ders,
-            edges: 0,
-            target_pc: c.target_pc,
-            slot: c.slot,
-            bits: 1,
-            symbol: c.phy.symbol,
-            guard: c.phy.guard,
-        };
+        let params = self.config.paper_params(self.ders);
         // The parameters were validated with the scenario; U >= 1 always.
         let layout = dimension_layout(&params).expect("valid power-talk parameters");
         let counter = ((self.draw * layout.backoff_window as f64) as u64)
             .min(layout.backoff_window.saturating_sub(1));
-        let a_eff = c.phy.amplitude / self.vsc_count as f64;
+        let a_eff = self.config.phy.amplitude / self.vsc_count as f64;
         // The threshold sits above half the expected amplitude: the tail of a frame that a
         // saturated converter slows down must not read as the next slot's carrier.
         let det = Detector {

@@ -346,15 +346,22 @@ mod tests {
         }
     }
 
+    /// A VSC at v_ref = 380 V with share α = `alpha` among `n`, started at `v` [V] and `i` [A]
+    /// with no correction.
+    fn started(alpha: f64, n: usize, v: f64, i: f64) -> Secondary {
+        let mut s = Secondary::new(380.0, &gains());
+        s.set_share(alpha, n);
+        s.start(v, i, 0.0, 0.0);
+        s
+    }
+
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-9
     }
 
     #[test]
     fn raises_the_reference_when_the_voltage_is_low() {
-        let mut s = Secondary::new(380.0, &gains());
-        s.set_share(1.0, 1);
-        s.start(378.0, 10.0, 0.0, 0.0);
+        let mut s = started(1.0, 1, 378.0, 10.0);
         s.accumulate(378.0, 10.0);
         s.step(0);
         let (dv, di) = s.corrections();
@@ -369,9 +376,7 @@ mod tests {
     fn lowers_the_reference_of_a_vsc_above_its_share() {
         // Two VSCs with α = 1/2 each; this one carries 12 A, the neighbour reports a per-unit
         // current of 16 A (8 A actual): the average per-unit current is below this one's.
-        let mut s = Secondary::new(380.0, &gains());
-        s.set_share(0.5, 2);
-        s.start(380.0, 12.0, 0.0, 0.0);
+        let mut s = started(0.5, 2, 380.0, 12.0);
         s.accumulate(380.0, 12.0);
         s.receive(380.0, 16.0);
         s.step(0);
@@ -380,9 +385,7 @@ mod tests {
 
     #[test]
     fn keeps_its_estimate_without_packets() {
-        let mut s = Secondary::new(380.0, &gains());
-        s.set_share(0.25, 4);
-        s.start(379.0, 5.0, 0.0, 0.0);
+        let mut s = started(0.25, 4, 379.0, 5.0);
         let before = s.estimate();
         s.accumulate(379.0, 5.0);
         let after = s.step(0);
@@ -398,9 +401,7 @@ mod tests {
     #[test]
     fn corrections_do_not_wind_up_against_a_saturated_converter() {
         let run = |held: i8| {
-            let mut s = Secondary::new(380.0, &gains());
-            s.set_share(1.0, 1);
-            s.start(402.0, -3.0, 0.0, 0.0);
+            let mut s = started(1.0, 1, 402.0, -3.0);
             for _ in 0..100 {
                 s.accumulate(402.0, -3.0);
                 s.step(held);
@@ -439,9 +440,7 @@ mod tests {
         // The printed voltage error is ṽ − v̄, not v_ref − v̄: the consistent form sees a
         // voltage error of 380 − 382 as well here, but a per-unit current consensus
         // ½·[380, 48] + ½·[384, 8] = [382, 28] and the error α·s̄ − ĩ = 7 − 12 = −5.
-        let mut c = Secondary::new(380.0, &gains());
-        c.set_share(0.25, 2);
-        c.start(380.0, 10.0, 0.0, 0.0);
+        let mut c = started(0.25, 2, 380.0, 10.0);
         c.accumulate(381.0, 10.0);
         c.accumulate(379.0, 14.0);
         c.receive(384.0, 8.0);

@@ -50,24 +50,30 @@ impl std::ops::Add<Duration> for Instant {
     }
 }
 
-impl std::ops::Add<Span> for Instant {
-    type Output = Instant;
+/// `impl $op<Span> for $t`: the nanoseconds' saturating `$f` (no wrap at either end of time).
+macro_rules! saturating {
+    ($($(#[doc = $doc:literal])* $t:ident $op:ident::$f:ident = $sat:ident;)*) => {$(
+        impl std::ops::$op<Span> for $t {
+            type Output = $t;
 
-    /// `self + d`, saturating at the end of time.
-    #[inline]
-    fn add(self, d: Span) -> Instant {
-        Instant(self.0.saturating_add(d.0))
-    }
+            $(#[doc = $doc])*
+            #[inline]
+            fn $f(self, d: Span) -> $t {
+                $t(self.0.$sat(d.0))
+            }
+        }
+    )*};
 }
 
-impl std::ops::Sub<Span> for Instant {
-    type Output = Instant;
-
+saturating! {
+    /// `self + d`, saturating at the end of time.
+    Instant Add::add = saturating_add;
     /// `self − d`, the origin if `d` reaches back before it.
-    #[inline]
-    fn sub(self, d: Span) -> Instant {
-        Instant(self.0.saturating_sub(d.0))
-    }
+    Instant Sub::sub = saturating_sub;
+    /// `self + d`, saturating at the end of time.
+    Span Add::add = saturating_add;
+    /// `self − d`, zero if `d` is longer.
+    Span Sub::sub = saturating_sub;
 }
 
 impl Instant {
@@ -120,25 +126,6 @@ impl Span {
     #[inline]
     pub const fn whole(self, unit: Span) -> u64 {
         self.0 / unit.0
-    }
-}
-
-impl std::ops::Add for Span {
-    type Output = Span;
-
-    #[inline]
-    fn add(self, d: Span) -> Span {
-        Span(self.0.saturating_add(d.0))
-    }
-}
-
-impl std::ops::Sub for Span {
-    type Output = Span;
-
-    /// `self − d`, zero if `d` is longer.
-    #[inline]
-    fn sub(self, d: Span) -> Span {
-        Span(self.0.saturating_sub(d.0))
     }
 }
 

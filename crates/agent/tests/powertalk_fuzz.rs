@@ -48,6 +48,24 @@ fn any_row_bits() -> impl Strategy<Value = usize> {
     prop_oneof![8 => 0usize..=MAX_BITS, 1 => any::<usize>()]
 }
 
+/// What decoding `bits` as a frame of `len` symbols with a preamble and a CRC may give:
+/// `reencoded`, the accepted frame's encoding, is `bits` itself; a length error names `len`
+/// and the length given; anything else is a preamble or CRC error.
+fn fixed_length(
+    reencoded: Result<Bits, FrameError>,
+    bits: &Bits,
+    len: usize,
+) -> Result<(), TestCaseError> {
+    match reencoded {
+        Ok(frame) => prop_assert_eq!(&frame, bits),
+        Err(FrameError::Length { expected, got }) => {
+            prop_assert_eq!((expected, got), (len, bits.len()));
+        }
+        Err(e) => prop_assert!(matches!(e, FrameError::Preamble | FrameError::Crc), "{e}"),
+    }
+    Ok(())
+}
+
 fn config() -> ProptestConfig {
     ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
 }
@@ -64,13 +82,8 @@ proptest! {
             )),
         ],
     ) {
-        match ContentionFrame::decode(&bits) {
-            Ok(frame) => prop_assert_eq!(frame.encode(), bits),
-            Err(FrameError::Length { expected, got }) => {
-                prop_assert_eq!((expected, got), (CONTENTION_FRAME_BITS, bits.len()));
-            }
-            Err(e) => prop_assert!(matches!(e, FrameError::Preamble | FrameError::Crc), "{e}"),
-        }
+        let decoded = ContentionFrame::decode(&bits);
+        fixed_length(decoded.map(|f| f.encode()), &bits, CONTENTION_FRAME_BITS)?;
     }
 
     #[test]
@@ -92,13 +105,7 @@ proptest! {
     fn fuzz_claim_decode(
         bits in prop_oneof![any_bits(), any_claim().prop_flat_map(|c| damaged(c.encode()))],
     ) {
-        match Claim::decode(&bits) {
-            Ok(claim) => prop_assert_eq!(claim.encode(), bits),
-            Err(FrameError::Length { expected, got }) => {
-                prop_assert_eq!((expected, got), (CLAIM_BITS, bits.len()));
-            }
-            Err(e) => prop_assert!(matches!(e, FrameError::Preamble | FrameError::Crc), "{e}"),
-        }
+        fixed_length(Claim::decode(&bits).map(|c| c.encode()), &bits, CLAIM_BITS)?;
     }
 
     #[test]

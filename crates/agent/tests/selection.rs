@@ -46,6 +46,11 @@ fn problem(ids: &[u32], capacity: &[f64], links: &[(u32, u32)], mean: f64, std: 
     }
 }
 
+/// DERs 1, 2 and 3 of `capacity` [W] on the wireless path 1-2-3.
+fn path(capacity: [f64; 3], mean: f64, std: f64) -> Problem {
+    problem(&[1, 2, 3], &capacity, &[(1, 2), (2, 3)], mean, std)
+}
+
 /// `rho`, the wireless range of the case study [m].
 const RHO: f64 = 175.0;
 
@@ -178,26 +183,14 @@ fn case_study_infeasible_takes_the_largest_component() {
 fn fallback_leaves_out_zero_capacity_ders_unless_they_relay() {
     // J^cq >= Phi(0) = 0.5 for every set: infeasible; a zero-capacity leaf changes
     // nothing in J^cq, so the smaller set wins.
-    let p = problem(
-        &[1, 2, 3],
-        &[1000.0, 1000.0, 0.0],
-        &[(1, 2), (2, 3)],
-        0.0,
-        1000.0,
-    );
+    let p = path([1000.0, 1000.0, 0.0], 0.0, 1000.0);
     let s = ok(&p);
     assert_eq!(
         (s.vsc.as_slice(), s.j_cq, s.feasible),
         (&[1, 2][..], 0.5, false)
     );
     // A zero-capacity DER in the middle is the only wireless path.
-    let p = problem(
-        &[1, 2, 3],
-        &[1000.0, 0.0, 1000.0],
-        &[(1, 2), (2, 3)],
-        0.0,
-        1000.0,
-    );
+    let p = path([1000.0, 0.0, 1000.0], 0.0, 1000.0);
     let s = ok(&p);
     assert_eq!(
         (s.vsc.as_slice(), s.j_cq, s.feasible),
@@ -237,13 +230,7 @@ fn ties_are_broken_by_the_id_list() {
 fn lower_j_cq_beats_the_id_list() {
     // Path 1-2-3: no single DER suffices (best {3}: x = -1.6); {1, 2} gives x = -2.6,
     // {2, 3} x = -6.6.
-    let p = problem(
-        &[1, 2, 3],
-        &[1000.0, 2500.0, 3000.0],
-        &[(1, 2), (2, 3)],
-        4300.0,
-        500.0,
-    );
+    let p = path([1000.0, 2500.0, 3000.0], 4300.0, 500.0);
     let s = ok(&p);
     assert_eq!(s.vsc, [2, 3]);
     assert_eq!(s.j_cq, phi((1000.0 - 4300.0) / 500.0));
@@ -252,13 +239,7 @@ fn lower_j_cq_beats_the_id_list() {
 #[test]
 fn connectivity_is_that_of_the_induced_subgraph() {
     // 1 and 3 hold enough together but only 2, fixed to csc, links them.
-    let mut p = problem(
-        &[1, 2, 3],
-        &[3000.0, 100.0, 3000.0],
-        &[(1, 2), (2, 3)],
-        3000.0,
-        100.0,
-    );
+    let mut p = path([3000.0, 100.0, 3000.0], 3000.0, 100.0);
     p.fixed[1] = Fixed::Csc;
     let s = ok(&p);
     assert_eq!(s.vsc, [1]);

@@ -7,7 +7,7 @@ use crate::equations::{
 };
 use crate::error::{Analysis, Element, GridError};
 use crate::linsolve::{LinearSolver, SolverChoice};
-use crate::model::{Network, check_load_resistance};
+use crate::model::{Bound, Network, check_len, check_load_resistance, check_value};
 
 /// How a converter terminal behaves in the DC steady state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,39 +38,24 @@ pub enum TerminalModel {
 impl TerminalModel {
     /// `(I_eq, G_eq)`: the Norton equivalent, terminal current `I_eq − G_eq v`.
     fn norton(self, index: usize) -> Result<(f64, f64), GridError> {
-        let invalid = |quantity, value, expected| GridError::InvalidValue {
-            element: Element::Terminal,
-            index,
-            quantity,
-            value,
-            expected,
-        };
+        let check =
+            |quantity, value, bound| check_value(Element::Terminal, index, quantity, value, bound);
         match self {
             TerminalModel::Current(i) => {
-                if !i.is_finite() {
-                    return Err(invalid("current [A]", i, "finite"));
-                }
+                check("current [A]", i, Bound::Finite)?;
                 Ok((i, 0.0))
             }
             TerminalModel::Thevenin { emf, resistance } => {
-                if !emf.is_finite() {
-                    return Err(invalid("emf [V]", emf, "finite"));
-                }
-                if !(resistance.is_finite() && resistance > 0.0) {
-                    return Err(invalid("resistance [Ω]", resistance, "finite and > 0"));
-                }
+                check("emf [V]", emf, Bound::Finite)?;
+                check("resistance [Ω]", resistance, Bound::Positive)?;
                 Ok((emf / resistance, 1.0 / resistance))
             }
             TerminalModel::Norton {
                 current,
                 conductance,
             } => {
-                if !current.is_finite() {
-                    return Err(invalid("current [A]", current, "finite"));
-                }
-                if !(conductance.is_finite() && conductance > 0.0) {
-                    return Err(invalid("conductance [S]", conductance, "finite and > 0"));
-                }
+                check("current [A]", current, Bound::Finite)?;
+                check("conductance [S]", conductance, Bound::Positive)?;
                 Ok((current, conductance))
             }
         }
@@ -101,20 +86,12 @@ pub fn dc_operating_point(
     terminals: &[TerminalModel],
     load_resistances: &[f64],
 ) -> Result<DcSolution, GridError> {
-    if terminals.len() != net.n_terminals() {
-        return Err(GridError::LengthMismatch {
-            what: "terminal models (one per terminal)",
-            expected: net.n_terminals(),
-            got: terminals.len(),
-        });
-    }
-    if load_resistances.len() != net.n_loads() {
-        return Err(GridError::LengthMismatch {
-            what: "load resistances",
-            expected: net.n_loads(),
-            got: load_resistances.len(),
-        });
-    }
+    check_len(
+        "terminal models (one per terminal)",
+        net.n_terminals(),
+        terminals.len(),
+    )?;
+    check_len("load resistances", net.n_loads(), load_resistances.len())?;
     for (k, &r) in load_resistances.iter().enumerate() {
         check_load_resistance(k, r)?;
     }

@@ -63,17 +63,81 @@ pub struct Network {
 }
 
 /// Checks a load resistance `R_k` \[Ω\]: `> 0`, `+inf` allowed (open load).
-pub(crate) fn check_load_resistance(index: usize, ohms: f64) -> Result<(), GridError> {
-    if ohms.is_nan() || ohms <= 0.0 {
-        return Err(GridError::InvalidValue {
-            element: Element::Load,
-            index,
-            quantity: "resistance [Ω]",
-            value: ohms,
-            expected: "> 0 (f64::INFINITY for an open load)",
-        });
+/// What a value of the network must be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Bound {
+    Finite,
+    /// Finite and `>= 0` (a capacitance, an inductance).
+    NonNegative,
+    /// Finite and `> 0` (a line's resistance, a conductance).
+    Positive,
+    /// `> 0`, infinite allowed (a load's resistance: an open load).
+    PositiveOrOpen,
+}
+
+impl Bound {
+    fn holds(self, value: f64) -> bool {
+        match self {
+            Bound::Finite => value.is_finite(),
+            Bound::NonNegative => value.is_finite() && value >= 0.0,
+            Bound::Positive => value.is_finite() && value > 0.0,
+            Bound::PositiveOrOpen => value > 0.0,
+        }
     }
-    Ok(())
+
+    fn expected(self) -> &'static str {
+        match self {
+            Bound::Finite => "finite",
+            Bound::NonNegative => "finite and >= 0",
+            Bound::Positive => "finite and > 0",
+            Bound::PositiveOrOpen => "> 0 (f64::INFINITY for an open load)",
+        }
+    }
+}
+
+/// `value`, the `quantity` of `element` number `index`, within `bound`; else the error that
+/// names it.
+pub(crate) fn check_value(
+    element: Element,
+    index: usize,
+    quantity: &'static str,
+    value: f64,
+    bound: Bound,
+) -> Result<(), GridError> {
+    if bound.holds(value) {
+        return Ok(());
+    }
+    Err(GridError::InvalidValue {
+        element,
+        index,
+        quantity,
+        value,
+        expected: bound.expected(),
+    })
+}
+
+/// A slice of `what` of length `got` where `expected` were asked for.
+#[inline]
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), GridError> {
+    if got == expected {
+        return Ok(());
+    }
+    Err(GridError::LengthMismatch {
+        what,
+        expected,
+        got,
+    })
+}
+
+/// R_k [Ω] of load `index`: `> 0`, `f64::INFINITY` for an open load.
+pub(crate) fn check_load_resistance(index: usize, ohms: f64) -> Result<(), GridError> {
+    check_value(
+        Element::Load,
+        index,
+        "resistance [Ω]",
+        ohms,
+        Bound::PositiveOrOpen,
+    )
 }
 
 fn check_bus(element: Element, index: usize, bus: usize, n_buses: usize) -> Result<(), GridError> {
@@ -106,15 +170,8 @@ impl Network {
             return Err(GridError::NoBuses);
         }
         for (b, bus) in buses.iter().enumerate() {
-            if !(bus.capacitance.is_finite() && bus.capacitance >= 0.0) {
-                return Err(GridError::InvalidValue {
-                    element: Element::Bus,
-                    index: b,
-                    quantity: "capacitance [F]",
-                    value: bus.capacitance,
-                    expected: "finite and >= 0",
-                });
-            }
+            let c = bus.capacitance;
+            check_value(Element::Bus, b, "capacitance [F]", c, Bound::NonNegative)?;
         }
         for (l, line) in lines.iter().enumerate() {
             check_bus(Element::Line, l, line.from, n)?;
@@ -125,24 +182,9 @@ impl Network {
                     bus: line.from,
                 });
             }
-            if !(line.resistance.is_finite() && line.resistance > 0.0) {
-                return Err(GridError::InvalidValue {
-                    element: Element::Line,
-                    index: l,
-                    quantity: "resistance [Ω]",
-                    value: line.resistance,
-                    expected: "finite and > 0",
-                });
-            }
-            if !(line.inductance.is_finite() && line.inductance >= 0.0) {
-                return Err(GridError::InvalidValue {
-                    element: Element::Line,
-                    index: l,
-                    quantity: "inductance [H]",
-                    value: line.inductance,
-                    expected: "finite and >= 0",
-                });
-            }
+            let (r, h) = (line.resistance, line.inductance);
+            check_value(Element::Line, l, "resistance [Ω]", r, Bound::Positive)?;
+            check_value(Element::Line, l, "inductance [H]", h, Bound::NonNegative)?;
         }
         for (k, load) in loads.iter().enumerate() {
             check_bus(Element::Load, k, load.bus, n)?;

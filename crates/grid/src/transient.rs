@@ -13,7 +13,7 @@ use crate::equations::{
 };
 use crate::error::{Analysis, Element, GridError, Quantity};
 use crate::linsolve::{LinearSolver, Pattern, SolverChoice};
-use crate::model::{Network, check_load_resistance};
+use crate::model::{Bound, Network, check_len, check_load_resistance, check_value};
 
 /// An inductive line (`L_l > 0`) in the step loop.
 #[derive(Debug, Clone, Copy)]
@@ -368,13 +368,11 @@ impl Transient {
     /// ([`GridError::InvalidValue`]), or a non-finite new state ([`GridError::NonFinite`], naming
     /// the time at the end of the step and the first non-finite bus voltage or line current).
     pub fn step(&mut self, injections: &[f64]) -> Result<(), GridError> {
-        if injections.len() != self.n_terminals {
-            return Err(GridError::LengthMismatch {
-                what: "injections (one per terminal)",
-                expected: self.n_terminals,
-                got: injections.len(),
-            });
-        }
+        check_len(
+            "injections (one per terminal)",
+            self.n_terminals,
+            injections.len(),
+        )?;
         if let Some(scalar) = self.fact.scalar {
             return self.step_single_bus(scalar, injections);
         }
@@ -510,13 +508,7 @@ impl Transient {
     /// Sets all load resistances at once (one refactorization); see
     /// [`Transient::set_load_resistance`].
     pub fn set_load_resistances(&mut self, ohms: &[f64]) -> Result<(), GridError> {
-        if ohms.len() != self.net.n_loads() {
-            return Err(GridError::LengthMismatch {
-                what: "load resistances",
-                expected: self.net.n_loads(),
-                got: ohms.len(),
-            });
-        }
+        check_len("load resistances", self.net.n_loads(), ohms.len())?;
         for (k, &r) in ohms.iter().enumerate() {
             check_load_resistance(k, r)?;
         }
@@ -543,41 +535,13 @@ impl Transient {
         bus_voltages: &[f64],
         line_currents: &[f64],
     ) -> Result<(), GridError> {
-        if bus_voltages.len() != self.v.len() {
-            return Err(GridError::LengthMismatch {
-                what: "bus voltages",
-                expected: self.v.len(),
-                got: bus_voltages.len(),
-            });
-        }
-        if line_currents.len() != self.i.len() {
-            return Err(GridError::LengthMismatch {
-                what: "line currents",
-                expected: self.i.len(),
-                got: line_currents.len(),
-            });
-        }
+        check_len("bus voltages", self.v.len(), bus_voltages.len())?;
+        check_len("line currents", self.i.len(), line_currents.len())?;
         for (b, &v) in bus_voltages.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(GridError::InvalidValue {
-                    element: Element::Bus,
-                    index: b,
-                    quantity: "voltage [V]",
-                    value: v,
-                    expected: "finite",
-                });
-            }
+            check_value(Element::Bus, b, "voltage [V]", v, Bound::Finite)?;
         }
         for (l, &i) in line_currents.iter().enumerate() {
-            if !i.is_finite() {
-                return Err(GridError::InvalidValue {
-                    element: Element::Line,
-                    index: l,
-                    quantity: "current [A]",
-                    value: i,
-                    expected: "finite",
-                });
-            }
+            check_value(Element::Line, l, "current [A]", i, Bound::Finite)?;
         }
         self.v.copy_from_slice(bus_voltages);
         self.i.copy_from_slice(line_currents);
@@ -602,13 +566,11 @@ impl Transient {
     /// Sets the injections considered held before the first step (they only affect the
     /// algebraic buses that carry a terminal) and recomputes the algebraic quantities.
     pub fn set_held_injections(&mut self, injections: &[f64]) -> Result<(), GridError> {
-        if injections.len() != self.u_prev.len() {
-            return Err(GridError::LengthMismatch {
-                what: "injections (one per terminal)",
-                expected: self.u_prev.len(),
-                got: injections.len(),
-            });
-        }
+        check_len(
+            "injections (one per terminal)",
+            self.u_prev.len(),
+            injections.len(),
+        )?;
         if let Some(err) = non_finite_injection(injections) {
             return Err(err);
         }

@@ -1,6 +1,9 @@
 //! Buses without capacitance: algebraic junctions (with and without converter terminals)
 //! and floating junctions between inductive lines.
 
+mod common;
+
+use common::{assert_at_dc, assert_halving_divides};
 use sdmg_grid::{Network, NetworkBuilder, TerminalModel, Transient, dc_operating_point};
 
 /// 0 (C) --RL-- 1 (C = 0, load, terminal) --R-- 2 (C) --RL-- 3 (C = 0, floating) --RL-- 0.
@@ -67,13 +70,7 @@ fn junction_with_terminal_converges_at_second_order() {
         eprintln!("junction network, h/{sub}: max error vs h/64 reference {err:.3e}");
         errors.push(err);
     }
-    for w in errors.windows(2) {
-        let ratio = w[0] / w[1];
-        assert!(
-            (3.5..4.5).contains(&ratio),
-            "halving h divided the error by {ratio}"
-        );
-    }
+    assert_halving_divides(&errors, 3.5..4.5);
 }
 
 #[test]
@@ -90,12 +87,7 @@ fn junctions_reach_the_dc_point() {
     for _ in 0..20_000 {
         sim.step(&u).unwrap();
     }
-    for (b, &v) in sim.bus_voltages().iter().enumerate() {
-        assert!(
-            (v - dc.bus_voltages[b]).abs() < 1e-9 * dc.bus_voltages[b],
-            "bus {b}"
-        );
-    }
+    assert_at_dc(sim.bus_voltages(), &dc.bus_voltages, 1e-9);
     // Starting from the DC point (held injections set first: the junction carries one).
     let mut sim = Transient::new(&n, 1e-4).unwrap();
     sim.set_held_injections(&u).unwrap();
@@ -104,10 +96,5 @@ fn junctions_reach_the_dc_point() {
     for _ in 0..100 {
         sim.step(&u).unwrap();
     }
-    for (b, &v) in sim.bus_voltages().iter().enumerate() {
-        assert!(
-            (v - dc.bus_voltages[b]).abs() < 1e-10 * dc.bus_voltages[b],
-            "bus {b}"
-        );
-    }
+    assert_at_dc(sim.bus_voltages(), &dc.bus_voltages, 1e-10);
 }

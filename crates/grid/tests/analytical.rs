@@ -1,6 +1,9 @@
 //! The transient solver against closed-form solutions, with error bounds derived from the
 //! trapezoidal rule's local error and the observed order of convergence.
 
+mod common;
+
+use common::assert_halving_divides;
 use sdmg_grid::{NetworkBuilder, Transient};
 
 /// RC discharge error at time `t` for step `h`: |v_num − v_exact|.
@@ -45,13 +48,7 @@ fn rc_discharge_matches_exponential_with_second_order_error() {
         );
         errors.push(err);
     }
-    for w in errors.windows(2) {
-        let ratio = w[0] / w[1];
-        assert!(
-            (3.9..4.1).contains(&ratio),
-            "halving h divided the error by {ratio}"
-        );
-    }
+    assert_halving_divides(&errors, 3.9..4.1);
     // At the paper's T^pc the error is tiny.
     let (err, _) = rc_discharge_error(1e-4, t_end);
     assert!(err < 1e-3 * 380.0 * 1e-3);
@@ -81,13 +78,7 @@ fn zoh_step_response_is_second_order() {
         errors.push((sim.bus_voltages()[b] - exact).abs());
         eprintln!("ZOH step h = {h:e}: error {:.3e} V", errors.last().unwrap());
     }
-    for w in errors.windows(2) {
-        let ratio = w[0] / w[1];
-        assert!(
-            (3.8..4.2).contains(&ratio),
-            "halving h divided the error by {ratio}"
-        );
-    }
+    assert_halving_divides(&errors, 3.8..4.2);
     // First step: v_1 = (h/C) I / (1 + h/(2τ)) exactly (midpoint rule with the held input).
     let h = 1e-4;
     let mut nb = NetworkBuilder::new();
@@ -151,13 +142,7 @@ fn rlc_two_bus_matches_analytical() {
         );
         errors.push(err);
     }
-    for w in errors.windows(2) {
-        let ratio = w[0] / w[1];
-        assert!(
-            (3.8..4.2).contains(&ratio),
-            "halving h divided the error by {ratio}"
-        );
-    }
+    assert_halving_divides(&errors, 3.8..4.2);
 }
 
 /// Stiff lines are stable at every step size of interest. A 1 µH, 1 mΩ line between two

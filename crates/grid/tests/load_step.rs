@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::assert_at_dc;
 use sdmg_grid::{NetworkBuilder, TerminalModel, Transient, dc_operating_point};
 
 /// Ring 0-1-2-3 plus a resistive junction 4 (C = 0) hanging from bus 2 by an L = 0 line.
@@ -97,12 +98,7 @@ fn load_step_keeps_states_continuous() {
             sim.step(&u).unwrap();
         }
         let dc = dc_operating_point(&net, &models, sim.load_resistances()).unwrap();
-        for (b, &v) in sim.bus_voltages().iter().enumerate() {
-            assert!(
-                (v - dc.bus_voltages[b]).abs() < 1e-8 * dc.bus_voltages[b].abs(),
-                "bus {b}"
-            );
-        }
+        assert_at_dc(sim.bus_voltages(), &dc.bus_voltages, 1e-8);
     }
 }
 

@@ -15,16 +15,7 @@ fn config() -> DvsssConfig {
 /// Start of the paper protocol's token phase in period 0 [s], `ders` the U it is dimensioned
 /// for.
 fn token_phase(c: &DvsssConfig, ders: usize) -> f64 {
-    let layout = dimension_layout(&PtchParams {
-        ders,
-        edges: 0,
-        target_pc: c.target_pc,
-        slot: c.slot,
-        bits: 1,
-        symbol: c.phy.symbol,
-        guard: c.phy.guard,
-    })
-    .unwrap();
+    let layout = dimension_layout(&c.paper_params(ders)).unwrap();
     c.discovery + c.settle.max(c.phy.guard) + c.baseline + layout.contention().duration
 }
 

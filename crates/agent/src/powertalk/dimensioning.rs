@@ -174,17 +174,8 @@ pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
         return Err(DimensionError::TooManyDers(p.ders));
     }
     let window = backoff_window(p.ders, p.target_pc)?;
-    let u = p.ders as f64;
     let frame = f64::from(p.bits) * p.symbol;
-    let t_dt = frame + p.guard;
-    let t_contention = u * t_dt + window as f64 * p.slot;
-    let t_contention_free = frame * p.edges as f64 + u * p.guard;
-    check_finite(&[
-        ("T^dt", t_dt),
-        ("T^c", t_contention),
-        ("T^cf", t_contention_free),
-        ("T^PTCh", t_contention + t_contention_free),
-    ])?;
+    let (t_dt, t_contention, t_contention_free) = phases(p, window, frame, frame * p.edges as f64)?;
     Ok(Ptch {
         backoff_window: window,
         p_c: collision_free_probability(window, p.ders),
@@ -193,6 +184,28 @@ pub fn dimension(p: &PtchParams) -> Result<Ptch, DimensionError> {
         t_contention_free,
         t_ptch: t_contention + t_contention_free,
     })
+}
+
+/// (T^dt, T^c, T^cf) [s] of U = `p.ders` DERs and back-off window `window` from the airtime
+/// of one contention frame and of the whole token phase [s]: T^dt = frame + τ,
+/// T^c = U·T^dt + B·σ_s, T^cf = token + U·τ; each, and T^PTCh, finite.
+fn phases(
+    p: &PtchParams,
+    window: u64,
+    frame: f64,
+    token: f64,
+) -> Result<(f64, f64, f64), DimensionError> {
+    let u = p.ders as f64;
+    let t_dt = frame + p.guard;
+    let t_contention = u * t_dt + window as f64 * p.slot;
+    let t_contention_free = token + u * p.guard;
+    check_finite(&[
+        ("T^dt", t_dt),
+        ("T^c", t_contention),
+        ("T^cf", t_contention_free),
+        ("T^PTCh", t_contention + t_contention_free),
+    ])?;
+    Ok((t_dt, t_contention, t_contention_free))
 }
 
 /// The PTCh with this crate's frame layout ([`crate::powertalk::frame`]).
@@ -241,15 +254,8 @@ pub fn dimension_layout(p: &PtchParams) -> Result<LayoutPtch, DimensionError> {
     let u = p.ders;
     let frame_bits = CONTENTION_FRAME_BITS;
     let token_bits = token_phase_bits(u);
-    let t_dt = frame_bits as f64 * p.symbol + p.guard;
-    let t_contention = u as f64 * t_dt + paper.backoff_window as f64 * p.slot;
-    let t_contention_free = token_bits as f64 * p.symbol + u as f64 * p.guard;
-    check_finite(&[
-        ("T^dt", t_dt),
-        ("T^c", t_contention),
-        ("T^cf", t_contention_free),
-        ("T^PTCh", t_contention + t_contention_free),
-    ])?;
+    let (frame, token) = (frame_bits as f64 * p.symbol, token_bits as f64 * p.symbol);
+    let (t_dt, t_contention, t_contention_free) = phases(p, paper.backoff_window, frame, token)?;
     Ok(LayoutPtch {
         backoff_window: paper.backoff_window,
         p_c: paper.p_c,

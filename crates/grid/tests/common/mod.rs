@@ -92,3 +92,26 @@ pub fn injections_for(net: &Network, scale: f64) -> Vec<f64> {
         .map(|j| per * scale * (1.0 + 0.1 * ((j % 5) as f64 - 2.0)))
         .collect()
 }
+
+/// Asserts that each error of `errors`, measured at step sizes halved in turn, is the one
+/// before it divided by a ratio in `ratios` (about 4 for a second-order method).
+pub fn assert_halving_divides(errors: &[f64], ratios: std::ops::Range<f64>) {
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            ratios.contains(&ratio),
+            "halving h divided the error by {ratio}"
+        );
+    }
+}
+
+/// Asserts that every bus voltage is within `rel`·|v_dc| of its DC operating point.
+pub fn assert_at_dc(voltages: &[f64], dc: &[f64], rel: f64) {
+    assert_eq!(voltages.len(), dc.len());
+    for (b, (&v, &v_dc)) in voltages.iter().zip(dc).enumerate() {
+        assert!(
+            (v - v_dc).abs() < rel * v_dc.abs(),
+            "bus {b}: {v} against {v_dc}"
+        );
+    }
+}
