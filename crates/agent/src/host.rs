@@ -390,38 +390,25 @@ mod tests {
         pair.run(3);
         assert_eq!(pair.now, ms(75));
         assert_eq!(pair.plant.advanced, [(ms(0), h), (ms(25), h), (ms(50), h)]);
-        let of = |u: usize| -> Vec<&Event> {
+        // Endpoint u's outputs as the plant saw them: `S25` its sample at 25 ms, `T30` its
+        // timer's at 30 ms; each with the instant it names.
+        let of = |u: usize| -> String {
             let log = pair.plant.outputs.iter().filter(|(w, ..)| *w == u);
-            log.map(|(_, at, e)| {
-                match e {
-                    Event::Tick(due) | Event::Sampled(due) => assert_eq!(at, due),
-                    Event::Send(..) => unreachable!("a packet went to the plant"),
-                }
-                e
-            })
-            .collect()
+            let words: Vec<String> = log
+                .map(|(_, at, e)| {
+                    let (word, due) = match e {
+                        Event::Tick(due) => ('T', due),
+                        Event::Sampled(due) => ('S', due),
+                        Event::Send(..) => unreachable!("a packet went to the plant"),
+                    };
+                    assert_eq!(at, due);
+                    format!("{word}{}", due.nanos() / 1_000_000)
+                })
+                .collect();
+            words.join(" ")
         };
-        use Event::{Sampled as S, Tick as T};
-        let zero = [
-            S(ms(0)),
-            T(ms(10)),
-            T(ms(20)),
-            S(ms(25)),
-            T(ms(30)),
-            T(ms(40)),
-            T(ms(50)),
-            S(ms(50)),
-        ];
-        assert_eq!(of(0), zero.iter().collect::<Vec<_>>());
-        let one = [
-            S(ms(0)),
-            T(ms(15)),
-            S(ms(25)),
-            T(ms(30)),
-            T(ms(45)),
-            S(ms(50)),
-        ];
-        assert_eq!(of(1), one.iter().collect::<Vec<_>>());
+        assert_eq!(of(0), "S0 T10 T20 S25 T30 T40 T50 S50");
+        assert_eq!(of(1), "S0 T15 S25 T30 T45 S50");
         let heard = |u: usize| pair.endpoints[u].heard.clone();
         let from =
             |id: u8, at: u64, sent: Vec<u64>| sent.into_iter().map(move |s| (ms(at), (id, ms(s))));

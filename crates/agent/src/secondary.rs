@@ -513,8 +513,7 @@ mod tests {
     /// the consistent form does.
     #[test]
     fn w_msr_drops_the_extremes_beyond_the_own_value_per_component() {
-        let mut g = gains();
-        g.trim = 1;
+        let g = SecondaryGains { trim: 1, ..gains() };
         let mut s = Secondary::new(380.0, &g);
         for (v, i) in [(380.0, 10.0), (381.0, 11.0), (405.0, 9.0), (379.0, 50.0)] {
             assert!(s.receive(v, i));
@@ -533,8 +532,7 @@ mod tests {
     /// of them all, as without trimming; a third state makes F_u = 1 again.
     #[test]
     fn w_msr_trims_only_what_the_states_received_can_spare() {
-        let mut g = gains();
-        g.trim = 1;
+        let g = SecondaryGains { trim: 1, ..gains() };
         let mut s = Secondary::new(380.0, &g);
         assert!(s.receive(400.0, 1.0));
         assert_eq!(s.reduced_mean([380.0, 2.0]), [400.0, 1.0]);
@@ -547,8 +545,10 @@ mod tests {
 
     #[test]
     fn implausible_voltage_estimates_are_refused() {
-        let mut g = gains();
-        g.plausibility = 19.0;
+        let g = SecondaryGains {
+            plausibility: 19.0,
+            ..gains()
+        };
         let mut s = Secondary::new(380.0, &g);
         // No own measurement yet: nothing to judge by.
         assert!(s.receive(500.0, 0.0));

@@ -66,12 +66,8 @@ fn fixed_length(
     Ok(())
 }
 
-fn config() -> ProptestConfig {
-    ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(ProptestConfig::with_cases(sdmg_agent::fuzz::cases()))]
 
     #[test]
     fn fuzz_contention_frame_decode(

@@ -64,29 +64,29 @@ pub fn model_description(scenario_text: &str, scenario: &Scenario, layer: &Cyber
             index = k + 1,
             name = escape(&var.name(scenario)),
             vr = var.value_reference(),
-            desc = escape(var.description()),
-            causality = match var.causality() {
+            desc = escape(var.spec().description),
+            causality = match var.spec().causality {
                 Causality::Input => "input",
                 Causality::Output => "output",
                 Causality::Parameter => "parameter",
             },
-            variability = match (var.causality(), var.ty()) {
+            variability = match (var.spec().causality, var.spec().ty) {
                 (Causality::Parameter, _) => "fixed",
                 (Causality::Input, Type::Real) => "continuous",
                 _ => "discrete",
             },
-            initial = match var.causality() {
+            initial = match var.spec().causality {
                 Causality::Output => r#" initial="calculated""#,
                 _ => "",
             },
         );
-        let start = match (var, var.causality()) {
+        let start = match (var, var.spec().causality) {
             (Var::Der(u, DerVar::V), _) => Some(format!("{:?}", layer.start_voltage()[*u])),
             (Var::Der(u, DerVar::I), _) => Some(format!("{:?}", layer.start_current()[*u])),
             (_, Causality::Parameter) => Some(scenario.seed.to_string()),
             _ => None,
         };
-        let tag = match var.ty() {
+        let tag = match var.spec().ty {
             Type::Real => "Real",
             Type::Integer => "Integer",
             Type::Boolean => "Boolean",
@@ -95,14 +95,14 @@ pub fn model_description(scenario_text: &str, scenario: &Scenario, layer: &Cyber
         if let Some(start) = start {
             let _ = write!(x, r#" start="{start}""#);
         }
-        if let Some(unit) = var.unit() {
+        if let Some(unit) = var.spec().unit {
             let _ = write!(x, r#" unit="{unit}""#);
         }
         x.push_str("/></ScalarVariable>\n");
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
     let outputs: Vec<usize> = (0..vars.len())
-        .filter(|&k| vars[k].causality() == Causality::Output)
+        .filter(|&k| vars[k].spec().causality == Causality::Output)
         .collect();
     // No direct feedthrough: outputs change only in fmi2DoStep.
     for k in &outputs {

@@ -666,19 +666,9 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     kind: c_int,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
+    let (call, wanted) = ("fmi2GetRealStatus", FMI2_LAST_SUCCESSFUL_TIME);
     // SAFETY: FMI 2.0's contract.
-    unsafe {
-        with(c, "fmi2GetRealStatus", |i, _| {
-            if kind != FMI2_LAST_SUCCESSFUL_TIME {
-                return Err(Refused(format!("status kind {kind} has no real value")));
-            }
-            let Some(out) = slice_mut(value, 1) else {
-                return null_arrays();
-            };
-            out[0] = i.time();
-            Ok(())
-        })
-    }
+    unsafe { status(c, call, (kind, wanted), "real", value, |i| i.time()) }
 }
 
 /// # Safety
@@ -701,17 +691,35 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     kind: c_int,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
+    let (call, wanted) = ("fmi2GetBooleanStatus", FMI2_TERMINATED);
+    // The FMU never asks the master to stop.
     // SAFETY: FMI 2.0's contract.
+    unsafe { status(c, call, (kind, wanted), "Boolean", value, |_| FMI2_FALSE) }
+}
+
+/// The one value of status `kind` this FMU has of type `ty` (`wanted`, the kind it answers),
+/// `get` of the instance, written to `value`.
+///
+/// # Safety
+/// FMI 2.0: `c` from [`fmi2Instantiate`], `value` writable.
+unsafe fn status<T>(
+    c: Fmi2Component,
+    call: &str,
+    (kind, wanted): (c_int, c_int),
+    ty: &str,
+    value: *mut T,
+    get: impl FnOnce(&Instance) -> T,
+) -> Fmi2Status {
+    // SAFETY: by the contract above.
     unsafe {
-        with(c, "fmi2GetBooleanStatus", |_, _| {
-            if kind != FMI2_TERMINATED {
-                return Err(Refused(format!("status kind {kind} has no Boolean value")));
+        with(c, call, |i, _| {
+            if kind != wanted {
+                return Err(Refused(format!("status kind {kind} has no {ty} value")));
             }
             let Some(out) = slice_mut(value, 1) else {
                 return null_arrays();
             };
-            // The FMU never asks the master to stop.
-            out[0] = FMI2_FALSE;
+            out[0] = get(i);
             Ok(())
         })
     }

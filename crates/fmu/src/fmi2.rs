@@ -17,17 +17,13 @@ pub type Fmi2Byte = c_char;
 pub const FMI2_TRUE: Fmi2Boolean = 1;
 pub const FMI2_FALSE: Fmi2Boolean = 0;
 
-/// `fmi2Status`.
+/// `fmi2Status`, the two values this FMU returns: it never warns, discards a step, fails
+/// beyond the call (`fmi2Fatal`) or runs a step asynchronously (`fmi2Pending`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[allow(dead_code)]
 pub enum Fmi2Status {
     Ok = 0,
-    Warning = 1,
-    Discard = 2,
     Error = 3,
-    Fatal = 4,
-    Pending = 5,
 }
 
 /// `fmi2Type`.

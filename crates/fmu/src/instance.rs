@@ -249,11 +249,11 @@ impl Instance {
         if var == Var::Run(RunVar::Seed) && i32::try_from(self.scenario.seed).is_err() {
             return refuse(format!("unknown value reference {vr}"));
         }
-        if var.ty() != ty {
+        if var.spec().ty != ty {
             return refuse(format!(
                 "value reference {vr} ({}) is {:?}, not {ty:?}",
                 var.name(&self.scenario),
-                var.ty()
+                var.spec().ty
             ));
         }
         Ok(var)
@@ -392,7 +392,7 @@ impl Instance {
 
     fn settable_seed(&self, vr: u32, value: i32) -> Result<u64, Refused> {
         let var = self.var(vr, Type::Integer)?;
-        if var.causality() != Causality::Parameter {
+        if var.spec().causality != Causality::Parameter {
             return refuse(format!(
                 "{} is an output: it cannot be set",
                 var.name(&self.scenario)

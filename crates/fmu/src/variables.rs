@@ -13,63 +13,82 @@ pub enum Type {
     Boolean,
 }
 
-/// One DER's variables, by their offset in its block of value references.
+/// What `modelDescription.xml` says of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DerVar {
-    /// Input: the measured output voltage [V].
-    V = 0,
-    /// Input: the measured output current [A], positive when injecting.
-    I = 1,
-    /// Output: the current command [A] to hold until the next step.
-    ICmd = 2,
-    /// Output: v*_u [V], the droop reference a VSC tracks; the measured voltage otherwise.
-    VStar = 3,
-    /// Output: 0 off, 1 current source, 2 voltage source.
-    Mode = 4,
-    /// Output: P_{u,M}, the running period's capacity [W].
-    Capacity = 5,
+pub struct Spec {
+    /// The run's variable's name, or a DER's quantity (`der<id>.<quantity>`).
+    pub quantity: &'static str,
+    pub causality: Causality,
+    pub ty: Type,
+    pub unit: Option<&'static str>,
+    pub description: &'static str,
 }
 
-const DER_VARS: [DerVar; 6] = [
-    DerVar::V,
-    DerVar::I,
-    DerVar::ICmd,
-    DerVar::VStar,
-    DerVar::Mode,
-    DerVar::Capacity,
-];
+/// Declares a block of variables once, a row each (`Variant = value reference: quantity,
+/// causality type, unit, description`): the enum, its discriminants the value references (or
+/// offsets in a DER's block), the array of every variant in order, and each one's [`Spec`].
+macro_rules! variables {
+    ($(
+        $(#[doc = $doc:literal])*
+        pub enum $name:ident in $all:ident {
+            $($var:ident = $vr:literal: $quantity:literal, $causality:ident $ty:ident,
+              $unit:expr, $description:literal;)*
+        }
+    )*) => {$(
+        $(#[doc = $doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum $name {
+            $(#[doc = $description] $var = $vr,)*
+        }
 
-/// The run's variables.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunVar {
-    /// Output: the running tertiary period, from 1.
-    Period = 1,
-    /// Output: the views of the last power-talk channel that ended agreed (false before).
-    Agreed = 2,
-    /// Output: J^sc [A] at the end of the last closed period (0 before).
-    JSc = 3,
-    /// Output: J^cq of the running period's voltage-source set.
-    JCq = 4,
-    /// Output: DERs in VSC mode now.
-    VscCount = 5,
-    /// Output: watchdog takeovers in the running period.
-    Takeovers = 6,
-    /// Output: power-talk channels decided so far.
-    Decisions = 7,
-    /// Parameter: the scenario's seed, which drives every random stream.
-    Seed = 10,
+        const $all: &[$name] = &[$($name::$var),*];
+
+        impl $name {
+            /// What `modelDescription.xml` says of it.
+            pub const fn spec(self) -> Spec {
+                match self {
+                    $($name::$var => Spec {
+                        quantity: $quantity,
+                        causality: Causality::$causality,
+                        ty: Type::$ty,
+                        unit: $unit,
+                        description: $description,
+                    },)*
+                }
+            }
+        }
+    )*};
 }
 
-const RUN_VARS: [RunVar; 8] = [
-    RunVar::Period,
-    RunVar::Agreed,
-    RunVar::JSc,
-    RunVar::JCq,
-    RunVar::VscCount,
-    RunVar::Takeovers,
-    RunVar::Decisions,
-    RunVar::Seed,
-];
+variables! {
+    /// One DER's variables, by their offset in its block of value references.
+    pub enum DerVar in DER_VARS {
+        V = 0: "v", Input Real, Some("V"), "measured output voltage";
+        I = 1: "i", Input Real, Some("A"), "measured output current, positive when injecting";
+        ICmd = 2: "i_cmd", Output Real, Some("A"), "current command, held until the next step";
+        VStar = 3: "v_star", Output Real, Some("V"),
+            "droop reference v*_u of a voltage source (the measured voltage otherwise)";
+        Mode = 4: "mode", Output Integer, None, "0 off, 1 current source, 2 voltage source";
+        Capacity = 5: "capacity", Output Real, Some("W"),
+            "capacity P_u,M in the running tertiary period";
+    }
+
+    /// The run's variables.
+    pub enum RunVar in RUN_VARS {
+        Period = 1: "period", Output Integer, None, "the running tertiary period, from 1";
+        Agreed = 2: "agreed", Output Boolean, None,
+            "the views of the last power-talk channel agreed";
+        JSc = 3: "j_sc", Output Real, Some("A"),
+            "J^sc at the end of the last closed tertiary period";
+        JCq = 4: "j_cq", Output Real, None, "J^cq of the running period's voltage-source set";
+        VscCount = 5: "vsc_count", Output Integer, None, "DERs in voltage-source mode now";
+        Takeovers = 6: "takeovers", Output Integer, None,
+            "watchdog takeovers in the running period";
+        Decisions = 7: "decisions", Output Integer, None, "power-talk channels decided so far";
+        Seed = 10: "seed", Parameter Integer, None,
+            "the seed of every random stream (capacities, losses, noise)";
+    }
+}
 
 /// A variable of the FMU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,84 +127,19 @@ impl Var {
         (u < ders).then_some(Var::Der(u, *k))
     }
 
-    pub fn ty(self) -> Type {
+    /// What `modelDescription.xml` says of it.
+    pub const fn spec(self) -> Spec {
         match self {
-            Var::Run(RunVar::Agreed) => Type::Boolean,
-            Var::Run(RunVar::JSc | RunVar::JCq) => Type::Real,
-            Var::Run(_) => Type::Integer,
-            Var::Der(_, DerVar::Mode) => Type::Integer,
-            Var::Der(..) => Type::Real,
-        }
-    }
-
-    pub fn causality(self) -> Causality {
-        match self {
-            Var::Run(RunVar::Seed) => Causality::Parameter,
-            Var::Der(_, DerVar::V | DerVar::I) => Causality::Input,
-            _ => Causality::Output,
+            Var::Run(r) => r.spec(),
+            Var::Der(_, k) => k.spec(),
         }
     }
 
     /// The name in `modelDescription.xml`: `der<id>.<quantity>` or the run's.
     pub fn name(self, scenario: &Scenario) -> String {
         match self {
-            Var::Run(r) => match r {
-                RunVar::Period => "period",
-                RunVar::Agreed => "agreed",
-                RunVar::JSc => "j_sc",
-                RunVar::JCq => "j_cq",
-                RunVar::VscCount => "vsc_count",
-                RunVar::Takeovers => "takeovers",
-                RunVar::Decisions => "decisions",
-                RunVar::Seed => "seed",
-            }
-            .to_string(),
-            Var::Der(u, k) => {
-                let quantity = match k {
-                    DerVar::V => "v",
-                    DerVar::I => "i",
-                    DerVar::ICmd => "i_cmd",
-                    DerVar::VStar => "v_star",
-                    DerVar::Mode => "mode",
-                    DerVar::Capacity => "capacity",
-                };
-                format!("der{}.{quantity}", scenario.ders[u].id)
-            }
-        }
-    }
-
-    pub fn unit(self) -> Option<&'static str> {
-        match self {
-            Var::Run(RunVar::JSc) => Some("A"),
-            Var::Der(_, DerVar::V | DerVar::VStar) => Some("V"),
-            Var::Der(_, DerVar::I | DerVar::ICmd) => Some("A"),
-            Var::Der(_, DerVar::Capacity) => Some("W"),
-            _ => None,
-        }
-    }
-
-    pub fn description(self) -> &'static str {
-        match self {
-            Var::Run(r) => match r {
-                RunVar::Period => "the running tertiary period, from 1",
-                RunVar::Agreed => "the views of the last power-talk channel agreed",
-                RunVar::JSc => "J^sc at the end of the last closed tertiary period",
-                RunVar::JCq => "J^cq of the running period's voltage-source set",
-                RunVar::VscCount => "DERs in voltage-source mode now",
-                RunVar::Takeovers => "watchdog takeovers in the running period",
-                RunVar::Decisions => "power-talk channels decided so far",
-                RunVar::Seed => "the seed of every random stream (capacities, losses, noise)",
-            },
-            Var::Der(_, k) => match k {
-                DerVar::V => "measured output voltage",
-                DerVar::I => "measured output current, positive when injecting",
-                DerVar::ICmd => "current command, held until the next step",
-                DerVar::VStar => {
-                    "droop reference v*_u of a voltage source (the measured voltage otherwise)"
-                }
-                DerVar::Mode => "0 off, 1 current source, 2 voltage source",
-                DerVar::Capacity => "capacity P_u,M in the running tertiary period",
-            },
+            Var::Run(r) => r.spec().quantity.to_string(),
+            Var::Der(u, k) => format!("der{}.{}", scenario.ders[u].id, k.spec().quantity),
         }
     }
 }

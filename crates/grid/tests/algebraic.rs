@@ -3,24 +3,23 @@
 
 mod common;
 
-use common::{assert_at_dc, assert_halving_divides};
-use sdmg_grid::{Network, NetworkBuilder, TerminalModel, Transient, dc_operating_point};
+use common::{assert_at_dc, assert_halving_divides, network};
+use sdmg_grid::{Network, TerminalModel, Transient, dc_operating_point};
 
 /// 0 (C) --RL-- 1 (C = 0, load, terminal) --R-- 2 (C) --RL-- 3 (C = 0, floating) --RL-- 0.
 fn net() -> Network {
-    let mut nb = NetworkBuilder::new();
-    for c in [2e-3, 0.0, 1e-3, 0.0] {
-        nb.add_bus(c);
-    }
-    nb.add_line(0, 1, 0.05, 60e-6);
-    nb.add_line(1, 2, 0.08, 0.0);
-    nb.add_line(2, 3, 0.04, 40e-6);
-    nb.add_line(3, 0, 0.06, 30e-6);
-    nb.add_load(1, 10.0);
-    nb.add_load(2, 25.0);
-    nb.add_terminal(0);
-    nb.add_terminal(1);
-    nb.build().unwrap()
+    let lines = [
+        (0, 1, 0.05, 60e-6),
+        (1, 2, 0.08, 0.0),
+        (2, 3, 0.04, 40e-6),
+        (3, 0, 0.06, 30e-6),
+    ];
+    network(
+        &[2e-3, 0.0, 1e-3, 0.0],
+        &lines,
+        &[(1, 10.0), (2, 25.0)],
+        &[0, 1],
+    )
 }
 
 /// A commanded injection that changes every step (as a controller's output does).

@@ -6,25 +6,26 @@
 mod common;
 
 use common::assert_at_dc;
+use common::network;
 use sdmg_grid::{NetworkBuilder, TerminalModel, Transient, dc_operating_point};
 
 /// Ring 0-1-2-3 plus a resistive junction 4 (C = 0) hanging from bus 2 by an L = 0 line.
 fn net5() -> sdmg_grid::Network {
-    let mut nb = NetworkBuilder::new();
-    for c in [2.2e-3, 1.0e-3, 1.5e-3, 1.2e-3, 0.0] {
-        nb.add_bus(c);
-    }
-    nb.add_line(0, 1, 0.05, 50e-6);
-    nb.add_line(1, 2, 0.07, 0.0);
-    nb.add_line(2, 3, 0.04, 80e-6);
-    nb.add_line(3, 0, 0.06, 0.0);
-    nb.add_line(2, 4, 0.03, 0.0);
-    nb.add_load(1, 20.0); // load 0: on a capacitive bus
-    nb.add_load(4, 15.0); // load 1: on the junction
-    nb.add_load(3, 30.0); // load 2
-    nb.add_terminal(0);
-    nb.add_terminal(2);
-    nb.build().unwrap()
+    let lines = [
+        (0, 1, 0.05, 50e-6),
+        (1, 2, 0.07, 0.0),
+        (2, 3, 0.04, 80e-6),
+        (3, 0, 0.06, 0.0),
+        (2, 4, 0.03, 0.0),
+    ];
+    // Load 0 on a capacitive bus, load 1 on the junction.
+    let loads = [(1, 20.0), (4, 15.0), (3, 30.0)];
+    network(
+        &[2.2e-3, 1.0e-3, 1.5e-3, 1.2e-3, 0.0],
+        &lines,
+        &loads,
+        &[0, 2],
+    )
 }
 
 #[test]

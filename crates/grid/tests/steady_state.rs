@@ -2,6 +2,7 @@
 
 mod common;
 
+use common::network;
 use sdmg_grid::{
     DcSolution, Network, NetworkBuilder, SolverChoice, TerminalModel, Transient, dc_operating_point,
 };
@@ -10,28 +11,19 @@ use sdmg_grid::{
 /// L > 0 lines, bus 2 a resistive junction (C = 0) with a load, bus 5 a junction reached
 /// through L = 0 lines only, terminals on 4 buses.
 fn meshed6() -> Network {
-    let mut nb = NetworkBuilder::new();
     let caps = [2.2e-3, 1.0e-3, 0.0, 1.5e-3, 0.8e-3, 0.0];
-    for c in caps {
-        nb.add_bus(c);
-    }
-    nb.add_line(0, 1, 0.05, 60e-6);
-    nb.add_line(1, 2, 0.08, 0.0);
-    nb.add_line(2, 3, 0.04, 40e-6);
-    nb.add_line(3, 4, 0.10, 0.0);
-    nb.add_line(4, 5, 0.06, 0.0);
-    nb.add_line(5, 0, 0.07, 0.0);
-    nb.add_line(0, 3, 0.12, 100e-6);
-    nb.add_line(1, 4, 0.09, 80e-6);
-    nb.add_load(2, 12.0);
-    nb.add_load(4, 20.0);
-    nb.add_load(5, 30.0);
-    nb.add_load(1, 25.0);
-    nb.add_terminal(0);
-    nb.add_terminal(1);
-    nb.add_terminal(3);
-    nb.add_terminal(4);
-    nb.build().unwrap()
+    let lines = [
+        (0, 1, 0.05, 60e-6),
+        (1, 2, 0.08, 0.0),
+        (2, 3, 0.04, 40e-6),
+        (3, 4, 0.10, 0.0),
+        (4, 5, 0.06, 0.0),
+        (5, 0, 0.07, 0.0),
+        (0, 3, 0.12, 100e-6),
+        (1, 4, 0.09, 80e-6),
+    ];
+    let loads = [(2, 12.0), (4, 20.0), (5, 30.0), (1, 25.0)];
+    network(&caps, &lines, &loads, &[0, 1, 3, 4])
 }
 
 fn rel(a: f64, b: f64) -> f64 {

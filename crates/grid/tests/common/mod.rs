@@ -3,6 +3,30 @@
 
 use sdmg_grid::{Network, NetworkBuilder};
 
+/// The network of the tables: C_b [F] of each bus, the lines (from, to, R [Ω], L [H]), the
+/// loads (bus, R [Ω]) and each terminal's bus.
+pub fn network(
+    buses: &[f64],
+    lines: &[(usize, usize, f64, f64)],
+    loads: &[(usize, f64)],
+    terminals: &[usize],
+) -> Network {
+    let mut nb = NetworkBuilder::new();
+    for &c in buses {
+        nb.add_bus(c);
+    }
+    for &(from, to, r, l) in lines {
+        nb.add_line(from, to, r, l);
+    }
+    for &(bus, r) in loads {
+        nb.add_load(bus, r);
+    }
+    for &bus in terminals {
+        nb.add_terminal(bus);
+    }
+    nb.build().unwrap()
+}
+
 /// The paper's case study: one bus (C_DC = 2.2 mF), one load, 9 converter terminals.
 pub fn single_bus_9_terminals() -> Network {
     let mut nb = NetworkBuilder::new();
