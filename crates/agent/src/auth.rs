@@ -285,10 +285,14 @@ mod tests {
         })
     }
 
+    /// The ends of DERs `ids` of one data plane keyed from `secret`.
+    fn links<const N: usize>(ids: [u32; N], secret: &[u8]) -> [SecureLink; N] {
+        ids.map(|id| SecureLink::new(id, &IDS, secret))
+    }
+
     #[test]
     fn a_sealed_packet_opens_once() {
-        let mut a = SecureLink::new(1, &IDS, b"secret");
-        let mut b = SecureLink::new(2, &IDS, b"secret");
+        let [mut a, mut b] = links([1, 2], b"secret");
         let p = gossip(1, 379.5);
         let s = a.seal(&p, T0);
         assert_eq!(s.bytes().len(), 29 + 8 + 8 + 16);
@@ -309,8 +313,7 @@ mod tests {
 
     #[test]
     fn altered_forged_and_foreign_datagrams_are_refused() {
-        let mut a = SecureLink::new(1, &IDS, b"secret");
-        let mut b = SecureLink::new(2, &IDS, b"secret");
+        let [mut a, mut b] = links([1, 2], b"secret");
         let s = a.seal(&gossip(1, 380.0), T0);
         // Every single bit flipped in the signed part or the tag is caught.
         for byte in 5..s.bytes().len() {
@@ -341,8 +344,7 @@ mod tests {
 
     #[test]
     fn the_replay_window_accepts_late_fresh_counters_only() {
-        let mut a = SecureLink::new(1, &IDS, b"k");
-        let mut b = SecureLink::new(2, &IDS, b"k");
+        let [mut a, mut b] = links([1, 2], b"k");
         let sealed: Vec<Sealed> = (0..100).map(|k| a.seal(&gossip(1, k as f64), T0)).collect();
         // Out of order within the window: accepted once each.
         assert!(b.open(sealed[50].bytes(), T0).is_ok());
@@ -357,8 +359,7 @@ mod tests {
 
     #[test]
     fn a_datagram_older_than_max_age_is_stale_even_for_a_der_that_never_heard_its_sender() {
-        let mut a = SecureLink::new(1, &IDS, b"k");
-        let mut c = SecureLink::new(3, &IDS, b"k");
+        let [mut a, mut c] = links([1, 3], b"k");
         let s = a.seal(&gossip(1, 380.0), T0);
         let late = Instant::from_nanos(T0.nanos() + MAX_AGE.nanos() + 1);
         assert_eq!(
