@@ -1,23 +1,25 @@
 //! Buses without capacitance: algebraic junctions (with and without converter terminals)
 //! and floating junctions between inductive lines.
 
-use sdmg_grid::{Network, NetworkBuilder, TerminalModel, Transient, dc_operating_point};
+mod common;
+
+use common::{assert_at_dc, assert_halving_divides, network};
+use sdmg_grid::{Network, TerminalModel, Transient, dc_operating_point};
 
 /// 0 (C) --RL-- 1 (C = 0, load, terminal) --R-- 2 (C) --RL-- 3 (C = 0, floating) --RL-- 0.
 fn net() -> Network {
-    let mut nb = NetworkBuilder::new();
-    for c in [2e-3, 0.0, 1e-3, 0.0] {
-        nb.add_bus(c);
-    }
-    nb.add_line(0, 1, 0.05, 60e-6);
-    nb.add_line(1, 2, 0.08, 0.0);
-    nb.add_line(2, 3, 0.04, 40e-6);
-    nb.add_line(3, 0, 0.06, 30e-6);
-    nb.add_load(1, 10.0);
-    nb.add_load(2, 25.0);
-    nb.add_terminal(0);
-    nb.add_terminal(1);
-    nb.build().unwrap()
+    let lines = [
+        (0, 1, 0.05, 60e-6),
+        (1, 2, 0.08, 0.0),
+        (2, 3, 0.04, 40e-6),
+        (3, 0, 0.06, 30e-6),
+    ];
+    network(
+        &[2e-3, 0.0, 1e-3, 0.0],
+        &lines,
+        &[(1, 10.0), (2, 25.0)],
+        &[0, 1],
+    )
 }
 
 /// A commanded injection that changes every step (as a controller's output does).
@@ -67,13 +69,7 @@ fn junction_with_terminal_converges_at_second_order() {
         eprintln!("junction network, h/{sub}: max error vs h/64 reference {err:.3e}");
         errors.push(err);
     }
-    for w in errors.windows(2) {
-        let ratio = w[0] / w[1];
-        assert!(
-            (3.5..4.5).contains(&ratio),
-            "halving h divided the error by {ratio}"
-        );
-    }
+    assert_halving_divides(&errors, 3.5..4.5);
 }
 
 #[test]
@@ -90,12 +86,7 @@ fn junctions_reach_the_dc_point() {
     for _ in 0..20_000 {
         sim.step(&u).unwrap();
     }
-    for (b, &v) in sim.bus_voltages().iter().enumerate() {
-        assert!(
-            (v - dc.bus_voltages[b]).abs() < 1e-9 * dc.bus_voltages[b],
-            "bus {b}"
-        );
-    }
+    assert_at_dc(sim.bus_voltages(), &dc.bus_voltages, 1e-9);
     // Starting from the DC point (held injections set first: the junction carries one).
     let mut sim = Transient::new(&n, 1e-4).unwrap();
     sim.set_held_injections(&u).unwrap();
@@ -104,10 +95,5 @@ fn junctions_reach_the_dc_point() {
     for _ in 0..100 {
         sim.step(&u).unwrap();
     }
-    for (b, &v) in sim.bus_voltages().iter().enumerate() {
-        assert!(
-            (v - dc.bus_voltages[b]).abs() < 1e-10 * dc.bus_voltages[b],
-            "bus {b}"
-        );
-    }
+    assert_at_dc(sim.bus_voltages(), &dc.bus_voltages, 1e-10);
 }

@@ -3,6 +3,30 @@
 
 use sdmg_grid::{Network, NetworkBuilder};
 
+/// The network of the tables: C_b [F] of each bus, the lines (from, to, R [Ω], L [H]), the
+/// loads (bus, R [Ω]) and each terminal's bus.
+pub fn network(
+    buses: &[f64],
+    lines: &[(usize, usize, f64, f64)],
+    loads: &[(usize, f64)],
+    terminals: &[usize],
+) -> Network {
+    let mut nb = NetworkBuilder::new();
+    for &c in buses {
+        nb.add_bus(c);
+    }
+    for &(from, to, r, l) in lines {
+        nb.add_line(from, to, r, l);
+    }
+    for &(bus, r) in loads {
+        nb.add_load(bus, r);
+    }
+    for &bus in terminals {
+        nb.add_terminal(bus);
+    }
+    nb.build().unwrap()
+}
+
 /// The paper's case study: one bus (C_DC = 2.2 mF), one load, 9 converter terminals.
 pub fn single_bus_9_terminals() -> Network {
     let mut nb = NetworkBuilder::new();
@@ -91,4 +115,27 @@ pub fn injections_for(net: &Network, scale: f64) -> Vec<f64> {
     (0..net.n_terminals())
         .map(|j| per * scale * (1.0 + 0.1 * ((j % 5) as f64 - 2.0)))
         .collect()
+}
+
+/// Asserts that each error of `errors`, measured at step sizes halved in turn, is the one
+/// before it divided by a ratio in `ratios` (about 4 for a second-order method).
+pub fn assert_halving_divides(errors: &[f64], ratios: std::ops::Range<f64>) {
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            ratios.contains(&ratio),
+            "halving h divided the error by {ratio}"
+        );
+    }
+}
+
+/// Asserts that every bus voltage is within `rel`·|v_dc| of its DC operating point.
+pub fn assert_at_dc(voltages: &[f64], dc: &[f64], rel: f64) {
+    assert_eq!(voltages.len(), dc.len());
+    for (b, (&v, &v_dc)) in voltages.iter().zip(dc).enumerate() {
+        assert!(
+            (v - v_dc).abs() < rel * v_dc.abs(),
+            "bus {b}: {v} against {v_dc}"
+        );
+    }
 }
