@@ -1,5 +1,5 @@
-//! The sdmg co-simulation, in four layers (docs/architecture.md; a module imports from its own
-//! layer or a lower one, `scripts/modgraph crates/sim/src` checks it):
+//! The sdmg co-simulation, in four layers, one folder each (docs/architecture.md; a module
+//! imports from its own layer or a lower one, `scripts/modgraph crates/sim/src` checks it):
 //!
 //! - base: [`keys`] (what every event parser reads through, and [`keys::ScenarioError`]),
 //!   [`rng`] (seeded streams), [`wireless`] (unit-disk geometry);
@@ -12,22 +12,17 @@
 //! - runtime: [`world`] (the co-simulation loop), [`channel`] (the wireless data plane),
 //!   [`network`] (the scenario's grid for `sdmg-grid`), [`noise`].
 
-pub mod attack;
-pub mod channel;
-pub mod generation;
-pub mod keys;
-pub mod metrics;
-pub mod network;
-pub mod noise;
-pub mod ptch;
-pub mod rng;
-pub mod scenario;
-pub mod selection;
-pub mod series;
-pub mod summary;
-pub mod table;
-pub mod wireless;
-pub mod world;
+pub mod base;
+pub mod input;
+pub mod output;
+pub mod runtime;
+
+// Each module by its own name too (`sdmg_sim::scenario`, `crate::world`): the layers are
+// folders, the paths the concepts.
+pub use base::{keys, rng, wireless};
+pub use input::{attack, generation, ptch, scenario, selection};
+pub use output::{metrics, series, summary, table};
+pub use runtime::{channel, network, noise, world};
 
 pub use series::{DerMode, RowSink};
 pub use world::{

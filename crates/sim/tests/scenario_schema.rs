@@ -138,7 +138,7 @@ fn every_scenario_file_of_the_repo_validates() {
     let files = scenario_files();
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     for known in [
-        "crates/sim/src/scenario/case_study.toml",
+        "crates/sim/src/input/scenario/case_study.toml",
         "crates/sim/tests/fixtures/short-campaign.toml",
         "examples/fourteen-ders.toml",
     ] {

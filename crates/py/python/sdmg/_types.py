@@ -134,7 +134,7 @@ class SelectOutput(TypedDict):
 
 class PtchOutput(TypedDict):
     """``sdmg ptch --json``: the paper's dimensioning, and the resilient channel's (a dict
-    of the keys in crates/sim/src/ptch.rs, ``Resilient``) when that is the protocol."""
+    of the keys in crates/sim/src/input/ptch.rs, ``Resilient``) when that is the protocol."""
 
     backoff_window: int
     p_c: float

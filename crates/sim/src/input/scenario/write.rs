@@ -297,7 +297,7 @@ mod tests {
     }
 
     /// Every event kind and every optional key of each.
-    const EVERY_EVENT: &str = include_str!("../../tests/fixtures/every-event.toml");
+    const EVERY_EVENT: &str = include_str!("../../../tests/fixtures/every-event.toml");
 
     #[test]
     fn every_event_kind_round_trips() {
