@@ -3,10 +3,10 @@
 
 mod common;
 use common::{SHORT, campaign, merged, run_in_pool, shard_texts};
+use sdmg_experiments::Experiment;
 use sdmg_experiments::campaign::RunRecord;
 use sdmg_experiments::campaign::measure::PolicyRun;
 use sdmg_experiments::shard::{self, Shard, ShardFile};
-use sdmg_experiments::Experiment;
 use sdmg_sim::scenario::Policy;
 use sdmg_sim::{Options, run as simulate};
 
