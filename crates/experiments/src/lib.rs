@@ -29,6 +29,7 @@ mod sweep;
 pub mod attack;
 pub mod campaign;
 pub mod draw;
+pub mod pipeline;
 pub mod realizations;
 pub mod result;
 pub mod security;
@@ -39,7 +40,8 @@ pub mod topologies;
 
 pub use error::ExperimentError;
 pub use header::{CampaignParams, Header, Kind, MAX_INDEX};
-pub use sweep::{compute, in_pool, run};
+pub use pipeline::{Job, Output, Request, Source, Sweep};
+pub use sweep::{compute, run};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};

@@ -38,22 +38,6 @@ pub fn run<E: Experiment>(
     experiment.finish(&records)
 }
 
-/// Runs `f` in a rayon pool of `threads` workers (`None`: in the pool already installed,
-/// by default rayon's global one with a worker per core). The experiments' results do not
-/// depend on it; the error is the pool's, when its threads cannot start.
-pub fn in_pool<T: Send>(
-    threads: Option<usize>,
-    f: impl FnOnce() -> T + Send,
-) -> Result<T, rayon::ThreadPoolBuildError> {
-    match threads {
-        None => Ok(f()),
-        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()?
-            .install(f)),
-    }
-}
-
 fn to_usize(i: u64) -> usize {
     // Sizes are bounded by MAX_INDEX² < 2^64 and the records must fit in memory anyway.
     usize::try_from(i).expect("index range fits in memory")

@@ -3,8 +3,8 @@
 //! a directory as
 //! `result.json`, CSV tables and PNG/SVG plots.
 //!
-//! The computation lives in `sdmg_experiments`; here are the flags, the thread pool,
-//! the progress bar, shard files and the output files.
+//! The computation, from the scenario to the output, is `sdmg_experiments`' pipeline; here
+//! are the flags, the progress bar and the writers of the output files.
 
 pub mod attack;
 mod campaign;
@@ -16,6 +16,7 @@ mod sweep;
 mod topologies;
 
 use crate::error::Result;
+use sweep::Args as SweepCommand;
 
 pub use files::write_text;
 
@@ -29,32 +30,32 @@ pub struct Args {
 enum Command {
     /// Fig. 9: DVSSS over N draws of the capacities P_M on the scenario's wireless graph,
     /// against the static set: histogram of the selected sets, P(J^cq < x)
-    Realizations(realizations::Args),
+    Realizations(SweepCommand<sweep::RealizationsArg>),
     /// Fig. 10: G wireless layouts (1: the scenario's, others random in its area), N draws
     /// of P_M and P_d on each: boxplots of J^cq for the most frequent set and for DVSSS
-    Topologies(topologies::Args),
+    Topologies(SweepCommand<topologies::Sizes>),
     /// Figs. 7–8, Table III: the static set without and with the jammer, DVSSS with it:
     /// PCC voltage and DER currents over time, J^cq and J^sc per period
     Attack(attack::Args),
     /// The fault campaign: N random variants of the scenario (jammer, packet loss, load
     /// steps, trips), each simulated with DVSSS and with the static set: agreement, J^sc,
     /// bus-voltage band per period
-    Campaign(campaign::Args),
+    Campaign(SweepCommand<campaign::Sizes>),
     /// The attack × defence matrix: every attack (none, jam, forge-v, forge-i, replay,
     /// insider-v) against every defence (none, auth, auth+resilient, all), N runs per cell:
     /// bus-voltage deviation, J^sc per period, aim reached, packets refused, DERs flagged
-    Security(security::Args),
+    Security(SweepCommand<security::Sizes>),
     /// Combine the shard files of one `--shard K/N` sweep into the result of a single run
     Merge(merge::Args),
 }
 
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
-        Command::Realizations(a) => realizations::run(a),
-        Command::Topologies(a) => topologies::run(a),
+        Command::Realizations(a) => sweep::run(a),
+        Command::Topologies(a) => sweep::run(a),
         Command::Attack(a) => attack::run(a),
-        Command::Campaign(a) => campaign::run(a),
-        Command::Security(a) => security::run(a),
+        Command::Campaign(a) => sweep::run(a),
+        Command::Security(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
     }
 }

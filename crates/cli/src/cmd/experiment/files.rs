@@ -129,13 +129,6 @@ pub fn json_text(value: &impl Serialize) -> Result<String> {
     Ok(text)
 }
 
-/// `value` as one line of JSON: shard files, which are read by programs and can be large.
-pub fn json_line(value: &impl Serialize) -> Result<String> {
-    let mut text = serde_json::to_string(value).map_err(CliError::run)?;
-    text.push('\n');
-    Ok(text)
-}
-
 /// A set of DER ids as `{1, 2, 4, 5}`, the way plots and tables show it.
 pub fn set_label(ids: &[u32]) -> String {
     crate::table::id_set(ids)

@@ -1,14 +1,11 @@
 //! `sdmg experiment merge DIR... --out DIR`: the shard files of one sweep, checked and
 //! combined, give the output directory a single run would have written, byte for byte.
 
-use super::{campaign, files, realizations, security, topologies};
+use super::files;
+use super::sweep::{job, pipeline_error, write};
 use crate::error::{CliError, Result};
-use sdmg_experiments::campaign::Campaign;
-use sdmg_experiments::realizations::Realizations;
-use sdmg_experiments::security::SecurityMatrix;
-use sdmg_experiments::shard::{self, Loaded, MergeError};
-use sdmg_experiments::topologies::Topologies;
-use sdmg_experiments::{Experiment, Kind};
+use sdmg_experiments::Sweep;
+use sdmg_experiments::shard;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -36,55 +33,15 @@ pub fn run(args: &Args) -> Result<()> {
         let name = path.display().to_string();
         let text = fs::read_to_string(&path)
             .map_err(|e| CliError::input(format!("{name}: cannot read: {e}")))?;
-        shards.push(shard::parse(&name, &text).map_err(merge_error)?);
+        shards.push(shard::parse(&name, &text).map_err(CliError::input)?);
     }
-    let header = shard::same_experiment(&shards)
-        .map_err(merge_error)?
-        .clone();
-    // Before the experiment is set up: its size is then bounded by the records read.
-    shard::check_cover(&mut shards, shard::total(&header)).map_err(merge_error)?;
-    // The scenario travels inside the shards; messages about it name the first shard.
-    let origin = format!("{} (its scenario)", shards[0].name);
+    let sweep = Sweep::of_shards(&mut shards).map_err(pipeline_error)?;
     files::create_dir(&args.out)?;
-    let how = files::TableFormat::of(args.format, &header);
-    match header.experiment {
-        Kind::Realizations => {
-            let experiment =
-                Realizations::new(header, &origin).map_err(super::sweep::experiment_error)?;
-            let output = combine(&experiment, shards)?;
-            realizations::write(&output, &args.out, args.json, &how)
-        }
-        Kind::Topologies => {
-            let experiment =
-                Topologies::new(header, &origin).map_err(super::sweep::experiment_error)?;
-            let output = combine(&experiment, shards)?;
-            topologies::write(&output, &args.out, args.json, &how)
-        }
-        Kind::Campaign => {
-            let experiment =
-                Campaign::new(header, &origin).map_err(super::sweep::experiment_error)?;
-            let output = combine(&experiment, shards)?;
-            campaign::write(&output, &args.out, args.json, &how)
-        }
-        Kind::Security => {
-            let experiment =
-                SecurityMatrix::new(header, &origin).map_err(super::sweep::experiment_error)?;
-            let output = combine(&experiment, shards)?;
-            let worst = security::simulate_worst(&experiment, &output)?;
-            security::write(&experiment, &output, &worst, &args.out, args.json, &how)
-        }
-    }
-}
-
-fn combine<E: Experiment>(experiment: &E, shards: Vec<Loaded>) -> Result<E::Output> {
-    let records = shard::merge(experiment, shards).map_err(merge_error)?;
-    experiment
-        .finish(&records)
-        .map_err(super::sweep::experiment_error)
-}
-
-fn merge_error(e: MergeError) -> CliError {
-    CliError::input(e)
+    let how = files::TableFormat::of(args.format, sweep.header());
+    let output = sweep
+        .merge(shards, &job(None, &|_| {}))
+        .map_err(pipeline_error)?;
+    write(&output, &args.out, args.json, &how)
 }
 
 /// The shard files named by `inputs`: files as given, directories' `shard-K-of-N.json`

@@ -1,67 +1,40 @@
 //! `sdmg experiment realizations` (Fig. 9) and its output directory:
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
-use super::files::{self, set_label};
-use super::sweep::{self, RealizationsArg, SweepArgs};
-use crate::error::Result;
+use super::files::{TableFormat, set_label};
+use super::sweep::{OutputFiles, RealizationsArg, Sizes};
+use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::lines::{LinePlot, Marker, Series};
 use crate::plot::{self, style};
 use crate::table::Table;
 use plotters::prelude::SeriesLabelPosition;
-use sdmg_experiments::realizations::{Realizations, RealizationsOutput};
-use sdmg_experiments::{Experiment, Header, Kind};
+use sdmg_experiments::Request;
+use sdmg_experiments::realizations::RealizationsOutput;
 use std::path::Path;
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(flatten)]
-    n: RealizationsArg,
-    #[command(flatten)]
-    sweep: SweepArgs,
-}
-
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(
-        Kind::Realizations,
-        src.text,
-        seed,
-        args.n.realizations,
-        None,
-    );
-    let experiment = Realizations::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
-
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    out: &RealizationsOutput,
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let result_json = files::json_text(&out.result)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-
-    files::write_tables(dir, &out.tables(), how)?;
-
-    plot::save(&histogram_plot(out), dir, "histogram").map_err(crate::error::CliError::run)?;
-    plot::save(&cdf_plot(out), dir, "cdf").map_err(crate::error::CliError::run)?;
-
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, histogram.{{csv,png,svg}}, cdf.{{csv,png,svg}}, samples.csv",
-            dir.display()
-        );
+impl Sizes for RealizationsArg {
+    fn request(&self) -> Request {
+        Request::Realizations {
+            realizations: self.realizations,
+        }
     }
-    Ok(())
+}
+
+impl OutputFiles for RealizationsOutput {
+    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
+        plot::save(&histogram_plot(self), dir, "histogram").map_err(CliError::run)?;
+        plot::save(&cdf_plot(self), dir, "cdf").map_err(CliError::run)?;
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        describe(self)
+    }
+
+    fn listing(&self) -> String {
+        "result.json, histogram.{csv,png,svg}, cdf.{csv,png,svg}, samples.csv".into()
+    }
 }
 
 /// The most sets one histogram plot shows; `histogram.csv` has them all.

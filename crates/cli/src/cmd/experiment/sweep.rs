@@ -1,22 +1,22 @@
-//! What every experiment command shares: the flags of a sweep, the scenario, the thread
-//! pool, the progress bar, and the choice between a whole run and one shard.
+//! What every sweep command shares: its flags, the scenario file, the progress bar around
+//! the pipeline ([`sdmg_experiments::pipeline`]), and the output directory of a whole run
+//! (or a merge) or the shard file of a slice.
 
-use super::files;
+use super::files::{self, TableFormat};
 use crate::cmd::print_json;
 use crate::error::{CliError, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use sdmg_experiments::shard::{Shard, ShardFile};
-use sdmg_experiments::{Experiment, ExperimentError, MAX_INDEX, compute, run};
-use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_experiments::pipeline::{Job, MAX_THREADS, Outcome, Output, PipelineError, Slice};
+use sdmg_experiments::security::worst::WorstRunError;
+use sdmg_experiments::shard::Shard;
+use sdmg_experiments::{ExperimentError, MAX_INDEX, Request, Source, Sweep};
+use sdmg_sim::RunError;
 use serde_json::json;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The most worker threads `--threads` starts. More than the cores gain nothing, and every
-/// thread reserves a stack: 4096 of them under a memory limit ended in a worker thread's
-/// panic (std's own, when it cannot map the thread's signal stack) or an aborted allocation
-/// rather than an error.
-pub const MAX_THREADS: u64 = 256;
+/// Interval between the recorded samples of the security matrix's worst runs [s].
+const WORST_RECORD_EVERY: f64 = 5e-3;
 
 /// N, realizations (per graph), of the realizations and topologies experiments.
 #[derive(clap::Args, Debug)]
@@ -25,6 +25,20 @@ pub struct RealizationsArg {
     #[arg(long, value_name = "N", default_value_t = 1000,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     pub realizations: u64,
+}
+
+/// A sweep command's flags: its own `S` (its sizes), then those of every sweep.
+#[derive(clap::Args, Debug)]
+pub struct Args<S: clap::Args> {
+    #[command(flatten)]
+    pub sizes: S,
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+}
+
+/// A sweep command's own flags, which say what it asks the pipeline for.
+pub trait Sizes {
+    fn request(&self) -> Request;
 }
 
 /// Flags of every sweep.
@@ -55,23 +69,10 @@ pub struct SweepArgs {
     pub threads: Option<u64>,
 }
 
-/// A scenario with the text it came from.
-pub struct Source {
-    pub text: String,
-    /// Names it in messages.
-    pub origin: String,
-    pub scenario: Scenario,
-}
-
 /// The scenario file, or the embedded case study.
 pub fn source(path: Option<&Path>) -> Result<Source> {
     let Some(path) = path else {
-        let origin = "<embedded case study>".to_string();
-        return Ok(Source {
-            scenario: Scenario::from_toml_str(CASE_STUDY, &origin).map_err(CliError::from)?,
-            text: CASE_STUDY.to_string(),
-            origin,
-        });
+        return Source::case_study().map_err(CliError::from);
     };
     // Parse first: it reports unreadable and non-UTF-8 files with their position.
     let scenario = crate::cmd::load_scenario(path)?;
@@ -92,37 +93,90 @@ pub fn experiment_error(e: ExperimentError) -> CliError {
     }
 }
 
-/// A whole run (`write` gets the result) or, with `--shard`, one slice to a shard file.
-pub fn execute<E: Experiment>(
-    experiment: &E,
-    args: &SweepArgs,
-    write: impl FnOnce(&E::Output) -> Result<()> + Send,
-) -> Result<()> {
-    let pool = pool(args.threads)?;
+/// Bad input (exit 2), or a worst run that stopped, a pool that did not start, or an output
+/// that cannot be written (exit 1).
+pub fn pipeline_error(e: PipelineError) -> CliError {
+    match e {
+        PipelineError::Experiment(e) | PipelineError::WorstRun(WorstRunError::Experiment(e)) => {
+            experiment_error(e)
+        }
+        PipelineError::Merge(e) => CliError::input(e),
+        PipelineError::WorstRun(WorstRunError::Run {
+            source: RunError::Setup(msg),
+            ..
+        }) => CliError::input(msg),
+        PipelineError::Json(e) => CliError::run(e),
+        e => CliError::run(e),
+    }
+}
+
+/// The pipeline's job: `threads`, the security matrix's worst runs, `progress`.
+pub fn job(threads: Option<u64>, progress: &(dyn Fn(u64) + Sync)) -> Job<'_> {
+    Job {
+        threads: threads.map(|t| t as usize),
+        worst_runs: Some(WORST_RECORD_EVERY),
+        progress,
+    }
+}
+
+/// Runs the sweep a command asks for on the flags' scenario and seed: the whole run to the
+/// output directory or, with `--shard`, one slice to a shard file.
+pub fn run<S: clap::Args + Sizes>(args: &Args<S>) -> Result<()> {
+    let (request, args) = (args.sizes.request(), &args.sweep);
+    let source = source(args.scenario.as_deref())?;
+    let sweep = Sweep::new(&request, source, args.seed).map_err(experiment_error)?;
+    let how = TableFormat::of(args.format, sweep.header());
     files::create_dir(&args.out)?;
-    let unit = experiment.header().experiment.unit();
-    let Some(shard) = args.shard else {
-        let bar = progress(experiment.len(), unit);
-        let output = pool.install(|| run(experiment, &|k| bar.inc(k)));
-        bar.finish_and_clear();
-        let output = output.map_err(experiment_error)?;
-        // In the pool too: what `write` computes in parallel (the security matrix's worst
-        // runs) keeps to --threads.
-        return pool.install(move || write(&output));
-    };
-    let range = shard.range(experiment.len());
-    let bar = progress(range.end - range.start, unit);
-    let records = pool.install(|| compute(experiment, range.clone(), &|k| bar.inc(k)));
+    let range = sweep.range(args.shard);
+    let bar = progress(range.end - range.start, sweep.header().experiment.unit());
+    let outcome = sweep.run(args.shard, &job(args.threads, &|k| bar.inc(k)));
     bar.finish_and_clear();
-    let file = ShardFile::new(
-        experiment.header().clone(),
-        shard,
-        experiment.len(),
-        records.map_err(experiment_error)?,
-    );
-    let path = args.out.join(shard.file_name());
-    files::write_text(&path, &files::json_line(&file)?)?;
-    if args.json {
+    match outcome.map_err(pipeline_error)? {
+        Outcome::Whole(output) => write(&output, &args.out, args.json, &how),
+        Outcome::Slice(slice) => write_slice(&slice, &args.out, args.json),
+    }
+}
+
+/// What a sweep's output directory holds beyond `result.json` and the tables, and what
+/// stdout says of it.
+pub trait OutputFiles {
+    /// Writes the plots (with their data) to `dir`.
+    fn plots(&self, dir: &Path, how: &TableFormat) -> Result<()>;
+    /// The result on the terminal.
+    fn describe(&self) -> String;
+    /// The files written, as listed after `wrote DIR: `.
+    fn listing(&self) -> String;
+}
+
+/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
+pub fn write(output: &Output, dir: &Path, json: bool, how: &TableFormat) -> Result<()> {
+    let result_json = output.result_json().map_err(CliError::run)?;
+    files::write_text(&dir.join("result.json"), &result_json)?;
+    files::write_tables(dir, &output.tables(), how)?;
+    let files: &dyn OutputFiles = match output {
+        Output::Realizations(o) => &**o,
+        Output::Topologies(o) => &**o,
+        Output::Campaign(o) => &**o,
+        Output::Security(o) => &**o,
+    };
+    files.plots(dir, how)?;
+    if json {
+        print!("{result_json}");
+    } else {
+        print!("{}", files.describe());
+        println!("wrote {}: {}", dir.display(), files.listing());
+    }
+    Ok(())
+}
+
+/// Writes a slice's shard file to `dir`, then says where it went.
+fn write_slice(slice: &Slice, dir: &Path, json: bool) -> Result<()> {
+    let Slice {
+        shard, range, len, ..
+    } = slice;
+    let path = dir.join(shard.file_name());
+    files::write_text(&path, &slice.text)?;
+    if json {
         print_json(&json!({
             "shard": shard.to_string(),
             "start": range.start,
@@ -131,29 +185,14 @@ pub fn execute<E: Experiment>(
         }))
     } else {
         println!(
-            "shard {shard}: indices {}..{} of {}, wrote {}",
+            "shard {shard}: indices {}..{} of {len}, wrote {}",
             range.start,
             range.end,
-            experiment.len(),
             path.display()
         );
         println!("combine all N shards with `sdmg experiment merge DIR... --out DIR`");
         Ok(())
     }
-}
-
-/// A pool of `threads` workers (all cores by default), local to this run.
-fn pool(threads: Option<u64>) -> Result<rayon::ThreadPool> {
-    let n = threads.map_or(0, |t| t as usize); // 0: rayon's default, one per core
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .map_err(|e| {
-            CliError::run(format!(
-                "cannot start {n} worker threads: {e}; lower --threads (the result does not \
-                 depend on it)"
-            ))
-        })
 }
 
 /// A bar on stderr, drawn only when stderr is a terminal; `unit` names what is counted.

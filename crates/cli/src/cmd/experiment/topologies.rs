@@ -1,69 +1,49 @@
 //! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
-use super::files::{self, set_label};
-use super::sweep::{self, RealizationsArg, SweepArgs};
+use super::files::{TableFormat, set_label};
+use super::sweep::{self, OutputFiles, RealizationsArg};
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
 use crate::table::Table;
 use sdmg_experiments::stats::BoxStats;
-use sdmg_experiments::topologies::{Topologies, TopologiesOutput};
-use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
+use sdmg_experiments::topologies::TopologiesOutput;
+use sdmg_experiments::{MAX_INDEX, Request};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct Sizes {
     /// G, wireless layouts: graph 1 is the scenario's, the others random in its area
     #[arg(long, value_name = "G", default_value_t = 20,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     graphs: u64,
     #[command(flatten)]
     n: RealizationsArg,
-    #[command(flatten)]
-    sweep: SweepArgs,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(
-        Kind::Topologies,
-        src.text,
-        seed,
-        args.n.realizations,
-        Some(args.graphs),
-    );
-    let experiment = Topologies::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
-
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    out: &TopologiesOutput,
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let r = &out.result;
-    let result_json = files::json_text(r)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-
-    files::write_tables(dir, &out.tables(), how)?;
-    plot::save(&boxplot(out), dir, "boxplots").map_err(CliError::run)?;
-
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, boxplots.{{csv,png,svg}}, outliers.csv, layouts.csv, samples.csv",
-            dir.display()
-        );
+impl sweep::Sizes for Sizes {
+    fn request(&self) -> Request {
+        Request::Topologies {
+            graphs: self.graphs,
+            realizations: self.n.realizations,
+        }
     }
-    Ok(())
+}
+
+impl OutputFiles for TopologiesOutput {
+    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
+        plot::save(&boxplot(self), dir, "boxplots").map_err(CliError::run)?;
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        describe(self)
+    }
+
+    fn listing(&self) -> String {
+        "result.json, boxplots.{csv,png,svg}, outliers.csv, layouts.csv, samples.csv".into()
+    }
 }
 
 fn boxplot(out: &TopologiesOutput) -> BoxPlot {

@@ -5,18 +5,16 @@
 
 mod plots;
 
-use super::files;
-use super::sweep::{self, SweepArgs};
+use super::files::{self, TableFormat};
+use super::sweep::{self, OutputFiles};
 use crate::error::{CliError, Result};
 use crate::plot;
-use sdmg_experiments::campaign::Campaign;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
-use sdmg_experiments::campaign::setup;
-use sdmg_experiments::{CampaignParams, Experiment, Header, MAX_INDEX};
+use sdmg_experiments::{MAX_INDEX, Request};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct Sizes {
     /// N, runs: variants of the scenario, each simulated with DVSSS and with the static set
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     runs: u64,
@@ -27,44 +25,34 @@ pub struct Args {
     /// Draw no DER trips (the other draws stay the same)
     #[arg(long)]
     no_trips: bool,
-    #[command(flatten)]
-    sweep: SweepArgs,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let periods = setup::periods(&src.scenario, &src.origin, args.duration)
-        .map_err(sweep::experiment_error)?;
-    let params = CampaignParams {
-        periods,
-        trips: !args.no_trips,
-    };
-    let header = Header::campaign(src.text, seed, args.runs, params);
-    let experiment = Campaign::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
-
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(out: &CampaignOutput, dir: &Path, json: bool, how: &files::TableFormat) -> Result<()> {
-    let result_json = files::json_text(&out.result)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-    files::write_tables(dir, &out.tables(), how)?;
-    plot::save(&plots::cdf(out), dir, "cdf").map_err(CliError::run)?;
-    plot::save(&plots::agreement(out), dir, "agreement").map_err(CliError::run)?;
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, periods.csv, runs.csv, load_steps.csv, cdf.{{csv,png,svg}}, \
-             agreement.{{csv,png,svg}}",
-            dir.display()
-        );
+impl sweep::Sizes for Sizes {
+    fn request(&self) -> Request {
+        Request::Campaign {
+            runs: self.runs,
+            duration: self.duration,
+            trips: !self.no_trips,
+        }
     }
-    Ok(())
+}
+
+impl OutputFiles for CampaignOutput {
+    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
+        plot::save(&plots::cdf(self), dir, "cdf").map_err(CliError::run)?;
+        plot::save(&plots::agreement(self), dir, "agreement").map_err(CliError::run)?;
+        Ok(())
+    }
+
+    fn describe(&self) -> String {
+        describe(self)
+    }
+
+    fn listing(&self) -> String {
+        "result.json, periods.csv, runs.csv, load_steps.csv, cdf.{csv,png,svg}, \
+         agreement.{csv,png,svg}"
+            .into()
+    }
 }
 
 /// `count/of (x %)`, or `count/0` when nothing was counted.

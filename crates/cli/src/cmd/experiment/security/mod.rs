@@ -7,70 +7,50 @@
 
 mod plots;
 
-pub use plots::simulate_worst;
-
-use super::files;
-use super::sweep::{self, SweepArgs};
+use super::files::{self, TableFormat};
+use super::sweep::{self, OutputFiles};
 use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::Table;
+use sdmg_experiments::pipeline::SecurityRun;
 use sdmg_experiments::security::SecurityMatrix;
 use sdmg_experiments::security::result::{SecurityOutput, Share, Spread};
-use sdmg_experiments::security::worst::WorstRun;
-use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
+use sdmg_experiments::{MAX_INDEX, Request};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct Sizes {
     /// N, runs per cell: each draws the run seed, the target DER (among the static set) and
     /// the attack's start; 10 take about 30 s on the case study on 2 cores
     #[arg(long, value_name = "N", default_value_t = 10,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
     runs: u64,
-    #[command(flatten)]
-    sweep: SweepArgs,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(Kind::Security, src.text, seed, args.runs, None);
-    let matrix = SecurityMatrix::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, matrix.header());
-    sweep::execute(&matrix, a, |out| {
-        let worst = plots::simulate_worst(&matrix, out)?;
-        write(&matrix, out, &worst, &a.out, a.json, &how)
-    })
+impl sweep::Sizes for Sizes {
+    fn request(&self) -> Request {
+        Request::Security { runs: self.runs }
+    }
 }
 
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    m: &SecurityMatrix,
-    out: &SecurityOutput,
-    worst: &[WorstRun],
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let result_json = files::json_text(&out.result)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-    files::write_tables(dir, &out.tables(m), how)?;
-    plot::save(&plots::aim(out), dir, "aim").map_err(CliError::run)?;
-    plots::worst_runs(worst, dir, how)?;
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, security.csv, runs.csv, aim.{{csv,png,svg}}, and per attack \
+impl OutputFiles for SecurityRun {
+    fn plots(&self, dir: &Path, how: &TableFormat) -> Result<()> {
+        plot::save(&plots::aim(&self.output), dir, "aim").map_err(CliError::run)?;
+        plots::worst_runs(&self.worst, dir, how)
+    }
+
+    fn describe(&self) -> String {
+        describe(&self.output)
+    }
+
+    fn listing(&self) -> String {
+        format!(
+            "result.json, security.csv, runs.csv, aim.{{csv,png,svg}}, and per attack \
              worst/ATTACK/{{none,{}}}/ with summary.json, voltage.{{csv,png,svg}}, \
              currents.{{csv,png,svg}}",
-            dir.display(),
             SecurityMatrix::strongest()
-        );
+        )
     }
-    Ok(())
 }
 
 /// `count/of`, or `-` without an aim.

@@ -1,20 +1,16 @@
 //! The matrix's plots: how often each attack reached its aim per defence (bars), and the time
 //! series of each attack's worst run without a defence and with the strongest (simulated
-//! again with recording by the experiment, [`SecurityMatrix::worst_runs`]).
+//! again with recording by the experiment,
+//! [`sdmg_experiments::security::SecurityMatrix::worst_runs`]).
 
 use super::super::attack::{Trace, plots};
 use super::super::files;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::timeseries::PALETTE;
-use sdmg_experiments::security::SecurityMatrix;
 use sdmg_experiments::security::result::SecurityOutput;
-use sdmg_experiments::security::worst::{WorstRun, WorstRunError};
-use sdmg_sim::RunError;
+use sdmg_experiments::security::worst::WorstRun;
 use std::path::Path;
-
-/// Interval between the recorded samples of the worst runs' time series [s].
-const RECORD_EVERY: f64 = 5e-3;
 
 /// `aim.{png,svg}`: the share of runs in which each attack reached its aim, per defence.
 pub fn aim(out: &SecurityOutput) -> BarChart {
@@ -66,17 +62,4 @@ pub fn worst_runs(runs: &[WorstRun], dir: &Path, how: &files::TableFormat) -> Re
         plots(&w.scenario, &title, &w.summary, &trace, &out, how)?;
     }
     Ok(())
-}
-
-/// The worst runs of `out`, simulated again with recording (see
-/// [`SecurityMatrix::worst_runs`]).
-pub fn simulate_worst(m: &SecurityMatrix, out: &SecurityOutput) -> Result<Vec<WorstRun>> {
-    m.worst_runs(out, RECORD_EVERY).map_err(|e| match e {
-        WorstRunError::Experiment(e) => super::super::sweep::experiment_error(e),
-        WorstRunError::Run {
-            source: RunError::Setup(msg),
-            ..
-        } => CliError::input(msg),
-        e => CliError::run(e.to_string()),
-    })
 }
