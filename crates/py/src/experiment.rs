@@ -16,46 +16,24 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString};
 use sdmg_experiments::attack::{self, AttackError, RUNS};
-use sdmg_experiments::campaign::result::CampaignOutput;
-use sdmg_experiments::campaign::{Campaign, setup};
-use sdmg_experiments::realizations::{Realizations, RealizationsOutput};
-use sdmg_experiments::security::SecurityMatrix;
-use sdmg_experiments::security::result::SecurityOutput;
-use sdmg_experiments::shard::{self, MergeError, Shard, ShardFile};
-use sdmg_experiments::tables::Tables;
-use sdmg_experiments::topologies::{Topologies, TopologiesOutput};
-use sdmg_experiments::{
-    CampaignParams, Experiment, ExperimentError, Header, Kind, compute, in_pool,
-};
+use sdmg_experiments::pipeline::{Job, MAX_THREADS, Outcome, Output, PipelineError};
+use sdmg_experiments::shard::{self, Shard};
+use sdmg_experiments::{ExperimentError, Header, Request, Source, Sweep};
 use serde::Serialize;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// The most worker threads `threads` starts (the CLI's `--threads` bound).
-const MAX_THREADS: u64 = 256;
-
 /// Why an experiment gave no output, found without the GIL.
 enum Failure {
-    Experiment(ExperimentError),
-    Merge(MergeError),
+    Pipeline(PipelineError),
     Attack(AttackError),
-    /// The thread pool did not start.
-    Pool(String),
-    /// A bug: an output that cannot be written as JSON.
-    Internal(String),
     /// The exception the progress callback raised.
     Callback(PyErr),
 }
 
-impl From<ExperimentError> for Failure {
-    fn from(e: ExperimentError) -> Failure {
-        Failure::Experiment(e)
-    }
-}
-
-impl From<MergeError> for Failure {
-    fn from(e: MergeError) -> Failure {
-        Failure::Merge(e)
+impl<E: Into<PipelineError>> From<E> for Failure {
+    fn from(e: E) -> Failure {
+        Failure::Pipeline(e.into())
     }
 }
 
@@ -66,9 +44,21 @@ impl From<MergeError> for Failure {
 /// input (sizes, shards), and the progress callback's own exception.
 fn py_error(py: Python<'_>, f: Failure) -> PyErr {
     match f {
-        Failure::Experiment(ExperimentError::Scenario(e)) => scenario_error(py, &e),
-        Failure::Experiment(e) => PyValueError::new_err(keywords(&e.to_string())),
-        Failure::Merge(e) => PyValueError::new_err(keywords(&e.to_string())),
+        Failure::Pipeline(PipelineError::Experiment(ExperimentError::Scenario(e))) => {
+            scenario_error(py, &e)
+        }
+        Failure::Pipeline(e @ (PipelineError::Experiment(_) | PipelineError::Merge(_))) => {
+            PyValueError::new_err(keywords(&e.to_string()))
+        }
+        Failure::Pipeline(e @ PipelineError::WorstRun(_)) => {
+            SimulationError::new_err(e.to_string())
+        }
+        Failure::Pipeline(e @ PipelineError::Pool { .. }) => {
+            pyo3::exceptions::PyRuntimeError::new_err(keywords(&e.to_string()))
+        }
+        Failure::Pipeline(e @ PipelineError::Json(_)) => {
+            InternalError::new_err(format!("internal error: {e}"))
+        }
         Failure::Attack(e @ (AttackError::Setup { .. } | AttackError::Run { .. })) => {
             let err = SimulationError::new_err(e.to_string());
             let value = err.value(py);
@@ -82,8 +72,6 @@ fn py_error(py: Python<'_>, f: Failure) -> PyErr {
             }
         }
         Failure::Attack(e) => PyValueError::new_err(keywords(&e.to_string())),
-        Failure::Pool(message) => pyo3::exceptions::PyRuntimeError::new_err(message),
-        Failure::Internal(message) => InternalError::new_err(format!("internal error: {message}")),
         Failure::Callback(e) => e,
     }
 }
@@ -155,7 +143,7 @@ fn shard_of(shard: Option<(u64, u64)>) -> PyResult<Option<Shard>> {
         .transpose()
 }
 
-/// The thread count: 1 ..= 256, or None for rayon's global pool.
+/// The thread count: 1 ..= 256, or None for one per core.
 fn threads_of(threads: Option<u64>) -> PyResult<Option<usize>> {
     match threads {
         None => Ok(None),
@@ -175,97 +163,53 @@ fn json_text(value: &impl Serialize) -> PyResult<String> {
     Ok(text)
 }
 
-/// The output of a whole run or a merge (boxed: they are large).
-enum Output {
-    Realizations(Box<RealizationsOutput>),
-    Topologies(Box<TopologiesOutput>),
-    Campaign(Box<CampaignOutput>),
-    /// With its matrix, which the tables need (the runs' draws).
-    Security(Box<(SecurityMatrix, SecurityOutput)>),
-}
-
-/// A whole run's output, or one slice's shard file (its text, the CLI's bytes).
-enum Outcome {
-    Whole(Output),
-    Shard(String),
-}
-
-/// Runs `experiment` whole (`wrap` makes its output an [`Output`]) or the slice `shard`,
-/// calling `progress` (see [`Progress`]) as records are done.
-fn sweep<E: Experiment>(
-    experiment: E,
-    shard: Option<Shard>,
-    progress: Option<Py<PyAny>>,
-    wrap: impl FnOnce(E, E::Output) -> Output,
-) -> Result<Outcome, Failure> {
-    let len = experiment.len();
-    let range = shard.as_ref().map_or(0..len, |s| s.range(len));
-    let ticks = Progress::new(progress, range.end - range.start);
-    let records = compute(&experiment, range, &|n| ticks.tick(n));
-    if let Some(e) = ticks.error() {
-        return Err(Failure::Callback(e));
-    }
-    let records = records?;
-    let Some(shard) = shard else {
-        let output = experiment.finish(&records)?;
-        return Ok(Outcome::Whole(wrap(experiment, output)));
-    };
-    let file = ShardFile::new(experiment.header().clone(), shard, len, records);
-    let mut text =
-        serde_json::to_string(&file).map_err(|e| Failure::Internal(format!("JSON: {e}")))?;
-    text.push('\n');
-    Ok(Outcome::Shard(text))
-}
-
 /// The key-value metadata of an experiment's tables: that of the CLI's Parquet files, the
 /// provenance of the experiment of `header` (its seed, its scenario text).
 fn header_metadata(header: &Header) -> Vec<(String, String)> {
     sdmg_sim::table::provenance(header.seed, header.scenario.as_bytes(), None)
 }
 
-/// Sets up the experiment of `header` and runs it (or its slice) without the GIL, in a pool
-/// of `threads`, calling `progress`; the scenario's `origin` names it in messages.
+/// The pipeline's job: `threads`, no worst runs (Python hands back no time series of the
+/// matrix), `progress`.
+fn job<'a>(threads: Option<usize>, progress: &'a (dyn Fn(u64) + Sync)) -> Job<'a> {
+    Job {
+        threads,
+        worst_runs: None,
+        progress,
+    }
+}
+
+/// Sets up the sweep of `request` on `scenario` (with `seed`, or the scenario's) and runs it,
+/// or its slice `shard = (k, n)`, without the GIL in a pool of `threads`, calling `progress`
+/// (see [`Progress`]); the output, or the shard file's text.
 fn execute<'py>(
     py: Python<'py>,
-    header: Header,
-    origin: &str,
-    shard: Option<Shard>,
-    threads: Option<usize>,
-    progress: Option<Py<PyAny>>,
+    request: Request,
+    scenario: &Scenario,
+    seed: Option<u64>,
+    shard: Option<(u64, u64)>,
+    threads: Option<u64>,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let metadata = header_metadata(&header);
+    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
+    let source = Source {
+        text: scenario.text.clone(),
+        origin: scenario.origin.clone(),
+        scenario: scenario.inner.clone(),
+    };
     guard(|| {
-        let outcome = py.detach(|| {
-            in_pool(threads, || -> Result<Outcome, Failure> {
-                match header.experiment {
-                    Kind::Realizations => sweep(
-                        Realizations::new(header, origin)?,
-                        shard,
-                        progress,
-                        |_, o| Output::Realizations(Box::new(o)),
-                    ),
-                    Kind::Topologies => {
-                        sweep(Topologies::new(header, origin)?, shard, progress, |_, o| {
-                            Output::Topologies(Box::new(o))
-                        })
-                    }
-                    Kind::Campaign => {
-                        sweep(Campaign::new(header, origin)?, shard, progress, |_, o| {
-                            Output::Campaign(Box::new(o))
-                        })
-                    }
-                    Kind::Security => sweep(
-                        SecurityMatrix::new(header, origin)?,
-                        shard,
-                        progress,
-                        |m, o| Output::Security(Box::new((m, o))),
-                    ),
-                }
-            })
-            .map_err(|e| Failure::Pool(cannot_start(threads, &e.to_string())))?
-        });
-        match outcome.map_err(|f| py_error(py, f))? {
-            Outcome::Shard(text) => Ok(PyString::new(py, &text).into_any()),
+        let sweep = py
+            .detach(|| Sweep::new(&request, source, seed))
+            .map_err(|e| py_error(py, e.into()))?;
+        let metadata = header_metadata(sweep.header());
+        let range = sweep.range(shard);
+        let ticks = Progress::new(progress, range.end - range.start);
+        let outcome = py.detach(|| sweep.run(shard, &job(threads, &|n| ticks.tick(n))));
+        if let Some(e) = ticks.error() {
+            return Err(py_error(py, Failure::Callback(e)));
+        }
+        match outcome.map_err(|e| py_error(py, e.into()))? {
+            Outcome::Slice(slice) => Ok(PyString::new(py, &slice.text).into_any()),
             Outcome::Whole(output) => output_out(py, &output, &metadata),
         }
     })
@@ -283,136 +227,77 @@ fn callback(progress: Option<Bound<'_, PyAny>>) -> PyResult<Option<Py<PyAny>>> {
     }
 }
 
-fn cannot_start(threads: Option<usize>, why: &str) -> String {
-    format!(
-        "cannot start {} worker threads: {why}; lower threads (the result does not depend on it)",
-        threads.unwrap_or(0)
-    )
-}
-
 /// `(experiment, result_json, tables, [])` of `output`, the tables with `metadata`.
 fn output_out<'py>(
     py: Python<'py>,
     output: &Output,
     metadata: &[(String, String)],
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (kind, json, tables): (Kind, String, Tables) = match output {
-        Output::Realizations(o) => (Kind::Realizations, json_text(&o.result)?, o.tables()),
-        Output::Topologies(o) => (Kind::Topologies, json_text(&o.result)?, o.tables()),
-        Output::Campaign(o) => (Kind::Campaign, json_text(&o.result)?, o.tables()),
-        Output::Security(b) => {
-            let (m, o) = &**b;
-            (Kind::Security, json_text(&o.result)?, o.tables(m))
-        }
-    };
+    let kind = output.kind().name();
+    let json = output
+        .result_json()
+        .map_err(|e| InternalError::new_err(format!("internal error: JSON: {e}")))?;
     let runs = PyList::empty(py);
     Ok((
-        kind.name(),
+        kind,
         json,
-        tables_out(py, kind.name(), &tables, metadata)?,
+        tables_out(py, kind, &output.tables(), metadata)?,
         runs,
     )
         .into_pyobject(py)?
         .into_any())
 }
 
-/// `sdmg experiment realizations`: N draws of P_M; the output, or the shard file's text.
-#[pyfunction]
-#[pyo3(signature = (scenario, realizations, seed, shard, threads, progress = None))]
-fn realizations_raw<'py>(
-    py: Python<'py>,
-    scenario: &Scenario,
-    realizations: u64,
-    seed: Option<u64>,
-    shard: Option<(u64, u64)>,
-    threads: Option<u64>,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
-    let seed = seed.unwrap_or(scenario.inner.seed);
-    let header = Header::new(
-        Kind::Realizations,
-        scenario.text.clone(),
-        seed,
-        realizations,
-        None,
-    );
-    execute(py, header, &scenario.origin, shard, threads, progress)
-}
-
-/// `sdmg experiment topologies`: G layouts × N draws; the output, or the shard file's text.
-#[pyfunction]
-#[pyo3(signature = (scenario, graphs, realizations, seed, shard, threads, progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn topologies_raw<'py>(
-    py: Python<'py>,
-    scenario: &Scenario,
-    graphs: u64,
-    realizations: u64,
-    seed: Option<u64>,
-    shard: Option<(u64, u64)>,
-    threads: Option<u64>,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
-    let seed = seed.unwrap_or(scenario.inner.seed);
-    let header = Header::new(
-        Kind::Topologies,
-        scenario.text.clone(),
-        seed,
-        realizations,
-        Some(graphs),
-    );
-    execute(py, header, &scenario.origin, shard, threads, progress)
-}
-
-/// `sdmg experiment campaign`: N fault variants under both policies; the output, or the
-/// shard file's text.
-#[pyfunction]
-#[pyo3(signature = (scenario, runs, duration, no_trips, seed, shard, threads, progress = None))]
-#[allow(clippy::too_many_arguments)]
-fn campaign_raw<'py>(
-    py: Python<'py>,
-    scenario: &Scenario,
-    runs: u64,
-    duration: Option<f64>,
-    no_trips: bool,
-    seed: Option<u64>,
-    shard: Option<(u64, u64)>,
-    threads: Option<u64>,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
-    let seed = seed.unwrap_or(scenario.inner.seed);
-    let periods = guard(|| {
-        setup::periods(&scenario.inner, &scenario.origin, duration)
-            .map_err(|e| py_error(py, e.into()))
-    })?;
-    let params = CampaignParams {
-        periods,
-        trips: !no_trips,
+/// Declares the function of a sweep: `scenario`, the sweep's own arguments (which make its
+/// request), then `seed, shard, threads, progress = None`, which every sweep takes.
+macro_rules! sweep_function {
+    ($(#[doc = $doc:expr])* $name:ident($($arg:ident: $ty:ty),*) => $request:expr) => {
+        $(#[doc = $doc])*
+        #[pyfunction]
+        #[pyo3(signature = (scenario, $($arg,)* seed, shard, threads, progress = None))]
+        #[allow(clippy::too_many_arguments)]
+        fn $name<'py>(
+            py: Python<'py>,
+            scenario: &Scenario,
+            $($arg: $ty,)*
+            seed: Option<u64>,
+            shard: Option<(u64, u64)>,
+            threads: Option<u64>,
+            progress: Option<Bound<'py, PyAny>>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            execute(py, $request, scenario, seed, shard, threads, progress)
+        }
     };
-    let header = Header::campaign(scenario.text.clone(), seed, runs, params);
-    execute(py, header, &scenario.origin, shard, threads, progress)
 }
 
-/// `sdmg experiment security`: the attack × defence matrix, N runs per cell; the output, or
-/// the shard file's text.
-#[pyfunction]
-#[pyo3(signature = (scenario, runs, seed, shard, threads, progress = None))]
-fn security_raw<'py>(
-    py: Python<'py>,
-    scenario: &Scenario,
-    runs: u64,
-    seed: Option<u64>,
-    shard: Option<(u64, u64)>,
-    threads: Option<u64>,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (shard, threads, progress) = (shard_of(shard)?, threads_of(threads)?, callback(progress)?);
-    let seed = seed.unwrap_or(scenario.inner.seed);
-    let header = Header::new(Kind::Security, scenario.text.clone(), seed, runs, None);
-    execute(py, header, &scenario.origin, shard, threads, progress)
+sweep_function! {
+    /// `sdmg experiment realizations`: N draws of P_M; the output, or the shard file's text.
+    realizations_raw(realizations: u64) => Request::Realizations { realizations }
+}
+
+sweep_function! {
+    /// `sdmg experiment topologies`: G layouts × N draws; the output, or the shard file's
+    /// text.
+    topologies_raw(graphs: u64, realizations: u64) => Request::Topologies {
+        graphs,
+        realizations,
+    }
+}
+
+sweep_function! {
+    /// `sdmg experiment campaign`: N fault variants under both policies; the output, or the
+    /// shard file's text.
+    campaign_raw(runs: u64, duration: Option<f64>, no_trips: bool) => Request::Campaign {
+        runs,
+        duration,
+        trips: !no_trips,
+    }
+}
+
+sweep_function! {
+    /// `sdmg experiment security`: the attack × defence matrix, N runs per cell; the output,
+    /// or the shard file's text.
+    security_raw(runs: u64) => Request::Security { runs }
 }
 
 /// `sdmg experiment merge`: the shards `(name, text)` of one sweep, checked and combined,
@@ -425,37 +310,9 @@ fn merge_raw<'py>(py: Python<'py>, shards: Vec<(String, String)>) -> PyResult<Bo
                 .iter()
                 .map(|(name, text)| shard::parse(name, text))
                 .collect::<Result<Vec<_>, _>>()?;
-            let header = shard::same_experiment(&loaded)?.clone();
-            let metadata = header_metadata(&header);
-            // Before the experiment is set up: its size is then bounded by the records read.
-            shard::check_cover(&mut loaded, shard::total(&header))?;
-            let origin = format!("{} (its scenario)", loaded[0].name);
-            fn combine<E: Experiment>(
-                e: &E,
-                loaded: Vec<shard::Loaded>,
-            ) -> Result<E::Output, Failure> {
-                let records = shard::merge(e, loaded)?;
-                Ok(e.finish(&records)?)
-            }
-            let output = match header.experiment {
-                Kind::Realizations => {
-                    let e = Realizations::new(header, &origin)?;
-                    Output::Realizations(Box::new(combine(&e, loaded)?))
-                }
-                Kind::Topologies => {
-                    let e = Topologies::new(header, &origin)?;
-                    Output::Topologies(Box::new(combine(&e, loaded)?))
-                }
-                Kind::Campaign => {
-                    Output::Campaign(Box::new(combine(&Campaign::new(header, &origin)?, loaded)?))
-                }
-                Kind::Security => {
-                    let m = SecurityMatrix::new(header, &origin)?;
-                    let o = combine(&m, loaded)?;
-                    Output::Security(Box::new((m, o)))
-                }
-            };
-            Ok((output, metadata))
+            let sweep = Sweep::of_shards(&mut loaded)?;
+            let metadata = header_metadata(sweep.header());
+            Ok((sweep.merge(loaded, &job(None, &|_| {}))?, metadata))
         });
         let (output, metadata) = output.map_err(|f| py_error(py, f))?;
         output_out(py, &output, &metadata)

@@ -16,6 +16,7 @@ mod sweep;
 mod topologies;
 
 use crate::error::Result;
+use sdmg_experiments::Request;
 use sweep::Args as SweepCommand;
 
 pub use files::write_text;
@@ -51,11 +52,28 @@ enum Command {
 
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
-        Command::Realizations(a) => sweep::run(a),
-        Command::Topologies(a) => sweep::run(a),
+        Command::Realizations(a) => {
+            let realizations = a.sizes.realizations;
+            sweep::run(Request::Realizations { realizations }, &a.sweep)
+        }
+        Command::Topologies(a) => {
+            let (graphs, realizations) = (a.sizes.graphs, a.sizes.n.realizations);
+            let request = Request::Topologies {
+                graphs,
+                realizations,
+            };
+            sweep::run(request, &a.sweep)
+        }
         Command::Attack(a) => attack::run(a),
-        Command::Campaign(a) => sweep::run(a),
-        Command::Security(a) => sweep::run(a),
+        Command::Campaign(a) => {
+            let request = Request::Campaign {
+                runs: a.sizes.runs,
+                duration: a.sizes.duration,
+                trips: !a.sizes.no_trips,
+            };
+            sweep::run(request, &a.sweep)
+        }
+        Command::Security(a) => sweep::run(Request::Security { runs: a.sizes.runs }, &a.sweep),
         Command::Merge(a) => merge::run(a),
     }
 }

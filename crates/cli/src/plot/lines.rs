@@ -6,6 +6,7 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use sdmg_experiments::stats::Cdf;
 use std::ops::Range;
 
 /// One curve.
@@ -42,6 +43,46 @@ pub struct LinePlot {
     pub integer_x: bool,
     /// Where the legend goes.
     pub legend: SeriesLabelPosition,
+}
+
+impl LinePlot {
+    /// The empirical CDFs `P(J < x)` of a quality `J` (`symbol`, the x axis `x_label`) under
+    /// DVSSS and under the static set (labelled `static_label`) on a log x axis, with the
+    /// threshold `marker`.
+    pub fn cdf(
+        title: String,
+        (x_label, symbol): (&str, &str),
+        cdf: &Cdf,
+        static_label: String,
+        marker: Marker,
+    ) -> LinePlot {
+        let x = &cdf.x;
+        let curve = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect();
+        LinePlot {
+            title,
+            x_label: x_label.into(),
+            y_label: format!("P({symbol} < x)"),
+            x_range: x[0]..x[x.len() - 1],
+            y_range: 0.0..1.02,
+            log_x: true,
+            series: vec![
+                Series {
+                    label: "DVSSS".into(),
+                    color: style::DYNAMIC,
+                    points: curve(&cdf.dynamic),
+                },
+                Series {
+                    label: static_label,
+                    color: style::STATIC,
+                    points: curve(&cdf.static_policy),
+                },
+            ],
+            markers: vec![marker],
+            dots: false,
+            integer_x: false,
+            legend: SeriesLabelPosition::UpperLeft,
+        }
+    }
 }
 
 impl Figure for LinePlot {

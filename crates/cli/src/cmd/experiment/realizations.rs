@@ -1,40 +1,23 @@
 //! `sdmg experiment realizations` (Fig. 9) and its output directory:
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
-use super::files::{TableFormat, set_label};
-use super::sweep::{OutputFiles, RealizationsArg, Sizes};
+use super::files::set_label;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
-use crate::plot::lines::{LinePlot, Marker, Series};
+use crate::plot::lines::{LinePlot, Marker};
 use crate::plot::{self, style};
 use crate::table::Table;
-use plotters::prelude::SeriesLabelPosition;
-use sdmg_experiments::Request;
 use sdmg_experiments::realizations::RealizationsOutput;
 use std::path::Path;
 
-impl Sizes for RealizationsArg {
-    fn request(&self) -> Request {
-        Request::Realizations {
-            realizations: self.realizations,
-        }
-    }
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str = "result.json, histogram.{csv,png,svg}, cdf.{csv,png,svg}, samples.csv";
 
-impl OutputFiles for RealizationsOutput {
-    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
-        plot::save(&histogram_plot(self), dir, "histogram").map_err(CliError::run)?;
-        plot::save(&cdf_plot(self), dir, "cdf").map_err(CliError::run)?;
-        Ok(())
-    }
-
-    fn describe(&self) -> String {
-        describe(self)
-    }
-
-    fn listing(&self) -> String {
-        "result.json, histogram.{csv,png,svg}, cdf.{csv,png,svg}, samples.csv".into()
-    }
+/// `histogram.{png,svg}` (Fig. 9a) and `cdf.{png,svg}` (Fig. 9b).
+pub fn plots(out: &RealizationsOutput, dir: &Path) -> Result<()> {
+    plot::save(&histogram_plot(out), dir, "histogram").map_err(CliError::run)?;
+    plot::save(&cdf_plot(out), dir, "cdf").map_err(CliError::run)?;
+    Ok(())
 }
 
 /// The most sets one histogram plot shows; `histogram.csv` has them all.
@@ -71,42 +54,23 @@ fn histogram_plot(out: &RealizationsOutput) -> BarChart {
 
 fn cdf_plot(out: &RealizationsOutput) -> LinePlot {
     let r = &out.result;
-    let x = &out.cdf.x;
-    let curve = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect();
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
-    LinePlot {
-        title: format!(
+    LinePlot::cdf(
+        format!(
             "P(J^cq < x) over {} realizations of P_M, '{}'",
             r.realizations, r.scenario
         ),
-        x_label: "x (target J^cq, probability, log scale)".into(),
-        y_label: "P(J^cq < x)".into(),
-        x_range: x[0]..x[x.len() - 1],
-        y_range: 0.0..1.02,
-        log_x: true,
-        series: vec![
-            Series {
-                label: "DVSSS".into(),
-                color: style::DYNAMIC,
-                points: curve(&out.cdf.dynamic),
-            },
-            Series {
-                label: format!("static V = {}", set_label(static_set)),
-                color: style::STATIC,
-                points: curve(&out.cdf.static_policy),
-            },
-        ],
-        markers: vec![Marker {
+        ("x (target J^cq, probability, log scale)", "J^cq"),
+        &out.cdf,
+        format!("static V = {}", set_label(static_set)),
+        Marker {
             x: r.p_abs,
             label: format!("p_abs = {}", r.p_abs),
-        }],
-        dots: false,
-        integer_x: false,
-        legend: SeriesLabelPosition::UpperLeft,
-    }
+        },
+    )
 }
 
-fn describe(out: &RealizationsOutput) -> String {
+pub fn describe(out: &RealizationsOutput) -> String {
     let r = &out.result;
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
     let mut s = format!(

@@ -3,6 +3,7 @@
 //! (or a merge) or the shard file of a slice.
 
 use super::files::{self, TableFormat};
+use super::{campaign, realizations, security, topologies};
 use crate::cmd::print_json;
 use crate::error::{CliError, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -34,11 +35,6 @@ pub struct Args<S: clap::Args> {
     pub sizes: S,
     #[command(flatten)]
     pub sweep: SweepArgs,
-}
-
-/// A sweep command's own flags, which say what it asks the pipeline for.
-pub trait Sizes {
-    fn request(&self) -> Request;
 }
 
 /// Flags of every sweep.
@@ -119,10 +115,9 @@ pub fn job(threads: Option<u64>, progress: &(dyn Fn(u64) + Sync)) -> Job<'_> {
     }
 }
 
-/// Runs the sweep a command asks for on the flags' scenario and seed: the whole run to the
-/// output directory or, with `--shard`, one slice to a shard file.
-pub fn run<S: clap::Args + Sizes>(args: &Args<S>) -> Result<()> {
-    let (request, args) = (args.sizes.request(), &args.sweep);
+/// Runs the sweep of `request` on the flags' scenario and seed: the whole run to the output
+/// directory or, with `--shard`, one slice to a shard file.
+pub fn run(request: Request, args: &SweepArgs) -> Result<()> {
     let source = source(args.scenario.as_deref())?;
     let sweep = Sweep::new(&request, source, args.seed).map_err(experiment_error)?;
     let how = TableFormat::of(args.format, sweep.header());
@@ -137,34 +132,34 @@ pub fn run<S: clap::Args + Sizes>(args: &Args<S>) -> Result<()> {
     }
 }
 
-/// What a sweep's output directory holds beyond `result.json` and the tables, and what
-/// stdout says of it.
-pub trait OutputFiles {
-    /// Writes the plots (with their data) to `dir`.
-    fn plots(&self, dir: &Path, how: &TableFormat) -> Result<()>;
-    /// The result on the terminal.
-    fn describe(&self) -> String;
-    /// The files written, as listed after `wrote DIR: `.
-    fn listing(&self) -> String;
-}
-
 /// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
 pub fn write(output: &Output, dir: &Path, json: bool, how: &TableFormat) -> Result<()> {
     let result_json = output.result_json().map_err(CliError::run)?;
     files::write_text(&dir.join("result.json"), &result_json)?;
     files::write_tables(dir, &output.tables(), how)?;
-    let files: &dyn OutputFiles = match output {
-        Output::Realizations(o) => &**o,
-        Output::Topologies(o) => &**o,
-        Output::Campaign(o) => &**o,
-        Output::Security(o) => &**o,
+    let (describe, files) = match output {
+        Output::Realizations(o) => {
+            realizations::plots(o, dir)?;
+            (realizations::describe(o), realizations::FILES.to_string())
+        }
+        Output::Topologies(o) => {
+            topologies::plots(o, dir)?;
+            (topologies::describe(o), topologies::FILES.to_string())
+        }
+        Output::Campaign(o) => {
+            campaign::plots(o, dir)?;
+            (campaign::describe(o), campaign::FILES.to_string())
+        }
+        Output::Security(run) => {
+            security::plots(run, dir, how)?;
+            (security::describe(&run.output), security::files())
+        }
     };
-    files.plots(dir, how)?;
     if json {
         print!("{result_json}");
     } else {
-        print!("{}", files.describe());
-        println!("wrote {}: {}", dir.display(), files.listing());
+        print!("{describe}");
+        println!("wrote {}: {files}", dir.display());
     }
     Ok(())
 }

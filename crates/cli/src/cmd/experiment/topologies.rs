@@ -1,15 +1,15 @@
 //! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
-use super::files::{TableFormat, set_label};
-use super::sweep::{self, OutputFiles, RealizationsArg};
+use super::files::set_label;
+use super::sweep::RealizationsArg;
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
 use crate::table::Table;
 use sdmg_experiments::stats::BoxStats;
 use sdmg_experiments::topologies::TopologiesOutput;
-use sdmg_experiments::{MAX_INDEX, Request};
+use sdmg_experiments::{DemandOut, GenerationOut, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -17,33 +17,19 @@ pub struct Sizes {
     /// G, wireless layouts: graph 1 is the scenario's, the others random in its area
     #[arg(long, value_name = "G", default_value_t = 20,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
-    graphs: u64,
+    pub graphs: u64,
     #[command(flatten)]
-    n: RealizationsArg,
+    pub n: RealizationsArg,
 }
 
-impl sweep::Sizes for Sizes {
-    fn request(&self) -> Request {
-        Request::Topologies {
-            graphs: self.graphs,
-            realizations: self.n.realizations,
-        }
-    }
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str =
+    "result.json, boxplots.{csv,png,svg}, outliers.csv, layouts.csv, samples.csv";
 
-impl OutputFiles for TopologiesOutput {
-    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
-        plot::save(&boxplot(self), dir, "boxplots").map_err(CliError::run)?;
-        Ok(())
-    }
-
-    fn describe(&self) -> String {
-        describe(self)
-    }
-
-    fn listing(&self) -> String {
-        "result.json, boxplots.{csv,png,svg}, outliers.csv, layouts.csv, samples.csv".into()
-    }
+/// `boxplots.{png,svg}` (Fig. 10).
+pub fn plots(out: &TopologiesOutput, dir: &Path) -> Result<()> {
+    plot::save(&boxplot(out), dir, "boxplots").map_err(CliError::run)?;
+    Ok(())
 }
 
 fn boxplot(out: &TopologiesOutput) -> BoxPlot {
@@ -98,18 +84,13 @@ fn boxplot(out: &TopologiesOutput) -> BoxPlot {
     }
 }
 
-fn describe(out: &TopologiesOutput) -> String {
+pub fn describe(out: &TopologiesOutput) -> String {
     let r = &out.result;
+    let (GenerationOut { min, max }, DemandOut { mean, std }) = (r.generation, r.demand);
     let mut s = format!(
-        "Topologies on '{}': {} layouts × {} draws of P_M ~ U[{}, {}] W and P_d ~ N({}, {}²) W, seed {}\n",
-        r.scenario,
-        r.graphs,
-        r.realizations,
-        r.generation.min,
-        r.generation.max,
-        r.demand.mean,
-        r.demand.std,
-        r.seed
+        "Topologies on '{}': {} layouts × {} draws of P_M ~ U[{min}, {max}] W and P_d ~ \
+         N({mean}, {std}²) W, seed {}\n",
+        r.scenario, r.graphs, r.realizations, r.seed
     );
     let mut t = Table::new([
         "graph",

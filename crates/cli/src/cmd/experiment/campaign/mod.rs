@@ -5,54 +5,36 @@
 
 mod plots;
 
-use super::files::{self, TableFormat};
-use super::sweep::{self, OutputFiles};
+use super::files;
 use crate::error::{CliError, Result};
 use crate::plot;
+use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
-use sdmg_experiments::{MAX_INDEX, Request};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
 pub struct Sizes {
     /// N, runs: variants of the scenario, each simulated with DVSSS and with the static set
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
-    runs: u64,
+    pub runs: u64,
     /// Simulated time of every run [s], a whole number of tertiary periods [default: the
     /// scenario's [run] duration]
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-    duration: Option<f64>,
+    pub duration: Option<f64>,
     /// Draw no DER trips (the other draws stay the same)
     #[arg(long)]
-    no_trips: bool,
+    pub no_trips: bool,
 }
 
-impl sweep::Sizes for Sizes {
-    fn request(&self) -> Request {
-        Request::Campaign {
-            runs: self.runs,
-            duration: self.duration,
-            trips: !self.no_trips,
-        }
-    }
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str = "result.json, periods.csv, runs.csv, load_steps.csv, cdf.{csv,png,svg}, \
+                         agreement.{csv,png,svg}";
 
-impl OutputFiles for CampaignOutput {
-    fn plots(&self, dir: &Path, _: &TableFormat) -> Result<()> {
-        plot::save(&plots::cdf(self), dir, "cdf").map_err(CliError::run)?;
-        plot::save(&plots::agreement(self), dir, "agreement").map_err(CliError::run)?;
-        Ok(())
-    }
-
-    fn describe(&self) -> String {
-        describe(self)
-    }
-
-    fn listing(&self) -> String {
-        "result.json, periods.csv, runs.csv, load_steps.csv, cdf.{csv,png,svg}, \
-         agreement.{csv,png,svg}"
-            .into()
-    }
+/// `cdf.{png,svg}` and `agreement.{png,svg}`.
+pub fn plots(out: &CampaignOutput, dir: &Path) -> Result<()> {
+    plot::save(&plots::cdf(out), dir, "cdf").map_err(CliError::run)?;
+    plot::save(&plots::agreement(out), dir, "agreement").map_err(CliError::run)?;
+    Ok(())
 }
 
 /// `count/of (x %)`, or `count/0` when nothing was counted.
@@ -63,7 +45,7 @@ fn share(s: &Share) -> String {
     }
 }
 
-fn describe(out: &CampaignOutput) -> String {
+pub fn describe(out: &CampaignOutput) -> String {
     let r = &out.result;
     let mut s = format!(
         "Campaign on '{}': {} runs of {} s ({} tertiary periods), seed {}, trips {}; static V = {}\n",

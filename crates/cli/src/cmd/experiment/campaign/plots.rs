@@ -9,38 +9,19 @@ use sdmg_experiments::campaign::result::CampaignOutput;
 /// P(J^sc < x) of DVSSS and of the static set, on a log x axis.
 pub fn cdf(out: &CampaignOutput) -> LinePlot {
     let r = &out.result;
-    let x = &out.cdf.x;
-    let curve = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect();
-    LinePlot {
-        title: format!(
+    LinePlot::cdf(
+        format!(
             "P(J^sc < x) over {} runs × {} periods, '{}'",
             r.runs, r.periods_per_run, r.scenario
         ),
-        x_label: "x (current-sharing error J^sc [A], log scale)".into(),
-        y_label: "P(J^sc < x)".into(),
-        x_range: x[0]..x[x.len() - 1],
-        y_range: 0.0..1.02,
-        log_x: true,
-        series: vec![
-            Series {
-                label: "DVSSS".into(),
-                color: style::DYNAMIC,
-                points: curve(&out.cdf.dynamic),
-            },
-            Series {
-                label: format!("static V = {}", set_label(&r.static_set)),
-                color: style::STATIC,
-                points: curve(&out.cdf.static_policy),
-            },
-        ],
-        markers: vec![Marker {
+        ("x (current-sharing error J^sc [A], log scale)", "J^sc"),
+        &out.cdf,
+        format!("static V = {}", set_label(&r.static_set)),
+        Marker {
             x: r.thresholds.j_sc,
             label: format!("J^sc = {} A", r.thresholds.j_sc),
-        }],
-        dots: false,
-        integer_x: false,
-        legend: SeriesLabelPosition::UpperLeft,
-    }
+        },
+    )
 }
 
 /// The fraction of the runs whose DERs agreed, by tertiary period.

@@ -8,14 +8,13 @@
 mod plots;
 
 use super::files::{self, TableFormat};
-use super::sweep::{self, OutputFiles};
 use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::Table;
+use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::pipeline::SecurityRun;
 use sdmg_experiments::security::SecurityMatrix;
 use sdmg_experiments::security::result::{SecurityOutput, Share, Spread};
-use sdmg_experiments::{MAX_INDEX, Request};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -24,33 +23,23 @@ pub struct Sizes {
     /// the attack's start; 10 take about 30 s on the case study on 2 cores
     #[arg(long, value_name = "N", default_value_t = 10,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
-    runs: u64,
+    pub runs: u64,
 }
 
-impl sweep::Sizes for Sizes {
-    fn request(&self) -> Request {
-        Request::Security { runs: self.runs }
-    }
+/// What `wrote DIR: ` lists.
+pub fn files() -> String {
+    format!(
+        "result.json, security.csv, runs.csv, aim.{{csv,png,svg}}, and per attack \
+         worst/ATTACK/{{none,{}}}/ with summary.json, voltage.{{csv,png,svg}}, \
+         currents.{{csv,png,svg}}",
+        SecurityMatrix::strongest()
+    )
 }
 
-impl OutputFiles for SecurityRun {
-    fn plots(&self, dir: &Path, how: &TableFormat) -> Result<()> {
-        plot::save(&plots::aim(&self.output), dir, "aim").map_err(CliError::run)?;
-        plots::worst_runs(&self.worst, dir, how)
-    }
-
-    fn describe(&self) -> String {
-        describe(&self.output)
-    }
-
-    fn listing(&self) -> String {
-        format!(
-            "result.json, security.csv, runs.csv, aim.{{csv,png,svg}}, and per attack \
-             worst/ATTACK/{{none,{}}}/ with summary.json, voltage.{{csv,png,svg}}, \
-             currents.{{csv,png,svg}}",
-            SecurityMatrix::strongest()
-        )
-    }
+/// `aim.{png,svg}`, and the worst runs' files ([`plots::worst_runs`]).
+pub fn plots(run: &SecurityRun, dir: &Path, how: &TableFormat) -> Result<()> {
+    plot::save(&plots::aim(&run.output), dir, "aim").map_err(CliError::run)?;
+    plots::worst_runs(&run.worst, dir, how)
 }
 
 /// `count/of`, or `-` without an aim.
@@ -65,7 +54,7 @@ pub(super) fn spread(s: Option<&Spread>, digits: usize) -> String {
     })
 }
 
-fn describe(out: &SecurityOutput) -> String {
+pub fn describe(out: &SecurityOutput) -> String {
     let r = &out.result;
     let mut s = format!(
         "Security matrix on '{}': {} attacks × {} defences, {} runs per cell of {} s ({} \
