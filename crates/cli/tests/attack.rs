@@ -3,7 +3,7 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{assert_input_error, json, sdmg, write};
+use common::{assert_input_error, experiment, json, sdmg, write};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
 use std::path::Path;
@@ -21,15 +21,7 @@ fn attack_reproduces_table_iii_with_plots_and_a_report() {
     let scenario = short_case_study(tmp.path());
     let out = tmp.path().join("attack");
     let out_s = out.display().to_string();
-    let r = sdmg(&[
-        "experiment",
-        "attack",
-        "--scenario",
-        &scenario,
-        "--out",
-        &out_s,
-        "--json",
-    ]);
+    let r = experiment("attack", &out_s, &["--scenario", &scenario, "--json"]);
     let result = json(&r);
     assert_eq!(result["experiment"], "attack");
     let periods = result["periods"].as_array().unwrap();
@@ -118,14 +110,7 @@ fn attack_reproduces_table_iii_with_plots_and_a_report() {
 fn report_covers_the_sweep_experiments_too() {
     let tmp = tempfile::tempdir().unwrap();
     let real = tmp.path().join("real").display().to_string();
-    let r = sdmg(&[
-        "experiment",
-        "realizations",
-        "--realizations",
-        "20",
-        "--out",
-        &real,
-    ]);
+    let r = experiment("realizations", &real, &["--realizations", "20"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     let r = sdmg(&["report", &tmp.path().display().to_string()]);
     assert_eq!(r.code, 0, "{}", r.stderr);
@@ -139,14 +124,7 @@ fn bad_input_exits_2() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("o").display().to_string();
     let bad = write(tmp.path(), "bad.toml", "[run]\nduration = -1\n");
-    let r = sdmg(&[
-        "experiment",
-        "attack",
-        "--scenario",
-        &bad.display().to_string(),
-        "--out",
-        &out,
-    ]);
+    let r = experiment("attack", &out, &["--scenario", &bad.display().to_string()]);
     assert_input_error(&r, &["bad.toml"]);
 
     let no_jam = CASE_STUDY.replace("kind = \"jam\"", "kind = \"trip\"\nder = 9");
@@ -154,17 +132,10 @@ fn bad_input_exits_2() {
         .replace("center = [170.0, -40.0]       # [m]\n", "")
         .replace("radius = 60.0                 # [m]\n", "");
     let path = write(tmp.path(), "nojam.toml", &no_jam);
-    let r = sdmg(&[
-        "experiment",
-        "attack",
-        "--scenario",
-        &path.display().to_string(),
-        "--out",
-        &out,
-    ]);
+    let r = experiment("attack", &out, &["--scenario", &path.display().to_string()]);
     assert_input_error(&r, &["jammer"]);
 
-    let r = sdmg(&["experiment", "attack", "--out", &out, "--record-every", "0"]);
+    let r = experiment("attack", &out, &["--record-every", "0"]);
     assert_input_error(&r, &["--record-every"]);
 
     let empty = tmp.path().join("empty");

@@ -5,7 +5,8 @@ mod common;
 
 use common::plots::{check_png, check_svg};
 use common::{
-    SHORT_CAMPAIGN, assert_input_error, experiment_on_short, json, read, sdmg, table, write,
+    SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
+    experiment_on_short, json, merge, read, sdmg, table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -162,40 +163,13 @@ fn a_campaign_writes_every_file_and_they_agree() {
 fn shards_merge_into_a_single_run_whatever_the_threads() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let (one, two) = (t.join("one"), t.join("two"));
-    for (dir, threads) in [(&one, "1"), (&two, "2")] {
-        let r = campaign(dir, "3", &["--threads", threads]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
-        assert!(
-            r.stdout.contains("Campaign on 'short-case-study': 3 runs"),
-            "{}",
-            r.stdout
-        );
-    }
-    for f in DATA {
-        assert_eq!(read(&one, f), read(&two, f), "{f}: 1 vs 2 threads");
-    }
-    let shards = t.join("shards");
-    for k in ["1/2", "2/2"] {
-        let r = campaign(&shards, "3", &["--shard", k]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
-    }
-    assert!(
-        !shards.join("result.json").exists(),
-        "a shard writes only its shard file"
+    let merged = assert_shards_merge_whatever_the_threads(
+        t,
+        ("campaign", "3"),
+        "Campaign on 'short-case-study': 3 runs",
+        &["1/2", "2/2"],
+        &|_| DATA.map(String::from).to_vec(),
     );
-    let merged = t.join("merged");
-    let m = sdmg(&[
-        "experiment",
-        "merge",
-        &shards.display().to_string(),
-        "--out",
-        &merged.display().to_string(),
-    ]);
-    assert_eq!(m.code, 0, "{}", m.stderr);
-    for f in DATA {
-        assert_eq!(read(&merged, f), read(&one, f), "{f}: merged vs single run");
-    }
     for f in ["cdf.png", "cdf.svg", "agreement.png", "agreement.svg"] {
         assert!(merged.join(f).is_file(), "{f}");
     }
@@ -205,17 +179,14 @@ fn shards_merge_into_a_single_run_whatever_the_threads() {
     let r = campaign(&other, "3", &["--shard", "2/2", "--duration", "10"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     fs::copy(
-        shards.join("shard-1-of-2.json"),
+        t.join("shards").join("shard-1-of-2.json"),
         other.join("shard-1-of-2.json"),
     )
     .unwrap();
-    let m = sdmg(&[
-        "experiment",
-        "merge",
-        &other.display().to_string(),
-        "--out",
+    let m = merge(
+        &[&other.display().to_string()],
         &t.join("bad").display().to_string(),
-    ]);
+    );
     assert_input_error(
         &m,
         &[
@@ -234,7 +205,7 @@ fn bad_input_exits_2_with_a_clear_message() {
 
     let r = campaign(&o, "0", &[]);
     assert_input_error(&r, &["--runs"]);
-    let r = sdmg(&["experiment", "campaign", "--out", &o.display().to_string()]);
+    let r = experiment("campaign", &o.display().to_string(), &[]);
     assert_input_error(&r, &["--runs"]);
     let r = campaign(&o, "2", &["--duration", "15"]);
     assert_input_error(
@@ -260,16 +231,11 @@ fn bad_input_exits_2_with_a_clear_message() {
 
     let scenario = |name: &str, text: &str| write(t, name, text).display().to_string();
     let run = |file: &str| {
-        sdmg(&[
-            "experiment",
+        experiment(
             "campaign",
-            "--scenario",
-            file,
-            "--runs",
-            "2",
-            "--out",
             &o.display().to_string(),
-        ])
+            &["--scenario", file, "--runs", "2"],
+        )
     };
     let f = scenario("nostatic.toml", &short.replace("static = [1, 2, 4, 5]", ""));
     assert_input_error(

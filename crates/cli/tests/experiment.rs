@@ -3,7 +3,7 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{assert_input_error, json, sdmg, write};
+use common::{assert_input_error, experiment, json, merge, sdmg, write};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
 use std::path::Path;
@@ -20,17 +20,11 @@ fn read(dir: &str, name: &str) -> Vec<u8> {
 fn realizations_writes_json_csvs_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = out(tmp.path(), "r");
-    let run = sdmg(&[
-        "experiment",
+    let run = experiment(
         "realizations",
-        "--realizations",
-        "60",
-        "--seed",
-        "4",
-        "--out",
         &dir,
-        "--json",
-    ]);
+        &["--realizations", "60", "--seed", "4", "--json"],
+    );
     let v = json(&run);
     assert_eq!(v["experiment"], "realizations");
     assert_eq!(
@@ -100,17 +94,11 @@ fn realizations_writes_json_csvs_and_plots() {
 fn topologies_writes_json_csvs_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = out(tmp.path(), "t");
-    let run = sdmg(&[
-        "experiment",
+    let run = experiment(
         "topologies",
-        "--graphs",
-        "3",
-        "--realizations",
-        "40",
-        "--out",
         &dir,
-        "--json",
-    ]);
+        &["--graphs", "3", "--realizations", "40", "--json"],
+    );
     let v = json(&run);
     assert_eq!(v["experiment"], "topologies");
     assert_eq!(v["seed"], 1, "the scenario's seed by default");
@@ -229,15 +217,10 @@ fn shards_in_separate_directories_merge_into_a_single_run() {
         );
     }
     let merged = out(t, "merged");
-    let m = sdmg(&[
-        "experiment",
-        "merge",
-        &out(t, "job3"),
-        &out(t, "job1"),
-        &out(t, "job2"),
-        "--out",
+    let m = merge(
+        &[&out(t, "job3"), &out(t, "job1"), &out(t, "job2")],
         &merged,
-    ]);
+    );
     assert_eq!(m.code, 0, "{}", m.stderr);
     for f in DATA {
         assert_eq!(read(&merged, f), read(&whole, f), "{f}");
@@ -298,7 +281,7 @@ fn topology_shards_in_one_directory_and_thread_counts() {
         assert_eq!(r.code, 0, "{}", r.stderr);
     }
     let merged = out(t, "merged");
-    let m = sdmg(&["experiment", "merge", &shards, "--out", &merged]);
+    let m = merge(&[&shards], &merged);
     assert_eq!(m.code, 0, "{}", m.stderr);
     for f in TOPO_DATA {
         assert_eq!(read(&merged, f), read(&one, f), "{f}: merged vs single run");
@@ -311,7 +294,7 @@ fn topology_shards_in_one_directory_and_thread_counts() {
         Path::new(&lone).join("shard-1-of-2.json"),
     )
     .unwrap();
-    let m = sdmg(&["experiment", "merge", &lone, "--out", &out(t, "bad")]);
+    let m = merge(&[&lone], &out(t, "bad"));
     assert_input_error(
         &m,
         &[
@@ -343,14 +326,7 @@ fn bad_input_exits_2_with_a_clear_message() {
     }
     let no_static = CASE_STUDY.replace("static = [1, 2, 4, 5]", "");
     let f = write(t, "nostatic.toml", &no_static);
-    let r = sdmg(&[
-        "experiment",
-        "realizations",
-        "--scenario",
-        f.to_str().unwrap(),
-        "--out",
-        &o,
-    ]);
+    let r = experiment("realizations", &o, &["--scenario", f.to_str().unwrap()]);
     assert_input_error(
         &r,
         &[
@@ -359,18 +335,18 @@ fn bad_input_exits_2_with_a_clear_message() {
         ],
     );
     // The topologies experiment makes its own static sets.
-    let r = sdmg(&[
-        "experiment",
+    let r = experiment(
         "topologies",
-        "--scenario",
-        f.to_str().unwrap(),
-        "--graphs",
-        "1",
-        "--realizations",
-        "3",
-        "--out",
         &o,
-    ]);
+        &[
+            "--scenario",
+            f.to_str().unwrap(),
+            "--graphs",
+            "1",
+            "--realizations",
+            "3",
+        ],
+    );
     assert_eq!(r.code, 0, "{}", r.stderr);
 
     let f = write(
@@ -378,34 +354,20 @@ fn bad_input_exits_2_with_a_clear_message() {
         "broken.toml",
         "[[der]]\nid = 1\nposition = [0.0, 0.0]\ncapacity = -5.0\n",
     );
-    let r = sdmg(&[
-        "experiment",
-        "realizations",
-        "--scenario",
-        f.to_str().unwrap(),
-        "--out",
-        &o,
-    ]);
+    let r = experiment("realizations", &o, &["--scenario", f.to_str().unwrap()]);
     assert_input_error(&r, &["broken.toml:4:12: der.capacity"]);
 
     for bad in ["0/2", "3/2", "1/0", "two/3"] {
-        let r = sdmg(&["experiment", "realizations", "--shard", bad, "--out", &o]);
+        let r = experiment("realizations", &o, &["--shard", bad]);
         assert_input_error(&r, &["--shard", "K/N"]);
     }
-    let r = sdmg(&["experiment", "realizations", "--shard", "3/2", "--out", &o]);
+    let r = experiment("realizations", &o, &["--shard", "3/2"]);
     assert_input_error(&r, &["K = 3 is not one of the 2 slices"]);
-    let r = sdmg(&["experiment", "topologies", "--graphs", "0", "--out", &o]);
+    let r = experiment("topologies", &o, &["--graphs", "0"]);
     assert_input_error(&r, &["--graphs"]);
-    let r = sdmg(&[
-        "experiment",
-        "realizations",
-        "--realizations",
-        "0",
-        "--out",
-        &o,
-    ]);
+    let r = experiment("realizations", &o, &["--realizations", "0"]);
     assert_input_error(&r, &["--realizations"]);
-    let r = sdmg(&["experiment", "realizations", "--threads", "0", "--out", &o]);
+    let r = experiment("realizations", &o, &["--threads", "0"]);
     assert_input_error(&r, &["--threads"]);
     // 4096 threads under a memory limit ended in a worker thread's panic: at most 256.
     for kind in ["realizations", "topologies", "campaign"] {
@@ -421,21 +383,14 @@ fn merge_refuses_what_does_not_belong_together() {
     let a = out(t, "a");
     let b = out(t, "b");
     for (dir, seed, k) in [(&a, "1", "1/2"), (&b, "2", "2/2")] {
-        let r = sdmg(&[
-            "experiment",
+        let r = experiment(
             "realizations",
-            "--realizations",
-            "10",
-            "--seed",
-            seed,
-            "--shard",
-            k,
-            "--out",
             dir,
-        ]);
+            &["--realizations", "10", "--seed", seed, "--shard", k],
+        );
         assert_eq!(r.code, 0, "{}", r.stderr);
     }
-    let r = sdmg(&["experiment", "merge", &a, &b, "--out", &out(t, "m")]);
+    let r = merge(&[&a, &b], &out(t, "m"));
     assert_input_error(
         &r,
         &[
@@ -445,46 +400,27 @@ fn merge_refuses_what_does_not_belong_together() {
     );
 
     let c = out(t, "c");
-    let r = sdmg(&[
-        "experiment",
+    let r = experiment(
         "topologies",
-        "--graphs",
-        "1",
-        "--realizations",
-        "10",
-        "--shard",
-        "2/2",
-        "--out",
         &c,
-    ]);
+        &["--graphs", "1", "--realizations", "10", "--shard", "2/2"],
+    );
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let r = sdmg(&["experiment", "merge", &a, &c, "--out", &out(t, "m")]);
+    let r = merge(&[&a, &c], &out(t, "m"));
     assert_input_error(&r, &["it is a topologies shard, not a realizations shard"]);
 
     // The same shard twice overlaps.
-    let r = sdmg(&["experiment", "merge", &a, &a, "--out", &out(t, "m")]);
+    let r = merge(&[&a, &a], &out(t, "m"));
     assert_input_error(&r, &["overlap"]);
 
     let empty = out(t, "empty");
     fs::create_dir_all(&empty).unwrap();
-    let r = sdmg(&["experiment", "merge", &empty, "--out", &out(t, "m")]);
+    let r = merge(&[&empty], &out(t, "m"));
     assert_input_error(&r, &["holds no shard-K-of-N.json file"]);
-    let r = sdmg(&[
-        "experiment",
-        "merge",
-        &out(t, "missing"),
-        "--out",
-        &out(t, "m"),
-    ]);
+    let r = merge(&[&out(t, "missing")], &out(t, "m"));
     assert_input_error(&r, &["cannot read shard directory"]);
     let junk = write(t, "shard-1-of-1.json", "{\"format\": \"something else\"}");
-    let r = sdmg(&[
-        "experiment",
-        "merge",
-        junk.to_str().unwrap(),
-        "--out",
-        &out(t, "m"),
-    ]);
+    let r = merge(&[junk.to_str().unwrap()], &out(t, "m"));
     assert_input_error(&r, &["not an sdmg experiment shard file"]);
 }
 
@@ -495,28 +431,17 @@ fn merge_refuses_tampered_shards() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
     let dir = out(t, "s");
-    let r = sdmg(&[
-        "experiment",
+    let r = experiment(
         "realizations",
-        "--realizations",
-        "5",
-        "--shard",
-        "1/1",
-        "--out",
         &dir,
-    ]);
+        &["--realizations", "5", "--shard", "1/1"],
+    );
     assert_eq!(r.code, 0, "{}", r.stderr);
     let text = fs::read_to_string(Path::new(&dir).join("shard-1-of-1.json")).unwrap();
     let good: serde_json::Value = serde_json::from_str(&text).unwrap();
     let merge = |name: &str, v: &serde_json::Value| {
         let f = write(t, name, &v.to_string());
-        sdmg(&[
-            "experiment",
-            "merge",
-            f.to_str().unwrap(),
-            "--out",
-            &out(t, "m"),
-        ])
+        merge(&[f.to_str().unwrap()], &out(t, "m"))
     };
     assert_eq!(merge("good.json", &good).code, 0);
     let cases: [(&str, &str, serde_json::Value, &str); 4] = [

@@ -197,18 +197,11 @@ fn experiment_tables_as_parquet_match_the_csvs() {
     let dir = tempfile::tempdir().unwrap();
     let (csv_dir, pq_dir) = (dir.path().join("csv"), dir.path().join("pq"));
     for (out, format) in [(&csv_dir, "csv"), (&pq_dir, "parquet")] {
-        let r = sdmg(&[
-            "experiment",
+        let r = experiment(
             "realizations",
-            "--realizations",
-            "20",
-            "--seed",
-            "5",
-            "--format",
-            format,
-            "--out",
             out.to_str().unwrap(),
-        ]);
+            &["--realizations", "20", "--seed", "5", "--format", format],
+        );
         assert_eq!(r.code, 0, "{}", r.stderr);
     }
     assert_eq!(

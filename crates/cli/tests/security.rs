@@ -6,7 +6,8 @@ mod common;
 
 use common::plots::{check_png, check_svg};
 use common::{
-    SHORT_CAMPAIGN, assert_input_error, experiment_on_short, json, read, sdmg, table, write,
+    SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
+    experiment_on_short, json, read, sdmg, table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -124,43 +125,13 @@ fn the_matrix_writes_every_file_and_they_agree() {
 #[test]
 fn shards_merge_into_a_single_run_whatever_the_threads() {
     let tmp = tempfile::tempdir().unwrap();
-    let t = tmp.path();
-    let (one, two) = (t.join("one"), t.join("two"));
-    for (dir, threads) in [(&one, "1"), (&two, "2")] {
-        let r = security(dir, "1", &["--threads", threads]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
-        assert!(
-            r.stdout
-                .contains("Security matrix on 'short-case-study': 8 attacks × 4 defences, 1 runs"),
-            "{}",
-            r.stdout
-        );
-    }
-    for f in data(&one) {
-        assert_eq!(read(&one, &f), read(&two, &f), "{f}: 1 vs 2 threads");
-    }
-    let shards = t.join("shards");
-    for k in ["1/3", "2/3", "3/3"] {
-        let r = security(&shards, "1", &["--shard", k]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
-    }
-    assert!(!shards.join("result.json").exists());
-    let merged = t.join("merged");
-    let m = sdmg(&[
-        "experiment",
-        "merge",
-        &shards.display().to_string(),
-        "--out",
-        &merged.display().to_string(),
-    ]);
-    assert_eq!(m.code, 0, "{}", m.stderr);
-    for f in data(&one) {
-        assert_eq!(
-            read(&merged, &f),
-            read(&one, &f),
-            "{f}: merged vs single run"
-        );
-    }
+    assert_shards_merge_whatever_the_threads(
+        tmp.path(),
+        ("security", "1"),
+        "Security matrix on 'short-case-study': 8 attacks × 4 defences, 1 runs",
+        &["1/3", "2/3", "3/3"],
+        &data,
+    );
 }
 
 #[test]
@@ -176,27 +147,21 @@ fn bad_input_exits_2_with_a_clear_message() {
         "no-static.toml",
         &short.replace("static = [1, 2, 4, 5]", ""),
     );
-    let r = sdmg(&[
-        "experiment",
+    let r = experiment(
         "security",
-        "--scenario",
-        &no_static.display().to_string(),
-        "--out",
         &o.display().to_string(),
-    ]);
+        &["--scenario", &no_static.display().to_string()],
+    );
     assert_input_error(&r, &["no-static.toml", "no static set", "security"]);
     let one_period = write(
         t,
         "one.toml",
         &short.replace("duration = 20.0", "duration = 10.0"),
     );
-    let r = sdmg(&[
-        "experiment",
+    let r = experiment(
         "security",
-        "--scenario",
-        &one_period.display().to_string(),
-        "--out",
         &o.display().to_string(),
-    ]);
+        &["--scenario", &one_period.display().to_string()],
+    );
     assert_input_error(&r, &["one.toml: run.duration", "at least 2"]);
 }

@@ -1,5 +1,7 @@
-//! sdmg-experiments: the experiments of sdmg, each a pure function of its header, computed by
-//! one runner ([`run`], [`compute`]) that the CLI and the Python package both call.
+//! sdmg-experiments: the experiments of sdmg, each a pure function of its header, run by one
+//! pipeline ([`pipeline`]: a [`Source`] and a [`Request`] make the header and the [`Sweep`],
+//! which runs whole or as one shard in a thread pool of its own) that the CLI and the Python
+//! package both call.
 //!
 //! The paper's Monte-Carlo experiments on the voltage-source-set selection (Results,
 //! "DVSSS and control quality improvement"), as sweeps that shard and parallelize without
@@ -11,6 +13,8 @@
 //! - [`campaign`]: N random fault variants of the scenario (jammer, losses, load steps,
 //!   trips), each simulated under DVSSS and under the static set;
 //! - [`security`]: the attack × defence matrix, N runs per cell;
+//! - [`pipeline`]: source → seed → header → experiment → the whole run or one `--shard K/N`
+//!   slice → output, and the merge of shard files, with a progress callback;
 //! - [`attack`]: the result of the attack experiment (three simulations, run by the CLI);
 //! - [`result`]: every experiment's `result.json` as one typed value;
 //! - [`shard`]: `--shard K/N` slices, shard files and their merge;

@@ -122,6 +122,8 @@ pub struct Job<'a> {
 }
 
 /// One of the sweeps, set up from its header.
+// One is made a run and moved a few times: boxing the larger variants would save nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Sweep {
     Realizations(Realizations),
     Topologies(Topologies),

@@ -62,6 +62,61 @@ pub fn table(dir: &Path, name: &str) -> Table {
     Table::parse(&String::from_utf8(read(dir, name)).unwrap())
 }
 
+/// `sdmg experiment EXPERIMENT --out OUT` and `more` flags.
+pub fn experiment(experiment: &str, out: &str, more: &[&str]) -> Run {
+    sdmg(&[&["experiment", experiment, "--out", out][..], more].concat())
+}
+
+/// `sdmg experiment merge INPUTS... --out OUT`.
+pub fn merge(inputs: &[&str], out: &str) -> Run {
+    sdmg(&[&["experiment", "merge"][..], inputs, &["--out", out]].concat())
+}
+
+/// Runs EXPERIMENT on [`SHORT_CAMPAIGN`] with `runs` on 1 and on 2 threads (stdout has
+/// `heading`) and as the slices `shards` (each writing only its shard file), merged; asserts
+/// that the data files `data(dir)` are the same bytes in all three. Returns the directory of
+/// the merge.
+pub fn assert_shards_merge_whatever_the_threads(
+    dir: &Path,
+    (experiment, runs): (&str, &str),
+    heading: &str,
+    shards: &[&str],
+    data: &dyn Fn(&Path) -> Vec<String>,
+) -> PathBuf {
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    for (out, threads) in [(&one, "1"), (&two, "2")] {
+        let r = experiment_on_short(experiment, out, runs, &["--threads", threads]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(r.stdout.contains(heading), "{}", r.stdout);
+    }
+    for f in data(&one) {
+        assert_eq!(read(&one, &f), read(&two, &f), "{f}: 1 vs 2 threads");
+    }
+    let slices = dir.join("shards");
+    for k in shards {
+        let r = experiment_on_short(experiment, &slices, runs, &["--shard", k]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    assert!(
+        !slices.join("result.json").exists(),
+        "a shard writes only its shard file"
+    );
+    let merged = dir.join("merged");
+    let m = merge(
+        &[&slices.display().to_string()],
+        &merged.display().to_string(),
+    );
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    for f in data(&one) {
+        assert_eq!(
+            read(&merged, &f),
+            read(&one, &f),
+            "{f}: merged vs single run"
+        );
+    }
+    merged
+}
+
 /// `sdmg experiment EXPERIMENT --scenario SHORT_CAMPAIGN --runs N --out DIR` and `more` flags.
 pub fn experiment_on_short(experiment: &str, dir: &Path, runs: &str, more: &[&str]) -> Run {
     let out = dir.display().to_string();
