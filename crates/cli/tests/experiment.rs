@@ -16,17 +16,24 @@ fn read(dir: &str, name: &str) -> Vec<u8> {
     fs::read(Path::new(dir).join(name)).unwrap_or_else(|e| panic!("{dir}/{name}: {e}"))
 }
 
+/// `sdmg experiment KIND --out DIR --json` and `more` flags: DIR, the run, and the
+/// result.json it printed, which names KIND.
+fn result_json(tmp: &Path, kind: &str, more: &[&str]) -> (String, common::Run, serde_json::Value) {
+    let dir = out(tmp, kind);
+    let run = experiment(kind, &dir, &[more, &["--json"]].concat());
+    let v = json(&run);
+    assert_eq!(v["experiment"], kind);
+    (dir, run, v)
+}
+
 #[test]
 fn realizations_writes_json_csvs_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = out(tmp.path(), "r");
-    let run = experiment(
+    let (dir, run, v) = result_json(
+        tmp.path(),
         "realizations",
-        &dir,
-        &["--realizations", "60", "--seed", "4", "--json"],
+        &["--realizations", "60", "--seed", "4"],
     );
-    let v = json(&run);
-    assert_eq!(v["experiment"], "realizations");
     assert_eq!(
         (v["realizations"].as_u64(), v["seed"].as_u64()),
         (Some(60), Some(4))
@@ -93,14 +100,11 @@ fn realizations_writes_json_csvs_and_plots() {
 #[test]
 fn topologies_writes_json_csvs_and_plots() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = out(tmp.path(), "t");
-    let run = experiment(
+    let (dir, run, v) = result_json(
+        tmp.path(),
         "topologies",
-        &dir,
-        &["--graphs", "3", "--realizations", "40", "--json"],
+        &["--graphs", "3", "--realizations", "40"],
     );
-    let v = json(&run);
-    assert_eq!(v["experiment"], "topologies");
     assert_eq!(v["seed"], 1, "the scenario's seed by default");
     let graphs = v["per_graph"].as_array().unwrap();
     assert_eq!(graphs.len(), 3);

@@ -142,26 +142,18 @@ fn bad_input_exits_2_with_a_clear_message() {
     let r = security(&o, "0", &[]);
     assert_input_error(&r, &["--runs"]);
     let short = fs::read_to_string(SHORT_CAMPAIGN).unwrap();
-    let no_static = write(
-        t,
-        "no-static.toml",
-        &short.replace("static = [1, 2, 4, 5]", ""),
-    );
-    let r = experiment(
-        "security",
-        &o.display().to_string(),
-        &["--scenario", &no_static.display().to_string()],
-    );
+    // The matrix on the short case study with `from` replaced by `to`, written to `name`.
+    let edited = |name: &str, from: &str, to: &str| {
+        let file = write(t, name, &short.replace(from, to));
+        let out = o.display().to_string();
+        experiment(
+            "security",
+            &out,
+            &["--scenario", &file.display().to_string()],
+        )
+    };
+    let r = edited("no-static.toml", "static = [1, 2, 4, 5]", "");
     assert_input_error(&r, &["no-static.toml", "no static set", "security"]);
-    let one_period = write(
-        t,
-        "one.toml",
-        &short.replace("duration = 20.0", "duration = 10.0"),
-    );
-    let r = experiment(
-        "security",
-        &o.display().to_string(),
-        &["--scenario", &one_period.display().to_string()],
-    );
+    let r = edited("one.toml", "duration = 20.0", "duration = 10.0");
     assert_input_error(&r, &["one.toml: run.duration", "at least 2"]);
 }
