@@ -1,66 +1,22 @@
 //! `sdmg experiment realizations` (Fig. 9) and its output directory:
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
-use super::files::{self, set_label};
-use super::sweep::{self, RealizationsArg, SweepArgs};
-use crate::error::Result;
+use super::files::set_label;
+use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
-use crate::plot::lines::{LinePlot, Marker, Series};
+use crate::plot::lines::{LinePlot, Marker};
 use crate::plot::{self, style};
 use crate::table::Table;
-use plotters::prelude::SeriesLabelPosition;
-use sdmg_experiments::realizations::{Realizations, RealizationsOutput};
-use sdmg_experiments::{Experiment, Header, Kind};
+use sdmg_experiments::realizations::RealizationsOutput;
 use std::path::Path;
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(flatten)]
-    n: RealizationsArg,
-    #[command(flatten)]
-    sweep: SweepArgs,
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str = "result.json, histogram.{csv,png,svg}, cdf.{csv,png,svg}, samples.csv";
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(
-        Kind::Realizations,
-        src.text,
-        seed,
-        args.n.realizations,
-        None,
-    );
-    let experiment = Realizations::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
-
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    out: &RealizationsOutput,
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let result_json = files::json_text(&out.result)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-
-    files::write_tables(dir, &out.tables(), how)?;
-
-    plot::save(&histogram_plot(out), dir, "histogram").map_err(crate::error::CliError::run)?;
-    plot::save(&cdf_plot(out), dir, "cdf").map_err(crate::error::CliError::run)?;
-
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, histogram.{{csv,png,svg}}, cdf.{{csv,png,svg}}, samples.csv",
-            dir.display()
-        );
-    }
+/// `histogram.{png,svg}` (Fig. 9a) and `cdf.{png,svg}` (Fig. 9b).
+pub fn plots(out: &RealizationsOutput, dir: &Path) -> Result<()> {
+    plot::save(&histogram_plot(out), dir, "histogram").map_err(CliError::run)?;
+    plot::save(&cdf_plot(out), dir, "cdf").map_err(CliError::run)?;
     Ok(())
 }
 
@@ -98,42 +54,23 @@ fn histogram_plot(out: &RealizationsOutput) -> BarChart {
 
 fn cdf_plot(out: &RealizationsOutput) -> LinePlot {
     let r = &out.result;
-    let x = &out.cdf.x;
-    let curve = |y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect();
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
-    LinePlot {
-        title: format!(
+    LinePlot::cdf(
+        format!(
             "P(J^cq < x) over {} realizations of P_M, '{}'",
             r.realizations, r.scenario
         ),
-        x_label: "x (target J^cq, probability, log scale)".into(),
-        y_label: "P(J^cq < x)".into(),
-        x_range: x[0]..x[x.len() - 1],
-        y_range: 0.0..1.02,
-        log_x: true,
-        series: vec![
-            Series {
-                label: "DVSSS".into(),
-                color: style::DYNAMIC,
-                points: curve(&out.cdf.dynamic),
-            },
-            Series {
-                label: format!("static V = {}", set_label(static_set)),
-                color: style::STATIC,
-                points: curve(&out.cdf.static_policy),
-            },
-        ],
-        markers: vec![Marker {
+        ("x (target J^cq, probability, log scale)", "J^cq"),
+        &out.cdf,
+        format!("static V = {}", set_label(static_set)),
+        Marker {
             x: r.p_abs,
             label: format!("p_abs = {}", r.p_abs),
-        }],
-        dots: false,
-        integer_x: false,
-        legend: SeriesLabelPosition::UpperLeft,
-    }
+        },
+    )
 }
 
-fn describe(out: &RealizationsOutput) -> String {
+pub fn describe(out: &RealizationsOutput) -> String {
     let r = &out.result;
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
     let mut s = format!(

@@ -1,68 +1,34 @@
 //! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
-use super::files::{self, set_label};
-use super::sweep::{self, RealizationsArg, SweepArgs};
+use super::files::set_label;
+use super::sweep::RealizationsArg;
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
 use crate::table::Table;
 use sdmg_experiments::stats::BoxStats;
-use sdmg_experiments::topologies::{Topologies, TopologiesOutput};
-use sdmg_experiments::{Experiment, Header, Kind, MAX_INDEX};
+use sdmg_experiments::topologies::TopologiesOutput;
+use sdmg_experiments::{DemandOut, GenerationOut, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct Sizes {
     /// G, wireless layouts: graph 1 is the scenario's, the others random in its area
     #[arg(long, value_name = "G", default_value_t = 20,
           value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
-    graphs: u64,
+    pub graphs: u64,
     #[command(flatten)]
-    n: RealizationsArg,
-    #[command(flatten)]
-    sweep: SweepArgs,
+    pub n: RealizationsArg,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let header = Header::new(
-        Kind::Topologies,
-        src.text,
-        seed,
-        args.n.realizations,
-        Some(args.graphs),
-    );
-    let experiment = Topologies::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str =
+    "result.json, boxplots.{csv,png,svg}, outliers.csv, layouts.csv, samples.csv";
 
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(
-    out: &TopologiesOutput,
-    dir: &Path,
-    json: bool,
-    how: &files::TableFormat,
-) -> Result<()> {
-    let r = &out.result;
-    let result_json = files::json_text(r)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-
-    files::write_tables(dir, &out.tables(), how)?;
+/// `boxplots.{png,svg}` (Fig. 10).
+pub fn plots(out: &TopologiesOutput, dir: &Path) -> Result<()> {
     plot::save(&boxplot(out), dir, "boxplots").map_err(CliError::run)?;
-
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, boxplots.{{csv,png,svg}}, outliers.csv, layouts.csv, samples.csv",
-            dir.display()
-        );
-    }
     Ok(())
 }
 
@@ -118,18 +84,13 @@ fn boxplot(out: &TopologiesOutput) -> BoxPlot {
     }
 }
 
-fn describe(out: &TopologiesOutput) -> String {
+pub fn describe(out: &TopologiesOutput) -> String {
     let r = &out.result;
+    let (GenerationOut { min, max }, DemandOut { mean, std }) = (r.generation, r.demand);
     let mut s = format!(
-        "Topologies on '{}': {} layouts × {} draws of P_M ~ U[{}, {}] W and P_d ~ N({}, {}²) W, seed {}\n",
-        r.scenario,
-        r.graphs,
-        r.realizations,
-        r.generation.min,
-        r.generation.max,
-        r.demand.mean,
-        r.demand.std,
-        r.seed
+        "Topologies on '{}': {} layouts × {} draws of P_M ~ U[{min}, {max}] W and P_d ~ \
+         N({mean}, {std}²) W, seed {}\n",
+        r.scenario, r.graphs, r.realizations, r.seed
     );
     let mut t = Table::new([
         "graph",

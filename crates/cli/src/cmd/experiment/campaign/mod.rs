@@ -6,64 +6,34 @@
 mod plots;
 
 use super::files;
-use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot;
-use sdmg_experiments::campaign::Campaign;
+use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
-use sdmg_experiments::campaign::setup;
-use sdmg_experiments::{CampaignParams, Experiment, Header, MAX_INDEX};
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct Sizes {
     /// N, runs: variants of the scenario, each simulated with DVSSS and with the static set
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_INDEX))]
-    runs: u64,
+    pub runs: u64,
     /// Simulated time of every run [s], a whole number of tertiary periods [default: the
     /// scenario's [run] duration]
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
-    duration: Option<f64>,
+    pub duration: Option<f64>,
     /// Draw no DER trips (the other draws stay the same)
     #[arg(long)]
-    no_trips: bool,
-    #[command(flatten)]
-    sweep: SweepArgs,
+    pub no_trips: bool,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    let a = &args.sweep;
-    let src = sweep::source(a.scenario.as_deref())?;
-    let seed = a.seed.unwrap_or(src.scenario.seed);
-    let periods = setup::periods(&src.scenario, &src.origin, args.duration)
-        .map_err(sweep::experiment_error)?;
-    let params = CampaignParams {
-        periods,
-        trips: !args.no_trips,
-    };
-    let header = Header::campaign(src.text, seed, args.runs, params);
-    let experiment = Campaign::new(header, &src.origin).map_err(sweep::experiment_error)?;
-    let how = files::TableFormat::of(a.format, experiment.header());
-    sweep::execute(&experiment, a, |out| write(out, &a.out, a.json, &how))
-}
+/// What `wrote DIR: ` lists.
+pub const FILES: &str = "result.json, periods.csv, runs.csv, load_steps.csv, cdf.{csv,png,svg}, \
+                         agreement.{csv,png,svg}";
 
-/// Writes every output file of a whole run (or a merge) to `dir`, then reports on stdout.
-pub fn write(out: &CampaignOutput, dir: &Path, json: bool, how: &files::TableFormat) -> Result<()> {
-    let result_json = files::json_text(&out.result)?;
-    files::write_text(&dir.join("result.json"), &result_json)?;
-    files::write_tables(dir, &out.tables(), how)?;
+/// `cdf.{png,svg}` and `agreement.{png,svg}`.
+pub fn plots(out: &CampaignOutput, dir: &Path) -> Result<()> {
     plot::save(&plots::cdf(out), dir, "cdf").map_err(CliError::run)?;
     plot::save(&plots::agreement(out), dir, "agreement").map_err(CliError::run)?;
-    if json {
-        print!("{result_json}");
-    } else {
-        print!("{}", describe(out));
-        println!(
-            "wrote {}: result.json, periods.csv, runs.csv, load_steps.csv, cdf.{{csv,png,svg}}, \
-             agreement.{{csv,png,svg}}",
-            dir.display()
-        );
-    }
     Ok(())
 }
 
@@ -75,7 +45,7 @@ fn share(s: &Share) -> String {
     }
 }
 
-fn describe(out: &CampaignOutput) -> String {
+pub fn describe(out: &CampaignOutput) -> String {
     let r = &out.result;
     let mut s = format!(
         "Campaign on '{}': {} runs of {} s ({} tertiary periods), seed {}, trips {}; static V = {}\n",
