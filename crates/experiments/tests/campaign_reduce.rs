@@ -10,33 +10,16 @@ use sdmg_sim::summary::{OrderedMap, Period};
 
 /// A period with capacities 3000, 2000, 1000 W for DERs 1, 2, 3 (4 has none).
 fn period(vsc: &[u32], online: Option<&[u32]>, load: f64) -> Period {
-    Period {
-        index: 0,
-        start: 0.0,
-        vsc: vsc.to_vec(),
-        j_cq: 0.0,
-        feasible: true,
-        decision: None,
-        takeovers: Vec::new(),
-        stepped_down: Vec::new(),
-        flagged: Vec::new(),
-        excluded: Vec::new(),
-        j_sc: Some(0.0),
-        capacity: OrderedMap(vec![
-            ("1".into(), 3000.0),
-            ("2".into(), 2000.0),
-            ("3".into(), 1000.0),
-        ]),
-        v_band: [379.0, 381.0],
-        load: Some(load),
-        online: online.map(<[u32]>::to_vec),
-        ptch: None,
-        headroom: None,
-        collisions: None,
-        agreed: None,
-        missing: None,
-        views: None,
-    }
+    let capacity = OrderedMap(vec![
+        ("1".into(), 3000.0),
+        ("2".into(), 2000.0),
+        ("3".into(), 1000.0),
+    ]);
+    let mut p = Period::starting(0, 0.0, vsc.to_vec(), 0.0, 0.01, capacity, [379.0, 381.0]);
+    p.j_sc = Some(0.0);
+    p.load = Some(load);
+    p.online = online.map(<[u32]>::to_vec);
+    p
 }
 
 #[test]

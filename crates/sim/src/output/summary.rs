@@ -168,6 +168,45 @@ pub struct Period {
     pub views: Option<OrderedMap<DerView>>,
 }
 
+impl Period {
+    /// Period `index` as it starts at `start` [s]: its set `vsc` with `j_cq` (feasible below
+    /// `p_abs`), the capacities and the bus band at its start; everything its run and its end
+    /// add (events, J^sc, load, the power-talk channel's record) still empty.
+    pub fn starting(
+        index: u64,
+        start: f64,
+        vsc: Vec<u32>,
+        j_cq: f64,
+        p_abs: f64,
+        capacity: OrderedMap<f64>,
+        v_band: [f64; 2],
+    ) -> Period {
+        Period {
+            index,
+            start,
+            vsc,
+            j_cq,
+            feasible: j_cq < p_abs,
+            decision: None,
+            takeovers: Vec::new(),
+            stepped_down: Vec::new(),
+            flagged: Vec::new(),
+            excluded: Vec::new(),
+            j_sc: None,
+            capacity,
+            v_band,
+            load: None,
+            online: None,
+            ptch: None,
+            headroom: None,
+            collisions: None,
+            agreed: None,
+            missing: None,
+            views: None,
+        }
+    }
+}
+
 /// The VSC set decided for a tertiary period.
 #[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct Decision {

@@ -75,34 +75,16 @@ impl World {
             v.iter().copied().fold(f64::INFINITY, f64::min),
             v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ];
-        self.periods.push(Period {
-            index: k,
-            start: now.secs(),
-            j_cq: j,
-            feasible: j < self.scenario.selection.p_abs,
-            vsc,
-            decision,
-            takeovers: Vec::new(),
-            stepped_down: Vec::new(),
-            flagged: Vec::new(),
-            excluded: Vec::new(),
-            j_sc: None,
-            capacity: OrderedMap(
-                self.ders
-                    .iter()
-                    .map(|d| (d.id.to_string(), d.capacity))
-                    .collect(),
-            ),
-            v_band,
-            load: None,
-            online: None,
-            ptch: None,
-            headroom: None,
-            collisions: None,
-            agreed: None,
-            missing: None,
-            views: None,
-        });
+        let capacity = OrderedMap(
+            self.ders
+                .iter()
+                .map(|d| (d.id.to_string(), d.capacity))
+                .collect(),
+        );
+        let p_abs = self.scenario.selection.p_abs;
+        let mut period = Period::starting(k, now.secs(), vsc, j, p_abs, capacity, v_band);
+        period.decision = decision;
+        self.periods.push(period);
     }
 
     /// Roles from the static set (or, before the first power-talk channel of a dynamic run,
