@@ -6,7 +6,7 @@
 
 #[path = "common/mutation.rs"]
 mod mutation;
-use mutation::{bases, mutate, mutation};
+use mutation::mutated;
 use proptest::prelude::*;
 use sdmg_sim::scenario::{CASE_STUDY, ErrorKind, Scenario, ScenarioError};
 
@@ -65,12 +65,7 @@ proptest! {
     }
 
     #[test]
-    fn fuzz_scenario_mutated(
-        base in any::<proptest::sample::Index>(),
-        mutations in proptest::collection::vec(mutation(), 1..5),
-    ) {
-        let (name, text) = base.get(bases());
-        let mutated = mutate(text, &mutations);
+    fn fuzz_scenario_mutated((name, mutated) in mutated(5)) {
         check(name, &mutated, Scenario::from_toml_str(&mutated, name))?;
     }
 }

@@ -269,18 +269,13 @@ fn the_edges_sdmg_accepts_validate() {
 /// the fuzz mutations of the case study and the examples.
 mod accepted {
     use super::*;
-    use mutation::{bases, mutate, mutation};
+    use mutation::mutated;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(sdmg_agent::fuzz::cases()))]
 
         #[test]
-        fn schema_accepts_what_sdmg_accepts(
-            base in any::<proptest::sample::Index>(),
-            mutations in proptest::collection::vec(mutation(), 1..4),
-        ) {
-            let (name, text) = base.get(bases());
-            let mutated = mutate(text, &mutations);
+        fn schema_accepts_what_sdmg_accepts((name, mutated) in mutated(4)) {
             if Scenario::from_toml_str(&mutated, name).is_ok() {
                 let errors = schema_errors(&mutated);
                 prop_assert!(

@@ -194,6 +194,18 @@ pub fn mutation() -> impl Strategy<Value = Mutation> {
     ]
 }
 
+/// A base ([`bases`]) by name with 1 to `most - 1` mutations applied.
+pub fn mutated(most: usize) -> impl Strategy<Value = (&'static str, String)> {
+    (
+        any::<proptest::sample::Index>(),
+        proptest::collection::vec(mutation(), 1..most),
+    )
+        .prop_map(|(base, mutations)| {
+            let (name, text) = base.get(bases());
+            (name.as_str(), mutate(text, &mutations))
+        })
+}
+
 /// `text` with the mutations applied in order.
 pub fn mutate(text: &str, mutations: &[Mutation]) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
