@@ -343,11 +343,21 @@ fn trips_and_joins() {
     assert!(always_a_vsc(&csv));
 }
 
-/// The run of the case study as `text`, with DER 9 joining or tripping at 13 s: after
-/// checking that period 1's power-talk channel ends and runs at 13 s, and that DERs 1 to 8
-/// decided in it without DER 9.
-fn during_the_first_channel(text: &str) -> (Summary, String) {
-    let (summary, csv) = simulate(&Scenario::from_toml_str(text, "der9.toml").unwrap());
+/// The run of the case study with DER 9 doing `kind` ("join", offline until then, or "trip")
+/// at 13 s: after checking that period 1's power-talk channel ends and runs at 13 s, and that
+/// DERs 1 to 8 decided in it without DER 9.
+fn during_the_first_channel(kind: &str) -> (Summary, String) {
+    let mut text = sdmg_sim::scenario::CASE_STUDY.to_owned();
+    if kind == "join" {
+        text = edit(
+            &text,
+            "# online = false              # would keep it off until a `join` event",
+            "online = false",
+        );
+    }
+    let event = format!("[[event]]\nat = 13.0\nkind = \"{kind}\"\nder = 9\n# Other kinds");
+    let text = edit(&text, "# Other kinds", &event);
+    let (summary, csv) = simulate(&Scenario::from_toml_str(&text, "der9.toml").unwrap());
     let first = &summary.periods[0];
     let ptch = first.ptch.expect("period 1's channel ends");
     assert!(
@@ -364,12 +374,7 @@ fn during_the_first_channel(text: &str) -> (Summary, String) {
 /// started the channel still end it and decide, and the joiner is heard from the next period.
 #[test]
 fn a_joiner_during_the_channel_takes_part_from_the_next_period() {
-    let text = edit(
-        sdmg_sim::scenario::CASE_STUDY,
-        "# online = false              # would keep it off until a `join` event",
-        "online = false",
-    ) + "\n[[event]]\nat = 13.0\nkind = \"join\"\nder = 9\n";
-    let (summary, csv) = during_the_first_channel(&text);
+    let (summary, csv) = during_the_first_channel("join");
     let first = &summary.periods[0];
     assert_eq!(first.agreed, Some(true));
     assert_eq!(first.missing.as_deref(), Some(&[][..]));
@@ -405,12 +410,7 @@ fn a_joiner_during_the_channel_takes_part_from_the_next_period() {
 /// others end the channel and decide without it.
 #[test]
 fn a_der_that_trips_during_the_channel_is_not_waited_for() {
-    let text = edit(
-        sdmg_sim::scenario::CASE_STUDY,
-        "# Other kinds",
-        "[[event]]\nat = 13.0\nkind = \"trip\"\nder = 9\n# Other kinds",
-    );
-    let (summary, _) = during_the_first_channel(&text);
+    let (summary, _) = during_the_first_channel("trip");
     let first = &summary.periods[0];
     assert!(first.agreed.is_some() && first.decision.is_some());
     assert_eq!(first.online.as_deref(), Some(&[1, 2, 3, 4, 5, 6, 7, 8][..]));

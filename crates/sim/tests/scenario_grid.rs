@@ -97,31 +97,30 @@ fn line_resistance_required_and_positive() {
 
 #[test]
 fn floating_bus() {
-    let text = format!(
-        "[[grid.bus]]\nid = \"a\"\n[[grid.bus]]\nid = \"b\"\n[[grid.bus]]\nid = \"island\"\n\
-         [[grid.line]]\nfrom = \"b\"\nto = \"a\"\nresistance = 1\n\
-         {DER1}bus = \"a\"\n"
-    );
-    fails(
-        &text,
-        6,
-        6,
-        Some("grid.bus"),
-        &["bus \"island\" has no path to any source"],
-    );
-    // two buses joined to each other but not to a DER
-    let text = format!(
-        "{TWO_BUSES}[[grid.bus]]\nid = \"c\"\n\
-         [[grid.line]]\nfrom = \"b\"\nto = \"c\"\nresistance = 1\n\
-         {DER1}bus = \"a\"\n"
-    );
-    fails(
-        &text,
-        4,
-        6,
-        Some("grid.bus"),
-        &["\"b\" has no path to any source"],
-    );
+    let cases = [
+        (
+            format!(
+                "[[grid.bus]]\nid = \"a\"\n[[grid.bus]]\nid = \"b\"\n[[grid.bus]]\nid = \"island\"\n\
+                 [[grid.line]]\nfrom = \"b\"\nto = \"a\"\nresistance = 1\n\
+                 {DER1}bus = \"a\"\n"
+            ),
+            6,
+            "bus \"island\" has no path to any source",
+        ),
+        // two buses joined to each other but not to a DER
+        (
+            format!(
+                "{TWO_BUSES}[[grid.bus]]\nid = \"c\"\n\
+                 [[grid.line]]\nfrom = \"b\"\nto = \"c\"\nresistance = 1\n\
+                 {DER1}bus = \"a\"\n"
+            ),
+            4,
+            "\"b\" has no path to any source",
+        ),
+    ];
+    for (text, line, needle) in cases {
+        fails(&text, line, 6, Some("grid.bus"), &[needle]);
+    }
 }
 
 #[test]
