@@ -78,6 +78,33 @@ impl<'a> Fields<'a> {
         }
     }
 
+    /// The items of `key`'s value, a non-empty array (`expected` names it, `item` the one
+    /// thing it lists), each read by `read` from the whole value (its span), the item and the
+    /// items read before it.
+    fn list<T>(
+        &self,
+        key: &'static str,
+        expected: &str,
+        item: &str,
+        read: impl Fn(&Spanned<Value>, &Value, &[T]) -> Result<T>,
+    ) -> Result<Option<Vec<T>>> {
+        let Some(v) = self.get(key) else {
+            return Ok(None);
+        };
+        let Value::Array(items) = v.get_ref() else {
+            return Err(self.type_error(key, v, expected));
+        };
+        if items.is_empty() {
+            return Err(self.err(key, format!("must list at least one {item}")));
+        }
+        let mut out = Vec::with_capacity(items.len());
+        for x in items {
+            let one = read(v, x, &out)?;
+            out.push(one);
+        }
+        Ok(Some(out))
+    }
+
     fn numbers(&self, key: &'static str, v: &Spanned<Value>, expected: &str) -> Result<Vec<f64>> {
         let Value::Array(items) = v.get_ref() else {
             return Err(self.type_error(key, v, expected));
@@ -203,25 +230,11 @@ impl Keys for Fields<'_> {
     }
 
     fn points(&self, key: &'static str) -> Result<Option<Vec<[f64; 2]>>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
         let expected = "a list of points [[x, y], …]";
-        let Value::Array(items) = v.get_ref() else {
-            return Err(self.type_error(key, v, expected));
-        };
-        if items.is_empty() {
-            return Err(self.err(key, "must list at least one point [x, y]".to_owned()));
-        }
-        let mut out = Vec::with_capacity(items.len());
-        for item in items {
+        self.list(key, expected, "point [x, y]", |v, item, _| {
             let xy = self.numbers(key, &Spanned::new(v.span(), item.clone()), expected)?;
-            out.push(
-                self.cx
-                    .point(&Spanned::new(v.span(), xy), &Self::key(key))?,
-            );
-        }
-        Ok(Some(out))
+            self.cx.point(&Spanned::new(v.span(), xy), &Self::key(key))
+        })
     }
 
     fn choice(&self, key: &'static str, options: &[&'static str]) -> Result<Option<&'static str>> {
@@ -259,18 +272,8 @@ impl Keys for Fields<'_> {
     }
 
     fn ders(&self, key: &'static str) -> Result<Option<Vec<usize>>> {
-        let Some(v) = self.get(key) else {
-            return Ok(None);
-        };
         let expected = "a list of DER ids [1, 2, …]";
-        let Value::Array(items) = v.get_ref() else {
-            return Err(self.type_error(key, v, expected));
-        };
-        if items.is_empty() {
-            return Err(self.err(key, "must list at least one DER id".to_owned()));
-        }
-        let mut out = Vec::with_capacity(items.len());
-        for item in items {
+        self.list(key, expected, "DER id", |v, item, before| {
             let Value::Integer(i) = item else {
                 return Err(self.type_error(key, v, expected));
             };
@@ -282,12 +285,11 @@ impl Keys for Fields<'_> {
                     .cx
                     .err(&v.span(), &Self::key(key), unknown_der(id, self.ders)));
             };
-            if out.contains(&der) {
+            if before.contains(&der) {
                 return Err(self.err(key, format!("lists DER {id} twice")));
             }
-            out.push(der);
-        }
-        Ok(Some(out))
+            Ok(der)
+        })
     }
 
     fn der_id(&self, der: usize) -> u32 {
