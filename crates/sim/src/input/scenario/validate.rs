@@ -123,6 +123,29 @@ impl Cx<'_> {
         }
     }
 
+    /// Checks an optional integer in `0..=max` (`why` follows the range in the message), else
+    /// `default`.
+    fn count(
+        &self,
+        v: &Opt<i64>,
+        key: &str,
+        max: usize,
+        why: &str,
+        default: usize,
+    ) -> Result<usize> {
+        let Some(v) = v else {
+            return Ok(default);
+        };
+        match usize::try_from(*v.get_ref()) {
+            Ok(n) if n <= max => Ok(n),
+            _ => Err(self.err_at(
+                v,
+                key,
+                format!("must be an integer in 0..={max}{why}, got {}", v.get_ref()),
+            )),
+        }
+    }
+
     /// Checks a required number against `rule`; `missing` explains what to write.
     fn req_num(
         &self,
@@ -243,6 +266,48 @@ fn list_nums(ids: impl Iterator<Item = u32>) -> String {
     }
 }
 
+/// The line at which each id of a list of tables was first given, to refuse one given twice.
+struct FirstLines<K>(HashMap<K, usize>);
+
+impl<K> Default for FirstLines<K> {
+    fn default() -> Self {
+        FirstLines(HashMap::new())
+    }
+}
+
+impl<K: Eq + std::hash::Hash> FirstLines<K> {
+    /// Records `id`, written at `span`; refuses it if given before, as "`named` appears twice
+    /// (first at line …)`note`".
+    fn record(
+        &mut self,
+        cx: &Cx<'_>,
+        span: &Range<usize>,
+        key: &str,
+        id: K,
+        named: &str,
+        note: &str,
+    ) -> Result<()> {
+        if let Some(first) = self.0.get(&id) {
+            return Err(cx.err(
+                span,
+                key,
+                format!("{named} appears twice (first at line {first}){note}"),
+            ));
+        }
+        self.0.insert(id, cx.line_at(span.start));
+        Ok(())
+    }
+}
+
+/// A section's values: its defaults when the scenario has no table `raw`, else what `read`
+/// makes of the table and the defaults.
+fn section<R, T: Default>(raw: &Opt<R>, read: impl FnOnce(&R, T) -> Result<T>) -> Result<T> {
+    match raw {
+        None => Ok(T::default()),
+        Some(t) => read(t.get_ref(), T::default()),
+    }
+}
+
 pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Validated> {
     let cx = Cx {
         text,
@@ -308,96 +373,57 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Val
     let loads = loads(&cx, raw.load.as_deref(), &grid, bus_listed)?;
     check_connected(&cx, raw.grid.as_ref(), &grid, &ders)?;
 
-    let d = Demand::default();
-    let demand = match &raw.demand {
-        None => d,
-        Some(t) => {
-            let t = t.get_ref();
-            Demand {
-                mean: cx.num(&t.mean, "demand.mean", "W", Rule::NonNegative, d.mean)?,
-                std: cx.num(&t.std, "demand.std", "W", Rule::Positive, d.std)?,
-            }
-        }
-    };
+    let demand = section(&raw.demand, |t, d: Demand| {
+        Ok(Demand {
+            mean: cx.num(&t.mean, "demand.mean", "W", Rule::NonNegative, d.mean)?,
+            std: cx.num(&t.std, "demand.std", "W", Rule::Positive, d.std)?,
+        })
+    })?;
 
     let selection = selection(&cx, raw.selection.as_ref(), &ders, &der_lines)?;
 
-    let w = Wireless::default();
-    let wireless = match &raw.wireless {
-        None => w,
-        Some(t) => {
-            let t = t.get_ref();
-            Wireless {
-                range: cx.num(&t.range, "wireless.range", "m", Rule::Positive, w.range)?,
-                loss: cx.num(&t.loss, "wireless.loss", "", Rule::HalfOpenUnit, w.loss)?,
-            }
-        }
-    };
+    let wireless = section(&raw.wireless, |t, w: Wireless| {
+        Ok(Wireless {
+            range: cx.num(&t.range, "wireless.range", "m", Rule::Positive, w.range)?,
+            loss: cx.num(&t.loss, "wireless.loss", "", Rule::HalfOpenUnit, w.loss)?,
+        })
+    })?;
 
-    let s = Security::default();
-    let security = match &raw.security {
-        None => s,
-        Some(t) => {
-            let t = t.get_ref();
-            let secret = match &t.secret {
-                None => s.secret,
-                Some(v) if v.get_ref().is_empty() => {
-                    return Err(cx.err_at(v, "security.secret", "must not be empty".to_owned()));
-                }
-                Some(v) => v.get_ref().clone(),
-            };
-            let trim = match &t.trim {
-                None => 0,
-                Some(v) => match usize::try_from(*v.get_ref()) {
-                    Ok(f) if f <= 8 => f,
-                    _ => {
-                        return Err(cx.err_at(
-                            v,
-                            "security.trim",
-                            format!("must be an integer in 0..=8, got {}", v.get_ref()),
-                        ));
-                    }
-                },
-            };
-            let plausibility = cx.num(
-                &t.plausibility,
-                "security.plausibility",
-                "",
-                Rule::HalfOpenUnit,
-                s.plausibility,
-            )?;
-            let max_tag = sdmg_agent::powertalk::resilient::frames::MAX_TAG_BITS;
-            let frame_tag = match &t.frame_tag {
-                None => s.frame_tag,
-                Some(v) => match usize::try_from(*v.get_ref()) {
-                    Ok(b) if b <= max_tag => b,
-                    _ => {
-                        return Err(cx.err_at(
-                            v,
-                            "security.frame_tag",
-                            format!(
-                                "must be an integer in 0..={max_tag} (symbols of the tag on \
-                                 every power-talk claim), got {}",
-                                v.get_ref()
-                            ),
-                        ));
-                    }
-                },
-            };
-            let flag = |v: &Option<Spanned<bool>>, default: bool| {
-                v.as_ref().map_or(default, |v| *v.get_ref())
-            };
-            Security {
-                authentication: flag(&t.authentication, s.authentication),
-                secret,
-                trim,
-                plausibility,
-                frame_tag,
-                claims: flag(&t.claims, s.claims),
-                exclude_flagged: flag(&t.exclude_flagged, s.exclude_flagged),
+    let security = section(&raw.security, |t, s: Security| {
+        let secret = match &t.secret {
+            None => s.secret,
+            Some(v) if v.get_ref().is_empty() => {
+                return Err(cx.err_at(v, "security.secret", "must not be empty".to_owned()));
             }
-        }
-    };
+            Some(v) => v.get_ref().clone(),
+        };
+        let trim = cx.count(&t.trim, "security.trim", 8, "", s.trim)?;
+        let plausibility = cx.num(
+            &t.plausibility,
+            "security.plausibility",
+            "",
+            Rule::HalfOpenUnit,
+            s.plausibility,
+        )?;
+        let frame_tag = cx.count(
+            &t.frame_tag,
+            "security.frame_tag",
+            sdmg_agent::powertalk::resilient::frames::MAX_TAG_BITS,
+            " (symbols of the tag on every power-talk claim)",
+            s.frame_tag,
+        )?;
+        let flag =
+            |v: &Option<Spanned<bool>>, default: bool| v.as_ref().map_or(default, |v| *v.get_ref());
+        Ok(Security {
+            authentication: flag(&t.authentication, s.authentication),
+            secret,
+            trim,
+            plausibility,
+            frame_tag,
+            claims: flag(&t.claims, s.claims),
+            exclude_flagged: flag(&t.exclude_flagged, s.exclude_flagged),
+        })
+    })?;
 
     let tertiary_span = raw
         .control
@@ -522,30 +548,19 @@ fn grid(cx: &Cx<'_>, raw: Option<&Spanned<RawGrid>>) -> Result<(Grid, bool)> {
 
     let listed = g.bus.as_deref().unwrap_or_default();
     let mut buses = Vec::with_capacity(listed.len().max(1));
-    let mut first_line: HashMap<String, usize> = HashMap::new();
+    let mut first_line = FirstLines::default();
     for b in listed {
         let t = b.get_ref();
-        let id = match &t.id {
-            None => {
-                return Err(cx.err_at(
-                    b,
-                    "grid.bus.id",
-                    "missing; every [[grid.bus]] needs an id (a name such as \"b1\")".to_owned(),
-                ));
-            }
-            Some(id) => {
-                let s = cx.id_string(id, "grid.bus.id")?;
-                if let Some(first) = first_line.get(&s) {
-                    return Err(cx.err_at(
-                        id,
-                        "grid.bus.id",
-                        format!("bus id \"{s}\" appears twice (first at line {first})"),
-                    ));
-                }
-                first_line.insert(s.clone(), cx.line(id));
-                s
-            }
-        };
+        let v = t.id.as_ref().ok_or_else(|| {
+            cx.err_at(
+                b,
+                "grid.bus.id",
+                "missing; every [[grid.bus]] needs an id (a name such as \"b1\")".to_owned(),
+            )
+        })?;
+        let id = cx.id_string(v, "grid.bus.id")?;
+        let named = format!("bus id \"{id}\"");
+        first_line.record(cx, &v.span(), "grid.bus.id", id.clone(), &named, "")?;
         let c = cx.num(
             &t.capacitance,
             "grid.bus.capacitance",
@@ -837,31 +852,19 @@ fn ders(
         ));
     }
     let mut out: Vec<(Der, usize)> = Vec::with_capacity(raw.len());
-    let mut first_line: HashMap<u32, usize> = HashMap::new();
+    let mut first_line = FirstLines::default();
     for d in raw {
         let t: &RawDer = d.get_ref();
         let span = d.span();
-        let id = match &t.id {
-            None => {
-                return Err(cx.err(
-                    &span,
-                    "der.id",
-                    "missing; every [[der]] needs an id (a positive integer)".to_owned(),
-                ));
-            }
-            Some(v) => {
-                let id = cx.der_id(v, "der.id")?;
-                if let Some(first) = first_line.get(&id) {
-                    return Err(cx.err_at(
-                        v,
-                        "der.id",
-                        format!("der id {id} appears twice (first at line {first})"),
-                    ));
-                }
-                first_line.insert(id, cx.line(v));
-                id
-            }
-        };
+        let v = t.id.as_ref().ok_or_else(|| {
+            cx.err(
+                &span,
+                "der.id",
+                "missing; every [[der]] needs an id (a positive integer)".to_owned(),
+            )
+        })?;
+        let id = cx.der_id(v, "der.id")?;
+        first_line.record(cx, &v.span(), "der.id", id, &format!("der id {id}"), "")?;
         let position = match &t.position {
             None => {
                 return Err(cx.err(
@@ -989,26 +992,20 @@ fn loads(
     listed: bool,
 ) -> Result<Vec<Load>> {
     let mut out = Vec::new();
-    let mut first_line: HashMap<String, usize> = HashMap::new();
+    let mut first_line = FirstLines::default();
     for (n, l) in raw.unwrap_or_default().iter().enumerate() {
         let t: &RawLoad = l.get_ref();
         let (id, id_span, defaulted) = match &t.id {
             Some(v) => (cx.id_string(v, "load.id")?, v.span(), false),
             None => (format!("load{}", n + 1), l.span(), true),
         };
-        if let Some(first) = first_line.get(&id) {
-            let note = if defaulted {
-                format!(" (\"{id}\" is the default id of [[load]] number {})", n + 1)
-            } else {
-                String::new()
-            };
-            return Err(cx.err(
-                &id_span,
-                "load.id",
-                format!("load id \"{id}\" appears twice (first at line {first}){note}"),
-            ));
-        }
-        first_line.insert(id.clone(), cx.line_at(id_span.start));
+        let note = if defaulted {
+            format!(" (\"{id}\" is the default id of [[load]] number {})", n + 1)
+        } else {
+            String::new()
+        };
+        let named = format!("load id \"{id}\"");
+        first_line.record(cx, &id_span, "load.id", id.clone(), &named, &note)?;
         let bus = bus_ref(cx, &t.bus, "load.bus", &l.span(), grid, listed, "[[load]]")?;
         let power = cx.req_num(
             &t.power,
