@@ -45,7 +45,6 @@ keys! {
 }
 
 impl AttackKind for Delay {
-    type Keys = Delay;
     type Runtime = Delayer;
 
     fn parse(k: &Read<'_, Delay>) -> Result<Delay, ScenarioError> {
@@ -55,10 +54,6 @@ impl AttackKind for Delay {
             position: k.position()?,
             range: k.range()?,
         })
-    }
-
-    fn keys(&self) -> Delay {
-        self.clone()
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Delayer {
@@ -175,6 +170,13 @@ mod tests {
         Instant::from_secs(secs)
     }
 
+    fn injection(to: usize, wire: &[u8]) -> Injection {
+        Injection {
+            to,
+            wire: wire.to_vec(),
+        }
+    }
+
     fn delayer(until: Option<f64>) -> Delayer {
         let ids = [1, 2, 3, 4];
         Delay {
@@ -201,26 +203,14 @@ mod tests {
         d.inject(at(2.4999), &mut out);
         assert!(out.is_empty());
         d.inject(at(2.5), &mut out);
-        assert_eq!(
-            out,
-            [Injection {
-                to: 0,
-                wire: b"one".to_vec()
-            }]
-        );
+        assert_eq!(out, [injection(0, b"one")]);
         out.clear();
         // Captured before `until`, delivered after it; nothing captured from `until` on.
         d.overhear(at(4.9), 0, b"last");
         d.overhear(at(5.0), 0, b"free");
         assert!(!d.suppresses(0, 1));
         d.inject(at(6.0), &mut out);
-        assert_eq!(
-            out,
-            [Injection {
-                to: 1,
-                wire: b"last".to_vec()
-            }]
-        );
+        assert_eq!(out, [injection(1, b"last")]);
     }
 
     #[test]

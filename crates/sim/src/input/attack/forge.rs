@@ -11,7 +11,7 @@
 //! the last overheard and a tag it cannot compute, so every DER refuses it.
 
 use super::bias::Bias;
-use super::{Attack, AttackKind, Env, Injection, in_range, instant, running};
+use super::{Attack, AttackKind, Keyed, Env, Injection, in_range, instant, running};
 use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::auth::TAG_LEN;
 use sdmg_agent::time::Span;
@@ -62,8 +62,24 @@ keys! {
     ]
 }
 
-impl AttackKind for Forge {
+impl Keyed for Forge {
     type Keys = ForgeKeys;
+
+    fn keys(&self) -> ForgeKeys {
+        ForgeKeys {
+            der: self.der,
+            v_bias: Some(self.bias.v),
+            i_bias: Some(self.bias.i),
+            ramp: Some(self.bias.ramp),
+            until: self.until,
+            period: self.period,
+            position: self.position,
+            range: self.range,
+        }
+    }
+}
+
+impl AttackKind for Forge {
     type Runtime = Forger;
 
     fn parse(k: &Read<'_, ForgeKeys>) -> Result<Forge, ScenarioError> {
@@ -84,19 +100,6 @@ impl AttackKind for Forge {
             position: k.position()?,
             range: k.range()?,
         })
-    }
-
-    fn keys(&self) -> ForgeKeys {
-        ForgeKeys {
-            der: self.der,
-            v_bias: Some(self.bias.v),
-            i_bias: Some(self.bias.i),
-            ramp: Some(self.bias.ramp),
-            until: self.until,
-            period: self.period,
-            position: self.position,
-            range: self.range,
-        }
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Forger {

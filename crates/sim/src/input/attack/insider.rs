@@ -16,7 +16,7 @@
 //! claims`: a claim above its rating capped, a link counted only when both ends claim it).
 
 use super::bias::Bias;
-use super::{Attack, AttackKind, Env, instant, running};
+use super::{Attack, AttackKind, Keyed, Env, instant, running};
 use crate::keys::{Read, ScenarioError, keys};
 use sdmg_agent::Packet;
 use sdmg_agent::dvsss::claims::Lie;
@@ -79,8 +79,31 @@ keys! {
     ]
 }
 
-impl AttackKind for Insider {
+impl Keyed for Insider {
     type Keys = InsiderKeys;
+
+    fn keys(&self) -> InsiderKeys {
+        let (capacity_factor, capacity) = match self.capacity {
+            None => (None, None),
+            Some(Claimed::Factor(k)) => (Some(k), None),
+            Some(Claimed::Watts(w)) => (None, Some(w)),
+        };
+        let list = |l: &[usize]| (!l.is_empty()).then(|| l.to_vec());
+        InsiderKeys {
+            der: self.der,
+            v_bias: self.bias.map(|b| b.v),
+            i_bias: self.bias.map(|b| b.i),
+            ramp: self.bias.map(|b| b.ramp),
+            capacity_factor,
+            capacity,
+            claim_links: list(&self.claim_links),
+            deny_links: list(&self.deny_links),
+            until: self.until,
+        }
+    }
+}
+
+impl AttackKind for Insider {
     type Runtime = Corrupt;
 
     fn parse(k: &Read<'_, InsiderKeys>) -> Result<Insider, ScenarioError> {
@@ -139,26 +162,6 @@ impl AttackKind for Insider {
             deny_links,
             until: k.until()?,
         })
-    }
-
-    fn keys(&self) -> InsiderKeys {
-        let (capacity_factor, capacity) = match self.capacity {
-            None => (None, None),
-            Some(Claimed::Factor(k)) => (Some(k), None),
-            Some(Claimed::Watts(w)) => (None, Some(w)),
-        };
-        let list = |l: &[usize]| (!l.is_empty()).then(|| l.to_vec());
-        InsiderKeys {
-            der: self.der,
-            v_bias: self.bias.map(|b| b.v),
-            i_bias: self.bias.map(|b| b.i),
-            ramp: self.bias.map(|b| b.ramp),
-            capacity_factor,
-            capacity,
-            claim_links: list(&self.claim_links),
-            deny_links: list(&self.deny_links),
-            until: self.until,
-        }
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Corrupt {

@@ -24,7 +24,7 @@
 //! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
 //! protocol, whose timing differs) `collide` and `imitate` stay idle.
 
-use super::{Attack, AttackKind, ChannelTiming, Env, instant, running};
+use super::{Attack, AttackKind, Keyed, ChannelTiming, Env, instant, running};
 use crate::keys::{Read, ScenarioError, choice, keys};
 use crate::rng::{Purpose, stream};
 use rand::Rng;
@@ -96,8 +96,27 @@ keys! {
     ]
 }
 
-impl AttackKind for Interference {
+impl Keyed for Interference {
     type Keys = InterferenceKeys;
+
+    fn keys(&self) -> InterferenceKeys {
+        let (pattern, der, capacity) = match self.pattern {
+            Pattern::Noise => ("noise", None, None),
+            Pattern::Collide => ("collide", None, None),
+            Pattern::Imitate { der, capacity } => ("imitate", Some(der), Some(capacity)),
+        };
+        InterferenceKeys {
+            bus: self.bus,
+            power: self.power,
+            pattern,
+            der,
+            capacity,
+            until: self.until,
+        }
+    }
+}
+
+impl AttackKind for Interference {
     type Runtime = Interferer;
 
     fn parse(k: &Read<'_, InterferenceKeys>) -> Result<Interference, ScenarioError> {
@@ -139,22 +158,6 @@ impl AttackKind for Interference {
             pattern,
             until: k.until()?,
         })
-    }
-
-    fn keys(&self) -> InterferenceKeys {
-        let (pattern, der, capacity) = match self.pattern {
-            Pattern::Noise => ("noise", None, None),
-            Pattern::Collide => ("collide", None, None),
-            Pattern::Imitate { der, capacity } => ("imitate", Some(der), Some(capacity)),
-        };
-        InterferenceKeys {
-            bus: self.bus,
-            power: self.power,
-            pattern,
-            der,
-            capacity,
-            until: self.until,
-        }
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Interferer {

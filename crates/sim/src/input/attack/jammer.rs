@@ -7,7 +7,7 @@
 //! drives through the waypoints at `speed`, its position updated every
 //! [`MOBILE_STEP`]). Several jammers are several events.
 
-use super::{Attack, AttackKind, Env, instant, running};
+use super::{Attack, AttackKind, Keyed, Env, instant, running};
 use crate::keys::{Read, ScenarioError, choice, keys};
 use crate::wireless::in_disk;
 use sdmg_agent::time::{Instant, Span};
@@ -80,8 +80,30 @@ choice!(
     Some("When a jammer is on, besides always or duty-cycled.")
 );
 
-impl AttackKind for Jam {
+impl Keyed for Jam {
     type Keys = JamKeys;
+
+    fn keys(&self) -> JamKeys {
+        let (period, duty, during) = match self.schedule {
+            Schedule::Always => (None, None, None),
+            Schedule::Duty { period, duty } => (Some(period), Some(duty), None),
+            Schedule::Discovery => (None, None, Some("discovery")),
+        };
+        let mobile = !self.path.is_empty();
+        JamKeys {
+            center: self.center,
+            radius: self.radius,
+            until: self.until,
+            period,
+            duty,
+            during,
+            path: mobile.then(|| self.path.clone()),
+            speed: mobile.then_some(self.speed),
+        }
+    }
+}
+
+impl AttackKind for Jam {
     type Runtime = Jammer;
 
     fn parse(k: &Read<'_, JamKeys>) -> Result<Jam, ScenarioError> {
@@ -131,25 +153,6 @@ impl AttackKind for Jam {
             path,
             speed,
         })
-    }
-
-    fn keys(&self) -> JamKeys {
-        let (period, duty, during) = match self.schedule {
-            Schedule::Always => (None, None, None),
-            Schedule::Duty { period, duty } => (Some(period), Some(duty), None),
-            Schedule::Discovery => (None, None, Some("discovery")),
-        };
-        let mobile = !self.path.is_empty();
-        JamKeys {
-            center: self.center,
-            radius: self.radius,
-            until: self.until,
-            period,
-            duty,
-            during,
-            path: mobile.then(|| self.path.clone()),
-            speed: mobile.then_some(self.speed),
-        }
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Jammer {
@@ -354,33 +357,56 @@ mod tests {
         assert_eq!(j.next_change(at(45.0)), None);
     }
 
+    /// A duty-cycled jammer is on at the start of each period, a discovery jammer during
+    /// discovery only; each says when it switches next.
     #[test]
-    fn a_duty_cycled_jammer_is_on_at_the_start_of_each_period() {
-        let mut j = Jammer::constant([0.0, 0.0], 10.0, at(2.0), None);
-        j.timing = Timing::Duty {
-            period: Span::from_secs(4.0),
-            on: Span::from_secs(1.0),
-        };
-        let on: Vec<bool> = [2.0, 2.9, 3.0, 5.9, 6.0, 6.5, 7.0]
-            .map(|t| j.active(at(t)))
-            .to_vec();
-        assert_eq!(on, [true, true, false, false, true, true, false]);
-        assert_eq!(j.next_change(at(2.5)), Some(at(3.0)));
-        assert_eq!(j.next_change(at(3.5)), Some(at(6.0)));
-    }
-
-    #[test]
-    fn a_discovery_jammer_is_on_during_discovery_only() {
-        let mut j = Jammer::constant([0.0, 0.0], 10.0, at(0.0), None);
-        j.timing = Timing::Discovery {
-            tertiary_period: Span::from_secs(20.0),
-            discovery: Span::from_secs(10.0),
-        };
-        let active = |t| j.active(at(t));
-        assert!(active(0.0) && active(9.9) && !active(10.0) && !active(19.9));
-        assert!(active(20.0) && !active(30.5));
-        assert_eq!(j.next_change(at(3.0)), Some(at(10.0)));
-        assert_eq!(j.next_change(at(12.0)), Some(at(20.0)));
+    fn a_timed_jammer_is_on_in_its_windows_only() {
+        let s = Span::from_secs;
+        let cases = [
+            (
+                2.0,
+                Timing::Duty {
+                    period: s(4.0),
+                    on: s(1.0),
+                },
+                &[
+                    (2.0, true),
+                    (2.9, true),
+                    (3.0, false),
+                    (5.9, false),
+                    (6.0, true),
+                    (6.5, true),
+                    (7.0, false),
+                ][..],
+                [(2.5, 3.0), (3.5, 6.0)],
+            ),
+            (
+                0.0,
+                Timing::Discovery {
+                    tertiary_period: s(20.0),
+                    discovery: s(10.0),
+                },
+                &[
+                    (0.0, true),
+                    (9.9, true),
+                    (10.0, false),
+                    (19.9, false),
+                    (20.0, true),
+                    (30.5, false),
+                ][..],
+                [(3.0, 10.0), (12.0, 20.0)],
+            ),
+        ];
+        for (start, timing, on, switches) in cases {
+            let mut j = Jammer::constant([0.0, 0.0], 10.0, at(start), None);
+            j.timing = timing;
+            for &(t, active) in on {
+                assert_eq!(j.active(at(t)), active, "{timing:?} at {t} s");
+            }
+            for (t, change) in switches {
+                assert_eq!(j.next_change(at(t)), Some(at(change)), "{timing:?} after {t} s");
+            }
+        }
     }
 
     #[test]

@@ -30,18 +30,32 @@ use sdmg_agent::dvsss::claims::Lie;
 use sdmg_agent::time::{Instant, Span};
 use std::fmt::Debug;
 
-/// One kind of attack: its validated event (the implementor), the keys it declares, its
-/// parser and its runtime. Registered in [`attacks!`].
-pub(crate) trait AttackKind: Clone + Debug + PartialEq + Sized {
+/// A kind's validated event and the keys it declares.
+pub(crate) trait Keyed {
     /// Its keys, `kind` and examples, declared once.
     type Keys: KeySet;
+
+    /// Its keys as the canonical TOML writes them (`parse` of them gives `self` back).
+    fn keys(&self) -> Self::Keys;
+}
+
+/// A kind whose declared keys are its validated event as they are.
+impl<K: KeySet + Clone> Keyed for K {
+    type Keys = K;
+
+    fn keys(&self) -> K {
+        self.clone()
+    }
+}
+
+/// One kind of attack: its validated event (the implementor), the keys it declares
+/// ([`Keyed`]), its parser and its runtime. Registered in [`attacks!`].
+pub(crate) trait AttackKind: Keyed + Clone + Debug + PartialEq + Sized {
     /// What runs.
     type Runtime: Attack + 'static;
 
     /// The event from its keys, read in declaration order through `k`.
     fn parse(k: &Read<'_, Self::Keys>) -> Result<Self, ScenarioError>;
-    /// Its keys as the canonical TOML writes them (`parse` of them gives `self` back).
-    fn keys(&self) -> Self::Keys;
     /// The runtime of the attack that starts at `at`.
     fn build(&self, at: Instant, env: &Env<'_>) -> Self::Runtime;
 }
@@ -122,7 +136,7 @@ macro_rules! attacks {
             /// Writes the event's keys but `at` and `kind`, in declaration order.
             pub(crate) fn write_keys(&self, w: &mut dyn KeyWriter) {
                 match self {
-                    $(Spec::$kind(a) => AttackKind::keys(a).write(w),)*
+                    $(Spec::$kind(a) => Keyed::keys(a).write(w),)*
                 }
             }
         }

@@ -35,7 +35,6 @@ keys! {
 }
 
 impl AttackKind for Replay {
-    type Keys = Replay;
     type Runtime = Replayer;
 
     fn parse(k: &Read<'_, Replay>) -> Result<Replay, ScenarioError> {
@@ -54,10 +53,6 @@ impl AttackKind for Replay {
             position: k.position()?,
             range: k.range()?,
         })
-    }
-
-    fn keys(&self) -> Replay {
-        self.clone()
     }
 
     fn build(&self, at: Instant, env: &Env<'_>) -> Replayer {
