@@ -3,6 +3,7 @@
 //! field of their `result.json`). Figures are inlined as base64 PNG data URIs: the file
 //! opens anywhere, offline, with no external reference.
 
+use super::experiment::attack::table_iii_row;
 use crate::error::{CliError, Result};
 use sdmg_experiments::attack::AttackResult;
 use sdmg_experiments::campaign::result::CampaignResult;
@@ -328,25 +329,7 @@ fn attack(dir: &Path, name: &str, r: &AttackResult) -> String {
         text(&r.duration),
         escape(&set(&r.static_set))
     );
-    let rows: Vec<Vec<String>> = r
-        .periods
-        .iter()
-        .map(|p| {
-            vec![
-                p.period.to_string(),
-                e2(p.static_no_jam.j_cq),
-                opt3(p.static_no_jam.j_sc),
-                e2(p.static_jam.j_cq),
-                opt3(p.static_jam.j_sc),
-                set(&p.dynamic.vsc),
-                e2(p.dynamic.j_cq),
-                opt3(p.dynamic.j_sc),
-                p.dynamic
-                    .agreed
-                    .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
-            ]
-        })
-        .collect();
+    let rows: Vec<Vec<String>> = r.periods.iter().map(|p| table_iii_row(p).into()).collect();
     s.push_str(&table(
         &[
             "period",

@@ -41,11 +41,7 @@ impl Figure for BarChart {
             .max()
             .unwrap_or(1);
         // Row k from the bottom (y = k) is bar n − 1 − k from the top.
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, style::title())
-            .margin(24)
-            .x_label_area_size(64)
-            .y_label_area_size(56 + 8 * widest as u32)
+        let mut chart = style::chart(root, &self.title, 56 + 8 * widest as u32)
             .build_cartesian_2d(0.0..x_max, -0.5..n as f64 - 0.5)?;
         let label_of = |v: &f64| {
             let k = v.round();
@@ -55,19 +51,14 @@ impl Figure for BarChart {
                 String::new()
             }
         };
-        chart
-            .configure_mesh()
+        style::mesh(&mut chart)
             .disable_y_mesh()
             .x_desc(&self.value_label)
             .y_desc(&self.category_label)
-            .axis_desc_style(style::axis_label())
-            .label_style(style::tick())
             .y_labels(n)
             .y_label_formatter(&label_of)
             .x_labels(8)
             .x_label_formatter(&|v| format!("{}", (v * 1e6).round() / 1e6))
-            .light_line_style(style::GRID.mix(0.5))
-            .bold_line_style(style::GRID)
             .draw()?;
         let color = self.color;
         let half = 0.38;

@@ -78,13 +78,10 @@ impl BoxPlot {
             .x_label_area_size(56)
             .y_label_area_size(88)
             .build_cartesian_2d(0.5..n as f64 + 0.5, (lo..top).log_scale())?;
-        chart
-            .configure_mesh()
+        style::mesh(&mut chart)
             .disable_x_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .axis_desc_style(style::axis_label())
-            .label_style(style::tick())
             .x_labels(n + 1)
             .x_label_formatter(&|v| {
                 let k = v.round();
@@ -95,8 +92,6 @@ impl BoxPlot {
                 }
             })
             .y_label_formatter(&|v| decade_label(*v))
-            .light_line_style(style::GRID.mix(0.5))
-            .bold_line_style(style::GRID)
             .draw()?;
 
         if let Some((y, label)) = &self.reference {
@@ -109,7 +104,7 @@ impl BoxPlot {
                     dashed,
                 ))?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], dashed));
+                .legend(style::swatch(dashed));
         }
         let color = panel.color;
         let half = 0.3;
@@ -158,13 +153,7 @@ impl BoxPlot {
             )
         }))?;
         if self.reference.is_some() {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font(style::tick())
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .draw()?;
+            style::legend(&mut chart, SeriesLabelPosition::LowerRight).draw()?;
         }
         Ok(())
     }

@@ -91,12 +91,7 @@ impl Figure for LinePlot {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let mut builder = ChartBuilder::on(root);
-        builder
-            .caption(&self.title, style::title())
-            .margin(24)
-            .x_label_area_size(64)
-            .y_label_area_size(88);
+        let mut builder = style::chart(root, &self.title, 88);
         let y = self.y_range.clone();
         if self.log_x {
             let chart = builder.build_cartesian_2d(self.x_range.clone().log_scale(), y)?;
@@ -128,16 +123,11 @@ impl LinePlot {
     where
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
-        chart
-            .configure_mesh()
+        style::mesh(&mut chart)
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .axis_desc_style(style::axis_label())
-            .label_style(style::tick())
             .x_label_formatter(x_format)
             .y_label_formatter(&|v| format!("{v:.1}"))
-            .light_line_style(style::GRID.mix(0.5))
-            .bold_line_style(style::GRID)
             .draw()?;
         for s in &self.series {
             let color = s.color;
@@ -147,9 +137,7 @@ impl LinePlot {
                     color.stroke_width(3),
                 ))?
                 .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 28, y)], color.stroke_width(3))
-                });
+                .legend(style::swatch(color.stroke_width(3)));
             if self.dots {
                 chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 6, color.filled())))?;
             }
@@ -160,14 +148,9 @@ impl LinePlot {
             chart
                 .draw_series(DashedLineSeries::new(line, 10, 6, dashed))?
                 .label(&m.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 28, y)], dashed));
+                .legend(style::swatch(dashed));
         }
-        chart
-            .configure_series_labels()
-            .position(self.legend.clone())
-            .label_font(style::tick())
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
+        style::legend(&mut chart, self.legend.clone())
             .margin(12)
             .draw()?;
         Ok(())

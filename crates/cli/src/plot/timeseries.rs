@@ -52,22 +52,13 @@ impl Figure for TimePlot {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, style::title())
-            .margin(24)
-            .x_label_area_size(64)
-            .y_label_area_size(88)
+        let mut chart = style::chart(root, &self.title, 88)
             .build_cartesian_2d(self.x_range.clone(), self.y_range.clone())?;
-        chart
-            .configure_mesh()
+        style::mesh(&mut chart)
             .x_desc("time t [s]")
             .y_desc(&self.y_label)
-            .axis_desc_style(style::axis_label())
-            .label_style(style::tick())
             .x_label_formatter(&|v| format!("{}", (v * 1e6).round() / 1e6))
             .y_label_formatter(&|v| format!("{}", (v * 1e6).round() / 1e6))
-            .light_line_style(style::GRID.mix(0.5))
-            .bold_line_style(style::GRID)
             .draw()?;
         let (y0, y1) = (self.y_range.start, self.y_range.end);
         if !self.windows.is_empty() {
@@ -88,9 +79,7 @@ impl Figure for TimePlot {
                     color.stroke_width(2),
                 ))?
                 .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 28, y)], color.stroke_width(3))
-                });
+                .legend(style::swatch(color.stroke_width(3)));
         }
         let span = y1 - y0;
         for (k, e) in self.events.iter().enumerate() {
@@ -118,12 +107,7 @@ impl Figure for TimePlot {
                 style::tick(),
             )))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(style::tick())
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
+        style::legend(&mut chart, SeriesLabelPosition::LowerRight)
             .margin(12)
             .draw()?;
         Ok(())

@@ -11,7 +11,9 @@ use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
 use rayon::prelude::*;
-use sdmg_experiments::attack::{self, AttackError, AttackResult, RUNS, RecordedRun, RunSpec};
+use sdmg_experiments::attack::{
+    self, AttackError, AttackPeriod, AttackResult, RUNS, RecordedRun, RunSpec,
+};
 use sdmg_sim::scenario::Scenario;
 use sdmg_sim::series::Quantity;
 use sdmg_sim::summary::Summary;
@@ -296,23 +298,30 @@ fn describe(result: &AttackResult) -> String {
         "J^sc [A]",
         "agreed",
     ]);
-    let f = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.3}"));
-    let e = |x: f64| format!("{x:.2e}");
     for p in &result.periods {
-        t.row([
-            p.period.to_string(),
-            e(p.static_no_jam.j_cq),
-            f(p.static_no_jam.j_sc),
-            e(p.static_jam.j_cq),
-            f(p.static_jam.j_sc),
-            set_label(&p.dynamic.vsc),
-            e(p.dynamic.j_cq),
-            f(p.dynamic.j_sc),
-            p.dynamic
-                .agreed
-                .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
-        ]);
+        t.row(table_iii_row(p));
     }
     s.push_str(&t.render());
     s
+}
+
+/// A period's row of Table III, on the terminal and in the report: the period, `J^cq` and
+/// `J^sc` [A] of the static set without and with the jammer, DVSSS's set `V`, its `J^cq`,
+/// `J^sc` [A] and whether the DERs agreed on `V`.
+pub fn table_iii_row(p: &AttackPeriod) -> [String; 9] {
+    let f = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.3}"));
+    let e = |x: f64| format!("{x:.2e}");
+    [
+        p.period.to_string(),
+        e(p.static_no_jam.j_cq),
+        f(p.static_no_jam.j_sc),
+        e(p.static_jam.j_cq),
+        f(p.static_jam.j_sc),
+        set_label(&p.dynamic.vsc),
+        e(p.dynamic.j_cq),
+        f(p.dynamic.j_sc),
+        p.dynamic
+            .agreed
+            .map_or("-".into(), |x| if x { "yes" } else { "no" }.into()),
+    ]
 }
