@@ -3,7 +3,7 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{assert_input_error, experiment, json, sdmg, write};
+use common::{assert_input_error, experiment, json, read, report, sdmg, sdmg_with_env, write};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
 use std::path::Path;
@@ -93,9 +93,7 @@ fn attack_reproduces_table_iii_with_plots_and_a_report() {
     assert!(dynamic_svg.contains("PTCh"), "PTCh windows in the legend");
 
     // The report, from the parent directory (the attack is a subdirectory).
-    let r = sdmg(&["report", &tmp.path().display().to_string()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    let html = report(tmp.path());
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.contains("<title>"));
     assert!(html.contains("Jamming attack"));
@@ -112,9 +110,7 @@ fn report_covers_the_sweep_experiments_too() {
     let real = tmp.path().join("real").display().to_string();
     let r = experiment("realizations", &real, &["--realizations", "20"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let r = sdmg(&["report", &tmp.path().display().to_string()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    let html = report(tmp.path());
     assert!(html.contains("Realizations"));
     assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);
 }
@@ -154,24 +150,21 @@ fn attack_outputs_do_not_depend_on_the_thread_count() {
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = tmp.path().join(format!("t{threads}"));
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_sdmg"))
-            .args(["experiment", "attack", "--scenario", &scenario, "--out"])
-            .arg(&out)
-            .env("RAYON_NUM_THREADS", threads)
-            .output()
-            .expect("sdmg runs");
-        assert!(
-            status.status.success(),
-            "{}",
-            String::from_utf8_lossy(&status.stderr)
+        let o = out.display().to_string();
+        let r = sdmg_with_env(
+            &["experiment", "attack", "--scenario", &scenario, "--out", &o],
+            &[("RAYON_NUM_THREADS", threads)],
         );
-        let read = |p: &str| fs::read(out.join(p)).unwrap_or_else(|e| panic!("{p}: {e}"));
-        outputs.push((
-            read("result.json"),
-            read("table.csv"),
-            read("dynamic-jam/summary.json"),
-            read("dynamic-jam/timeseries.csv"),
-        ));
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        outputs.push(
+            [
+                "result.json",
+                "table.csv",
+                "dynamic-jam/summary.json",
+                "dynamic-jam/timeseries.csv",
+            ]
+            .map(|f| read(&out, f)),
+        );
     }
     assert!(outputs[0] == outputs[1], "1 and 2 threads differ");
 }

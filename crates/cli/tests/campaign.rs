@@ -6,7 +6,7 @@ mod common;
 use common::plots::{check_png, check_svg};
 use common::{
     SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
-    experiment_on_short, json, merge, read, sdmg, table, write,
+    experiment_on_short, json, merge, read, report, table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -151,9 +151,7 @@ fn a_campaign_writes_every_file_and_they_agree() {
     );
 
     // The report shows the campaign with both figures.
-    let r = sdmg(&["report", &tmp.path().display().to_string()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    let html = report(tmp.path());
     assert!(html.contains("Fault campaign"));
     assert!(html.contains("periods agreed"));
     assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);

@@ -24,23 +24,20 @@ fn main_job_prints_the_case_study_end_to_end() {
         assert!(out.join(file).is_file(), "{file} missing");
     }
     assert!(r.stdout.contains("sdmg-out/report.html"), "{}", r.stdout);
-    for needle in [
-        "subgraphs {1, 2, 4, 5, 7} {3, 6, 8} {9}",
-        "VSC set V = {1, 2, 4, 5}",
-        // The channel the simulation runs (resilient), then the paper's for comparison.
-        "The power-talk channel of the simulation (resilient protocol, the default):",
-        "T^PTCh  = 5.9547 s",
-        "The paper protocol's, for comparison",
-        "T^PTCh  = 4.1454 s",
-        "static V = {1, 2, 4, 5}",
-        "DVSSS over power talk",
-    ] {
-        assert!(
-            r.stdout.contains(needle),
-            "{needle:?} missing from\n{}",
-            r.stdout
-        );
-    }
+    assert_contains_all(
+        &r.stdout,
+        &[
+            "subgraphs {1, 2, 4, 5, 7} {3, 6, 8} {9}",
+            "VSC set V = {1, 2, 4, 5}",
+            // The channel the simulation runs (resilient), then the paper's for comparison.
+            "The power-talk channel of the simulation (resilient protocol, the default):",
+            "T^PTCh  = 5.9547 s",
+            "The paper protocol's, for comparison",
+            "T^PTCh  = 4.1454 s",
+            "static V = {1, 2, 4, 5}",
+            "DVSSS over power talk",
+        ],
+    );
     // Table III: one row per tertiary period; the static set cannot share under the jammer,
     // the sets DVSSS chooses leave DER 2 out and share.
     let rows: Vec<&str> = r

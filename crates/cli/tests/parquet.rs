@@ -83,17 +83,12 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (names, columns)
 }
 
-fn simulate(scenario: &Path, out: &Path, extra: &[&str]) -> Run {
-    let mut args = vec![
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--record-every",
-        "0.01",
-    ];
-    args.extend(extra);
-    sdmg(&args)
+fn simulate_every_10ms(scenario: &Path, out: &Path, extra: &[&str]) -> Run {
+    simulate(
+        scenario,
+        out,
+        &[&["--record-every", "0.01"][..], extra].concat(),
+    )
 }
 
 /// SHA-256 of a file by coreutils' `sha256sum`, independent of the code under test.
@@ -116,8 +111,8 @@ fn parquet_holds_the_csv_columns_and_the_provenance() {
         &example.replace("duration = 60.0", "duration = 30.0"),
     );
     let (csv_dir, pq_dir) = (dir.path().join("csv"), dir.path().join("pq"));
-    assert_eq!(simulate(&scenario, &csv_dir, &[]).code, 0);
-    let r = simulate(&scenario, &pq_dir, &["--format", "parquet"]);
+    assert_eq!(simulate_every_10ms(&scenario, &csv_dir, &[]).code, 0);
+    let r = simulate_every_10ms(&scenario, &pq_dir, &["--format", "parquet"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(r.stdout.contains("timeseries.parquet"), "{}", r.stdout);
     assert!(!pq_dir.join("timeseries.csv").exists());
@@ -158,13 +153,10 @@ fn parquet_holds_the_csv_columns_and_the_provenance() {
 /// partial, beside an earlier run's outputs.
 #[test]
 fn a_failed_run_leaves_a_readable_partial_parquet() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = write(dir.path(), "blow.toml", BLOW_UP);
-    let out = dir.path().join("out");
-    fs::create_dir_all(&out).unwrap();
-    fs::write(out.join("timeseries.parquet"), "earlier").unwrap();
-    let r = simulate(&scenario, &out, &["--format", "parquet"]);
-    assert_eq!(r.code, 1, "{}", r.stderr);
+    let (_dir, out, r) = blow_up_over(
+        &[("timeseries.parquet", "earlier")],
+        &["--record-every", "0.01", "--format", "parquet"],
+    );
     assert!(
         r.stderr.contains("timeseries.partial.parquet"),
         "{}",
@@ -185,7 +177,7 @@ fn a_failed_run_leaves_a_readable_partial_parquet() {
 fn an_unknown_format_is_an_input_error() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "case.toml", &sdmg(&["example"]).stdout);
-    let r = simulate(&scenario, &dir.path().join("o"), &["--format", "xlsx"]);
+    let r = simulate_every_10ms(&scenario, &dir.path().join("o"), &["--format", "xlsx"]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(r.stderr.contains("xlsx"), "{}", r.stderr);
 }

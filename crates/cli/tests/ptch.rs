@@ -147,18 +147,15 @@ fn readable_output_names_the_quantities() {
     let default = sdmg(&["ptch"]);
     for r in [&paper, &default] {
         assert_eq!(r.code, 0, "{}", r.stderr);
-        for needle in [
-            "B       = 165",
-            "T^c     = 1.2402 s",
-            "T^cf    = 2.9052 s",
-            "T^PTCh  = 4.1454 s",
-        ] {
-            assert!(
-                r.stdout.contains(needle),
-                "{needle:?} missing from\n{}",
-                r.stdout
-            );
-        }
+        assert_contains_all(
+            &r.stdout,
+            &[
+                "B       = 165",
+                "T^c     = 1.2402 s",
+                "T^cf    = 2.9052 s",
+                "T^PTCh  = 4.1454 s",
+            ],
+        );
     }
     // The paper protocol shows sdmg's frames for it; the default, the resilient channel.
     assert!(
@@ -498,33 +495,30 @@ fn case_study_resilient_channel_agrees_with_the_layout_formulas() {
 fn case_study_readable_output_shows_the_resilient_numbers() {
     let r = sdmg(&["ptch"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    for needle in [
-        "U = 9 commissioned DERs",
-        "θ       = 0.0222 V",
-        "n       = 15 samples",
-        "σ_s'    = 0.0043 s",
-        "T^dt'   = 0.3443 s",
-        "B       = 165   (p_c = 0.8009 > p*_c = 0.8)",
-        "T^c     = 3.8082 s",
-        "recovery round 1      T^q + T^r = 0.0471 + 0.7746 s   (B_r = 20, K = 2 claims), \
+    assert_contains_all(
+        &r.stdout,
+        &[
+            "U = 9 commissioned DERs",
+            "θ       = 0.0222 V",
+            "n       = 15 samples",
+            "σ_s'    = 0.0043 s",
+            "T^dt'   = 0.3443 s",
+            "B       = 165   (p_c = 0.8009 > p*_c = 0.8)",
+            "T^c     = 3.8082 s",
+            "recovery round 1      T^q + T^r = 0.0471 + 0.7746 s   (B_r = 20, K = 2 claims), \
          ends by 4.6299 s",
-        "recovery round 3",
-        "T^a(9)  = 2.0052 s",
-        "T^rep(9) = 0.8153 s",
-        "T^rp(9) = 0.4710 s",
-        "T^PTCh  = 5.9547 s",
-        "T^PTCh  = 9.5648 s",
-        "9.6850 s of 10.0000 s (20 s − 10 s): fits, 0.3150 s to spare",
-        "p_miss  = 2.281e-4",
-        "12 bits, log scale 1 W – 1 MW within ±0.169 %",
-        "U·2·T^pt = 0.1800 s",
-    ] {
-        assert!(
-            r.stdout.contains(needle),
-            "{needle:?} missing from\n{}",
-            r.stdout
-        );
-    }
+            "recovery round 3",
+            "T^a(9)  = 2.0052 s",
+            "T^rep(9) = 0.8153 s",
+            "T^rp(9) = 0.4710 s",
+            "T^PTCh  = 5.9547 s",
+            "T^PTCh  = 9.5648 s",
+            "9.6850 s of 10.0000 s (20 s − 10 s): fits, 0.3150 s to spare",
+            "p_miss  = 2.281e-4",
+            "12 bits, log scale 1 W – 1 MW within ±0.169 %",
+            "U·2·T^pt = 0.1800 s",
+        ],
+    );
     assert!(!r.stdout.contains("recovery round 4"));
 }
 
@@ -789,18 +783,15 @@ fn a_claim_tag_costs_b_symbols_per_claim() {
     }
     let r = sdmg(&["ptch", "--tag-bits", "16"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    for needle in [
-        "b = 16 symbols on every claim: +0.1600 s each",
-        "T^dt' = 0.5043 s",
-        "12.1248 s at worst (+2.5600 s: 16 claims of the worst case)",
-        "12.2450 s of 10.0000 s: does NOT fit, 2.2450 s too long (it fits from T^tc = 22.2450 s)",
-    ] {
-        assert!(
-            r.stdout.contains(needle),
-            "{needle:?} missing from\n{}",
-            r.stdout
-        );
-    }
+    assert_contains_all(
+        &r.stdout,
+        &[
+            "b = 16 symbols on every claim: +0.1600 s each",
+            "T^dt' = 0.5043 s",
+            "12.1248 s at worst (+2.5600 s: 16 claims of the worst case)",
+            "12.2450 s of 10.0000 s: does NOT fit, 2.2450 s too long (it fits from T^tc = 22.2450 s)",
+        ],
+    );
     let r = sdmg(&["ptch", "--tag-bits", "16", "--tertiary-period", "23"]);
     assert!(
         r.stdout

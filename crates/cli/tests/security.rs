@@ -7,7 +7,7 @@ mod common;
 use common::plots::{check_png, check_svg};
 use common::{
     SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
-    experiment_on_short, json, read, sdmg, table, write,
+    experiment_on_short, json, read, report, table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -109,9 +109,7 @@ fn the_matrix_writes_every_file_and_they_agree() {
     );
 
     // The report shows the matrix, its plot and the worst runs.
-    let r = sdmg(&["report", &tmp.path().display().to_string()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    let html = report(tmp.path());
     assert!(html.contains("Attack × defence matrix"));
     assert!(html.contains("<td>forge-v</td><td>auth+resilient</td>"));
     assert!(html.contains("False alarms"));

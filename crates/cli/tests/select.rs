@@ -115,9 +115,7 @@ fn readable_table() {
 
 #[test]
 fn ders_alone_are_enough_for_select() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = write(
-        dir.path(),
+    let (_dir, path) = scenario_in_temp_dir(
         "two.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 20000\n\n\
          [[der]]\nid = 2\nposition = [100, 0]\ncapacity = 1000\n",
@@ -131,11 +129,9 @@ fn ders_alone_are_enough_for_select() {
 
 #[test]
 fn infeasible_problems_report_the_lowest_j_cq() {
-    let dir = tempfile::tempdir().unwrap();
     // Two isolated DERs whose capacities both exceed the mean demand by far: keeping either
     // one as CSC makes the VSC absorb power with high probability.
-    let path = write(
-        dir.path(),
+    let (_dir, path) = scenario_in_temp_dir(
         "far.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 30000\n\n\
          [[der]]\nid = 2\nposition = [1000, 0]\ncapacity = 29000\n",
@@ -265,7 +261,6 @@ fn a_missing_file_is_a_clear_exit_2() {
 
 #[test]
 fn all_csc_is_an_input_error() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = write(dir.path(), "csc.toml", &format!("{BASE}mode = \"csc\"\n"));
+    let (_dir, path) = scenario_in_temp_dir("csc.toml", &format!("{BASE}mode = \"csc\"\n"));
     assert_input_error(&sdmg(&["select", path.to_str().unwrap()]), &["csc.toml"]);
 }

@@ -18,18 +18,9 @@ fn writes_timeseries_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = case_study(dir.path());
     let out = dir.path().join("out");
-    let r = sdmg(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--record-every",
-        "0.01",
-        "--json",
-    ]);
+    let r = simulate(&scenario, &out, &["--record-every", "0.01", "--json"]);
     let printed = json(&r);
-    let file: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let file = read_json(&out.join("summary.json"));
     assert_eq!(printed, file, "--json prints summary.json");
 
     let fin = &file["final"];
@@ -65,13 +56,7 @@ fn writes_timeseries_and_summary() {
     assert_eq!(last[0], "30.0");
     assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
     // Nothing left under temporary names.
-    let names: Vec<String> = fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
-    let mut names = names;
-    names.sort();
-    assert_eq!(names, ["summary.json", "timeseries.csv"]);
+    assert_eq!(file_names(&out), ["summary.json", "timeseries.csv"]);
 }
 
 #[test]
@@ -81,17 +66,9 @@ fn same_scenario_and_seed_give_identical_files() {
     let mut outputs = Vec::new();
     for name in ["a", "b"] {
         let out = dir.path().join(name);
-        let r = sdmg(&[
-            "simulate",
-            scenario.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let r = simulate(&scenario, &out, &[]);
         assert_eq!(r.code, 0, "{}", r.stderr);
-        outputs.push((
-            fs::read(out.join("summary.json")).unwrap(),
-            fs::read(out.join("timeseries.csv")).unwrap(),
-        ));
+        outputs.push((read(&out, "summary.json"), read(&out, "timeseries.csv")));
     }
     assert!(outputs[0].0 == outputs[1].0, "summary.json differs");
     assert!(outputs[0].1 == outputs[1].1, "timeseries.csv differs");
@@ -101,35 +78,17 @@ fn same_scenario_and_seed_give_identical_files() {
         .replace("seed = 1 ", "seed = 2 ");
     let other = write(dir.path(), "seed2.toml", &text);
     let out = dir.path().join("c");
-    assert_eq!(
-        sdmg(&[
-            "simulate",
-            other.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap()
-        ])
-        .code,
-        0
-    );
-    assert!(fs::read(out.join("summary.json")).unwrap() != outputs[0].0);
+    assert_eq!(simulate(&other, &out, &[]).code, 0);
+    assert!(read(&out, "summary.json") != outputs[0].0);
 }
 
 #[test]
 fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = write(dir.path(), "blow.toml", BLOW_UP);
-    let out = dir.path().join("out");
     // An earlier good run's outputs in the same directory are kept.
-    fs::create_dir_all(&out).unwrap();
-    fs::write(out.join("timeseries.csv"), "earlier").unwrap();
-    fs::write(out.join("summary.json"), "{}").unwrap();
-    let r = sdmg(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 1, "{}", r.stderr);
+    let (_dir, out, r) = blow_up_over(
+        &[("timeseries.csv", "earlier"), ("summary.json", "{}")],
+        &[],
+    );
     assert!(!r.stderr.contains("panicked"));
     assert!(r.stderr.contains("t = 0.0005 s"), "{}", r.stderr);
     assert!(r.stderr.contains("voltage of bus \"bus\""), "{}", r.stderr);
@@ -148,17 +107,13 @@ fn a_blow_up_stops_with_time_and_quantity_and_keeps_the_data() {
             assert!(x.is_finite() && x.abs() < 3800.0, "garbage {x} in {row}");
         }
     }
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.partial.json")).unwrap())
-            .unwrap();
+    let summary = read_json(&out.join("summary.partial.json"));
     assert!(summary["error"].as_str().unwrap().contains("blow-up"));
 }
 
 #[test]
 fn a_run_in_which_every_der_trips_exits_3_with_complete_outputs() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = write(
-        dir.path(),
+    let (dir, scenario) = scenario_in_temp_dir(
         "dark.toml",
         "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 6000\n\n\
          [[der]]\nid = 2\nposition = [10, 0]\ncapacity = 6000\n\n\
@@ -168,12 +123,7 @@ fn a_run_in_which_every_der_trips_exits_3_with_complete_outputs() {
          [[event]]\nat = 1.25\nkind = \"trip\"\nder = 1\n",
     );
     let out = dir.path().join("out");
-    let r = sdmg(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let r = simulate(&scenario, &out, &[]);
     assert_eq!(r.code, 3, "{}", r.stderr);
     assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     assert_eq!(r.stderr.lines().count(), 1, "one line: {}", r.stderr);
@@ -189,8 +139,7 @@ fn a_run_in_which_every_der_trips_exits_3_with_complete_outputs() {
     assert_eq!(rows.len(), 2001);
     assert!(rows[2000].starts_with("2.0,"), "{}", rows[2000]);
     assert!(rows[1250..].iter().all(|r| r.ends_with(",off,off")));
-    let summary: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&out.join("summary.json"));
     assert_eq!(
         summary["blackouts"],
         serde_json::json!([{ "start": 1.25, "end": null }])
@@ -198,20 +147,9 @@ fn a_run_in_which_every_der_trips_exits_3_with_complete_outputs() {
     assert!(summary.get("error").is_none());
     assert_eq!(summary["periods"].as_array().unwrap().len(), 2);
     assert_eq!(summary["final"]["der_mode"]["1"], "off");
-    let mut names: Vec<String> = fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
-    names.sort();
-    assert_eq!(names, ["summary.json", "timeseries.csv"]);
+    assert_eq!(file_names(&out), ["summary.json", "timeseries.csv"]);
     // --json still prints the summary.
-    let r = sdmg(&[
-        "simulate",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    let r = simulate(&scenario, &out, &["--json"]);
     assert_eq!(r.code, 3, "{}", r.stderr);
     let printed: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(printed, summary);
@@ -224,24 +162,17 @@ fn bad_input_is_exit_2_and_touches_nothing() {
     let out = dir.path().join("out");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("summary.json"), "earlier run").unwrap();
-    let s = scenario.to_str().unwrap();
-    let o = out.to_str().unwrap();
-    assert_input_error(
-        &sdmg(&["simulate", s, "--out", o, "--record-every", "0"]),
-        &["--record-every"],
-    );
-    assert_input_error(
-        &sdmg(&["simulate", s, "--out", o, "--record-every", "abc"]),
-        &["--record-every"],
-    );
-    assert_input_error(&sdmg(&["simulate", s]), &["--out"]);
+    for every in ["0", "abc"] {
+        assert_input_error(
+            &simulate(&scenario, &out, &["--record-every", every]),
+            &["--record-every"],
+        );
+    }
+    assert_input_error(&sdmg(&["simulate", scenario.to_str().unwrap()]), &["--out"]);
     // `text` written to `name` is an input error whose message has every needle.
     let refused = |name: &str, text: &str, needles: &[&str]| {
         let path = write(dir.path(), name, text);
-        assert_input_error(
-            &sdmg(&["simulate", path.to_str().unwrap(), "--out", o]),
-            needles,
-        );
+        assert_input_error(&simulate(&path, &out, &[]), needles);
     };
     refused(
         "floating.toml",
@@ -298,10 +229,9 @@ fn a_reader_that_stops_early_ends_it_quietly() {
     use std::io::Read;
     use std::os::unix::process::ExitStatusExt;
     use std::process::{Command, Stdio};
-    let tmp = tempfile::tempdir().unwrap();
-    let text = sdmg_sim::scenario::CASE_STUDY.replace("duration = 60.0 ", "duration = 600.0 ");
-    assert_ne!(text, sdmg_sim::scenario::CASE_STUDY);
-    let scenario = write(tmp.path(), "long.toml", &text);
+    let text = CASE_STUDY.replace("duration = 60.0 ", "duration = 600.0 ");
+    assert_ne!(text, CASE_STUDY);
+    let (tmp, scenario) = scenario_in_temp_dir("long.toml", &text);
     let out = tmp.path().join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_sdmg"))
         .args(["simulate", scenario.to_str().unwrap(), "--out"])
@@ -323,8 +253,7 @@ fn a_reader_that_stops_early_ends_it_quietly() {
         .unwrap();
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(status.signal(), Some(libc::SIGPIPE), "{status:?}: {stderr}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["periods"].as_array().unwrap().len(), 30);
 }
 
@@ -332,15 +261,13 @@ fn a_reader_that_stops_early_ends_it_quietly() {
 /// every step, and stderr says so; an explicit interval below a step is refused.
 #[test]
 fn the_default_record_interval_follows_a_long_step() {
-    let tmp = tempfile::tempdir().unwrap();
     let text = CASE_STUDY
         .replace("duration = 60.0", "duration = 0.1")
         .replace("primary_period = 1e-4", "primary_period = 1e-2")
         .replace("policy = \"dynamic\"", "policy = \"static\"");
-    let scenario = write(tmp.path(), "long-step.toml", &text);
+    let (tmp, scenario) = scenario_in_temp_dir("long-step.toml", &text);
     let out = tmp.path().join("out");
-    let (scenario, out_s) = (scenario.display().to_string(), out.display().to_string());
-    let r = sdmg(&["simulate", &scenario, "--out", &out_s]);
+    let r = simulate(&scenario, &out, &[]);
     assert_eq!(r.code, 0, "stderr: {}", r.stderr);
     assert!(
         r.stderr.contains("recording every primary period, 0.01 s"),
@@ -354,13 +281,6 @@ fn the_default_record_interval_follows_a_long_step() {
         .map(|l| l.split(',').next().unwrap())
         .collect();
     assert_eq!(&times[..3], ["0.0", "0.01", "0.02"]);
-    let r = sdmg(&[
-        "simulate",
-        &scenario,
-        "--out",
-        &out_s,
-        "--record-every",
-        "1e-3",
-    ]);
+    let r = simulate(&scenario, &out, &["--record-every", "1e-3"]);
     assert_input_error(&r, &["--record-every", "0.01 s"]);
 }

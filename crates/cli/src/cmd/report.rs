@@ -199,23 +199,46 @@ fn opt3(x: Option<f64>) -> String {
     x.map_or("-".into(), f3)
 }
 
-fn heading(title: &str, name: &str, scenario: &str, seed: u64) -> String {
+/// What a section's heading names of its result: the scenario and the seed it ran with.
+trait Provenance {
+    fn scenario(&self) -> &str;
+    fn seed(&self) -> u64;
+}
+
+/// Every experiment's result has its `scenario` and `seed` fields.
+macro_rules! provenance {
+    ($($result:ty),*) => {$(
+        impl Provenance for $result {
+            fn scenario(&self) -> &str {
+                &self.scenario
+            }
+            fn seed(&self) -> u64 {
+                self.seed
+            }
+        }
+    )*};
+}
+provenance!(
+    RealizationsResult,
+    TopologiesResult,
+    AttackResult,
+    CampaignResult,
+    SecurityResult
+);
+
+/// A section's heading: `title`, the result's directory `name`, scenario and seed.
+fn heading(title: &str, name: &str, r: &impl Provenance) -> String {
     format!(
         "<h2>{} <small>(<code>{}</code>)</small></h2>\n<p>Scenario <code>{}</code>, seed {}.</p>\n",
         title,
         escape(name),
-        escape(scenario),
-        seed
+        escape(r.scenario()),
+        r.seed()
     )
 }
 
 fn realizations(dir: &Path, name: &str, r: &RealizationsResult) -> String {
-    let mut s = heading(
-        "Realizations of P<sub>M</sub> (Fig. 9)",
-        name,
-        &r.scenario,
-        r.seed,
-    );
+    let mut s = heading("Realizations of P<sub>M</sub> (Fig. 9)", name, r);
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
     s.push_str(&table(
         &["", "DVSSS", &format!("static V = {}", set(static_set))],
@@ -258,12 +281,7 @@ fn realizations(dir: &Path, name: &str, r: &RealizationsResult) -> String {
 }
 
 fn topologies(dir: &Path, name: &str, r: &TopologiesResult) -> String {
-    let mut s = heading(
-        "Random wireless topologies (Fig. 10)",
-        name,
-        &r.scenario,
-        r.seed,
-    );
+    let mut s = heading("Random wireless topologies (Fig. 10)", name, r);
     let median = |p: &sdmg_experiments::topologies::PolicyResult| {
         p.j_cq.map_or("-".into(), |b| e2(b.median))
     };
@@ -315,12 +333,7 @@ fn topologies(dir: &Path, name: &str, r: &TopologiesResult) -> String {
 }
 
 fn attack(dir: &Path, name: &str, r: &AttackResult) -> String {
-    let mut s = heading(
-        "Jamming attack (Figs. 7–8, Table III)",
-        name,
-        &r.scenario,
-        r.seed,
-    );
+    let mut s = heading("Jamming attack (Figs. 7–8, Table III)", name, r);
     let _ = writeln!(
         s,
         "<p>{} s simulated three times: the static set V = {} without and with the jammer, and \
@@ -384,7 +397,7 @@ fn band(v: Option<[f64; 2]>) -> String {
 }
 
 fn campaign(dir: &Path, name: &str, r: &CampaignResult) -> String {
-    let mut s = heading("Fault campaign", name, &r.scenario, r.seed);
+    let mut s = heading("Fault campaign", name, r);
     let _ = writeln!(
         s,
         "<p>{} random variants of the scenario ({} s, {} tertiary periods each; trips {}), each \
@@ -500,7 +513,7 @@ fn spread(v: Option<Spread>) -> String {
 }
 
 fn security(dir: &Path, name: &str, r: &SecurityResult) -> String {
-    let mut s = heading("Attack × defence matrix", name, &r.scenario, r.seed);
+    let mut s = heading("Attack × defence matrix", name, r);
     let _ = writeln!(
         s,
         "<p>Every attack against every defence, {} runs per cell of {} s ({} policy); each run \

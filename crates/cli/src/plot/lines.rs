@@ -18,6 +18,22 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+impl Series {
+    /// Draws the curve `width` [px] wide on `chart`, named in its legend.
+    pub fn draw<'a, DB: DrawingBackend + 'a, X: Ranged<ValueType = f64>>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+        width: u32,
+    ) -> DrawResult<DB> {
+        let line = LineSeries::new(self.points.iter().copied(), self.color.stroke_width(width));
+        chart
+            .draw_series(line)?
+            .label(&self.label)
+            .legend(style::swatch(self.color.stroke_width(3)));
+        Ok(())
+    }
+}
+
 /// A dashed vertical line at `x`, named in the legend.
 pub struct Marker {
     pub x: f64,
@@ -130,16 +146,10 @@ impl LinePlot {
             .y_label_formatter(&|v| format!("{v:.1}"))
             .draw()?;
         for s in &self.series {
-            let color = s.color;
-            chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(3),
-                ))?
-                .label(&s.label)
-                .legend(style::swatch(color.stroke_width(3)));
+            s.draw(&mut chart, 3)?;
             if self.dots {
-                chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 6, color.filled())))?;
+                let dot = |&p| Circle::new(p, 6, s.color.filled());
+                chart.draw_series(s.points.iter().map(dot))?;
             }
         }
         for m in &self.markers {

@@ -72,14 +72,7 @@ impl Figure for TimePlot {
                 .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 28, y + 6)], SHADE.filled()));
         }
         for s in &self.series {
-            let color = s.color;
-            chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(2),
-                ))?
-                .label(&s.label)
-                .legend(style::swatch(color.stroke_width(3)));
+            s.draw(&mut chart, 2)?;
         }
         let span = y1 - y0;
         for (k, e) in self.events.iter().enumerate() {

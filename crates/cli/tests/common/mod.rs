@@ -23,8 +23,14 @@ impl From<Output> for Run {
 }
 
 pub fn sdmg(args: &[&str]) -> Run {
+    sdmg_with_env(args, &[])
+}
+
+/// `sdmg ARGS` with the environment variables `env` set.
+pub fn sdmg_with_env(args: &[&str], env: &[(&str, &str)]) -> Run {
     Command::new(env!("CARGO_BIN_EXE_sdmg"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("sdmg runs")
         .into()
@@ -42,6 +48,42 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// A temporary directory holding the scenario `text` as `name`, and the file's path.
+pub fn scenario_in_temp_dir(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let path = write(dir.path(), name, text);
+    (dir, path)
+}
+
+/// `sdmg simulate SCENARIO --out OUT` and `more` flags.
+pub fn simulate(scenario: &Path, out: &Path, more: &[&str]) -> Run {
+    let (scenario, out) = (scenario.display().to_string(), out.display().to_string());
+    sdmg(&[&["simulate", &scenario, "--out", &out][..], more].concat())
+}
+
+/// The JSON file at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The names of the entries of directory `dir`, sorted.
+pub fn file_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    names
+}
+
+/// `sdmg report DIR`, which must succeed; the `DIR/report.html` it writes.
+pub fn report(dir: &Path) -> String {
+    let r = sdmg(&["report", &dir.display().to_string()]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    String::from_utf8(read(dir, "report.html")).expect("report.html is UTF-8")
+}
+
 /// Asserts a clean input error: exit 2, one message, no panic, every `needle` present.
 pub fn assert_input_error(run: &Run, needles: &[&str]) {
     assert_eq!(run.code, 2, "expected exit 2; stderr: {}", run.stderr);
@@ -50,6 +92,27 @@ pub fn assert_input_error(run: &Run, needles: &[&str]) {
     for n in needles {
         assert!(run.stderr.contains(n), "stderr lacks {n:?}: {}", run.stderr);
     }
+}
+
+/// Asserts that `text` has every one of `needles`.
+pub fn assert_contains_all(text: &str, needles: &[&str]) {
+    for needle in needles {
+        assert!(text.contains(needle), "{needle:?} missing from\n{text}");
+    }
+}
+
+/// Runs [`BLOW_UP`] with `more` flags into `DIR/out`, which already holds the `earlier`
+/// `(name, text)` files of a good run; asserts exit 1. Returns `DIR`, `DIR/out` and the run.
+pub fn blow_up_over(earlier: &[(&str, &str)], more: &[&str]) -> (tempfile::TempDir, PathBuf, Run) {
+    let (dir, scenario) = scenario_in_temp_dir("blow.toml", BLOW_UP);
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(&out).expect("create the output directory");
+    for (name, text) in earlier {
+        write(&out, name, text);
+    }
+    let r = simulate(&scenario, &out, more);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    (dir, out, r)
 }
 
 /// The bytes of `dir/name`, panicking with the path.
