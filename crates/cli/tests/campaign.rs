@@ -5,8 +5,9 @@ mod common;
 
 use common::plots::{check_png, check_svg};
 use common::{
-    SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
-    experiment_on_short, json, merge, read, report, table, write,
+    SHORT_CAMPAIGN, assert_input_error, assert_merge_refused_with_shard_1_of_2,
+    assert_shards_merge_whatever_the_threads, experiment, experiment_on_short, json, read, report,
+    table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -176,17 +177,10 @@ fn shards_merge_into_a_single_run_whatever_the_threads() {
     let other = t.join("other");
     let r = campaign(&other, "3", &["--shard", "2/2", "--duration", "10"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    fs::copy(
-        t.join("shards").join("shard-1-of-2.json"),
-        other.join("shard-1-of-2.json"),
-    )
-    .unwrap();
-    let m = merge(
-        &[&other.display().to_string()],
-        &t.join("bad").display().to_string(),
-    );
-    assert_input_error(
-        &m,
+    assert_merge_refused_with_shard_1_of_2(
+        &t.join("shards"),
+        &other,
+        &t.join("bad"),
         &[
             "does not belong to the same experiment",
             "1 tertiary periods (--duration) with trips rather than 2",

@@ -3,7 +3,10 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{assert_input_error, experiment, json, merge, sdmg, write};
+use common::{
+    assert_input_error, assert_merge_refused_with_shard_1_of_2, experiment, json, merge, sdmg,
+    write,
+};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
 use std::path::Path;
@@ -291,16 +294,10 @@ fn topology_shards_in_one_directory_and_thread_counts() {
         assert_eq!(read(&merged, f), read(&one, f), "{f}: merged vs single run");
     }
     // One shard alone leaves a gap.
-    let lone = out(t, "lone");
-    fs::create_dir_all(&lone).unwrap();
-    fs::copy(
-        Path::new(&shards).join("shard-1-of-2.json"),
-        Path::new(&lone).join("shard-1-of-2.json"),
-    )
-    .unwrap();
-    let m = merge(&[&lone], &out(t, "bad"));
-    assert_input_error(
-        &m,
+    assert_merge_refused_with_shard_1_of_2(
+        Path::new(&shards),
+        &t.join("lone"),
+        &t.join("bad"),
         &[
             "shard-1-of-2.json covers indices 25..50 of 0..50",
             "run the missing --shard K/N slice(s)",

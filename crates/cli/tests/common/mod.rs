@@ -135,6 +135,21 @@ pub fn merge(inputs: &[&str], out: &str) -> Run {
     sdmg(&[&["experiment", "merge"][..], inputs, &["--out", out]].concat())
 }
 
+/// Copies `shard-1-of-2.json` of the shard directory `from` into `into` (made if missing),
+/// merges `into` to `out` and asserts a clean input error naming every one of `needles`.
+pub fn assert_merge_refused_with_shard_1_of_2(
+    from: &Path,
+    into: &Path,
+    out: &Path,
+    needles: &[&str],
+) {
+    let name = "shard-1-of-2.json";
+    std::fs::create_dir_all(into).expect("create the shard directory");
+    std::fs::copy(from.join(name), into.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let m = merge(&[&into.display().to_string()], &out.display().to_string());
+    assert_input_error(&m, needles);
+}
+
 /// Runs EXPERIMENT on [`SHORT_CAMPAIGN`] with `runs` on 1 and on 2 threads (stdout has
 /// `heading`) and as the slices `shards` (each writing only its shard file), merged; asserts
 /// that the data files `data(dir)` are the same bytes in all three. Returns the directory of
