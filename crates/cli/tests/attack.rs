@@ -3,7 +3,10 @@
 mod common;
 
 use common::plots::{check_png, check_svg};
-use common::{assert_input_error, experiment, json, read, report, sdmg, sdmg_with_env, write};
+use common::{
+    assert_both_write_the_same, assert_input_error, experiment, json, report, sdmg, sdmg_with_env,
+    write,
+};
 use sdmg_sim::scenario::CASE_STUDY;
 use std::fs;
 use std::path::Path;
@@ -147,24 +150,18 @@ fn bad_input_exits_2() {
 fn attack_outputs_do_not_depend_on_the_thread_count() {
     let tmp = tempfile::tempdir().unwrap();
     let scenario = short_case_study(tmp.path());
-    let mut outputs = Vec::new();
-    for threads in ["1", "2"] {
-        let out = tmp.path().join(format!("t{threads}"));
+    let on_threads = |threads: &str, out: &Path| {
         let o = out.display().to_string();
-        let r = sdmg_with_env(
+        sdmg_with_env(
             &["experiment", "attack", "--scenario", &scenario, "--out", &o],
             &[("RAYON_NUM_THREADS", threads)],
-        );
-        assert_eq!(r.code, 0, "{}", r.stderr);
-        outputs.push(
-            [
-                "result.json",
-                "table.csv",
-                "dynamic-jam/summary.json",
-                "dynamic-jam/timeseries.csv",
-            ]
-            .map(|f| read(&out, f)),
-        );
-    }
-    assert!(outputs[0] == outputs[1], "1 and 2 threads differ");
+        )
+    };
+    let files = [
+        "result.json",
+        "table.csv",
+        "dynamic-jam/summary.json",
+        "dynamic-jam/timeseries.csv",
+    ];
+    assert_both_write_the_same(tmp.path(), ["1", "2"], &on_threads, &files);
 }

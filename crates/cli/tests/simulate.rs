@@ -63,15 +63,12 @@ fn writes_timeseries_and_summary() {
 fn same_scenario_and_seed_give_identical_files() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = case_study(dir.path());
-    let mut outputs = Vec::new();
-    for name in ["a", "b"] {
-        let out = dir.path().join(name);
-        let r = simulate(&scenario, &out, &[]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
-        outputs.push((read(&out, "summary.json"), read(&out, "timeseries.csv")));
-    }
-    assert!(outputs[0].0 == outputs[1].0, "summary.json differs");
-    assert!(outputs[0].1 == outputs[1].1, "timeseries.csv differs");
+    let first = assert_both_write_the_same(
+        dir.path(),
+        ["a", "b"],
+        &|_, out| simulate(&scenario, out, &[]),
+        &["summary.json", "timeseries.csv"],
+    );
     // A different seed draws other capacities.
     let text = fs::read_to_string(&scenario)
         .unwrap()
@@ -79,7 +76,7 @@ fn same_scenario_and_seed_give_identical_files() {
     let other = write(dir.path(), "seed2.toml", &text);
     let out = dir.path().join("c");
     assert_eq!(simulate(&other, &out, &[]).code, 0);
-    assert!(read(&out, "summary.json") != outputs[0].0);
+    assert!(read(&out, "summary.json") != first[0]);
 }
 
 #[test]

@@ -115,6 +115,32 @@ pub fn blow_up_over(earlier: &[(&str, &str)], more: &[&str]) -> (tempfile::TempD
     (dir, out, r)
 }
 
+/// Runs `run(variant, dir/variant)` for both `variants`, each of which must succeed, and
+/// asserts that the two wrote the same bytes to every one of `files`; returns the first
+/// run's bytes of them.
+pub fn assert_both_write_the_same(
+    dir: &Path,
+    variants: [&str; 2],
+    run: &dyn Fn(&str, &Path) -> Run,
+    files: &[&str],
+) -> Vec<Vec<u8>> {
+    let [first, second] = variants.map(|v| {
+        let out = dir.join(v);
+        let r = run(v, &out);
+        assert_eq!(r.code, 0, "{v}: {}", r.stderr);
+        files.iter().map(|f| read(&out, f)).collect::<Vec<_>>()
+    });
+    for (k, f) in files.iter().enumerate() {
+        assert!(
+            first[k] == second[k],
+            "{f}: {} vs {}",
+            variants[0],
+            variants[1]
+        );
+    }
+    first
+}
+
 /// The bytes of `dir/name`, panicking with the path.
 pub fn read(dir: &Path, name: &str) -> Vec<u8> {
     std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
