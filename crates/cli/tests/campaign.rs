@@ -5,8 +5,9 @@ mod common;
 
 use common::plots::{check_png, check_svg};
 use common::{
-    SHORT_CAMPAIGN, assert_input_error, assert_shards_merge_whatever_the_threads, experiment,
-    experiment_on_short, json, merge, read, sdmg, table, write,
+    SHORT_CAMPAIGN, assert_input_error, assert_merge_refused_with_shard_1_of_2,
+    assert_shards_merge_whatever_the_threads, experiment, experiment_on_short, json, read, report,
+    table, write,
 };
 use std::fs;
 use std::path::Path;
@@ -151,9 +152,7 @@ fn a_campaign_writes_every_file_and_they_agree() {
     );
 
     // The report shows the campaign with both figures.
-    let r = sdmg(&["report", &tmp.path().display().to_string()]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let html = fs::read_to_string(tmp.path().join("report.html")).unwrap();
+    let html = report(tmp.path());
     assert!(html.contains("Fault campaign"));
     assert!(html.contains("periods agreed"));
     assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);
@@ -178,17 +177,10 @@ fn shards_merge_into_a_single_run_whatever_the_threads() {
     let other = t.join("other");
     let r = campaign(&other, "3", &["--shard", "2/2", "--duration", "10"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    fs::copy(
-        t.join("shards").join("shard-1-of-2.json"),
-        other.join("shard-1-of-2.json"),
-    )
-    .unwrap();
-    let m = merge(
-        &[&other.display().to_string()],
-        &t.join("bad").display().to_string(),
-    );
-    assert_input_error(
-        &m,
+    assert_merge_refused_with_shard_1_of_2(
+        &t.join("shards"),
+        &other,
+        &t.join("bad"),
         &[
             "does not belong to the same experiment",
             "1 tertiary periods (--duration) with trips rather than 2",
