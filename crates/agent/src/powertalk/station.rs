@@ -124,6 +124,41 @@ pub struct Heard {
     pub amplitude: f64,
 }
 
+/// A DER following one [`Contention`] with carrier sense and speculative reception: every
+/// slot may be the start of a frame, so each interval starts a reception that an idle slot
+/// abandons.
+pub(crate) trait CsmaStation {
+    fn mac_mut(&mut self) -> &mut Contention;
+    /// The reception under way, if any.
+    fn rx_mut(&mut self) -> &mut Option<FrameRx>;
+    /// Carrier-sense decision at the end of the present [`Interval::Sense`] slot.
+    fn slot_busy(&self) -> bool;
+    /// Feeds the sample `v` [V] at `t` to carrier sense.
+    fn sense(&mut self, t: Instant, v: f64);
+    /// Starts `interval`.
+    fn begin(&mut self, interval: Interval);
+
+    /// Closes every interval that ended by `t`, then feeds `v` [V] to the slot being sensed.
+    fn follow_mac(&mut self, t: Instant, v: f64) {
+        loop {
+            let cur = self.mac_mut().current();
+            if matches!(cur, Interval::Over { .. }) || t < cur.end() {
+                break;
+            }
+            let sensing = matches!(cur, Interval::Sense { .. });
+            let busy = sensing && self.slot_busy();
+            if sensing && !busy {
+                *self.rx_mut() = None;
+            }
+            let next = self.mac_mut().advance(busy);
+            self.begin(next);
+        }
+        if matches!(self.mac_mut().current(), Interval::Sense { .. }) {
+            self.sense(t, v);
+        }
+    }
+}
+
 /// One DER in the contention phase.
 #[derive(Clone, Debug)]
 pub struct ContentionStation {
@@ -138,30 +173,21 @@ pub struct ContentionStation {
     log: Vec<ContentionRx>,
 }
 
-impl ContentionStation {
-    /// The DER sending `own`, with back-off `counter` (uniform in `[0, B − 1]`, drawn by
-    /// the caller), in the contention phase starting at `start`.
-    pub fn new(
-        phy: &PhyTiming,
-        params: ContentionTiming,
-        det: Detector,
-        start: Instant,
-        counter: u64,
-        own: ContentionFrame,
-    ) -> ContentionStation {
-        let mut s = ContentionStation {
-            phy: *phy,
-            det,
-            slot: params.slot,
-            mac: Contention::new(params, start, counter),
-            own,
-            sense: CarrierSense::new(start, params.slot, phy.guard),
-            rx: None,
-            burst: None,
-            log: Vec::with_capacity(16),
-        };
-        s.begin(s.mac.current());
-        s
+impl CsmaStation for ContentionStation {
+    fn mac_mut(&mut self) -> &mut Contention {
+        &mut self.mac
+    }
+
+    fn rx_mut(&mut self) -> &mut Option<FrameRx> {
+        &mut self.rx
+    }
+
+    fn slot_busy(&self) -> bool {
+        self.sense.busy(&self.det)
+    }
+
+    fn sense(&mut self, t: Instant, v: f64) {
+        self.sense.push(t, v);
     }
 
     fn begin(&mut self, interval: Interval) {
@@ -191,24 +217,37 @@ impl ContentionStation {
             Interval::Over { .. } => self.rx = None,
         }
     }
+}
+
+impl ContentionStation {
+    /// The DER sending `own`, with back-off `counter` (uniform in `[0, B − 1]`, drawn by
+    /// the caller), in the contention phase starting at `start`.
+    pub fn new(
+        phy: &PhyTiming,
+        params: ContentionTiming,
+        det: Detector,
+        start: Instant,
+        counter: u64,
+        own: ContentionFrame,
+    ) -> ContentionStation {
+        let mut s = ContentionStation {
+            phy: *phy,
+            det,
+            slot: params.slot,
+            mac: Contention::new(params, start, counter),
+            own,
+            sense: CarrierSense::new(start, params.slot, phy.guard),
+            rx: None,
+            burst: None,
+            log: Vec::with_capacity(16),
+        };
+        s.begin(s.mac.current());
+        s
+    }
 
     /// One bus-voltage sample `v` [V] at `t`.
     pub fn handle_sample(&mut self, t: Instant, v: f64) {
-        loop {
-            let cur = self.mac.current();
-            if matches!(cur, Interval::Over { .. }) || t < cur.end() {
-                break;
-            }
-            let busy = matches!(cur, Interval::Sense { .. }) && self.sense.busy(&self.det);
-            if matches!(cur, Interval::Sense { .. }) && !busy {
-                self.rx = None;
-            }
-            let next = self.mac.advance(busy);
-            self.begin(next);
-        }
-        if matches!(self.mac.current(), Interval::Sense { .. }) {
-            self.sense.push(t, v);
-        }
+        self.follow_mac(t, v);
         if let Some(rx) = &mut self.rx
             && let Some(r) = rx.push(t, v)
         {

@@ -16,7 +16,7 @@ use crate::powertalk::mac::{Contention, ContentionTiming, Interval};
 use crate::powertalk::phy::{Burst, Detector, PhyTiming, WindowMean};
 use crate::powertalk::resilient::frames::{Claim, ClaimTag};
 use crate::powertalk::rx::{Amplitude, FrameRx};
-use crate::powertalk::station::Dropped;
+use crate::powertalk::station::{CsmaStation, Dropped};
 use crate::time::{Instant, Span};
 
 /// The mean of the last `n` samples (the reference of differential carrier sensing).
@@ -89,6 +89,46 @@ pub struct RoundStation {
     period: u64,
 }
 
+impl CsmaStation for RoundStation {
+    fn mac_mut(&mut self) -> &mut Contention {
+        &mut self.mac
+    }
+
+    fn rx_mut(&mut self) -> &mut Option<FrameRx> {
+        &mut self.rx
+    }
+
+    /// Differential: the slot's mean against the mean just before it.
+    fn slot_busy(&self) -> bool {
+        self.det.step_busy(self.sense.mean(), self.reference)
+    }
+
+    fn sense(&mut self, t: Instant, v: f64) {
+        self.sense.push(t, v);
+    }
+
+    fn begin(&mut self, interval: Interval) {
+        let bits = self.tag.claim_bits();
+        let rx = |start| FrameRx::new(&self.phy, &self.det, start, bits, Amplitude::Preamble);
+        match interval {
+            Interval::Sense { start, .. } => {
+                self.reference = self.recent.mean();
+                self.sense = WindowMean::new(start + self.phy.guard, start + self.slot);
+                self.rx = Some(rx(start));
+            }
+            Interval::Transmit { start, .. } => {
+                if let Some(own) = self.own {
+                    let bits = self.tag.encode(&own, self.period);
+                    self.burst = Some(Burst::new(&self.phy, start, bits));
+                }
+                self.rx = Some(rx(start));
+            }
+            Interval::Receive { .. } => {}
+            Interval::Over { .. } => self.rx = None,
+        }
+    }
+}
+
 impl RoundStation {
     /// The round starting at `start`. With `own` the DER contends with back-off `counter`
     /// (uniform in `[0, B − 1]`, drawn by the caller); without it, it only listens. `recent`
@@ -123,45 +163,9 @@ impl RoundStation {
         s
     }
 
-    fn begin(&mut self, interval: Interval) {
-        let bits = self.tag.claim_bits();
-        let rx = |start| FrameRx::new(&self.phy, &self.det, start, bits, Amplitude::Preamble);
-        match interval {
-            Interval::Sense { start, .. } => {
-                self.reference = self.recent.mean();
-                self.sense = WindowMean::new(start + self.phy.guard, start + self.slot);
-                self.rx = Some(rx(start));
-            }
-            Interval::Transmit { start, .. } => {
-                if let Some(own) = self.own {
-                    let bits = self.tag.encode(&own, self.period);
-                    self.burst = Some(Burst::new(&self.phy, start, bits));
-                }
-                self.rx = Some(rx(start));
-            }
-            Interval::Receive { .. } => {}
-            Interval::Over { .. } => self.rx = None,
-        }
-    }
-
     /// One bus-voltage sample `v` [V] at `t`.
     pub fn handle_sample(&mut self, t: Instant, v: f64) {
-        loop {
-            let cur = self.mac.current();
-            if matches!(cur, Interval::Over { .. }) || t < cur.end() {
-                break;
-            }
-            let sensing = matches!(cur, Interval::Sense { .. });
-            let busy = sensing && self.det.step_busy(self.sense.mean(), self.reference);
-            if sensing && !busy {
-                self.rx = None;
-            }
-            let next = self.mac.advance(busy);
-            self.begin(next);
-        }
-        if matches!(self.mac.current(), Interval::Sense { .. }) {
-            self.sense.push(t, v);
-        }
+        self.follow_mac(t, v);
         self.recent.push(v);
         if let Some(rx) = &mut self.rx
             && let Some(r) = rx.push(t, v)
