@@ -135,8 +135,32 @@ pub(crate) trait CsmaStation {
     fn slot_busy(&self) -> bool;
     /// Feeds the sample `v` [V] at `t` to carrier sense.
     fn sense(&mut self, t: Instant, v: f64);
+    /// A reception of a frame that may start at `start`.
+    fn reception(&self, start: Instant) -> FrameRx;
+    /// Opens carrier sense on the slot starting at `start`.
+    fn open_slot(&mut self, start: Instant);
+    /// Starts sending this DER's frame (if it has one) at `start`.
+    fn transmit(&mut self, start: Instant);
+
     /// Starts `interval`.
-    fn begin(&mut self, interval: Interval);
+    fn begin(&mut self, interval: Interval) {
+        match interval {
+            // Every slot may turn out to be the start of a frame, whose first symbol window
+            // [start + τ, start + T^pt) begins inside the slot: receive speculatively.
+            Interval::Sense { start, .. } => {
+                self.open_slot(start);
+                *self.rx_mut() = Some(self.reception(start));
+            }
+            // The transmitter receives its own frame like everyone else: it counts only if
+            // the frame survives on the bus (no collision).
+            Interval::Transmit { start, .. } => {
+                self.transmit(start);
+                *self.rx_mut() = Some(self.reception(start));
+            }
+            Interval::Receive { .. } => {}
+            Interval::Over { .. } => *self.rx_mut() = None,
+        }
+    }
 
     /// Closes every interval that ended by `t`, then feeds `v` [V] to the slot being sensed.
     fn follow_mac(&mut self, t: Instant, v: f64) {
@@ -190,32 +214,22 @@ impl CsmaStation for ContentionStation {
         self.sense.push(t, v);
     }
 
-    fn begin(&mut self, interval: Interval) {
-        let rx = |start| {
-            FrameRx::new(
-                &self.phy,
-                &self.det,
-                start,
-                CONTENTION_FRAME_BITS,
-                Amplitude::Preamble,
-            )
-        };
-        match interval {
-            // Every slot may turn out to be the start of a frame, whose first symbol window
-            // [start + τ, start + T^pt) begins inside the slot: receive speculatively.
-            Interval::Sense { start, .. } => {
-                self.sense = CarrierSense::new(start, self.slot, self.phy.guard);
-                self.rx = Some(rx(start));
-            }
-            // The transmitter receives its own frame like everyone else: it joins the
-            // roster only if the frame survives on the bus (no collision).
-            Interval::Transmit { start, .. } => {
-                self.burst = Some(Burst::new(&self.phy, start, self.own.encode()));
-                self.rx = Some(rx(start));
-            }
-            Interval::Receive { .. } => {}
-            Interval::Over { .. } => self.rx = None,
-        }
+    fn reception(&self, start: Instant) -> FrameRx {
+        FrameRx::new(
+            &self.phy,
+            &self.det,
+            start,
+            CONTENTION_FRAME_BITS,
+            Amplitude::Preamble,
+        )
+    }
+
+    fn open_slot(&mut self, start: Instant) {
+        self.sense = CarrierSense::new(start, self.slot, self.phy.guard);
+    }
+
+    fn transmit(&mut self, start: Instant) {
+        self.burst = Some(Burst::new(&self.phy, start, self.own.encode()));
     }
 }
 

@@ -12,7 +12,7 @@
 //! Every busy interval, received or dropped, is logged in order: the announcement schedule is
 //! built from their sequence, which every DER whose carrier sensing is right sees alike.
 
-use crate::powertalk::mac::{Contention, ContentionTiming, Interval};
+use crate::powertalk::mac::{Contention, ContentionTiming};
 use crate::powertalk::phy::{Burst, Detector, PhyTiming, WindowMean};
 use crate::powertalk::resilient::frames::{Claim, ClaimTag};
 use crate::powertalk::rx::{Amplitude, FrameRx};
@@ -107,24 +107,21 @@ impl CsmaStation for RoundStation {
         self.sense.push(t, v);
     }
 
-    fn begin(&mut self, interval: Interval) {
+    fn reception(&self, start: Instant) -> FrameRx {
         let bits = self.tag.claim_bits();
-        let rx = |start| FrameRx::new(&self.phy, &self.det, start, bits, Amplitude::Preamble);
-        match interval {
-            Interval::Sense { start, .. } => {
-                self.reference = self.recent.mean();
-                self.sense = WindowMean::new(start + self.phy.guard, start + self.slot);
-                self.rx = Some(rx(start));
-            }
-            Interval::Transmit { start, .. } => {
-                if let Some(own) = self.own {
-                    let bits = self.tag.encode(&own, self.period);
-                    self.burst = Some(Burst::new(&self.phy, start, bits));
-                }
-                self.rx = Some(rx(start));
-            }
-            Interval::Receive { .. } => {}
-            Interval::Over { .. } => self.rx = None,
+        FrameRx::new(&self.phy, &self.det, start, bits, Amplitude::Preamble)
+    }
+
+    fn open_slot(&mut self, start: Instant) {
+        self.reference = self.recent.mean();
+        self.sense = WindowMean::new(start + self.phy.guard, start + self.slot);
+    }
+
+    /// A DER without a claim only listens.
+    fn transmit(&mut self, start: Instant) {
+        if let Some(own) = self.own {
+            let bits = self.tag.encode(&own, self.period);
+            self.burst = Some(Burst::new(&self.phy, start, bits));
         }
     }
 }
