@@ -325,8 +325,11 @@ pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
     }
 }
 
-macro_rules! getter {
-    ($name:ident, $ty:ty, $method:ident, $convert:expr) => {
+/// An exported FMI 2.0 array access `$name(c, vr, nvr, value)`: the instance look-up and the
+/// null-array check shared by the getters and setters, then `$body` on the instance `$i` and
+/// the slices `$vr` and `$value` (`value` through `$as_slice`, for its pointer's mutability).
+macro_rules! value_access {
+    ($name:ident, $ptr:ty, $as_slice:ident, |$i:ident, $vr:ident, $value:ident| $body:block) => {
         /// # Safety
         /// FMI 2.0: `c` from [`fmi2Instantiate`], `vr` and `value` arrays of `nvr`.
         #[unsafe(no_mangle)]
@@ -334,52 +337,44 @@ macro_rules! getter {
             c: Fmi2Component,
             vr: *const Fmi2ValueReference,
             nvr: usize,
-            value: *mut $ty,
+            value: $ptr,
         ) -> Fmi2Status {
             // SAFETY: FMI 2.0's contract.
             unsafe {
-                with(c, stringify!($name), |i, _| {
-                    let (Some(vr), Some(value)) = (slice(vr, nvr), slice_mut(value, nvr)) else {
+                with(c, stringify!($name), |$i, _| {
+                    let (Some($vr), Some($value)) = (slice(vr, nvr), $as_slice(value, nvr)) else {
                         return null_arrays();
                     };
-                    for (r, out) in vr.iter().zip(value) {
-                        *out = $convert(i.$method(*r)?);
-                    }
-                    Ok(())
+                    $body
                 })
             }
         }
     };
 }
 
+macro_rules! getter {
+    ($name:ident, $ty:ty, $method:ident, $convert:expr) => {
+        value_access!($name, *mut $ty, slice_mut, |i, vr, value| {
+            for (r, out) in vr.iter().zip(value) {
+                *out = $convert(i.$method(*r)?);
+            }
+            Ok(())
+        });
+    };
+}
+
 macro_rules! setter {
     ($name:ident, $ty:ty, $check:ident, $method:ident, $convert:expr) => {
-        /// # Safety
-        /// FMI 2.0: `c` from [`fmi2Instantiate`], `vr` and `value` arrays of `nvr`.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn $name(
-            c: Fmi2Component,
-            vr: *const Fmi2ValueReference,
-            nvr: usize,
-            value: *const $ty,
-        ) -> Fmi2Status {
-            // SAFETY: FMI 2.0's contract.
-            unsafe {
-                with(c, stringify!($name), |i, _| {
-                    let (Some(vr), Some(value)) = (slice(vr, nvr), slice(value, nvr)) else {
-                        return null_arrays();
-                    };
-                    // All or nothing: a refused value leaves the others unset too.
-                    for (r, v) in vr.iter().zip(value) {
-                        i.$check(*r, $convert(*v))?;
-                    }
-                    for (r, v) in vr.iter().zip(value) {
-                        i.$method(*r, $convert(*v))?;
-                    }
-                    Ok(())
-                })
+        value_access!($name, *const $ty, slice, |i, vr, value| {
+            // All or nothing: a refused value leaves the others unset too.
+            for (r, v) in vr.iter().zip(value) {
+                i.$check(*r, $convert(*v))?;
             }
-        }
+            for (r, v) in vr.iter().zip(value) {
+                i.$method(*r, $convert(*v))?;
+            }
+            Ok(())
+        });
     };
 }
 
