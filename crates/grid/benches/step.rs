@@ -30,40 +30,50 @@ fn single_bus_9_terminals(bencher: Bencher) {
     );
 }
 
-/// 10 meshed buses, all capacitive (dense inverse).
-#[divan::bench]
-fn meshed_10(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(10, 0, 10), SolverChoice::Auto);
+/// A meshed network of `buses` buses (seeded by `buses`), every `junction_every`-th a
+/// C = 0 junction (0: none), stepped through `choice`.
+#[derive(Clone, Copy)]
+struct Meshed {
+    buses: usize,
+    junction_every: usize,
+    choice: SolverChoice,
 }
 
-/// 10 meshed buses, every 4th a C = 0 junction (dense inverse + algebraic subsystem).
-#[divan::bench]
-fn meshed_10_with_junctions(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(10, 4, 10), SolverChoice::Auto);
+impl Meshed {
+    const fn new(buses: usize, junction_every: usize, choice: SolverChoice) -> Meshed {
+        Meshed {
+            buses,
+            junction_every,
+            choice,
+        }
+    }
 }
 
-/// 10 meshed buses through the sparse LU (for comparison with the dense path).
-#[divan::bench]
-fn meshed_10_sparse(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(10, 0, 10), SolverChoice::Sparse);
+impl std::fmt::Display for Meshed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} buses", self.buses)?;
+        if self.junction_every > 0 {
+            write!(f, ", every {}th a junction", self.junction_every)?;
+        }
+        write!(f, ", {:?}", self.choice)
+    }
 }
 
-/// 200 meshed buses, all capacitive (sparse LU).
-#[divan::bench]
-fn meshed_200(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(200, 0, 200), SolverChoice::Auto);
-}
+/// 10 buses take the dense inverse (plus the algebraic subsystem with junctions), 200 the
+/// sparse LU; each size also through the other path, for comparison.
+const MESHED: [Meshed; 6] = [
+    Meshed::new(10, 0, SolverChoice::Auto),
+    Meshed::new(10, 4, SolverChoice::Auto),
+    Meshed::new(10, 0, SolverChoice::Sparse),
+    Meshed::new(200, 0, SolverChoice::Auto),
+    Meshed::new(200, 4, SolverChoice::Auto),
+    Meshed::new(200, 0, SolverChoice::Dense),
+];
 
-/// 200 meshed buses, every 4th a C = 0 junction (sparse LU + algebraic subsystem).
-#[divan::bench]
-fn meshed_200_with_junctions(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(200, 4, 200), SolverChoice::Auto);
-}
-
-/// 200 meshed buses through the dense inverse (for comparison with the sparse path).
-#[divan::bench]
-fn meshed_200_dense(bencher: Bencher) {
-    bench_steps(bencher, common::meshed(200, 0, 200), SolverChoice::Dense);
+#[divan::bench(args = MESHED)]
+fn meshed(bencher: Bencher, m: Meshed) {
+    let net = common::meshed(m.buses, m.junction_every, m.buses as u64);
+    bench_steps(bencher, net, m.choice);
 }
 
 /// The paper's run length: 60 s at h = 1e-4 (600 000 steps) of the single bus.
@@ -82,17 +92,16 @@ fn single_bus_60_s(bencher: Bencher) {
 }
 
 /// Dense inverse vs sparse LU around `DENSE_MAX_NODES` (the automatic switch-over).
-#[divan::bench(args = [16, 32, 48, 64, 96, 128])]
-fn crossover_dense(bencher: Bencher, n: usize) {
-    bench_steps(bencher, common::meshed(n, 0, n as u64), SolverChoice::Dense);
+fn crossover_cases() -> Vec<Meshed> {
+    let sizes = [16, 32, 48, 64, 96, 128];
+    [SolverChoice::Dense, SolverChoice::Sparse]
+        .into_iter()
+        .flat_map(|choice| sizes.map(|n| Meshed::new(n, 0, choice)))
+        .collect()
 }
 
-/// See [`crossover_dense`].
-#[divan::bench(args = [16, 32, 48, 64, 96, 128])]
-fn crossover_sparse(bencher: Bencher, n: usize) {
-    bench_steps(
-        bencher,
-        common::meshed(n, 0, n as u64),
-        SolverChoice::Sparse,
-    );
+/// See [`crossover_cases`].
+#[divan::bench(args = crossover_cases())]
+fn crossover(bencher: Bencher, m: Meshed) {
+    meshed(bencher, m);
 }
