@@ -357,11 +357,14 @@ fn attack_raw<'py>(
 
 /// Adds the experiments' functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(realizations_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(topologies_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(campaign_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(security_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(merge_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(attack_raw, m)?)?;
+    add_functions!(
+        m,
+        realizations_raw,
+        topologies_raw,
+        campaign_raw,
+        security_raw,
+        merge_raw,
+        attack_raw,
+    );
     Ok(())
 }

@@ -23,6 +23,13 @@ use sdmg_sim::series::columns::Columns;
 use sdmg_sim::series::{MODE_NAMES, Schema};
 use sdmg_sim::{Options, RunError};
 
+/// Adds each `#[pyfunction]` to the module `m`.
+macro_rules! add_functions {
+    ($m:expr, $($f:path),+ $(,)?) => {
+        $($m.add_function(wrap_pyfunction!($f, $m)?)?;)+
+    };
+}
+
 mod buffer;
 mod experiment;
 mod table;
@@ -949,14 +956,17 @@ fn _sdmg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<RawSimulation>()?;
     m.add_class::<Buffer>()?;
-    m.add_function(wrap_pyfunction!(select_json, m)?)?;
-    m.add_function(wrap_pyfunction!(summary_schema_json, m)?)?;
-    m.add_function(wrap_pyfunction!(result_schema_json, m)?)?;
-    m.add_function(wrap_pyfunction!(table_schemas_json, m)?)?;
-    m.add_function(wrap_pyfunction!(ptch_json, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(buffer::mode_strings_raw, m)?)?;
-    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    add_functions!(
+        m,
+        select_json,
+        summary_schema_json,
+        result_schema_json,
+        table_schemas_json,
+        ptch_json,
+        simulate_raw,
+        buffer::mode_strings_raw,
+        _panic_for_test,
+    );
     experiment::register(m)?;
     Ok(())
 }
