@@ -189,12 +189,8 @@ fn names_a_shard(e: &str, names: &[String]) -> bool {
     names.iter().any(|n| e.contains(n.as_str()))
 }
 
-fn config() -> ProptestConfig {
-    ProptestConfig::with_cases(sdmg_agent::fuzz::cases())
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(ProptestConfig::with_cases(sdmg_agent::fuzz::cases()))]
 
     #[test]
     fn fuzz_shard_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {

@@ -12,6 +12,21 @@ fn bytes(v: &impl Serialize) -> String {
     serde_json::to_string_pretty(v).unwrap()
 }
 
+/// `e`'s `n` shards merge into `one`, its single run, down to the bytes of its `result`.
+fn assert_shards_merge<E: Experiment, R: Serialize>(
+    e: &E,
+    one: &E::Output,
+    result: fn(&E::Output) -> &R,
+    name: &str,
+    n: u64,
+) where
+    E::Output: PartialEq + std::fmt::Debug,
+{
+    let m = merged(e, &shard_texts(e, n)).unwrap();
+    assert_eq!(bytes(result(&m)), bytes(result(one)), "{name}, N = {n}");
+    assert_eq!(&m, one, "{name}, N = {n}");
+}
+
 #[test]
 fn shards_merge_into_the_bytes_of_one_run() {
     let r = Realizations::new(realizations_header(3, 100), "c.toml").unwrap();
@@ -19,20 +34,8 @@ fn shards_merge_into_the_bytes_of_one_run() {
     let one_r = run(&r, &|_| {}).unwrap();
     let one_t = run(&t, &|_| {}).unwrap();
     for n in 1..=3 {
-        let m = merged(&r, &shard_texts(&r, n)).unwrap();
-        assert_eq!(
-            bytes(&m.result),
-            bytes(&one_r.result),
-            "realizations, N = {n}"
-        );
-        assert_eq!(m, one_r, "realizations, N = {n}");
-        let m = merged(&t, &shard_texts(&t, n)).unwrap();
-        assert_eq!(
-            bytes(&m.result),
-            bytes(&one_t.result),
-            "topologies, N = {n}"
-        );
-        assert_eq!(m, one_t, "topologies, N = {n}");
+        assert_shards_merge(&r, &one_r, |o| &o.result, "realizations", n);
+        assert_shards_merge(&t, &one_t, |o| &o.result, "topologies", n);
     }
     // Shards of different slicings merge too when they tile the range; order does not matter.
     let mut mixed = shard_texts(&r, 2)[..1].to_vec(); // 0..50
