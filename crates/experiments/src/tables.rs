@@ -38,12 +38,12 @@ impl RealizationsOutput {
         let mut samples = empty_table("realizations", "samples", 0);
         for s in &self.samples {
             let d = &s.selected;
-            samples.row(vec![
-                d.index.into(),
-                id_set(&d.vsc).into(),
-                d.j_dynamic.into(),
-                s.j_static.into(),
-            ]);
+            samples.row(sample_row(
+                [d.index.into()],
+                &d.vsc,
+                d.j_dynamic,
+                s.j_static,
+            ));
         }
         vec![
             ("histogram", histogram),
@@ -51,6 +51,19 @@ impl RealizationsOutput {
             ("samples", samples),
         ]
     }
+}
+
+/// A row of a `samples` table: the draw's `lead` cells, then `vsc,j_cq_dynamic,j_cq_static`
+/// (the DVSSS set and `J^cq` of it and of the static set).
+fn sample_row<const N: usize>(
+    lead: [Cell; N],
+    vsc: &[u32],
+    j_dynamic: f64,
+    j_static: f64,
+) -> Vec<Cell> {
+    let mut row = Vec::from(lead);
+    row.extend([id_set(vsc).into(), j_dynamic.into(), j_static.into()]);
+    row
 }
 
 /// `x,dynamic,static`: the empirical CDF of both policies on a grid, the `cdf` table of
@@ -120,14 +133,8 @@ impl TopologiesOutput {
         }
         let mut samples = empty_table("topologies", "samples", 0);
         for s in &self.rows {
-            samples.row(vec![
-                s.graph.into(),
-                s.realization.into(),
-                s.p_d.into(),
-                id_set(&s.vsc).into(),
-                s.j_dynamic.into(),
-                s.j_static.into(),
-            ]);
+            let lead = [s.graph.into(), s.realization.into(), s.p_d.into()];
+            samples.row(sample_row(lead, &s.vsc, s.j_dynamic, s.j_static));
         }
         vec![
             ("boxplots", boxes),
