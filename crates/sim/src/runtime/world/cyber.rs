@@ -195,7 +195,7 @@ impl CyberLayer {
     }
 
     pub fn mode(&self, u: usize) -> DerMode {
-        self.world.der_mode(u)
+        self.world.ders[u].mode()
     }
 
     /// DER `u`'s capacity P_{u,M} in the running period [W].

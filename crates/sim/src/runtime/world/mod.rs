@@ -156,11 +156,6 @@ impl World {
         self.ders[u].online()
     }
 
-    /// DER `u`'s converter mode: off the bus, or its agent's role.
-    fn der_mode(&self, u: usize) -> DerMode {
-        self.ders[u].mode()
-    }
-
     /// The voltages the agents see: the buses' of the grid simulated here, or the DERs'
     /// measured by the plant outside.
     #[inline]
