@@ -80,3 +80,40 @@ impl ExperimentResult {
         }))
     }
 }
+
+/// Declares the `result.json` struct of an experiment made of simulated runs (the campaign,
+/// the security matrix): the seven header fields both begin with, in this order, then the
+/// experiment's own. One declaration, so the two headers cannot drift apart; a macro rather
+/// than a `#[serde(flatten)]` field, which would lose `deny_unknown_fields` and the line of
+/// a malformed field in the error.
+macro_rules! runs_result {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $($(#[$field_meta:meta])* pub $field:ident: $ty:ty,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// The experiment: `"campaign"` or `"security"`.
+            pub experiment: $crate::Kind,
+            /// The scenario's name.
+            pub scenario: String,
+            /// The seed every run's random streams are drawn from.
+            pub seed: u64,
+            /// N: the campaign's variants, the matrix's runs per cell.
+            pub runs: u64,
+            /// Tertiary periods per run.
+            pub periods_per_run: u64,
+            /// T^tc [s]
+            pub tertiary_period: f64,
+            /// Every run's simulated time, `periods_per_run` · T^tc [s] (the campaign's
+            /// `--duration`, the matrix's `[run] duration`).
+            pub duration: f64,
+            $($(#[$field_meta])* pub $field: $ty,)*
+        }
+    };
+}
+pub(crate) use runs_result;

@@ -10,6 +10,7 @@ use super::measure::{PeriodMeasure, PolicyRun};
 use super::variant::Variant;
 use super::{Campaign, RunRecord};
 use crate::draw::Area;
+use crate::result::runs_result;
 pub use crate::stats::Share;
 use crate::stats::{BoxStats, Cdf, box_stats, log_grid_to, sorted};
 use crate::{Experiment, Kind};
@@ -146,54 +147,40 @@ pub struct Missing {
     pub by_der: OrderedMap<u64>,
 }
 
-/// `result.json` of the campaign.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CampaignResult {
-    /// `"campaign"`.
-    pub experiment: Kind,
-    /// The scenario's name.
-    pub scenario: String,
-    pub seed: u64,
-    /// N, the variants.
-    pub runs: u64,
-    /// Tertiary periods per run.
-    pub periods_per_run: u64,
-    /// T^tc [s]
-    pub tertiary_period: f64,
-    /// D = periods_per_run · T^tc [s]
-    pub duration: f64,
-    /// Whether the variants draw trips (false with `--no-trips`).
-    pub trips: bool,
-    /// The static runs' set V.
-    pub static_set: Vec<u32>,
-    /// The box the jammer's centre is drawn in [m].
-    pub jammer_area: Area,
-    /// ρ [m]
-    pub range: f64,
-    pub thresholds: Thresholds,
-    /// How often the DERs agreed.
-    pub agreement: Agreement,
-    /// DVSSS.
-    pub dynamic: PolicyStats,
-    /// The static set.
-    #[serde(rename = "static")]
-    pub static_policy: PolicyStats,
-    /// DVSSS against the static set.
-    pub comparison: Comparison,
-    pub collisions: Collisions,
-    pub missing: Missing,
-    /// Periods, of both policies, in which some DER was flagged as implausible: false flags,
-    /// every DER of a campaign being honest. Left out when there were none.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub flagged_periods: u64,
-    /// Periods of the DVSSS runs in which some DER was taken out of the voltage-source
-    /// candidates (`[security] exclude_flagged`): false exclusions. Left out when there were
-    /// none.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub excluded_periods: u64,
+runs_result! {
+    /// `result.json` of the campaign.
+    pub struct CampaignResult {
+        /// Whether the variants draw trips (false with `--no-trips`).
+        pub trips: bool,
+        /// The static runs' set V.
+        pub static_set: Vec<u32>,
+        /// The box the jammer's centre is drawn in [m].
+        pub jammer_area: Area,
+        /// ρ [m]
+        pub range: f64,
+        pub thresholds: Thresholds,
+        /// How often the DERs agreed.
+        pub agreement: Agreement,
+        /// DVSSS.
+        pub dynamic: PolicyStats,
+        /// The static set.
+        #[serde(rename = "static")]
+        pub static_policy: PolicyStats,
+        /// DVSSS against the static set.
+        pub comparison: Comparison,
+        pub collisions: Collisions,
+        pub missing: Missing,
+        /// Periods, of both policies, in which some DER was flagged as implausible: false flags,
+        /// every DER of a campaign being honest. Left out when there were none.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        pub flagged_periods: u64,
+        /// Periods of the DVSSS runs in which some DER was taken out of the voltage-source
+        /// candidates (`[security] exclude_flagged`): false exclusions. Left out when there were
+        /// none.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        pub excluded_periods: u64,
+    }
 }
-
 fn is_zero(n: &u64) -> bool {
     *n == 0
 }

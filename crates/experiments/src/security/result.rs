@@ -13,6 +13,7 @@
 use super::matrix::{ATTACKS, Aim, DEFENCES, SHARING_AIM, VOLTAGE_AIM};
 use super::measure::{CellRun, Rejected};
 use super::{RunRecord, SecurityMatrix};
+use crate::result::runs_result;
 pub use crate::stats::Share;
 use crate::{Experiment, Kind};
 use schemars::JsonSchema;
@@ -165,42 +166,29 @@ pub struct Thresholds {
     pub j_sc: f64,
 }
 
-/// `result.json` of the matrix.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SecurityResult {
-    /// `"security"`.
-    pub experiment: Kind,
-    /// The scenario's name.
-    pub scenario: String,
-    pub seed: u64,
-    /// N, runs per cell.
-    pub runs: u64,
-    /// Tertiary periods per run.
-    pub periods_per_run: u64,
-    /// T^tc [s]
-    pub tertiary_period: f64,
-    /// The scenario's `[run] duration` [s].
-    pub duration: f64,
-    /// The scenario's policy, `dynamic` or `static`.
-    pub policy: String,
-    /// v_ref [V]
-    pub v_ref: f64,
-    /// The static set, which the targets are drawn from.
-    pub static_set: Vec<u32>,
-    pub thresholds: Thresholds,
-    /// The window of `max_deviation` [s]: from the end of the first period to the run's end.
-    pub window: [f64; 2],
-    /// The rows.
-    pub attacks: Vec<AttackOut>,
-    /// The columns.
-    pub defences: Vec<DefenceOut>,
-    /// Every run's draw.
-    pub draws: Vec<DrawOut>,
-    /// Every cell, row by row.
-    pub cells: Vec<CellResult>,
-    /// Per defence, the flags of the attack-free row.
-    pub false_alarms: Vec<FalseAlarms>,
+runs_result! {
+    /// `result.json` of the matrix.
+    pub struct SecurityResult {
+        /// The scenario's policy, `dynamic` or `static`.
+        pub policy: String,
+        /// v_ref [V]
+        pub v_ref: f64,
+        /// The static set, which the targets are drawn from.
+        pub static_set: Vec<u32>,
+        pub thresholds: Thresholds,
+        /// The window of `max_deviation` [s]: from the end of the first period to the run's end.
+        pub window: [f64; 2],
+        /// The rows.
+        pub attacks: Vec<AttackOut>,
+        /// The columns.
+        pub defences: Vec<DefenceOut>,
+        /// Every run's draw.
+        pub draws: Vec<DrawOut>,
+        /// Every cell, row by row.
+        pub cells: Vec<CellResult>,
+        /// Per defence, the flags of the attack-free row.
+        pub false_alarms: Vec<FalseAlarms>,
+    }
 }
 
 impl SecurityResult {
