@@ -53,7 +53,7 @@ use crate::time::{Instant, period};
 use crate::dvsss::claims::Lie;
 use crate::dvsss::{Dvsss, DvsssConfig, InForce, Outcome, SetupError, Step};
 use crate::packet::{Gossip, Hello, Packet};
-use crate::primary::Primary;
+use crate::primary::{Primary, PrimaryGains};
 use crate::secondary::{Secondary, SecondaryGains};
 use std::sync::Arc;
 
@@ -180,14 +180,8 @@ pub struct AgentConfig {
     pub v_ref: f64,
     /// r_u, droop resistance [Ω].
     pub droop: f64,
-    /// T^pc, primary period [s].
-    pub primary_period: f64,
-    /// K^pc_p [A/V].
-    pub kp_primary: f64,
-    /// K^pc_i [A/(V·s)].
-    pub ki_primary: f64,
-    /// τ_f, time constant of the filter on the current in the droop term [s].
-    pub current_filter: f64,
+    /// The primary loop: T^pc, K^pc_p, K^pc_i, τ_f.
+    pub primary: PrimaryGains,
     /// The secondary control, or `None` for droop only.
     pub secondary: Option<SecondaryGains>,
     /// The mode fixed by the scenario (`mode = "vsc"` / `"csc"`), `None` when the selection
@@ -283,15 +277,7 @@ impl Agent {
             plausibility: 0.0,
         });
         let mut agent = Agent {
-            primary: Primary::new(
-                config.v_ref,
-                config.droop,
-                config.kp_primary,
-                config.ki_primary,
-                config.primary_period,
-                limit,
-                config.current_filter,
-            ),
+            primary: Primary::new(config.v_ref, config.droop, &config.primary, limit),
             secondary: Secondary::new(config.v_ref, &gains),
             last: (config.v_ref, 0.0),
             symbol_current: 0.0,
@@ -304,7 +290,7 @@ impl Agent {
             dvsss,
             control: match role.mode {
                 Mode::Vsc => Control::Vsc(Links::default()),
-                Mode::Csc => Control::Csc(Watchdog::new(config.primary_period)),
+                Mode::Csc => Control::Csc(Watchdog::new(config.primary.period)),
             },
             role,
             config,
@@ -636,7 +622,7 @@ impl Agent {
             {
                 self.symbol_current = 0.0;
                 self.drop_transmits();
-                self.control = Control::SteppedDown(Watchdog::new(self.config.primary_period));
+                self.control = Control::SteppedDown(Watchdog::new(self.config.primary.period));
                 self.outputs.push_back(Output::SteppedDown);
                 return None;
             }
@@ -842,7 +828,7 @@ impl Agent {
         match role.mode {
             Mode::Csc => {
                 // The watchdog judges only the samples of the new role.
-                self.control = Control::Csc(Watchdog::new(self.config.primary_period));
+                self.control = Control::Csc(Watchdog::new(self.config.primary.period));
                 self.drop_transmits();
             }
             Mode::Vsc => {

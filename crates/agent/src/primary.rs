@@ -28,23 +28,44 @@ pub struct Primary {
     last_reference: f64,
 }
 
+/// Gains and period of the primary loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrimaryGains {
+    /// T^pc, primary period [s].
+    pub period: f64,
+    /// K^pc_p [A/V].
+    pub kp: f64,
+    /// K^pc_i [A/(V·s)].
+    pub ki: f64,
+    /// τ_f, time constant of the filter on the current in the droop term [s] (0: no filter).
+    pub current_filter: f64,
+}
+
+impl PrimaryGains {
+    /// Table II's K^pc_p = 3 A/V and K^pc_i = 170 A/(V·s) at T^pc = 0.1 ms, with sdmg's
+    /// τ_f = 1 ms (docs/model.md).
+    pub const TABLE_II: PrimaryGains = PrimaryGains {
+        period: 1e-4,
+        kp: 3.0,
+        ki: 170.0,
+        current_filter: 1e-3,
+    };
+}
+
 impl Primary {
-    /// `limit` is the converter's current rating [A]: the command stays in `[−limit, limit]`;
-    /// `filter` is τ_f [s] (0: no filter).
-    pub fn new(
-        v_ref: f64,
-        droop: f64,
-        kp: f64,
-        ki: f64,
-        period: f64,
-        limit: f64,
-        filter: f64,
-    ) -> Self {
+    /// `limit` is the converter's current rating [A]: the command stays in `[−limit, limit]`.
+    pub fn new(v_ref: f64, droop: f64, gains: &PrimaryGains, limit: f64) -> Self {
+        let PrimaryGains {
+            period,
+            kp,
+            ki,
+            current_filter,
+        } = *gains;
         Primary {
             v_ref,
             droop,
             pi: Pi::new(kp, ki, period, -limit, limit),
-            filter_weight: period / (filter + period),
+            filter_weight: period / (current_filter + period),
             i_filtered: 0.0,
             last_error: 0.0,
             last_reference: v_ref,
@@ -103,12 +124,21 @@ impl Primary {
 mod tests {
     use super::*;
 
+    /// Table II's gains at period `h` with filter τ_f.
+    fn gains(h: f64, current_filter: f64) -> PrimaryGains {
+        PrimaryGains {
+            period: h,
+            current_filter,
+            ..PrimaryGains::TABLE_II
+        }
+    }
+
     /// A VSC feeding a resistive load through the bus capacitance: in steady state the loop
     /// holds v = v_ref − r·i exactly (the integrator removes the error).
     #[test]
     fn settles_on_the_droop_line() {
         let (c, r_load, h) = (2.2e-3, 20.0, 1e-4);
-        let mut p = Primary::new(380.0, 0.385, 3.0, 170.0, h, 100.0, 1e-3);
+        let mut p = Primary::new(380.0, 0.385, &gains(h, 1e-3), 100.0);
         let mut v = 380.0;
         let mut i = 0.0;
         for _ in 0..50_000 {
@@ -122,7 +152,7 @@ mod tests {
 
     #[test]
     fn respects_the_rating() {
-        let mut p = Primary::new(380.0, 0.385, 3.0, 170.0, 1e-4, 5.0, 1e-3);
+        let mut p = Primary::new(380.0, 0.385, &PrimaryGains::TABLE_II, 5.0);
         for _ in 0..100 {
             let i = p.command(300.0, 0.0, 0.0);
             assert!(i <= 5.0);
@@ -131,7 +161,7 @@ mod tests {
 
     #[test]
     fn bumpless_start() {
-        let mut p = Primary::new(380.0, 0.385, 3.0, 170.0, 1e-4, 50.0, 1e-3);
+        let mut p = Primary::new(380.0, 0.385, &PrimaryGains::TABLE_II, 50.0);
         p.reset_to(7.5, 379.0, 7.5, 1.5);
         assert!((p.command(379.0, 7.5, 1.5) - 7.5).abs() < 1e-12);
     }
@@ -141,7 +171,7 @@ mod tests {
     #[test]
     fn unfiltered_droop_loop_oscillates() {
         let (c, r_load, h) = (2.2e-3, 20.0, 1e-4);
-        let mut p = Primary::new(380.0, 0.385, 3.0, 170.0, h, 100.0, 0.0);
+        let mut p = Primary::new(380.0, 0.385, &gains(h, 0.0), 100.0);
         let (mut v, mut i) = (380.0, 0.0);
         let mut swing: f64 = 0.0;
         for k in 0..5_000 {

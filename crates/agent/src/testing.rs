@@ -356,10 +356,10 @@ pub(crate) fn agent_config(id: u32, secondary: bool) -> crate::AgentConfig {
         id,
         v_ref: 380.0,
         droop: 0.385,
-        primary_period: TPC,
-        kp_primary: 3.0,
-        ki_primary: 170.0,
-        current_filter: 1e-3,
+        primary: crate::primary::PrimaryGains {
+            period: TPC,
+            ..crate::primary::PrimaryGains::TABLE_II
+        },
         secondary: secondary.then_some(crate::secondary::SecondaryGains {
             kp_v: 0.1,
             ki_v: 20.0,
@@ -420,7 +420,7 @@ pub(crate) struct Probe {
 impl Probe {
     /// `config` starting at t = 0 in `role`.
     pub(crate) fn new(config: crate::AgentConfig, role: crate::Role) -> Probe {
-        let period = crate::time::period(config.primary_period).as_nanos() as u64;
+        let period = crate::time::period(config.primary.period).as_nanos() as u64;
         Probe {
             agent: crate::Agent::new(config, role, Instant::ZERO).expect("a valid test agent"),
             n: 0,

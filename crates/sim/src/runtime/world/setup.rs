@@ -88,10 +88,12 @@ impl World {
                     id: d.id,
                     v_ref,
                     droop: d.droop,
-                    primary_period: c.primary_period,
-                    kp_primary: c.kp_primary,
-                    ki_primary: c.ki_primary,
-                    current_filter: c.current_filter,
+                    primary: sdmg_agent::primary::PrimaryGains {
+                        period: c.primary_period,
+                        kp: c.kp_primary,
+                        ki: c.ki_primary,
+                        current_filter: c.current_filter,
+                    },
                     secondary,
                     fixed: match d.mode {
                         ScenarioMode::Auto => None,
