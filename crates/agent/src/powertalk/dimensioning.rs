@@ -50,6 +50,7 @@ impl PtchParams {
 
 /// The dimensioned channel.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Ptch {
     /// B, back-off window: counters are drawn uniformly in [0, B − 1].
     pub backoff_window: u64,

@@ -289,26 +289,28 @@ fn describe_tag(t: &TagCost, r: &Resilient) -> String {
             -t.spare, t.min_tertiary_period
         )
     };
+    let TagCost {
+        bits,
+        t_frame,
+        t_dt,
+        t_contention,
+        t_round,
+        t_repair,
+        claims,
+        t_channel_quiet,
+        t_channel,
+        t_extra,
+        needed,
+        ..
+    } = t;
+    let (u, budget) = (r.ders, r.fit.budget);
     format!(
-        "  claim tag             b = {b} symbols on every claim: +{tf:.4} s each (b·T^pt)\n\
-         \x20                       T^dt' = {tdt:.4} s, T^c = {tc:.4} s, T^r = {tr:.4} s, \
-         T^rep({u}) = {trep:.4} s\n\
-         \x20                       channel {tq:.4} s without a collision, {tw:.4} s at worst \
-         (+{tx:.4} s: {n} claims of the worst case)\n\
-         \x20                       fit in T^tc − T^d: {need:.4} s of {budget:.4} s: {verdict}\n",
-        b = t.bits,
-        tf = t.t_frame,
-        tdt = t.t_dt,
-        tc = t.t_contention,
-        tr = t.t_round,
-        u = r.ders,
-        trep = t.t_repair,
-        tq = t.t_channel_quiet,
-        tw = t.t_channel,
-        tx = t.t_extra,
-        n = t.claims,
-        need = t.needed,
-        budget = r.fit.budget,
+        "  claim tag             b = {bits} symbols on every claim: +{t_frame:.4} s each (b·T^pt)\n\
+         \x20                       T^dt' = {t_dt:.4} s, T^c = {t_contention:.4} s, \
+         T^r = {t_round:.4} s, T^rep({u}) = {t_repair:.4} s\n\
+         \x20                       channel {t_channel_quiet:.4} s without a collision, \
+         {t_channel:.4} s at worst (+{t_extra:.4} s: {claims} claims of the worst case)\n\
+         \x20                       fit in T^tc − T^d: {needed:.4} s of {budget:.4} s: {verdict}\n"
     )
 }
 

@@ -191,7 +191,7 @@ pub fn dimension_request(
         Protocol::Resilient => Some(resilient(req, &base, &p)?),
     };
     let out = Output {
-        paper: PaperJson::from(&d),
+        paper: d,
         resilient,
     };
     Ok((p, d, out))
@@ -286,33 +286,10 @@ pub fn resilient_of(scenario: &Scenario) -> Result<Resilient, DimensionError> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Output {
     #[serde(flatten)]
-    pub paper: PaperJson,
+    /// The paper's dimensioning, eqs. (pc) and (cf).
+    pub paper: Ptch,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resilient: Option<Resilient>,
-}
-
-/// The paper's dimensioning, eqs. (pc) and (cf).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PaperJson {
-    pub backoff_window: u64,
-    pub p_c: f64,
-    pub t_dt: f64,
-    pub t_contention: f64,
-    pub t_contention_free: f64,
-    pub t_ptch: f64,
-}
-
-impl From<&Ptch> for PaperJson {
-    fn from(d: &Ptch) -> Self {
-        PaperJson {
-            backoff_window: d.backoff_window,
-            p_c: d.p_c,
-            t_dt: d.t_dt,
-            t_contention: d.t_contention,
-            t_contention_free: d.t_contention_free,
-            t_ptch: d.t_ptch,
-        }
-    }
 }
 
 /// The resilient channel as dimensioned (layout module doc), with its fit in the tertiary
