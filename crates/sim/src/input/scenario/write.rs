@@ -45,6 +45,13 @@ impl Out {
         self.raw(key, &value(x));
     }
 
+    /// Numbers, one `key = value` line each, in order.
+    fn nums(&mut self, keys: &[(&str, f64)]) {
+        for &(key, x) in keys {
+            self.num(key, x);
+        }
+    }
+
     fn int(&mut self, key: &str, x: u64) {
         self.raw(key, &x.to_string());
     }
@@ -188,17 +195,19 @@ impl Scenario {
         let c = &self.control;
         o.header("[control]");
         o.bool("secondary", c.secondary);
-        o.num("droop", c.droop);
-        o.num("primary_period", c.primary_period);
-        o.num("secondary_period", c.secondary_period);
-        o.num("tertiary_period", c.tertiary_period);
-        o.num("kp_primary", c.kp_primary);
-        o.num("ki_primary", c.ki_primary);
-        o.num("kp_v", c.kp_v);
-        o.num("ki_v", c.ki_v);
-        o.num("kp_i", c.kp_i);
-        o.num("ki_i", c.ki_i);
-        o.num("current_filter", c.current_filter);
+        o.nums(&[
+            ("droop", c.droop),
+            ("primary_period", c.primary_period),
+            ("secondary_period", c.secondary_period),
+            ("tertiary_period", c.tertiary_period),
+            ("kp_primary", c.kp_primary),
+            ("ki_primary", c.ki_primary),
+            ("kp_v", c.kp_v),
+            ("ki_v", c.ki_v),
+            ("kp_i", c.kp_i),
+            ("ki_i", c.ki_i),
+            ("current_filter", c.current_filter),
+        ]);
         o.str(
             "secondary_form",
             match c.secondary_form {
