@@ -54,20 +54,9 @@ fn case_study_selects_a_connected_set() {
     let path = case_study(dir.path());
     let v = json(&sdmg(&["select", "--json", path.to_str().unwrap()]));
     let links = links_of(&v);
-    assert_eq!(
-        links,
-        [
-            (1, 2),
-            (1, 4),
-            (1, 7),
-            (2, 5),
-            (3, 6),
-            (3, 8),
-            (4, 5),
-            (4, 7),
-            (6, 8)
-        ]
-    );
+    // The case study's e = 9 links within ρ = 175 m.
+    let listed: Vec<String> = links.iter().map(|(a, b)| format!("{a}-{b}")).collect();
+    assert_eq!(listed.join(" "), "1-2 1-4 1-7 2-5 3-6 3-8 4-5 4-7 6-8");
     let vsc = ids_of(&v);
     assert!(connected(&vsc, &links), "{vsc:?} is not connected");
     // With the listed capacities only the cycle {1, 2, 4, 5} reaches p_abs with four DERs
@@ -113,14 +102,23 @@ fn readable_table() {
     );
 }
 
-#[test]
-fn ders_alone_are_enough_for_select() {
+/// `sdmg select --json` of DERs 1 at [0, 0] and 2 at [x, 0] with `capacities` [W], and no
+/// other table.
+fn select_two_ders(x: f64, capacities: [f64; 2]) -> serde_json::Value {
+    let [c1, c2] = capacities;
     let (_dir, path) = scenario_in_temp_dir(
         "two.toml",
-        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 20000\n\n\
-         [[der]]\nid = 2\nposition = [100, 0]\ncapacity = 1000\n",
+        &format!(
+            "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = {c1}\n\n\
+             [[der]]\nid = 2\nposition = [{x}, 0]\ncapacity = {c2}\n"
+        ),
     );
-    let v = json(&sdmg(&["select", "--json", path.to_str().unwrap()]));
+    json(&sdmg(&["select", "--json", path.to_str().unwrap()]))
+}
+
+#[test]
+fn ders_alone_are_enough_for_select() {
+    let v = select_two_ders(100.0, [20000.0, 1000.0]);
     // DER 1 alone leaves 1 kW of CSC production against 14.44 kW of demand.
     assert_eq!(ids_of(&v), [1]);
     assert_eq!(v["feasible"], true);
@@ -131,12 +129,7 @@ fn ders_alone_are_enough_for_select() {
 fn infeasible_problems_report_the_lowest_j_cq() {
     // Two isolated DERs whose capacities both exceed the mean demand by far: keeping either
     // one as CSC makes the VSC absorb power with high probability.
-    let (_dir, path) = scenario_in_temp_dir(
-        "far.toml",
-        "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 30000\n\n\
-         [[der]]\nid = 2\nposition = [1000, 0]\ncapacity = 29000\n",
-    );
-    let v = json(&sdmg(&["select", "--json", path.to_str().unwrap()]));
+    let v = select_two_ders(1000.0, [30000.0, 29000.0]);
     assert_eq!(ids_of(&v), [1]);
     assert_eq!(v["feasible"], false);
     assert!(v["j_cq"].as_f64().unwrap() > 0.99);
@@ -153,82 +146,75 @@ fn example_is_a_valid_scenario_with_the_paper_case_study() {
 
 const BASE: &str = "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = 3000\n";
 
-/// Each bad input: (file name, contents, substrings the message must contain).
-fn bad_inputs() -> Vec<(&'static str, String, Vec<&'static str>)> {
+/// Each bad input: (file name, contents, what the message must contain besides the file
+/// name, which every message starts with).
+fn bad_inputs() -> Vec<(&'static str, String, &'static [&'static str])> {
     vec![
-        (
-            "syntax.toml",
-            format!("{BASE}capacity = = 3\n"),
-            vec!["syntax.toml", "5:"],
-        ),
+        ("syntax.toml", format!("{BASE}capacity = = 3\n"), &["5:"]),
         (
             "unknown_key.toml",
             format!("{BASE}colour = \"red\"\n"),
-            vec!["unknown_key.toml", "colour", "5:"],
+            &["colour", "5:"],
         ),
         (
             "wrong_type.toml",
             "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = \"big\"\n".into(),
-            vec!["wrong_type.toml", "4:", "capacity"],
+            &["4:", "capacity"],
         ),
         (
             "dup.toml",
             format!("{BASE}\n[[der]]\nid = 1\nposition = [10, 0]\ncapacity = 1000\n"),
-            vec!["dup.toml", "id 1", "7:"],
+            &["id 1", "7:"],
         ),
         (
             "negative.toml",
             "[[der]]\nid = 1\nposition = [0, 0]\ncapacity = -5\n".into(),
-            vec!["negative.toml", "4:", "capacity"],
+            &["4:", "capacity"],
         ),
         (
             "nan.toml",
             "[[der]]\nid = 1\nposition = [0, nan]\ncapacity = 5\n".into(),
-            vec!["nan.toml", "3:", "position"],
+            &["3:", "position"],
         ),
         (
             "p_abs.toml",
             format!("{BASE}\n[selection]\np_abs = 1.5\n"),
-            vec!["p_abs.toml", "7:", "p_abs"],
+            &["7:", "p_abs"],
         ),
         (
             "range.toml",
             format!("{BASE}\n[wireless]\nrange = 0\n"),
-            vec!["range.toml", "7:", "range"],
+            &["7:", "range"],
         ),
-        (
-            "no_der.toml",
-            "name = \"empty\"\n".into(),
-            vec!["no_der.toml", "der"],
-        ),
+        ("no_der.toml", "name = \"empty\"\n".into(), &["der"]),
         (
             "zero_id.toml",
             "[[der]]\nid = 0\nposition = [0, 0]\ncapacity = 5\n".into(),
-            vec!["zero_id.toml", "2:", "id"],
+            &["2:", "id"],
         ),
         (
             "unknown_bus.toml",
             "[[grid.bus]]\nid = \"a\"\ncapacitance = 0.001\n\n\
              [[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"b\"\n"
                 .into(),
-            vec!["unknown_bus.toml", "9:7", "\"b\""],
+            &["9:7", "\"b\""],
         ),
         (
             "unknown_load.toml",
             format!("{BASE}\n[[event]]\nat = 1.0\nkind = \"load\"\nload = \"nope\"\npower = 100\n"),
-            vec!["unknown_load.toml", "nope"],
+            &["nope"],
         ),
         (
             "floating.toml",
             "[[grid.bus]]\nid = \"a\"\n\n[[grid.bus]]\nid = \"b\"\n\n\
              [[der]]\nid = 1\nposition = [0, 0]\ncapacity = 5\nbus = \"a\"\n"
                 .into(),
-            vec!["floating.toml", "\"b\""],
+            &["\"b\""],
         ),
         (
             "static_unknown.toml",
             format!("{BASE}\n[selection]\npolicy = \"static\"\nstatic = [1, 9]\n"),
-            vec!["static_unknown.toml", "9"],
+            &["9"],
         ),
     ]
 }
@@ -236,8 +222,9 @@ fn bad_inputs() -> Vec<(&'static str, String, Vec<&'static str>)> {
 #[test]
 fn every_bad_input_is_a_clear_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    for (name, text, needles) in bad_inputs() {
+    for (name, text, rest) in bad_inputs() {
         let path = write(dir.path(), name, &text);
+        let needles = [&[name][..], rest].concat();
         let p = path.to_str().unwrap();
         for run in [sdmg(&["select", p]), sdmg(&["ptch", "--scenario", p])] {
             assert_input_error(&run, &needles);
