@@ -261,13 +261,28 @@ class SweepOptions(TypedDict, total=False):
     progress: Progress | None
 
 
-def _options(function: str, options: SweepOptions) -> tuple[int | None, int | None, Any]:
-    """(seed, threads, progress) of ``options``; another keyword is a TypeError, as for any
-    function's unknown keyword."""
+def _run(
+    function: str,
+    sizes: tuple[Any, ...],
+    scenario: ScenarioLike | None,
+    shard: tuple[int, int] | None,
+    options: SweepOptions,
+) -> Any:
+    """Sweep ``function`` (``realizations``, …) of ``scenario`` with its ``sizes`` and
+    ``options`` (another keyword is a TypeError, as for any function's unknown keyword): its
+    result object, or the shard file's text."""
     for key in options:
         if key not in SweepOptions.__annotations__:
             raise TypeError(f"{function}() got an unexpected keyword argument {key!r}")
-    return options.get("seed"), options.get("threads"), options.get("progress")
+    raw = getattr(_sdmg, f"{function}_raw")(
+        _scenario(scenario),
+        *sizes,
+        options.get("seed"),
+        shard,
+        options.get("threads"),
+        options.get("progress"),
+    )
+    return _sweep(raw)
 
 
 @overload
@@ -304,11 +319,8 @@ def realizations(
     not called again and its exception is raised once the work is done. Raises
     :class:`ScenarioError`, or ValueError with the CLI's message naming the keyword
     (``realizations must be between 1 and …``)."""
-    seed, threads, progress = _options("realizations", options)
-    out: RealizationsResult | str = _sweep(
-        _sdmg.realizations_raw(
-            _scenario(scenario), realizations, seed, shard, threads, progress
-        )
+    out: RealizationsResult | str = _run(
+        "realizations", (realizations,), scenario, shard, options
     )
     return out
 
@@ -342,11 +354,8 @@ def topologies(
     """``sdmg experiment topologies`` (Fig. 10): ``graphs`` wireless layouts (graph 1 the
     scenario's) × ``realizations`` draws of P_M and P_d. The other keywords as for
     :func:`realizations`."""
-    seed, threads, progress = _options("topologies", options)
-    out: TopologiesResult | str = _sweep(
-        _sdmg.topologies_raw(
-            _scenario(scenario), graphs, realizations, seed, shard, threads, progress
-        )
+    out: TopologiesResult | str = _run(
+        "topologies", (graphs, realizations), scenario, shard, options
     )
     return out
 
@@ -385,11 +394,8 @@ def campaign(
     time, a whole number of tertiary periods (by default the scenario's ``[run]
     duration``); ``no_trips`` draws no DER trips. The other keywords as for
     :func:`realizations`."""
-    seed, threads, progress = _options("campaign", options)
-    out: CampaignResult | str = _sweep(
-        _sdmg.campaign_raw(
-            _scenario(scenario), runs, duration, no_trips, seed, shard, threads, progress
-        )
+    out: CampaignResult | str = _run(
+        "campaign", (runs, duration, no_trips), scenario, shard, options
     )
     return out
 
@@ -419,10 +425,7 @@ def security(
 ) -> SecurityResult | str:
     """``sdmg experiment security``: every attack against every defence on the scenario,
     ``runs`` runs per cell. The other keywords as for :func:`realizations`."""
-    seed, threads, progress = _options("security", options)
-    out: SecurityResult | str = _sweep(
-        _sdmg.security_raw(_scenario(scenario), runs, seed, shard, threads, progress)
-    )
+    out: SecurityResult | str = _run("security", (runs,), scenario, shard, options)
     return out
 
 
