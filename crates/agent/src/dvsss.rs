@@ -101,8 +101,11 @@ pub enum Protocol {
 /// The commissioning data of the resilient protocol.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResilientSettings {
-    /// U, the commissioned DERs (online or not): B, T^c and θ follow it.
+    /// U, the commissioned DERs (online or not): the main round has a slot for each.
     pub ders: usize,
+    /// The most voltage sources the sensing is dimensioned for (θ follows `min(U,
+    /// max_sources)`).
+    pub max_sources: usize,
     /// T^pc, the sampling period of the bus voltage [s].
     pub sample_period: f64,
     /// σ, rms noise of one bus-voltage sample [V].
@@ -122,11 +125,11 @@ pub struct ResilientSettings {
 }
 
 impl ResilientSettings {
-    /// The dimensioning inputs with the channel's PHY, smallest slot σ_s [s] and p*_c.
-    pub fn params(&self, phy: PhyParams, slot: f64, target_pc: f64) -> ResilientParams {
+    /// The dimensioning inputs with the channel's PHY and smallest slot σ_s [s].
+    pub fn params(&self, phy: PhyParams, slot: f64) -> ResilientParams {
         ResilientParams {
             ders: self.ders,
-            target_pc,
+            max_sources: self.max_sources,
             slot,
             phy,
             sample_period: self.sample_period,
@@ -144,10 +147,7 @@ impl DvsssConfig {
         let Protocol::Resilient(r) = self.protocol else {
             return None;
         };
-        Some(
-            dimension_resilient(&r.params(self.phy, self.slot, self.target_pc))
-                .map(|l| l.with_tag(r.tag.bits())),
-        )
+        Some(dimension_resilient(&r.params(self.phy, self.slot)).map(|l| l.with_tag(r.tag.bits())))
     }
 
     /// The paper protocol's power-talk parameters for U = `ders` (one bit a link, no edge

@@ -1,6 +1,6 @@
-//! Monte Carlo of the resilient channel's PHY and MAC ([`ResilientChannel`]) on the ideal bus
-//! with Table II's noise: σ = 0.01 V, T^pc = 1e-4 s, a^pt = 0.5 V, every DER a voltage source
-//! (gain 1/U, the weakest transmitter this bus gives).
+//! Monte Carlo of the resilient channel's PHY and MAC ([`ResilientChannel`]) on the ideal bus:
+//! T^pc = 1e-4 s, a^pt = 0.5 V, every transmitter at the weakest amplitude the channel is
+//! dimensioned for.
 
 mod common;
 use common::{Bus, TPC, assert_binomial, rng};
@@ -12,13 +12,13 @@ use sdmg_agent::powertalk::resilient::channel::{ChannelView, ResilientChannel};
 use sdmg_agent::powertalk::resilient::frames::{Claim, ClaimTag};
 use sdmg_agent::powertalk::resilient::ids::IdSet;
 use sdmg_agent::powertalk::resilient::layout::{
-    ResilientLayout, ResilientParams, dimension_resilient, unresolved_probability,
+    FrameNoise, ResilientLayout, ResilientParams, dimension_resilient, frame_loss,
 };
+use sdmg_agent::powertalk::rx::MIDPOINT_CEILING;
 
 use common::V0;
 use sdmg_agent::time::{Instant, Span};
 
-const SIGMA: f64 = 0.01;
 /// The channel must be over this long after its start (T^tc − T^d of the case study).
 const DEADLINE: Span = Span::from_nanos(10_000_000_000);
 
@@ -27,7 +27,7 @@ fn sample(k: u64) -> Instant {
     Instant::ZERO + Span::from_secs(TPC) * k
 }
 
-/// DER `id`'s claim: capacities 1250 W, 1500 W, ….
+/// DER `id`'s claim: capacities 1250 W, 1500 W, …, 17 kW.
 fn claim(id: u8) -> Claim {
     Claim::new(id.into(), 1000.0 + 250.0 * f64::from(id)).unwrap()
 }
@@ -37,7 +37,8 @@ fn linked(a: u8, b: u8) -> bool {
     a.abs_diff(b) == 1
 }
 
-/// One channel of `layout.ders` DERs (ids 1..=U) on the bus, each with its own noise.
+/// One channel of `layout.ders` DERs (ids 1..=U) on the bus, each with its own noise of
+/// `sigma`, every transmitter at `a_min` (gain `a_min/a^pt`).
 struct Run {
     bus: Bus,
     claims: Vec<Claim>,
@@ -49,10 +50,11 @@ struct Run {
 impl Run {
     /// The DERs average their baseline over two symbols, then start the main round with
     /// uniform draws from `r`.
-    fn new(layout: &ResilientLayout, r: &mut ChaCha8Rng) -> Run {
-        let phy = PhyParams::PAPER.timing();
+    fn new(layout: &ResilientLayout, phy: PhyParams, sigma: f64, r: &mut ChaCha8Rng) -> Run {
         let u = layout.ders;
-        let mut bus = Bus::new(V0, vec![1.0 / u as f64; u], PhyParams::PAPER.guard, SIGMA);
+        let gain = layout.weakest / phy.amplitude;
+        let mut bus = Bus::new(V0, vec![gain; u], phy.guard, sigma);
+        let phy = phy.timing();
         let start = Instant::ZERO + phy.symbol * 2;
         let mut means = vec![WindowMean::new(Instant::ZERO, start); u];
         let mut k = 0u64;
@@ -114,38 +116,20 @@ impl Run {
         done
     }
 
-    /// Whether DER index `u` has received its own claim intact in a round completed so far.
-    fn through(&self, u: usize) -> bool {
-        let own = self.claims[u];
-        self.channels[u]
-            .intervals()
-            .iter()
-            .any(|b| b.own && b.result == Ok(own))
-    }
-
-    /// Runs the rounds only (the announcements cannot change whose claim got through).
-    fn rounds(mut self, layout: &ResilientLayout, r: &mut ChaCha8Rng) -> Rounds {
-        // The main round ends at T^c, the last recovery round at T^c + R·(T^q + T^r), each
-        // closed by the first sample from then on; the rounds stop earlier once every claim is
-        // through.
-        let tpc = Span::from_secs(TPC);
-        let main_end = self.start + Span::from_secs(layout.t_contention) + tpc;
-        let rounds_end = self.start + Span::from_secs(layout.t_rounds()) + tpc;
-        let mut main = None;
-        loop {
-            let t = sample(self.k);
-            if t > main_end {
-                let all = (0..layout.ders).all(|u| self.through(u));
-                let main = *main.get_or_insert(all);
-                if all || t > rounds_end {
-                    return Rounds {
-                        main,
-                        unresolved: !all,
-                    };
-                }
-            }
+    /// Runs the main round: for every DER, the claims it missed.
+    fn main_round(mut self, layout: &ResilientLayout, r: &mut ChaCha8Rng) -> Vec<usize> {
+        // The main round ends at T^c, closed by the first sample from then on.
+        let end = self.start + Span::from_secs(layout.t_main) + Span::from_secs(TPC);
+        while sample(self.k) <= end {
             self.step(r);
         }
+        self.channels
+            .iter()
+            .map(|c| {
+                let got = c.intervals().iter().filter_map(|b| b.result.ok());
+                self.claims.len() - got.filter(|g| self.claims.contains(g)).count()
+            })
+            .collect()
     }
 
     /// Runs the whole channel: every DER's view.
@@ -156,15 +140,6 @@ impl Run {
             .map(|c| c.view().unwrap().clone())
             .collect()
     }
-}
-
-/// What the rounds of one channel left.
-#[derive(Clone, Copy, Debug)]
-struct Rounds {
-    /// Every claim got through in the main round.
-    main: bool,
-    /// Some DER's claim never got through.
-    unresolved: bool,
 }
 
 /// `f(rng)` for channels `0..n`, each with its own seeded stream, on two threads: the
@@ -191,48 +166,70 @@ fn channels<T: Send>(n: u64, seed: u64, f: impl Fn(&mut ChaCha8Rng) -> T + Sync)
     })
 }
 
-/// (a) The PHY and MAC against the exact MAC model ([`unresolved_probability`]): U = 6 in a
-/// main round of B = 12 (p*_c = 0.2: collisions in 78 % of the channels), one recovery round
-/// of B_r = 20 for K = 2 claims. The measured rates of a collision-free main round and of a
-/// claim that never got through must match `p_c` and `p_unresolved` (binomial, 5 sd); without
-/// the recovery round the latter would be 1 − p_c = 0.78, with two rounds 0.08.
+/// (a) The PHY and MAC against the model of [`ResilientLayout::miss`] at U = 64: the main
+/// round's slots (no contention), 2 ms symbols, V_max = 16 (a_min = 25 mV), and σ = 16.5 mV
+/// so that losses are frequent enough to count (p_f ≈ 1.9e-4 per claim and receiver; about
+/// 54 % of the channels have one). The measured rate of lost (receiver, claim) pairs must
+/// match `p_frame` and that of channels with a loss `p_main` (binomial, 5 sd).
 #[test]
-fn unresolved_claims_match_the_exact_mac_model() {
+fn main_round_losses_match_the_frame_model_at_64_ders() {
+    let phy = PhyParams {
+        symbol: 0.002,
+        guard: 0.0005,
+        ..PhyParams::PAPER
+    };
+    let sigma = 0.0165;
     let layout = dimension_resilient(&ResilientParams {
-        ders: 6,
-        target_pc: 0.2,
-        rounds: 1,
+        ders: 64,
+        phy,
+        noise: sigma,
         ..ResilientParams::CASE_STUDY
     })
     .unwrap();
-    assert_eq!(layout.backoff_window, 12);
+    assert_eq!((layout.sources, layout.symbol_samples), (16, 15));
     let miss = layout.miss();
-    assert_eq!(miss.p_unresolved, unresolved_probability(6, 12, 1, 20, 2));
-    let n = 160;
-    let runs = channels(n, 61, |r| Run::new(&layout, r).rounds(&layout, r));
-    let count = |f: fn(&Rounds) -> bool| runs.iter().filter(|x| f(x)).count() as u64;
-    let clean = assert_binomial(
-        "collision-free main rounds",
-        count(|x| x.main),
-        n,
-        layout.p_c,
+    // The model with the claims' own symbols: each claim's payload has its own count of 1s.
+    let p_frame = (1..=64u8)
+        .map(|id| {
+            let ones = claim(id)
+                .encode_in_slot()
+                .iter()
+                .skip(2)
+                .filter(|&b| b)
+                .count();
+            let noise = FrameNoise {
+                amplitude: layout.weakest,
+                sigma: sigma / (layout.symbol_samples as f64).sqrt(),
+                threshold: layout.threshold,
+                band: COLLISION_BAND,
+                ceiling: MIDPOINT_CEILING,
+            };
+            frame_loss(noise, ones, 20 - ones)
+        })
+        .sum::<f64>()
+        / 64.0;
+    assert!(
+        (p_frame / miss.p_frame - 1.0).abs() < 0.5,
+        "{p_frame} {miss:?}"
     );
-    let unresolved = assert_binomial(
-        "channels with a claim that never got through",
-        count(|x| x.unresolved),
-        n,
-        miss.p_unresolved,
-    );
+    let p_main = 1.0 - (1.0 - p_frame).powi(64 * 64);
+    let n = 100;
+    let runs = channels(n, 61, |r| {
+        Run::new(&layout, phy, sigma, r).main_round(&layout, r)
+    });
+    let lost: u64 = runs.iter().flatten().map(|&m| m as u64).sum();
+    let pairs = assert_binomial("lost (receiver, claim) pairs", lost, n * 64 * 64, p_frame);
+    let some = runs.iter().filter(|m| m.iter().any(|&k| k > 0)).count() as u64;
+    let channels_with_a_loss = assert_binomial("channels with a loss", some, n, p_main);
     eprintln!(
-        "{n} channels: collision-free main round {clean:.4} (p_c {:.4}), unresolved \
-         {unresolved:.4} (model {:.4})",
-        layout.p_c, miss.p_unresolved
+        "{n} channels of 64 DERs: lost pairs {pairs:.2e} (model {p_frame:.2e}), channels with \
+         a loss {channels_with_a_loss:.3} (model {p_main:.3})"
     );
 }
 
-/// (b) The case-study dimensioning (U = 9, B = 165, R = 3 rounds of B_r = 20, K = 2):
-/// `p_miss` < 1e-3, and in every channel every DER's claim gets through and every DER ends
-/// with the same complete view (all nine claims, the links), collisions included.
+/// (b) The case-study dimensioning (U = 9 claim slots, R = 3 rounds of B_r = 20, K = 2) with
+/// Table II's noise, σ = 0.01 V: `p_miss` < 1e-3, and in every channel every DER's claim gets
+/// through and every DER ends with the same complete view (all nine claims, the links).
 #[test]
 fn the_case_study_channel_misses_nobody() {
     let layout = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
@@ -243,7 +240,9 @@ fn the_case_study_channel_misses_nobody() {
         .collect();
     let edges: Vec<(u32, u32)> = (1..9).map(|a| (a, a + 1)).collect();
     let n = 24;
-    let runs = channels(n, 62, |r| Run::new(&layout, r).views(r));
+    let runs = channels(n, 62, |r| {
+        Run::new(&layout, PhyParams::PAPER, 0.01, r).views(r)
+    });
     for (i, views) in runs.iter().enumerate() {
         for v in views {
             assert!(v.heard && v.complete, "channel {i}: {v:?}");
@@ -251,8 +250,5 @@ fn the_case_study_channel_misses_nobody() {
             assert_eq!(v, &views[0], "channel {i}");
         }
     }
-    // Some channels collided in the main round and went through a recovery round.
-    let collided = runs.iter().filter(|v| v[0].collided > 0).count();
-    assert!(collided > 0);
-    eprintln!("{n} channels, {collided} with a collision: no miss (p_miss {p_miss:.2e})");
+    eprintln!("{n} channels: no miss (p_miss {p_miss:.2e})");
 }

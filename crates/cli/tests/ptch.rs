@@ -229,95 +229,6 @@ fn q(x: f64) -> f64 {
     sum * h / 3.0
 }
 
-fn factorial(n: usize) -> f64 {
-    (1..=n).map(|k| k as f64).product()
-}
-
-/// Every integer partition of `n` (non-increasing parts, each at most `max`).
-fn partitions(n: usize, max: usize) -> Vec<Vec<usize>> {
-    if n == 0 {
-        return vec![vec![]];
-    }
-    let mut out = Vec::new();
-    for first in (1..=n.min(max)).rev() {
-        for mut rest in partitions(n - first, first) {
-            rest.insert(0, first);
-            out.push(rest);
-        }
-    }
-    out
-}
-
-/// Every composition of `n` (ordered parts ≥ 1).
-fn compositions(n: usize) -> Vec<Vec<usize>> {
-    if n == 0 {
-        return vec![vec![]];
-    }
-    let mut out = Vec::new();
-    for first in 1..=n {
-        for mut rest in compositions(n - first) {
-            rest.insert(0, first);
-            out.push(rest);
-        }
-    }
-    out
-}
-
-/// P(some claim never gets through), by counting counter patterns: after the main round the
-/// DERs that shared a counter with another (the occupancy pattern of the `b` counters is an
-/// integer partition of `u`, of weight u!/(Πλ_i!·Πm_j!)·b!/(b−ℓ)!/b^u); in a recovery round
-/// of `n` contenders the occupied counters in increasing order form a composition of `n`
-/// (weight C(w, ℓ)·n!/Πc_i!/w^n), the first `k` occupied values are sent and the ones drawn
-/// once get through.
-fn unresolved(u: usize, b: u64, rounds: usize, w: u64, k: usize) -> f64 {
-    let mut pending = vec![0.0; u + 1];
-    for parts in partitions(u, u) {
-        let l = parts.len();
-        let mut weight = factorial(u);
-        for &p in &parts {
-            weight /= factorial(p);
-        }
-        let mut m = 1;
-        for i in 1..=l {
-            if i == l || parts[i] != parts[i - 1] {
-                weight /= factorial(m);
-                m = 1;
-            } else {
-                m += 1;
-            }
-        }
-        for i in 0..l {
-            weight *= (b as f64 - i as f64) / b as f64;
-        }
-        weight /= (b as f64).powi((u - l) as i32);
-        let colliding: usize = parts.iter().filter(|&&p| p >= 2).sum();
-        pending[colliding] += weight;
-    }
-    for _ in 0..rounds {
-        let mut after = vec![0.0; u + 1];
-        after[0] = pending[0];
-        for n in 1..=u {
-            for c in compositions(n) {
-                let l = c.len() as u64;
-                if l > w {
-                    continue;
-                }
-                let mut weight = factorial(n) / (w as f64).powi(n as i32);
-                for &x in &c {
-                    weight /= factorial(x);
-                }
-                for i in 0..l {
-                    weight *= (w - i) as f64 / (i + 1) as f64;
-                }
-                let through = c.iter().take(k).filter(|&&x| x == 1).count();
-                after[n - through] += pending[n] * weight;
-            }
-        }
-        pending = after;
-    }
-    1.0 - pending[0]
-}
-
 /// The resilient channel's inputs.
 #[derive(Clone, Copy)]
 struct Res {
@@ -360,7 +271,7 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         let got = got
             .as_f64()
             .unwrap_or_else(|| panic!("{what}: {got:?} in {r}"));
-        // 1e-14 absolute: p_unresolved is 1 − P(every claim through), both ways.
+        // 1e-14 absolute: p_main and p_miss are differences of probabilities near 1.
         assert!(
             (got - want).abs() <= 1e-9 * want.abs() + 1e-14,
             "U={} {what}: {got} vs {want}",
@@ -368,7 +279,8 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         );
     };
     let u = p.u as f64;
-    let weakest = p.amplitude / (1.25 * u);
+    let sources = p.u.min(16) as f64;
+    let weakest = p.amplitude / (1.25 * sources);
     let theta = weakest / 2.0;
     // n: the smallest count ≥ 2 whose differential noise σ·√(2/n) is at most θ/6.
     let n = (2..)
@@ -377,16 +289,22 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     let window_time = n as f64 * p.tpc;
     let slot = p.slot.max(p.guard + window_time);
     let settle = 4.0 * p.symbol;
+    let claim_slot = 22.0 * p.symbol + settle + p.guard;
+    let t_c = u * claim_slot;
     let t_dt = 30.0 * p.symbol + settle + p.guard + window_time;
-    let [b, p_c, ..] = reference(p.u as u64, 0, p.target, p.slot, 8, p.symbol, p.guard);
-    let t_c = u * t_dt + b * slot;
     let t_r = K as f64 * t_dt + p.window as f64 * slot;
     let t_q = 2.0 * p.guard + window_time + settle;
-    let t_a = |m: f64| m * ((9.0 + m) * p.symbol + settle + p.guard);
+    // The link field: a bit per other slot, or beyond 40 slots a count and six indices.
+    let link_field = |m: usize| {
+        let bitmap = m - 1;
+        let list = 3 + 6 * (usize::BITS - (m - 2).leading_zeros()) as usize;
+        bitmap.min(list)
+    };
+    let t_a = |m: usize| m as f64 * ((10 + link_field(m)) as f64 * p.symbol + settle + p.guard);
     let t_rep = (u + 1.0) * t_q + t_dt;
     let t_cut = (u + 1.0) * t_q;
-    let quiet = t_c + t_q + t_a(u) + t_q + t_q;
-    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(u) + t_rep + t_cut;
+    let quiet = t_c + t_q + t_a(p.u) + t_q + t_q;
+    let worst = t_c + p.rounds as f64 * (t_q + t_r) + t_a(p.u) + t_rep + t_cut;
     let needed = 0.1f64.max(p.guard) + 2.0 * p.symbol + worst + 2.0 * p.tpc;
     let budget = p.tertiary - p.discovery;
     let p_sense = if p.sigma == 0.0 {
@@ -394,23 +312,33 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     } else {
         q(theta / (p.sigma * (2.0 / n as f64).sqrt()))
     };
-    let slots = b + p.rounds as f64 * (p.window as f64 + 1.0);
+    let slots = p.rounds as f64 * (p.window as f64 + 1.0) + 2.0 * (u + 1.0);
     let sense = u * slots * p_sense;
-    let p_unresolved = unresolved(p.u, b as u64, p.rounds, p.window, K);
+    // The frame model is the layout's (checked by sdmg-agent's tests); the rest follows from
+    // it: a miss in the main round, and two claims or more missed.
+    let p_frame = r["p_frame"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p_frame), "{p_frame}");
+    let q_ok = 1.0 - p_frame;
+    let p_main = 1.0 - q_ok.powf(u * u);
+    let two = 1.0 - q_ok.powf(u * u) - u * (1.0 - q_ok.powf(u)) * q_ok.powf(u * (u - 1.0));
 
     assert_eq!(r["ders"], p.u);
+    assert_eq!(r["sources"], p.u.min(16));
     assert_eq!(r["sense_samples"], n);
-    assert_eq!(r["backoff_window"].as_f64().unwrap(), b);
     assert_eq!(r["rounds"], p.rounds);
     assert_eq!(r["recovery_window"], p.window);
     assert_eq!(r["recovery_frames"], K);
+    assert_eq!(
+        (&r["slot_claim_symbols"], &r["claim_symbols"]),
+        (&22.into(), &30.into())
+    );
     for (key, want) in [
         ("weakest", weakest),
         ("threshold", theta),
         ("slot", slot),
+        ("claim_slot", claim_slot),
+        ("t_main", t_c),
         ("t_dt", t_dt),
-        ("p_c", p_c),
-        ("t_contention", t_c),
         ("t_round", t_r),
         ("t_request", t_q),
         ("t_repair", t_rep),
@@ -419,8 +347,8 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         ("t_channel", worst),
         ("sense_slots", slots),
         ("p_miss_sense", sense),
-        ("p_unresolved", p_unresolved),
-        ("p_miss", (p_unresolved + sense).min(1.0)),
+        ("p_main", p_main),
+        ("p_miss", (two.max(0.0) + sense).min(1.0)),
     ] {
         close(&r[key], want, key);
     }
@@ -456,8 +384,8 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     assert_eq!(ann.len(), 1);
     for (a, m) in ann.iter().zip([p.u]) {
         assert_eq!(a["intervals"], m);
-        assert_eq!(a["symbols"], 9 + m);
-        close(&a["t_announce"], t_a(m as f64), "T^a(M)");
+        assert_eq!(a["symbols"], 10 + link_field(m));
+        close(&a["t_announce"], t_a(m), "T^a(M)");
     }
     let f = &r["fit"];
     close(&f["budget"], budget, "budget");
@@ -503,18 +431,18 @@ fn case_study_readable_output_shows_the_resilient_numbers() {
             "n       = 15 samples",
             "σ_s'    = 0.0043 s",
             "T^dt'   = 0.3443 s",
-            "B       = 165   (p_c = 0.8009 > p*_c = 0.8)",
-            "T^c     = 3.8082 s",
+            "T^cl    = 0.2628 s",
+            "T^c     = 2.3652 s   (U·T^cl, no contention)",
             "recovery round 1      T^q + T^r = 0.0471 + 0.7746 s   (B_r = 20, K = 2 claims), \
-         ends by 4.6299 s",
+         ends by 3.1869 s",
             "recovery round 3",
             "T^a(9)  = 2.0052 s",
             "T^rep(9) = 0.8153 s",
             "T^rp(9) = 0.4710 s",
-            "T^PTCh  = 5.9547 s",
-            "T^PTCh  = 9.5648 s",
-            "9.6850 s of 10.0000 s (20 s − 10 s): fits, 0.3150 s to spare",
-            "p_miss  = 2.281e-4",
+            "T^PTCh  = 4.5117 s",
+            "T^PTCh  = 8.1218 s",
+            "8.2420 s of 10.0000 s (20 s − 10 s): fits, 1.7580 s to spare",
+            "p_miss  = 4.329e-7",
             "12 bits, log scale 1 W – 1 MW within ±0.169 %",
             "U·2·T^pt = 0.1800 s",
         ],
@@ -591,7 +519,7 @@ fn sixteen_ders_do_not_fit_in_a_20_s_period() {
     let fit = &v["resilient"]["fit"];
     assert_eq!(fit["fits"], false);
     let spare = fit["spare"].as_f64().unwrap();
-    assert!(spare < -5.0, "{spare}");
+    assert!(spare < -3.0, "{spare}");
     let r = sdmg(&["ptch", "--ders=16", "--tertiary-period=20"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     let verdict = format!("does NOT fit, {:.4} s too long", -spare);
@@ -751,17 +679,17 @@ fn bad_resilient_flags_are_input_errors() {
 }
 
 /// `--tag-bits b`: a b-symbol tag on every claim costs b·T^pt on each of the worst case's
-/// U + R·K + 1 = 16 claims. At the case study one symbol leaves 0.155 s of the 0.315 s to
+/// U + R·K + 1 = 16 claims. At the case study one symbol leaves 1.598 s of the 1.758 s to
 /// spare; 16 symbols (2.56 s) and 32 (5.12 s) do not fit T^tc − T^d = 10 s, and fit from
-/// T^tc = 22.245 s and 24.805 s.
+/// T^tc = 20.802 s and 23.362 s.
 #[test]
 fn a_claim_tag_costs_b_symbols_per_claim() {
     let plain = json(&sdmg(&["ptch", "--json"]));
     assert!(plain["resilient"].get("tag").is_none());
     for (bits, extra, fits, spare, min_ttc) in [
-        (1, 0.16, true, 0.155, 20.0 - 0.155),
-        (16, 2.56, false, -2.245, 22.245),
-        (32, 5.12, false, -4.805, 24.805),
+        (1, 0.16, true, 1.598, 20.0 - 1.598),
+        (16, 2.56, false, -0.802, 20.802),
+        (32, 5.12, false, -3.362, 23.362),
     ] {
         let v = json(&sdmg(&["ptch", "--json", &format!("--tag-bits={bits}")]));
         let t = &v["resilient"]["tag"];
@@ -774,7 +702,7 @@ fn a_claim_tag_costs_b_symbols_per_claim() {
         close("t_frame", bits as f64 * 0.01);
         close("t_dt", 0.3443 + bits as f64 * 0.01);
         close("t_extra", extra);
-        close("t_channel", 9.5648 + extra);
+        close("t_channel", 8.1218 + extra);
         close("spare", spare);
         close("min_tertiary_period", min_ttc);
         assert_eq!(t["fits"], fits, "b = {bits}");

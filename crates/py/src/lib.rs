@@ -618,7 +618,7 @@ fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
 /// `sdmg ptch --json` as JSON text; `scenario_origin` names the scenario in messages, and
 /// each keyword is the flag of its name (`guard_time` is `--guard`).
 #[pyfunction]
-#[pyo3(signature = (scenario, scenario_origin, *, protocol, ders, edges, target_pc, slot, bits, symbol, guard_time, recovery_rounds, recovery_window, noise, sample_period, tertiary_period, discovery, tag_bits))]
+#[pyo3(signature = (scenario, scenario_origin, *, protocol, ders, edges, target_pc, slot, bits, symbol, guard_time, recovery_rounds, recovery_window, max_sources, noise, sample_period, tertiary_period, discovery, tag_bits))]
 #[allow(clippy::too_many_arguments)]
 fn ptch_json(
     scenario: Option<&Scenario>,
@@ -633,6 +633,7 @@ fn ptch_json(
     guard_time: Option<f64>,
     recovery_rounds: Option<u32>,
     recovery_window: Option<u32>,
+    max_sources: Option<u32>,
     noise: Option<f64>,
     sample_period: Option<f64>,
     tertiary_period: Option<f64>,
@@ -660,6 +661,7 @@ fn ptch_json(
         guard: guard_time,
         recovery_rounds,
         recovery_window,
+        max_sources,
         noise,
         sample_period,
         tertiary_period,

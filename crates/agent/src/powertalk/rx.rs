@@ -19,6 +19,15 @@ use crate::powertalk::frame::PREAMBLE;
 use crate::powertalk::phy::{Demodulator, Detector, PhyTiming};
 use crate::time::Instant;
 
+/// The largest symbol magnitude, in units of the preamble's `â`, that a frame decided against
+/// its preamble's midpoint keeps: the bus answers a step with a lag (the droop filter's
+/// τ_f = 1 ms in Table II), so at short symbols the alternation `1 0` of the preamble reads
+/// smaller than a run of equal symbols, which reaches about 1.6·â after two symbols of 2 ms
+/// and 2.2·â after five. Colliding transmitters only ever read *smaller* than their common
+/// preamble, so the lower side of the band, `(1 − band)·â`, is the collision rule; the upper
+/// side drops a frame that a step of the bus (a load step) pushed far beyond any symbol.
+pub const MIDPOINT_CEILING: f64 = 3.0;
+
 /// How the receiver obtains the frame amplitude `â`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Amplitude {
@@ -167,7 +176,16 @@ impl FrameRx {
                 s.soft
             };
             self.bits.push(soft > 0.0);
-            if (soft.abs() - self.learned).abs() > self.det.band * self.learned || soft.is_nan() {
+            let ceiling = if midpoint {
+                MIDPOINT_CEILING
+            } else {
+                1.0 + self.det.band
+            };
+            let magnitude = soft.abs();
+            if magnitude < (1.0 - self.det.band) * self.learned
+                || magnitude > ceiling * self.learned
+                || soft.is_nan()
+            {
                 self.flag(Check::Collision { index: i, soft });
             }
         }

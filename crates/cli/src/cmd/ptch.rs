@@ -57,6 +57,10 @@ pub struct Args {
     /// or the scenario's]
     #[arg(long, value_name = "B_R", value_parser = clap::value_parser!(u32).range(2..=10_000))]
     recovery_window: Option<u32>,
+    /// V_max, the most voltage sources the carrier sensing is dimensioned for (resilient
+    /// protocol) [default: 16, or the scenario's]
+    #[arg(long, value_name = "V", value_parser = clap::value_parser!(u32).range(1..=256))]
+    max_sources: Option<u32>,
     /// σ, rms noise of one bus-voltage sample [V] (resilient protocol) [default: 0.01, or the
     /// scenario's powertalk.noise]
     #[arg(long, value_name = "SIGMA")]
@@ -103,6 +107,7 @@ impl Args {
             guard: self.guard,
             recovery_rounds: self.recovery_rounds,
             recovery_window: self.recovery_window,
+            max_sources: self.max_sources,
             noise: self.noise,
             sample_period: self.sample_period,
             tertiary_period: self.tertiary_period,
@@ -153,15 +158,19 @@ fn watts(w: f64) -> String {
 pub fn describe_resilient(r: &Resilient) -> String {
     let mut s = format!(
         "Resilient power-talk channel (--protocol resilient) for U = {u} commissioned DERs\n\
-         \x20 weakest transmitter   a_min   = {amin:.4} V   (a^pt/({margin}·U), a^pt = {a} V)\n\
-         \x20 carrier-sense level   θ       = {theta:.4} V   (a_min/2, whatever the voltage-source set)\n\
+         \x20 voltage sources       V_max   = {vmax}   (min(U, --max-sources))\n\
+         \x20 weakest transmitter   a_min   = {amin:.4} V   (a^pt/({margin}·V_max), a^pt = {a} V)\n\
+         \x20 carrier-sense level   θ       = {theta:.4} V   (a_min/2, for any set of up to V_max \
+         voltage sources)\n\
          \x20 sensing window        n       = {n} samples of T^pc = {tpc} s   \
          (θ/(σ·√(2/n)) = {zn:.2} ≥ {z}, σ = {sigma} V)\n\
          \x20 slot                  σ_s'    = {slot:.4} s   (max(σ_s, τ + n·T^pc))\n\
-         \x20 one claim             T^dt'   = {tdt:.4} s   ({cb} symbols, settling T^s = {ts:.4} s, \
-         τ, n·T^pc)\n\
-         \x20 main round            B       = {b}   (p_c = {pc:.4} > p*_c = {tgt})\n\
-         \x20                       T^c     = {tc:.4} s   (U·T^dt' + B·σ_s')\n",
+         \x20 main round            T^cl    = {tcl:.4} s   (a slot per DER: {scb} symbols, settling \
+         T^s = {ts:.4} s, τ)\n\
+         \x20                       T^c     = {tc:.4} s   (U·T^cl, no contention)\n\
+         \x20 one claim with its id T^dt'   = {tdt:.4} s   ({cb} symbols, T^s, τ, n·T^pc: recovery \
+         rounds, repair)\n",
+        vmax = r.sources,
         u = r.ders,
         amin = r.weakest,
         margin = WEAKEST_MARGIN,
@@ -180,10 +189,9 @@ pub fn describe_resilient(r: &Resilient) -> String {
         tdt = r.t_dt,
         cb = r.claim_symbols,
         ts = r.settle,
-        b = r.backoff_window,
-        pc = r.p_c,
-        tgt = r.target_pc,
-        tc = r.t_contention,
+        tcl = r.claim_slot,
+        scb = r.slot_claim_symbols,
+        tc = r.t_main,
     );
     if r.recovery.is_empty() {
         s += "  recovery rounds       none (R = 0): one request slot ends the rounds\n";
@@ -220,24 +228,28 @@ pub fn describe_resilient(r: &Resilient) -> String {
     let hint = if f.fits {
         ""
     } else {
-        "  what helps            a longer --tertiary-period, a shorter --discovery, a lower \
-         --target-pc, --recovery-rounds or --recovery-window, or --protocol paper\n"
+        "  what helps            a longer --tertiary-period, a shorter --discovery or --symbol, \
+         fewer --recovery-rounds or a smaller --recovery-window, or --protocol paper\n"
     };
     s += &format!(
         "  repair                T^rep({u}) = {trep:.4} s   ({u1}·T^q + T^dt': request, one slot \
          per DER, the missed claim again)\n\
          \x20 cut-off report        T^rp({u}) = {tcut:.4} s   ({u1}·T^q: request, one slot \
          per DER, raised by a DER that hears no other on the wireless network)\n\
-         \x20 channel, no collision T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q + T^q)\n\
+         \x20 channel, no loss      T^PTCh  = {tq:.4} s   (T^c + T^q + T^a({u}) + T^q + T^q)\n\
          \x20 channel, worst case   T^PTCh  = {tw:.4} s   (T^c + {rr}·(T^q + T^r) + T^a({u}) + \
          T^rep({u}) + T^rp({u}))\n\
          \x20 fit in T^tc − T^d     {need:.4} s of {budget:.4} s ({ttc} s − {td} s): {verdict}\n\
          \x20                       ({st:.4} s settling + {bl:.4} s baseline + worst case + \
-         2·T^pc; {nq:.4} s without a collision)\n\
+         2·T^pc; {nq:.4} s without a loss)\n\
          {hint}\
-         \x20 miss probability      p_miss  = {pm:.3e} per channel (some online DER missing \
-         from the roster)\n\
-         \x20                       = MAC {pu:.3e} (p_unresolved: a claim never got through)\n\
+         \x20 miss probability      p_f     = {pf:.3e} (a claim lost at one receiver, N = {nsym} \
+         samples a symbol at a_min)\n\
+         \x20                       p_main  = {pmain:.3e} (some DER misses some claim of the main \
+         round: recovered or repaired)\n\
+         \x20                       p_miss  = {pm:.3e} per channel (some online DER missing from \
+         some roster after one repair round)\n\
+         \x20                       = two claims or more missed {ptwo:.3e}\n\
          \x20                       + carrier sense {ps:.2e} ({u} DERs × {slots} slots × \
          {p1:.2e})\n\
          \x20 capacity field        {cb} bits, log scale {lo} – {hi} within ±{res:.3} % \
@@ -259,7 +271,10 @@ pub fn describe_resilient(r: &Resilient) -> String {
         bl = f.baseline,
         nq = f.needed_quiet,
         pm = r.p_miss,
-        pu = r.p_unresolved,
+        pf = r.p_frame,
+        nsym = r.symbol_samples,
+        pmain = r.p_main,
+        ptwo = (r.p_miss - r.p_miss_sense).max(0.0),
         ps = r.p_miss_sense,
         slots = r.sense_slots,
         p1 = r.p_sense,
@@ -293,7 +308,7 @@ fn describe_tag(t: &TagCost, r: &Resilient) -> String {
         bits,
         t_frame,
         t_dt,
-        t_contention,
+        t_main,
         t_round,
         t_repair,
         claims,
@@ -306,7 +321,7 @@ fn describe_tag(t: &TagCost, r: &Resilient) -> String {
     let (u, budget) = (r.ders, r.fit.budget);
     format!(
         "  claim tag             b = {bits} symbols on every claim: +{t_frame:.4} s each (b·T^pt)\n\
-         \x20                       T^dt' = {t_dt:.4} s, T^c = {t_contention:.4} s, \
+         \x20                       T^dt' = {t_dt:.4} s, T^c = {t_main:.4} s, \
          T^r = {t_round:.4} s, T^rep({u}) = {t_repair:.4} s\n\
          \x20                       channel {t_channel_quiet:.4} s without a collision, \
          {t_channel:.4} s at worst (+{t_extra:.4} s: {claims} claims of the worst case)\n\

@@ -128,6 +128,7 @@ def ptch(
     guard: float | None = None,
     recovery_rounds: int | None = None,
     recovery_window: int | None = None,
+    max_sources: int | None = None,
     noise: float | None = None,
     sample_period: float | None = None,
     tertiary_period: float | None = None,

@@ -180,6 +180,7 @@ def ptch_json(
     guard_time: float | None,
     recovery_rounds: int | None,
     recovery_window: int | None,
+    max_sources: int | None,
     noise: float | None,
     sample_period: float | None,
     tertiary_period: float | None,

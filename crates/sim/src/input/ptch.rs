@@ -10,7 +10,7 @@ use sdmg_agent::powertalk::capacity::{
 };
 use sdmg_agent::powertalk::dimensioning::{DimensionError, Ptch, PtchParams, dimension};
 use sdmg_agent::powertalk::frame::{CAPACITY_BITS, CAPACITY_STEP};
-use sdmg_agent::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
+use sdmg_agent::powertalk::resilient::frames::{CLAIM_BITS, SLOT_CLAIM_BITS, announce_bits};
 use sdmg_agent::powertalk::resilient::layout::{ResilientLayout, SENSE_Z};
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +31,8 @@ pub struct Request {
     pub recovery_rounds: Option<u32>,
     /// B_r, 2 to 10 000.
     pub recovery_window: Option<u32>,
+    /// V_max, 1 to 256.
+    pub max_sources: Option<u32>,
     pub noise: Option<f64>,
     pub sample_period: Option<f64>,
     pub tertiary_period: Option<f64>,
@@ -41,9 +43,10 @@ pub struct Request {
 
 impl Request {
     /// The flags that only the resilient protocol uses, with whether each was given.
-    fn resilient_only(&self) -> [(&'static str, bool); 7] {
+    fn resilient_only(&self) -> [(&'static str, bool); 8] {
         [
             ("--tag-bits", self.tag_bits.is_some()),
+            ("--max-sources", self.max_sources.is_some()),
             ("--recovery-rounds", self.recovery_rounds.is_some()),
             ("--recovery-window", self.recovery_window.is_some()),
             ("--noise", self.noise.is_some()),
@@ -58,6 +61,7 @@ impl Request {
         let ranges = [
             ("--recovery-rounds", self.recovery_rounds, 0, 8),
             ("--recovery-window", self.recovery_window, 2, 10_000),
+            ("--max-sources", self.max_sources, 1, 256),
             ("--tag-bits", self.tag_bits, 1, 256),
         ];
         for (flag, value, lo, hi) in ranges {
@@ -211,6 +215,9 @@ fn resilient(req: &Request, base: &Base<'_>, p: &PtchParams) -> Result<Resilient
     if let Some(w) = req.recovery_window {
         pt.recovery_window = w;
     }
+    if let Some(v) = req.max_sources {
+        pt.max_sources = v;
+    }
     if let Some(noise) = req.noise {
         if !(noise.is_finite() && noise >= 0.0) {
             return Err(format!(
@@ -304,7 +311,9 @@ pub struct Resilient {
     pub noise: f64,
     /// T^pc.
     pub sample_period: f64,
-    /// a_min = a^pt/(1.25·U).
+    /// V_max = min(U, max_sources), the most voltage sources the sensing is dimensioned for.
+    pub sources: usize,
+    /// a_min = a^pt/(1.25·V_max).
     pub weakest: f64,
     /// θ = a_min/2.
     pub threshold: f64,
@@ -316,18 +325,18 @@ pub struct Resilient {
     pub slot: f64,
     /// T^s, settling after every transmission.
     pub settle: f64,
-    /// Symbols of a claim.
+    /// N, samples averaged in each symbol.
+    pub symbol_samples: usize,
+    /// Symbols of a claim in its slot of the main round (no id).
+    pub slot_claim_symbols: usize,
+    /// T^cl = claim + T^s + τ, one slot of the main round.
+    pub claim_slot: f64,
+    /// T^c = U·T^cl, the main round.
+    pub t_main: f64,
+    /// Symbols of a claim with its id (recovery rounds, repair).
     pub claim_symbols: usize,
     /// T^dt' = claim + T^s + τ + n·T^pc.
     pub t_dt: f64,
-    /// B of the main round.
-    pub backoff_window: u64,
-    /// p*_c, the target B is dimensioned for.
-    pub target_pc: f64,
-    /// p_c of the main round.
-    pub p_c: f64,
-    /// T^c = U·T^dt' + B·σ_s'.
-    pub t_contention: f64,
     /// R.
     pub rounds: usize,
     /// B_r.
@@ -356,13 +365,15 @@ pub struct Resilient {
     pub fit: Fit,
     /// Carrier-sense error probability per slot, Q(θ/(σ·√(2/n))).
     pub p_sense: f64,
-    /// Slots a DER senses over every round, B + R·(B_r + 1).
+    /// Slots a DER senses at worst, R·(B_r + 1) + 2·(U + 1).
     pub sense_slots: f64,
     /// The carrier-sense part of p_miss, U·slots·p_sense.
     pub p_miss_sense: f64,
-    /// The MAC part: some claim never gets through the rounds.
-    pub p_unresolved: f64,
-    /// P(some online DER is missing from the roster), per channel.
+    /// p_f, a claim of the main round lost at one receiver (noise at a_min).
+    pub p_frame: f64,
+    /// P(some DER misses some claim of the main round), 1 − (1 − p_f)^(U²).
+    pub p_main: f64,
+    /// P(some online DER missing from some roster within one repair round), per channel.
     pub p_miss: f64,
     /// The capacity field of a claim, against the paper protocol's.
     pub capacity: CapacityField,
@@ -382,7 +393,7 @@ pub struct TagCost {
     /// T^dt' with the tag.
     pub t_dt: f64,
     /// T^c with the tag.
-    pub t_contention: f64,
+    pub t_main: f64,
     /// T^r with the tag.
     pub t_round: f64,
     /// T^rep(U) with the tag.
@@ -504,8 +515,7 @@ impl Resilient {
         let tpc = control.primary_period;
         let recovery = (1..=l.rounds)
             .map(|r| {
-                let start =
-                    l.t_contention + (r - 1) as f64 * (l.t_request + l.t_round) + l.t_request;
+                let start = l.t_main + (r - 1) as f64 * (l.t_request + l.t_round) + l.t_request;
                 RecoveryRound {
                     round: r,
                     window: l.recovery_window,
@@ -536,18 +546,19 @@ impl Resilient {
             amplitude: pt.amplitude,
             noise: pt.noise,
             sample_period: tpc,
+            sources: l.sources,
             weakest: l.weakest,
             threshold: l.threshold,
             sense_z: SENSE_Z,
             sense_samples: l.sense_samples,
             slot: l.slot,
             settle: l.settle,
+            symbol_samples: l.symbol_samples,
+            slot_claim_symbols: SLOT_CLAIM_BITS,
+            claim_slot: l.claim_slot,
+            t_main: l.t_main,
             claim_symbols: CLAIM_BITS,
             t_dt: l.t_dt,
-            backoff_window: l.backoff_window,
-            target_pc: pt.target_pc,
-            p_c: l.p_c,
-            t_contention: l.t_contention,
             rounds: l.rounds,
             recovery_window: l.recovery_window,
             recovery_frames: l.recovery_frames,
@@ -574,7 +585,8 @@ impl Resilient {
             p_sense: l.p_sense,
             sense_slots: miss.sensed_slots,
             p_miss_sense: miss.p_sense_total,
-            p_unresolved: miss.p_unresolved,
+            p_frame: miss.p_frame,
+            p_main: miss.p_main,
             p_miss: miss.p_miss,
             capacity: CapacityField {
                 bits: WIDE_CAPACITY_BITS,
@@ -603,7 +615,7 @@ impl TagCost {
             bits,
             t_frame: bits as f64 * l.symbol,
             t_dt: t.t_dt,
-            t_contention: t.t_contention,
+            t_main: t.t_main,
             t_round: t.t_round,
             t_repair: t.t_repair(u),
             claims: u + l.rounds * l.recovery_frames + 1,

@@ -5,8 +5,10 @@
 
 use super::*;
 use crate::powertalk::frame::CONTENTION_FRAME_BITS;
-use crate::powertalk::resilient::frames::CLAIM_BITS;
+use crate::powertalk::resilient::channel::round_draw;
+use crate::powertalk::resilient::frames::SLOT_CLAIM_BITS;
 use crate::powertalk::resilient::ids::IdSet;
+use crate::powertalk::resilient::layout::MAX_SOURCES;
 use crate::testing::{CASE_CAPACITIES, CASE_LINKS, TPC};
 
 /// Table II: σ [V].
@@ -25,6 +27,7 @@ pub(super) fn resilient() -> Protocol {
 fn resilient_with(rounds: usize) -> Protocol {
     Protocol::Resilient(ResilientSettings {
         ders: 9,
+        max_sources: MAX_SOURCES,
         sample_period: TPC,
         noise: SIGMA,
         rounds,
@@ -60,7 +63,8 @@ pub(super) fn case_study(protocol: Protocol) -> Microgrid {
 }
 
 /// DER `der` (index) sees a flat bus during the first frame of DER `sender` (index) as sent
-/// in `clean`, from `from` [s] after the frame's start to its end and guard.
+/// in `clean` (the resilient protocol's: its claim in its slot of the main round), from
+/// `from` [s] after the frame's start to its end and guard.
 pub(super) fn blind(
     protocol: Protocol,
     clean: &[Outcome],
@@ -70,7 +74,7 @@ pub(super) fn blind(
 ) -> Blind {
     let bits = match protocol {
         Protocol::Paper => CONTENTION_FRAME_BITS,
-        Protocol::Resilient(_) => CLAIM_BITS,
+        Protocol::Resilient(_) => SLOT_CLAIM_BITS,
     };
     let start = clean[sender]
         .sent_at
@@ -210,40 +214,59 @@ fn a_der_that_missed_a_busy_slot_is_repaired() {
     }
 }
 
-/// Class 3, collided DERs dropped: DERs 2 and 6 draw the same back-off counter (99) and
-/// collide in the main round. Resilient: both claim again in a recovery round and every DER
-/// decides as without the collision. Paper: both are missing from every view, which is
+/// Class 3, collided DERs dropped: DERs 2 and 6 draw the same back-off counter (99) of the
+/// paper's contention and collide there. Paper: both are missing from every view, which is
 /// complete everywhere (no DER in doubt), so both become current sources while absent from
-/// the roster the others selected on.
+/// the roster the others selected on. Resilient: the main round has a slot per DER, so the
+/// same draws collide nowhere; and when both DERs' own claims are lost (blind during them)
+/// and their counters meet in the first recovery round, they collide there and claim again
+/// in the second: every DER decides as without.
 #[test]
 fn collided_ders_are_recovered_not_dropped() {
     let mut draws = DRAWS;
     draws[5] = 0.601;
     let collided = [1, 5];
-    for protocol in [resilient(), Protocol::Paper] {
-        let grid = case_study(protocol);
-        let clean = grid.run(&DRAWS);
-        let outcomes = grid.run(&draws);
-        assert_eq!(outcomes[1].sent_at, outcomes[5].sent_at, "a collision");
-        assert!(outcomes[1].sent_at.is_some());
-        if protocol == Protocol::Paper {
-            for (u, o) in outcomes.iter().enumerate() {
-                assert!(o.complete, "DER {}: {o:?}", u + 1);
-                assert!(o.roster.iter().all(|r| r.0 != 2 && r.0 != 6), "{o:?}");
-            }
-            for u in collided {
-                assert!(!outcomes[u].vsc, "DER {} a CSC", u + 1);
-            }
-            continue;
-        }
-        for (o, c) in outcomes.iter().zip(&clean) {
-            assert!(o.complete && o.roster.len() == 9, "{o:?}");
-            assert_eq!(
-                (&o.roster, &o.edges, o.digest, &o.selected, o.vsc),
-                (&c.roster, &c.edges, c.digest, &c.selected, c.vsc)
-            );
-        }
+    let grid = case_study(Protocol::Paper);
+    let outcomes = grid.run(&draws);
+    assert_eq!(outcomes[1].sent_at, outcomes[5].sent_at, "a collision");
+    assert!(outcomes[1].sent_at.is_some());
+    for (u, o) in outcomes.iter().enumerate() {
+        assert!(o.complete, "DER {}: {o:?}", u + 1);
+        assert!(o.roster.iter().all(|r| r.0 != 2 && r.0 != 6), "{o:?}");
     }
+    for u in collided {
+        assert!(!outcomes[u].vsc, "DER {} a CSC", u + 1);
+    }
+
+    let mut grid = case_study(resilient());
+    let clean = grid.run(&DRAWS);
+    let outcomes = grid.run(&draws);
+    assert_ne!(outcomes[1].sent_at, outcomes[5].sent_at);
+    assert_decided_as_clean(&clean, &outcomes);
+    // A draw for DER 6 whose recovery counter meets DER 2's in round 1 but not in round 2.
+    let counter = |u: f64, r: usize| (round_draw(u, r) * 20.0) as u64;
+    let meets = (1..10_000)
+        .map(|k| f64::from(k) / 10_000.0)
+        .find(|&u| counter(u, 1) == counter(DRAWS[1], 1) && counter(u, 2) != counter(DRAWS[1], 2))
+        .expect("such a draw");
+    draws[5] = meets;
+    let clean = grid.run(&draws);
+    grid.blind = collided
+        .iter()
+        .map(|&u| blind(resilient(), &clean, u, u, 0.0))
+        .collect();
+    let outcomes = grid.run(&draws);
+    assert_decided_as_clean(&clean, &outcomes);
+    let layout = case_study(resilient())
+        .config
+        .resilient_layout()
+        .unwrap()
+        .unwrap();
+    let longer = outcomes[0].ptch_end.secs() - clean[0].ptch_end.secs();
+    assert!(
+        (longer - 2.0 * (layout.t_request + layout.t_round)).abs() < 2e-4,
+        "two recovery rounds: {longer} s longer"
+    );
 }
 
 /// Class 4 on the ideal bus (the simulated grid: `crates/sim/tests/failure_classes.rs`): the

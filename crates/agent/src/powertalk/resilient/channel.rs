@@ -28,12 +28,14 @@
 //! neither of whose announcements was accepted counts as not linked. Complete views are
 //! identical (docs/powertalk.md).
 
+use crate::powertalk::bits::Bits;
 use crate::powertalk::phy::{Burst, Detector, PhyTiming, WindowMean};
 use crate::powertalk::resilient::announce::{AnnounceSchedule, AnnounceStation, SlotRx};
-use crate::powertalk::resilient::frames::{Announcement, Claim, ClaimTag};
+use crate::powertalk::resilient::frames::{Announcement, Claim, ClaimTag, LinkCoding};
 use crate::powertalk::resilient::ids::IdSet;
 use crate::powertalk::resilient::layout::{ResilientLayout, ResilientTiming};
 use crate::powertalk::resilient::round::{Busy, Recent, RoundStation};
+use crate::powertalk::resilient::slots::ClaimSlots;
 use crate::powertalk::rx::{Amplitude, FrameRx};
 use crate::powertalk::station::Dropped;
 use crate::time::Instant;
@@ -58,6 +60,11 @@ pub fn round_draw(u: f64, r: usize) -> f64 {
 
 #[derive(Clone, Debug)]
 enum Stage {
+    /// The main round: a claim slot per commissioned DER.
+    Main {
+        station: Box<ClaimSlots>,
+    },
+    /// Recovery round `r` (1 ..= R).
     Round {
         r: usize,
         station: Box<RoundStation>,
@@ -379,17 +386,28 @@ impl ResilientChannel {
             finished: None,
             mutual_links: false,
         };
-        c.stage = c.round(0, start, Recent::new(layout.sense_samples));
+        c.stage = Stage::Main {
+            station: Box::new(ClaimSlots::new(
+                &c.phy,
+                det,
+                start,
+                c.timing.claim_slot,
+                commissioned,
+                Some(own),
+                (tag, period),
+            )),
+        };
         c
     }
 
+    /// Recovery round `r` (1 ..= R) from `start`.
     fn round(&self, r: usize, start: Instant, recent: Recent) -> Stage {
         let contend = self.owned.is_none();
-        let window = self.layout.window(r);
+        let window = self.layout.recovery_window.max(1);
         let counter = ((round_draw(self.draw, r) * window as f64) as u64).min(window - 1);
         let station = RoundStation::new(
             &self.phy,
-            self.layout.round(r).timing(),
+            self.layout.recovery().timing(),
             self.det,
             start,
             contend.then_some((self.own, counter)),
@@ -413,6 +431,19 @@ impl ResilientChannel {
         loop {
             match &mut self.stage {
                 Stage::Done => return true,
+                Stage::Main { station } => {
+                    if t < station.end() {
+                        station.handle_sample(t, v);
+                        return false;
+                    }
+                    let end = station.end();
+                    let Stage::Main { station } = std::mem::replace(&mut self.stage, Stage::Done)
+                    else {
+                        unreachable!()
+                    };
+                    self.close(station.sent_at(), station.log());
+                    self.stage = self.after_round(0, end);
+                }
                 Stage::Round { r, station } => {
                     if t < station.end() {
                         station.handle_sample(t, v);
@@ -424,22 +455,8 @@ impl ResilientChannel {
                     else {
                         unreachable!()
                     };
-                    self.close_round(&station);
-                    self.stage = if r < self.layout.rounds {
-                        let request = self.owned.is_none();
-                        Stage::Request {
-                            r,
-                            slot: RequestSlot::new(
-                                &self.phy,
-                                &self.timing,
-                                end,
-                                request,
-                                &self.recent,
-                            ),
-                        }
-                    } else {
-                        self.announcements(end)
-                    };
+                    self.close(station.sent_at(), station.log());
+                    self.stage = self.after_round(r, end);
                 }
                 Stage::Request { r, slot } => {
                     let Some(busy) = slot.sense(&self.det, t, v) else {
@@ -754,11 +771,26 @@ impl ResilientChannel {
         }
     }
 
-    fn close_round(&mut self, station: &RoundStation) {
-        if self.first_sent.is_none() {
-            self.first_sent = station.sent_at();
+    /// What follows round `r` (0: the main round), which ended at `end`: the request slot
+    /// before the next recovery round, or, after the last, the announcements.
+    fn after_round(&self, r: usize, end: Instant) -> Stage {
+        if r < self.layout.rounds {
+            let request = self.owned.is_none();
+            Stage::Request {
+                r,
+                slot: RequestSlot::new(&self.phy, &self.timing, end, request, &self.recent),
+            }
+        } else {
+            self.announcements(end)
         }
-        for b in station.log() {
+    }
+
+    /// Takes in a round's busy intervals and when this DER sent in it.
+    fn close(&mut self, sent_at: Option<Instant>, log: &[Busy]) {
+        if self.first_sent.is_none() {
+            self.first_sent = sent_at;
+        }
+        for b in log {
             if b.own && self.owned.is_none() && b.result == Ok(self.own) {
                 self.owned = Some(self.intervals.len());
             }
@@ -772,6 +804,7 @@ impl ResilientChannel {
     #[inline]
     pub fn deviation(&self, t: Instant) -> f64 {
         match &self.stage {
+            Stage::Main { station } => station.deviation(t),
             Stage::Round { station, .. } => station.deviation(t),
             Stage::Request { slot, .. } => slot.burst.map_or(0.0, |b| b.deviation(t)),
             Stage::Announce { station } => station.deviation(t),
@@ -792,6 +825,7 @@ impl ResilientChannel {
     /// When this DER first sent its claim.
     pub fn sent_at(&self) -> Option<Instant> {
         self.first_sent.or(match &self.stage {
+            Stage::Main { station } => station.sent_at(),
             Stage::Round { station, .. } => station.sent_at(),
             _ => None,
         })
@@ -856,14 +890,21 @@ fn link_interval(j: usize, l: usize) -> usize {
     if l < j { l } else { l + 1 }
 }
 
-/// This DER's announcement for its slot `j`, from its roster by slot.
+/// This DER's announcement for its slot `j`, from its roster by slot: its links to the
+/// DERs of the roster it hears, at most as many as the link field carries (those of the
+/// largest claims, then the lower slots: [`LinkCoding`]).
 fn compose(by_slot: &[Option<Claim>], j: usize, own: Claim, neighbours: &[u8]) -> Announcement {
-    let links = (0..by_slot.len().saturating_sub(1))
-        .map(|l| {
-            by_slot[link_interval(j, l)]
-                .is_some_and(|c| c.id != own.id && neighbours.contains(&c.id))
-        })
+    let others = by_slot.len().saturating_sub(1);
+    let mut linked: Vec<(usize, Claim)> = (0..others)
+        .filter_map(|l| by_slot[link_interval(j, l)].map(|c| (l, c)))
+        .filter(|(_, c)| c.id != own.id && neighbours.contains(&c.id))
         .collect();
+    linked.sort_by(|a, b| b.1.capacity.cmp(&a.1.capacity).then(a.0.cmp(&b.0)));
+    linked.truncate(LinkCoding::for_slots(by_slot.len()).capacity());
+    let mut links: Bits = std::iter::repeat_n(false, others).collect();
+    for (l, _) in linked {
+        links.flip(l);
+    }
     Announcement { claim: own, links }
 }
 

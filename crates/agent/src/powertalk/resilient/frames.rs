@@ -1,7 +1,18 @@
 //! The two frames of the resilient protocol, each protected by a CRC-8 (the generator of
 //! [`crate::powertalk::crc`]).
 //!
-//! Claim (contention and recovery rounds), [`CLAIM_BITS`] = 30 symbols:
+//! Claim in its own slot of the main round, [`SLOT_CLAIM_BITS`] = 22 symbols (the slot is
+//! the sender's, so its id is implicit, known to every receiver, and checked by the CRC):
+//!
+//! ```text
+//!  0 1 2                    13 14           21
+//! +-+-+------------------------+---------------+
+//! |1|0|  capacity (12, log)    |   CRC-8 (8)   |   CRC over id ‖ capacity
+//! +-+-+------------------------+---------------+
+//! ```
+//!
+//! Claim in a recovery round or a repair (contention: the sender is not known in advance),
+//! [`CLAIM_BITS`] = 30 symbols, the same CRC:
 //!
 //! ```text
 //!  0 1 2         9 10                    21 22           29
@@ -10,18 +21,22 @@
 //! +-+-+-----------+------------------------+---------------+
 //! ```
 //!
-//! Announcement (one slot per commissioned DER, in id order), `10 + L` symbols with
-//! `L = M − 1` link bits for `M` commissioned DERs:
+//! Announcement (one slot per commissioned DER, in id order), `10 + L` symbols for `M`
+//! commissioned DERs, with a link field of `L` symbols ([`LinkCoding`]):
 //!
 //! ```text
 //! +-+-+----------------------+-----------+
-//! |1|0| links (M − 1)        | CRC-8 (8) |
+//! |1|0| links (L)            | CRC-8 (8) |
 //! +-+-+----------------------+-----------+
 //!     CRC over [slot index (16) ‖ claim (20) ‖ roster (M × (1 + 20))] ‖ links
 //! ```
 //!
-//! One link bit per *other* slot `i` in slot order: 1 when the DER of slot `i` claimed and is
-//! a wireless neighbour of the sender. The implicit fields are known to a receiver that
+//! The links are one bit per *other* slot `i` in slot order, 1 when the DER of slot `i`
+//! claimed and is a wireless neighbour of the sender (`L = M − 1`), or, where that is
+//! shorter (`M` > 40), a count and up to [`LINK_LIST`] = 6 other slots' indices of
+//! `⌈log2(M − 1)⌉` bits each (`L = 3 + 6·⌈log2(M − 1)⌉`, 51 symbols at `M = 255` against 254),
+//! so that the announcements cost `O(M)` symbols in all, not `O(M²)`. The implicit fields
+//! are known to a receiver that
 //! decoded the rounds as the sender did: the slot index, the sender's claim, and the sender's
 //! **roster** by slot (a 1 and the claim's id and capacity code where it holds that DER's
 //! claim, a 0 where it does not). They enter the CRC, so a message is accepted only by a
@@ -108,6 +123,11 @@ impl ClaimTag {
         CLAIM_BITS + self.bits()
     }
 
+    /// Symbols of a claim in its own slot with its tag.
+    pub fn slot_claim_bits(&self) -> usize {
+        SLOT_CLAIM_BITS + self.bits()
+    }
+
     /// The tag of the claim's symbols `claim` in period `period`, in its low b bits.
     fn tag(&self, claim: &Bits, id: u8, period: u64) -> u64 {
         let mut k = HmacSha256::new_from_slice(&self.key).expect("HMAC takes any key length");
@@ -136,6 +156,45 @@ impl ClaimTag {
         b
     }
 
+    /// The symbols of `claim` in its own slot in period `period`: the claim without its id,
+    /// then the tag of the whole claim (the same tag as [`ClaimTag::encode`]'s).
+    pub fn encode_in_slot(&self, claim: &Claim, period: u64) -> Bits {
+        let mut b = claim.encode_in_slot();
+        if self.bits > 0 {
+            let tag = self.tag(&claim.encode(), claim.id, period);
+            b.push_uint(tag, self.bits());
+        }
+        b
+    }
+
+    /// Decodes the claim of DER `id` in its own slot in period `period` and checks its tag.
+    pub fn decode_in_slot(&self, bits: &Bits, id: u8, period: u64) -> Result<Claim, FrameError> {
+        check_frame(bits, self.slot_claim_bits())?;
+        let claim = Claim::decode_in_slot(&bits.slice(0, SLOT_CLAIM_BITS), id)?;
+        if self.bits > 0 {
+            let sent = bits
+                .uint(SLOT_CLAIM_BITS, self.bits())
+                .expect("length checked");
+            if sent ^ self.tag(&claim.encode(), id, period) != 0 {
+                return Err(FrameError::Tag);
+            }
+        }
+        Ok(claim)
+    }
+
+    /// The claim of DER `id` of a reception in its slot in period `period`.
+    pub(crate) fn receive_in_slot(
+        &self,
+        r: &Reception,
+        id: u8,
+        period: u64,
+    ) -> Result<Claim, Dropped> {
+        Dropped::check(r).and_then(|()| {
+            self.decode_in_slot(&r.bits, id, period)
+                .map_err(Dropped::frame)
+        })
+    }
+
     /// Decodes a claim of period `period` and checks its tag.
     pub fn decode(&self, bits: &Bits, period: u64) -> Result<Claim, FrameError> {
         if self.bits == 0 {
@@ -161,12 +220,143 @@ impl ClaimTag {
 
 /// Symbols of a claim: preamble + id + capacity + CRC.
 pub const CLAIM_BITS: usize = PREAMBLE.len() + ID_BITS + WIDE_CAPACITY_BITS + CRC_BITS;
+/// Symbols of a claim in its own slot: preamble + capacity + CRC (the id is the slot's).
+pub const SLOT_CLAIM_BITS: usize = PREAMBLE.len() + WIDE_CAPACITY_BITS + CRC_BITS;
 /// Symbols of an announcement besides its link bits: preamble and CRC.
 pub const ANNOUNCE_OVERHEAD_BITS: usize = PREAMBLE.len() + CRC_BITS;
 
 /// Symbols of the announcement among `intervals` (M) slots, one per commissioned DER.
 pub fn announce_bits(intervals: usize) -> usize {
-    ANNOUNCE_OVERHEAD_BITS + intervals.saturating_sub(1)
+    ANNOUNCE_OVERHEAD_BITS + LinkCoding::for_slots(intervals).field_bits()
+}
+
+/// The most links an announcement lists when it lists them ([`LinkCoding::List`]).
+pub const LINK_LIST: usize = 6;
+
+/// How an announcement among `M` slots carries its links to the `M − 1` other slots: the
+/// shorter of a bit per other slot and a list of at most [`LINK_LIST`] of them. A DER with
+/// more linked neighbours lists those of the largest claims (the sets the selection picks are
+/// made of them); the link of a pair is kept when either end reports it, so a graph of listed
+/// links is a subgraph of the true one, and a set connected in it is connected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkCoding {
+    /// One bit per other slot.
+    Bitmap {
+        /// M − 1.
+        others: usize,
+    },
+    /// A count of `count_bits` bits, then `LINK_LIST` indices of `index_bits` bits (the
+    /// unused ones zero).
+    List {
+        /// M − 1.
+        others: usize,
+        count_bits: usize,
+        index_bits: usize,
+    },
+}
+
+impl LinkCoding {
+    /// The coding among `m` slots.
+    pub fn for_slots(m: usize) -> LinkCoding {
+        let others = m.saturating_sub(1);
+        let index_bits = bits_for(others);
+        let count_bits = bits_for(LINK_LIST + 1);
+        if count_bits + LINK_LIST * index_bits < others {
+            LinkCoding::List {
+                others,
+                count_bits,
+                index_bits,
+            }
+        } else {
+            LinkCoding::Bitmap { others }
+        }
+    }
+
+    /// Symbols of the link field.
+    pub fn field_bits(&self) -> usize {
+        match *self {
+            LinkCoding::Bitmap { others } => others,
+            LinkCoding::List {
+                count_bits,
+                index_bits,
+                ..
+            } => count_bits + LINK_LIST * index_bits,
+        }
+    }
+
+    /// The most links the field carries.
+    pub fn capacity(&self) -> usize {
+        match *self {
+            LinkCoding::Bitmap { others } => others,
+            LinkCoding::List { .. } => LINK_LIST,
+        }
+    }
+
+    /// The field for `links`, a bit per other slot (a list keeps the first
+    /// [`LinkCoding::capacity`] links).
+    fn encode(&self, links: &Bits) -> Bits {
+        let LinkCoding::List {
+            count_bits,
+            index_bits,
+            ..
+        } = *self
+        else {
+            return *links;
+        };
+        let listed: Vec<usize> = links
+            .iter()
+            .enumerate()
+            .filter(|&(_, b)| b)
+            .map(|(i, _)| i)
+            .take(LINK_LIST)
+            .collect();
+        let mut field = Bits::new();
+        field.push_uint(listed.len() as u64, count_bits);
+        for k in 0..LINK_LIST {
+            field.push_uint(listed.get(k).map_or(0, |&i| i as u64), index_bits);
+        }
+        field
+    }
+
+    /// The links, a bit per other slot, of a field; `None` when it is no field of this
+    /// coding (a count beyond the list, an index beyond the slots, indices out of order, or
+    /// an unused index not zero).
+    fn decode(&self, field: &Bits) -> Option<Bits> {
+        let LinkCoding::List {
+            others,
+            count_bits,
+            index_bits,
+        } = *self
+        else {
+            return Some(*field);
+        };
+        let count = field.uint(0, count_bits)? as usize;
+        if count > LINK_LIST {
+            return None;
+        }
+        let mut links: Bits = std::iter::repeat_n(false, others).collect();
+        let mut last = None;
+        for k in 0..LINK_LIST {
+            let i = field.uint(count_bits + k * index_bits, index_bits)? as usize;
+            if k >= count {
+                if i != 0 {
+                    return None;
+                }
+                continue;
+            }
+            if i >= others || last.is_some_and(|l| l >= i) {
+                return None;
+            }
+            links.flip(i);
+            last = Some(i);
+        }
+        Some(links)
+    }
+}
+
+/// Bits of an index in `0..n` (at least 1).
+fn bits_for(n: usize) -> usize {
+    (usize::BITS - n.saturating_sub(1).leading_zeros()).max(1) as usize
 }
 
 /// A DER's claim: its id and P_{u,M}.
@@ -212,6 +402,37 @@ impl Claim {
         b
     }
 
+    /// The [`SLOT_CLAIM_BITS`] symbols sent in the sender's own slot: the id is left out,
+    /// but the CRC covers it, so a claim heard in another DER's slot fails.
+    pub fn encode_in_slot(&self) -> Bits {
+        let mut fields = Bits::new();
+        self.push_fields(&mut fields);
+        let mut b: Bits = PREAMBLE.into_iter().collect();
+        b.push_uint(self.capacity.code().into(), WIDE_CAPACITY_BITS);
+        b.push_uint(crc8(fields.iter()).into(), CRC_BITS);
+        b
+    }
+
+    /// Decodes the claim of DER `id` sent in its own slot, preamble included.
+    pub fn decode_in_slot(bits: &Bits, id: u8) -> Result<Claim, FrameError> {
+        check_frame(bits, SLOT_CLAIM_BITS)?;
+        let at = PREAMBLE.len();
+        let code = bits.uint(at, WIDE_CAPACITY_BITS).expect("length checked") as u16;
+        let claim = Claim {
+            id,
+            capacity: WideCapacity::from_code(code).expect("12-bit field"),
+        };
+        let mut fields = Bits::new();
+        claim.push_fields(&mut fields);
+        let crc = bits
+            .uint(at + WIDE_CAPACITY_BITS, CRC_BITS)
+            .expect("length checked");
+        if u64::from(crc8(fields.iter())) != crc {
+            return Err(FrameError::Crc);
+        }
+        Ok(claim)
+    }
+
     /// Decodes a claim, preamble included (a reception's claim: [`ClaimTag::receive`]).
     pub fn decode(bits: &Bits) -> Result<Claim, FrameError> {
         check_frame(bits, CLAIM_BITS)?;
@@ -237,7 +458,7 @@ pub struct Announcement {
 }
 
 impl Announcement {
-    /// The CRC over the implicit fields (slot, claim, the roster by slot) and the links.
+    /// The CRC over the implicit fields (slot, claim, the roster by slot) and the link field.
     fn crc(slot: usize, claim: &Claim, identified: &[Option<Claim>], links: &Bits) -> u8 {
         let mut implicit: Vec<bool> = Vec::with_capacity(36 + 21 * identified.len());
         let mut field = Bits::new();
@@ -258,9 +479,10 @@ impl Announcement {
     /// The symbols sent in announcement slot `slot` by a DER that identified the intervals
     /// as `identified`.
     pub fn encode(&self, slot: usize, identified: &[Option<Claim>]) -> Bits {
+        let field = LinkCoding::for_slots(identified.len()).encode(&self.links);
         let mut b: Bits = PREAMBLE.into_iter().collect();
-        b.extend_from(&self.links);
-        let crc = Self::crc(slot, &self.claim, identified, &self.links);
+        b.extend_from(&field);
+        let crc = Self::crc(slot, &self.claim, identified, &field);
         b.push_uint(crc.into(), CRC_BITS);
         b
     }
@@ -275,14 +497,17 @@ impl Announcement {
         claim: Claim,
         identified: &[Option<Claim>],
     ) -> Result<Announcement, FrameError> {
+        let coding = LinkCoding::for_slots(link_bits.saturating_add(1));
         // Saturating: no frame is that long, so an absurd `link_bits` is a length error.
-        let n = ANNOUNCE_OVERHEAD_BITS.saturating_add(link_bits);
+        let n = ANNOUNCE_OVERHEAD_BITS.saturating_add(coding.field_bits());
         check_frame(bits, n)?;
-        let links = bits.slice(PREAMBLE.len(), n - CRC_BITS);
+        let field = bits.slice(PREAMBLE.len(), n - CRC_BITS);
         let crc = bits.uint(n - CRC_BITS, CRC_BITS).expect("length checked");
-        if u64::from(Self::crc(slot, &claim, identified, &links)) != crc {
+        if u64::from(Self::crc(slot, &claim, identified, &field)) != crc {
             return Err(FrameError::Crc);
         }
+        // A field that passed its CRC but is no list of this coding is as corrupt.
+        let links = coding.decode(&field).ok_or(FrameError::Crc)?;
         Ok(Announcement { claim, links })
     }
 }
@@ -369,6 +594,43 @@ mod tests {
         assert_eq!(format!("{tag:?}"), "ClaimTag { bits: 16, .. }");
     }
 
+    /// A claim in its own slot carries no id; heard as another DER's, or with any symbol
+    /// flipped, its CRC fails; its tag is the contention claim's.
+    #[test]
+    fn slot_claims_are_bound_to_their_slot() {
+        let c = Claim::new(37, 2900.0).unwrap();
+        let b = c.encode_in_slot();
+        assert_eq!(b.len(), SLOT_CLAIM_BITS);
+        assert_eq!(Claim::decode_in_slot(&b, 37), Ok(c));
+        for other in [0, 36, 38, 255] {
+            assert_eq!(
+                Claim::decode_in_slot(&b, other),
+                Err(FrameError::Crc),
+                "{other}"
+            );
+        }
+        for i in PREAMBLE.len()..SLOT_CLAIM_BITS {
+            let mut e = b;
+            e.flip(i);
+            assert_eq!(
+                Claim::decode_in_slot(&e, 37),
+                Err(FrameError::Crc),
+                "bit {i}"
+            );
+        }
+        let tag = ClaimTag::new(16, b"secret").unwrap();
+        let tb = tag.encode_in_slot(&c, 7);
+        assert_eq!(tb.len(), tag.slot_claim_bits());
+        assert_eq!(tag.decode_in_slot(&tb, 37, 7), Ok(c));
+        assert_eq!(tag.decode_in_slot(&tb, 37, 8), Err(FrameError::Tag));
+        assert_eq!(
+            tb.slice(SLOT_CLAIM_BITS, tb.len()),
+            tag.encode(&c, 7).slice(CLAIM_BITS, CLAIM_BITS + 16)
+        );
+        assert_eq!(ClaimTag::NONE.encode_in_slot(&c, 7), b);
+        assert_eq!(ClaimTag::NONE.decode_in_slot(&b, 37, 3), Ok(c));
+    }
+
     #[test]
     fn claims_round_trip_and_detect_single_errors() {
         let c = Claim::new(200, 20_000.0).unwrap();
@@ -382,6 +644,71 @@ mod tests {
         }
         assert!(Claim::new(256, 1.0).is_err());
         assert!(Claim::new(1, 2.0e6).is_err());
+    }
+
+    /// Up to 40 slots the links are a bit per other slot; beyond, a list of at most six,
+    /// which decodes to the same bits; a malformed list is refused.
+    #[test]
+    fn links_are_listed_where_a_list_is_shorter() {
+        assert_eq!(LinkCoding::for_slots(9), LinkCoding::Bitmap { others: 8 });
+        assert_eq!(LinkCoding::for_slots(40), LinkCoding::Bitmap { others: 39 });
+        assert_eq!(LinkCoding::for_slots(41).field_bits(), 3 + 6 * 6);
+        let list = LinkCoding::for_slots(255);
+        assert_eq!(
+            list,
+            LinkCoding::List {
+                others: 254,
+                count_bits: 3,
+                index_bits: 8
+            }
+        );
+        assert_eq!((list.field_bits(), list.capacity()), (51, LINK_LIST));
+        assert_eq!(announce_bits(255), 61);
+        assert_eq!(LinkCoding::for_slots(64).field_bits(), 3 + 6 * 6);
+        // The coding's length never exceeds the bitmap's, and grows as log M beyond 40.
+        for m in 2..=256 {
+            assert!(LinkCoding::for_slots(m).field_bits() <= m - 1, "{m}");
+        }
+        let mut links: Bits = std::iter::repeat_n(false, 254).collect();
+        for i in [0, 3, 100, 253] {
+            links.flip(i);
+        }
+        let field = list.encode(&links);
+        assert_eq!(field.len(), 51);
+        assert_eq!(list.decode(&field), Some(links));
+        // Repeated, out of order, beyond the slots, a count beyond the list, a stray index.
+        let field_of = |count: u64, indices: &[u64]| {
+            let mut b = Bits::new();
+            b.push_uint(count, 3);
+            for k in 0..LINK_LIST {
+                b.push_uint(indices.get(k).copied().unwrap_or(0), 8);
+            }
+            b
+        };
+        assert_eq!(list.decode(&field_of(2, &[3, 3])), None, "a repeated index");
+        assert_eq!(list.decode(&field_of(2, &[9, 3])), None, "out of order");
+        assert_eq!(
+            list.decode(&field_of(1, &[254])),
+            None,
+            "index 254 of 254 others"
+        );
+        assert_eq!(list.decode(&field_of(7, &[])), None, "seven of six");
+        assert_eq!(
+            list.decode(&field_of(0, &[5])),
+            None,
+            "an unused index not zero"
+        );
+        assert_eq!(
+            list.decode(&field_of(2, &[3, 9])).map(|b| b.get(9)),
+            Some(Some(true))
+        );
+        // Through the frame: encoded in slot 7 of 255, decoded as the same announcement.
+        let claim = Claim::new(8, 3000.0).unwrap();
+        let ids: Vec<Option<Claim>> = (1..=255u32).map(|id| Claim::new(id, 1000.0).ok()).collect();
+        let a = Announcement { claim, links };
+        let b = a.encode(7, &ids);
+        assert_eq!(b.len(), 61);
+        assert_eq!(Announcement::decode(&b, 7, 254, claim, &ids), Ok(a));
     }
 
     #[test]

@@ -1,51 +1,58 @@
-//! Dimensioning of the resilient channel: carrier sensing that works for any number of
-//! voltage sources, the main contention round, the recovery rounds and the announcements.
+//! Dimensioning of the resilient channel: a main round of one claim slot per commissioned
+//! DER, carrier sensing dimensioned for the voltage sources in force, the recovery rounds, the
+//! announcements, the repair and the cut-off report. Every phase costs at most linearly in
+//! the number `U` of commissioned DERs (docs/powertalk.md, "Dimensioning").
 //!
-//! Symbols (docs/powertalk.md, "Resilient protocol"):
-//! - `a_min = a^pt/(1.25·U)`: the weakest single transmitter expected, every one of the `U`
-//!   commissioned DERs a voltage source with 25 % of margin for loads and lines; the
-//!   carrier-sense threshold is `θ = a_min/2`, whatever the voltage-source set;
-//! - differential carrier sensing compares the mean of `n` samples after the guard with the
-//!   mean of the `n` samples before the slot, so its noise is `σ_d = σ·√(2/n)`; `n` is the
-//!   smallest count with `θ/σ_d ≥ z` = [`SENSE_Z`] (an error rate of `Q(z)` ≈ 1e-9 per slot),
-//!   and the slot is `σ_s' = max(σ_s, τ + n·T^pc)`;
-//! - `T^dt' = b_claim·T^pt + T^s + τ + n·T^pc`: a frame, the settling `T^s` = [`SETTLE_SYMBOLS`]
-//!   symbol periods and the guard, and the next slot's reference window. The bus answers a
-//!   reference step in two parts: the fast droop response within τ, and a slow one with the
-//!   time constant of the primary PI (`K_p/K_i` = 18 ms in Table II) that a run of equal
-//!   symbols charges: after a frame with few voltage sources (0.4 V symbols in the case study)
-//!   the bus undershoots by 0.15 V and recovers as `e^(−t/18 ms)`, so 4 ms after the frame the
-//!   two sensing windows still differ by θ (a false busy slot, and a DER whose slot grid
-//!   slips). After `T^s` = 40 ms the slope is ~1 mV per window;
-//! - `T^c = U·T^dt' + B·σ_s'` with the paper's `B` for `U` and `p*_c`; each of the `R`
-//!   recovery rounds lasts `T^r = K·T^dt' + B_r·σ_s'`;
+//! Symbols:
+//! - `V_max = min(U, max_sources)`: the most voltage sources the channel is dimensioned for.
+//!   One transmitter moves a bus held by `V` equal voltage sources by about `a^pt/V`, so
+//!   `a_min = a^pt/(1.25·V_max)` is the weakest single transmitter expected, with 25 % of
+//!   margin for loads and lines; the carrier-sense threshold is `θ = a_min/2`;
+//! - differential carrier sensing (request slots, recovery rounds, polls) compares the mean of
+//!   `n` samples after the guard with the mean of the `n` samples before the slot, so its
+//!   noise is `σ_d = σ·√(2/n)`; `n` is the smallest count with `θ/σ_d ≥ z` = [`SENSE_Z`] (an
+//!   error rate of `Q(z)` ≈ 1e-9 per slot), and the slot is `σ_s' = max(σ_s, τ + n·T^pc)`;
+//! - `T^cl = b_slot·T^pt + T^s + τ`: one slot of the main round, a claim without its id
+//!   ([`SLOT_CLAIM_BITS`]), the settling `T^s` = [`SETTLE_SYMBOLS`] symbol periods and the
+//!   guard; the main round is `T^c = U·T^cl`, without contention, collision or sensing. The
+//!   bus answers a reference step in two parts: the fast droop response within τ, and a slow
+//!   one with the time constant of the primary PI (`K_p/K_i` = 18 ms in Table II) that a run
+//!   of equal symbols charges; `T^s` lets it decay before the next frame;
+//! - `T^dt' = b_claim·T^pt + T^s + τ + n·T^pc`: a claim with its id in a recovery round or a
+//!   repair, and the next slot's reference window; each of the `R` recovery rounds lasts
+//!   `T^r = K·T^dt' + B_r·σ_s'`;
 //! - a request slot after each round lasts `T^q = τ + n·T^pc + T^s + τ` (raise, sense, settle);
-//! - the announcement of `M` busy intervals lasts `T^a(M) = M·((9 + M)·T^pt + T^s + τ)`;
-//! - `T^PTCh(M) = T^c + T^q + T^a(M)` without a collision, at most
-//!   `T^c + R·(T^q + T^r) + T^a(M)` with every recovery round.
+//! - the announcements of `M = U` slots last `T^a(M) = M·(b_a(M)·T^pt + T^s + τ)`;
+//! - `T^PTCh ≤ T^c + R·(T^q + T^r) + T^a(M) + T^rep(M) + T^rp(M)` with every recovery
+//!   round, one repair round and the cut-off report.
 
-use crate::powertalk::dimensioning::{DimensionError, backoff_window, collision_free_probability};
+use crate::powertalk::dimensioning::DimensionError;
 use crate::powertalk::mac::ContentionParams;
-use crate::powertalk::phy::{PhyParams, q_function};
-use crate::powertalk::resilient::frames::{CLAIM_BITS, announce_bits};
+use crate::powertalk::phy::{PhyParams, q_function, samples_in_window};
+use crate::powertalk::resilient::frames::{CLAIM_BITS, SLOT_CLAIM_BITS, announce_bits};
 use crate::time::Span;
 
-/// Margin on `a^pt/U` for the weakest transmitter: loads and line resistances absorb part of
-/// a transmitter's current step besides the `U` droop resistances.
+/// Margin on `a^pt/V_max` for the weakest transmitter: loads and line resistances absorb
+/// part of a transmitter's current step besides the droop resistances.
 pub const WEAKEST_MARGIN: f64 = 1.25;
 /// z of the carrier-sense error target, `Q(6)` ≈ 1e-9 per slot.
 pub const SENSE_Z: f64 = 6.0;
 /// T^s, settling after every transmission, in symbol periods (module doc).
 pub const SETTLE_SYMBOLS: f64 = 4.0;
+/// The default most voltage sources the channel is dimensioned for (`[powertalk]
+/// max_sources`): 16, more than any set selected on the paper's grids.
+pub const MAX_SOURCES: usize = 16;
 
 /// Inputs of the resilient dimensioning.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResilientParams {
     /// U, the commissioned DERs (every DER that may take part, online or not).
     pub ders: usize,
-    /// p*_c, target probability of no collision in the main round.
-    pub target_pc: f64,
-    /// σ_s, the smallest CSMA slot [s]; lengthened for the sensing window if needed.
+    /// The most voltage sources in force the sensing is dimensioned for (`V_max = min(U,
+    /// max_sources)`).
+    pub max_sources: usize,
+    /// σ_s, the smallest CSMA slot of the recovery rounds [s]; lengthened for the sensing
+    /// window if needed.
     pub slot: f64,
     /// T^pt, a^pt, τ.
     pub phy: PhyParams,
@@ -65,7 +72,7 @@ impl ResilientParams {
     /// Table II with nine DERs and the default recovery (3 rounds of B_r = 20, K = 2).
     pub const CASE_STUDY: ResilientParams = ResilientParams {
         ders: 9,
-        target_pc: 0.8,
+        max_sources: MAX_SOURCES,
         slot: 0.003,
         phy: PhyParams::PAPER,
         sample_period: 1e-4,
@@ -81,22 +88,24 @@ impl ResilientParams {
 pub struct ResilientLayout {
     /// U.
     pub ders: usize,
-    /// a_min = a^pt/(1.25·U) [V].
+    /// V_max = min(U, max_sources).
+    pub sources: usize,
+    /// a_min = a^pt/(1.25·V_max) [V].
     pub weakest: f64,
     /// θ = a_min/2 [V].
     pub threshold: f64,
     /// n, samples of each carrier-sense window (and of the reference before the slot).
     pub sense_samples: usize,
-    /// σ_s', the slot [s].
+    /// N, samples averaged in each symbol (after the guard).
+    pub symbol_samples: usize,
+    /// σ_s', the slot of the recovery rounds [s].
     pub slot: f64,
-    /// T^dt', one claim, T^s and τ to settle, and the next reference window [s].
+    /// T^cl, one slot of the main round: a claim without its id, T^s and τ [s].
+    pub claim_slot: f64,
+    /// T^c = U·T^cl, the main round [s].
+    pub t_main: f64,
+    /// T^dt', one claim with its id, T^s and τ to settle, and the next reference window [s].
     pub t_dt: f64,
-    /// B, back-off window of the main round.
-    pub backoff_window: u64,
-    /// p_c, probability of no collision in the main round.
-    pub p_c: f64,
-    /// T^c, the main round [s].
-    pub t_contention: f64,
     /// R.
     pub rounds: usize,
     /// B_r.
@@ -109,6 +118,8 @@ pub struct ResilientLayout {
     pub t_request: f64,
     /// T^pc [s].
     pub sample_period: f64,
+    /// σ, rms noise of one sample [V].
+    pub noise: f64,
     /// T^s, settling after every transmission [s].
     pub settle: f64,
     /// T^pt [s].
@@ -122,35 +133,26 @@ pub struct ResilientLayout {
     pub tag_bits: usize,
 }
 
-/// The frame-dependent durations for claims of `claim_bits` symbols: T^dt', T^c and T^r [s].
-fn claim_times(
-    claim_bits: usize,
-    symbol: f64,
-    settle: f64,
-    guard: f64,
-    window_time: f64,
-    (ders, window, slot): (usize, u64, f64),
-    (frames, recovery_window): (usize, u64),
-) -> (f64, f64, f64) {
-    let t_dt = claim_bits as f64 * symbol + settle + guard + window_time;
-    let t_contention = ders as f64 * t_dt + window as f64 * slot;
-    let t_round = frames as f64 * t_dt + recovery_window as f64 * slot;
-    (t_dt, t_contention, t_round)
-}
-
-/// The channel's miss probability ([`ResilientLayout::miss`]): computed on demand, since the
-/// exact MAC model costs O(B·U³) and the DERs do not need it to run the channel.
+/// The channel's miss probability ([`ResilientLayout::miss`]), for independent Gaussian
+/// noise of σ per sample and every transmitter at `a_min`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Miss {
-    /// P(some DER's claim never gets through) by the MAC alone ([`unresolved_probability`]).
-    pub p_unresolved: f64,
-    /// Slots sensed by each DER in the worst case: the main round's `B`, and per recovery
-    /// round its `B_r` and its request slot.
+    /// p_f, a claim of the main round lost at one receiver: a symbol out of the collision
+    /// band or of the wrong sign, or a preamble below θ ([`frame_loss`]).
+    pub p_frame: f64,
+    /// P(some DER misses some claim of the main round) = `1 − (1 − p_f)^(U²)`: what the
+    /// recovery rounds (a DER that missed its own claim) and the repair (one that missed
+    /// another's) bring back.
+    pub p_main: f64,
+    /// Slots a DER senses at worst: per recovery round its `B_r` and its request slot, and
+    /// the two polls of `U + 1` slots (repair, report).
     pub sensed_slots: f64,
     /// The carrier-sense part, `U · sensed_slots · p_sense`.
     pub p_sense_total: f64,
-    /// P(some online DER is missing from the roster): `p_unresolved` plus the carrier-sense
-    /// part (at most 1).
+    /// P(some online DER missing from some DER's roster within the worst case's one repair
+    /// round): the misses of the main round concern two claims or more (one repair round
+    /// brings one claim back to every DER that needs it), `1 − q^(U²) − U·(1 − q^U)·q^(U(U−1))`
+    /// with `q = 1 − p_f`, plus the carrier-sense part (at most 1).
     pub p_miss: f64,
 }
 
@@ -159,9 +161,11 @@ pub struct Miss {
 /// the ones built from them exact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResilientTiming {
-    /// σ_s', the slot.
+    /// σ_s', the slot of the recovery rounds.
     pub slot: Span,
-    /// T^dt', one claim, T^s and τ to settle, and the next reference window.
+    /// T^cl, one slot of the main round.
+    pub claim_slot: Span,
+    /// T^dt', one claim with its id, T^s and τ to settle, and the next reference window.
     pub t_dt: Span,
     /// T^q, one request slot.
     pub t_request: Span,
@@ -188,6 +192,7 @@ impl ResilientLayout {
     pub fn timing(&self) -> ResilientTiming {
         ResilientTiming {
             slot: Span::from_secs(self.slot),
+            claim_slot: Span::from_secs(self.claim_slot),
             t_dt: Span::from_secs(self.t_dt),
             t_request: Span::from_secs(self.t_request),
             window: Span::period(self.sample_period).times(self.sense_samples),
@@ -195,32 +200,19 @@ impl ResilientLayout {
         }
     }
 
-    /// The timing of round `r` (0 = main round, 1 ..= R recovery rounds).
-    pub fn round(&self, r: usize) -> ContentionParams {
+    /// The timing of a recovery round.
+    pub fn recovery(&self) -> ContentionParams {
         ContentionParams {
             slot: self.slot,
             transmission: self.t_dt,
-            duration: if r == 0 {
-                self.t_contention
-            } else {
-                self.t_round
-            },
-        }
-    }
-
-    /// Back-off window of round `r`.
-    pub fn window(&self, r: usize) -> u64 {
-        if r == 0 {
-            self.backoff_window
-        } else {
-            self.recovery_window
+            duration: self.t_round,
         }
     }
 
     /// The main round and every recovery round with its request slot: the longest the
     /// rounds can take [s].
     pub fn t_rounds(&self) -> f64 {
-        self.t_contention + self.rounds as f64 * (self.t_request + self.t_round)
+        self.t_main + self.rounds as f64 * (self.t_request + self.t_round)
     }
 
     /// One announcement slot among `m` (one per commissioned DER), settling and guard
@@ -230,23 +222,18 @@ impl ResilientLayout {
     }
 
     /// The same channel with a tag of `bits` symbols on every claim (docs/security.md, "A tag
-    /// on power-talk claims"; [`crate::powertalk::resilient::frames::ClaimTag`]): T^dt' grows
-    /// by `bits·T^pt`, and with it T^c (U claims), T^r (K claims) and T^rep (one claim). The
-    /// announcements, slots, windows and the MAC are unchanged.
+    /// on power-talk claims"; [`crate::powertalk::resilient::frames::ClaimTag`]): T^cl and
+    /// T^dt' grow by `bits·T^pt`, and with them T^c (U claims), T^r (K claims) and T^rep (one
+    /// claim). The announcements, slots, windows and polls are unchanged.
     pub fn with_tag(&self, bits: usize) -> ResilientLayout {
-        let (t_dt, t_contention, t_round) = claim_times(
-            CLAIM_BITS + bits,
-            self.symbol,
-            self.settle,
-            self.guard,
-            self.sense_samples as f64 * self.sample_period,
-            (self.ders, self.backoff_window, self.slot),
-            (self.recovery_frames, self.recovery_window),
-        );
+        let extra = (bits as f64 - self.tag_bits as f64) * self.symbol;
+        let claim_slot = self.claim_slot + extra;
+        let t_dt = self.t_dt + extra;
         ResilientLayout {
+            claim_slot,
+            t_main: self.ders as f64 * claim_slot,
             t_dt,
-            t_contention,
-            t_round,
+            t_round: self.recovery_frames as f64 * t_dt + self.recovery_window as f64 * self.slot,
             tag_bits: bits,
             ..*self
         }
@@ -259,23 +246,35 @@ impl ResilientLayout {
 
     /// The miss probability of this channel.
     pub fn miss(&self) -> Miss {
+        let u = self.ders as f64;
         let sensed_slots =
-            self.backoff_window as f64 + self.rounds as f64 * (self.recovery_window as f64 + 1.0);
-        // Only K claims fit in a recovery round when T^dt' > B_r·σ_s', the exact model's
-        // premise; otherwise more fit and the model is an upper bound.
-        let p_unresolved = unresolved_probability(
-            self.ders,
-            self.backoff_window,
-            self.rounds,
-            self.recovery_window,
-            self.recovery_frames,
+            self.rounds as f64 * (self.recovery_window as f64 + 1.0) + 2.0 * (u + 1.0);
+        let payload = SLOT_CLAIM_BITS - 2 + self.tag_bits;
+        let sigma_n = self.noise / (self.symbol_samples as f64).sqrt();
+        let p_frame = frame_loss(
+            FrameNoise {
+                amplitude: self.weakest,
+                sigma: sigma_n,
+                threshold: self.threshold,
+                band: crate::dvsss::COLLISION_BAND,
+                ceiling: crate::powertalk::rx::MIDPOINT_CEILING,
+            },
+            payload / 2,
+            payload - payload / 2,
         );
-        let p_sense_total = self.ders as f64 * sensed_slots * self.p_sense;
+        // In logs: (1 − p_f)^(U²) underflows to nothing only when p_main is 1 anyway.
+        let ln_q = (-p_frame).ln_1p();
+        let all = (u * u * ln_q).exp();
+        let p_main = -(u * u * ln_q).exp_m1();
+        let one_claim = u * -(u * ln_q).exp_m1() * (u * (u - 1.0) * ln_q).exp();
+        let p_two = (1.0 - all - one_claim).max(0.0);
+        let p_sense_total = u * sensed_slots * self.p_sense;
         Miss {
-            p_unresolved,
+            p_frame,
+            p_main,
             sensed_slots,
             p_sense_total,
-            p_miss: (p_unresolved + p_sense_total).min(1.0),
+            p_miss: (p_two + p_sense_total).min(1.0),
         }
     }
 
@@ -298,11 +297,11 @@ impl ResilientLayout {
         self.t_rounds() + self.t_announce(m) + self.t_repair(m) + self.t_report(m)
     }
 
-    /// T^PTCh(M) without a collision and with every DER on the wireless network: the main
+    /// T^PTCh(M) without a lost claim and with every DER on the wireless network: the main
     /// round, one idle request slot, `m` announcements, the idle repair request slot and the
     /// idle report request slot [s].
     pub fn t_channel_quiet(&self, m: usize) -> f64 {
-        self.t_contention + 3.0 * self.t_request + self.t_announce(m)
+        self.t_main + 3.0 * self.t_request + self.t_announce(m)
     }
 }
 
@@ -318,8 +317,14 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         }
     }
     crate::powertalk::dimensioning::check_guard(p.phy.guard, p.phy.symbol)?;
-    let window = backoff_window(p.ders, p.target_pc)?;
-    let weakest = p.phy.amplitude / (WEAKEST_MARGIN * p.ders as f64);
+    if p.ders == 0 {
+        return Err(DimensionError::NoDers);
+    }
+    if p.ders > crate::powertalk::dimensioning::MAX_DERS {
+        return Err(DimensionError::TooManyDers(p.ders));
+    }
+    let sources = p.ders.min(p.max_sources.max(1));
+    let weakest = p.phy.amplitude / (WEAKEST_MARGIN * sources as f64);
     let threshold = 0.5 * weakest;
     let noise = p.noise.max(0.0);
     // θ/(σ·√(2/n)) ≥ z  ⟺  n ≥ 2·(z·σ/θ)².
@@ -329,45 +334,43 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     let window_time = sense_samples as f64 * tpc;
     let slot = p.slot.max(p.phy.guard + window_time);
     let settle = SETTLE_SYMBOLS * p.phy.symbol;
-    let (t_dt, t_contention, t_round) = claim_times(
-        CLAIM_BITS,
-        p.phy.symbol,
-        settle,
-        p.phy.guard,
-        window_time,
-        (p.ders, window, slot),
-        (p.recovery_frames, p.recovery_window),
-    );
+    let claim_slot = SLOT_CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard;
+    let t_main = p.ders as f64 * claim_slot;
+    let t_dt = CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard + window_time;
+    let t_round = p.recovery_frames as f64 * t_dt + p.recovery_window as f64 * slot;
     let t_request = 2.0 * p.phy.guard + window_time + settle;
-    let p_c = collision_free_probability(window, p.ders);
     let p_sense = if noise == 0.0 {
         0.0
     } else {
         q_function(threshold / (noise * (2.0 / sense_samples as f64).sqrt()))
     };
+    let timing = p.phy.timing();
+    let symbol_samples = samples_in_window(timing.guard, timing.symbol, Span::period(tpc));
     crate::powertalk::dimensioning::check_finite(&[
         ("slot", slot),
+        ("T^cl", claim_slot),
         ("T^dt", t_dt),
-        ("T^c", t_contention),
         ("recovery round", t_round),
         ("request", t_request),
     ])?;
     let layout = ResilientLayout {
         ders: p.ders,
+        sources,
         weakest,
         threshold,
         sense_samples,
+        symbol_samples,
         slot,
+        claim_slot,
+        t_main,
         t_dt,
-        backoff_window: window,
-        p_c,
-        t_contention,
         rounds: p.rounds,
         recovery_window: p.recovery_window,
         recovery_frames: p.recovery_frames,
         t_round,
         t_request,
         sample_period: tpc,
+        noise,
         settle,
         symbol: p.phy.symbol,
         guard: p.phy.guard,
@@ -379,115 +382,72 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     Ok(layout)
 }
 
-/// The probability that some of `ders` (U) DERs has not got its claim through after the main
-/// round (window `window`, B) and `rounds` (R) recovery rounds (window `recovery_window`, B_r,
-/// room for `frames`, K, claims each), counting collisions only (an ideal PHY).
+/// The noise a frame is received with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameNoise {
+    /// a, the frame's amplitude at the receiver [V].
+    pub amplitude: f64,
+    /// σ_N = σ/√N, the noise of one symbol's mean [V].
+    pub sigma: f64,
+    /// θ [V]: a preamble below it is noise.
+    pub threshold: f64,
+    /// The collision rule's relative band: a symbol is kept from `(1 − band)·â` on.
+    pub band: f64,
+    /// The largest symbol kept, in units of `â` ([`crate::powertalk::rx::MIDPOINT_CEILING`]).
+    pub ceiling: f64,
+}
+
+/// The probability that a frame with `ones` payload symbols 1 and `zeros` payload symbols 0
+/// after its preamble `1 0` is lost at a receiver deciding against the preamble's midpoint
+/// ([`crate::powertalk::rx::FrameRx`] with `midpoint`), on an ideal bus with independent
+/// Gaussian noise of `sigma` on every symbol's mean.
 ///
-/// Main round: every counter distinct from the others gets through; the DERs that share a
-/// counter collide. The distribution of the number `n` of colliding DERs is computed exactly
-/// by dynamic programming over the `B` counter values (each value takes `k` of the remaining
-/// DERs in `C(U − u, k)` ways, out of `B^U` equally likely assignments). A recovery round of
-/// `n` contenders: each draws a counter in `[0, B_r)`; the `K` smallest distinct values are
-/// sent (the later ones do not fit), a value drawn once gets through, a value drawn by several
-/// collides again; computed the same way. The rounds chain as a Markov chain on `n`.
-pub fn unresolved_probability(
-    ders: usize,
-    window: u64,
-    rounds: usize,
-    recovery_window: u64,
-    frames: usize,
-) -> f64 {
-    // Pascal's triangle up to U, once.
-    let mut pascal = vec![vec![1.0f64; 1]; ders + 1];
-    for n in 1..=ders {
-        let prev = &pascal[n - 1];
-        let row: Vec<f64> = (0..=n)
-            .map(|k| {
-                if k == 0 || k == n {
-                    1.0
-                } else {
-                    prev[k - 1] + prev[k]
-                }
-            })
-            .collect();
-        pascal[n] = row;
+/// With the preamble's noises `e_0`, `e_1`, the learned amplitude is `â = a + D` and the
+/// midpoint `o = S`, `D = (e_0 − e_1)/2` and `S = (e_0 + e_1)/2` independent, each of
+/// variance `σ_N²/2`. A payload symbol is kept when its soft value `±a + e − o` lies within
+/// `[â(1 − b), â·c]` in magnitude on its own side (`c` the ceiling): for a 1,
+/// `e ∈ [S − a·b + D(1 − b), S + a(c − 1) + D·c]`, for a 0 the mirror image with `−S`. Given `D` and `S` the symbols are
+/// independent, so the frame survives with `E[1{a + D ≥ θ}·p₁(D, S)^ones·p₀(D, S)^zeros]`,
+/// integrated on a grid of ±8 standard deviations in `D` and `S`.
+pub fn frame_loss(n: FrameNoise, ones: usize, zeros: usize) -> f64 {
+    if n.sigma == 0.0 {
+        return if n.amplitude >= n.threshold { 0.0 } else { 1.0 };
     }
-    let binom = |n: usize, k: usize| pascal[n][k];
-    // Main round: dp[u][c] = P-weight of u DERs placed with c of them in shared counters.
-    let u_max = ders;
-    let mut dp = vec![vec![0.0; u_max + 1]; u_max + 1];
-    dp[0][0] = 1.0;
-    let scale = 1.0 / window as f64;
-    for _ in 0..window {
-        let mut next = vec![vec![0.0; u_max + 1]; u_max + 1];
-        for u in 0..=u_max {
-            for c in 0..=u {
-                let w = dp[u][c];
-                if w == 0.0 {
-                    continue;
-                }
-                for k in 0..=u_max - u {
-                    let shared = if k >= 2 { k } else { 0 };
-                    next[u + k][c + shared] += w * binom(u_max - u, k);
-                }
-            }
-        }
-        dp = next;
-        // Each value is drawn with probability 1/B per DER: scale once per DER placed, i.e.
-        // B^-U in all; spread it over the rounds of the loop to stay in range.
-        for row in dp.iter_mut() {
-            for x in row.iter_mut() {
-                *x *= scale.powf(ders as f64 / window as f64);
-            }
+    let sd = n.sigma / std::f64::consts::SQRT_2;
+    let phi = |x: f64| 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2);
+    let density = |z: f64| (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    // P(e ∉ [lo, hi]) for e ~ N(0, σ_N²), from both tails: exact where it is tiny.
+    let outside = |lo: f64, hi: f64| (phi(lo / n.sigma) + phi(-hi / n.sigma)).min(1.0);
+    let (a, b, c) = (n.amplitude, n.band, n.ceiling);
+    const STEPS: usize = 160;
+    const REACH: f64 = 8.0;
+    // A preamble below θ is lost whatever the rest: a + D < θ, exactly.
+    let weak = phi((n.threshold - a) / sd);
+    // The rest over D from θ − a (or −8 sd) to 8 sd and S over ±8 sd, trapezoids; a frame
+    // is lost with 1 − Π p_i, from the symbols' tails so that tiny losses keep their digits.
+    let from = ((n.threshold - a) / sd).max(-REACH);
+    if from >= REACH {
+        return weak.min(1.0);
+    }
+    let hd = (REACH - from) / STEPS as f64;
+    let hs = 2.0 * REACH / STEPS as f64;
+    let trapezoid = |k: usize| if k == 0 || k == STEPS { 0.5 } else { 1.0 };
+    let mut lost = 0.0;
+    for i in 0..=STEPS {
+        let zd = from + hd * i as f64;
+        let d = zd * sd;
+        let wd = trapezoid(i) * hd * density(zd);
+        for j in 0..=STEPS {
+            let zs = -REACH + hs * j as f64;
+            let s = zs * sd;
+            let ws = trapezoid(j) * hs * density(zs);
+            let one = outside(s - a * b + d * (1.0 - b), s + a * (c - 1.0) + d * c);
+            let zero = outside(-s - a * b + d * (1.0 - b), -s + a * (c - 1.0) + d * c);
+            let kept_ln = ones as f64 * (-one).ln_1p() + zeros as f64 * (-zero).ln_1p();
+            lost += wd * ws * -kept_ln.exp_m1();
         }
     }
-    let mut pending: Vec<f64> = dp[u_max].clone();
-    let total: f64 = pending.iter().sum();
-    for x in pending.iter_mut() {
-        *x /= total;
-    }
-    for _ in 0..rounds {
-        let mut after = vec![0.0; u_max + 1];
-        after[0] += pending[0];
-        for (n, &pn) in pending.iter().enumerate().skip(1) {
-            if pn == 0.0 {
-                continue;
-            }
-            // dp over counter values: state (placed, sent, resolved).
-            let mut st = vec![vec![vec![0.0; n + 1]; frames + 1]; n + 1];
-            st[0][0][0] = 1.0;
-            for _ in 0..recovery_window {
-                let mut nx = vec![vec![vec![0.0; n + 1]; frames + 1]; n + 1];
-                for u in 0..=n {
-                    for s in 0..=frames {
-                        for r in 0..=n {
-                            let w = st[u][s][r];
-                            if w == 0.0 {
-                                continue;
-                            }
-                            for k in 0..=n - u {
-                                let ways = w * binom(n - u, k);
-                                if k == 0 || s == frames {
-                                    nx[u + k][s][r] += ways;
-                                } else {
-                                    nx[u + k][s + 1][r + usize::from(k == 1)] += ways;
-                                }
-                            }
-                        }
-                    }
-                }
-                st = nx;
-            }
-            let norm: f64 = st[n].iter().flatten().sum();
-            for by_sent in &st[n] {
-                for (r, &w) in by_sent.iter().enumerate() {
-                    after[n - r] += pn * w / norm;
-                }
-            }
-        }
-        pending = after;
-    }
-    1.0 - pending[0]
+    (weak + lost).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]
@@ -496,7 +456,7 @@ mod tests {
 
     /// A b-symbol tag costs b·T^pt on each of the U claims of the main round, the R·K of the
     /// recovery rounds and the repair's claim: 16·b·10 ms at the case study, 2.56 s for
-    /// b = 16 (the worst case, 9.56 s untagged, becomes 12.12 s).
+    /// b = 16 (the worst case, 8.1218 s untagged, becomes 10.6818 s).
     #[test]
     fn a_tag_lengthens_every_claim() {
         let l = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
@@ -504,149 +464,167 @@ mod tests {
         let t = l.with_tag(16);
         assert_eq!(t.tag_bits, 16);
         assert!((t.t_dt - l.t_dt - 0.16).abs() < 1e-12);
+        assert!((t.claim_slot - l.claim_slot - 0.16).abs() < 1e-12);
         assert_eq!(t.announce_slot(9), l.announce_slot(9));
         let claims = 9 + 3 * 2 + 1;
         assert!((t.t_channel(9) - l.t_channel(9) - claims as f64 * 0.16).abs() < 1e-9);
         assert!(
-            (t.t_channel(9) - 12.1248).abs() < 1e-4,
+            (t.t_channel(9) - 10.6818).abs() < 1e-4,
             "{}",
             t.t_channel(9)
         );
-        // Slots, windows and the back-off are those of the untagged channel.
-        assert_eq!(
-            (t.slot, t.backoff_window, t.t_request),
-            (l.slot, l.backoff_window, l.t_request)
-        );
-        assert_eq!(t.with_tag(0), l);
+        // Slots, windows and polls are those of the untagged channel.
+        assert_eq!((t.slot, t.t_request), (l.slot, l.t_request));
+        let back = t.with_tag(0);
+        assert!((back.t_channel(9) - l.t_channel(9)).abs() < 1e-12);
+        assert_eq!(back.tag_bits, 0);
     }
 
     #[test]
     fn case_study_numbers() {
         let l = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
-        // a_min = 0.5/11.25 = 0.0444 V, θ = 0.0222 V; n ≥ 2·(6·0.01/0.0222)² = 14.6.
+        // V_max = min(9, 16) = 9: a_min = 0.5/11.25 = 0.0444 V, θ = 0.0222 V;
+        // n ≥ 2·(6·0.01/0.0222)² = 14.6.
+        assert_eq!(l.sources, 9);
         assert!((l.weakest - 0.5 / 11.25).abs() < 1e-12);
-        assert_eq!(l.sense_samples, 15);
+        assert_eq!((l.sense_samples, l.symbol_samples), (15, 72));
         assert!((l.slot - 0.0043).abs() < 1e-12);
+        // A slot of the main round: 22 symbols, T^s and τ; a claim with its id in the
+        // recovery rounds and the repair: 30 symbols, T^s, τ and the reference window.
+        assert!((l.claim_slot - (0.22 + 0.04 + 0.0028)).abs() < 1e-12);
         assert!((l.t_dt - (0.30 + 0.04 + 0.0028 + 0.0015)).abs() < 1e-12);
-        assert_eq!(l.backoff_window, 165);
         assert!(l.p_sense < 1.5e-9 && l.p_sense > 0.5e-9, "{}", l.p_sense);
         let m = l.miss();
-        assert!(m.p_miss < 1e-3, "{}", m.p_miss);
-        assert!(m.p_miss - m.p_unresolved < 1e-5);
-        // Main round 9·0.3443 + 165·0.0043 = 3.8082 s; each recovery round 2·0.3443 + 20·0.0043.
-        assert!((l.t_contention - 3.8082).abs() < 1e-9);
+        assert!(m.p_miss < 1e-6, "{m:?}");
+        // Main round 9·0.2628 s; each recovery round 2·0.3443 + 20·0.0043.
+        assert!((l.t_main - 2.3652).abs() < 1e-9);
         assert!((l.t_round - 0.7746).abs() < 1e-9);
         // Request slots of 2τ + n·T^pc + T^s = 47.1 ms; nine announcements of 18 symbols, T^s
         // and τ.
         assert!((l.t_request - 0.0471).abs() < 1e-12);
         assert!((l.t_announce(9) - 9.0 * 0.2228).abs() < 1e-9);
-        // Without a collision 3.8082 + 0.0471 + 2.0052 + 0.0471 + 0.0471 s (the idle repair
+        // Without a lost claim 2.3652 + 0.0471 + 2.0052 + 0.0471 + 0.0471 s (the idle repair
         // and report requests); with every recovery round, a repair (10 slots of 47.1 ms and
-        // one claim) and a report (10 slots) 6.2733 + 2.0052 + 0.8153 + 0.4710 s, which with
-        // the 0.12 s of settling and baseline fits in T^tc − T^d = 10 s. The announcements
-        // have one slot per commissioned DER (M = U).
-        assert!((l.t_channel_quiet(9) - 5.9547).abs() < 1e-9);
+        // one claim) and a report (10 slots) 4.8303 + 2.0052 + 0.8153 + 0.4710 s.
+        assert!((l.t_channel_quiet(9) - 4.5117).abs() < 1e-9);
         assert!((l.t_repair(9) - 0.8153).abs() < 1e-9);
         assert!((l.t_report(9) - 0.4710).abs() < 1e-9);
-        assert!((l.t_channel(9) - 9.5648).abs() < 1e-9, "{}", l.t_channel(9));
-        assert!(l.t_channel(9) + 0.12 < 10.0);
+        assert!((l.t_channel(9) - 8.1218).abs() < 1e-9, "{}", l.t_channel(9));
         // The same in nanoseconds, as the channel runs.
         let t = l.timing();
         let ns = Span::from_nanos;
         assert_eq!(
-            (t.slot, t.t_dt, t.t_request, t.window, t.settle),
+            (
+                t.slot,
+                t.claim_slot,
+                t.t_dt,
+                t.t_request,
+                t.window,
+                t.settle
+            ),
             (
                 ns(4_300_000),
+                ns(262_800_000),
                 ns(344_300_000),
                 ns(47_100_000),
                 ns(1_500_000),
                 ns(40_000_000)
             )
         );
-        // The rounds, as the channel builds them from the layout.
+        let r = l.recovery().timing();
         assert_eq!(
-            (l.round(0).timing().duration, l.round(2).timing().duration),
-            (ns(3_808_200_000), ns(774_600_000))
-        );
-        assert_eq!(
-            (l.round(2).timing().slot, l.round(2).timing().transmission),
-            (t.slot, t.t_dt)
+            (r.duration, r.slot, r.transmission),
+            (ns(774_600_000), t.slot, t.t_dt)
         );
         assert_eq!(t.t_repair(9), ns(815_300_000));
         assert_eq!(t.t_report(9), ns(471_000_000));
     }
 
-    /// The exact model against a direct simulation of the counters (the model's premises:
-    /// distinct counters get through, K claims a recovery round).
+    /// `frame_loss` against a direct simulation of the decision rule: Gaussian symbol means,
+    /// the preamble's amplitude and midpoint, the band, 200 000 frames at a noise that loses
+    /// about 3 % of them.
     #[test]
-    fn unresolved_probability_matches_a_counter_simulation() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for (u, b, r, w, k) in [
-            (9, 165, 3, 20, 2),
-            (9, 165, 2, 20, 2),
-            (6, 20, 1, 8, 2),
-            (4, 12, 2, 6, 3),
-        ] {
-            let p = unresolved_probability(u, b, r, w, k);
-            let n = 200_000;
-            let mut bad = 0u64;
-            for _ in 0..n {
-                let c: Vec<u64> = (0..u).map(|_| rng.random_range(0..b)).collect();
-                let mut pending: Vec<usize> = (0..u)
-                    .filter(|&i| c.iter().filter(|&&x| x == c[i]).count() > 1)
-                    .collect();
-                for _ in 0..r {
-                    let d: Vec<u64> = pending.iter().map(|_| rng.random_range(0..w)).collect();
-                    let mut values = d.clone();
-                    values.sort_unstable();
-                    values.dedup();
-                    values.truncate(k);
-                    pending = pending
-                        .iter()
-                        .zip(&d)
-                        .filter(|&(_, x)| {
-                            !(values.contains(x) && d.iter().filter(|&y| y == x).count() == 1)
-                        })
-                        .map(|(&i, _)| i)
-                        .collect();
-                }
-                bad += u64::from(!pending.is_empty());
+    fn frame_loss_matches_a_simulation_of_the_decisions() {
+        use crate::testing::{Normal, assert_binomial, rng};
+        let n = FrameNoise {
+            amplitude: 0.04,
+            sigma: 0.01,
+            threshold: 0.02,
+            band: 0.9,
+            ceiling: 3.0,
+        };
+        let (ones, zeros) = (9, 11);
+        let p = frame_loss(n, ones, zeros);
+        let mut r = rng(5);
+        let mut normal = Normal::new();
+        let mut e = || n.sigma * normal.sample(&mut r);
+        let frames = 200_000;
+        let mut lost = 0u64;
+        for _ in 0..frames {
+            let (s0, s1) = (n.amplitude + e(), -n.amplitude + e());
+            let (learned, offset) = (0.5 * (s0 - s1), 0.5 * (s0 + s1));
+            let mut ok = learned >= n.threshold;
+            for k in 0..ones + zeros {
+                let sign = if k < ones { 1.0 } else { -1.0 };
+                let soft = sign * n.amplitude + e() - offset;
+                let m = soft.abs();
+                ok &=
+                    soft * sign > 0.0 && m >= (1.0 - n.band) * learned && m <= n.ceiling * learned;
             }
-            let measured = bad as f64 / n as f64;
-            let sd = (p * (1.0 - p) / n as f64).sqrt();
-            assert!(
-                (measured - p).abs() <= 5.0 * sd + 1e-9,
-                "{u} {b} {r} {w} {k}: {measured} vs {p}"
-            );
+            lost += u64::from(!ok);
         }
+        assert!(p > 0.01 && p < 0.1, "{p}");
+        assert_binomial("frames lost", lost, frames, p);
+        // Noiseless: nothing lost above θ, everything below.
+        let quiet = FrameNoise { sigma: 0.0, ..n };
+        assert_eq!(frame_loss(quiet, 10, 10), 0.0);
+        assert_eq!(
+            frame_loss(
+                FrameNoise {
+                    amplitude: 0.01,
+                    ..quiet
+                },
+                10,
+                10
+            ),
+            1.0
+        );
     }
 
+    /// θ follows V_max = min(U, max_sources), not U; noise lengthens the sensing window.
     #[test]
-    fn the_threshold_does_not_depend_on_the_voltage_sources_and_noise_lengthens_sensing() {
-        let quiet = dimension_resilient(&ResilientParams {
-            noise: 0.0,
-            ..ResilientParams::CASE_STUDY
-        })
-        .unwrap();
+    fn the_threshold_follows_the_sources_dimensioned_and_noise_lengthens_sensing() {
+        let at = |ders, max_sources, noise| {
+            dimension_resilient(&ResilientParams {
+                ders,
+                max_sources,
+                noise,
+                ..ResilientParams::CASE_STUDY
+            })
+            .unwrap()
+        };
+        let quiet = at(9, 16, 0.0);
         assert_eq!(quiet.sense_samples, 2);
         assert!(
             (quiet.slot - 0.003).abs() < 1e-15,
             "σ_s kept when long enough"
         );
-        let noisy = dimension_resilient(&ResilientParams {
-            noise: 0.03,
-            ..ResilientParams::CASE_STUDY
-        })
-        .unwrap();
+        let noisy = at(9, 16, 0.03);
         assert!(noisy.sense_samples > 9 * 14);
         assert!((noisy.threshold - quiet.threshold).abs() < 1e-15);
-        assert!(
-            dimension_resilient(&ResilientParams {
-                ders: 0,
-                ..ResilientParams::CASE_STUDY
-            })
-            .is_err()
-        );
+        // Beyond max_sources the window stays that of max_sources.
+        let (big, capped) = (at(255, 16, 0.01), at(16, 16, 0.01));
+        assert_eq!((big.sources, big.sense_samples), (16, capped.sense_samples));
+        assert!((big.threshold - capped.threshold).abs() < 1e-15);
+        assert_eq!(at(255, 300, 0.01).sources, 255);
+        for ders in [0, 257] {
+            assert!(
+                dimension_resilient(&ResilientParams {
+                    ders,
+                    ..ResilientParams::CASE_STUDY
+                })
+                .is_err()
+            );
+        }
     }
 }

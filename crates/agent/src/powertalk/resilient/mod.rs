@@ -4,7 +4,8 @@
 //! - [`frames`]: the claim (id, P_{u,M} on a 12-bit log scale) and the announcement;
 //! - [`layout`]: θ, the sensing window, the rounds and the announcement phase, the miss
 //!   probability;
-//! - [`round`]: one DER in one CSMA round, with differential carrier sensing;
+//! - [`slots`]: the main round, one claim slot per commissioned DER;
+//! - [`round`]: one DER in one CSMA recovery round, with differential carrier sensing;
 //! - [`announce`]: the announcement schedule (one slot per commissioned DER) and station;
 //! - [`ids`]: the commissioned ids, which key the announcement slots;
 //! - [`channel`]: the whole channel of one DER and the view it leaves.
@@ -15,3 +16,4 @@ pub mod frames;
 pub mod ids;
 pub mod layout;
 pub mod round;
+pub mod slots;

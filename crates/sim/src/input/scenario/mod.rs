@@ -401,13 +401,17 @@ pub struct PowerTalk {
     pub recovery_rounds: u32,
     /// B_r, back-off window of each recovery round [slots]
     pub recovery_window: u32,
+    /// V_max, the most voltage sources the resilient channel's sensing is dimensioned for
+    /// (its threshold follows `a^pt/(1.25·min(U, V_max))`)
+    pub max_sources: u32,
 }
 
 /// The power-talk protocol.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Protocol {
-    /// Recovery rounds, announcements by interval, thresholds for any voltage-source set
-    /// (docs/powertalk.md, "Resilient protocol"); the default.
+    /// A claim slot per commissioned DER, recovery rounds, announcements by commissioned DER,
+    /// thresholds for any voltage-source set up to `max_sources` (docs/powertalk.md,
+    /// "Resilient protocol"); the default.
     Resilient,
     /// The paper's: one contention phase, the token phase in roster order, no
     /// retransmission. Reproduces Table III and Fig. 8 as printed.
@@ -444,6 +448,7 @@ impl Default for PowerTalk {
             protocol: Protocol::Resilient,
             recovery_rounds: 3,
             recovery_window: 20,
+            max_sources: 16,
         }
     }
 }

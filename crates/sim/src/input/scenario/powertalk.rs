@@ -34,6 +34,7 @@ pub const SETTLE: f64 = 0.1;
 pub fn settings(pt: &PowerTalk, control: &Control, ders: usize) -> ResilientSettings {
     ResilientSettings {
         ders,
+        max_sources: pt.max_sources as usize,
         sample_period: control.primary_period,
         noise: pt.noise,
         rounds: pt.recovery_rounds as usize,
@@ -57,7 +58,7 @@ pub fn tagged(r: ResilientSettings, security: &Security) -> ResilientSettings {
 
 /// The resilient channel's dimensioning, for claims with `r`'s tag.
 pub fn layout(pt: &PowerTalk, r: &ResilientSettings) -> Result<ResilientLayout, DimensionError> {
-    dimension_resilient(&r.params(phy(pt), pt.slot, pt.target_pc)).map(|l| l.with_tag(r.tag.bits()))
+    dimension_resilient(&r.params(phy(pt), pt.slot)).map(|l| l.with_tag(r.tag.bits()))
 }
 
 /// The signalling parameters of `[powertalk]`.

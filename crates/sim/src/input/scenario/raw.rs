@@ -395,12 +395,16 @@ pub(crate) struct RawPowerTalk {
     /// channel as printed). Default "resilient".
     #[schemars(with = "Option<RawProtocol>")]
     pub protocol: Opt<RawProtocol>,
-    /// R, resilient protocol: recovery rounds after the main contention round. Default 3.
+    /// R, resilient protocol: recovery rounds after the main round. Default 3.
     #[schemars(with = "Option<i64>", range(min = 0, max = 8))]
     pub recovery_rounds: Opt<i64>,
     /// B_r, resilient protocol: back-off window of a recovery round [slots]. Default 20.
     #[schemars(with = "Option<i64>", range(min = 2, max = 10000))]
     pub recovery_window: Opt<i64>,
+    /// V_max, resilient protocol: the most voltage sources its carrier sensing is
+    /// dimensioned for. Default 16.
+    #[schemars(with = "Option<i64>", range(min = 1, max = 256))]
+    pub max_sources: Opt<i64>,
 }
 
 /// The power-talk protocol.

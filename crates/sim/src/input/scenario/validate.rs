@@ -1265,6 +1265,14 @@ fn powertalk(
             10_000,
             d.recovery_window,
         )?,
+        max_sources: small_int(
+            cx,
+            &t.max_sources,
+            "powertalk.max_sources",
+            1,
+            256,
+            d.max_sources,
+        )?,
     };
     if dynamic && p.discovery >= control.tertiary_period {
         return Err(discovery_too_long(
@@ -1324,11 +1332,10 @@ fn channel_fits(
                 super::powertalk::channel_time(&layout, u, control.primary_period),
                 format!(
                     "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
-                     baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
+                     baseline, a main round of {u} claim slots of {:.4} s, {} recovery rounds of \
                      {:.3} s, announcements in {} slots, a repair of {:.3} s, a cut-off report \
                      of {:.3} s{})",
-                    layout.backoff_window,
-                    layout.slot,
+                    layout.claim_slot,
                     layout.rounds,
                     layout.t_round,
                     u,
@@ -1361,11 +1368,13 @@ fn channel_fits(
     }
     let message = format!(
         "{}, more than control.tertiary_period − powertalk.discovery = {budget:.3} s: \
-         lengthen the tertiary period, shorten the discovery, lower powertalk.target_pc{}",
+         lengthen the tertiary period, shorten the discovery{}",
         what.replace("{needed}", &format!("{needed:.3}")),
         match p.protocol {
-            Protocol::Resilient => " or the recovery, or set protocol = \"paper\"",
-            Protocol::Paper => "",
+            Protocol::Resilient => {
+                ", shorten powertalk.symbol, lower the recovery, or set protocol = \"paper\""
+            }
+            Protocol::Paper => ", lower powertalk.target_pc",
         },
     );
     let at = raw.and_then(|t| t.get_ref().discovery.as_ref());

@@ -229,6 +229,7 @@ impl Scenario {
         o.str("protocol", p.protocol.as_str());
         o.int("recovery_rounds", p.recovery_rounds.into());
         o.int("recovery_window", p.recovery_window.into());
+        o.int("max_sources", p.max_sources.into());
 
         o.header("[run]");
         o.num("duration", self.run.duration);
