@@ -313,13 +313,17 @@ fn select_handles_more_ders_than_the_exhaustive_search() {
     assert_eq!(s.vsc, (0..11).collect::<Vec<_>>());
     assert_eq!(s.j_cq, phi(-3.0));
 
+    // A 65th DER (1 W, unlinked) needs sets wider than a word; the answer stays.
     let mut p = p;
     p.ids.push(64);
     p.capacity.push(1.0);
     p.fixed.push(Fixed::Auto);
-    let err = SelectionError::TooManyDers { count: 65, max: 64 };
-    assert_eq!(select(&p), Err(err.clone()));
-    assert_eq!(select_exhaustive(&p), Err(err));
+    let wide = select(&p).unwrap();
+    assert_eq!((&wide.vsc, wide.optimal), (&s.vsc, true));
+    assert_eq!(
+        select_exhaustive(&p),
+        Err(SelectionError::TooManyForExhaustive { count: 65, max: 24 })
+    );
 }
 
 #[test]

@@ -1,40 +1,21 @@
 //! A validated [`Problem`] as bitsets: the wireless graph `G`, the candidates, the forced
 //! VSCs. Shared by both searches, so they validate, and fail, identically.
 
+use super::bits::{Bits, members};
 use super::quality::j_cq;
 use super::{Fixed, Found, MAX_DERS, Problem, Selection, SelectionError};
 
-/// Bit `i` stands for DER index `i`.
-pub(super) type Set = u64;
-
-/// The set `{0, .., n - 1}`.
-pub(super) fn below(n: usize) -> Set {
-    if n >= 64 { !0 } else { (1 << n) - 1 }
-}
-
-/// Indices of the members of `set`, ascending.
-pub(super) fn members(mut set: Set) -> impl Iterator<Item = usize> {
-    core::iter::from_fn(move || {
-        (set != 0).then(|| {
-            let i = set.trailing_zeros() as usize;
-            set &= set - 1;
-            i
-        })
-    })
-}
-
-#[derive(Debug)]
-pub(super) struct Graph<'a> {
+pub(super) struct Graph<'a, S: Bits> {
     pub problem: &'a Problem,
     /// `N_u`, the wireless neighbours of each DER.
-    pub adj: [Set; MAX_DERS],
+    pub adj: S::Table<S>,
     /// DERs that may be in `V` (not fixed to CSC).
-    pub cand: Set,
+    pub cand: S,
     /// DERs that must be in `V` (fixed to VSC).
-    pub forced: Set,
+    pub forced: S,
 }
 
-impl<'a> Graph<'a> {
+impl<'a, S: Bits> Graph<'a, S> {
     pub fn new(problem: &'a Problem) -> Result<Self, SelectionError> {
         let n = problem.ids.len();
         if n == 0 {
@@ -80,7 +61,9 @@ impl<'a> Graph<'a> {
             });
         }
 
-        let mut adj = [0; MAX_DERS];
+        debug_assert!(n <= S::WIDTH, "{n} DERs in sets of {}", S::WIDTH);
+        let mut adj = S::table(S::EMPTY);
+        let rows = adj.as_mut();
         for &(a, b) in &problem.links {
             if let Some(index) = [a, b].into_iter().find(|&i| i >= n) {
                 return Err(SelectionError::LinkOutOfRange {
@@ -93,18 +76,18 @@ impl<'a> Graph<'a> {
             if a == b {
                 return Err(SelectionError::SelfLoop { id: problem.ids[a] });
             }
-            adj[a] |= 1 << b;
-            adj[b] |= 1 << a;
+            rows[a] = rows[a] | S::bit(b);
+            rows[b] = rows[b] | S::bit(a);
         }
 
-        let mut cand = 0;
-        let mut forced = 0;
+        let mut cand = S::EMPTY;
+        let mut forced = S::EMPTY;
         for (i, &f) in problem.fixed.iter().enumerate() {
             match f {
-                Fixed::Auto => cand |= 1 << i,
+                Fixed::Auto => cand = cand | S::bit(i),
                 Fixed::Vsc => {
-                    cand |= 1 << i;
-                    forced |= 1 << i;
+                    cand = cand | S::bit(i);
+                    forced = forced | S::bit(i);
                 }
                 Fixed::Csc => {}
             }
@@ -115,16 +98,16 @@ impl<'a> Graph<'a> {
             cand,
             forced,
         };
-        if cand == 0 {
+        if cand.is_empty() {
             return Err(SelectionError::AllCsc);
         }
-        if forced != 0 {
+        if !forced.is_empty() {
             // V must contain every forced DER and be connected through candidates only.
-            let first = forced & forced.wrapping_neg();
+            let first = forced.lowest();
             let reach = graph.component(first, cand);
             if let Some(other) = members(forced & !reach).next() {
                 return Err(SelectionError::FixedVscDisconnected {
-                    first: problem.ids[first.trailing_zeros() as usize],
+                    first: problem.ids[first.first()],
                     other: problem.ids[other],
                 });
             }
@@ -133,36 +116,45 @@ impl<'a> Graph<'a> {
     }
 
     /// The DERs adjacent to some member of `set` (members included if adjacent).
-    pub fn neighbours(&self, set: Set) -> Set {
-        members(set).fold(0, |acc, i| acc | self.adj[i])
+    pub fn neighbours(&self, set: S) -> S {
+        let adj = self.adj.as_ref();
+        members(set).fold(S::EMPTY, |acc, i| acc | adj[i])
+    }
+
+    /// `N_i`.
+    pub fn adjacent(&self, i: usize) -> S {
+        self.adj.as_ref()[i]
     }
 
     /// The DERs reachable from `start` (a subset of `within`) inside `G[within]`.
-    pub fn component(&self, start: Set, within: Set) -> Set {
+    pub fn component(&self, start: S, within: S) -> S {
         let mut reach = start;
         let mut fresh = start;
-        while fresh != 0 {
+        while !fresh.is_empty() {
             fresh = self.neighbours(fresh) & within & !reach;
-            reach |= fresh;
+            reach = reach | fresh;
         }
         reach
     }
 
     /// Whether `G[set]`, the subgraph induced by a non-empty `set`, is connected.
-    pub fn is_connected(&self, set: Set) -> bool {
-        self.component(set & set.wrapping_neg(), set) == set
+    pub fn is_connected(&self, set: S) -> bool {
+        self.component(set.lowest(), set) == set
     }
 
     /// `J^cq` of `set`, through the canonical [`j_cq`].
-    pub fn j(&self, set: Set) -> f64 {
-        j_cq(self.problem, |i| set >> i & 1 == 1)
+    pub fn j(&self, set: S) -> f64 {
+        j_cq(self.problem, |i| set.has(i))
     }
 
-    pub fn selection(&self, found: Found) -> Selection {
+    pub fn selection(&self, found: Found<S>) -> Selection {
         Selection {
             vsc: members(found.set).map(|i| self.problem.ids[i]).collect(),
             j_cq: found.j,
             feasible: found.feasible,
+            optimal: found.optimal,
+            size_bound: found.size_bound as usize,
+            j_cq_bound: found.j_bound,
         }
     }
 }

@@ -17,8 +17,11 @@
 //! consensus of the secondary control runs over links between VSC DERs only.
 //!
 //! [`select_exhaustive`] is Alg. 1 as a reference (every subset); [`select`] is an exact
-//! branch and bound over connected sets that returns the same [`Selection`], bit for bit.
+//! branch and bound over connected sets that returns the same [`Selection`], bit for bit,
+//! up to 64 DERs; beyond, up to [`MAX_DERS`], it stops at a work budget ([`NODE_BUDGET`])
+//! and then says so ([`Selection::optimal`]) with the bounds it proved.
 
+mod bits;
 mod exhaustive;
 mod graph;
 mod quality;
@@ -26,13 +29,20 @@ mod robust;
 mod search;
 
 #[cfg(test)]
+mod certified;
+#[cfg(test)]
 mod proptests;
 
 pub use quality::{j_cq, phi};
 pub use robust::{ROBUST_BUDGET, select_robust};
+pub use search::NODE_BUDGET;
 
-/// The most DERs a problem may have: the sets are `u64` bitsets.
-pub const MAX_DERS: usize = 64;
+use bits::{Bits, Wide};
+use graph::Graph;
+
+/// The most DERs a problem may have: the sets are 256-bit bitsets (power talk's ids are 8
+/// bits). Up to 64 DERs the searches use one machine word.
+pub const MAX_DERS: usize = 256;
 
 /// The most candidate DERs (not fixed to CSC) that [`select_exhaustive`] accepts: it
 /// visits `2^U` subsets.
@@ -77,15 +87,30 @@ pub struct Problem {
     pub p_abs: f64,
 }
 
-/// The selected VSC set.
+/// The selected VSC set, and what the search proved about the rule's set `V*` (the one of
+/// the total order above).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Selection {
     /// Ids of the DERs in `V`, ascending.
     pub vsc: Vec<u32>,
     /// `J^cq(V)`, as computed by [`j_cq`].
     pub j_cq: f64,
-    /// Whether `J^cq(V) < p_abs`; if not, `V` is the connected set with the lowest `J^cq`.
+    /// Whether `J^cq(V) < p_abs`; if not, `V` is the connected set with the lowest `J^cq`
+    /// found.
     pub feasible: bool,
+    /// Whether `V = V*` is proven. Always so up to 64 DERs; beyond, `false` when the search
+    /// stopped at [`NODE_BUDGET`]: `V` is then the best set it found, a connected one,
+    /// feasible whenever it found a feasible one.
+    pub optimal: bool,
+    /// `k_lb`, a proven bound on cardinality: no connected set of fewer than `k_lb` DERs
+    /// has `J^cq < p_abs`. When `V` is optimal and feasible, `k_lb` is the least cardinality
+    /// of a feasible set (`|V|` under [`select`]; [`select_robust`] may take a larger set);
+    /// optimal and infeasible, `|V|`. When not optimal, `|V| - k_lb` bounds how many DERs
+    /// too many `V` may have.
+    pub size_bound: usize,
+    /// `J_lb`, a proven lower bound on `J^cq(V*)`; `J^cq(V)` when optimal. When `V` is
+    /// feasible and `|V| = size_bound`, `J^cq(V) - J_lb` bounds its distance from `V*`.
+    pub j_cq_bound: f64,
 }
 
 /// Why a [`Problem`] has no selection.
@@ -133,7 +158,7 @@ pub enum SelectionError {
     /// `p_abs` is outside (0, 1).
     #[error("p_abs = {0} must lie strictly between 0 and 1")]
     BadPAbs(f64),
-    /// More DERs than the bitsets hold.
+    /// More DERs than the bitsets hold ([`MAX_DERS`]).
     #[error("{count} DERs exceed the limit of {max} DERs of the VSC selection")]
     TooManyDers {
         /// Number of DERs.
@@ -187,37 +212,81 @@ pub enum SelectionError {
 /// Selects `V` by the exact branch and bound over connected sets; same result as
 /// [`select_exhaustive`], much faster.
 ///
-/// Exact, so exponential in the worst case: microseconds at the paper's sizes (`U <= 16`),
-/// but up to seconds for, e.g., mid-size sets on a 64-DER lattice. Many tied sets (equal
-/// capacities) cost nothing when the capacities sum exactly in `f64` (whole watts, say);
-/// equal capacities such as 1234.567 W on a dense graph are enumerated tie by tie.
+/// Exact up to 64 DERs, so exponential in the worst case: microseconds at the paper's
+/// sizes (`U <= 16`), but up to seconds for, e.g., mid-size sets on a 64-DER lattice. Many
+/// tied sets (equal capacities) cost nothing when the capacities sum exactly in `f64`
+/// (whole watts, say); equal capacities such as 1234.567 W on a dense graph are enumerated
+/// tie by tie. Beyond 64 DERs it visits at most [`NODE_BUDGET`] search nodes (tens of
+/// milliseconds at 255 DERs), starting from a greedy set, and reports in
+/// [`Selection::optimal`], [`Selection::size_bound`] and [`Selection::j_cq_bound`] what it
+/// proved; the same problem gives the same result on every machine.
 pub fn select(problem: &Problem) -> Result<Selection, SelectionError> {
-    let graph = graph::Graph::new(problem)?;
-    Ok(graph.selection(search::search(&graph)))
+    by_width(problem, plain::<u64>, plain::<Wide>)
+}
+
+fn plain<S: Bits>(graph: &Graph<S>) -> Selection {
+    graph.selection(search::search(graph))
 }
 
 /// Selects `V` as the paper's Alg. 1 does: every subset of the candidates is checked for
 /// connectivity and `J^cq`. A reference for [`select`]; at most
 /// [`MAX_EXHAUSTIVE_CANDIDATES`] DERs not fixed to CSC.
 pub fn select_exhaustive(problem: &Problem) -> Result<Selection, SelectionError> {
-    let graph = graph::Graph::new(problem)?;
-    let count = graph.cand.count_ones() as usize;
+    by_width(problem, every_subset::<u64>, every_subset::<Wide>)?
+}
+
+fn every_subset<S: Bits>(graph: &Graph<S>) -> Result<Selection, SelectionError> {
+    let count = graph.cand.count() as usize;
     if count > MAX_EXHAUSTIVE_CANDIDATES {
         return Err(SelectionError::TooManyForExhaustive {
             count,
             max: MAX_EXHAUSTIVE_CANDIDATES,
         });
     }
-    Ok(graph.selection(exhaustive::search(&graph)))
+    Ok(graph.selection(exhaustive::search(graph)))
+}
+
+/// Validates `problem` and runs `narrow` on its graph in `u64` sets when it has at most 64
+/// DERs, else `wide`.
+fn by_width<T>(
+    problem: &Problem,
+    narrow: fn(&Graph<u64>) -> T,
+    wide: fn(&Graph<Wide>) -> T,
+) -> Result<T, SelectionError> {
+    if problem.ids.len() <= u64::WIDTH {
+        Ok(narrow(&Graph::new(problem)?))
+    } else {
+        Ok(wide(&Graph::new(problem)?))
+    }
 }
 
 /// The outcome of a search, as a bitset over DER indices.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Found {
+struct Found<S> {
     /// `V` as a bitset.
-    set: u64,
+    set: S,
     /// `J^cq(V)`.
     j: f64,
     /// `J^cq(V) < p_abs`.
     feasible: bool,
+    /// [`Selection::optimal`].
+    optimal: bool,
+    /// [`Selection::size_bound`].
+    size_bound: u32,
+    /// [`Selection::j_cq_bound`].
+    j_bound: f64,
+}
+
+impl<S: Bits> Found<S> {
+    /// `set`, proven to be the rule's.
+    fn proven(set: S, j: f64, feasible: bool) -> Self {
+        Found {
+            set,
+            j,
+            feasible,
+            optimal: true,
+            size_bound: set.count(),
+            j_bound: j,
+        }
+    }
 }

@@ -1,4 +1,5 @@
-//! `select` against `select_exhaustive` on random geometric graphs.
+//! `select` against `select_exhaustive` on random geometric graphs; the raw material is
+//! shared with [`super::certified`].
 
 use proptest::prelude::*;
 
@@ -7,7 +8,7 @@ use super::*;
 
 /// Random-ish raw material for one [`Problem`] of `n` DERs.
 #[derive(Clone, Debug)]
-struct Raw {
+pub(super) struct Raw {
     /// Positions in a 1 km square [m].
     pos: Vec<(f64, f64)>,
     /// `rho`, wireless range [m].
@@ -34,7 +35,7 @@ struct Raw {
     integral: bool,
 }
 
-fn raw() -> impl Strategy<Value = Raw> {
+pub(super) fn raw() -> impl Strategy<Value = Raw> {
     // Mostly larger problems, where the searches have room to differ.
     let n = prop_oneof![1 => 1usize..=7, 3 => 8usize..=14];
     n.prop_flat_map(|n| {
@@ -90,7 +91,7 @@ fn raw() -> impl Strategy<Value = Raw> {
     })
 }
 
-fn build(r: &Raw) -> Problem {
+pub(super) fn build(r: &Raw) -> Problem {
     let n = r.pos.len();
     let ids = r
         .gap
@@ -168,6 +169,32 @@ proptest! {
     }
 }
 
+/// Whether the DER indices `set` (non-empty) induce a connected subgraph of `p`'s links,
+/// by a plain search over the link list.
+pub(super) fn connected(p: &Problem, set: &[usize]) -> bool {
+    let n = p.ids.len();
+    let mut adjacent = vec![false; n * n];
+    for &(a, b) in &p.links {
+        adjacent[a * n + b] = true;
+        adjacent[b * n + a] = true;
+    }
+    let Some(&first) = set.first() else {
+        return false;
+    };
+    let mut seen = vec![first];
+    let mut i = 0;
+    while i < seen.len() {
+        let u = seen[i];
+        for &v in set {
+            if !seen.contains(&v) && adjacent[u * n + v] {
+                seen.push(v);
+            }
+        }
+        i += 1;
+    }
+    seen.len() == set.len()
+}
+
 /// The robust rule by brute force over every subset: the plain selection if it is
 /// infeasible or survives the loss of any member; else, of the connected feasible
 /// surviving sets containing the forced DERs and at least as large, the smallest, then the
@@ -176,28 +203,7 @@ fn robust_by_brute_force(p: &Problem) -> Result<Selection, SelectionError> {
     let plain = select_exhaustive(p)?;
     let n = p.ids.len();
     let index = |id: u32| p.ids.iter().position(|&x| x == id).unwrap();
-    let adjacent = |a: usize, b: usize| {
-        p.links
-            .iter()
-            .any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b))
-    };
-    let connected = |set: &[usize]| {
-        let Some(&first) = set.first() else {
-            return false;
-        };
-        let mut seen = vec![first];
-        let mut i = 0;
-        while i < seen.len() {
-            let u = seen[i];
-            for &v in set {
-                if !seen.contains(&v) && adjacent(u, v) {
-                    seen.push(v);
-                }
-            }
-            i += 1;
-        }
-        seen.len() == set.len()
-    };
+    let connected = |set: &[usize]| connected(p, set);
     let survives = |set: &[usize]| {
         set.len() < 3
             || (0..set.len()).all(|k| {
@@ -235,6 +241,10 @@ fn robust_by_brute_force(p: &Problem) -> Result<Selection, SelectionError> {
             vsc: set.iter().map(|&i| p.ids[i]).collect(),
             j_cq: j,
             feasible: true,
+            optimal: true,
+            // No feasible set is smaller than the plain one.
+            size_bound: plain.vsc.len(),
+            j_cq_bound: j,
         },
         None => plain,
     })

@@ -12,45 +12,54 @@
 //! The search grows the connected candidate sets level by level from the cardinality of the
 //! plain selection up; the first level with a feasible surviving set gives the one of lowest
 //! `J^cq`, then lowest id list. When there is none, or the enumeration would visit more than
-//! [`ROBUST_BUDGET`] sets, the plain selection stands: the rule never leaves a problem
+//! [`ROBUST_BUDGET`] sets, or the plain selection is not proven optimal (beyond 64 DERs, at
+//! the search's node budget), the plain selection stands: the rule never leaves a problem
 //! without the set Alg. 1 gives, and every agent, visiting the same sets in the same order,
 //! reaches the same answer.
 
-use super::graph::{Graph, Set, members};
-use super::{Found, Problem, Selection, SelectionError, search};
+use super::bits::{Bits, Wide, members};
+use super::graph::Graph;
+use super::{Found, Problem, Selection, SelectionError, by_width, search};
 
 /// The most connected sets the robust search visits before it keeps the plain selection.
 pub const ROBUST_BUDGET: usize = 200_000;
 
 /// [`super::select`], preferring sets that survive the loss of any one member.
 pub fn select_robust(problem: &Problem) -> Result<Selection, SelectionError> {
-    let graph = Graph::new(problem)?;
-    let plain = search::search(&graph);
-    if !plain.feasible || survives_a_loss(&graph, plain.set) {
-        return Ok(graph.selection(plain));
+    by_width(problem, robust::<u64>, robust::<Wide>)
+}
+
+fn robust<S: Bits>(graph: &Graph<S>) -> Selection {
+    let plain = search::search(graph);
+    if !plain.optimal || !plain.feasible || survives_a_loss(graph, plain.set) {
+        return graph.selection(plain);
     }
-    let found = surviving(&graph, plain.set.count_ones()).unwrap_or(plain);
-    Ok(graph.selection(found))
+    let found = surviving(graph, plain.set.count()).map_or(plain, |f| Found {
+        // What the plain search proved about cardinality holds for every set.
+        size_bound: plain.size_bound,
+        ..f
+    });
+    graph.selection(found)
 }
 
 /// Whether `G[set]` stays connected without any one of its members.
-pub(super) fn survives_a_loss(graph: &Graph, set: Set) -> bool {
-    set.count_ones() < 3 || members(set).all(|i| graph.is_connected(set & !(1 << i)))
+pub(super) fn survives_a_loss<S: Bits>(graph: &Graph<S>, set: S) -> bool {
+    set.count() < 3 || members(set).all(|i| graph.is_connected(set & !S::bit(i)))
 }
 
 /// The best feasible surviving set of the smallest cardinality `>= k` that has one.
-fn surviving(graph: &Graph, k: u32) -> Option<Found> {
+fn surviving<S: Bits>(graph: &Graph<S>, k: u32) -> Option<Found<S>> {
     let p_abs = graph.problem.p_abs;
     // Each level sorted and without duplicates: the sets in ascending bitset order, the same
     // for every agent.
-    let mut level: Vec<Set> = members(graph.cand).map(|i| 1 << i).collect();
+    let mut level: Vec<S> = members(graph.cand).map(S::bit).collect();
     let mut visited = level.len();
     let mut size = 1;
     loop {
         if size >= k {
             let best = level
                 .iter()
-                .filter(|&&s| s & graph.forced == graph.forced && survives_a_loss(graph, s))
+                .filter(|&&s| (s & graph.forced) == graph.forced && survives_a_loss(graph, s))
                 .map(|&s| (graph.j(s), s))
                 .filter(|&(j, _)| j < p_abs)
                 .min_by(|a, b| {
@@ -58,17 +67,13 @@ fn surviving(graph: &Graph, k: u32) -> Option<Found> {
                         .then_with(|| members(a.1).cmp(members(b.1)))
                 });
             if let Some((j, set)) = best {
-                return Some(Found {
-                    set,
-                    j,
-                    feasible: true,
-                });
+                return Some(Found::proven(set, j, true));
             }
         }
         let mut next = Vec::new();
         for &s in &level {
             for v in members(graph.neighbours(s) & graph.cand & !s) {
-                next.push(s | 1 << v);
+                next.push(s | S::bit(v));
                 visited += 1;
                 if visited > ROBUST_BUDGET {
                     return None;

@@ -5,16 +5,29 @@
 //! indices barred; with forced DERs, the lowest forced one, nothing barred) grows by
 //! include/exclude branching on the frontier of the growing set `S`. The first `k` with a
 //! feasible set ends the search; if there is none, the same machinery looks for the lowest
-//! `J^cq`.
+//! `J^cq`. A cardinality whose `k` largest capacities cannot reach the goal is skipped
+//! without visiting a root.
 //!
 //! A branch is pruned only when it provably holds no set that is feasible (if sought) and
 //! at least as good as the incumbent under the total order of [`super`]: either a capacity
 //! bound puts every `J^cq` in it above the incumbent's, or every `J^cq` in it is at least
 //! the incumbent's and the incumbent wins all ties (on cardinality or on the id list).
+//!
+//! Beyond 64 DERs the search counts its nodes and stops at [`NODE_BUDGET`]: every agent
+//! visits the same nodes in the same order, so it stops at the same place with the same set.
+//! It starts there from a greedy feasible set ([`greedy`]) and, when it stops, reports what
+//! it proved: the passes it completed (no smaller set is feasible) and the capacity bound
+//! of the branches it left unexplored (a lower bound on the optimum's `J^cq`).
 
 use super::Found;
-use super::graph::{Graph, Set, below, members};
+use super::bits::{Bits, members};
+use super::graph::Graph;
 use super::quality::JBound;
+
+/// The most search nodes [`super::select`] visits on a problem of more than 64 DERs before
+/// it stops with the best set found and its bounds (about 40 ms at 255 DERs on the
+/// benchmark's machine). Up to 64 DERs the search is not bounded.
+pub const NODE_BUDGET: u64 = 8_000;
 
 /// What the current pass looks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,8 +40,8 @@ enum Goal {
 
 /// The best set so far.
 #[derive(Clone, Copy, Debug)]
-struct Best {
-    set: Set,
+struct Best<S> {
+    set: S,
     /// `J^cq(set)`.
     j: f64,
     /// `|set|`.
@@ -42,14 +55,14 @@ struct Best {
 
 /// A root of the enumeration and the candidates its sets may use.
 #[derive(Clone, Copy, Debug)]
-struct Root {
+struct Root<S> {
     r: usize,
     /// The component of `r` in `G[cand]`, without the indices below a non-forced `r`.
-    comp: Set,
+    comp: S,
 }
 
-struct Search<'g, 'p> {
-    graph: &'g Graph<'p>,
+struct Search<'g, 'p, S: Bits> {
+    graph: &'g Graph<'p, S>,
     cap: &'p [f64],
     bound: JBound,
     /// Some grain `g` (a power of two) if every sum of capacities is an exact multiple of
@@ -57,29 +70,79 @@ struct Search<'g, 'p> {
     /// and less capacity means at least `g` less, which makes ties provable.
     grain: Option<f64>,
     /// Candidate indices by capacity, largest first (ties: lower index first).
-    by_cap: [u8; 64],
+    by_cap: S::Table<u8>,
     n_cand: usize,
+    /// `top[m - 1]`, the sum of the `m` largest candidate capacities [W], `m = 1 ..=
+    /// n_cand`.
+    top: S::Table<f64>,
     goal: Goal,
     /// Cardinality of the sets of this pass.
     k: u32,
-    best: Option<Best>,
+    best: Option<Best<S>>,
+    /// Nodes visited so far.
+    nodes: u64,
+    /// The node count at which the search stops branching.
+    budget: u64,
+    /// The largest VSC capacity bound of a branch left unexplored at the budget [W]; 0 if
+    /// none was.
+    open_cap: f64,
 }
 
-pub(super) fn search(graph: &Graph) -> Found {
-    let mut s = Search::new(graph);
+impl<S: Bits> Best<S> {
+    fn found(&self, feasible: bool) -> Found<S> {
+        Found::proven(self.set, self.j, feasible)
+    }
+}
+
+pub(super) fn search<S: Bits>(graph: &Graph<S>) -> Found<S> {
+    let budget = (graph.problem.ids.len() > u64::WIDTH).then_some(NODE_BUDGET);
+    search_within(graph, budget)
+}
+
+/// [`search`] stopping after `budget` nodes, or exact if none.
+pub(super) fn search_within<S: Bits>(graph: &Graph<S>, budget: Option<u64>) -> Found<S> {
+    let mut s = Search::new(graph, budget.unwrap_or(u64::MAX));
     let (roots, n_roots) = roots(graph);
-    let roots = &roots[..n_roots];
-    let k_min = graph.forced.count_ones().max(1);
-    let k_max = roots.iter().map(|r| r.comp.count_ones()).max().unwrap_or(0);
+    let roots = &roots.as_ref()[..n_roots];
+    let k_min = graph.forced.count().max(1);
+    let k_max = roots.iter().map(|r| r.comp.count()).max().unwrap_or(0);
+    let greedy = if s.budget == u64::MAX {
+        None
+    } else {
+        greedy(&s, roots)
+    };
 
     for k in k_min..=k_max {
+        if s.bound.lower(s.top(k)) >= s.p_abs() {
+            // Not even the k largest capacities together reach p_abs.
+            continue;
+        }
+        s.k = k;
+        if let Some(g) = greedy.filter(|g| g.card == k) {
+            s.offer(g.set, g.cap);
+        }
         s.pass(k, roots);
         if let Some(b) = s.best {
-            return Found {
-                set: b.set,
-                j: b.j,
-                feasible: true,
+            return s.stopped_at(b.found(true), k);
+        }
+        if s.stopped() {
+            // Out of budget before a feasible set of k: the greedy set, if any; a feasible
+            // optimum has at most its cardinality, else it lies in some component.
+            let found = match greedy {
+                Some(g) => {
+                    s.open_cap = s.open_cap.max(s.top(g.card));
+                    g.found(true)
+                }
+                None => {
+                    s.goal = Goal::Lowest;
+                    let cap = s.seed_components(roots);
+                    s.open_cap = s.open_cap.max(cap);
+                    s.best
+                        .expect("a valid problem has a connected set")
+                        .found(false)
+                }
             };
+            return s.stopped_at(found, k);
         }
     }
 
@@ -87,46 +150,93 @@ pub(super) fn search(graph: &Graph) -> Found {
     // are >= 0): seeding with those lets the passes prune all but near-ties, which only
     // zero or negligible capacities (or a saturated Phi) produce.
     s.goal = Goal::Lowest;
-    let mut seen = 0;
-    for root in roots {
-        // Without forced DERs, the first root of a component has all of it.
-        if seen >> root.r & 1 == 0 {
-            seen |= root.comp;
-            s.k = root.comp.count_ones();
-            let cap = members(root.comp).map(|i| s.cap[i]).sum();
-            s.offer(root.comp, cap);
-        }
-    }
+    s.seed_components(roots);
+    // Whether every set of k has J^cq above the incumbent's: nothing to look at then.
+    let hopeless = |s: &Search<S>, k: u32| s.best.is_some_and(|b| s.bound.lower(s.top(k)) > b.j);
     for k in k_min..=k_max {
+        if hopeless(&s, k) {
+            continue;
+        }
         s.pass(k, roots);
+        if s.stopped() {
+            // The passes not begun hold sets of up to the largest of their k.
+            if let Some(last) = (k + 1..=k_max).rev().find(|&k| !hopeless(&s, k)) {
+                s.open_cap = s.open_cap.max(s.top(last));
+            }
+            break;
+        }
     }
     // Seeded above: there is a candidate, and Graph::new checked the forced ones.
     let b = s.best.expect("a valid problem has a connected set");
-    Found {
-        set: b.set,
-        j: b.j,
-        feasible: false,
+    let size_bound = b.card;
+    s.stopped_at(b.found(false), size_bound)
+}
+
+/// How many of the largest candidates [`greedy`] starts from.
+const GREEDY_STARTS: usize = 16;
+
+/// A greedy feasible set (beyond 64 DERs, to start the search from): from each of the
+/// [`GREEDY_STARTS`] largest candidates (with forced DERs, the first forced one), the
+/// frontier DER of largest capacity joins (forced DERs first) until the set holds every
+/// forced DER and `J^cq < p_abs`; then members whose loss keeps it connected and feasible
+/// leave, smallest first. The best of these by the rule (cardinality, `J^cq`, ids), or
+/// none.
+fn greedy<S: Bits>(s: &Search<S>, roots: &[Root<S>]) -> Option<Best<S>> {
+    let graph = s.graph;
+    let starts: &mut dyn Iterator<Item = usize> = if graph.forced.is_empty() {
+        &mut s.order().iter().map(|&i| i as usize).take(GREEDY_STARTS)
+    } else {
+        &mut roots.iter().map(|root| root.r)
+    };
+    let mut best: Option<Best<S>> = None;
+    for r in starts {
+        let within = graph.component(S::bit(r), graph.cand);
+        let Some((set, cap)) = s.grow_greedily(r, within) else {
+            continue;
+        };
+        let (set, cap) = s.shrink(set, cap);
+        let (card, j) = (set.count(), graph.j(set));
+        if j >= s.p_abs() {
+            continue;
+        }
+        let better = best.is_none_or(|b| {
+            card < b.card || (card == b.card && (j < b.j || (j == b.j && lex_less(set, b.set))))
+        });
+        if better {
+            best = Some(Best {
+                set,
+                j,
+                card,
+                cap,
+                j_below: f64::INFINITY,
+            });
+        }
     }
+    best
 }
 
 /// Without forced DERs every candidate is a root, barring the indices below it, so each
 /// set is grown from its lowest member only. With forced DERs, every set contains the
 /// lowest forced one, the only root.
-fn roots(graph: &Graph) -> ([Root; 64], usize) {
-    let mut roots = [Root { r: 0, comp: 0 }; 64];
+fn roots<S: Bits>(graph: &Graph<S>) -> (S::Table<Root<S>>, usize) {
+    let mut roots = S::table(Root {
+        r: 0,
+        comp: S::EMPTY,
+    });
+    let slots = roots.as_mut();
     let mut n = 0;
-    if graph.forced != 0 {
-        let r = graph.forced.trailing_zeros() as usize;
-        roots[0] = Root {
+    if !graph.forced.is_empty() {
+        let r = graph.forced.first();
+        slots[0] = Root {
             r,
-            comp: graph.component(1 << r, graph.cand),
+            comp: graph.component(S::bit(r), graph.cand),
         };
         n = 1;
     } else {
         for r in members(graph.cand) {
-            roots[n] = Root {
+            slots[n] = Root {
                 r,
-                comp: graph.component(1 << r, graph.cand & !below(r)),
+                comp: graph.component(S::bit(r), graph.cand & !S::below(r)),
             };
             n += 1;
         }
@@ -134,17 +244,25 @@ fn roots(graph: &Graph) -> ([Root; 64], usize) {
     (roots, n)
 }
 
-impl<'g, 'p> Search<'g, 'p> {
-    fn new(graph: &'g Graph<'p>) -> Self {
+impl<'g, 'p, S: Bits> Search<'g, 'p, S> {
+    fn new(graph: &'g Graph<'p, S>, budget: u64) -> Self {
         let cap = &graph.problem.capacity[..];
-        let mut by_cap = [0u8; 64];
+        let mut by_cap = S::table(0u8);
+        let order = by_cap.as_mut();
         let mut n_cand = 0;
         for i in members(graph.cand) {
-            by_cap[n_cand] = i as u8;
+            // Indices are below S::WIDTH <= 256.
+            order[n_cand] = i as u8;
             n_cand += 1;
         }
-        by_cap[..n_cand]
+        order[..n_cand]
             .sort_by(|&a, &b| cap[b as usize].total_cmp(&cap[a as usize]).then(a.cmp(&b)));
+        let mut top = S::table(0.0);
+        let mut sum = 0.0;
+        for (t, &i) in top.as_mut().iter_mut().zip(&order[..n_cand]) {
+            sum += cap[i as usize];
+            *t = sum;
+        }
         Search {
             graph,
             cap,
@@ -152,19 +270,73 @@ impl<'g, 'p> Search<'g, 'p> {
             grain: exact_grain(cap),
             by_cap,
             n_cand,
+            top,
             goal: Goal::Feasible,
             k: 0,
             best: None,
+            nodes: 0,
+            budget,
+            open_cap: 0.0,
         }
     }
 
+    /// `sum` of the `m` largest candidate capacities [W], `1 <= m <= n_cand`.
+    fn top(&self, m: u32) -> f64 {
+        self.top.as_ref()[m as usize - 1]
+    }
+
+    fn order(&self) -> &[u8] {
+        &self.by_cap.as_ref()[..self.n_cand]
+    }
+
+    /// Whether the node budget is spent.
+    fn stopped(&self) -> bool {
+        self.nodes > self.budget
+    }
+
+    /// `found`, marked with what a search that stopped at the budget in pass `k` proved: no
+    /// set of fewer than `k` is feasible, and every set left unexplored holds at most
+    /// `open_cap` of VSC capacity.
+    fn stopped_at(&self, mut found: Found<S>, k: u32) -> Found<S> {
+        if self.stopped() {
+            found.optimal = false;
+            found.size_bound = k;
+            found.j_bound = found.j_bound.min(self.bound.lower(self.open_cap));
+        }
+        found
+    }
+
+    /// Offers each whole component of `G[cand]` (with the forced DERs, the forced root's);
+    /// returns the largest capacity of one [W].
+    fn seed_components(&mut self, roots: &[Root<S>]) -> f64 {
+        let mut seen = S::EMPTY;
+        let mut largest = 0.0f64;
+        for root in roots {
+            // Without forced DERs, the first root of a component has all of it.
+            if !seen.has(root.r) {
+                seen = seen | root.comp;
+                self.k = root.comp.count();
+                let cap = members(root.comp).map(|i| self.cap[i]).sum();
+                largest = largest.max(cap);
+                self.offer(root.comp, cap);
+            }
+        }
+        largest
+    }
+
     /// Offers every connected set of `k` candidates that the bounds do not rule out.
-    fn pass(&mut self, k: u32, roots: &[Root]) {
+    fn pass(&mut self, k: u32, roots: &[Root<S>]) {
         self.k = k;
         for root in roots {
-            if root.comp.count_ones() >= k {
-                let frontier = self.graph.adj[root.r] & root.comp;
-                self.grow(1 << root.r, self.cap[root.r], frontier, 0, root.comp);
+            if root.comp.count() >= k {
+                let frontier = self.graph.adjacent(root.r) & root.comp;
+                self.grow(
+                    S::bit(root.r),
+                    self.cap[root.r],
+                    frontier,
+                    S::EMPTY,
+                    root.comp,
+                );
             }
         }
     }
@@ -173,17 +345,18 @@ impl<'g, 'p> Search<'g, 'p> {
     ///
     /// `cap_set` is `set`'s capacity [W]; `frontier` holds the vertices of
     /// `comp - set - excluded` adjacent to `set`.
-    fn grow(&mut self, set: Set, cap_set: f64, frontier: Set, excluded: Set, comp: Set) {
-        let size = set.count_ones();
+    fn grow(&mut self, set: S, cap_set: f64, frontier: S, excluded: S, comp: S) {
+        self.nodes += 1;
+        let size = set.count();
         if size == self.k {
-            if self.graph.forced & !set == 0 {
+            if (self.graph.forced & !set).is_empty() {
                 self.offer(set, cap_set);
             }
             return;
         }
         let need = self.k - size;
         let missing = self.graph.forced & !set;
-        if frontier == 0 || missing.count_ones() > need {
+        if frontier.is_empty() || missing.count() > need {
             return;
         }
         let allowed = comp & !set & !excluded;
@@ -192,48 +365,114 @@ impl<'g, 'p> Search<'g, 'p> {
         let mut layer = frontier;
         for _ in 1..need {
             layer = self.graph.neighbours(layer) & allowed & !reach;
-            if layer == 0 {
+            if layer.is_empty() {
                 break;
             }
-            reach |= layer;
+            reach = reach | layer;
         }
-        if missing & !reach != 0 {
+        if !(missing & !reach).is_empty() {
             return;
         }
         let cap_ub = cap_set + self.largest(reach, need);
         if self.prune(cap_ub, set, set | reach) {
             return;
         }
+        if self.stopped() {
+            self.open_cap = self.open_cap.max(cap_ub);
+            return;
+        }
 
         // Forced DERs first (they are never excluded), then the largest capacity: good
         // sets early make a strong incumbent.
         let forced_in = frontier & self.graph.forced;
-        let v = if forced_in != 0 {
-            forced_in.trailing_zeros() as usize
+        let v = if forced_in.is_empty() {
+            self.pick(frontier)
         } else {
-            self.by_cap[..self.n_cand]
-                .iter()
-                .map(|&i| i as usize)
-                .find(|&i| frontier >> i & 1 == 1)
-                .unwrap_or(frontier.trailing_zeros() as usize)
+            forced_in.first()
         };
-        let bit: Set = 1 << v;
-        let grown = (frontier | (self.graph.adj[v] & allowed)) & !bit;
+        let bit = S::bit(v);
+        let grown = (frontier | (self.graph.adjacent(v) & allowed)) & !bit;
         self.grow(set | bit, cap_set + self.cap[v], grown, excluded, comp);
-        if forced_in == 0 {
+        if forced_in.is_empty() {
             self.grow(set, cap_set, frontier & !bit, excluded | bit, comp);
         }
     }
 
+    /// From `{r}`, adds the frontier DER in `within` of largest capacity (a forced one
+    /// first) until the set holds every forced DER and `J^cq < p_abs`: the set and its
+    /// capacity [W], or none if `within` runs out first.
+    fn grow_greedily(&self, r: usize, within: S) -> Option<(S, f64)> {
+        let graph = self.graph;
+        let mut set = S::bit(r);
+        let mut cap = self.cap[r];
+        let mut frontier = graph.adjacent(r) & within;
+        loop {
+            let complete = (graph.forced & !set).is_empty();
+            if complete && self.bound.lower(cap) < self.p_abs() && graph.j(set) < self.p_abs() {
+                return Some((set, cap));
+            }
+            if frontier.is_empty() {
+                return None;
+            }
+            let forced_in = frontier & graph.forced;
+            let v = if forced_in.is_empty() {
+                self.pick(frontier)
+            } else {
+                forced_in.first()
+            };
+            set = set | S::bit(v);
+            cap += self.cap[v];
+            frontier = (frontier | (graph.adjacent(v) & within)) & !set;
+        }
+    }
+
+    /// `set` (feasible, connected) without the members, smallest capacity first, whose
+    /// loss leaves it connected and feasible; and its capacity [W].
+    fn shrink(&self, mut set: S, mut cap: f64) -> (S, f64) {
+        let graph = self.graph;
+        for &i in self.order().iter().rev() {
+            let i = i as usize;
+            if !set.has(i) || graph.forced.has(i) {
+                continue;
+            }
+            let rest = set & !S::bit(i);
+            let cap_rest = cap - self.cap[i];
+            if !rest.is_empty()
+                && self.bound.lower(cap_rest) < self.p_abs()
+                && graph.is_connected(rest)
+                && graph.j(rest) < self.p_abs()
+            {
+                set = rest;
+                cap = cap_rest;
+            }
+        }
+        (set, cap)
+    }
+
+    /// The member of the non-empty `set` of largest capacity (ties: the lowest index), the
+    /// first of `by_cap` in `set`.
+    fn pick(&self, set: S) -> usize {
+        let cap = self.cap;
+        members(set)
+            .reduce(|a, b| {
+                if cap[b].total_cmp(&cap[a]).is_gt() {
+                    b
+                } else {
+                    a
+                }
+            })
+            .unwrap_or(0)
+    }
+
     /// Sum of the `m` largest capacities in `set` [W].
-    fn largest(&self, set: Set, m: u32) -> f64 {
+    fn largest(&self, set: S, m: u32) -> f64 {
         let mut left = m;
         let mut sum = 0.0;
-        for &i in &self.by_cap[..self.n_cand] {
+        for &i in self.order() {
             if left == 0 {
                 break;
             }
-            if set >> i & 1 == 1 {
+            if set.has(i as usize) {
                 sum += self.cap[i as usize];
                 left -= 1;
             }
@@ -243,7 +482,7 @@ impl<'g, 'p> Search<'g, 'p> {
 
     /// Whether no set of this pass that contains `set`, lies in `possible` and has VSC
     /// capacity `<= cap_ub` [W] can be feasible (if sought) and beat the incumbent.
-    fn prune(&self, cap_ub: f64, set: Set, possible: Set) -> bool {
+    fn prune(&self, cap_ub: f64, set: S, possible: S) -> bool {
         let j_lb = self.bound.lower(cap_ub);
         if self.goal == Goal::Feasible && j_lb >= self.p_abs() {
             return true;
@@ -268,7 +507,7 @@ impl<'g, 'p> Search<'g, 'p> {
 
     /// Compares a complete set of cardinality `self.k` and capacity `cap` [W] with the
     /// incumbent.
-    fn offer(&mut self, set: Set, cap: f64) {
+    fn offer(&mut self, set: S, cap: f64) {
         let j = self.graph.j(set);
         // Never NaN for a validated problem, so `>=` is `!(<)`.
         if self.goal == Goal::Feasible && j >= self.p_abs() {
@@ -299,21 +538,20 @@ impl<'g, 'p> Search<'g, 'p> {
 
 /// Whether the sorted index list of `a` is lexicographically before that of `b`, for sets
 /// of equal cardinality: the lowest index in which they differ belongs to `a`.
-fn lex_less(a: Set, b: Set) -> bool {
-    let d = a ^ b;
-    a & d & d.wrapping_neg() != 0
+fn lex_less<S: Bits>(a: S, b: S) -> bool {
+    !(a & (a ^ b).lowest()).is_empty()
 }
 
 /// Whether `best` comes before, on the id list, every set of its cardinality that contains
 /// `set` and lies in `possible`: some member `e` of `best` is out of reach, and below `e`
 /// every index is decided (in `set`, or out of reach) the way `best` has it.
-fn lex_first(best: Set, set: Set, possible: Set) -> bool {
+fn lex_first<S: Bits>(best: S, set: S, possible: S) -> bool {
     let gone = best & !possible;
-    if gone == 0 {
+    if gone.is_empty() {
         return false;
     }
-    let under = (gone & gone.wrapping_neg()) - 1;
-    possible & !set & under == 0 && (set ^ best) & under == 0
+    let under = S::below(gone.first());
+    (possible & !set & under).is_empty() && ((set ^ best) & under).is_empty()
 }
 
 /// The largest power of two dividing every capacity [W], if all sums of capacities are
@@ -365,7 +603,7 @@ mod tests {
     fn lex_first_needs_a_decided_prefix() {
         // best = {0, 2}; sets containing {0} within {0, 1, 3}: {0, 1}, {0, 3}. {0, 1}
         // comes first, so no.
-        assert!(!lex_first(0b101, 0b001, 0b1011));
+        assert!(!lex_first(0b101u64, 0b001, 0b1011));
         // Within {0, 3} only: {0, 3} comes after {0, 2}.
         assert!(lex_first(0b101, 0b001, 0b1001));
         // best = {1, 2}; sets within {2, 3, 4}: all after.
