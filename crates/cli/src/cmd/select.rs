@@ -16,8 +16,9 @@ pub struct Args {
     /// Use the paper's exhaustive Alg. 1 instead of the fast exact search (same answer, slower)
     #[arg(long)]
     exhaustive: bool,
-    /// Print one JSON object (keys: vsc, j_cq, feasible, links, and robust: the set of
-    /// DVSSS's robust rule, or null when the scenario does not use it) instead of the table
+    /// Print one JSON object (keys: vsc, j_cq, feasible, optimal, size_bound, j_cq_bound,
+    /// links, and robust: the set of DVSSS's robust rule, or null when the scenario does not
+    /// use it) instead of the table
     #[arg(long)]
     json: bool,
 }

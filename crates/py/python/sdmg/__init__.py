@@ -108,8 +108,8 @@ MODE_NAMES: tuple[str, ...] = tuple(_sdmg.MODE_NAMES)
 def select(scenario: ScenarioLike, *, exhaustive: bool = False) -> SelectOutput:
     """The voltage-source set of ``scenario`` (a :class:`Scenario`, or a path to its TOML
     file) (Alg. 1 with J^cq), as ``sdmg select --json`` prints it: ``vsc``, ``j_cq``,
-    ``feasible``, ``links`` and ``robust`` (the set of DVSSS's robust rule, or None when the
-    scenario does not use it). ``exhaustive`` runs the paper's exhaustive search instead of
+    ``feasible``, ``optimal``, ``size_bound``, ``j_cq_bound``, ``links`` and ``robust`` (the
+    set of DVSSS's robust rule, or None when the scenario does not use it). ``exhaustive`` runs the paper's exhaustive search instead of
     the fast exact one (same answer). Raises ValueError when no set is admissible."""
     out: SelectOutput = json.loads(_sdmg.select_json(as_scenario(scenario), exhaustive))
     return out

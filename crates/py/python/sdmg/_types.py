@@ -118,6 +118,9 @@ class Summary(TypedDict):
 class RobustOutput(TypedDict):
     feasible: bool
     j_cq: float
+    j_cq_bound: float
+    optimal: bool
+    size_bound: int
     vsc: list[int]
 
 
@@ -126,9 +129,15 @@ class SelectOutput(TypedDict):
 
     feasible: bool
     j_cq: float
+    #: a proven lower bound on J^cq of the rule's set (j_cq when optimal)
+    j_cq_bound: float
     #: wireless links as [a, b] id pairs, a < b
     links: list[list[int]]
+    #: whether vsc is proven to be the rule's set (beyond 64 DERs the search has a budget)
+    optimal: bool
     robust: RobustOutput | None
+    #: no connected set of fewer DERs reaches J^cq < p_abs
+    size_bound: int
     vsc: list[int]
 
 

@@ -50,21 +50,45 @@ pub struct SelectOutput {
     pub feasible: bool,
     /// `J^cq(V)`.
     pub j_cq: f64,
+    /// `J_lb`, a proven lower bound on `J^cq` of the rule's set; `j_cq` when `optimal`.
+    pub j_cq_bound: f64,
     /// The wireless links as sorted `[a, b]` id pairs, a < b.
     pub links: Vec<[u32; 2]>,
+    /// Whether `V` is proven to be the rule's set (always up to 64 DERs; beyond, `false`
+    /// when the search stopped at its node budget).
+    pub optimal: bool,
     /// The set of DVSSS's robust rule (`[selection] robust`), `None` when the scenario does
     /// not use it.
     pub robust: Option<RobustOutput>,
+    /// `k_lb`: no connected set of fewer DERs reaches `J^cq < p_abs` (proven).
+    pub size_bound: usize,
     /// `V`, the selected DER ids, ascending.
     pub vsc: Vec<u32>,
 }
 
-/// The robust rule's set in [`SelectOutput::robust`].
+/// The robust rule's set in [`SelectOutput::robust`], with the same fields as the plain
+/// set's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobustOutput {
     pub feasible: bool,
     pub j_cq: f64,
+    pub j_cq_bound: f64,
+    pub optimal: bool,
+    pub size_bound: usize,
     pub vsc: Vec<u32>,
+}
+
+impl From<Selection> for RobustOutput {
+    fn from(s: Selection) -> Self {
+        RobustOutput {
+            feasible: s.feasible,
+            j_cq: s.j_cq,
+            j_cq_bound: s.j_cq_bound,
+            optimal: s.optimal,
+            size_bound: s.size_bound,
+            vsc: s.vsc,
+        }
+    }
 }
 
 /// Runs the selection of the scenario's nominal problem ([`nominal_problem`]): the fast exact
@@ -88,12 +112,11 @@ impl SelectOutput {
         SelectOutput {
             feasible: chosen.feasible,
             j_cq: chosen.j_cq,
+            j_cq_bound: chosen.j_cq_bound,
             links: link_ids(problem),
-            robust: robust_alternative(scenario, problem).map(|r| RobustOutput {
-                feasible: r.feasible,
-                j_cq: r.j_cq,
-                vsc: r.vsc,
-            }),
+            optimal: chosen.optimal,
+            robust: robust_alternative(scenario, problem).map(RobustOutput::from),
+            size_bound: chosen.size_bound,
             vsc: chosen.vsc.clone(),
         }
     }
