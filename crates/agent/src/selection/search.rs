@@ -86,6 +86,8 @@ struct Search<'g, 'p, S: Bits> {
     /// The largest VSC capacity bound of a branch left unexplored at the budget [W]; 0 if
     /// none was.
     open_cap: f64,
+    /// Whether a pass ends at its first feasible set (to shrink a known one, not to prove).
+    first_only: bool,
 }
 
 impl<S: Bits> Best<S> {
@@ -101,8 +103,10 @@ pub(super) fn search<S: Bits>(graph: &Graph<S>) -> Found<S> {
 
 /// [`search`] stopping after `budget` nodes, or exact if none.
 pub(super) fn search_within<S: Bits>(graph: &Graph<S>, budget: Option<u64>) -> Found<S> {
-    let mut s = Search::new(graph, budget.unwrap_or(u64::MAX));
-    let (roots, n_roots) = roots(graph);
+    let mut s = Search::new(graph, budget.map_or(u64::MAX, |b| b / 2));
+    // Under a budget, sets grow from their largest member: the first sets of a pass are
+    // then the promising ones. Either way each set has exactly one root.
+    let (roots, n_roots) = roots(graph, budget.is_some().then(|| s.order()));
     let roots = &roots.as_ref()[..n_roots];
     let k_min = graph.forced.count().max(1);
     let k_max = roots.iter().map(|r| r.comp.count()).max().unwrap_or(0);
@@ -126,12 +130,14 @@ pub(super) fn search_within<S: Bits>(graph: &Graph<S>, budget: Option<u64>) -> F
             return s.stopped_at(b.found(true), k);
         }
         if s.stopped() {
-            // Out of budget before a feasible set of k: the greedy set, if any; a feasible
-            // optimum has at most its cardinality, else it lies in some component.
+            // Out of (half the) budget before a feasible set of k: the greedy set, if any,
+            // made smaller with the rest; a feasible optimum has at most its cardinality,
+            // else it lies in some component.
             let found = match greedy {
                 Some(g) => {
-                    s.open_cap = s.open_cap.max(s.top(g.card));
-                    g.found(true)
+                    let b = s.descend(g, k, roots, budget.unwrap_or(u64::MAX));
+                    s.open_cap = s.open_cap.max(s.top(b.card));
+                    return s.unproven(b.found(true), k);
                 }
                 None => {
                     s.goal = Goal::Lowest;
@@ -218,7 +224,10 @@ fn greedy<S: Bits>(s: &Search<S>, roots: &[Root<S>]) -> Option<Best<S>> {
 /// Without forced DERs every candidate is a root, barring the indices below it, so each
 /// set is grown from its lowest member only. With forced DERs, every set contains the
 /// lowest forced one, the only root.
-fn roots<S: Bits>(graph: &Graph<S>) -> (S::Table<Root<S>>, usize) {
+///
+/// With `rank` (the candidates by capacity, largest first) a set grows from its member of
+/// lowest rank instead, barring the ranks below.
+fn roots<S: Bits>(graph: &Graph<S>, rank: Option<&[u8]>) -> (S::Table<Root<S>>, usize) {
     let mut roots = S::table(Root {
         r: 0,
         comp: S::EMPTY,
@@ -232,6 +241,17 @@ fn roots<S: Bits>(graph: &Graph<S>) -> (S::Table<Root<S>>, usize) {
             comp: graph.component(S::bit(r), graph.cand),
         };
         n = 1;
+    } else if let Some(rank) = rank {
+        let mut barred = S::EMPTY;
+        for &r in rank {
+            let r = r as usize;
+            slots[n] = Root {
+                r,
+                comp: graph.component(S::bit(r), graph.cand & !barred),
+            };
+            barred = barred | S::bit(r);
+            n += 1;
+        }
     } else {
         for r in members(graph.cand) {
             slots[n] = Root {
@@ -277,6 +297,7 @@ impl<'g, 'p, S: Bits> Search<'g, 'p, S> {
             nodes: 0,
             budget,
             open_cap: 0.0,
+            first_only: false,
         }
     }
 
@@ -297,13 +318,40 @@ impl<'g, 'p, S: Bits> Search<'g, 'p, S> {
     /// `found`, marked with what a search that stopped at the budget in pass `k` proved: no
     /// set of fewer than `k` is feasible, and every set left unexplored holds at most
     /// `open_cap` of VSC capacity.
-    fn stopped_at(&self, mut found: Found<S>, k: u32) -> Found<S> {
+    fn stopped_at(&self, found: Found<S>, k: u32) -> Found<S> {
         if self.stopped() {
-            found.optimal = false;
-            found.size_bound = k;
-            found.j_bound = found.j_bound.min(self.bound.lower(self.open_cap));
+            self.unproven(found, k)
+        } else {
+            found
         }
+    }
+
+    /// `found`, not proven optimal: no set of fewer than `k` is feasible, and the optimum
+    /// holds at most `open_cap` of VSC capacity.
+    fn unproven(&self, mut found: Found<S>, k: u32) -> Found<S> {
+        found.optimal = false;
+        found.size_bound = k;
+        found.j_bound = found.j_bound.min(self.bound.lower(self.open_cap));
         found
+    }
+
+    /// Looks for feasible sets smaller than `known` (of cardinality down to `k + 1`), one
+    /// cardinality after the other, until `budget` nodes are spent or a cardinality has
+    /// none: the smallest found.
+    fn descend(&mut self, known: Best<S>, k: u32, roots: &[Root<S>], budget: u64) -> Best<S> {
+        let mut smallest = known;
+        self.budget = budget;
+        self.first_only = true;
+        for k in (k + 1..known.card).rev() {
+            self.best = None;
+            self.pass(k, roots);
+            match self.best {
+                Some(b) => smallest = b,
+                None => break,
+            }
+        }
+        self.best = Some(smallest);
+        smallest
     }
 
     /// Offers each whole component of `G[cand]` (with the forced DERs, the forced root's);
@@ -346,6 +394,9 @@ impl<'g, 'p, S: Bits> Search<'g, 'p, S> {
     /// `cap_set` is `set`'s capacity [W]; `frontier` holds the vertices of
     /// `comp - set - excluded` adjacent to `set`.
     fn grow(&mut self, set: S, cap_set: f64, frontier: S, excluded: S, comp: S) {
+        if self.first_only && self.best.is_some() {
+            return;
+        }
         self.nodes += 1;
         let size = set.count();
         if size == self.k {
