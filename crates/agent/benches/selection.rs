@@ -148,41 +148,32 @@ fn fast(bencher: Bencher, u: usize) {
 
 const SIZES: [usize; 4] = [32, 64, 128, 255];
 
-#[divan::bench(args = SIZES)]
-fn sparse(bencher: Bencher, u: usize) {
-    let p = layout(Kind::Sparse, u, SEED);
+const KINDS: [Kind; 3] = [Kind::Sparse, Kind::Dense, Kind::Lattice];
+
+impl core::fmt::Display for Kind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        core::fmt::Debug::fmt(self, f)
+    }
+}
+
+/// The problem of `kind` and `U` DERs from [`SEED`].
+#[divan::bench(consts = SIZES, args = KINDS)]
+fn plain<const U: usize>(bencher: Bencher, kind: Kind) {
+    let p = layout(kind, U, SEED);
     bencher.bench_local(|| select(black_box(&p)));
 }
 
-#[divan::bench(args = SIZES)]
-fn dense(bencher: Bencher, u: usize) {
-    let p = layout(Kind::Dense, u, SEED);
-    bencher.bench_local(|| select(black_box(&p)));
-}
-
-#[divan::bench(args = SIZES)]
-fn lattice(bencher: Bencher, u: usize) {
-    let p = layout(Kind::Lattice, u, SEED);
-    bencher.bench_local(|| select(black_box(&p)));
-}
-
-/// [`FAMILY`] seeds of each kind per iteration: the typical cost.
-#[divan::bench(args = SIZES)]
-fn family_dense(bencher: Bencher, u: usize) {
-    let ps = family(Kind::Dense, u);
-    bencher.bench_local(|| ps.iter().map(|p| select(black_box(p))).collect::<Vec<_>>());
-}
-
-#[divan::bench(args = SIZES)]
-fn family_lattice(bencher: Bencher, u: usize) {
-    let ps = family(Kind::Lattice, u);
+/// [`FAMILY`] problems of `kind` per iteration: the typical cost.
+#[divan::bench(consts = SIZES, args = [Kind::Dense, Kind::Lattice], sample_count = 20)]
+fn family_of<const U: usize>(bencher: Bencher, kind: Kind) {
+    let ps = family(kind, U);
     bencher.bench_local(|| ps.iter().map(|p| select(black_box(p))).collect::<Vec<_>>());
 }
 
 /// The slowest of the [`FAMILY`] lattices (by one timed call each): the worst case seen.
-#[divan::bench(args = SIZES)]
-fn slowest_lattice(bencher: Bencher, u: usize) {
-    let slowest = family(Kind::Lattice, u)
+#[divan::bench(consts = SIZES, sample_count = 20)]
+fn slowest_lattice<const U: usize>(bencher: Bencher) {
+    let slowest = family(Kind::Lattice, U)
         .into_iter()
         .max_by_key(|p| {
             let start = Instant::now();
@@ -193,14 +184,9 @@ fn slowest_lattice(bencher: Bencher, u: usize) {
     bencher.bench_local(|| select(black_box(&slowest)));
 }
 
-#[divan::bench(args = SIZES)]
-fn robust_dense(bencher: Bencher, u: usize) {
-    let p = layout(Kind::Dense, u, SEED);
-    bencher.bench_local(|| select_robust(black_box(&p)));
-}
-
-#[divan::bench(args = SIZES)]
-fn robust_lattice(bencher: Bencher, u: usize) {
-    let p = layout(Kind::Lattice, u, SEED);
+/// The robust rule on the problem of `kind` and `U` DERs from [`SEED`].
+#[divan::bench(consts = SIZES, args = [Kind::Dense, Kind::Lattice])]
+fn robust<const U: usize>(bencher: Bencher, kind: Kind) {
+    let p = layout(kind, U, SEED);
     bencher.bench_local(|| select_robust(black_box(&p)));
 }

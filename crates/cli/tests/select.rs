@@ -90,7 +90,7 @@ fn case_study_selects_a_connected_set() {
 /// 255 DERs on a 16 x 16 grid of 150 m x 140 m (linked to their grid neighbours within
 /// 175 m), capacities 1000 W + 10 W * (37 * u mod 301), the demand scaled from the case
 /// study; a static policy, so that no power-talk channel is dimensioned.
-fn lattice_of_255(dir: &std::path::Path) -> std::path::PathBuf {
+fn lattice_of_255() -> (tempfile::TempDir, std::path::PathBuf) {
     let mut text = String::new();
     for u in 0..255u32 {
         let (x, y) = (150 * (u % 16), 140 * (u / 16));
@@ -100,15 +100,16 @@ fn lattice_of_255(dir: &std::path::Path) -> std::path::PathBuf {
             u + 1
         );
     }
-    text += "[demand]\nmean = 409133\nstd = 6387\n\n[selection]\npolicy = \"static\"\nstatic = [1]\n";
-    write(dir, "lattice.toml", &text)
+    text +=
+        "[demand]\nmean = 409133\nstd = 6387\n\n[selection]\npolicy = \"static\"\nstatic = [1]\n";
+    scenario_in_temp_dir("lattice.toml", &text)
 }
 
 #[test]
 fn beyond_64_ders_the_json_reports_what_the_search_proved() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = lattice_of_255(dir.path());
-    let v = json(&sdmg(&["select", "--json", path.to_str().unwrap()]));
+    let (_dir, path) = lattice_of_255();
+    let select = || sdmg(&["select", "--json", path.to_str().unwrap()]);
+    let v = json(&select());
     let vsc = ids_of(&v);
     assert!(connected(&vsc, &links_of(&v)), "{vsc:?} is not connected");
     assert_eq!(v["feasible"], true);
@@ -116,14 +117,17 @@ fn beyond_64_ders_the_json_reports_what_the_search_proved() {
     let j_lb = v["j_cq_bound"].as_f64().unwrap();
     let k_lb = v["size_bound"].as_u64().unwrap();
     assert!(j < 0.01 && j_lb <= j, "J^cq = {j}, bound {j_lb}");
-    assert!(k_lb >= 1 && k_lb <= vsc.len() as u64, "{k_lb} against |V| = {}", vsc.len());
+    assert!(
+        k_lb >= 1 && k_lb <= vsc.len() as u64,
+        "{k_lb} against |V| = {}",
+        vsc.len()
+    );
     // An optimal set is its own bound.
     if v["optimal"] == true {
         assert_eq!((k_lb, j_lb), (vsc.len() as u64, j), "{v}");
     }
     // Every agent must reach the same set: the same answer twice.
-    let again = sdmg(&["select", "--json", path.to_str().unwrap()]);
-    assert_eq!(json(&again), v);
+    assert_eq!(json(&select()), v);
 }
 
 #[test]

@@ -15,9 +15,12 @@
 //!
 //! Beyond 64 DERs the search counts its nodes and stops at [`NODE_BUDGET`]: every agent
 //! visits the same nodes in the same order, so it stops at the same place with the same set.
-//! It starts there from a greedy feasible set ([`greedy`]) and, when it stops, reports what
-//! it proved: the passes it completed (no smaller set is feasible) and the capacity bound
-//! of the branches it left unexplored (a lower bound on the optimum's `J^cq`).
+//! It starts there from a greedy feasible set ([`greedy`]), grows each set from its largest
+//! member, and gives the passes half the budget; if they find no feasible set in it, the
+//! rest looks for sets smaller than the greedy one ([`Search::descend`]). When it stops it
+//! reports what it proved: the passes it completed (no smaller set is feasible) and the
+//! capacity bound of the branches it left unexplored (a lower bound on the optimum's
+//! `J^cq`).
 
 use super::Found;
 use super::bits::{Bits, members};
@@ -25,8 +28,8 @@ use super::graph::Graph;
 use super::quality::JBound;
 
 /// The most search nodes [`super::select`] visits on a problem of more than 64 DERs before
-/// it stops with the best set found and its bounds (about 40 ms at 255 DERs on the
-/// benchmark's machine). Up to 64 DERs the search is not bounded.
+/// it stops with the best set found and its bounds (tens of milliseconds at 255 DERs, see
+/// docs/performance.md). Up to 64 DERs the search is not bounded.
 pub const NODE_BUDGET: u64 = 8_000;
 
 /// What the current pass looks for.
