@@ -170,16 +170,18 @@ fn family_of<const U: usize>(bencher: Bencher, kind: Kind) {
     bencher.bench_local(|| ps.iter().map(|p| select(black_box(p))).collect::<Vec<_>>());
 }
 
-/// The slowest of the [`FAMILY`] lattices (by one timed call each): the worst case seen.
+/// The slowest of the [`FAMILY`] lattices (by the fastest of three timed calls each): the
+/// worst case seen.
 #[divan::bench(consts = SIZES, sample_count = 20)]
 fn slowest_lattice<const U: usize>(bencher: Bencher) {
+    let time = |p: &Problem| {
+        let start = Instant::now();
+        black_box(select(p)).ok();
+        start.elapsed()
+    };
     let slowest = family(Kind::Lattice, U)
         .into_iter()
-        .max_by_key(|p| {
-            let start = Instant::now();
-            black_box(select(p)).ok();
-            start.elapsed()
-        })
+        .max_by_key(|p| (0..3).map(|_| time(p)).min())
         .expect("a family has members");
     bencher.bench_local(|| select(black_box(&slowest)));
 }
