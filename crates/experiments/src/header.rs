@@ -1,7 +1,7 @@
 //! What defines an experiment: its kind, the scenario text, the seed and the sizes.
 
 use super::ExperimentError;
-use sdmg_sim::scenario::{Generation, Scenario};
+use sdmg_sim::scenario::{Generation, Scenario, ScenarioError, Site, Validated};
 use serde::{Deserialize, Serialize};
 
 /// The largest number of realizations (and of graphs): the random stream of index `i` starts
@@ -119,6 +119,20 @@ impl Header {
     /// The scenario, validated; `origin` names it in messages.
     pub(super) fn scenario(&self, origin: &str) -> Result<Scenario, ExperimentError> {
         Ok(Scenario::from_toml_str(&self.scenario, origin)?)
+    }
+
+    /// The scenario, validated, its power-talk channel checked to fit the tertiary period by
+    /// `fit` ([`sdmg_sim::fit::check`] as the scenario's policy runs it,
+    /// [`sdmg_sim::fit::check_dvsss`] for DVSSS whatever its policy): what an experiment that
+    /// simulates needs. A misfit is reported at the text's line.
+    pub(super) fn fitted_scenario(
+        &self,
+        origin: &str,
+        fit: fn(&Scenario, &Site) -> Result<(), ScenarioError>,
+    ) -> Result<Scenario, ExperimentError> {
+        let v = Validated::from_toml_str(&self.scenario, origin)?;
+        fit(&v.scenario, &v.site)?;
+        Ok(v.scenario)
     }
 }
 

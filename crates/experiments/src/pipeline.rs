@@ -17,7 +17,7 @@ use crate::shard::{self, Loaded, MergeError, Shard, ShardFile};
 use crate::tables::Tables;
 use crate::topologies::{Topologies, TopologiesOutput};
 use crate::{CampaignParams, Experiment, ExperimentError, Header, Kind, compute};
-use sdmg_sim::scenario::{CASE_STUDY, Scenario, ScenarioError};
+use sdmg_sim::scenario::{CASE_STUDY, Scenario, ScenarioError, Validated};
 use std::ops::Range;
 
 /// The most worker threads a sweep starts. More than the cores gain nothing, and every
@@ -47,6 +47,14 @@ impl Source {
             text: CASE_STUDY.to_string(),
             origin,
         })
+    }
+
+    /// Its scenario's power-talk channel checked to fit the tertiary period as DVSSS runs it
+    /// ([`sdmg_sim::fit::check_dvsss`]), a misfit reported at the text's line: the attack
+    /// experiment's check, whose DVSSS run is of any scenario.
+    pub fn check_dvsss(&self) -> Result<(), ScenarioError> {
+        let site = Validated::from_toml_str(&self.text, &self.origin)?.site;
+        sdmg_sim::fit::check_dvsss(&self.scenario, &site)
     }
 }
 

@@ -8,7 +8,7 @@ use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
-use sdmg_sim::scenario::Scenario;
+use sdmg_sim::scenario::{Scenario, Validated};
 
 use crate::description::guid;
 use crate::fmi2::*;
@@ -185,7 +185,11 @@ fn load(resources: &str, fmu_guid: &str) -> Result<Scenario, String> {
             guid(&text)
         ));
     }
-    Scenario::from_toml_str(&text, &path.display().to_string()).map_err(|e| e.to_string())
+    // The cyber layer runs DVSSS's channel: a misfit is reported at its line, as validation's.
+    let v =
+        Validated::from_toml_str(&text, &path.display().to_string()).map_err(|e| e.to_string())?;
+    v.check_channel().map_err(|e| e.to_string())?;
+    Ok(v.scenario)
 }
 
 /// # Safety

@@ -330,6 +330,8 @@ fn attack_raw<'py>(
     record_every: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = &scenario.inner;
+    // Its DVSSS run is of any scenario, whatever the scenario's policy.
+    sdmg_sim::fit::check_dvsss(s, &scenario.site).map_err(|e| scenario_error(py, &e))?;
     let record_every = record_interval(record_every, 5e-3, s.control.primary_period)?;
     // The CLI's: the scenario's seed and text, and the runs' interval for their time series.
     let metadata = sdmg_sim::table::provenance(s.seed, scenario.text.as_bytes(), None);

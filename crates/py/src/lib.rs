@@ -17,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use sdmg_sim::scenario::{
     CASE_STUDY, ErrorKind, Protocol, ScenarioError as RustScenarioError,
-    ScenarioWarning as RustScenarioWarning, Validated,
+    ScenarioWarning as RustScenarioWarning, Site, Validated,
 };
 use sdmg_sim::series::columns::Columns;
 use sdmg_sim::series::{MODE_NAMES, Schema};
@@ -259,6 +259,8 @@ pub struct Scenario {
     text: String,
     /// Names it in messages: the file, `<string>`, `<dict>`, `<embedded case study>`.
     origin: String,
+    /// Where the power-talk channel's fit reports in its text (`sdmg_sim::fit`).
+    site: Site,
 }
 
 /// Equal when every validated value is (the text may differ in comments and layout).
@@ -288,6 +290,7 @@ impl Scenario {
         Ok(Scenario {
             inner: v.scenario,
             warnings: v.warnings,
+            site: v.site,
             text,
             origin: Path::new(p).display().to_string(),
         })
@@ -299,10 +302,17 @@ impl Scenario {
             .map(|v| Scenario {
                 inner: v.scenario,
                 warnings: v.warnings,
+                site: v.site,
                 text,
                 origin: origin.to_owned(),
             })
             .map_err(|e| scenario_error(py, &e))
+    }
+
+    /// Raises `ScenarioError` at its text's line when its power-talk channel does not fit
+    /// the tertiary period (`sdmg_sim::fit::check`): what a simulation needs.
+    fn check_channel(&self, py: Python<'_>) -> PyResult<()> {
+        sdmg_sim::fit::check(&self.inner, &self.site).map_err(|e| scenario_error(py, &e))
     }
 
     /// The scenario, after `warnings.warn` of each of its warnings: what a user's file, text
@@ -604,9 +614,14 @@ fn no_experiment(name: &str) -> PyErr {
 
 #[pyfunction]
 #[pyo3(signature = (scenario, exhaustive = false))]
-fn select_json(scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
+fn select_json(py: Python<'_>, scenario: &Scenario, exhaustive: bool) -> PyResult<String> {
     guard(|| {
         let s = &scenario.inner;
+        // Selection runs no power-talk channel: one that would not fit is only a warning.
+        if let Some(w) = sdmg_sim::fit::warning(s, &scenario.site) {
+            let warn = py.import("warnings")?.getattr("warn")?;
+            warn.call1((scenario_warning(py, &w)?,))?;
+        }
         let (problem, chosen) = sdmg_sim::selection::select_nominal(s, exhaustive)
             .map_err(|e| PyValueError::new_err(format!("{}: {e}", s.name)))?;
         to_json(&sdmg_sim::selection::SelectOutput::new(
@@ -759,6 +774,7 @@ fn simulate_raw<'py>(
     record_every: Option<f64>,
 ) -> PyResult<(String, Bound<'py, PyAny>)> {
     let s = &scenario.inner;
+    scenario.check_channel(py)?;
     let record_every = record_interval(record_every, 1e-3, s.control.primary_period)?;
     let metadata = series_metadata(scenario, record_every);
     let outcome = guard(|| {
@@ -829,6 +845,7 @@ impl RawSimulation {
     #[pyo3(signature = (scenario, record_every = None))]
     fn new(py: Python<'_>, scenario: &Scenario, record_every: Option<f64>) -> PyResult<Self> {
         let s = &scenario.inner;
+        scenario.check_channel(py)?;
         let record_every = record_interval(record_every, 1e-3, s.control.primary_period)?;
         let sim = guard(|| Ok(sdmg_sim::Simulation::new(s, &Options { record_every })))?
             .map_err(|e| run_error(py, &e, None))?;

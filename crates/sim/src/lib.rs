@@ -6,7 +6,8 @@
 //! - input: [`scenario`] (the TOML format, its defaults, validation, the power-talk channel it
 //!   commissions), [`attack`] (one file per attack: its keys and its behaviour, and the
 //!   registry), [`selection`] and [`generation`] (the tertiary level's inputs), [`ptch`] (the
-//!   dimensioning report);
+//!   dimensioning report), [`fit`] (whether the channel fits the tertiary period, which a
+//!   DVSSS run requires);
 //! - output: [`series`] (the time-series schema and its sinks), [`summary`], [`table`] (typed
 //!   tables and their CSV and Parquet writers), [`metrics`];
 //! - runtime: [`world`] (the co-simulation loop), [`channel`] (the wireless data plane),
@@ -20,7 +21,7 @@ pub mod runtime;
 // Each module by its own name too (`sdmg_sim::scenario`, `crate::world`): the layers are
 // folders, the paths the concepts.
 pub use base::{keys, rng, wireless};
-pub use input::{attack, generation, ptch, scenario, selection};
+pub use input::{attack, fit, generation, ptch, scenario, selection};
 pub use output::{metrics, series, summary, table};
 pub use runtime::{channel, network, noise, world};
 

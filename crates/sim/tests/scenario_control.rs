@@ -4,8 +4,8 @@
 
 #[path = "common/scenario.rs"]
 mod scenario_common;
-use scenario_common::{DER1, fails, ok, parse};
-use sdmg_sim::scenario::CASE_STUDY;
+use scenario_common::{DER1, fails, misfits, ok, parse};
+use sdmg_sim::scenario::{CASE_STUDY, Validated};
 
 #[test]
 fn static_policy_problems() {
@@ -159,10 +159,10 @@ fn control_periods_must_nest() {
 }
 
 /// The resilient channel (for one DER a few s, 9.69 s for the case study) must end inside
-/// T^tc − T^d; the error names the tertiary period and says what the channel is made of.
+/// T^tc − T^d (a check of its own, for a DVSSS run); the error names the tertiary period and says what the channel is made of.
 #[test]
 fn the_resilient_channel_must_fit_a_tertiary_period() {
-    fails(
+    misfits(
         &format!("{DER1}[control]\ntertiary_period = 12\n[powertalk]\ndiscovery = 10\n"),
         6,
         19,
@@ -174,7 +174,7 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
     );
     let mut text = CASE_STUDY.replace("discovery = 10.0 ", "discovery = 12.0 ");
     assert_ne!(text, CASE_STUDY);
-    fails(
+    misfits(
         &text,
         108,
         19,
@@ -188,6 +188,8 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
     // The paper protocol is dimensioned each period and is not checked here.
     text = text.replace("noise = 0.01 ", "noise = 0.01\nprotocol = \"paper\" ");
     ok(&text);
+    let paper = Validated::from_toml_str(&text, "paper.toml").expect("valid");
+    assert_eq!(paper.check_channel(), Ok(()));
     ok(CASE_STUDY);
 }
 
@@ -320,15 +322,15 @@ fn a_channel_too_long_for_default_periods_names_a_line() {
         .map(|id| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = 1000\n"))
         .collect();
     let needle = "more than control.tertiary_period − powertalk.discovery = 10.000 s";
-    fails(&ders, 53, 1, Some("control.tertiary_period"), &[needle]);
-    fails(
+    misfits(&ders, 53, 1, Some("control.tertiary_period"), &[needle]);
+    misfits(
         &format!("{ders}[powertalk]\nnoise = 0.01\n"),
         57,
         1,
         Some("control.tertiary_period"),
         &[needle],
     );
-    fails(
+    misfits(
         &format!("{ders}[powertalk]\nnoise = 0.01\n[control]\nsecondary = true\n"),
         59,
         1,

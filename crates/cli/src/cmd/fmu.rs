@@ -1,6 +1,6 @@
 //! `sdmg fmu`: the FMI 2.0 co-simulation FMU of a scenario's cyber layer.
 
-use super::load_scenario;
+use super::load_runnable;
 use crate::error::{CliError, Result};
 use sdmg_fmu::package::{self, library_file_name};
 use sdmg_sim::scenario::{CASE_STUDY, Scenario};
@@ -22,7 +22,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let (text, scenario) = match &args.scenario {
         Some(path) => {
-            let scenario = load_scenario(path)?;
+            let scenario = load_runnable(path)?;
             let text = std::fs::read_to_string(path)
                 .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
             (text, scenario)

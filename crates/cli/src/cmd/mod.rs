@@ -14,14 +14,27 @@ use crate::error::{CliError, Result};
 use sdmg_sim::scenario::{Scenario, Validated};
 use std::path::Path;
 
-/// Reads and validates a scenario file; every failure is an input error (exit 2). Its
-/// warnings go to stderr, one `warning: file:line: key: message` each.
+/// Reads and validates a scenario file for a command that runs no power-talk channel; every
+/// failure is an input error (exit 2). Its warnings go to stderr, one `warning: file:line:
+/// key: message` each.
 pub fn load_scenario(path: &Path) -> Result<Scenario> {
-    let validated = Validated::from_path(path).map_err(CliError::from)?;
+    Ok(warned(Validated::from_path(path)?))
+}
+
+/// As [`load_scenario`], for a command that simulates: a DVSSS channel that does not fit the
+/// tertiary period is an input error at the file's line (`sdmg_sim::fit`).
+pub fn load_runnable(path: &Path) -> Result<Scenario> {
+    let validated = Validated::from_path(path)?;
+    validated.check_channel()?;
+    Ok(warned(validated))
+}
+
+/// The scenario, once its warnings are on stderr.
+pub fn warned(validated: Validated) -> Scenario {
     for w in &validated.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(validated.scenario)
+    validated.scenario
 }
 
 /// Serializes `value` as pretty JSON on stdout.

@@ -1,10 +1,10 @@
 //! `sdmg select`: the voltage-source set of a scenario.
 
-use super::{load_scenario, print_json};
+use super::{print_json, warned};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use sdmg_agent::selection::{Fixed, Problem, Selection};
-use sdmg_sim::scenario::Scenario;
+use sdmg_sim::scenario::{Scenario, Validated};
 use sdmg_sim::selection::{SelectOutput, link_ids, robust_alternative, select_nominal};
 use sdmg_sim::wireless::components;
 use std::path::PathBuf;
@@ -23,7 +23,10 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let scenario = load_scenario(&args.scenario)?;
+    // Selection runs no power-talk channel: one that would not fit is only a warning.
+    let mut validated = Validated::from_path(&args.scenario)?;
+    validated.warn_channel();
+    let scenario = warned(validated);
     let (problem, chosen) = select_nominal(&scenario, args.exhaustive)
         .map_err(|e| CliError::input(format!("{}: {e}", args.scenario.display())))?;
     if args.json {

@@ -1,7 +1,7 @@
 //! `sdmg simulate`: the co-simulation of a scenario, written to a directory.
 
 use super::experiment::files::Format;
-use super::{load_scenario, print_json, record_interval};
+use super::{load_runnable, print_json, record_interval};
 use crate::error::{CliError, Result};
 use crate::table::{Table, id_set};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -33,7 +33,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let scenario = load_scenario(&args.scenario)?;
+    let scenario = load_runnable(&args.scenario)?;
     // The bytes whose SHA-256 a Parquet file carries (read after the parse, which reports an
     // unreadable file with its cause).
     let source = fs::read(&args.scenario).map_err(|e| {

@@ -52,11 +52,12 @@ pub struct RunRecord {
 }
 
 impl Campaign {
-    /// Validates the header: the scenario parses and has a static set that can run, the
+    /// Validates the header: the scenario parses, its channel fits as DVSSS runs it, it has a static set that can run, the
     /// header has the campaign's parameters with at least one period, `1 <= runs <= 2^32`.
     /// `origin` names the scenario in messages.
     pub fn new(header: Header, origin: &str) -> Result<Campaign, ExperimentError> {
-        let scenario = header.scenario(origin)?;
+        // Its DVSSS runs are of any scenario, whatever its own policy.
+        let scenario = header.fitted_scenario(origin, sdmg_sim::fit::check_dvsss)?;
         size("--runs", header.realizations)?;
         let params = header.campaign.ok_or_else(|| ExperimentError::Header {
             origin: origin.to_string(),

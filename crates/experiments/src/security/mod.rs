@@ -72,11 +72,11 @@ pub struct RunRecord {
 }
 
 impl SecurityMatrix {
-    /// Validates the header: the scenario parses, has a static set and at least
+    /// Validates the header: the scenario parses, its power-talk channel fits (under DVSSS), it has a static set and at least
     /// [`MIN_PERIODS`] whole tertiary periods, every row's events parse; `1 <= N <= 2^32`.
     /// `origin` names the scenario in messages.
     pub fn new(header: Header, origin: &str) -> Result<SecurityMatrix, ExperimentError> {
-        let parsed = header.scenario(origin)?;
+        let parsed = header.fitted_scenario(origin, sdmg_sim::fit::check)?;
         size("--runs", header.realizations)?;
         let static_set =
             parsed

@@ -2,6 +2,7 @@
 //! declares, and the tertiary level's inputs. Imports from the base layer only.
 
 pub mod attack;
+pub mod fit;
 pub mod generation;
 pub mod ptch;
 pub mod scenario;

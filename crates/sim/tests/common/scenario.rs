@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use jsonschema::Validator;
-use sdmg_sim::scenario::{ErrorKind, Scenario, ScenarioError, json_schema};
+use sdmg_sim::scenario::{ErrorKind, Scenario, ScenarioError, Validated, json_schema};
 use serde_json::Value;
 use std::sync::OnceLock;
 
@@ -40,6 +40,26 @@ pub fn fails(text: &str, line: usize, column: usize, key: Option<&str>, needles:
         Ok(_) => panic!("expected an error, the scenario is valid:\n{text}"),
         Err(e) => e,
     };
+    assert_at(&e, line, column, key, needles);
+}
+
+/// Asserts that `text` is valid but its power-talk channel does not fit (`sdmg_sim::fit`):
+/// the error of the check is as [`fails`] says.
+#[track_caller]
+pub fn misfits(text: &str, line: usize, column: usize, key: Option<&str>, needles: &[&str]) {
+    parse(text).expect("a misfit is a valid scenario");
+    let v = Validated::from_toml_str(text, FILE).expect("valid");
+    let e = match v.check_channel() {
+        Ok(()) => panic!("expected the channel not to fit:\n{text}"),
+        Err(e) => e,
+    };
+    assert_at(&e, line, column, key, needles);
+}
+
+/// Asserts that `e` is at `line:column` on `key` with a message containing every `needle`,
+/// and that Display is one line starting with `scenario.toml:line:column: `.
+#[track_caller]
+fn assert_at(e: &ScenarioError, line: usize, column: usize, key: Option<&str>, needles: &[&str]) {
     let shown = e.to_string();
     let mut prefix = format!("{FILE}:{line}:{column}: ");
     if let Some(key) = key {

@@ -44,6 +44,8 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let src = sweep::source(args.scenario.as_deref())?;
+    // Its DVSSS run is of any scenario, whatever the scenario's policy.
+    src.check_dvsss()?;
     let h = src.scenario.control.primary_period;
     let record_every = crate::cmd::record_interval(args.record_every, 5e-3, h)?;
     let how = TableFormat {

@@ -25,7 +25,7 @@ pub use crate::keys::{ErrorKind, ScenarioError};
 pub use schema::json_schema;
 /// The form of the secondary control's equations: the controller's own type.
 pub use sdmg_agent::secondary::SecondaryForm;
-pub use warning::{ScenarioWarning, Validated};
+pub use warning::{ScenarioWarning, Site, Validated};
 
 /// The paper's case study (Results section, Table II) as a commented scenario file;
 /// `sdmg example` prints it.

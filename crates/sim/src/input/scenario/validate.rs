@@ -1,6 +1,8 @@
 //! From the raw file to a [`Scenario`]: defaults, range checks, reference resolution, grid
 //! consistency and timing. The first problem found is reported, with the span of the offending
-//! value (or of the table header when a required key is missing).
+//! value (or of the table header when a required key is missing). Whether the power-talk
+//! channel fits the tertiary period is a check of its own (`crate::fit`), run where a channel
+//! runs; validation only records where it reports in the file ([`Site`]).
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -13,7 +15,7 @@ use super::raw::{
 };
 use super::{
     Bus, Control, Demand, Der, Generation, Grid, Line, Load, Mode, Policy, PowerTalk, Protocol,
-    Run, Scenario, ScenarioWarning, Security, Selection, Validated, Wireless,
+    Run, Scenario, ScenarioWarning, Security, Selection, Site, Validated, Wireless,
 };
 use crate::keys::{ErrorKind, ScenarioError};
 
@@ -466,25 +468,30 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Val
             .map_or(powertalk.protocol == Protocol::Resilient, |v| *v.get_ref()),
         ..selection
     };
-    if dynamic && powertalk.protocol == Protocol::Resilient {
-        // Where an error on default periods points: the [control] table (where to set the
-        // tertiary period), else [powertalk], else the last [[der]] (the DERs make the length).
-        let fallback = raw
+    // Where the channel's fit (a check of its own, `crate::fit`) reports a misfit: the
+    // tertiary period, the discovery, else the [control] table (where to set the tertiary
+    // period), else [powertalk], else the last [[der]] (the DERs make the length).
+    let site = Site {
+        origin: origin.to_owned(),
+        text: text.to_owned(),
+        tertiary: tertiary_span.map(|s| s.start),
+        discovery: raw
+            .powertalk
+            .as_ref()
+            .and_then(|t| t.get_ref().discovery.as_ref())
+            .map(|v| v.span().start),
+        powertalk: raw.powertalk.as_ref().map(|t| t.span().start),
+        fallback: raw
             .control
             .as_ref()
-            .map(|c| c.span())
-            .or(raw.powertalk.as_ref().map(|t| t.span()))
-            .or(raw.der.as_deref().and_then(|d| d.last()).map(|d| d.span()));
-        channel_fits(
-            &cx,
-            raw.powertalk.as_ref(),
-            &powertalk,
-            &control,
-            (tertiary_span, fallback),
-            &ders,
-            &security,
-        )?;
-    }
+            .map(|c| c.span().start)
+            .or(raw.powertalk.as_ref().map(|t| t.span().start))
+            .or(raw
+                .der
+                .as_deref()
+                .and_then(|d| d.last())
+                .map(|d| d.span().start)),
+    };
 
     let run = Run {
         duration: match raw.run.as_ref().map(|r| &r.get_ref().duration) {
@@ -525,7 +532,11 @@ pub(crate) fn validate(raw: RawScenario, text: &str, origin: &str) -> Result<Val
         run,
         events,
     };
-    Ok(Validated { scenario, warnings })
+    Ok(Validated {
+        scenario,
+        warnings,
+        site,
+    })
 }
 
 /// The grid, and whether buses were listed explicitly.
@@ -1291,90 +1302,6 @@ fn small_int(cx: &Cx<'_>, v: &Opt<i64>, key: &str, lo: u32, hi: u32, default: u3
             format!("must be an integer in {lo} ..= {hi}, got {}", v.get_ref()),
         )),
     }
-}
-
-/// The resilient channel (with one collided interval more than the DERs) must end inside
-/// the tertiary period, after the discovery: otherwise the next period would cut it short.
-fn channel_fits(
-    cx: &Cx<'_>,
-    raw: Option<&Spanned<RawPowerTalk>>,
-    p: &PowerTalk,
-    control: &Control,
-    (tertiary_span, fallback): (Option<Range<usize>>, Option<Range<usize>>),
-    ders: &[Der],
-    security: &Security,
-) -> Result<()> {
-    let dimension_error = |e: String| {
-        let message = format!("the power-talk channel cannot be dimensioned: {e}");
-        match raw.map(|t| t.span()).or(fallback.clone()) {
-            Some(span) => cx.err(&span, "powertalk", message),
-            None => ScenarioError::keyed(cx.origin, "powertalk", message),
-        }
-    };
-    let budget = control.tertiary_period - p.discovery;
-    let (needed, what) = match p.protocol {
-        Protocol::Resilient => {
-            // Dimensioned once for every commissioned DER: one announcement slot each.
-            let u = ders.len();
-            let config =
-                super::powertalk::tagged(super::powertalk::settings(p, control, u), security);
-            let layout =
-                super::powertalk::layout(p, &config).map_err(|e| dimension_error(e.to_string()))?;
-            (
-                super::powertalk::channel_time(&layout, u, control.primary_period),
-                format!(
-                    "the resilient power-talk channel of {u} DERs lasts {{needed}} s (settling, \
-                     baseline, contention over B = {} slots of {:.4} s, {} recovery rounds of \
-                     {:.3} s, announcements in {} slots, a repair of {:.3} s, a cut-off report \
-                     of {:.3} s{})",
-                    layout.backoff_window,
-                    layout.slot,
-                    layout.rounds,
-                    layout.t_round,
-                    u,
-                    layout.t_repair(u),
-                    layout.t_report(u),
-                    match security.frame_tag {
-                        0 => String::new(),
-                        b => format!(", claims with a tag of security.frame_tag = {b} symbols"),
-                    },
-                ),
-            )
-        }
-        Protocol::Paper => {
-            // Dimensioned each period for the DERs heard: at least the online ones at t = 0.
-            let u = ders.iter().filter(|d| d.online).count().max(1);
-            let layout =
-                super::powertalk::paper_layout(p, u).map_err(|e| dimension_error(e.to_string()))?;
-            (
-                super::powertalk::paper_channel_time(p, &layout),
-                format!(
-                    "the paper's power-talk channel of {u} DERs lasts {{needed}} s (settling, \
-                     baseline, contention {:.3} s over B = {} slots, token phase {:.3} s)",
-                    layout.t_contention, layout.backoff_window, layout.t_contention_free,
-                ),
-            )
-        }
-    };
-    if needed <= budget {
-        return Ok(());
-    }
-    let message = format!(
-        "{}, more than control.tertiary_period − powertalk.discovery = {budget:.3} s: \
-         lengthen the tertiary period, shorten the discovery, lower powertalk.target_pc{}",
-        what.replace("{needed}", &format!("{needed:.3}")),
-        match p.protocol {
-            Protocol::Resilient => " or the recovery, or set protocol = \"paper\"",
-            Protocol::Paper => "",
-        },
-    );
-    let at = raw.and_then(|t| t.get_ref().discovery.as_ref());
-    Err(match (at, tertiary_span, fallback) {
-        (_, Some(span), _) => cx.err(&span, "control.tertiary_period", message),
-        (Some(v), None, _) => cx.err_at(v, "powertalk.discovery", message),
-        (None, None, Some(span)) => cx.err(&span, "control.tertiary_period", message),
-        (None, None, None) => ScenarioError::keyed(cx.origin, "control.tertiary_period", message),
-    })
 }
 
 /// Under DVSSS, a power-talk symbol a bus can carry: a small deviation `a^pt ≤ 5 %·v_ref` of the

@@ -1,5 +1,7 @@
-//! [`ScenarioWarning`]: a valid scenario that a run does not follow as written, and
-//! [`Validated`], a scenario together with the warnings of its validation.
+//! [`ScenarioWarning`]: a valid scenario that a run does not follow as written,
+//! [`Validated`], a scenario together with the warnings of its validation, and [`Site`], where
+//! a check made after validation (the power-talk channel's fit, `crate::fit`) points in the
+//! file.
 
 use std::fmt;
 use std::path::Path;
@@ -42,6 +44,48 @@ pub struct Validated {
     pub scenario: Scenario,
     /// What a run will not do as the file says.
     pub warnings: Vec<ScenarioWarning>,
+    /// Where the checks after validation report in the file.
+    pub site: Site,
+}
+
+/// Where the power-talk channel's fit (`crate::fit`) reports a misfit in a scenario file: byte
+/// offsets into its text of the values a message names. A scenario built in code has none
+/// ([`Site::unplaced`]): its messages name the key only.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Site {
+    /// The file name (or other origin) shown in messages.
+    pub(crate) origin: String,
+    /// The file's text, for the line, column and quote of a message.
+    pub(crate) text: String,
+    /// `control.tertiary_period`'s value.
+    pub(crate) tertiary: Option<usize>,
+    /// `powertalk.discovery`'s value.
+    pub(crate) discovery: Option<usize>,
+    /// The `[powertalk]` table.
+    pub(crate) powertalk: Option<usize>,
+    /// Where a misfit of default periods points: `[control]` (where to set the tertiary
+    /// period), else `[powertalk]`, else the last `[[der]]` (the DERs make the length).
+    pub(crate) fallback: Option<usize>,
+}
+
+impl Site {
+    /// The site of a scenario that has no file, named `origin` in messages.
+    pub fn unplaced(origin: &str) -> Site {
+        Site {
+            origin: origin.to_owned(),
+            ..Site::default()
+        }
+    }
+
+    /// The 1-based line of byte offset `at` of the text.
+    pub(crate) fn line_at(&self, at: usize) -> usize {
+        let at = at.min(self.text.len());
+        self.text.as_bytes()[..at]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1
+    }
 }
 
 impl Validated {

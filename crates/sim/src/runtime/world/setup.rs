@@ -65,6 +65,11 @@ impl World {
             select(&problem)
                 .map_err(|e| RunError::Setup(format!("no voltage-source set is possible: {e}")))?;
             powertalk::check(scenario).map_err(RunError::Setup)?;
+            // Every run checks the channel's fit itself: a caller cannot start a channel that
+            // the next period would cut short.
+            if let Some(m) = crate::fit::misfit(scenario) {
+                return Err(RunError::Setup(m.message));
+            }
         }
         let n = scenario.ders.len();
         // The DVSSS every agent commissions, under the dynamic policy.
