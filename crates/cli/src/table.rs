@@ -49,8 +49,9 @@ impl Table {
     }
 }
 
-/// `{1, 2, 4}` for a set of DER ids.
-pub use sdmg_sim::table::id_set;
+/// `{1–4, 7}` for a set of DER ids, `48 DERs: 1–20, 23, …` past a width: every set the
+/// CLI prints for people (tables, plots' labels, the report).
+pub use sdmg_sim::table::compact_set;
 
 #[cfg(test)]
 mod tests {
@@ -65,7 +66,8 @@ mod tests {
 
     #[test]
     fn formats_id_sets() {
-        assert_eq!(id_set(&[1, 2, 4]), "{1, 2, 4}");
-        assert_eq!(id_set(&[]), "{}");
+        assert_eq!(compact_set(&[1, 2, 4]), "{1, 2, 4}");
+        assert_eq!(compact_set(&[1, 2, 3, 4, 7]), "{1–4, 7}");
+        assert_eq!(compact_set(&[]), "{}");
     }
 }

@@ -2,7 +2,7 @@
 
 use super::{experiment, ptch, report, select, simulate};
 use crate::error::{CliError, Result};
-use crate::table::id_set;
+use crate::table::compact_set;
 use sdmg_agent::powertalk::dimensioning::{PtchParams, dimension};
 use sdmg_sim::scenario::{CASE_STUDY, Policy, Protocol, Scenario};
 use sdmg_sim::selection::select_nominal;
@@ -52,7 +52,7 @@ pub fn run() -> Result<()> {
         "\nSimulation: {} s, DER 2 jammed from 5 s, a load step mid-period; static V = {} \
          against DVSSS over power talk",
         scenario.run.duration,
-        id_set(&set)
+        compact_set(&set)
     );
     let run = |s: &Scenario| {
         simulate_run(s, &Options::default(), std::io::sink(), &mut |_, _| {}).map_err(CliError::run)

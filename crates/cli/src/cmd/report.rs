@@ -5,6 +5,7 @@
 
 use super::experiment::attack::table_iii_row;
 use crate::error::{CliError, Result};
+use crate::table::compact_set;
 use sdmg_experiments::attack::AttackResult;
 use sdmg_experiments::campaign::result::CampaignResult;
 use sdmg_experiments::realizations::RealizationsResult;
@@ -182,11 +183,6 @@ fn table(header: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
-/// A set of ids as `{1, 2, 4}`, not yet escaped.
-fn set(ids: &[u32]) -> String {
-    sdmg_sim::table::id_set(ids)
-}
-
 fn f3(x: f64) -> String {
     format!("{x:.3}")
 }
@@ -241,7 +237,11 @@ fn realizations(dir: &Path, name: &str, r: &RealizationsResult) -> String {
     let mut s = heading("Realizations of P<sub>M</sub> (Fig. 9)", name, r);
     let static_set = r.static_policy.set.as_deref().unwrap_or(&[]);
     s.push_str(&table(
-        &["", "DVSSS", &format!("static V = {}", set(static_set))],
+        &[
+            "",
+            "DVSSS",
+            &format!("static V = {}", compact_set(static_set)),
+        ],
         &[
             vec![
                 "P(J^cq < p_abs)".into(),
@@ -293,7 +293,7 @@ fn topologies(dir: &Path, name: &str, r: &TopologiesResult) -> String {
                 g.graph.to_string(),
                 g.subgraphs.to_string(),
                 g.links.to_string(),
-                set(&g.static_set),
+                compact_set(&g.static_set),
                 f3(g.dynamic.p_below_p_abs),
                 f3(g.static_policy.p_below_p_abs),
                 median(&g.dynamic),
@@ -340,7 +340,7 @@ fn attack(dir: &Path, name: &str, r: &AttackResult) -> String {
          DVSSS (the set chosen over power talk every tertiary period) with it. J<sup>sc</sup> \
          [A] is the current-sharing error at the end of each period.</p>",
         text(&r.duration),
-        escape(&set(&r.static_set))
+        escape(&compact_set(&r.static_set))
     );
     let rows: Vec<Vec<String>> = r.periods.iter().map(|p| table_iii_row(p).into()).collect();
     s.push_str(&table(
@@ -409,7 +409,7 @@ fn campaign(dir: &Path, name: &str, r: &CampaignResult) -> String {
         text(&r.duration),
         r.periods_per_run,
         if r.trips { "on" } else { "off" },
-        escape(&set(&r.static_set)),
+        escape(&compact_set(&r.static_set)),
         if r.trips {
             " and a DER that may trip and rejoin"
         } else {
@@ -473,7 +473,11 @@ fn campaign(dir: &Path, name: &str, r: &CampaignResult) -> String {
         ],
     ];
     s.push_str(&table(
-        &["", "DVSSS", &format!("static V = {}", set(&r.static_set))],
+        &[
+            "",
+            "DVSSS",
+            &format!("static V = {}", compact_set(&r.static_set)),
+        ],
         &rows,
     ));
     s.push_str(&figure(
@@ -526,7 +530,7 @@ fn security(dir: &Path, name: &str, r: &SecurityResult) -> String {
         r.runs,
         text(&r.duration),
         escape(&r.policy),
-        escape(&set(&r.static_set)),
+        escape(&compact_set(&r.static_set)),
         r.thresholds.voltage,
         text(&r.thresholds.j_sc),
         text(&r.window[0]),

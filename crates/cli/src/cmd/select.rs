@@ -2,7 +2,7 @@
 
 use super::{print_json, warned};
 use crate::error::{CliError, Result};
-use crate::table::{Table, id_set};
+use crate::table::{Table, compact_set};
 use sdmg_agent::selection::{Fixed, Problem, Selection};
 use sdmg_sim::scenario::{Scenario, Validated};
 use sdmg_sim::selection::{SelectOutput, link_ids, robust_alternative, select_nominal};
@@ -55,7 +55,7 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
         scenario.wireless.range,
         groups
             .iter()
-            .map(|g| id_set(g))
+            .map(|g| compact_set(g))
             .collect::<Vec<_>>()
             .join(" ")
     );
@@ -94,14 +94,14 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
     };
     out.push_str(&format!(
         "\nVSC set V = {}   J^cq = {:.3e}   ({verdict})\n",
-        id_set(&s.vsc),
+        compact_set(&s.vsc),
         s.j_cq
     ));
     if let Some(r) = robust_alternative(scenario, problem).filter(|r| r != s) {
         out.push_str(&format!(
             "DVSSS's robust rule ([selection] robust) takes V = {}   J^cq = {:.3e} instead: \
              the set above splits when one of its members leaves\n",
-            id_set(&r.vsc),
+            compact_set(&r.vsc),
             r.j_cq
         ));
     }

@@ -3,7 +3,7 @@
 use super::experiment::files::Format;
 use super::{load_runnable, print_json, record_interval};
 use crate::error::{CliError, Result};
-use crate::table::{Table, id_set};
+use crate::table::{Table, compact_set};
 use indicatif::{ProgressBar, ProgressStyle};
 use sdmg_sim::series::recorder::{self, Sink};
 use sdmg_sim::summary::{Blackout, Summary};
@@ -187,10 +187,10 @@ pub fn comparison_table(stat: &Summary, dynamic: &Summary) -> String {
         let j = |j: Option<f64>| j.map_or("-".into(), |j| format!("{j:.3}"));
         t.row([
             (a.index + 1).to_string(),
-            id_set(&a.vsc),
+            compact_set(&a.vsc),
             format!("{:.2e}", a.j_cq),
             j(a.j_sc),
-            id_set(&b.vsc),
+            compact_set(&b.vsc),
             format!("{:.2e}", b.j_cq),
             j(b.j_sc),
             b.agreed
@@ -213,7 +213,7 @@ pub fn period_table(summary: &Summary) -> String {
         let mut row = vec![
             (p.index + 1).to_string(),
             format!("{:.1}", p.start),
-            id_set(&p.vsc),
+            compact_set(&p.vsc),
             format!("{:.2e}", p.j_cq),
             p.j_sc.map_or("-".into(), |j| format!("{j:.3}")),
         ];
@@ -231,4 +231,37 @@ pub fn period_table(summary: &Summary) -> String {
         t.row(row);
     }
     t.render()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sdmg_sim::scenario::{Policy, Scenario};
+
+    /// The case study's run, its sets replaced by `vsc`: what a 255-DER run would print.
+    fn with_sets(policy: Policy, vsc: &[u32]) -> Summary {
+        let mut s = Scenario::case_study();
+        s.selection.policy = policy;
+        let options = Options { record_every: 1.0 };
+        let mut summary = sdmg_sim::run(&s, &options, std::io::sink(), &mut |_, _| {})
+            .expect("the case study runs");
+        for p in &mut summary.periods {
+            p.vsc = vsc.to_vec();
+        }
+        summary
+    }
+
+    #[test]
+    fn the_dynamic_tables_stay_narrow_at_255_ders() {
+        let every_other: Vec<u32> = (1..=255).step_by(2).collect();
+        let dynamic = with_sets(Policy::Dynamic, &every_other);
+        let stat = with_sets(Policy::Static, &every_other);
+        for table in [period_table(&dynamic), comparison_table(&stat, &dynamic)] {
+            assert_eq!(table.lines().count(), 4, "{table}");
+            for line in table.lines() {
+                assert!(line.chars().count() < 100, "{line}");
+            }
+            assert!(table.contains("128 DERs: 1, 3, 5, …"), "{table}");
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! Running the `sdmg` binary from integration tests.
 #![allow(dead_code)]
 
+pub mod layouts;
 pub mod plots;
 
 use std::path::{Path, PathBuf};

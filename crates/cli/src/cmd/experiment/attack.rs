@@ -3,13 +3,14 @@
 //! per run `timeseries.csv`, `summary.json`, `voltage.{csv,png,svg}` and
 //! `currents.{csv,png,svg}`; then `table.csv` and `result.json` with J^cq and J^sc per period.
 
-use super::files::{self, Format, TableFormat, set_label};
+use super::files::{self, Format, TableFormat};
 use super::sweep;
 use crate::error::{CliError, Result};
 use crate::plot::lines::Series;
 use crate::plot::timeseries::{Event, PALETTE, TimePlot, padded_range};
 use crate::plot::{self};
 use crate::table::Table;
+use crate::table::compact_set;
 use rayon::prelude::*;
 use sdmg_experiments::attack::{
     self, AttackError, AttackPeriod, AttackResult, RUNS, RecordedRun, RunSpec,
@@ -193,7 +194,7 @@ fn annotations(summary: &Summary) -> (Vec<(f64, f64)>, Vec<Event>) {
         if previous != Some(&decided[..]) {
             events.push(Event {
                 x: at,
-                label: format!("V = {}", set_label(decided)),
+                label: format!("V = {}", compact_set(decided)),
                 strong: true,
             });
         }
@@ -319,7 +320,7 @@ pub fn table_iii_row(p: &AttackPeriod) -> [String; 9] {
         f(p.static_no_jam.j_sc),
         e(p.static_jam.j_cq),
         f(p.static_jam.j_sc),
-        set_label(&p.dynamic.vsc),
+        compact_set(&p.dynamic.vsc),
         e(p.dynamic.j_cq),
         f(p.dynamic.j_sc),
         p.dynamic

@@ -128,8 +128,3 @@ pub fn json_text(value: &impl Serialize) -> Result<String> {
     text.push('\n');
     Ok(text)
 }
-
-/// A set of DER ids as `{1, 2, 4, 5}`, the way plots and tables show it.
-pub fn set_label(ids: &[u32]) -> String {
-    crate::table::id_set(ids)
-}

@@ -1,12 +1,12 @@
 //! `sdmg experiment realizations` (Fig. 9) and its output directory:
 //! `result.json`, `histogram.{csv,png,svg}` (9a), `cdf.{csv,png,svg}` (9b), `samples.csv`.
 
-use super::files::set_label;
 use crate::error::{CliError, Result};
 use crate::plot::bars::BarChart;
 use crate::plot::lines::{LinePlot, Marker};
 use crate::plot::{self, style};
 use crate::table::Table;
+use crate::table::compact_set;
 use sdmg_experiments::realizations::RealizationsOutput;
 use std::path::Path;
 
@@ -42,7 +42,7 @@ fn histogram_plot(out: &RealizationsOutput) -> BarChart {
         category_label: "voltage-source set V (DER ids)".into(),
         bars: shown
             .iter()
-            .map(|c| (set_label(&c.set), c.count as f64 / n))
+            .map(|c| (compact_set(&c.set), c.count as f64 / n))
             .collect(),
         bar_text: shown
             .iter()
@@ -62,7 +62,7 @@ fn cdf_plot(out: &RealizationsOutput) -> LinePlot {
         ),
         ("x (target J^cq, probability, log scale)", "J^cq"),
         &out.cdf,
-        format!("static V = {}", set_label(static_set)),
+        format!("static V = {}", compact_set(static_set)),
         Marker {
             x: r.p_abs,
             label: format!("p_abs = {}", r.p_abs),
@@ -80,7 +80,7 @@ pub fn describe(out: &RealizationsOutput) -> String {
     s.push_str(&format!(
         "P(J^cq < p_abs): DVSSS {}, static V = {} {}; the static set was strictly better in {} draws\n",
         r.dynamic.p_below_p_abs,
-        set_label(static_set),
+        compact_set(static_set),
         r.static_policy.p_below_p_abs,
         r.static_better
     ));
@@ -91,7 +91,7 @@ pub fn describe(out: &RealizationsOutput) -> String {
     let mut t = Table::new(["V", "draws", "share"]);
     for c in out.histogram.iter().take(10) {
         t.row([
-            set_label(&c.set),
+            compact_set(&c.set),
             c.count.to_string(),
             format!("{:.1} %", 100.0 * c.count as f64 / r.realizations as f64),
         ]);

@@ -1,12 +1,12 @@
 //! `sdmg experiment topologies` (Fig. 10) and its output directory: `result.json`,
 //! `boxplots.{csv,png,svg}`, `outliers.csv`, `layouts.csv`, `samples.csv`.
 
-use super::files::set_label;
 use super::sweep::RealizationsArg;
 use crate::error::{CliError, Result};
 use crate::plot::boxplot::{BoxData, BoxPlot, Panel};
 use crate::plot::{self, style};
 use crate::table::Table;
+use crate::table::compact_set;
 use sdmg_experiments::stats::BoxStats;
 use sdmg_experiments::topologies::TopologiesOutput;
 use sdmg_experiments::{DemandOut, GenerationOut, MAX_INDEX};
@@ -108,7 +108,7 @@ pub fn describe(out: &TopologiesOutput) -> String {
         t.row([
             g.graph.to_string(),
             g.subgraphs.to_string(),
-            set_label(&g.static_set),
+            compact_set(&g.static_set),
             format!("{:.3}", g.static_policy.p_below_p_abs),
             format!("{:.3}", g.dynamic.p_below_p_abs),
             median(&g.static_policy),

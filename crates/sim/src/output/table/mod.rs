@@ -15,11 +15,14 @@
 //!   compression, and key-value metadata (see [`provenance`]).
 //! - Other users (the Python package) turn the same columns into DataFrames.
 //!
-//! A set of DER ids is a string column in the tables' own notation (`{1, 2, 4}`), as in
-//! the CSV files.
+//! A set of DER ids is a string column in the tables' own notation (`{1, 2, 4}`, every id:
+//! [`id_set`]), as in the CSV files; what people read prints it compactly ([`compact_set`]).
 
+mod compact;
 #[cfg(feature = "parquet")]
 pub mod parquet;
+
+pub use compact::{SET_WIDTH, compact_set};
 
 use sha2::{Digest, Sha256};
 use std::borrow::Cow;
@@ -407,7 +410,8 @@ fn push_text(line: &mut Vec<u8>, s: &str) {
     }
 }
 
-/// A set of DER ids as the tables write it: `{1, 2, 4}` (`{}` when empty).
+/// A set of DER ids as the tables' files write it, every id: `{1, 2, 4}` (`{}` when empty).
+/// People read [`compact_set`].
 pub fn id_set(ids: &[u32]) -> String {
     let inner: Vec<String> = ids.iter().map(u32::to_string).collect();
     format!("{{{}}}", inner.join(", "))

@@ -5,9 +5,9 @@
 
 mod plots;
 
-use super::files;
 use crate::error::{CliError, Result};
 use crate::plot;
+use crate::table::compact_set;
 use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
 use std::path::Path;
@@ -55,7 +55,7 @@ pub fn describe(out: &CampaignOutput) -> String {
         r.periods_per_run,
         r.seed,
         if r.trips { "on" } else { "off" },
-        files::set_label(&r.static_set)
+        compact_set(&r.static_set)
     );
     let a = &r.agreement;
     s.push_str(&format!(

@@ -1,8 +1,8 @@
 //! The campaign's plots: the CDF of J^sc of both policies, and the agreement by period.
 
-use crate::cmd::experiment::files::set_label;
 use crate::plot::lines::{LinePlot, Marker, Series};
 use crate::plot::style;
+use crate::table::compact_set;
 use plotters::prelude::SeriesLabelPosition;
 use sdmg_experiments::campaign::result::CampaignOutput;
 
@@ -16,7 +16,7 @@ pub fn cdf(out: &CampaignOutput) -> LinePlot {
         ),
         ("x (current-sharing error J^sc [A], log scale)", "J^sc"),
         &out.cdf,
-        format!("static V = {}", set_label(&r.static_set)),
+        format!("static V = {}", compact_set(&r.static_set)),
         Marker {
             x: r.thresholds.j_sc,
             label: format!("J^sc = {} A", r.thresholds.j_sc),

@@ -7,10 +7,10 @@
 
 mod plots;
 
-use super::files::{self, TableFormat};
+use super::files::TableFormat;
 use crate::error::{CliError, Result};
 use crate::plot;
-use crate::table::Table;
+use crate::table::{Table, compact_set};
 use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::pipeline::SecurityRun;
 use sdmg_experiments::security::SecurityMatrix;
@@ -66,7 +66,7 @@ pub fn describe(out: &SecurityOutput) -> String {
         r.duration,
         r.policy,
         r.seed,
-        files::set_label(&r.static_set)
+        compact_set(&r.static_set)
     );
     s.push_str(&format!(
         "  aim: a voltage attack's, a bus more than {:.2} V from v_ref at the run's end; a \
