@@ -2,9 +2,9 @@
 //! simulated case study: what each pattern does to the power-talk channel, and what the
 //! resilient protocol's own checks (CRCs, the collision rules, the conflict rule) make of it.
 
-use sdmg_sim::scenario::{CASE_STUDY, Scenario};
+use sdmg_sim::scenario::{CASE_STUDY, Scenario, Validated};
 use sdmg_sim::summary::{Period, Summary};
-use sdmg_sim::{Options, run};
+use sdmg_sim::{Options, RunError, run};
 
 /// The case study with a device on its bus from t = 0, modulating `power` [W] with
 /// `pattern` (and the pattern's own `keys`, TOML).
@@ -203,8 +203,9 @@ fn a_claim_tag_changes_no_decision_without_an_attack() {
     }
 }
 
-/// `frame_tag` is refused beyond 64 symbols, and where the tagged channel does not fit the
-/// tertiary period (the case study's 20 s), naming the line and the key.
+/// `frame_tag` is refused beyond 64 symbols, and a run refuses a tagged channel that does not
+/// fit the tertiary period (the case study's 20 s); the file's check names the line and the
+/// key.
 #[test]
 fn a_claim_tag_that_does_not_fit_is_refused() {
     let bad = format!("{CASE_STUDY}\n[security]\nframe_tag = 65\n");
@@ -215,7 +216,12 @@ fn a_claim_tag_that_does_not_fit_is_refused() {
         "{e}"
     );
     let long = format!("{CASE_STUDY}\n[security]\nframe_tag = 16\n");
-    let e = Scenario::from_toml_str(&long, "c.toml").unwrap_err();
+    let validated = Validated::from_toml_str(&long, "c.toml").expect("a misfit is valid");
+    match sdmg_sim::Simulation::new(&validated.scenario, &Options::default()) {
+        Err(RunError::Setup(m)) => assert!(m.contains("security.frame_tag = 16"), "{m}"),
+        other => panic!("the run started: {:?}", other.err()),
+    }
+    let e = validated.check_channel().unwrap_err();
     assert_eq!(e.key(), Some("control.tertiary_period"), "{e}");
     assert!(e.line().is_some(), "{e}");
     assert!(

@@ -1,42 +1,32 @@
 //! Scenario layouts drawn from a seed, the way a new user would try sdmg on grids of their own:
-//! the same seed always gives the same files.
+//! the same seed always gives the same files (the experiments' own draws, `sdmg_sim::rng`).
 
-/// splitmix64: a small deterministic stream, enough to draw layouts.
-pub struct Draw(u64);
+use sdmg_experiments::draw::{self, Area};
+use sdmg_sim::rng::{Purpose, stream};
+use sdmg_sim::scenario::Generation;
 
-impl Draw {
-    pub fn new(seed: u64) -> Draw {
-        Draw(seed)
-    }
-
-    pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `lo..=hi`.
-    pub fn int(&mut self, lo: u64, hi: u64) -> u64 {
-        lo + self.next() % (hi - lo + 1)
-    }
-}
-
-/// A single-bus layout of DERs 1..=`ders` under the default policy (DVSSS) and periods: each
-/// at a position drawn in a 300 m square (tenths of a metre), of a capacity drawn in
-/// 1–4 kW, and one load of 3 kW per DER.
-pub fn layout(draw: &mut Draw, name: &str, ders: u64) -> String {
-    let mut text = format!("name = \"{name}\"\n\n");
-    for id in 1..=ders {
-        let (x, y) = (draw.int(0, 3000), draw.int(0, 3000));
-        let capacity = draw.int(1000, 4000);
+/// Layout `index` of the family of `seed`: 3 to 13 DERs (ids from 1) on one bus under the
+/// default policy (DVSSS) and periods, at positions drawn in a 300 m square, of capacities
+/// drawn in 1–4 kW, and one load of 3 kW per DER.
+pub fn layout(seed: u64, index: u64) -> String {
+    let mut rng = stream(seed, Purpose::Experiment, index);
+    let square = Area {
+        x: [0.0, 300.0],
+        y: [0.0, 300.0],
+    };
+    let (word, _) = draw::layout(&mut rng, 0, square);
+    let ders = 3 + (word % 11) as usize;
+    let (_, positions) = draw::layout(&mut rng, ders, square);
+    let generation = Generation {
+        min: 1000.0,
+        max: 4000.0,
+    };
+    let capacities = draw::capacities(&mut rng, ders, generation);
+    let mut text = format!("name = \"layout {index}\"\n\n");
+    for (i, ([x, y], capacity)) in positions.iter().zip(capacities).enumerate() {
         text.push_str(&format!(
-            "[[der]]\nid = {id}\nposition = [{}.{}, {}.{}]\ncapacity = {capacity}\n\n",
-            x / 10,
-            x % 10,
-            y / 10,
-            y % 10
+            "[[der]]\nid = {}\nposition = [{x}, {y}]\ncapacity = {capacity}\n\n",
+            i + 1
         ));
     }
     text.push_str(&format!("[[load]]\npower = {}\n", 3000 * ders));
@@ -46,11 +36,5 @@ pub fn layout(draw: &mut Draw, name: &str, ders: u64) -> String {
 /// The family of 40 layouts of 3–13 DERs (seed 23): what `sdmg select` must answer on, with
 /// a warning where the power-talk channel would not fit the default tertiary period.
 pub fn family() -> Vec<String> {
-    let mut draw = Draw::new(23);
-    (0..40)
-        .map(|i| {
-            let ders = draw.int(3, 13);
-            layout(&mut draw, &format!("layout {i}"), ders)
-        })
-        .collect()
+    (0..40).map(|i| layout(23, i)).collect()
 }
