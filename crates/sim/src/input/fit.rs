@@ -33,12 +33,6 @@ pub enum MisfitKind {
     Undimensioned,
 }
 
-impl std::fmt::Display for Misfit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
 /// The misfit of `scenario`'s channel; `None` when it fits or when the scenario runs none
 /// that is dimensioned once (the static policy; the paper protocol, dimensioned each period
 /// for the DERs heard).
@@ -160,5 +154,73 @@ impl Site {
             ),
             (None, key) => ScenarioError::keyed(&self.origin, key, m.message.clone()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fourteen DERs (lines 1–56): their channel needs more than the default 10 s.
+    fn fourteen(more: &str) -> Validated {
+        let ders: String = (1..=14)
+            .map(|id| format!("[[der]]\nid = {id}\nposition = [{id}, 0]\ncapacity = 1000\n"))
+            .collect();
+        Validated::from_toml_str(&format!("{ders}{more}"), "f.toml").expect("valid")
+    }
+
+    #[test]
+    fn a_misfit_names_the_value_to_change_and_its_warning_the_same_line() {
+        // No tertiary period in the file: the discovery, the other side of the budget.
+        let mut v = fourteen("[powertalk]\ndiscovery = 10.0\n");
+        let e = v.check_channel().unwrap_err();
+        assert_eq!(
+            (e.key(), e.line(), e.column()),
+            (Some("powertalk.discovery"), Some(58), Some(13))
+        );
+        v.warn_channel();
+        let w = v.warnings.last().expect("a warning");
+        assert_eq!((w.key.as_str(), w.line), ("powertalk.discovery", 58));
+        assert_eq!(w.message, e.message());
+        // A tertiary period in the file is named before the discovery.
+        let e = fourteen("[control]\ntertiary_period = 20.0\n[powertalk]\ndiscovery = 10.0\n")
+            .check_channel()
+            .unwrap_err();
+        assert_eq!(
+            (e.key(), e.line()),
+            (Some("control.tertiary_period"), Some(58))
+        );
+        // Long enough periods fit, and leave no warning.
+        let mut v = fourteen("[control]\ntertiary_period = 30.0\n");
+        assert_eq!(v.check_channel(), Ok(()));
+        v.warn_channel();
+        assert!(v.warnings.is_empty());
+    }
+
+    #[test]
+    fn only_a_resilient_channel_run_by_dvsss_is_checked() {
+        let v = fourteen("[selection]\npolicy = \"static\"\nstatic = [1]\n");
+        assert_eq!(misfit(&v.scenario), None);
+        assert_eq!(v.check_channel(), Ok(()));
+        // An experiment that runs it under DVSSS all the same checks it.
+        assert_eq!(
+            dvsss_misfit(&v.scenario).map(|m| m.kind),
+            Some(MisfitKind::TooLong)
+        );
+        assert!(check_dvsss(&v.scenario, &v.site).is_err());
+        let paper = fourteen("[powertalk]\nprotocol = \"paper\"\n");
+        assert_eq!(dvsss_misfit(&paper.scenario), None);
+    }
+
+    #[test]
+    fn a_scenario_without_a_file_is_named_by_its_key() {
+        let v = fourteen("");
+        let e = check(&v.scenario, &Site::unplaced("<code>")).unwrap_err();
+        assert_eq!(
+            (e.origin(), e.key(), e.line()),
+            ("<code>", Some("control.tertiary_period"), None)
+        );
+        let w = warning(&v.scenario, &Site::unplaced("<code>")).expect("a warning");
+        assert_eq!((w.line, w.key.as_str()), (1, "control.tertiary_period"));
     }
 }
