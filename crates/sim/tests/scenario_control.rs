@@ -159,7 +159,8 @@ fn control_periods_must_nest() {
 }
 
 /// The resilient channel (for one DER a few s, 9.69 s for the case study) must end inside
-/// T^tc − T^d (a check of its own, for a DVSSS run); the error names the tertiary period and says what the channel is made of.
+/// T^tc − T^d (a check of its own, for a DVSSS run); the error names the tertiary period and
+/// says what the channel is made of.
 #[test]
 fn the_resilient_channel_must_fit_a_tertiary_period() {
     misfits(
