@@ -1,10 +1,10 @@
 //! `sdmg select`: the voltage-source set of a scenario.
 
-use super::{load_scenario, print_json};
+use super::{print_json, warned};
 use crate::error::{CliError, Result};
-use crate::table::{Table, id_set};
+use crate::table::{Table, compact_set};
 use sdmg_agent::selection::{Fixed, Problem, Selection};
-use sdmg_sim::scenario::Scenario;
+use sdmg_sim::scenario::{Scenario, Validated};
 use sdmg_sim::selection::{SelectOutput, link_ids, robust_alternative, select_nominal};
 use sdmg_sim::wireless::components;
 use std::path::PathBuf;
@@ -24,7 +24,10 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let scenario = load_scenario(&args.scenario)?;
+    // Selection runs no power-talk channel: one that would not fit is only a warning.
+    let mut validated = Validated::from_path(&args.scenario)?;
+    validated.warn_channel();
+    let scenario = warned(validated);
     let (problem, chosen) = select_nominal(&scenario, args.exhaustive)
         .map_err(|e| CliError::input(format!("{}: {e}", args.scenario.display())))?;
     if args.json {
@@ -53,7 +56,7 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
         scenario.wireless.range,
         groups
             .iter()
-            .map(|g| id_set(g))
+            .map(|g| compact_set(g))
             .collect::<Vec<_>>()
             .join(" ")
     );
@@ -92,14 +95,14 @@ pub fn describe(scenario: &Scenario, problem: &Problem, s: &Selection) -> String
     };
     out.push_str(&format!(
         "\nVSC set V = {}   J^cq = {:.3e}   ({verdict})\n",
-        id_set(&s.vsc),
+        compact_set(&s.vsc),
         s.j_cq
     ));
     if let Some(r) = robust_alternative(scenario, problem).filter(|r| r != s) {
         out.push_str(&format!(
             "DVSSS's robust rule ([selection] robust) takes V = {}   J^cq = {:.3e} instead: \
              the set above splits when one of its members leaves\n",
-            id_set(&r.vsc),
+            compact_set(&r.vsc),
             r.j_cq
         ));
     }
