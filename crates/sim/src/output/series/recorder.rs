@@ -1,6 +1,6 @@
 //! The time series of a run: rows gathered in [`Table`] chunks of at most [`CHUNK_ROWS`] rows
-//! and handed to a [`Sink`] (a CSV file, a Parquet file, memory): memory stays flat whatever
-//! the duration.
+//! and [`CHUNK_CELLS`] values and handed to a [`Sink`] (a CSV file, a Parquet file, memory):
+//! memory stays flat whatever the duration and the number of buses and DERs.
 //!
 //! The columns are those of [`Schema`].
 
@@ -11,6 +11,11 @@ use std::io::{self, Write};
 
 /// The most rows a chunk holds before it goes to the sink.
 pub const CHUNK_ROWS: usize = 4096;
+
+/// The most values a chunk holds (rows × columns, at 16 to 24 bytes each): a wide time series
+/// (a thousand buses and DERs, three thousand columns) goes out in chunks of fewer rows, so
+/// its buffer stays at a few megabytes. Up to 64 columns a chunk has [`CHUNK_ROWS`] rows.
+pub const CHUNK_CELLS: usize = CHUNK_ROWS * 64;
 
 /// Where the chunks of a time series go.
 pub trait Sink {
@@ -121,6 +126,8 @@ impl Sink for Collect {
 pub struct Recorder<'a> {
     sink: &'a mut dyn Sink,
     chunk: Table,
+    /// Rows of a full chunk: [`CHUNK_ROWS`], fewer for a wide table ([`CHUNK_CELLS`]).
+    chunk_rows: usize,
     /// Whether a chunk went to the sink (the first one gives the columns, even if empty).
     started: bool,
 }
@@ -149,9 +156,12 @@ impl RowSink for Recorder<'_> {
 impl<'a> Recorder<'a> {
     /// A recorder of the columns of `buses` and `ders` ([`columns`]) to `sink`.
     pub fn new(sink: &'a mut dyn Sink, buses: &[String], ders: &[u32]) -> Self {
+        let chunk = columns(buses, ders);
+        let chunk_rows = (CHUNK_CELLS / chunk.columns().len().max(1)).clamp(1, CHUNK_ROWS);
         Recorder {
             sink,
-            chunk: columns(buses, ders),
+            chunk,
+            chunk_rows,
             started: false,
         }
     }
@@ -182,7 +192,7 @@ impl<'a> Recorder<'a> {
                 _ => unreachable!("the recorder's mode columns are strings"),
             }
         }
-        if self.chunk.num_rows() >= CHUNK_ROWS {
+        if self.chunk.num_rows() >= self.chunk_rows {
             self.send()?;
         }
         Ok(())
@@ -235,6 +245,39 @@ mod tests {
             "time,v_bus,i_1,i_2,mode_1,mode_2\n0.3,380.0,1.5,-2.0,vsc,csc\n"
         );
         assert_eq!(csv_of(0), "time,v_bus,i_1,i_2,mode_1,mode_2\n");
+    }
+
+    /// A wide table goes out in chunks of fewer rows, each at most `CHUNK_CELLS` values; a
+    /// narrow one in chunks of `CHUNK_ROWS`.
+    #[test]
+    fn chunks_hold_a_bounded_number_of_values() {
+        struct Sizes(Vec<(usize, usize)>);
+        impl Sink for Sizes {
+            fn write(&mut self, chunk: &Table) -> io::Result<()> {
+                self.0.push((chunk.num_rows(), chunk.columns().len()));
+                Ok(())
+            }
+            fn finish(&mut self) -> io::Result<()> {
+                Ok(())
+            }
+        }
+        for (buses, ders, rows) in [(1, 9, CHUNK_ROWS), (1000, 1000, CHUNK_CELLS / 3001)] {
+            let names: Vec<String> = (0..buses).map(|b| format!("b{b}")).collect();
+            let ids: Vec<u32> = (1..=ders).collect();
+            let mut sizes = Sizes(Vec::new());
+            {
+                let mut r = Recorder::new(&mut sizes, &names, &ids);
+                let (v, i) = (vec![380.0; buses], vec![1.0; ders as usize]);
+                let modes = vec![DerMode::Csc; ders as usize];
+                for k in 0..2 * rows + 1 {
+                    r.row(k as f64, &v, &i, &modes).unwrap();
+                }
+                r.finish().unwrap();
+            }
+            let width = 1 + buses + 2 * ders as usize;
+            assert_eq!(sizes.0, [(rows, width), (rows, width), (1, width)]);
+            assert!(rows * width <= CHUNK_CELLS);
+        }
     }
 
     /// Rows across chunks: one header, every row once, in order.

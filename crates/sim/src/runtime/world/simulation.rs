@@ -133,8 +133,8 @@ impl Simulation {
             self.failure = Some(diverged(e, end));
             return;
         }
-        w.track_band();
-        if let Some(e) = w.implausible(end) {
+        let extremes = w.track_band();
+        if let Some(e) = w.implausible(end, extremes) {
             self.failure = Some(e);
             return;
         }
