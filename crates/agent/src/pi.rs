@@ -36,10 +36,10 @@ impl Pi {
     pub fn update(&mut self, e: f64) -> f64 {
         let integral = self.integral + self.ki * self.period * e;
         let u = self.kp * e + integral;
-        let winding = (u > self.hi && e > 0.0) || (u < self.lo && e < 0.0);
-        if !winding {
-            self.integral = integral;
-        }
+        // Without short-circuits: the sign of `e` is a coin toss in steady state, and a
+        // branch on it is mispredicted every other sample.
+        let winding = (u > self.hi) & (e > 0.0) | (u < self.lo) & (e < 0.0);
+        self.integral = if winding { self.integral } else { integral };
         (self.kp * e + self.integral).clamp(self.lo, self.hi)
     }
 
