@@ -141,6 +141,9 @@ fn every_scenario_file_of_the_repo_validates() {
         "crates/sim/src/input/scenario/case_study.toml",
         "crates/sim/tests/fixtures/short-campaign.toml",
         "examples/fourteen-ders.toml",
+        "examples/meshed.toml",
+        "examples/sixty-four-ders.toml",
+        "examples/two-hundred-fifty-five-ders.toml",
     ] {
         assert!(names.iter().any(|n| n == known), "{known} not in {names:?}");
     }
