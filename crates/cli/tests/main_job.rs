@@ -31,7 +31,7 @@ fn main_job_prints_the_case_study_end_to_end() {
             "VSC set V = {1, 2, 4, 5}",
             // The channel the simulation runs (resilient), then the paper's for comparison.
             "The power-talk channel of the simulation (resilient protocol, the default):",
-            "T^PTCh  = 5.9547 s",
+            "T^PTCh  = 4.5117 s",
             "The paper protocol's, for comparison",
             "T^PTCh  = 4.1454 s",
             "static V = {1, 2, 4, 5}",

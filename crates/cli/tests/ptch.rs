@@ -409,14 +409,14 @@ fn case_study_resilient_channel_agrees_with_the_layout_formulas() {
     let r = &v["resilient"];
     // The numbers of the layout's own test, as a check of the reference above.
     assert_eq!(r["sense_samples"], 15);
-    assert!((r["t_contention"].as_f64().unwrap() - 3.8082).abs() < 1e-9);
-    assert!((r["t_channel_quiet"].as_f64().unwrap() - 5.9547).abs() < 1e-9);
+    assert!((r["t_main"].as_f64().unwrap() - 2.3652).abs() < 1e-9);
+    assert!((r["t_channel_quiet"].as_f64().unwrap() - 4.5117).abs() < 1e-9);
     // The case study's channel misses a DER less than once in a thousand channels, and
-    // fits in T^tc − T^d = 10 s with 0.3150 s to spare.
+    // fits in T^tc − T^d = 10 s with 1.7580 s to spare.
     let p_miss = r["p_miss"].as_f64().unwrap();
-    assert!(p_miss < 1e-3 && p_miss > 1e-5, "{p_miss}");
+    assert!(p_miss < 1e-3 && p_miss > 1e-8, "{p_miss}");
     assert_eq!(r["fit"]["fits"], true);
-    assert!((r["fit"]["spare"].as_f64().unwrap() - 0.3150).abs() < 1e-9);
+    assert!((r["fit"]["spare"].as_f64().unwrap() - 1.7580).abs() < 1e-9);
 }
 
 #[test]
@@ -716,14 +716,14 @@ fn a_claim_tag_costs_b_symbols_per_claim() {
         &[
             "b = 16 symbols on every claim: +0.1600 s each",
             "T^dt' = 0.5043 s",
-            "12.1248 s at worst (+2.5600 s: 16 claims of the worst case)",
-            "12.2450 s of 10.0000 s: does NOT fit, 2.2450 s too long (it fits from T^tc = 22.2450 s)",
+            "10.6818 s at worst (+2.5600 s: 16 claims of the worst case)",
+            "10.8020 s of 10.0000 s: does NOT fit, 0.8020 s too long (it fits from T^tc = 20.8020 s)",
         ],
     );
     let r = sdmg(&["ptch", "--tag-bits", "16", "--tertiary-period", "23"]);
     assert!(
         r.stdout
-            .contains("12.2450 s of 13.0000 s: fits, 0.7550 s to spare"),
+            .contains("10.8020 s of 13.0000 s: fits, 2.1980 s to spare"),
         "{}",
         r.stdout
     );

@@ -181,7 +181,7 @@ fn the_resilient_channel_must_fit_a_tertiary_period() {
         19,
         Some("control.tertiary_period"),
         &[
-            "of 9 DERs lasts 9.685 s",
+            "of 9 DERs lasts 8.242 s",
             "announcements in 9 slots, a repair of 0.815 s, a cut-off report of 0.471 s",
             "than control.tertiary_period − powertalk.discovery = 8.000 s",
         ],
