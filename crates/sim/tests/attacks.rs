@@ -346,7 +346,11 @@ fn delayed_gossip_breaks_sharing_within_the_freshness_bound_and_is_refused_beyon
     // and the secondary control has longer to pull the shares back).
     let (with, without) = (j_sc(&on), j_sc(&clean));
     for k in 1..3 {
-        assert!(with[k] > without[k] + 0.1, "period {}: {with:?} vs {without:?}", k + 1);
+        assert!(
+            with[k] > without[k] + 0.1,
+            "period {}: {with:?} vs {without:?}",
+            k + 1
+        );
     }
     let c = on.security.unwrap();
     assert!(c.injected > 10_000, "{c:?}");

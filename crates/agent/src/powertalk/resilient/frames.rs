@@ -667,7 +667,7 @@ mod tests {
         assert_eq!(LinkCoding::for_slots(64).field_bits(), 3 + 6 * 6);
         // The coding's length never exceeds the bitmap's, and grows as log M beyond 40.
         for m in 2..=256 {
-            assert!(LinkCoding::for_slots(m).field_bits() <= m - 1, "{m}");
+            assert!(LinkCoding::for_slots(m).field_bits() < m, "{m}");
         }
         let mut links: Bits = std::iter::repeat_n(false, 254).collect();
         for i in [0, 3, 100, 253] {
