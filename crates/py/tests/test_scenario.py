@@ -153,8 +153,16 @@ def test_select_is_the_cli_json(root, cli, tmp_path):
         code, out, err = cli("select", "--json", path)
         assert code == 0, err
         assert sdmg.select(s) == json.loads(out)
-        code, out, _ = cli("select", "--json", "--exhaustive", path)
-        assert sdmg.select(s, exhaustive=True) == json.loads(out)
+        code, out, err = cli("select", "--json", "--exhaustive", path)
+        if code == 0:
+            assert sdmg.select(s, exhaustive=True) == json.loads(out)
+        else:
+            # Beyond 24 candidates both refuse the exhaustive search with one message (the
+            # CLI's names the file, Python's the scenario).
+            assert code == 2, err
+            with pytest.raises(ValueError) as refused:
+                sdmg.select(s, exhaustive=True)
+            assert str(refused.value).split(": ", 1)[1] in err
 
 
 def test_ptch_is_the_cli_json(root, cli):
