@@ -120,35 +120,53 @@ fn noise_at_a_symbols_power_fails_every_channel() {
     }
 }
 
-/// A forged claim in DER 1's name (9 kW instead of its 3.0–4.0 kW draws; `claims` caps it at
-/// DER 1's rating, the 4 kW of `[generation] max`) is decoded by every DER: the format is
-/// public and the CRC-8 is no authentication. DER 1's own claim follows,
-/// and the conflict rule (one id claimed with two capacities) puts every DER in doubt: the
-/// forgery is detected but turns into a denial of service, every channel failing and the
-/// commissioning set kept (J^cq 0.68 and 0.89 in periods 1 and 3, against 0.05 and 0.31).
+/// A forged claim (9 kW) sent in its DER's slot of the main round, whose schedule is public.
+/// Over DER 1's own claim the two frames add up and neither is decoded: DER 1 finds its claim
+/// lost, claims again in a recovery round, and every channel agrees on the attack-free sets
+/// with DER 1's own capacity (3.0–4.0 kW) in every view. In the slot of DER 9, off the bus,
+/// the forgery is alone and decoded everywhere, but DER 9's announcement slot stays silent,
+/// so every DER drops it from the roster alike: the channels agree as without the device.
+/// (The paper's CSMA round took the forgery as DER 1's second claim, and the conflict rule
+/// turned it into a denial of service.)
 #[test]
-#[ignore = "the imitating device sends a contention claim from the main round's first slot; \
-            with a slot per DER that slot is DER 1's and the imitation only garbles it (DER 1 \
-            claims again in a recovery round): the pattern must send the slot claim in its \
-            target's slot before this class can be measured again"]
-fn an_imitated_claim_is_decoded_everywhere_and_stopped_by_the_conflict_rule() {
+fn an_imitated_claim_is_undone_by_the_slot_schedule() {
+    let free = simulate(&Scenario::case_study());
     let s = simulate(&case_study(500.0, "imitate", "der = 1\ncapacity = 9000.0"));
+    assert_eq!(sets(&s), sets(&free));
     for p in &s.periods {
-        in_doubt_with_the_commissioned_set(p);
+        assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
         for (id, v) in &p.views.as_ref().unwrap().0 {
             let claimed = v.roster.0.iter().find(|(d, _)| d == "1").map(|(_, w)| *w);
             let claimed = claimed.unwrap_or_else(|| panic!("DER {id} has no claim of DER 1"));
-            // 4 kW as the 12-bit log scale carries it (within 0.17 %).
-            assert!((claimed - 4000.0).abs() < 7.0, "DER {id}: {claimed} W");
-            assert!(!v.complete);
-            assert_eq!(
-                v.doubt.as_deref(),
-                Some("DER 1 was claimed with two capacities"),
-                "DER {id}"
+            assert!((3000.0..4100.0).contains(&claimed), "DER {id}: {claimed} W");
+            assert!(v.complete, "DER {id}: {:?}", v.doubt);
+        }
+    }
+    let offline = CASE_STUDY.replace(
+        "# online = false              # would keep it off until a `join` event",
+        "online = false",
+    );
+    assert_ne!(offline, CASE_STUDY);
+    let with = |event: &str| {
+        let text = format!("{offline}\n{event}");
+        simulate(&Scenario::from_toml_str(&text, "case_study.toml").unwrap())
+    };
+    let free = with("");
+    let forged = with(
+        "[[event]]\nat = 0.0\nkind = \"interference\"\nbus = \"bus\"\npower = 500.0\n\
+         pattern = \"imitate\"\nder = 9\ncapacity = 9000.0\n",
+    );
+    assert_eq!(sets(&forged), sets(&free));
+    for p in &forged.periods {
+        assert_eq!(p.agreed, Some(true), "period {}", p.index + 1);
+        for (id, v) in &p.views.as_ref().unwrap().0 {
+            assert!(
+                v.roster.0.iter().all(|(d, _)| d != "9"),
+                "DER {id}: {:?}",
+                v.roster
             );
         }
     }
-    assert!(s.periods[0].j_cq > 0.6 && s.periods[2].j_cq > 0.8);
 }
 
 /// The case study with 25 s tertiary periods (a 16-symbol claim tag needs T^tc ≥ 22.245 s,
@@ -171,7 +189,7 @@ const IMITATE: &str = "[[event]]\nat = 0.0\nkind = \"interference\"\nbus = \"bus
 /// with the tag, with DER 1's own capacity in every view. Without the tag the same device,
 /// sending its frame from the main round's first slot, DER 1's, garbles DER 1's claim there
 /// for everyone, DER 1 claims again in a recovery round, and every channel agrees on the
-/// attack-free sets too.
+/// attack-free sets too (`an_imitated_claim_is_undone_by_the_slot_schedule`).
 #[test]
 fn a_claim_tag_refuses_the_imitated_claim() {
     let free = simulate(&long_periods("frame_tag = 16", ""));

@@ -14,11 +14,13 @@
 //! - `"collide"`: the same, but only while a power-talk channel runs (from the main round's
 //!   first slot to the end of its worst case, every period): the same damage to the channel
 //!   with less energy, and nothing the control loops notice outside it;
-//! - `"imitate"`: in every period, a well-formed claim frame (preamble, id, capacity, CRC-8:
-//!   the format is public) in the name of DER `der` with capacity `capacity` [W], sent in the
-//!   main round's first slot (counter 0): every DER decodes it as that DER's claim. When
-//!   the claims carry a tag (`[security] frame_tag`) the device knows its length, not the
-//!   key: it sends zeros in its place, and every DER refuses the claim.
+//! - `"imitate"`: in every period, a well-formed claim (preamble, capacity, CRC-8 over id and
+//!   capacity: the format is public) in the name of DER `der` with capacity `capacity` [W],
+//!   sent in that DER's slot of the main round (the schedule is public too). Alone in the
+//!   slot (its DER off the bus) every DER decodes it as that DER's claim; over the DER's own
+//!   claim the two frames add up and neither is decoded. When the claims carry a tag
+//!   (`[security] frame_tag`) the device knows its length, not the key: it sends zeros in
+//!   its place, and every DER refuses the claim.
 //!
 //! The world draws the device's power as a current `power/v_ref` from its bus
 //! ([`Attack::bus_power`]). Without a power-talk channel (the static policy, or the paper
@@ -164,10 +166,19 @@ impl AttackKind for Interference {
         let frame = match self.pattern {
             // The id and capacity were validated with the scenario (ids ≤ 255, capacity in
             // the claim's range); a claim that cannot be encoded leaves the device idle.
-            Pattern::Imitate { der, capacity } => {
-                Claim::new(env.ids[der], capacity).ok().map(|c| c.encode())
-            }
+            Pattern::Imitate { der, capacity } => Claim::new(env.ids[der], capacity).ok().map(|c| {
+                // The claim as sent in its DER's slot, with a tag of zeros where the DERs'
+                // claims carry one (the device has no key).
+                let mut bits = c.encode_in_slot();
+                bits.push_uint(0, env.ptch.map_or(0, |p| p.tag_bits));
+                bits
+            }),
             _ => None,
+        };
+        // The target's slot of the main round: its rank among the commissioned ids.
+        let slot = match self.pattern {
+            Pattern::Imitate { der, .. } => env.ids.iter().filter(|&&id| id < env.ids[der]).count(),
+            _ => 0,
         };
         Interferer {
             bus: self.bus,
@@ -182,6 +193,7 @@ impl AttackKind for Interference {
             drawn: None,
             sign: 1.0,
             frame,
+            slot,
         }
     }
 }
@@ -205,6 +217,8 @@ pub struct Interferer {
     sign: f64,
     /// The forged claim's symbols (`imitate`).
     frame: Option<Bits>,
+    /// The slot of the main round the forged claim is sent in, its DER's (`imitate`).
+    slot: usize,
 }
 
 impl Interferer {
@@ -259,14 +273,17 @@ impl Attack for Interferer {
                 let (Some((k, since)), Some(frame)) = (self.in_channel(now), &self.frame) else {
                     return 0.0;
                 };
-                // Only a claim that starts after the attack does.
-                let first_slot =
-                    Instant::ZERO + self.tertiary * k + self.ptch.map_or(Span::ZERO, |p| p.start);
-                if first_slot < self.start {
+                // Only a claim that starts after the attack does: in its DER's slot.
+                let Some(ptch) = self.ptch else {
+                    return 0.0;
+                };
+                let offset = ptch.claim_slot.times(self.slot);
+                let slot_start = Instant::ZERO + self.tertiary * k + ptch.start + offset;
+                if slot_start < self.start || since < offset {
                     return 0.0;
                 }
                 // The DERs' bursts start on their sample grid, as these instants do.
-                let n = since.whole(self.symbol) as usize;
+                let n = (since - offset).whole(self.symbol) as usize;
                 match frame.get(n) {
                     Some(true) => 1.0,
                     Some(false) => -1.0,
@@ -428,6 +445,7 @@ mod tests {
             ptch: Some(ChannelTiming {
                 start: Span::from_secs(10.12),
                 length: Span::from_secs(9.5),
+                claim_slot: Span::from_secs(0.2628),
                 tag_bits: 0,
             }),
             seed: 1,
@@ -487,8 +505,9 @@ mod tests {
         assert_eq!(a.bus_power(s(19.0)).abs(), 500.0);
     }
 
+    /// DER 2's claim as its own slot (the second, 0.2628 s after t_c0) carries it.
     #[test]
-    fn imitate_sends_the_claims_symbols_from_the_first_slot() {
+    fn imitate_sends_the_claim_in_its_ders_slot() {
         let mut a = interferer_from(
             15.0,
             Pattern::Imitate {
@@ -496,18 +515,20 @@ mod tests {
                 capacity: 9000.0,
             },
         );
-        let claim = Claim::new(2, 9000.0).unwrap().encode();
+        let claim = Claim::new(2, 9000.0).unwrap().encode_in_slot();
         // Period 0's channel starts before the attack: silent.
-        assert_eq!(a.bus_power(s(10.125)), 0.0);
+        assert_eq!(a.bus_power(s(10.125 + 0.2628)), 0.0);
+        let slot = 30.12 + 0.2628;
         for (n, bit) in claim.iter().enumerate() {
-            let t = 30.12 + 0.01 * n as f64 + 0.005;
+            let t = slot + 0.01 * n as f64 + 0.005;
             assert_eq!(
                 a.bus_power(s(t)),
                 if bit { -500.0 } else { 500.0 },
                 "symbol {n}"
             );
         }
-        assert_eq!(a.bus_power(s(30.12 + 0.3 + 0.001)), 0.0);
-        assert_eq!(a.bus_power(s(30.11)), 0.0);
+        assert_eq!(a.bus_power(s(slot + 0.22 + 0.001)), 0.0);
+        assert_eq!(a.bus_power(s(slot - 0.001)), 0.0);
+        assert_eq!(a.bus_power(s(30.125)), 0.0, "DER 1's slot");
     }
 }

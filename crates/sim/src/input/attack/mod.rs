@@ -198,6 +198,9 @@ pub struct ChannelTiming {
     pub start: Span,
     /// The channel's phases at worst, from t_c0 (T^PTCh's worst case).
     pub length: Span,
+    /// T^cl, one claim slot of the main round (the k-th commissioned DER's starts k·T^cl
+    /// after t_c0).
+    pub claim_slot: Span,
     /// b, symbols of the tag the DERs' claims carry (`[security] frame_tag`; 0: none).
     pub tag_bits: usize,
 }

@@ -142,6 +142,7 @@ pub fn channel_timing(s: &Scenario) -> Option<crate::attack::ChannelTiming> {
             + Span::from_secs(overhead.settle)
             + Span::from_secs(overhead.baseline),
         length: Span::from_secs(layout.t_channel(s.ders.len())),
+        claim_slot: layout.timing().claim_slot,
         tag_bits: r.tag.bits(),
     })
 }
