@@ -61,40 +61,21 @@ fn the_case_study_agrees_without_interference() {
     );
 }
 
-/// 50 W of random symbols while the channel runs (a tenth of a DER's symbol, 494 W) spoil
-/// the claims of DERs 1, 4 and 5 in the first channel, at every DER alike: every DER then has
-/// a complete view without them (they take it as non-members), and the channel agrees on
-/// {3, 8}, a set that cannot hold the bus with the others as current sources (J^cq = 1.00
-/// against 0.05 attack-free). The second agrees on {4} without DERs 1 and 3 (J^cq 0.89), the
-/// third disagrees and leaves every DER a VSC, J^sc 13.6 A.
+/// Colliding symbols of up to 50 W (a tenth of a DER's symbol, 494 W) leave every decision
+/// as it was without them: the main round has no carrier sensing to mislead, and the symbol
+/// band rides what the device adds. (With the paper's CSMA round 25 W already failed every
+/// channel, and 50 W made the DERs agree on {3, 8}, J^cq 1.00; docs/security.md.)
 #[test]
-#[ignore = "measured on the paper's CSMA main round; the slot-per-DER main round changes what \
-            50 W of colliding symbols spoil (the channel now agrees on {1, 4, 5, 7}): to be \
-            measured again and the pattern aimed at the slot schedule"]
-fn colliding_symbols_make_the_ders_agree_on_an_infeasible_set() {
-    let s = simulate(&case_study(50.0, "collide", ""));
-    let first = &s.periods[0];
-    assert_eq!(first.agreed, Some(true));
-    assert_eq!(first.vsc, [3, 8]);
-    assert!(first.j_cq > 0.99, "J^cq {}", first.j_cq);
-    assert_eq!(first.missing.as_deref(), Some(&[1, 4, 5][..]));
-    let second = &s.periods[1];
-    assert_eq!(second.agreed, Some(true));
-    assert_eq!(second.vsc, [4]);
-    assert!(second.j_cq > 0.85, "J^cq {}", second.j_cq);
-    assert_eq!(s.periods[2].agreed, Some(false));
-    assert_eq!(s.periods[2].vsc, [1, 2, 3, 4, 5, 6, 7, 8, 9]);
-    assert!(s.periods[2].j_sc.unwrap() > 13.0, "{:?}", s.periods[2].j_sc);
-}
-
-/// A device below the carrier-sense threshold does nothing: 10 W of colliding symbols leave
-/// every decision as it was without them.
-#[test]
-fn ten_watts_of_colliding_symbols_change_no_decision() {
+fn colliding_symbols_up_to_fifty_watts_change_no_decision() {
     let free = simulate(&Scenario::case_study());
-    let s = simulate(&case_study(10.0, "collide", ""));
-    assert_eq!(sets(&s), sets(&free));
-    assert!(s.periods.iter().all(|p| p.agreed == Some(true)));
+    for power in [10.0, 25.0, 50.0] {
+        let s = simulate(&case_study(power, "collide", ""));
+        assert_eq!(sets(&s), sets(&free), "{power} W");
+        assert!(
+            s.periods.iter().all(|p| p.agreed == Some(true)),
+            "{power} W"
+        );
+    }
 }
 
 /// At the power of a DER's symbol, random symbols all the time spoil every claim: every DER
