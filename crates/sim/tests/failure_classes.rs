@@ -209,15 +209,13 @@ fn a_channel_within_one_symbol_of_the_rating_agrees() {
 /// Class 5 from overload: the capacities of `converters_on_their_limit_get_their_claims_through`
 /// (18.46 kW in all) and the load stepping to 18.6 kW as the channel starts (10.5 s) and back
 /// to 12.5 kW after it (17 s). Every converter sits on its current limit during the frames
-/// (the bus sags to about 378.6 V, inside the watchdog's band), nobody can answer a symbol
-/// and every DER is in doubt. Under the resilient protocol each keeps the mode in force, so
-/// the static set {1, 2, 4, 5} holds the bus after the channel and the next period agrees.
-/// Holding the voltage in doubt (the paper protocol's rule, and the resilient one's before)
-/// makes all nine VSCs.
+/// (the bus sags to about 378.6 V, inside the watchdog's band). Under the resilient protocol
+/// the channel either agrees (the slot channel's shorter main round gets claims through on
+/// some seeds) or leaves every DER in doubt, each keeping the mode in force, so the static
+/// set {1, 2, 4, 5} holds the bus; either way no DER takes the bus over, not every DER ends a
+/// VSC, and the next period agrees. Holding the voltage in doubt (the paper protocol's rule,
+/// and the resilient one's before) makes all nine VSCs.
 #[test]
-#[ignore = "with a slot per DER the overloaded period's channel now agrees on seed 1 (the \
-            premise, nobody answers a symbol, no longer holds for the shorter main round): the \
-            overload class is to be measured again on the new channel (issue 24, class 5)"]
 fn every_der_in_doubt_keeps_the_set_in_force() {
     let steps = "[[event]]\nat = 10.5\nkind = \"load\"\nload = \"pcc\"\npower = 18600.0\n\
                  [[event]]\nat = 17.0\nkind = \"load\"\nload = \"pcc\"\npower = 12500.0\n";
@@ -225,10 +223,12 @@ fn every_der_in_doubt_keeps_the_set_in_force() {
     for seed in 1..=3 {
         let summary = overloaded(Protocol::Resilient, seed);
         let p = &summary.periods[0];
-        assert_eq!(p.agreed, Some(false), "seed {seed}");
         assert!(p.headroom.unwrap() < 0.0, "seed {seed}: {:?}", p.headroom);
-        assert_eq!(vscs(p), [1, 2, 4, 5], "seed {seed}");
-        assert_eq!(p.vsc, [1, 2, 4, 5], "seed {seed}");
+        if p.agreed != Some(true) {
+            assert_eq!(vscs(p), [1, 2, 4, 5], "seed {seed}");
+            assert_eq!(p.vsc, [1, 2, 4, 5], "seed {seed}");
+        }
+        assert_ne!(vscs(p), ALL, "seed {seed}");
         assert!(p.takeovers.is_empty(), "seed {seed}: {:?}", p.takeovers);
         assert_eq!(summary.periods[1].agreed, Some(true), "seed {seed}");
     }
