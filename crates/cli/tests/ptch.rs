@@ -289,18 +289,23 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
     let window_time = n as f64 * p.tpc;
     let slot = p.slot.max(p.guard + window_time);
     let settle = 4.0 * p.symbol;
+    // T^w: sensed slots wait for the primary loop's slow answer, at least 40 ms.
+    let quiet_time = settle.max(0.04);
     let claim_slot = 22.0 * p.symbol + settle + p.guard;
-    let t_c = u * claim_slot;
-    let t_dt = 30.0 * p.symbol + settle + p.guard + window_time;
+    let t_c = u * claim_slot + (quiet_time - settle);
+    let t_dt = 30.0 * p.symbol + quiet_time + p.guard + window_time;
     let t_r = K as f64 * t_dt + p.window as f64 * slot;
-    let t_q = 2.0 * p.guard + window_time + settle;
+    let t_q = 2.0 * p.guard + window_time + quiet_time;
     // The link field: a bit per other slot, or beyond 40 slots a count and six indices.
     let link_field = |m: usize| {
         let bitmap = m - 1;
         let list = 3 + 6 * (usize::BITS - (m - 2).leading_zeros()) as usize;
         bitmap.min(list)
     };
-    let t_a = |m: usize| m as f64 * ((10 + link_field(m)) as f64 * p.symbol + settle + p.guard);
+    let t_a = |m: usize| {
+        m as f64 * ((10 + link_field(m)) as f64 * p.symbol + settle + p.guard)
+            + (quiet_time - settle)
+    };
     let t_rep = (u + 1.0) * t_q + t_dt;
     let t_cut = (u + 1.0) * t_q;
     let quiet = t_c + t_q + t_a(p.u) + t_q + t_q;
@@ -337,6 +342,7 @@ fn check_resilient(v: &serde_json::Value, p: Res) {
         ("threshold", theta),
         ("slot", slot),
         ("claim_slot", claim_slot),
+        ("quiet", quiet_time),
         ("t_main", t_c),
         ("t_dt", t_dt),
         ("t_round", t_r),
@@ -432,7 +438,8 @@ fn case_study_readable_output_shows_the_resilient_numbers() {
             "σ_s'    = 0.0043 s",
             "T^dt'   = 0.3443 s",
             "T^cl    = 0.2628 s",
-            "T^c     = 2.3652 s   (U·T^cl, no contention)",
+            "T^c     = 2.3652 s   (U·T^cl + T^w − T^s, no contention)",
+            "T^w     = 0.0400 s   (max(T^s, 40 ms)",
             "recovery round 1      T^q + T^r = 0.0471 + 0.7746 s   (B_r = 20, K = 2 claims), \
          ends by 3.1869 s",
             "recovery round 3",

@@ -456,3 +456,23 @@ fn a_tripped_sole_vsc_is_replaced_at_once() {
         "droop holds the bus: {v} V"
     );
 }
+
+/// The meshed example (24 DERs on a six-bus ring with a chord, 2 ms symbols): every DER
+/// decodes the same view in every period, and the bus stays within ±5 % of v_ref. With a
+/// settling of four symbols (8 ms) before the request slot after the main round, the PI's
+/// slow answer to the last claim moved the slot's two windows apart by about θ, a few DERs
+/// sensed a request the others did not and ran a recovery round alone: period 3 disagreed
+/// (docs/powertalk.md, "Quiet before sensing").
+#[test]
+fn the_meshed_example_agrees_in_every_period() {
+    let text = include_str!("../../../examples/meshed.toml");
+    let s = Scenario::from_toml_str(text, "examples/meshed.toml").unwrap();
+    assert!(s.grid.buses.len() >= 6 && s.ders.len() >= 24);
+    let (summary, _) = simulate_every(&s, s.run.duration);
+    assert_eq!(summary.periods.len(), 3);
+    for p in &summary.periods {
+        assert_eq!(p.agreed, Some(true), "period {}: {:?}", p.index, p.missing);
+        let [lo, hi] = p.v_band;
+        assert!(lo > 361.0 && hi < 399.0, "period {}: {lo}..{hi} V", p.index);
+    }
+}

@@ -167,8 +167,10 @@ pub fn describe_resilient(r: &Resilient) -> String {
          \x20 slot                  σ_s'    = {slot:.4} s   (max(σ_s, τ + n·T^pc))\n\
          \x20 main round            T^cl    = {tcl:.4} s   (a slot per DER: {scb} symbols, settling \
          T^s = {ts:.4} s, τ)\n\
-         \x20                       T^c     = {tc:.4} s   (U·T^cl, no contention)\n\
-         \x20 one claim with its id T^dt'   = {tdt:.4} s   ({cb} symbols, T^s, τ, n·T^pc: recovery \
+         \x20                       T^c     = {tc:.4} s   (U·T^cl + T^w − T^s, no contention)\n\
+         \x20 quiet before sensing  T^w     = {tw:.4} s   (max(T^s, 40 ms): the primary PI's slow \
+         answer decays)\n\
+         \x20 one claim with its id T^dt'   = {tdt:.4} s   ({cb} symbols, T^w, τ, n·T^pc: recovery \
          rounds, repair)\n",
         vmax = r.sources,
         u = r.ders,
@@ -189,6 +191,7 @@ pub fn describe_resilient(r: &Resilient) -> String {
         tdt = r.t_dt,
         cb = r.claim_symbols,
         ts = r.settle,
+        tw = r.quiet,
         tcl = r.claim_slot,
         scb = r.slot_claim_symbols,
         tc = r.t_main,
@@ -210,7 +213,7 @@ pub fn describe_resilient(r: &Resilient) -> String {
     }
     for (i, a) in r.announcements.iter().enumerate() {
         let label = if i == 0 { "announcements" } else { "" };
-        let why = "one slot per commissioned DER, T^s, τ";
+        let why = "one slot per commissioned DER, T^s, τ; then T^w − T^s";
         s += &format!(
             "  {label:<21} {name:<7} = {t:.4} s   ({m} × {sym} symbols, {why})\n",
             name = format!("T^a({})", a.intervals),

@@ -325,17 +325,19 @@ pub struct Resilient {
     pub slot: f64,
     /// T^s, settling after every transmission.
     pub settle: f64,
+    /// T^w = max(T^s, 40 ms), the quiet time before a carrier-sense reference window.
+    pub quiet: f64,
     /// N, samples averaged in each symbol.
     pub symbol_samples: usize,
     /// Symbols of a claim in its slot of the main round (no id).
     pub slot_claim_symbols: usize,
     /// T^cl = claim + T^s + τ, one slot of the main round.
     pub claim_slot: f64,
-    /// T^c = U·T^cl, the main round.
+    /// T^c = U·T^cl + T^w − T^s, the main round and its quiet end.
     pub t_main: f64,
     /// Symbols of a claim with its id (recovery rounds, repair).
     pub claim_symbols: usize,
-    /// T^dt' = claim + T^s + τ + n·T^pc.
+    /// T^dt' = claim + T^w + τ + n·T^pc.
     pub t_dt: f64,
     /// R.
     pub rounds: usize,
@@ -553,6 +555,7 @@ impl Resilient {
             sense_samples: l.sense_samples,
             slot: l.slot,
             settle: l.settle,
+            quiet: l.quiet,
             symbol_samples: l.symbol_samples,
             slot_claim_symbols: SLOT_CLAIM_BITS,
             claim_slot: l.claim_slot,

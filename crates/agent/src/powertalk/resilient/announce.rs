@@ -22,26 +22,35 @@ pub struct AnnounceSchedule {
     start: Instant,
     intervals: usize,
     slot: Span,
+    /// T^w − T^s after the last slot, before the next reference window.
+    tail: Span,
     symbol: Span,
     usable: usize,
 }
 
 impl AnnounceSchedule {
     /// `intervals` (M) slots from `start`, each of the message, the settling `settle` (T^s)
-    /// and the guard, the last one ending by `deadline`.
+    /// and the guard, then the quiet `tail` (T^w − T^s), the whole ending by `deadline`.
     pub fn new(
         phy: &PhyTiming,
         start: Instant,
         intervals: usize,
-        settle: Span,
+        (settle, tail): (Span, Span),
         deadline: Instant,
     ) -> AnnounceSchedule {
         let slot = phy.symbol.times(announce_bits(intervals)) + settle + phy.guard;
-        let fit = deadline.span_since(start).whole(slot) as usize;
+        let room = Span::from_nanos(
+            deadline
+                .span_since(start)
+                .nanos()
+                .saturating_sub(tail.nanos()),
+        );
+        let fit = room.whole(slot) as usize;
         AnnounceSchedule {
             start,
             intervals,
             slot,
+            tail,
             symbol: phy.symbol,
             usable: fit.min(intervals),
         }
@@ -72,9 +81,9 @@ impl AnnounceSchedule {
         announce_bits(self.intervals)
     }
 
-    /// End of the phase (of the last usable slot, guard included).
+    /// End of the phase: of the last usable slot, guard included, and the quiet tail.
     pub fn end(&self) -> Instant {
-        self.slot_start(self.usable)
+        self.slot_start(self.usable) + self.tail
     }
 
     /// Symbol period.

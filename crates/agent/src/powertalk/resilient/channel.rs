@@ -391,7 +391,7 @@ impl ResilientChannel {
                 &c.phy,
                 det,
                 start,
-                c.timing.claim_slot,
+                (c.timing.claim_slot, c.timing.quiet_tail),
                 commissioned,
                 Some(own),
                 (tag, period),
@@ -756,7 +756,7 @@ impl ResilientChannel {
             &self.phy,
             start,
             self.commissioned.len(),
-            self.timing.settle,
+            (self.timing.settle, self.timing.quiet_tail),
             self.deadline,
         );
         let claims = self.roster_slots();

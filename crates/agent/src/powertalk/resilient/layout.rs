@@ -14,15 +14,23 @@
 //!   error rate of `Q(z)` ≈ 1e-9 per slot), and the slot is `σ_s' = max(σ_s, τ + n·T^pc)`;
 //! - `T^cl = b_slot·T^pt + T^s + τ`: one slot of the main round, a claim without its id
 //!   ([`SLOT_CLAIM_BITS`]), the settling `T^s` = [`SETTLE_SYMBOLS`] symbol periods and the
-//!   guard; the main round is `T^c = U·T^cl`, without contention, collision or sensing. The
+//!   guard; the main round is `T^c = U·T^cl + T^w − T^s`, without contention, collision or
+//!   sensing. The
 //!   bus answers a reference step in two parts: the fast droop response within τ, and a slow
 //!   one with the time constant of the primary PI (`K_p/K_i` = 18 ms in Table II) that a run
 //!   of equal symbols charges; `T^s` lets it decay before the next frame;
-//! - `T^dt' = b_claim·T^pt + T^s + τ + n·T^pc`: a claim with its id in a recovery round or a
+//! - `T^w = max(T^s, 40 ms)` ([`QUIET_MIN`]): the quiet time before a carrier-sense window's
+//!   reference. Frames that are only decoded follow each other after `T^s` (each is decided
+//!   against its own preamble), but a slot sensed against the samples before it needs the
+//!   PI's slow answer gone: with 2 ms symbols `T^s` = 8 ms left the two windows of the
+//!   request slot after the main round 15 mV apart, above θ, and some DERs ran a recovery
+//!   round the others did not. The main round and the announcements end with
+//!   `T^w − T^s` more;
+//! - `T^dt' = b_claim·T^pt + T^w + τ + n·T^pc`: a claim with its id in a recovery round or a
 //!   repair, and the next slot's reference window; each of the `R` recovery rounds lasts
 //!   `T^r = K·T^dt' + B_r·σ_s'`;
-//! - a request slot after each round lasts `T^q = τ + n·T^pc + T^s + τ` (raise, sense, settle);
-//! - the announcements of `M = U` slots last `T^a(M) = M·(b_a(M)·T^pt + T^s + τ)`;
+//! - a request slot after each round lasts `T^q = τ + n·T^pc + T^w + τ` (raise, sense, settle);
+//! - the announcements of `M = U` slots last `T^a(M) = M·(b_a(M)·T^pt + T^s + τ) + T^w − T^s`;
 //! - `T^PTCh ≤ T^c + R·(T^q + T^r) + T^a(M) + T^rep(M) + T^rp(M)` with every recovery
 //!   round, one repair round and the cut-off report.
 
@@ -39,6 +47,10 @@ pub const WEAKEST_MARGIN: f64 = 1.25;
 pub const SENSE_Z: f64 = 6.0;
 /// T^s, settling after every transmission, in symbol periods (module doc).
 pub const SETTLE_SYMBOLS: f64 = 4.0;
+/// The shortest quiet time before a carrier-sense reference window [s]: 2.2 time constants
+/// `K_p/K_i` of Table II's primary PI (18 ms), after which the slow part of the bus's answer
+/// to a frame moves the two windows of a slot apart by about 1 mV (module doc).
+pub const QUIET_MIN: f64 = 0.04;
 /// The default most voltage sources the channel is dimensioned for (`[powertalk]
 /// max_sources`): 16, more than any set selected on the paper's grids.
 pub const MAX_SOURCES: usize = 16;
@@ -102,9 +114,9 @@ pub struct ResilientLayout {
     pub slot: f64,
     /// T^cl, one slot of the main round: a claim without its id, T^s and τ [s].
     pub claim_slot: f64,
-    /// T^c = U·T^cl, the main round [s].
+    /// T^c = U·T^cl + T^w − T^s, the main round and its quiet end [s].
     pub t_main: f64,
-    /// T^dt', one claim with its id, T^s and τ to settle, and the next reference window [s].
+    /// T^dt', one claim with its id, T^w and τ to settle, and the next reference window [s].
     pub t_dt: f64,
     /// R.
     pub rounds: usize,
@@ -122,6 +134,8 @@ pub struct ResilientLayout {
     pub noise: f64,
     /// T^s, settling after every transmission [s].
     pub settle: f64,
+    /// T^w = max(T^s, [`QUIET_MIN`]), the quiet time before a carrier-sense reference [s].
+    pub quiet: f64,
     /// T^pt [s].
     pub symbol: f64,
     /// τ [s].
@@ -173,6 +187,8 @@ pub struct ResilientTiming {
     pub window: Span,
     /// T^s, settling after every transmission.
     pub settle: Span,
+    /// T^w − T^s, the quiet end of the main round and of the announcements.
+    pub quiet_tail: Span,
 }
 
 impl ResilientTiming {
@@ -197,6 +213,7 @@ impl ResilientLayout {
             t_request: Span::from_secs(self.t_request),
             window: Span::period(self.sample_period).times(self.sense_samples),
             settle: Span::from_secs(self.settle),
+            quiet_tail: Span::from_secs(self.quiet - self.settle),
         }
     }
 
@@ -221,6 +238,11 @@ impl ResilientLayout {
         announce_bits(m) as f64 * self.symbol + self.settle + self.guard
     }
 
+    /// T^w − T^s, the quiet end of the main round and of the announcements [s].
+    pub fn quiet_tail(&self) -> f64 {
+        self.quiet - self.settle
+    }
+
     /// The same channel with a tag of `bits` symbols on every claim (docs/security.md, "A tag
     /// on power-talk claims"; [`crate::powertalk::resilient::frames::ClaimTag`]): T^cl and
     /// T^dt' grow by `bits·T^pt`, and with them T^c (U claims), T^r (K claims) and T^rep (one
@@ -231,7 +253,7 @@ impl ResilientLayout {
         let t_dt = self.t_dt + extra;
         ResilientLayout {
             claim_slot,
-            t_main: self.ders as f64 * claim_slot,
+            t_main: self.ders as f64 * claim_slot + self.quiet_tail(),
             t_dt,
             t_round: self.recovery_frames as f64 * t_dt + self.recovery_window as f64 * self.slot,
             tag_bits: bits,
@@ -241,7 +263,7 @@ impl ResilientLayout {
 
     /// T^a(M), the announcements in `m` slots [s].
     pub fn t_announce(&self, m: usize) -> f64 {
-        m as f64 * self.announce_slot(m)
+        m as f64 * self.announce_slot(m) + self.quiet_tail()
     }
 
     /// The miss probability of this channel.
@@ -334,11 +356,12 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
     let window_time = sense_samples as f64 * tpc;
     let slot = p.slot.max(p.phy.guard + window_time);
     let settle = SETTLE_SYMBOLS * p.phy.symbol;
+    let quiet = settle.max(QUIET_MIN);
     let claim_slot = SLOT_CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard;
-    let t_main = p.ders as f64 * claim_slot;
-    let t_dt = CLAIM_BITS as f64 * p.phy.symbol + settle + p.phy.guard + window_time;
+    let t_main = p.ders as f64 * claim_slot + (quiet - settle);
+    let t_dt = CLAIM_BITS as f64 * p.phy.symbol + quiet + p.phy.guard + window_time;
     let t_round = p.recovery_frames as f64 * t_dt + p.recovery_window as f64 * slot;
-    let t_request = 2.0 * p.phy.guard + window_time + settle;
+    let t_request = 2.0 * p.phy.guard + window_time + quiet;
     let p_sense = if noise == 0.0 {
         0.0
     } else {
@@ -372,6 +395,7 @@ pub fn dimension_resilient(p: &ResilientParams) -> Result<ResilientLayout, Dimen
         sample_period: tpc,
         noise,
         settle,
+        quiet,
         symbol: p.phy.symbol,
         guard: p.phy.guard,
         p_sense,
@@ -626,5 +650,37 @@ mod tests {
                 .is_err()
             );
         }
+    }
+    /// Sensing waits T^w = max(T^s, 40 ms) after frames: with Table II's 10 ms symbols T^s is
+    /// 40 ms already and nothing moves; with 2 ms symbols T^s is 8 ms and the request slots,
+    /// the claims followed by sensing, the main round and the announcements end 32 ms later.
+    #[test]
+    fn sensing_waits_for_the_primary_loop_after_frames() {
+        let paper = dimension_resilient(&ResilientParams::CASE_STUDY).unwrap();
+        assert_eq!((paper.settle, paper.quiet), (0.04, 0.04));
+        assert_eq!(paper.quiet_tail(), 0.0);
+        let short = dimension_resilient(&ResilientParams {
+            ders: 32,
+            phy: PhyParams {
+                symbol: 0.002,
+                guard: 0.0008,
+                ..PhyParams::PAPER
+            },
+            ..ResilientParams::CASE_STUDY
+        })
+        .unwrap();
+        assert!((short.settle - 0.008).abs() < 1e-15);
+        assert_eq!(short.quiet, QUIET_MIN);
+        let window = short.sense_samples as f64 * 1e-4;
+        assert!((short.t_request - (2.0 * 0.0008 + window + 0.04)).abs() < 1e-12);
+        assert!((short.t_dt - (30.0 * 0.002 + 0.04 + 0.0008 + window)).abs() < 1e-12);
+        assert!((short.t_main - (32.0 * short.claim_slot + 0.032)).abs() < 1e-12);
+        assert!((short.t_announce(32) - (32.0 * short.announce_slot(32) + 0.032)).abs() < 1e-12);
+        // The slots of the main round and of the announcements keep T^s: they are decoded,
+        // each against its own preamble, not sensed.
+        assert!((short.claim_slot - (22.0 * 0.002 + 0.008 + 0.0008)).abs() < 1e-12);
+        let t = short.timing();
+        assert_eq!(t.quiet_tail, Span::from_nanos(32_000_000));
+        assert_eq!(paper.timing().quiet_tail, Span::ZERO);
     }
 }

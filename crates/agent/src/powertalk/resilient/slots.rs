@@ -30,6 +30,8 @@ pub struct ClaimSlots {
     start: Instant,
     /// T^cl, one slot: the claim, the settling T^s and the guard τ.
     slot: Span,
+    /// T^w − T^s after the last slot, before the request slot's reference window.
+    tail: Span,
     commissioned: IdSet,
     /// This DER's slot and claim, when it sends one.
     own: Option<(usize, Claim)>,
@@ -44,14 +46,15 @@ pub struct ClaimSlots {
 }
 
 impl ClaimSlots {
-    /// The round from `start` with slots of `slot` (T^cl), one per `commissioned` id. With
-    /// `own` this DER sends its claim in its slot (its id must be commissioned); without it,
-    /// it only listens. Claims carry `tag` for tertiary period `period`.
+    /// The round from `start` with slots of `(slot, tail)`: `slot` (T^cl) per `commissioned`
+    /// id, then the quiet `tail`. With `own` this DER sends its claim in its slot (its id must
+    /// be commissioned); without it, it only listens. Claims carry `tag` for tertiary period
+    /// `period`.
     pub fn new(
         phy: &PhyTiming,
         det: Detector,
         start: Instant,
-        slot: Span,
+        (slot, tail): (Span, Span),
         commissioned: IdSet,
         own: Option<Claim>,
         (tag, period): (ClaimTag, u64),
@@ -62,6 +65,7 @@ impl ClaimSlots {
             det,
             start,
             slot,
+            tail,
             commissioned,
             own,
             k: 0,
@@ -135,9 +139,9 @@ impl ClaimSlots {
         self.burst.map(|b| b.start())
     }
 
-    /// End of the round, `U·T^cl` after its start.
+    /// End of the round, `U·T^cl + T^w − T^s` after its start.
     pub fn end(&self) -> Instant {
-        self.slot_start(self.commissioned.len())
+        self.slot_start(self.commissioned.len()) + self.tail
     }
 
     /// The slots with a frame in them so far, in order.
@@ -182,7 +186,17 @@ mod tests {
         ];
         let mut stations: Vec<ClaimSlots> = claims
             .iter()
-            .map(|&own| ClaimSlots::new(&phy, det(), start, slot, ids, own, (ClaimTag::NONE, 0)))
+            .map(|&own| {
+                ClaimSlots::new(
+                    &phy,
+                    det(),
+                    start,
+                    (slot, Span::ZERO),
+                    ids,
+                    own,
+                    (ClaimTag::NONE, 0),
+                )
+            })
             .collect();
         assert_eq!(stations[0].end(), start + slot.times(3));
         let dt = Span::from_secs(1e-4);
