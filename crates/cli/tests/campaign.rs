@@ -158,6 +158,51 @@ fn a_campaign_writes_every_file_and_they_agree() {
     assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);
 }
 
+/// `--export-run K` writes run K's two scenarios; simulated on their own they end every
+/// period with the campaign's J^sc and bus band for that run.
+#[test]
+fn an_exported_run_simulates_as_in_the_campaign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (dir, exported) = (tmp.path().join("c"), tmp.path().join("e"));
+    campaign(&dir, "3", &["--seed", "2"]);
+    let r = campaign(&exported, "3", &["--seed", "2", "--export-run", "1"]);
+    assert!(r.stdout.contains("run-1-dynamic.toml"), "{}", r.stdout);
+    assert!(
+        !exported.join("result.json").exists(),
+        "nothing is simulated"
+    );
+    let p = table(&dir, "periods.csv");
+    let of_run_1: Vec<usize> = (0..p.rows.len()).filter(|&k| p.rows[k][0] == "1").collect();
+    assert_eq!(of_run_1.len(), 2);
+    for policy in ["dynamic", "static"] {
+        let scenario = exported.join(format!("run-1-{policy}.toml"));
+        let out = tmp.path().join(format!("sim-{policy}"));
+        let run = common::simulate(&scenario, &out, &[]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let summary = common::read_json(&out.join("summary.json"));
+        let periods = summary["periods"].as_array().unwrap();
+        assert_eq!(periods.len(), 2, "{policy}");
+        let alone = |period: &serde_json::Value, column: &str| match column {
+            "v_min" => period["v_band"][0].as_f64(),
+            "v_max" => period["v_band"][1].as_f64(),
+            _ => period["j_sc"].as_f64(),
+        };
+        for column in ["j_sc", "v_min", "v_max"] {
+            let campaign = p.numbers(&format!("{policy}_{column}"));
+            for (period, &row) in periods.iter().zip(&of_run_1) {
+                let alone = alone(period, column).unwrap();
+                let there = campaign[row].unwrap();
+                assert!(
+                    (alone - there).abs() <= 1e-9 * there.abs().max(1.0),
+                    "{policy} {column}: alone {alone}, in the campaign {there}"
+                );
+            }
+        }
+    }
+    let r = campaign(&exported, "3", &["--export-run", "3"]);
+    assert_input_error(&r, &["--export-run 3", "runs 0..2"]);
+}
+
 #[test]
 fn shards_merge_into_a_single_run_whatever_the_threads() {
     let tmp = tempfile::tempdir().unwrap();

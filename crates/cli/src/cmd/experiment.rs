@@ -71,7 +71,10 @@ pub fn run(args: &Args) -> Result<()> {
                 duration: a.sizes.duration,
                 trips: !a.sizes.no_trips,
             };
-            sweep::run(request, &a.sweep)
+            match a.sizes.export_run {
+                Some(k) => campaign::export_run(request, &a.sweep, k),
+                None => sweep::run(request, &a.sweep),
+            }
         }
         Command::Security(a) => sweep::run(Request::Security { runs: a.sizes.runs }, &a.sweep),
         Command::Merge(a) => merge::run(a),

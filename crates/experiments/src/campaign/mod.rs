@@ -112,6 +112,14 @@ impl Campaign {
         self.space.draw(self.header.seed, i)
     }
 
+    /// The scenario that run `i` simulates under `policy`: the base scenario with variant `i`'s
+    /// seed, loss, jammer, load steps and trip, for the campaign's duration (to simulate or
+    /// plot one run of a campaign on its own).
+    pub fn run_scenario(&self, i: u64, policy: Policy) -> Scenario {
+        self.variant(i)
+            .scenario(&self.scenario, policy, self.duration)
+    }
+
     /// Simulates variant `v` under `policy`. A numerical blow-up ends the run early and is
     /// recorded in it; a scenario the simulator refuses is an error.
     pub fn simulate(&self, v: &Variant, policy: Policy) -> Result<PolicyRun, ExperimentError> {

@@ -5,11 +5,14 @@
 
 mod plots;
 
+use super::files;
+use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::compact_set;
-use sdmg_experiments::MAX_INDEX;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
+use sdmg_experiments::{MAX_INDEX, Request, Sweep};
+use sdmg_sim::scenario::Policy;
 use std::path::Path;
 
 #[derive(clap::Args, Debug)]
@@ -24,6 +27,37 @@ pub struct Sizes {
     /// Draw no DER trips (the other draws stay the same)
     #[arg(long)]
     pub no_trips: bool,
+    /// Simulate nothing: write the two scenarios of run K (from 0) to DIR as
+    /// run-K-dynamic.toml and run-K-static.toml, to simulate and plot that run on its own
+    #[arg(long, value_name = "K")]
+    pub export_run: Option<u64>,
+}
+
+/// `--export-run K`: run `k`'s scenario under each policy, written to `dir`.
+pub fn export_run(request: Request, args: &SweepArgs, k: u64) -> Result<()> {
+    let source = sweep::source(args.scenario.as_deref())?;
+    let runs = match request {
+        Request::Campaign { runs, .. } => runs,
+        _ => unreachable!("--export-run is a flag of the campaign"),
+    };
+    if k >= runs {
+        return Err(CliError::input(format!(
+            "--export-run {k}: the campaign has runs 0..{} (--runs {runs})",
+            runs - 1
+        )));
+    }
+    let Sweep::Campaign(campaign) =
+        Sweep::new(&request, source, args.seed).map_err(sweep::experiment_error)?
+    else {
+        unreachable!("a campaign request sets up a campaign")
+    };
+    files::create_dir(&args.out)?;
+    for (policy, name) in [(Policy::Dynamic, "dynamic"), (Policy::Static, "static")] {
+        let path = args.out.join(format!("run-{k}-{name}.toml"));
+        files::write_text(&path, &campaign.run_scenario(k, policy).to_toml())?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 /// What `wrote DIR: ` lists.
