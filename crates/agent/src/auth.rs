@@ -23,6 +23,7 @@ use crate::packet::Packet;
 use crate::time::{Instant, Span};
 use hmac::{Hmac, KeyInit, Mac};
 use sha2::Sha256;
+use std::sync::Arc;
 
 type HmacSha256 = Hmac<Sha256>;
 
@@ -102,61 +103,137 @@ impl Rejections {
 }
 
 /// The anti-replay state of one sender: the highest counter seen and a bitmap of the
-/// [`REPLAY_WINDOW`] counters below it (bit `k` set: `highest − k` seen).
+/// [`REPLAY_WINDOW`] counters below it (bit `k` set: `highest − k` seen). Nothing was seen
+/// while `seen` is 0: once a counter is recorded, bit 0 (the highest itself) stays set.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Window {
-    highest: Option<u64>,
+    highest: u64,
     seen: u64,
 }
 
 impl Window {
     /// Whether `counter` is fresh; does not record it.
     fn fresh(&self, counter: u64) -> bool {
-        match self.highest {
-            None => true,
-            Some(h) if counter > h => true,
-            Some(h) => {
-                let back = h - counter;
-                back < REPLAY_WINDOW && self.seen & (1 << back) == 0
-            }
+        if self.seen == 0 || counter > self.highest {
+            return true;
         }
+        let back = self.highest - counter;
+        back < REPLAY_WINDOW && self.seen & (1 << back) == 0
     }
 
     /// Records a fresh `counter`.
     fn record(&mut self, counter: u64) {
-        match self.highest {
-            Some(h) if counter <= h => self.seen |= 1 << (h - counter),
-            Some(h) => {
-                let shift = counter - h;
-                self.seen = if shift >= REPLAY_WINDOW {
-                    1
-                } else {
-                    (self.seen << shift) | 1
-                };
-                self.highest = Some(counter);
-            }
-            None => {
-                self.highest = Some(counter);
-                self.seen = 1;
-            }
+        if self.seen == 0 {
+            self.highest = counter;
+            self.seen = 1;
+        } else if counter <= self.highest {
+            self.seen |= 1 << (self.highest - counter);
+        } else {
+            let shift = counter - self.highest;
+            self.seen = if shift >= REPLAY_WINDOW {
+                1
+            } else {
+                (self.seen << shift) | 1
+            };
+            self.highest = counter;
         }
     }
 }
 
-/// A commissioned DER's key and the replay state of its packets at this DER.
+/// The keys `K_u` of the commissioned DERs, derived once from the network secret and shared
+/// ([`Arc`]) by every end of one data plane: each end keeps only its replay windows, so a
+/// network of `U` DERs holds `U` keys, not `U²`.
 #[derive(Clone, Debug)]
-struct Peer {
-    id: u32,
-    mac: HmacSha256,
-    window: Window,
+pub struct KeyRing {
+    /// Ascending.
+    ids: Vec<u32>,
+    /// The HMAC keyed with `K_u` of `ids[k]`, its key schedule done.
+    macs: Vec<HmacSha256>,
+}
+
+impl KeyRing {
+    /// The keys of the `commissioned` DERs derived from `secret`.
+    pub fn new(commissioned: &[u32], secret: &[u8]) -> Arc<KeyRing> {
+        let mut ids = commissioned.to_vec();
+        ids.sort_unstable();
+        ids.dedup();
+        let macs = ids
+            .iter()
+            .map(|&id| {
+                <HmacSha256 as KeyInit>::new_from_slice(&der_key(secret, id))
+                    .expect("HMAC takes any key")
+            })
+            .collect();
+        Arc::new(KeyRing { ids, macs })
+    }
+
+    fn index(&self, id: u32) -> Option<usize> {
+        self.ids.binary_search(&id).ok()
+    }
+
+    /// The checks of a datagram that depend on its bytes and the keys alone (its length, its
+    /// sender, its tag), done once for every end that receives it: give the result to
+    /// [`SecureLink::open_checked`].
+    pub fn check<'w>(&self, wire: &'w [u8]) -> Checked<'_, 'w> {
+        Checked {
+            ring: self,
+            wire,
+            result: self.authenticate(wire),
+        }
+    }
+
+    fn authenticate(&self, wire: &[u8]) -> Result<Authentic, Reject> {
+        let body_len = wire.len().checked_sub(TRAILER).ok_or(Reject::Malformed)?;
+        let from = wire
+            .get(1..5)
+            .filter(|_| body_len >= 5)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
+            .ok_or(Reject::Malformed)?;
+        let (signed, tag) = wire.split_at(body_len + COUNTER_LEN + TIME_LEN);
+        let sender = self.index(from).ok_or(Reject::UnknownSender(from))?;
+        let mut mac = self.macs[sender].clone();
+        mac.update(signed);
+        mac.verify_truncated_left(tag).map_err(|_| Reject::BadTag)?;
+        let word = |at: usize| u64::from_le_bytes(signed[at..at + 8].try_into().expect("8 bytes"));
+        Ok(Authentic {
+            from,
+            sender,
+            counter: word(body_len),
+            sent_ns: word(body_len + COUNTER_LEN),
+            packet: Packet::decode(&signed[..body_len]),
+        })
+    }
+}
+
+/// A datagram checked against a [`KeyRing`] ([`KeyRing::check`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Checked<'r, 'w> {
+    ring: &'r KeyRing,
+    wire: &'w [u8],
+    result: Result<Authentic, Reject>,
+}
+
+/// What a datagram with a valid tag says.
+#[derive(Clone, Copy, Debug)]
+struct Authentic {
+    from: u32,
+    /// The sender's index in the ring.
+    sender: usize,
+    counter: u64,
+    sent_ns: u64,
+    /// `None`: the signed packet does not decode.
+    packet: Option<Packet>,
 }
 
 /// One DER's end of the authenticated data plane.
 #[derive(Clone, Debug)]
 pub struct SecureLink {
     id: u32,
-    /// Ascending ids, this DER's own key among them.
-    peers: Vec<Peer>,
+    keys: Arc<KeyRing>,
+    /// This DER's index in `keys`.
+    own: usize,
+    /// The replay state of each sender in `keys`, by index.
+    windows: Vec<Window>,
     counter: u64,
     rejected: Rejections,
     accepted: u64,
@@ -175,29 +252,26 @@ impl SecureLink {
     pub fn new(id: u32, commissioned: &[u32], secret: &[u8]) -> SecureLink {
         let mut ids = commissioned.to_vec();
         ids.push(id);
-        ids.sort_unstable();
-        ids.dedup();
-        let peers = ids
-            .into_iter()
-            .map(|id| Peer {
-                id,
-                mac: <HmacSha256 as KeyInit>::new_from_slice(&der_key(secret, id))
-                    .expect("HMAC takes any key"),
-                window: Window::default(),
-            })
-            .collect();
-        SecureLink {
+        SecureLink::with_keys(id, KeyRing::new(&ids, secret)).expect("its own key is in the ring")
+    }
+
+    /// DER `id`'s end over the shared `keys`; `None` if `id` has no key there.
+    pub fn with_keys(id: u32, keys: Arc<KeyRing>) -> Option<SecureLink> {
+        let own = keys.index(id)?;
+        Some(SecureLink {
             id,
-            peers,
+            windows: vec![Window::default(); keys.ids.len()],
+            keys,
+            own,
             counter: 0,
             rejected: Rejections::default(),
             accepted: 0,
-        }
+        })
     }
 
-    fn peer(&mut self, id: u32) -> Option<&mut Peer> {
-        let k = self.peers.binary_search_by_key(&id, |p| p.id).ok()?;
-        self.peers.get_mut(k)
+    /// The keys this end holds.
+    pub fn keys(&self) -> &Arc<KeyRing> {
+        &self.keys
     }
 
     /// Seals `packet`, sent by this DER at `now`, under the next counter.
@@ -211,8 +285,7 @@ impl SecureLink {
         buf[n..n + COUNTER_LEN].copy_from_slice(&counter.to_le_bytes());
         let signed = n + COUNTER_LEN + TIME_LEN;
         buf[n + COUNTER_LEN..signed].copy_from_slice(&now.nanos().to_le_bytes());
-        let id = self.id;
-        let mut mac = self.peer(id).expect("own key").mac.clone();
+        let mut mac = self.keys.macs[self.own].clone();
         mac.update(&buf[..signed]);
         let tag = mac.finalize().into_bytes();
         buf[signed..signed + TAG_LEN].copy_from_slice(&tag[..TAG_LEN]);
@@ -224,37 +297,54 @@ impl SecureLink {
 
     /// Checks a datagram received at `now`: the packet, or why it was refused (also counted).
     pub fn open(&mut self, wire: &[u8], now: Instant) -> Result<Packet, Reject> {
-        let result = self.check(wire, now);
+        let checked = self.keys.authenticate(wire);
+        self.accept(checked, now)
+    }
+
+    /// [`SecureLink::open`] of a datagram already checked against a ring
+    /// ([`KeyRing::check`]): the same result, without checking its tag again when the ring is
+    /// this end's own.
+    pub fn open_checked(
+        &mut self,
+        checked: &Checked<'_, '_>,
+        now: Instant,
+    ) -> Result<Packet, Reject> {
+        if std::ptr::eq(checked.ring, &*self.keys) {
+            self.accept(checked.result, now)
+        } else {
+            self.open(checked.wire, now)
+        }
+    }
+
+    /// The checks of this end (the send time, the replay window) after the ring's, counted.
+    fn accept(
+        &mut self,
+        checked: Result<Authentic, Reject>,
+        now: Instant,
+    ) -> Result<Packet, Reject> {
+        let result = checked.and_then(|a| {
+            if now.nanos().abs_diff(a.sent_ns) > MAX_AGE.nanos() {
+                return Err(Reject::Stale {
+                    from: a.from,
+                    sent_ns: a.sent_ns,
+                });
+            }
+            let window = &mut self.windows[a.sender];
+            if !window.fresh(a.counter) {
+                return Err(Reject::Replayed {
+                    from: a.from,
+                    counter: a.counter,
+                });
+            }
+            let packet = a.packet.ok_or(Reject::Malformed)?;
+            window.record(a.counter);
+            Ok(packet)
+        });
         match result {
             Ok(_) => self.accepted += 1,
             Err(r) => self.rejected.count(r),
         }
         result
-    }
-
-    fn check(&mut self, wire: &[u8], now: Instant) -> Result<Packet, Reject> {
-        let body_len = wire.len().checked_sub(TRAILER).ok_or(Reject::Malformed)?;
-        let from = wire
-            .get(1..5)
-            .filter(|_| body_len >= 5)
-            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
-            .ok_or(Reject::Malformed)?;
-        let (signed, tag) = wire.split_at(body_len + COUNTER_LEN + TIME_LEN);
-        let peer = self.peer(from).ok_or(Reject::UnknownSender(from))?;
-        let mut mac = peer.mac.clone();
-        mac.update(signed);
-        mac.verify_truncated_left(tag).map_err(|_| Reject::BadTag)?;
-        let word = |at: usize| u64::from_le_bytes(signed[at..at + 8].try_into().expect("8 bytes"));
-        let (counter, sent_ns) = (word(body_len), word(body_len + COUNTER_LEN));
-        if now.nanos().abs_diff(sent_ns) > MAX_AGE.nanos() {
-            return Err(Reject::Stale { from, sent_ns });
-        }
-        if !peer.window.fresh(counter) {
-            return Err(Reject::Replayed { from, counter });
-        }
-        let packet = Packet::decode(&signed[..body_len]).ok_or(Reject::Malformed)?;
-        peer.window.record(counter);
-        Ok(packet)
     }
 
     /// What [`SecureLink::open`] refused so far.
@@ -374,6 +464,36 @@ mod tests {
         let in_time = Instant::from_nanos(T0.nanos() + MAX_AGE.nanos());
         assert!(c.open(s.bytes(), in_time).is_ok());
         assert_eq!(c.rejected().replayed, 2);
+    }
+
+    #[test]
+    fn a_datagram_checked_once_opens_as_each_end_would_open_it() {
+        let keys = KeyRing::new(&IDS, b"k");
+        let end = |id| SecureLink::with_keys(id, Arc::clone(&keys)).unwrap();
+        let (mut a, mut b, mut c) = (end(1), end(2), end(3));
+        let (mut b2, mut c2) = (b.clone(), c.clone());
+        let s = a.seal(&gossip(1, 380.0), T0);
+        let mut forged = s.bytes().to_vec();
+        forged[10] ^= 1;
+        let late = Instant::from_nanos(T0.nanos() + MAX_AGE.nanos() + 1);
+        for (wire, now) in [
+            (s.bytes(), T0),
+            (s.bytes(), T0),
+            (&forged[..], T0),
+            (s.bytes(), late),
+            (&[][..], T0),
+        ] {
+            let checked = keys.check(wire);
+            assert_eq!(b.open_checked(&checked, now), b2.open(wire, now));
+            assert_eq!(c.open_checked(&checked, now), c2.open(wire, now));
+        }
+        assert_eq!((b.accepted(), b.rejected()), (b2.accepted(), b2.rejected()));
+        assert_eq!((b.accepted(), b.rejected().total()), (1, 4));
+        // Checked against another ring, a datagram is checked again under this end's keys.
+        let other = KeyRing::new(&IDS, b"guess");
+        let s = a.seal(&gossip(1, 381.0), T0);
+        assert!(b.open_checked(&other.check(s.bytes()), T0).is_ok());
+        assert!(SecureLink::with_keys(9, keys).is_none());
     }
 
     #[test]

@@ -32,7 +32,7 @@ use crate::series::recorder::{self, Recorder, Sink};
 use crate::series::{DerMode, RowSink};
 use crate::summary::{Blackout, Decision, Final, OrderedMap, Period, SecurityCounts, Summary};
 use rand::Rng;
-use sdmg_agent::auth::SecureLink;
+use sdmg_agent::auth::{KeyRing, SecureLink};
 use sdmg_agent::dvsss::Outcome;
 use sdmg_agent::secondary::SecondaryGains;
 use sdmg_agent::selection::{j_cq, select};

@@ -85,6 +85,11 @@ impl World {
                     .count(),
             },
         });
+        // One key ring for the whole data plane, shared by every DER's end.
+        let keys = scenario
+            .security
+            .authentication
+            .then(|| KeyRing::new(&ids, scenario.security.secret.as_bytes()));
         let ders = scenario
             .ders
             .iter()
@@ -122,10 +127,10 @@ impl World {
                     member: false,
                     outcome: None,
                     current_sum: 0.0,
-                    link: scenario
-                        .security
-                        .authentication
-                        .then(|| SecureLink::new(d.id, &ids, scenario.security.secret.as_bytes())),
+                    link: keys.as_ref().map(|k| {
+                        SecureLink::with_keys(d.id, Arc::clone(k))
+                            .expect("every DER of the scenario is commissioned")
+                    }),
                 })
             })
             .collect::<Result<Vec<Der>, RunError>>()?;

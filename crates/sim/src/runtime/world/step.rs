@@ -77,17 +77,24 @@ impl World {
             attacks.tamper(now, from, &mut packet);
             // A jammed sender is heard by no one, attackers included.
             let overheard = attacks.listening() && !channel.is_jammed(from);
-            match ders[from].link.as_mut().map(|link| link.seal(&packet, now)) {
-                Some(sealed) => {
+            let sealed = ders[from]
+                .link
+                .as_mut()
+                .map(|link| (link.seal(&packet, now), Arc::clone(link.keys())));
+            match sealed {
+                Some((sealed, keys)) => {
                     if overheard {
                         attacks.overhear(now, from, sealed.bytes());
                     }
+                    // The tag is the same for every receiver holding the sender's ring:
+                    // checked once per broadcast, not once per receiver.
+                    let checked = keys.check(sealed.bytes());
                     channel.broadcast(from, |to| {
                         let d = &mut ders[to];
                         if d.online()
                             && !attacks.suppresses(from, to)
                             && let Some(link) = &mut d.link
-                            && let Ok(p) = link.open(sealed.bytes(), now)
+                            && let Ok(p) = link.open_checked(&checked, now)
                         {
                             d.agent.handle(now, Input::Packet(&p));
                         }
