@@ -5,7 +5,7 @@
 //! The columns are those of [`Schema`].
 
 use super::{DerMode, RowSink, Schema, round_ns};
-use crate::table::{Table, Values};
+use crate::table::{Table, Values, push_f64, push_text};
 use std::borrow::Cow;
 use std::io::{self, Write};
 
@@ -24,6 +24,13 @@ pub trait Sink {
     fn write(&mut self, chunk: &Table) -> io::Result<()>;
     /// Called once after the last chunk: completes the output.
     fn finish(&mut self) -> io::Result<()>;
+    /// A sink that writes CSV gives its text stream here: after a first chunk with the
+    /// columns and no rows (the header), the recorder writes the rows to it as CSV lines,
+    /// formatted straight from each row's values. `None` (the default): every row goes
+    /// through [`Sink::write`].
+    fn csv_text(&mut self) -> Option<&mut dyn Write> {
+        None
+    }
 }
 
 impl<S: Sink + ?Sized> Sink for &mut S {
@@ -32,6 +39,9 @@ impl<S: Sink + ?Sized> Sink for &mut S {
     }
     fn finish(&mut self) -> io::Result<()> {
         (**self).finish()
+    }
+    fn csv_text(&mut self) -> Option<&mut dyn Write> {
+        (**self).csv_text()
     }
 }
 
@@ -62,6 +72,9 @@ impl<W: Write> Sink for Csv<W> {
     }
     fn finish(&mut self) -> io::Result<()> {
         self.out.flush()
+    }
+    fn csv_text(&mut self) -> Option<&mut dyn Write> {
+        Some(&mut self.out)
     }
 }
 
@@ -130,7 +143,15 @@ pub struct Recorder<'a> {
     chunk_rows: usize,
     /// Whether a chunk went to the sink (the first one gives the columns, even if empty).
     started: bool,
+    /// The rows as CSV lines not yet written to the sink's text stream ([`Sink::csv_text`]):
+    /// `Some` once the header went out to a CSV sink. A wide row read back from a table of
+    /// columns touches one cache line per column; formatted from the row's own slices, it
+    /// streams.
+    text: Option<Vec<u8>>,
 }
+
+/// Bytes of CSV lines gathered before they go to the sink's text stream.
+const TEXT_BUFFER: usize = 1 << 16;
 
 /// The columns of the time series of `buses` and `ders`, with no rows.
 pub fn columns(buses: &[String], ders: &[u32]) -> Table {
@@ -163,12 +184,39 @@ impl<'a> Recorder<'a> {
             chunk,
             chunk_rows,
             started: false,
+            text: None,
         }
     }
 
     /// One row: time [s], bus voltages [V], DER currents [A], DER modes.
     pub fn row(&mut self, time: f64, v: &[f64], i: &[f64], modes: &[DerMode]) -> io::Result<()> {
         let t = round_ns(time);
+        if !self.started && self.sink.csv_text().is_some() {
+            self.send()?;
+            self.text = Some(Vec::with_capacity(TEXT_BUFFER + 4096));
+        }
+        if let Some(line) = &mut self.text {
+            assert_eq!(
+                self.chunk.columns().len(),
+                1 + v.len() + i.len() + modes.len(),
+                "a row of the recorder's columns"
+            );
+            let mut buf = ryu::Buffer::new();
+            push_f64(line, &mut buf, t);
+            for &x in v.iter().chain(i) {
+                line.push(b',');
+                push_f64(line, &mut buf, x);
+            }
+            for m in modes {
+                line.push(b',');
+                push_text(line, m.as_str());
+            }
+            line.push(b'\n');
+            if line.len() >= TEXT_BUFFER {
+                self.write_text()?;
+            }
+            return Ok(());
+        }
         let columns = self.chunk.columns_mut();
         assert_eq!(
             columns.len(),
@@ -207,7 +255,21 @@ impl<'a> Recorder<'a> {
 
     /// Passes on the rows not yet passed (the columns, if no chunk was), and completes the
     /// output.
+    /// Writes the gathered CSV lines to the sink's text stream.
+    fn write_text(&mut self) -> io::Result<()> {
+        if let Some(line) = &mut self.text {
+            let out = self
+                .sink
+                .csv_text()
+                .expect("a sink that gave its text stream keeps it");
+            out.write_all(line)?;
+            line.clear();
+        }
+        Ok(())
+    }
+
     pub fn finish(&mut self) -> io::Result<()> {
+        self.write_text()?;
         if !self.started || self.chunk.num_rows() > 0 {
             self.send()?;
         }

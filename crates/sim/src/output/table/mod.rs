@@ -354,7 +354,7 @@ impl Table {
                 match &c.values {
                     Values::F64(v) => {
                         if let Some(x) = v[r] {
-                            line.extend_from_slice(buf.format(x).as_bytes());
+                            push_f64(&mut line, &mut buf, x);
                         }
                     }
                     Values::U64(v) => {
@@ -397,9 +397,15 @@ impl Table {
     }
 }
 
+/// A number as a CSV field: the shortest decimal that reads back as `x`.
+#[inline]
+pub(crate) fn push_f64(line: &mut Vec<u8>, buf: &mut ryu::Buffer, x: f64) {
+    line.extend_from_slice(buf.format(x).as_bytes());
+}
+
 /// A CSV field: quoted when it holds a comma, a quote or a line break.
 #[inline]
-fn push_text(line: &mut Vec<u8>, s: &str) {
+pub(crate) fn push_text(line: &mut Vec<u8>, s: &str) {
     // bytes, not chars: these are ASCII, and the scan of a short name stays a few compares
     if s.bytes().any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r')) {
         line.push(b'"');
