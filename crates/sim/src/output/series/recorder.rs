@@ -201,7 +201,7 @@ impl<'a> Recorder<'a> {
                 1 + v.len() + i.len() + modes.len(),
                 "a row of the recorder's columns"
             );
-            let mut buf = ryu::Buffer::new();
+            let mut buf = zmij::Buffer::new();
             push_f64(line, &mut buf, t);
             for &x in v.iter().chain(i) {
                 line.push(b',');

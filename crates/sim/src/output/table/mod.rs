@@ -6,7 +6,7 @@
 //! optional (`None` is a missing value). The same tables go to every format:
 //!
 //! - CSV ([`Table::write_csv`], [`Table::to_csv`]): a header of the names, then one line per
-//!   row; a number as the shortest text that reads back to the same value (`ryu` for `f64`:
+//!   row; a number as the shortest text that reads back to the same value (ryu's text for `f64`:
 //!   `0.5`, `1.0`, `1e-12`, `NaN`, `inf`), a bool as `true`/`false`, a string as it is,
 //!   quoted (`"a,b"`, `"a""b"`) only when it holds a comma, a quote or a line break, and a
 //!   missing value as an empty cell. This is the text of every CSV file sdmg writes.
@@ -336,7 +336,7 @@ impl Table {
     /// `header`, then the rows.
     pub fn write_csv<W: Write + ?Sized>(&self, out: &mut W, header: bool) -> io::Result<()> {
         let mut line = Vec::with_capacity(1 << 16);
-        let mut buf = ryu::Buffer::new();
+        let mut buf = zmij::Buffer::new();
         if header {
             for (k, c) in self.columns.iter().enumerate() {
                 if k > 0 {
@@ -397,10 +397,28 @@ impl Table {
     }
 }
 
-/// A number as a CSV field: the shortest decimal that reads back as `x`.
+/// A number as a CSV field: the shortest decimal that reads back as `x`, written as ryu
+/// writes it (`1e16`, `1.5e-7`, `380.0`, `NaN`, `inf`).
 #[inline]
-pub(crate) fn push_f64(line: &mut Vec<u8>, buf: &mut ryu::Buffer, x: f64) {
-    line.extend_from_slice(buf.format(x).as_bytes());
+pub(crate) fn push_f64(line: &mut Vec<u8>, buf: &mut zmij::Buffer, x: f64) {
+    let s = buf.format(x).as_bytes();
+    // zmij signs a positive exponent (`1e+16`), at least two digits of it: the `+` can only
+    // be third or fourth from the end.
+    let n = s.len();
+    let plus = if n >= 4 && s[n - 3] == b'+' {
+        Some(n - 3)
+    } else if n >= 5 && s[n - 4] == b'+' {
+        Some(n - 4)
+    } else {
+        None
+    };
+    match plus {
+        Some(p) => {
+            line.extend_from_slice(&s[..p]);
+            line.extend_from_slice(&s[p + 1..]);
+        }
+        None => line.extend_from_slice(s),
+    }
 }
 
 /// A CSV field: quoted when it holds a comma, a quote or a line break.
@@ -462,4 +480,51 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_f64;
+    use rand::{Rng, SeedableRng};
+
+    /// The CSV text of a number is ryu's, digit for digit: every file sdmg wrote before
+    /// it formatted with zmij reads the same.
+    #[test]
+    fn numbers_are_written_as_ryu_writes_them() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(23);
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            380.0,
+            0.1 + 0.2,
+            1e15,
+            1e16,
+            1.5e16,
+            -2.5e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-5,
+            1e-7,
+            1.25e-100,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let random_bits = (0..300_000).map(|_| f64::from_bits(rng.random::<u64>()));
+        let mut rng2 = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(24);
+        let run_values = (0..300_000).map(|k| match k % 3 {
+            0 => 380.0 + rng2.random_range(-5.0..5.0),
+            1 => rng2.random_range(-40.0..40.0),
+            _ => (k as f64 * 1e-4 * 1e9).round() / 1e9,
+        });
+        let (mut z, mut r, mut line) = (zmij::Buffer::new(), ryu::Buffer::new(), Vec::new());
+        for x in specials.into_iter().chain(random_bits).chain(run_values) {
+            line.clear();
+            push_f64(&mut line, &mut z, x);
+            assert_eq!(std::str::from_utf8(&line).unwrap(), r.format(x), "{x:e}");
+        }
+    }
 }
