@@ -204,7 +204,7 @@ pub struct Agent {
     /// The power-talk current step [A] in the last command (resilient protocol).
     symbol_current: f64,
     /// What [`Agent::poll`] hands out next.
-    outputs: VecDeque<Output>,
+    outputs: Outbox,
     /// Senders flagged ([`Output::Flagged`]) since the role was last assigned.
     flagged: Vec<u32>,
     /// (sender, implausible states received from it in a row).
@@ -222,6 +222,44 @@ pub struct Agent {
     /// The earliest deadline of the timer table as of the last input: every input and
     /// timeout ends by setting it, so that [`Agent::poll_timeout`] costs a host nothing.
     deadline: Option<Instant>,
+}
+
+/// The outputs not yet polled, first in first out. The oldest is kept in the agent itself: a
+/// sample's one output (its command) is then handed over without touching a buffer of its
+/// own, which a host stepping a thousand agents finds out of the cache every step.
+#[derive(Clone, Debug, Default)]
+struct Outbox {
+    /// The oldest output; `None` only when `rest` is empty too.
+    first: Option<Output>,
+    rest: VecDeque<Output>,
+}
+
+impl Outbox {
+    #[inline]
+    fn push_back(&mut self, output: Output) {
+        if self.first.is_none() {
+            self.first = Some(output);
+        } else {
+            self.rest.push_back(output);
+        }
+    }
+
+    #[inline]
+    fn pop_front(&mut self) -> Option<Output> {
+        let first = self.first.take();
+        if first.is_some() && !self.rest.is_empty() {
+            self.first = self.rest.pop_front();
+        }
+        first
+    }
+
+    fn retain(&mut self, keep: impl Fn(&Output) -> bool) {
+        let mut all: VecDeque<Output> = self.first.take().into_iter().collect();
+        all.append(&mut self.rest);
+        all.retain(keep);
+        self.first = all.pop_front();
+        self.rest = all;
+    }
 }
 
 /// What the converter does, with the state that only that holds.
@@ -281,7 +319,7 @@ impl Agent {
             secondary: Secondary::new(config.v_ref, &gains),
             last: (config.v_ref, 0.0),
             symbol_current: 0.0,
-            outputs: VecDeque::with_capacity(4),
+            outputs: Outbox::default(),
             flagged: Vec::new(),
             implausible: Vec::new(),
             next_tick: 0,
@@ -861,6 +899,36 @@ mod tests {
     use crate::testing::{
         Probe, agent_config as config, command, csc_role, transmits, vsc_role as vsc, with_dvsss,
     };
+
+    #[test]
+    fn the_outbox_is_first_in_first_out() {
+        let (mut outbox, mut reference) = (Outbox::default(), VecDeque::new());
+        let mut next = 0u32;
+        // Pushes and pops interleaved: 0 to 3 pushes, then 0 to 2 pops, repeatedly.
+        for round in 0..200u32 {
+            for _ in 0..round % 4 {
+                let o = if next % 3 == 0 {
+                    Output::Command(f64::from(next))
+                } else {
+                    Output::Flagged(next)
+                };
+                outbox.push_back(o.clone());
+                reference.push_back(o);
+                next += 1;
+            }
+            if round % 7 == 0 {
+                outbox.retain(|o| !matches!(o, Output::Command(_)));
+                reference.retain(|o| !matches!(o, Output::Command(_)));
+            }
+            for _ in 0..round % 3 {
+                assert_eq!(outbox.pop_front(), reference.pop_front());
+            }
+        }
+        while let Some(o) = reference.pop_front() {
+            assert_eq!(outbox.pop_front(), Some(o));
+        }
+        assert_eq!(outbox.pop_front(), None);
+    }
 
     #[test]
     fn csc_injects_its_capacity_and_stays_silent() {
