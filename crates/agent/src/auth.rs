@@ -229,11 +229,12 @@ struct Authentic {
 #[derive(Clone, Debug)]
 pub struct SecureLink {
     id: u32,
-    keys: Arc<KeyRing>,
     /// This DER's index in `keys`.
-    own: usize,
-    /// The replay state of each sender in `keys`, by index.
-    windows: Vec<Window>,
+    own: u32,
+    keys: Arc<KeyRing>,
+    /// The replay state of each sender in `keys`, by index (a boxed slice: the link stays as
+    /// small as one that held its own key table, and so does the DER a host keeps it in).
+    windows: Box<[Window]>,
     counter: u64,
     rejected: Rejections,
     accepted: u64,
@@ -257,10 +258,10 @@ impl SecureLink {
 
     /// DER `id`'s end over the shared `keys`; `None` if `id` has no key there.
     pub fn with_keys(id: u32, keys: Arc<KeyRing>) -> Option<SecureLink> {
-        let own = keys.index(id)?;
+        let own = u32::try_from(keys.index(id)?).ok()?;
         Some(SecureLink {
             id,
-            windows: vec![Window::default(); keys.ids.len()],
+            windows: vec![Window::default(); keys.ids.len()].into_boxed_slice(),
             keys,
             own,
             counter: 0,
@@ -285,7 +286,7 @@ impl SecureLink {
         buf[n..n + COUNTER_LEN].copy_from_slice(&counter.to_le_bytes());
         let signed = n + COUNTER_LEN + TIME_LEN;
         buf[n + COUNTER_LEN..signed].copy_from_slice(&now.nanos().to_le_bytes());
-        let mut mac = self.keys.macs[self.own].clone();
+        let mut mac = self.keys.macs[self.own as usize].clone();
         mac.update(&buf[..signed]);
         let tag = mac.finalize().into_bytes();
         buf[signed..signed + TAG_LEN].copy_from_slice(&tag[..TAG_LEN]);
@@ -494,6 +495,8 @@ mod tests {
         let s = a.seal(&gossip(1, 381.0), T0);
         assert!(b.open_checked(&other.check(s.bytes()), T0).is_ok());
         assert!(SecureLink::with_keys(9, keys).is_none());
+        // As small as a link with its own table was (id, table, counter, counts: 80 bytes).
+        assert_eq!(std::mem::size_of::<SecureLink>(), 80);
     }
 
     #[test]
