@@ -153,9 +153,14 @@ proptest! {
 
     /// Problems of 65 to 256 DERs whose candidates are few: the wide search is Alg. 1, and
     /// where the extra DERs hold no capacity, it is the narrow search on the candidates.
+    /// Few: all their subsets fit in the passes' half of the node budget, so the search ends
+    /// whatever the ties (with 14 candidates and every J^cq within a rounding of 1 it does
+    /// not, and says so: `optimal` false with a valid bound, as the budgeted search above).
     #[test]
     fn wide_problems_of_few_candidates_are_solved_exactly(
-        r in raw(),
+        r in raw().prop_filter("candidates whose subsets fit in half the node budget", |r| {
+            (1u64 << r.pos.len()) <= crate::selection::NODE_BUDGET / 2
+        }),
         total in 65usize..=MAX_DERS,
         seed in any::<u64>(),
         zero in any::<bool>(),

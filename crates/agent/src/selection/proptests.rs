@@ -10,7 +10,7 @@ use super::*;
 #[derive(Clone, Debug)]
 pub(super) struct Raw {
     /// Positions in a 1 km square [m].
-    pos: Vec<(f64, f64)>,
+    pub(super) pos: Vec<(f64, f64)>,
     /// `rho`, wireless range [m].
     rho: f64,
     /// Capacity source per DER: 0 => zero, 1..=6 => from `pool` (ties), else `free`.
