@@ -23,10 +23,13 @@ use crate::time::Instant;
 /// its preamble's midpoint keeps: the bus answers a step with a lag (the droop filter's
 /// τ_f = 1 ms in Table II), so at short symbols the alternation `1 0` of the preamble reads
 /// smaller than a run of equal symbols, which reaches about 1.6·â after two symbols of 2 ms
-/// and 2.2·â after five. Colliding transmitters only ever read *smaller* than their common
-/// preamble, so the lower side of the band, `(1 − band)·â`, is the collision rule; the upper
-/// side drops a frame that a step of the bus (a load step) pushed far beyond any symbol.
-pub const MIDPOINT_CEILING: f64 = 3.0;
+/// and 2.2·â after five on the case study's bus; where a few voltage sources hold a large
+/// capacitance (6 on 7.8 mF) the preamble's `0` still reads high and a `0` after a run reads
+/// 3.0–3.3·â below the midpoint. Colliding transmitters only ever read *smaller* than their
+/// common preamble, so the lower side of the band, `(1 − band)·â`, is the collision rule; the
+/// upper side drops a frame that a step of the bus (a load step) pushed far beyond any symbol:
+/// a step of a few kW moves the bus by 8–12·â.
+pub const MIDPOINT_CEILING: f64 = 5.0;
 
 /// How the receiver obtains the frame amplitude `â`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -298,5 +301,49 @@ mod tests {
         assert_eq!((r.check, r.bits), (Check::Clean, m));
         let r = receive(&[(m, 0.125)], 0.0, Amplitude::Known(0.3));
         assert!(matches!(r.check, Check::Collision { index: 0, .. }));
+    }
+    /// Feeds symbols at `levels` [V] above the baseline, decided against the preamble's
+    /// midpoint (the resilient channel's detector).
+    fn receive_midpoint(levels: &[f64]) -> Reception {
+        let phy = PhyTiming::PAPER;
+        let det = Detector {
+            baseline: 380.0,
+            threshold: 0.02,
+            band: Detector::BAND,
+            midpoint: true,
+        };
+        let n = levels.len();
+        let mut rx = FrameRx::new(&phy, &det, Instant::ZERO, n, Amplitude::Preamble);
+        for k in 0..=n * 100 {
+            let v = 380.0 + levels.get(k / 100).copied().unwrap_or(0.0);
+            if let Some(r) = rx.push(Instant::ZERO + TPC * k as u64, v) {
+                return r;
+            }
+        }
+        panic!("no reception");
+    }
+
+    /// The answer of a bus where 6 voltage sources hold 7.8 mF to 2 ms symbols (measured in
+    /// the co-simulation): the preamble's `0` still reads high (â = 0.056 V around a midpoint
+    /// 0.127 V up), and a `0` after a run reads 3.0–3.3·â below the midpoint. Such frames are
+    /// kept; a load step that moves the bus by 8·â is not.
+    #[test]
+    fn the_midpoint_band_keeps_a_slow_bus_and_drops_a_step() {
+        let (one, zero, slow_zero) = (0.17, -0.04, -0.058);
+        let frame = [0.183, 0.071, one, one, zero, one, zero, slow_zero];
+        let r = receive_midpoint(&frame);
+        assert_eq!(r.check, Check::Clean, "{r:?}");
+        assert!((r.amplitude - 0.056).abs() < 1e-9 && (r.offset - 0.127).abs() < 1e-9);
+        assert!((r.offset - slow_zero) / r.amplitude > 3.2);
+        let bits: Bits = [true, false, true, true, false, true, false, false]
+            .into_iter()
+            .collect();
+        assert_eq!(r.bits, bits);
+        let mut stepped = frame;
+        stepped[6] = 0.127 + 8.0 * 0.056;
+        assert!(matches!(
+            receive_midpoint(&stepped).check,
+            Check::Collision { index: 6, .. }
+        ));
     }
 }
