@@ -72,7 +72,7 @@ pub fn run(args: &Args) -> Result<()> {
                 trips: !a.sizes.no_trips,
             };
             match a.sizes.export_run {
-                Some(k) => campaign::export_run(request, &a.sweep, k),
+                Some(k) => campaign::export_run(&request, a.sizes.runs, &a.sweep, k),
                 None => sweep::run(request, &a.sweep),
             }
         }

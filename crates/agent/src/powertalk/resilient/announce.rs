@@ -39,13 +39,7 @@ impl AnnounceSchedule {
         deadline: Instant,
     ) -> AnnounceSchedule {
         let slot = phy.symbol.times(announce_bits(intervals)) + settle + phy.guard;
-        let room = Span::from_nanos(
-            deadline
-                .span_since(start)
-                .nanos()
-                .saturating_sub(tail.nanos()),
-        );
-        let fit = room.whole(slot) as usize;
+        let fit = deadline.span_since(start + tail).whole(slot) as usize;
         AnnounceSchedule {
             start,
             intervals,

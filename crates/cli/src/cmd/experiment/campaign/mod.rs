@@ -10,8 +10,9 @@ use super::sweep::{self, SweepArgs};
 use crate::error::{CliError, Result};
 use crate::plot;
 use crate::table::compact_set;
+use sdmg_experiments::campaign::Campaign;
 use sdmg_experiments::campaign::result::{CampaignOutput, Share};
-use sdmg_experiments::{MAX_INDEX, Request, Sweep};
+use sdmg_experiments::{MAX_INDEX, Request};
 use sdmg_sim::scenario::Policy;
 use std::path::Path;
 
@@ -33,24 +34,21 @@ pub struct Sizes {
     pub export_run: Option<u64>,
 }
 
-/// `--export-run K`: run `k`'s scenario under each policy, written to `dir`.
-pub fn export_run(request: Request, args: &SweepArgs, k: u64) -> Result<()> {
+/// `--export-run K`: run `k`'s scenario under each policy of the campaign `request` (of
+/// `runs` runs), written to `dir`.
+pub fn export_run(request: &Request, runs: u64, args: &SweepArgs, k: u64) -> Result<()> {
     let source = sweep::source(args.scenario.as_deref())?;
-    let runs = match request {
-        Request::Campaign { runs, .. } => runs,
-        _ => unreachable!("--export-run is a flag of the campaign"),
-    };
     if k >= runs {
         return Err(CliError::input(format!(
             "--export-run {k}: the campaign has runs 0..{} (--runs {runs})",
             runs - 1
         )));
     }
-    let Sweep::Campaign(campaign) =
-        Sweep::new(&request, source, args.seed).map_err(sweep::experiment_error)?
-    else {
-        unreachable!("a campaign request sets up a campaign")
-    };
+    let origin = source.origin.clone();
+    let header = request
+        .header(source, args.seed)
+        .map_err(sweep::experiment_error)?;
+    let campaign = Campaign::new(header, &origin).map_err(sweep::experiment_error)?;
     files::create_dir(&args.out)?;
     for (policy, name) in [(Policy::Dynamic, "dynamic"), (Policy::Static, "static")] {
         let path = args.out.join(format!("run-{k}-{name}.toml"));
